@@ -12,7 +12,7 @@ State layout (robot on axis 0), shared by all plants:
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 
@@ -45,6 +45,7 @@ class StepReport:
     warnings: tuple[str, ...] = ()
 
 
+@runtime_checkable
 class Plant(Protocol):
     """A team of N differential-drive robots driven by wheel torques [N m]."""
 
