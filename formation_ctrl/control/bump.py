@@ -1,0 +1,271 @@
+"""Bump functions of [Do2008]: Definition 1, Lemma 1, eq. (12)-(14).
+
+``h(x; a, b) = 1 - I(x) / I(b)`` with ``I(x) = int_a^x f(tau - a) f(b - tau) dtau``:
+``h = 1`` for ``x <= a``, ``h = 0`` for ``x >= b`` and ``0 < h < 1`` in between.
+
+Two choices of ``f`` (eq. 14):
+
+* :class:`PolynomialBump`, ``f(y) = y^p``: h is p times differentiable and has a closed
+  form. With ``t = (x - a)/(b - a)``, ``I(x)/I(b)`` is the regularised incomplete beta
+  function ``I_t(p+1, p+1)``, a polynomial in t.
+* :class:`SmoothBump`, ``f(y) = exp(-1/y)``: h is C-infinity; ``I`` has no closed form
+  and is computed by quadrature (Remark 2). Its derivatives are closed form.
+
+Both return ``h`` *and* ``1 - h`` evaluated directly (never one from the other by a
+subtraction that cancels): near ``a`` the collision potential (22) divides by ``1 - h``,
+which is then ~ t^(p+1) and would lose all its digits (equations.md §1).
+
+Every function is elementwise over numpy arrays; ``x``, ``a``, ``b`` broadcast together.
+"""
+
+from __future__ import annotations
+
+from math import comb, factorial
+
+import numpy as np
+from scipy import integrate
+
+from formation_ctrl.errors import ConfigError
+
+BumpDerivs = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+
+BUMP_KINDS = ("polynomial", "smooth")
+
+
+def _broadcast(x, a, b) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    x, a, b = np.broadcast_arrays(
+        np.asarray(x, dtype=float), np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    )
+    if not np.all(a < b):
+        raise ValueError("bump function needs a < b elementwise")
+    return x, a, b
+
+
+class PolynomialBump:
+    """Lemma 1 of [Do2008] with ``f(y) = y^p`` (eq. 14): a p times differentiable bump.
+
+    Closed form (equations.md §1), ``t = clip((x - a)/(b - a), 0, 1)``, ``L = b - a``,
+    ``K = (2p+1)!/(p!)^2``, ``P(t) = t^p (1-t)^p``:
+
+    * ``1 - h = I_t(p+1, p+1) = sum_{j=p+1}^{2p+1} C(2p+1, j) t^j (1-t)^(2p+1-j)``,
+      ``h = sum_{j=0}^{p} C(2p+1, j) t^j (1-t)^(2p+1-j)`` (both sums of positive terms);
+    * ``dh/dx = -K P(t)/L``, ``d2h/dx2 = -K P'(t)/L^2``, ``d3h/dx3 = -K P''(t)/L^3`` on
+      ``(a, b)``, zero outside; ``I(b) = L^(2p+1) (p!)^2/(2p+1)!``.
+
+    The k-th derivative for ``k <= p - 1`` vanishes at ``a`` and ``b``; the p-th is
+    continuous there; for ``p < 3`` the returned ``h2``/``h3`` beyond the p-th derivative
+    are the one-sided values of the polynomial inside ``(a, b)`` and 0 outside.
+    """
+
+    def __init__(self, p: int):
+        if isinstance(p, bool) or not isinstance(p, (int, np.integer)) or p < 1:
+            raise ConfigError(f"polynomial bump: p must be an integer >= 1, got {p!r}")
+        self.p: int = int(p)
+        self._K = factorial(2 * self.p + 1) / factorial(self.p) ** 2
+        n = 2 * self.p + 1
+        self._binom = np.array([comb(n, j) for j in range(n + 1)], dtype=float)
+
+    def __repr__(self) -> str:
+        return f"PolynomialBump(p={self.p})"
+
+    def I_b(self, a, b) -> np.ndarray:
+        """Eq. (13) denominator in closed form: ``I(b) = (b-a)^(2p+1) (p!)^2/(2p+1)!``."""
+        L = np.asarray(b, dtype=float) - np.asarray(a, dtype=float)
+        return L ** (2 * self.p + 1) / self._K
+
+    def _tails(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(h, 1 - h) as the two halves of the binomial expansion of (t + (1-t))^(2p+1)."""
+        n = 2 * self.p + 1
+        s = 1.0 - t
+        h = np.zeros_like(t)
+        one_minus_h = np.zeros_like(t)
+        for j in range(n + 1):
+            term = self._binom[j] * t**j * s ** (n - j)
+            if j <= self.p:
+                h += term
+            else:
+                one_minus_h += term
+        return h, one_minus_h
+
+    def h(self, x, a, b) -> np.ndarray:
+        """Eq. (13) with f = y^p: the bump ``h(x; a, b)`` (dimensionless)."""
+        return self.derivs(x, a, b)[0]
+
+    def derivs(self, x, a, b) -> BumpDerivs:
+        """Eq. (13)-(14): ``(h, 1 - h, dh/dx, d2h/dx2, d3h/dx3)``, each evaluated directly."""
+        x, a, b = _broadcast(x, a, b)
+        p = self.p
+        L = b - a
+        t = np.clip((x - a) / L, 0.0, 1.0)
+        h, one_minus_h = self._tails(t)
+        inside = (x > a) & (x < b)
+        s = 1.0 - t
+        P = t**p * s**p
+        P1 = p * t ** (p - 1) * s ** (p - 1) * (1.0 - 2.0 * t)
+        if p == 1:
+            P2 = np.full_like(t, -2.0)
+        else:
+            P2 = p * (
+                (p - 1) * t ** (p - 2) * s ** (p - 2) * (1.0 - 2.0 * t) ** 2
+                - 2.0 * t ** (p - 1) * s ** (p - 1)
+            )
+        K = self._K
+        h1 = np.where(inside, -K * P / L, 0.0)
+        h2 = np.where(inside, -K * P1 / L**2, 0.0)
+        h3 = np.where(inside, -K * P2 / L**3, 0.0)
+        return h, one_minus_h, h1, h2, h3
+
+
+# Gauss-Legendre rule used by SmoothBump: _GL_PANELS equal panels of _GL_NODES nodes.
+_GL_NODES = 48
+_GL_PANELS = 4
+# The integrand is cut where it has fallen by exp(-_CUTOFF) below its value at the end.
+_CUTOFF = 45.0
+_TAU_FLOOR = 1e-200
+
+
+class SmoothBump:
+    """Lemma 1 of [Do2008] with ``f(y) = exp(-1/y)`` (eq. 14, property 4'): a C-infinity bump.
+
+    With ``L = b - a``, ``c = 1/L``, ``t = (x - a)/L`` the integrand of (13) is
+    ``f(tau - a) f(b - tau) = exp(-4c) exp(-phi(t))``, ``phi(t) = c (1/t + 1/(1-t) - 4) >= 0``
+    (minimum 0 at t = 1/2, symmetric about it), so ``h`` depends on ``(x - a)/L`` and L only.
+
+    * ``I(b)`` (normalised, ``J_b = int_0^1 exp(-phi)``) by ``scipy.integrate.quad``, once
+      per distinct L (cached on the instance; a scenario has few distinct ``b - a``).
+    * ``I(x)`` (Remark 2) by quadrature over the *shorter* side, ``J(tau) = int_0^tau
+      exp(-phi)`` with ``tau = min(t, 1-t) <= 1/2``: the side that is small is computed
+      directly and the other (>= 1/2) from it. The substitution ``t = tau exp(-xi)`` turns
+      the steep ``exp(-c/t)`` end into a smooth, doubly exponentially decaying integrand in
+      xi; ``exp(-phi(tau))`` is factored out, so tiny values keep full relative precision,
+      and the range of xi ends where the integrand has fallen by ``exp(-45)``. Composite
+      Gauss-Legendre (4 panels x 48 nodes), vectorised; relative error ~1e-14.
+    * ``dh/dx = -g/I(b)``, ``d2h/dx2 = dh/dx (1/u^2 - 1/v^2)``,
+      ``d3h/dx3 = dh/dx [(1/u^2 - 1/v^2)^2 - 2/u^3 - 2/v^3]`` with ``u = x - a``, ``v = b - x``
+      and ``g = f(u) f(v)``: closed form.
+    """
+
+    p = None
+
+    def __init__(self) -> None:
+        self._J_b_cache: dict[float, float] = {}
+        nodes, weights = np.polynomial.legendre.leggauss(_GL_NODES)
+        edges = np.linspace(0.0, 1.0, _GL_PANELS + 1)
+        half = 0.5 * (edges[1:] - edges[:-1])
+        mid = 0.5 * (edges[1:] + edges[:-1])
+        # nodes and weights of the composite rule on [0, 1]
+        self._nodes = (mid[:, None] + half[:, None] * nodes[None, :]).ravel()
+        self._weights = (half[:, None] * weights[None, :]).ravel()
+
+    def __repr__(self) -> str:
+        return "SmoothBump()"
+
+    def _J_b(self, L: float) -> float:
+        """Normalised eq. (13) denominator ``J_b = I(b) exp(4/L)/L = int_0^1 exp(-phi(t)) dt``."""
+        cached = self._J_b_cache.get(L)
+        if cached is None:
+            c = 1.0 / L
+
+            def integrand(t: float) -> float:
+                if t <= 0.0 or t >= 1.0:
+                    return 0.0
+                return float(np.exp(-c * (1.0 / t + 1.0 / (1.0 - t) - 4.0)))
+
+            # Symmetric about 1/2: integrate one half; the integrand is a bump of width
+            # ~ sqrt(L)/6 about 1/2, so split the half interval where it matters.
+            width = min(0.5, 0.25 * np.sqrt(L))
+            pts = sorted({max(1e-300, 0.5 - k * width / 4.0) for k in range(1, 5)})
+            half = 0.0
+            lo = 0.0
+            for hi in [*pts, 0.5]:
+                val, _ = integrate.quad(integrand, lo, hi, epsabs=0.0, epsrel=1e-13, limit=200)
+                half += val
+                lo = hi
+            cached = 2.0 * half
+            self._J_b_cache[L] = cached
+        return cached
+
+    def I_b(self, a, b) -> np.ndarray:
+        """Eq. (13) denominator ``I(b) = int_a^b exp(-1/(tau-a)) exp(-1/(b-tau)) dtau``."""
+        a, b = np.broadcast_arrays(np.asarray(a, dtype=float), np.asarray(b, dtype=float))
+        L = b - a
+        out = np.empty(L.shape)
+        for Lk in np.unique(L):
+            out[L == Lk] = Lk * self._J_b(float(Lk)) * np.exp(-4.0 / Lk)
+        return out
+
+    def _log_J_side(self, tau: np.ndarray, c: np.ndarray) -> np.ndarray:
+        """``log int_0^tau exp(-phi(t)) dt`` for ``0 < tau <= 1/2`` (quadrature in xi)."""
+        phi_tau = c * (1.0 / tau + 1.0 / (1.0 - tau) - 4.0)
+        # cut-off t_cut < tau where phi(t_cut) = phi(tau) + _CUTOFF: t (1 - t) = 1/K0
+        K0 = 1.0 / (tau * (1.0 - tau)) + _CUTOFF / c
+        t_cut = (2.0 / K0) / (1.0 + np.sqrt(1.0 - 4.0 / K0))
+        xi_max = np.log(tau / t_cut)
+        xi = xi_max[..., None] * self._nodes
+        t = tau[..., None] * np.exp(-xi)
+        dphi = c[..., None] * (
+            (1.0 / t - 1.0 / tau[..., None]) + (1.0 / (1.0 - t) - 1.0 / (1.0 - tau[..., None]))
+        )
+        Q = xi_max * np.sum(self._weights * t * np.exp(-dphi), axis=-1)
+        return -phi_tau + np.log(Q)
+
+    def h(self, x, a, b) -> np.ndarray:
+        """Eq. (13) with f = exp(-1/y): the smooth bump ``h(x; a, b)`` (dimensionless)."""
+        return self.derivs(x, a, b)[0]
+
+    def derivs(self, x, a, b) -> BumpDerivs:
+        """Eq. (13)-(14): ``(h, 1 - h, dh/dx, d2h/dx2, d3h/dx3)``, each evaluated directly."""
+        x, a, b = _broadcast(x, a, b)
+        L = b - a
+        inside = (x > a) & (x < b)
+        h = np.where(x <= a, 1.0, 0.0)
+        one_minus_h = np.where(x <= a, 0.0, 1.0)
+        h1 = np.zeros(x.shape)
+        h2 = np.zeros(x.shape)
+        h3 = np.zeros(x.shape)
+        if not np.any(inside):
+            return h, one_minus_h, h1, h2, h3
+        xi, ai, bi, Li = x[inside], a[inside], b[inside], L[inside]
+        c = 1.0 / Li
+        t = (xi - ai) / Li
+        left = t <= 0.5
+        # below 1e-200 the side integral is exp(-c/tau) ~ 0 already; the floor keeps 1/t finite
+        tau = np.maximum(np.where(left, t, 1.0 - t), _TAU_FLOOR)
+        J_b = np.empty(Li.shape)
+        for Lk in np.unique(Li):
+            J_b[Li == Lk] = self._J_b(float(Lk))
+        log_J_b = np.log(J_b)
+        small = np.exp(self._log_J_side(tau, c) - log_J_b)  # the side <= 1/2, directly
+        one_minus_h[inside] = np.where(left, small, 1.0 - small)
+        h[inside] = np.where(left, 1.0 - small, small)
+        u = xi - ai
+        v = bi - xi
+        # g/I(b) = exp(-phi(t))/(L J_b), computed in log form (no underflow of the parts)
+        phi = c * (1.0 / tau + 1.0 / (1.0 - tau) - 4.0)
+        dh = -np.exp(-phi - np.log(Li * J_b))
+        nonzero = dh != 0.0  # where g underflows, 1/u^3 may overflow: keep 0, never 0*inf
+        u = np.where(nonzero, u, 1.0)
+        v = np.where(nonzero, v, 1.0)
+        g1 = 1.0 / u**2 - 1.0 / v**2
+        g2 = g1**2 - 2.0 / u**3 - 2.0 / v**3
+        h1[inside] = dh
+        h2[inside] = np.where(nonzero, dh * g1, 0.0)
+        h3[inside] = np.where(nonzero, dh * g2, 0.0)
+        return h, one_minus_h, h1, h2, h3
+
+
+def make_bump(kind: str, p: int | None = None) -> PolynomialBump | SmoothBump:
+    """Lemma 1 of [Do2008]: the bump of eq. (13) with the ``f`` of eq. (14) named by ``kind``.
+
+    ``"polynomial"`` needs an integer ``p >= 1`` (``f = y^p``); ``"smooth"`` takes no p
+    (``f = exp(-1/y)``).
+    """
+    if kind == "polynomial":
+        if p is None:
+            raise ConfigError("bump 'polynomial' needs an integer p >= 1")
+        return PolynomialBump(p)
+    if kind == "smooth":
+        if p is not None:
+            raise ConfigError(f"bump 'smooth' takes no p (got p={p!r}); it is C-infinity")
+        return SmoothBump()
+    raise ConfigError(f"unknown bump kind {kind!r}; valid kinds: {', '.join(BUMP_KINDS)}")
