@@ -149,7 +149,7 @@ def neighbours_brute_force(positions: np.ndarray, R_hi: np.ndarray | float) -> N
     return Neighbourhood.from_dense(d < radius[:, None])
 
 
-def gather(heard: Neighbourhood, values: np.ndarray, fill: float = np.nan) -> np.ndarray:
+def gather(heard: Neighbourhood, values: np.ndarray, fill: float = 0.0) -> np.ndarray:
     """Each receiver's copy of its senders' ``values`` (N, ...): (N, K, ...), ``fill`` on padding.
 
     Exchange 2 of equations.md section 6 in the vectorised layout: no noise, no delay.
@@ -219,7 +219,7 @@ class SensingOptions:
 
 @dataclass(frozen=True)
 class HeardStates:
-    """Exchange 1 as received, in the padded layout of ``heard`` (NaN on padding).
+    """Exchange 1 as received, in the padded layout of ``heard`` (0 on padding: mask it).
 
     ``heard``: who heard whom after message loss; ``pose`` (N, K, 3), ``vel`` (N, K, 2),
     ``offset`` (N, K, 2): receiver i's copy of the k-th sender's broadcast.

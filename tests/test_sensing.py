@@ -132,9 +132,10 @@ def test_dense_round_trip_gather_and_select():
     values = np.array([[10.0, 11.0], [20.0, 21.0], [30.0, 31.0]])
     got = gather(nb, values)
     np.testing.assert_array_equal(got[0], [[20.0, 21.0], [30.0, 31.0]])
-    assert np.isnan(got[1]).all()
+    assert (got[1] == 0.0).all()
     np.testing.assert_array_equal(got[2, 0], [10.0, 11.0])
-    assert np.isnan(got[2, 1]).all()
+    assert (got[2, 1] == 0.0).all()
+    assert np.isnan(gather(nb, values, fill=np.nan)[1]).all()
     assert select(nb, ["a", "b", "c"]) == [["b", "c"], [], ["a"]]
 
 
