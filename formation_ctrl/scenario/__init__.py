@@ -1,0 +1,85 @@
+"""Scenario files: schema, loading with one-line errors, the paper's conditions, resolution.
+
+>>> sc = load_scenario("scenarios/paper_fig4.yaml")   # validated, conditions checked
+>>> run = sc.resolve(plant="ideal")                    # numpy arrays + objects for a run
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+from pydantic import ValidationError
+
+from formation_ctrl.scenario.errors import ScenarioError, from_validation_error
+from formation_ctrl.scenario.resolve import ResolvedScenario, Scenario
+from formation_ctrl.scenario.schema import ScenarioSpec
+from formation_ctrl.scenario.yaml_io import parse_yaml, read_text
+
+__all__ = [
+    "ResolvedScenario",
+    "Scenario",
+    "ScenarioError",
+    "ScenarioSpec",
+    "add_schema_command",
+    "load_scenario",
+    "load_scenario_text",
+    "scenario_json_schema",
+]
+
+
+def load_scenario_text(text: str, source_name: str, base_dir: Path | str | None = None) -> Scenario:
+    """Parse, validate and check scenario ``text``; ``source_name`` names it in errors and
+    ``base_dir`` (default: the current directory) anchors relative model paths."""
+    data = parse_yaml(text, source_name)
+    try:
+        spec = ScenarioSpec.model_validate(data)
+    except ValidationError as err:
+        raise from_validation_error(err, data, source_name, ScenarioSpec) from None
+    except (RecursionError, OverflowError) as err:
+        raise ScenarioError(
+            source_name, (), f"unreadable structure ({type(err).__name__})", "a scenario mapping"
+        ) from None
+    scenario = Scenario(
+        spec=spec, source=source_name, text=text, base_dir=Path(base_dir or Path.cwd()).resolve()
+    )
+    scenario.check()
+    return scenario
+
+
+def load_scenario(path: Path | str) -> Scenario:
+    """Load the scenario file at ``path``: validated, every condition checked."""
+    path = Path(path)
+    return load_scenario_text(read_text(path), str(path), path.parent)
+
+
+def scenario_json_schema() -> dict[str, Any]:
+    """The JSON Schema of a scenario file (for editors: completion and checking)."""
+    schema = ScenarioSpec.model_json_schema()
+    schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
+    schema["title"] = "formation_ctrl scenario"
+    return schema
+
+
+def _schema_command(args: argparse.Namespace) -> int:
+    text = json.dumps(scenario_json_schema(), indent=2) + "\n"
+    if args.output is None:
+        sys.stdout.write(text)
+    else:
+        Path(args.output).write_text(text, encoding="utf-8")
+    return 0
+
+
+def add_schema_command(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Add ``formation-ctrl schema [-o FILE]``: print the scenario JSON Schema."""
+    parser = subparsers.add_parser(
+        "schema",
+        help="print the JSON Schema of scenario files",
+        description=scenario_json_schema.__doc__,
+    )
+    parser.add_argument("-o", "--output", metavar="FILE", help="write to FILE instead of stdout")
+    parser.set_defaults(handler=_schema_command)
+    return parser

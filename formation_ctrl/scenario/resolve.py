@@ -1,0 +1,317 @@
+"""A validated scenario and its resolved form: the numpy arrays and objects a run consumes."""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+
+from formation_ctrl.control.gains import Gains, RobotDims
+from formation_ctrl.control.psi import make_psi
+from formation_ctrl.errors import ConfigError
+from formation_ctrl.params import DiffDriveParams
+from formation_ctrl.reference import make_reference
+from formation_ctrl.scenario import checks, expand
+from formation_ctrl.scenario.errors import ScenarioError, show
+from formation_ctrl.scenario.model_info import ModelInfo, model_kind, read_model, resolve_model_path
+from formation_ctrl.scenario.schema import (
+    MAX_HORIZON,
+    Adaptation,
+    Faults,
+    IdealSettings,
+    MujocoSettings,
+    Record,
+    ScenarioSpec,
+    Sensing,
+)
+
+PlantKind = Literal["mujoco", "ideal"]
+
+
+@dataclass(frozen=True)
+class ResolvedScenario:
+    """Everything a run needs, robot on axis 0, SI units.
+
+    ``params`` are the true physical parameters read from each robot's model: only the
+    plant may use them; the controller sees ``dims`` and ``theta_hat0`` (Assumption 1.3).
+    ``control_dt`` is None for continuous-time control (ideal plant, mode continuous).
+    ``torque_limit`` [N m] per wheel, None for unlimited. ``headings_mode`` says whether
+    the runner must represent pose0[:, 2] within pi of alpha_phi(t0) (``near_alpha_phi``).
+    """
+
+    name: str
+    source: str
+    text: str
+    n: int
+    names: tuple[str, ...]
+    model_paths: tuple[Path, ...]
+    params: tuple[DiffDriveParams, ...]
+    pose0: np.ndarray
+    omega0: np.ndarray
+    offsets: np.ndarray
+    R_lo: np.ndarray
+    R_hi: np.ndarray
+    a_ij: np.ndarray
+    b_ij: np.ndarray
+    theta_true: np.ndarray
+    theta_hat0: np.ndarray
+    headings_mode: str
+    reference: object
+    u_od_bounds: tuple[float, float]
+    gains: Gains
+    dims: RobotDims
+    plant: PlantKind
+    plant_settings: MujocoSettings | IdealSettings
+    control_dt: float | None
+    torque_limit: float | None
+    horizon: float
+    seed: int
+    adaptation: Adaptation
+    sensing: Sensing
+    faults: Faults
+    record: Record
+
+
+_REF_MESSAGE = re.compile(r"^\w+\.(\w+): (.*)$")
+
+
+def _reference(spec: ScenarioSpec, horizon: float, source: str) -> tuple[object, float, float]:
+    """The reference object of eq. (8) and u_od's bounds on [0, horizon], conditions (9)."""
+    params = spec.reference.model_dump(exclude={"kind"})
+    try:
+        curve = make_reference(spec.reference.kind, **params)
+        u_min, u_max = curve.u_od_bounds(0.0, horizon)
+    except (ConfigError, ValueError) as err:
+        text = " ".join(str(err).split())
+        match = _REF_MESSAGE.match(text)
+        if match and match.group(1) in params:
+            key = match.group(1)
+            raise ScenarioError(
+                source, ("reference", key), f"found {show(params[key])}", match.group(2)
+            ) from None
+        raise ScenarioError(
+            source, ("reference",), f"a {spec.reference.kind} curve", text
+        ) from None
+    checks.check_reference(float(u_min), float(u_max), horizon, source)
+    return curve, float(u_min), float(u_max)
+
+
+def _model_paths(spec: ScenarioSpec, base_dir: Path, source: str) -> tuple[Path, ...]:
+    """Each robot's model file (resolved and recognised as MJCF or URDF)."""
+    n, given = spec.team.count, spec.team.model
+    listed = isinstance(given, list)
+    if listed and len(given) != n:
+        raise ScenarioError(
+            source, ("team", "model"), f"{len(given)} models", f"one per robot (team.count = {n})"
+        )
+    names = given if listed else [given]
+    found: dict[str, Path] = {}
+    for i, name in enumerate(names):
+        if name in found:
+            continue
+        loc = ("team", "model", i) if listed else ("team", "model")
+        try:
+            path = resolve_model_path(name, base_dir)
+            model_kind(path)
+        except ConfigError as err:
+            raise ScenarioError(
+                source,
+                loc,
+                str(err),
+                "an MJCF (.xml) or URDF (.urdf) file, relative to the scenario or models/",
+            ) from None
+        found[name] = path
+    return tuple(found[name] for name in (given if listed else [given] * n))
+
+
+def _timing(
+    spec: ScenarioSpec, plant: PlantKind, source: str
+) -> tuple[MujocoSettings | IdealSettings, float | None]:
+    """The plant's settings and the control period [s] (None: continuous-time control)."""
+    settings = spec.plant.mujoco if plant == "mujoco" else spec.plant.ideal
+    step = spec.plant.mujoco.timestep
+    if plant == "ideal" and spec.plant.ideal.mode == "continuous":
+        if spec.control_dt is not None:
+            raise ScenarioError(
+                source,
+                ("control_dt",),
+                f"found {spec.control_dt:g} with the ideal plant in continuous mode",
+                "null (continuous-time control), or plant.ideal.mode: sampled",
+            )
+        return settings, None
+    dt = step if spec.control_dt is None else spec.control_dt
+    if plant == "mujoco":
+        ratio = dt / step
+        if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio) or round(ratio) < 1:
+            raise ScenarioError(
+                source,
+                ("control_dt",),
+                f"found {dt:g} s",
+                f"a whole multiple of plant.mujoco.timestep = {step:g} s",
+            )
+    return settings, dt
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario file: ``spec`` (the pydantic model), where it came from and its
+    text. :meth:`resolve` turns it into arrays; loading already checked every condition."""
+
+    spec: ScenarioSpec
+    source: str
+    text: str
+    base_dir: Path
+
+    def resolve(
+        self, seed: int | None = None, plant: PlantKind | None = None, horizon: float | None = None
+    ) -> ResolvedScenario:
+        """The arrays and objects of a run, with optional overrides of the file's seed,
+        plant kind and horizon [s] (re-checked: (9) and (26) depend on the horizon)."""
+        return _resolve(self, seed, plant, horizon, read_models=True)
+
+    def check(self) -> None:
+        """Every condition that does not need the robot models compiled (done on load)."""
+        _resolve(self, None, None, None, read_models=False)
+
+
+def _override(seed: int | None, plant: str | None, horizon: float | None, source: str) -> None:
+    if seed is not None and (
+        isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**63
+    ):
+        raise ScenarioError(source, ("seed",), f"override {seed!r}", "an integer in [0, 2^63)")
+    if plant is not None and plant not in ("mujoco", "ideal"):
+        raise ScenarioError(source, ("plant", "kind"), f"override {plant!r}", "'mujoco' or 'ideal'")
+    if horizon is not None and not (
+        isinstance(horizon, int | float)
+        and not isinstance(horizon, bool)
+        and 0.0 < horizon <= MAX_HORIZON
+    ):
+        raise ScenarioError(
+            source, ("horizon",), f"override {horizon!r}", f"a number in (0, {MAX_HORIZON:g}] s"
+        )
+
+
+def _resolve(
+    sc: Scenario, seed: int | None, plant: str | None, horizon: float | None, read_models: bool
+) -> ResolvedScenario | None:
+    spec, src = sc.spec, sc.source
+    _override(seed, plant, horizon, src)
+    seed = spec.seed if seed is None else int(seed)
+    plant_kind: PlantKind = spec.plant.kind if plant is None else plant  # type: ignore[assignment]
+    horizon = spec.horizon if horizon is None else float(horizon)
+    n = spec.team.count
+    names = expand.names(spec, src)
+    model_paths = _model_paths(spec, sc.base_dir, src)
+    R_lo = expand.per_robot(spec.team.R_lo, n, src, ("team", "R_lo"))
+    R_hi = expand.per_robot(spec.team.R_hi, n, src, ("team", "R_hi"))
+    checks.check_radii(R_lo, R_hi, src)
+    q0 = expand.layout(spec.team.positions, n, src, ("team", "positions"))
+    offsets = expand.layout(spec.formation.offsets, n, src, ("formation", "offsets"))
+    g = spec.gains
+    if n > expand.DENSE_PAIR_LIMIT and (np.ptp(R_lo) > 0 or np.ptp(R_hi) > 0):
+        if g.a_ij is None or g.b_ij is None or isinstance(g.a_ij, list) or isinstance(g.b_ij, list):
+            raise ScenarioError(
+                src,
+                ("team", "R_lo"),
+                f"mixed radii in a team of {n}",
+                f"uniform radii (or numbers for a_ij, b_ij) above {expand.DENSE_PAIR_LIMIT} robots",
+            )
+    a_default, b_default = expand.default_pairs(R_lo, R_hi)
+    a_ij = expand.pair_matrix(g.a_ij, a_default, n, src, ("gains", "a_ij"))
+    b_ij = expand.pair_matrix(g.b_ij, b_default, n, src, ("gains", "b_ij"))
+    checks.check_pair_constants(a_ij, b_ij, R_lo, R_hi, src)
+    if g.bump == "polynomial":
+        checks.check_bump_order(4 if g.p is None else g.p, src)
+    elif g.p is not None:
+        raise ScenarioError(
+            src,
+            ("gains", "p"),
+            f"found {g.p} with bump 'smooth'",
+            "null: the smooth bump is C-infinity",
+        )
+    checks.check_offsets(offsets, R_lo, b_ij, src, ("formation", "offsets"))
+    checks.check_initial_gaps(q0, R_lo, a_ij, src, ("team", "positions"))
+    curve, u_min, u_max = _reference(spec, horizon, src)
+    checks.check_k0(g.k0, make_psi(g.psi).rho_1, u_max, g.psi, src)
+    phi0 = expand.headings(spec, seed, src)
+    omega0 = expand.per_robot_rows(spec.team.omega0, n, 2, src, ("team", "omega0"))
+    fraction, theta_values = expand.theta_fractions(spec, src)
+    k = expand.per_robot(g.k, n, src, ("gains", "k"))
+    L = expand.spd_matrix(g.L, 2, src, ("gains", "L"))
+    Gamma = expand.spd_matrix(g.Gamma, 8, src, ("gains", "Gamma"))
+    settings, control_dt = _timing(spec, plant_kind, src)
+    if spec.adaptation.projection is not None:
+        pr = spec.adaptation.projection
+        bad = [i for i in range(8) if not pr.lower[i] < pr.upper[i]]
+        if bad:
+            raise ScenarioError(
+                src,
+                ("adaptation", "projection", "lower", bad[0]),
+                f"{pr.lower[bad[0]]:g} >= upper {pr.upper[bad[0]]:g}",
+                "lower < upper for every entry",
+            )
+    if not read_models:
+        return None
+    infos = _read_models(model_paths, spec, src)
+    params = tuple(infos[p].params for p in model_paths)
+    theta_true = np.array([p.Theta for p in params])
+    theta_hat0 = fraction * theta_true if fraction is not None else theta_values
+    torque_limit = _torque_limit(spec, plant_kind, [infos[p] for p in model_paths])
+    p_order = (4 if g.p is None else g.p) if g.bump == "polynomial" else None
+    try:
+        gains = Gains(
+            k0=g.k0,
+            k=float(k[0]) if np.ptp(k) == 0 else k,
+            L=L,
+            Gamma=Gamma,
+            psi=g.psi,
+            bump=g.bump,
+            p=p_order,
+            a_ij=_compact(a_ij),
+            b_ij=_compact(b_ij),
+        )
+        dims = RobotDims(r=np.array([p.r for p in params]), b=np.array([p.b for p in params]))
+    except ConfigError as err:
+        raise ScenarioError(src, ("gains",), "gains the controller refuses", str(err)) from None
+    return ResolvedScenario(
+        name=spec.name, source=src, text=sc.text, n=n, names=names, model_paths=model_paths,
+        params=params, pose0=np.column_stack([q0, phi0]), omega0=omega0, offsets=offsets,
+        R_lo=R_lo, R_hi=R_hi, a_ij=a_ij, b_ij=b_ij, theta_true=theta_true, theta_hat0=theta_hat0,
+        headings_mode=spec.team.headings.mode, reference=curve, u_od_bounds=(u_min, u_max),
+        gains=gains, dims=dims, plant=plant_kind, plant_settings=settings, control_dt=control_dt,
+        torque_limit=torque_limit, horizon=horizon, seed=seed, adaptation=spec.adaptation,
+        sensing=spec.sensing, faults=spec.faults, record=spec.record,
+    )  # fmt: skip
+
+
+def _compact(pairs: np.ndarray) -> float | np.ndarray:
+    """A shared pair value as a scalar (the controller broadcasts it), else the matrix."""
+    return float(pairs[0, 0]) if pairs.strides == (0, 0) else pairs
+
+
+def _read_models(paths: tuple[Path, ...], spec: ScenarioSpec, source: str) -> dict[Path, ModelInfo]:
+    infos: dict[Path, ModelInfo] = {}
+    for i, path in enumerate(paths):
+        if path not in infos:
+            loc = ("team", "model", i) if isinstance(spec.team.model, list) else ("team", "model")
+            try:
+                infos[path] = read_model(path)
+            except ConfigError as err:
+                raise ScenarioError(
+                    source, loc, str(err), "a robot model MuJoCo compiles, with two wheel hinges"
+                ) from None
+    return infos
+
+
+def _torque_limit(spec: ScenarioSpec, plant: PlantKind, infos: list[ModelInfo]) -> float | None:
+    """``model``: the actuators' limit on MuJoCo, none on the ideal plant (eq. 5 has no
+    actuator); a number applies to both plants; null means unlimited."""
+    if spec.torque_limit != "model":
+        return spec.torque_limit  # type: ignore[return-value]
+    if plant == "ideal":
+        return None
+    limits = [info.torque_limit for info in infos if info.torque_limit is not None]
+    return min(limits) if limits else None

@@ -1,0 +1,324 @@
+"""The scenario file format: nested pydantic models, one per YAML mapping.
+
+Every level forbids unknown keys, is frozen, takes numbers strictly (a string is never a
+number, ``true`` is never 1) and refuses nan / inf. Shapes and ranges live here; the
+conditions that relate several fields (list lengths against ``team.count``, the paper's
+(7), (9), (10), (22), (26)) are checked in :mod:`formation_ctrl.scenario.checks`, where the
+error can name the exact YAML path. All quantities SI: m, s, rad, N m, Hz.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, Strict
+
+MAX_ROBOTS = 10_000
+MAX_HORIZON = 1e6  # s
+MAX_LENGTH = 1e6  # m; any coordinate, radius or offset
+MAX_GAIN = 1e12
+MAX_LIST = MAX_ROBOTS * MAX_ROBOTS  # never reached in practice: the counts check first
+
+Num = Annotated[float, Strict(), Field(allow_inf_nan=False)]
+"""A finite number (an int is accepted, a string or a bool is not)."""
+Coord = Annotated[Num, Field(ge=-MAX_LENGTH, le=MAX_LENGTH)]
+Length = Annotated[Num, Field(gt=0.0, le=MAX_LENGTH)]
+Gain = Annotated[Num, Field(gt=0.0, le=MAX_GAIN)]
+Angle = Annotated[Num, Field(ge=-1e6, le=1e6)]
+Speed = Annotated[Num, Field(gt=0.0, le=1e4)]
+Count = Annotated[int, Strict(), Field(ge=1, le=MAX_ROBOTS)]
+Vec2 = Annotated[list[Coord], Field(min_length=2, max_length=2)]
+Vec8 = Annotated[list[Num], Field(min_length=8, max_length=8)]
+Mat2 = Annotated[list[Vec2], Field(min_length=2, max_length=2)]
+Mat8 = Annotated[list[Vec8], Field(min_length=8, max_length=8)]
+
+
+class Node(BaseModel):
+    """Base of every scenario mapping."""
+
+    model_config = ConfigDict(
+        extra="forbid", frozen=True, strict=True, allow_inf_nan=False, validate_default=True
+    )
+
+
+# --- layouts: initial positions and formation offsets ------------------------------------
+
+
+class PaperRings(Node):
+    """Section V: the first ``per_ring`` robots on a ring of ``outer_radius``, the rest on
+    ``inner_radius``, at angles (i-1) 2 pi / per_ring from the y axis."""
+
+    generator: Literal["paper_rings"]
+    outer_radius: Length = 9.0
+    inner_radius: Length = 5.0
+    per_ring: Count = 6
+
+
+class Polygon(Node):
+    """A regular N-gon: radius [sin((i-1) 2 pi / N), cos((i-1) 2 pi / N)] + center (eq. 8 of
+    Section V for the offsets)."""
+
+    generator: Literal["polygon"]
+    radius: Length
+    center: Vec2 = [0.0, 0.0]
+
+
+class Grid(Node):
+    """Rows of ``columns`` robots, ``spacing`` apart in x and ``row_spacing`` in y, robot 0
+    at ``origin``, filled row by row (x first)."""
+
+    generator: Literal["grid"]
+    columns: Count
+    spacing: Length
+    row_spacing: Length
+    origin: Vec2 = [0.0, 0.0]
+
+
+Generator = Annotated[PaperRings | Polygon | Grid, Field(discriminator="generator")]
+Layout = Generator | Annotated[list[Vec2], Field(min_length=1, max_length=MAX_ROBOTS)]
+"""Either a generator mapping or an explicit list of [x, y] per robot [m]."""
+
+
+# --- the team -----------------------------------------------------------------------------
+
+
+class Headings(Node):
+    """Initial headings phi_i(t0) [rad] (equations.md §3).
+
+    ``drawn``: uniform in [0, 2 pi) from the scenario's seed, used as drawn (Section V);
+    ``near_alpha_phi``: drawn the same way, then represented within pi of alpha_phi_i(t0);
+    ``explicit``: ``values``, one per robot.
+    """
+
+    mode: Literal["drawn", "near_alpha_phi", "explicit"] = "drawn"
+    values: Annotated[list[Angle], Field(min_length=1, max_length=MAX_ROBOTS)] | None = None
+
+
+class ThetaHat0(Node):
+    """theta_hat_i(t0): ``fraction`` x the true Theta of each robot's model, or explicit
+    ``values`` (8 numbers for everyone, or one list of 8 per robot). Exactly one of them."""
+
+    fraction: Annotated[Num, Field(ge=-1e6, le=1e6)] | None = None
+    values: Vec8 | Annotated[list[Vec8], Field(min_length=1, max_length=MAX_ROBOTS)] | None = None
+
+
+PerRobotLength = Length | Annotated[list[Length], Field(min_length=1, max_length=MAX_ROBOTS)]
+ModelPath = Annotated[str, Field(min_length=1, max_length=4096)]
+
+
+class Team(Node):
+    """The robots. Scalars apply to every robot; lists give one value per robot."""
+
+    count: Count
+    names: (
+        Annotated[
+            list[Annotated[str, Field(min_length=1, max_length=200)]],
+            Field(min_length=1, max_length=MAX_ROBOTS),
+        ]
+        | None
+    ) = None
+    model: ModelPath | Annotated[list[ModelPath], Field(min_length=1, max_length=MAX_ROBOTS)] = (
+        "diffdrive/diffdrive.xml"
+    )
+    R_lo: PerRobotLength
+    R_hi: PerRobotLength
+    positions: Layout
+    headings: Headings = Headings()
+    omega0: Vec2 | Annotated[list[Vec2], Field(min_length=1, max_length=MAX_ROBOTS)] = [0.0, 0.0]
+    theta_hat0: ThetaHat0 = ThetaHat0(fraction=0.5)
+
+
+class Formation(Node):
+    """The constant offsets l_i of eq. (8), world frame [m]."""
+
+    offsets: Layout
+
+
+# --- the common reference q_od (eq. 8-9) --------------------------------------------------
+
+
+class Sinusoid(Node):
+    """q_od(s) = [s, amplitude sin(wavenumber s)], s(t) = s0 + s_dot t (Section V)."""
+
+    kind: Literal["sinusoid"]
+    amplitude: Annotated[Num, Field(ge=-MAX_LENGTH, le=MAX_LENGTH)] = 10.0
+    wavenumber: Annotated[Num, Field(ge=-1e3, le=1e3)] = 0.1
+    s_dot: Annotated[Num, Field(ge=-1e4, le=1e4)] = 2.0
+    s0: Coord = 0.0
+
+
+class Line(Node):
+    """q_od(t) = start + speed t [cos heading, sin heading]."""
+
+    kind: Literal["line"]
+    start: Vec2 = [0.0, 0.0]
+    heading: Angle = 0.0
+    speed: Annotated[Num, Field(ge=-1e4, le=1e4)]
+
+
+class Circle(Node):
+    """q_od(t) on a circle of ``radius`` about ``center`` at constant ``speed``, starting at
+    polar angle ``phase0``, counter-clockwise if ``ccw``."""
+
+    kind: Literal["circle"]
+    center: Vec2 = [0.0, 0.0]
+    radius: Length
+    speed: Annotated[Num, Field(ge=-1e4, le=1e4)]
+    phase0: Angle = 0.0
+    ccw: Annotated[bool, Strict()] = True
+
+
+class Waypoints(Node):
+    """A smooth curve through ``waypoints`` travelled at constant ``speed``."""
+
+    kind: Literal["waypoints"]
+    waypoints: Annotated[list[Vec2], Field(min_length=2, max_length=100_000)]
+    speed: Annotated[Num, Field(ge=-1e4, le=1e4)]
+
+
+Reference = Annotated[Sinusoid | Line | Circle | Waypoints, Field(discriminator="kind")]
+
+
+# --- gains (eq. 22, 25, 26, 35, 41, 42) ---------------------------------------------------
+
+PairMatrix = Annotated[
+    list[Annotated[list[Length], Field(min_length=1, max_length=MAX_ROBOTS)]],
+    Field(min_length=1, max_length=MAX_ROBOTS),
+]
+
+
+class Gains(Node):
+    """Control and update gains. ``L`` and ``Gamma``: a number (times the identity), the
+    diagonal, or the full symmetric positive-definite matrix. ``a_ij``/``b_ij``: null for
+    the defaults of Section V (R_lo_i + R_lo_j and min(R_hi_i, R_hi_j)), a number for every
+    pair, or an N x N symmetric matrix [m]."""
+
+    k0: Gain
+    k: Gain | Annotated[list[Gain], Field(min_length=1, max_length=MAX_ROBOTS)]
+    L: Gain | Annotated[list[Gain], Field(min_length=2, max_length=2)] | Mat2
+    Gamma: Gain | Annotated[list[Gain], Field(min_length=8, max_length=8)] | Mat8
+    psi: Literal["arctan", "tanh"] = "arctan"
+    bump: Literal["polynomial", "smooth"] = "polynomial"
+    p: Annotated[int, Strict(), Field(ge=1, le=50)] | None = None
+    a_ij: Length | PairMatrix | None = None
+    b_ij: Length | PairMatrix | None = None
+
+
+# --- plant, adaptation, sensing, faults, recording ----------------------------------------
+
+
+class MujocoSettings(Node):
+    """MuJoCo physics: the model's timestep is replaced by ``timestep`` [s]."""
+
+    timestep: Annotated[Num, Field(gt=0.0, le=1.0)] = 0.002
+
+
+class IdealSettings(Node):
+    """The ideal plant, eq. (5): ``continuous`` integrates the closed loop with the adaptive
+    ``method`` (scipy solve_ivp) at ``rtol``/``atol``, ``max_step`` [s] (null: none);
+    ``sampled`` holds each torque over a control period, RK4 in substeps <= ``substep`` [s]."""
+
+    mode: Literal["continuous", "sampled"] = "continuous"
+    method: Literal["DOP853", "RK45", "RK23", "Radau", "BDF", "LSODA"] = "DOP853"
+    rtol: Annotated[Num, Field(gt=0.0, lt=1.0)] = 1e-10
+    atol: Annotated[Num, Field(gt=0.0, lt=1.0)] = 1e-10
+    max_step: Annotated[Num, Field(gt=0.0, le=MAX_HORIZON)] | None = None
+    substep: Annotated[Num, Field(gt=0.0, le=1.0)] = 1e-3
+
+
+class Plant(Node):
+    """Which plant runs (``kind``) and the settings of each (both kept, so that a
+    ``--plant`` override finds its settings)."""
+
+    kind: Literal["mujoco", "ideal"] = "mujoco"
+    mujoco: MujocoSettings = MujocoSettings()
+    ideal: IdealSettings = IdealSettings()
+
+
+class Projection(Node):
+    """Bounds of a projection of theta_hat (element-wise, 8 numbers each)."""
+
+    lower: Vec8
+    upper: Vec8
+
+
+class Adaptation(Node):
+    """The update law (eq. 42): ``enabled: false`` freezes theta_hat at theta_hat0 (with
+    ``team.theta_hat0.fraction: 1`` the control experiment of equations.md §8).
+    ``freeze_while_saturated`` and ``projection`` are robustness options, off by default."""
+
+    enabled: Annotated[bool, Strict()] = True
+    freeze_while_saturated: Annotated[bool, Strict()] = False
+    projection: Projection | None = None
+
+
+class Sensing(Node):
+    """Imperfect sensing and messaging, all off by default: Gaussian noise of standard
+    deviation ``position_sigma`` [m] / ``heading_sigma`` [rad] on what a robot hears,
+    messages ``delay_ticks`` control ticks old, each lost with ``loss_probability``."""
+
+    position_sigma: Annotated[Num, Field(ge=0.0, le=MAX_LENGTH)] = 0.0
+    heading_sigma: Annotated[Num, Field(ge=0.0, le=1e3)] = 0.0
+    delay_ticks: Annotated[int, Strict(), Field(ge=0, le=1_000_000)] = 0
+    loss_probability: Annotated[Num, Field(ge=0.0, lt=1.0)] = 0.0
+
+
+Policy = Literal["stop", "record"]
+
+
+class Faults(Node):
+    """What a run does on each event: ``stop`` ends it (recorded), ``record`` logs and goes
+    on."""
+
+    nan: Policy = "stop"
+    instability: Policy = "stop"
+    process_death: Policy = "stop"
+    signal: Policy = "stop"
+    safety_violation: Policy = "record"
+    contact: Policy = "record"
+
+
+Series = Literal[
+    "pose",
+    "velocity",
+    "wheel_speed",
+    "errors",
+    "torque",
+    "theta_hat",
+    "gaps",
+    "lyapunov",
+    "saturation",
+    "slip",
+    "neighbours",
+    "reference",
+]
+ALL_SERIES: tuple[str, ...] = Series.__args__  # type: ignore[attr-defined]
+
+
+class Record(Node):
+    """What goes into the recording: ``rate`` [Hz] of logged samples, which ``series``,
+    and ``trail_length`` [s] of path shown behind each robot."""
+
+    rate: Annotated[Num, Field(gt=0.0, le=1e6)] = 50.0
+    series: Annotated[list[Series], Field(max_length=len(ALL_SERIES))] = list(ALL_SERIES)
+    trail_length: Annotated[Num, Field(ge=0.0, le=MAX_HORIZON)] = 10.0
+
+
+class ScenarioSpec(Node):
+    """A whole scenario file."""
+
+    name: Annotated[str, Field(min_length=1, max_length=200)]
+    description: Annotated[str, Field(max_length=10_000)] = ""
+    seed: Annotated[int, Strict(), Field(ge=0, le=2**63 - 1)] = 0
+    horizon: Annotated[Num, Field(gt=0.0, le=MAX_HORIZON)]
+    team: Team
+    formation: Formation
+    reference: Reference
+    gains: Gains
+    plant: Plant = Plant()
+    control_dt: Annotated[Num, Field(gt=0.0, le=10.0)] | None = None
+    torque_limit: Annotated[Num, Field(gt=0.0, le=1e12)] | Literal["model"] | None = "model"
+    adaptation: Adaptation = Adaptation()
+    sensing: Sensing = Sensing()
+    faults: Faults = Faults()
+    record: Record = Record()
