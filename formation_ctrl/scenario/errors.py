@@ -180,6 +180,30 @@ def _found_text(err: dict[str, Any], value: Any, exists: bool) -> str:
     return f"found {show(value)}"
 
 
+_MISMATCH = {
+    "model_type", "model_attributes_type", "dict_type", "list_type", "tuple_type",
+    "float_type", "int_type", "string_type", "bool_type", "none_required",
+}  # fmt: skip
+"""Error types that say a value is of another type altogether: a union member not meant."""
+
+
+def _is_prefix(a: tuple, b: tuple) -> bool:
+    return len(a) <= len(b) and b[: len(a)] == a
+
+
+def _pick(grouped: dict[tuple[str | int, ...], list[dict[str, Any]]]) -> tuple[str | int, ...]:
+    """The path to report. pydantic reports every member of a union; the member meant is
+    the one that did not fail on the type of the whole value: among the paths under the
+    first error's top-level key, the shallowest with an error other than a type mismatch,
+    else the deepest (the member that got furthest)."""
+    first = next(iter(grouped))
+    related = [k for k in grouped if k[:1] == first[:1]]
+    meant = [k for k in related if any(e["type"] not in _MISMATCH for e in grouped[k])]
+    if meant:
+        return min(meant, key=len)
+    return max(related, key=len)
+
+
 def from_validation_error(
     error: ValidationError, data: Any, source: str, model: type[BaseModel] | None = None
 ) -> ScenarioError:
@@ -198,9 +222,10 @@ def from_validation_error(
         found_at.setdefault(key, (value, exists))
     # Among the paths under the first error's top-level key, the deepest is the most
     # specific (the union member that got furthest).
-    first = next(iter(grouped))
-    loc = max((k for k in grouped if k[:1] == first[:1]), key=len)
+    loc = _pick(grouped)
     errs = grouped[loc]
+    if any(e["type"] not in _MISMATCH for e in errs):
+        errs = [e for e in errs if e["type"] not in _MISMATCH]
     value, exists = found_at[loc]
     extra = [e for e in errs if e["type"] == "extra_forbidden"]
     if extra:
@@ -211,12 +236,22 @@ def from_validation_error(
         if not suggestion and allowed_list:
             allowed = "allowed keys: " + ", ".join(allowed_list)
         return ScenarioError(source, loc, f"unknown key '{key}'", allowed)
+    tag = [e for e in errs if e["type"] in ("union_tag_invalid", "union_tag_not_found")]
+    if tag:
+        ctx = tag[0].get("ctx") or {}
+        key = str(ctx.get("discriminator", "kind")).strip("'")
+        if tag[0]["type"] == "union_tag_not_found":
+            return ScenarioError(source, (*loc, key), "missing", "required")
+        return ScenarioError(
+            source, (*loc, key), f"found {show(ctx.get('tag'))}",
+            f"must be one of {ctx.get('expected_tags')}",
+        )  # fmt: skip
     allowed_parts: list[str] = []
     for e in errs:
         text = _allowed_text(e)
         if text not in allowed_parts:
             allowed_parts.append(text)
-    others = len(grouped) - 1
+    others = sum(1 for k in grouped if not (_is_prefix(k, loc) or _is_prefix(loc, k)))
     allowed = " or ".join(allowed_parts)
     if others:
         allowed += f" (and {others} more problem{'s' if others > 1 else ''})"

@@ -75,7 +75,7 @@ class ResolvedScenario:
     record: Record
 
 
-_REF_MESSAGE = re.compile(r"^\w+\.(\w+): (.*)$")
+_REF_MESSAGE = re.compile(r"^\w+\.(\w+): (.*?)(?:, got .*)?$")
 
 
 def _reference(spec: ScenarioSpec, horizon: float, source: str) -> tuple[object, float, float]:

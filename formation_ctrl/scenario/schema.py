@@ -169,11 +169,15 @@ class Circle(Node):
 
 
 class Waypoints(Node):
-    """A smooth curve through ``waypoints`` travelled at constant ``speed``."""
+    """A C^4 quintic spline in time through ``waypoints`` [m], at mean ``speed`` [m/s] or
+    taking ``duration`` [s] (exactly one); ``closed`` makes it periodic. An open curve
+    ends at its last waypoint, so the horizon must not exceed its duration."""
 
     kind: Literal["waypoints"]
     waypoints: Annotated[list[Vec2], Field(min_length=2, max_length=100_000)]
-    speed: Annotated[Num, Field(ge=-1e4, le=1e4)]
+    speed: Annotated[Num, Field(gt=0.0, le=1e4)] | None = None
+    duration: Annotated[Num, Field(gt=0.0, le=MAX_HORIZON)] | None = None
+    closed: Annotated[bool, Strict()] = False
 
 
 Reference = Annotated[Sinusoid | Line | Circle | Waypoints, Field(discriminator="kind")]
