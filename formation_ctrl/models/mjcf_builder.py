@@ -77,7 +77,7 @@ def _named(base: str, index: int) -> str:
 
 
 def _add_mesh(spec: mujoco.MjSpec, body, mesh: MeshVisual, name: str, lift: float) -> None:
-    asset = spec.add_mesh(name=name, file=mesh.file.name)
+    asset = spec.add_mesh(name=name, file=str(mesh.file))
     asset.scale = mesh.scale
     geom = body.add_geom(name=f"{name}_visual", default=spec.find_default("visual"))
     geom.type, geom.meshname = mujoco.mjtGeom.mjGEOM_MESH, name
