@@ -1,0 +1,54 @@
+"""Pairwise safety gaps of a team, as plotted in Fig. 4(d)-(e) of [Do2008]."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class TeamGaps:
+    """Distances and safety gaps of one team snapshot.
+
+    ``distances`` (N, N): ||q_i - q_j|| [m] (zero diagonal); ``min_gap``: the smallest
+    gap ||q_ij|| - (R_lo_i + R_lo_j) over pairs i < j [m], negative when two safety discs
+    overlap; ``min_gap_pair``: that pair (i, j); ``log10_gap_all``: log10 of Gap_all, nan
+    when any gap is <= 0; ``negative_gaps``: the number of pairs with a negative gap.
+    """
+
+    distances: np.ndarray
+    min_gap: float
+    min_gap_pair: tuple[int, int]
+    log10_gap_all: float
+    negative_gaps: int
+
+
+def team_gaps(q: np.ndarray, R_lo: np.ndarray) -> TeamGaps:
+    """Fig. 4(e) of [Do2008]: Gap_all = prod_{i<j} (||q_ij|| - (R_lo_i + R_lo_j))  [m^(N(N-1)/2)].
+
+    The product is formed as a sum of log10 so that it neither overflows nor underflows
+    for large teams. ``q`` is (N, 2) positions of P0 [m], ``R_lo`` (N,) safety radii [m].
+    Needs N >= 2.
+    """
+    q = np.asarray(q, dtype=float)
+    R_lo = np.asarray(R_lo, dtype=float)
+    n = q.shape[0]
+    if n < 2:
+        raise ValueError(f"team_gaps needs at least 2 robots, got {n}")
+    diff = q[:, None, :] - q[None, :, :]
+    distances = np.sqrt(np.einsum("ijk,ijk->ij", diff, diff))
+    iu, ju = np.triu_indices(n, k=1)
+    gaps = distances[iu, ju] - (R_lo[iu] + R_lo[ju])
+    k = int(np.argmin(gaps))
+    if np.all(gaps > 0.0):
+        log10_gap_all = float(np.sum(np.log10(gaps)))
+    else:
+        log10_gap_all = float("nan")
+    return TeamGaps(
+        distances=distances,
+        min_gap=float(gaps[k]),
+        min_gap_pair=(int(iu[k]), int(ju[k])),
+        log10_gap_all=log10_gap_all,
+        negative_gaps=int(np.count_nonzero(gaps < 0.0)),
+    )

@@ -1,0 +1,92 @@
+"""What the runner hands the recorder at every control tick."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from formation_ctrl.recording.layout import THETA_SIZE
+
+
+@dataclass(frozen=True)
+class TickSeries:
+    """One control tick of a run, the whole team at once (robot on axis 0).
+
+    The recorder may keep a reference to the last series it was given (to record the
+    final state at ``close``): do not mutate these arrays after passing them.
+
+    - ``pose`` (N, 3): x, y of P0 [m], heading phi [rad], continuous;
+    - ``vel`` (N, 2): varpi = [v, w] [m/s, rad/s];
+    - ``tau`` (N, 2): torques applied to the wheels, after any actuator limit [N m];
+    - ``tau_requested`` (N, 2): what the control law asked for [N m];
+    - ``ref_q_od`` (2,), ``ref_phi_od``: the common reference q_od [m], phi_od [rad];
+    - ``q_d`` (N, 2): desired positions q_id = q_od + l_i (eq. 8) [m];
+    - ``position_error`` (N, 2): q_i - q_id [m];
+    - ``heading_error`` (N,): phi_i - phi_od [rad], continuous (never wrapped);
+    - ``theta_hat`` (N, 8): adaptive estimates; ``theta_true`` (N, 8): the true Theta,
+      recorded once (static) from the first tick that carries it;
+    - ``distances`` (N, N): ||q_i - q_j|| [m]; ``min_gap``: min over pairs of
+      ||q_ij|| - (R_lo_i + R_lo_j) [m]; ``log10_gap_all``: log10 of Gap_all (Fig. 4e), nan
+      when any gap <= 0; ``negative_gaps``: the number of pairs with a negative gap
+      (``formation_ctrl.recording.gaps.team_gaps`` computes all four);
+    - ``lyapunov``: phi_II of eq. (44) of [Do2008], nan when not computed;
+    - ``saturated`` (N,) bool: a robot's torque was limited this tick;
+    - ``slip`` (N,): |wheel-odometry speed - chassis speed| [m/s];
+    - ``safety_violations``: pairs closer than R_lo_i + R_lo_j this tick;
+    - ``contacts``: pairs whose hulls touch this tick;
+    - ``alpha_phi``, ``alpha_v``, ``alpha_w`` (N,): virtual controls (eqs. 14, 25), optional.
+    """
+
+    pose: np.ndarray
+    vel: np.ndarray
+    tau: np.ndarray
+    tau_requested: np.ndarray
+    ref_q_od: np.ndarray
+    ref_phi_od: float
+    q_d: np.ndarray
+    position_error: np.ndarray
+    heading_error: np.ndarray
+    theta_hat: np.ndarray
+    distances: np.ndarray
+    min_gap: float
+    log10_gap_all: float
+    negative_gaps: int
+    lyapunov: float
+    saturated: np.ndarray
+    slip: np.ndarray
+    safety_violations: int
+    contacts: int
+    theta_true: np.ndarray | None = None
+    alpha_phi: np.ndarray | None = None
+    alpha_v: np.ndarray | None = None
+    alpha_w: np.ndarray | None = None
+
+    @property
+    def has_alpha(self) -> bool:
+        return self.alpha_phi is not None and self.alpha_v is not None and self.alpha_w is not None
+
+    def check_shapes(self, n: int) -> None:
+        """Raise ``ValueError`` naming the first field whose shape does not fit a team of ``n``."""
+        expected: dict[str, tuple[int, ...]] = {
+            "pose": (n, 3),
+            "vel": (n, 2),
+            "tau": (n, 2),
+            "tau_requested": (n, 2),
+            "ref_q_od": (2,),
+            "q_d": (n, 2),
+            "position_error": (n, 2),
+            "heading_error": (n,),
+            "theta_hat": (n, THETA_SIZE),
+            "distances": (n, n),
+            "saturated": (n,),
+            "slip": (n,),
+        }
+        if self.theta_true is not None:
+            expected["theta_true"] = (n, THETA_SIZE)
+        if self.has_alpha:
+            expected.update(alpha_phi=(n,), alpha_v=(n,), alpha_w=(n,))
+        for name, shape in expected.items():
+            got = np.shape(getattr(self, name))
+            if got != shape:
+                raise ValueError(f"TickSeries.{name}: expected shape {shape}, got {got}")

@@ -1,0 +1,351 @@
+"""Write one run to a Rerun ``.rrd`` file, cheaply enough to be called every control tick.
+
+``log_tick`` only copies the tick into preallocated numpy buffers (and, between recorded
+samples, updates a few window extrema); the buffers go to Rerun with ``send_columns``
+every ``flush_every_s`` simulated seconds, one chunk per entity. The file is written
+under a temporary name in the same directory and renamed to its final name by
+``close``, after Rerun has written the footer: a file under the final name is complete.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from pathlib import Path
+from types import TracebackType
+
+import numpy as np
+import pyarrow as pa
+import rerun as rr
+
+from formation_ctrl.errors import ConfigError
+from formation_ctrl.recording import layout
+from formation_ctrl.recording.blueprint import fig4_blueprint
+from formation_ctrl.recording.buffer import SampleBuffer
+from formation_ctrl.recording.series import TickSeries
+
+STATUSES = ("completed", "stopped", "interrupted", "failed")
+_EVENT_LEVELS = {"stop": rr.TextLogLevel.ERROR, "failure": rr.TextLogLevel.ERROR,
+                 "warning": rr.TextLogLevel.WARN, "status": rr.TextLogLevel.INFO}
+_TRAIL_HZ = 10.0
+_SCALARS = rr.Scalars.descriptor_scalars()
+
+
+class _ArrowBatch:
+    """A prebuilt Arrow array of scalars, as the ComponentBatchLike protocol of Rerun."""
+
+    def __init__(self, values: np.ndarray) -> None:
+        self._array = pa.array(values, type=pa.float64())
+
+    def component_descriptor(self) -> rr.ComponentDescriptor:
+        return _SCALARS
+
+    def as_arrow_array(self) -> pa.Array:
+        return self._array
+
+
+def _colors(n: int, focus_robot: int) -> np.ndarray:
+    """Grey-blue robots, the focus robot in red."""
+    colors = np.tile(np.array([[70, 130, 180, 255]], dtype=np.uint8), (n, 1))
+    colors[focus_robot] = [220, 50, 47, 255]
+    return colors
+
+
+class Recorder:
+    """The recording of one run, written to ``path`` (see the module docstring).
+
+    Samples are kept at ``rate_hz`` at most (the first tick, then one every 1/rate_hz
+    seconds, and the last tick at ``close``); ticks in between still count towards the
+    window series of ``layout`` (min gap, contacts, safety violations, peak torque, slip),
+    so no collision or torque peak is lost to decimation.
+    """
+
+    def __init__(
+        self,
+        path: str | Path,
+        *,
+        scenario_name: str,
+        scenario_text: str,
+        version: str,
+        plant: str,
+        names: list[str],
+        R_lo: np.ndarray,
+        R_hi: np.ndarray,
+        offsets: np.ndarray,
+        focus_robot: int | None = None,
+        rate_hz: float = 100.0,
+        flush_every_s: float = 5.0,
+        extra_static: dict[str, str] | None = None,
+    ) -> None:
+        n = len(names)
+        self._R_lo = np.asarray(R_lo, dtype=float)
+        self._R_hi = np.asarray(R_hi, dtype=float)
+        self._offsets = np.asarray(offsets, dtype=float)
+        if n < 2:
+            raise ConfigError(f"a recording needs at least 2 robots, got {n}")
+        if self._R_lo.shape != (n,) or self._R_hi.shape != (n,) or self._offsets.shape != (n, 2):
+            raise ConfigError(
+                f"recording: R_lo, R_hi must be ({n},) and offsets ({n}, 2), got "
+                f"{self._R_lo.shape}, {self._R_hi.shape}, {self._offsets.shape}"
+            )
+        focus = n - 1 if focus_robot is None else int(focus_robot)
+        if not 0 <= focus < n:
+            raise ConfigError(f"recording: focus_robot {focus} is not in 0..{n - 1}")
+        if not rate_hz > 0.0 or not flush_every_s > 0.0:
+            raise ConfigError("recording: rate_hz and flush_every_s must be positive")
+        self._path = Path(path)
+        if not self._path.parent.is_dir():
+            raise ConfigError(f"{self._path}: directory {self._path.parent} does not exist")
+        self._tmp = self._path.with_name(f".{self._path.name}.{os.getpid()}.partial")
+        self._n = n
+        self._focus = focus
+        self._period = 1.0 / rate_hz
+        # -(R_lo_i + R_lo_j) off the diagonal, +inf on it: argmin(distances + this) = min gap
+        self._gap_offset = -(self._R_lo[:, None] + self._R_lo[None, :])
+        np.fill_diagonal(self._gap_offset, np.inf)
+        self._others = [np.array([j for j in range(n) if j != i]) for i in range(n)]
+        self._buffer: SampleBuffer | None = None
+        self._capacity = max(1, math.ceil(flush_every_s * rate_hz))
+        self._trail_every = max(1, round(rate_hz / _TRAIL_HZ))
+        self._trail: list[np.ndarray] = []
+        self._trail_ref: list[np.ndarray] = []
+        self._t0: float | None = None
+        self._next_t = -math.inf
+        self._last: tuple[float, TickSeries] | None = None
+        self._last_t: float | None = None
+        self._ticks = 0
+        self._samples = 0
+        self._theta_true_logged = False
+        self._closed = False
+        self._reset_window()
+
+        self._rec = rr.RecordingStream("formation_ctrl")
+        self._rec.save(self._tmp, default_blueprint=fig4_blueprint(focus))
+        info = {
+            "format": layout.FORMAT_NAME,
+            "format_version": layout.FORMAT_VERSION,
+            "version": version,
+            "scenario": scenario_name,
+            "plant": plant,
+            "names": list(names),
+            "R_lo": self._R_lo.tolist(),
+            "R_hi": self._R_hi.tolist(),
+            "offsets": self._offsets.tolist(),
+            "focus_robot": focus,
+            "rate_hz": rate_hz,
+            "extra": dict(extra_static or {}),
+        }
+        self._log_static(names, info, scenario_text)
+
+    # -- static part ---------------------------------------------------------------------
+
+    def _log_static(self, names: list[str], info: dict, scenario_text: str) -> None:
+        rec = self._rec
+        rec.log(layout.SCENARIO_DOC, rr.TextDocument(scenario_text), static=True)
+        about = (
+            f"# formation_ctrl {info['version']}\n\n"
+            f"Scenario **{info['scenario']}** on the **{info['plant']}** plant, "
+            f"{self._n} robots, focus robot `{names[self._focus]}`.\n\n"
+            "[Do2008] K. D. Do, \"Formation Tracking Control of Unicycle-Type Mobile Robots "
+            "With Limited Sensing Ranges\", IEEE TCST 16(3), 2008.\n"
+        )
+        rec.log(layout.META_DOC, rr.TextDocument(about, media_type=rr.MediaType.MARKDOWN),
+                static=True)
+        rec.log(layout.META_INFO, rr.TextDocument(json.dumps(info)), static=True)
+        colors = _colors(self._n, self._focus)
+        rec.log(layout.ROBOTS, rr.Points2D.from_fields(radii=0.15, colors=colors, labels=names),
+                static=True)
+        rec.log(layout.HEADINGS, rr.Arrows2D.from_fields(colors=colors), static=True)
+        rec.log(layout.DESIRED, rr.Points2D.from_fields(radii=0.08, colors=[[150, 150, 150]]),
+                static=True)
+        rec.log(layout.SAFETY_DISCS, rr.Ellipses2D.from_fields(
+            half_sizes=np.repeat(self._R_lo[:, None], 2, axis=1), colors=colors), static=True)
+        rec.log(layout.SENSING_DISCS, rr.Ellipses2D.from_fields(
+            half_sizes=np.repeat(self._R_hi[:, None], 2, axis=1),
+            colors=[[120, 120, 120, 90]]), static=True)
+        for i in range(self._n):
+            root = layout.robot_metrics(i)
+            for series in (*layout.ROBOT_SERIES, layout.distance_series(i, self._n)):
+                rec.log(f"{root}/{series.name}", rr.SeriesLines(names=list(series.columns)),
+                        static=True)
+            rec.log(f"{layout.TRAILS}/{layout.robot_name(i)}",
+                    rr.LineStrips2D.from_fields(colors=colors[i:i + 1]), static=True)
+        for series in layout.TEAM_SERIES:
+            rec.log(f"{layout.TEAM}/{series.name}", rr.SeriesLines(names=list(series.columns)),
+                    static=True)
+        rec.log(layout.REFERENCE, rr.SeriesLines(names=list(layout.REFERENCE_SERIES.columns)),
+                static=True)
+
+    # -- per tick ------------------------------------------------------------------------
+
+    def _reset_window(self) -> None:
+        self._w_min_gap = math.inf
+        self._w_min_at: tuple[float, np.ndarray] | None = None
+        self._w_violations = 0
+        self._w_contacts = 0
+        self._w_peak_tau = 0.0
+        self._w_peak_req = 0.0
+        self._w_max_slip = 0.0
+
+    def _window_argmin(self) -> tuple[float, float, float]:
+        """(i, j, t) of the window's smallest gap, from the distances of that tick."""
+        if self._w_min_at is None:
+            return (math.nan, math.nan, math.nan)
+        t, distances = self._w_min_at
+        i, j = divmod(int(np.argmin(distances + self._gap_offset)), self._n)
+        return (float(min(i, j)), float(max(i, j)), t)
+
+    def log_tick(self, t: float, series: TickSeries) -> None:
+        """Take one control tick at time ``t`` [s]; record it if a sample is due."""
+        if self._closed:
+            raise RuntimeError("Recorder.log_tick after close")
+        if self._buffer is None:
+            series.check_shapes(self._n)
+            self._buffer = SampleBuffer(self._n, self._capacity, with_alpha=series.has_alpha)
+            self._t0 = t
+            if series.has_alpha:
+                for i in range(self._n):
+                    self._rec.log(f"{layout.robot_metrics(i)}/{layout.ALPHA.name}",
+                                  rr.SeriesLines(names=list(layout.ALPHA.columns)), static=True)
+        if not self._theta_true_logged and series.theta_true is not None:
+            self._rec.log(layout.META_THETA_TRUE,
+                          rr.TextDocument(json.dumps(np.asarray(series.theta_true).tolist())),
+                          static=True)
+            self._theta_true_logged = True
+        self._ticks += 1
+        self._last_t = t
+        if series.min_gap < self._w_min_gap:
+            self._w_min_gap = float(series.min_gap)
+            self._w_min_at = (t, series.distances)
+        self._w_violations += int(series.safety_violations)
+        self._w_contacts += int(series.contacts)
+        self._w_peak_tau = max(self._w_peak_tau, float(np.max(np.abs(series.tau))))
+        self._w_peak_req = max(self._w_peak_req, float(np.max(np.abs(series.tau_requested))))
+        self._w_max_slip = max(self._w_max_slip, float(np.max(series.slip)))
+        if t >= self._next_t:
+            self._record(t, series)
+            k = math.floor((t - self._t0) / self._period + 1e-6) + 1
+            self._next_t = self._t0 + k * self._period - 1e-9 * self._period
+            self._last = None
+        else:
+            self._last = (t, series)
+
+    def _record(self, t: float, series: TickSeries) -> None:
+        buffer = self._buffer
+        window = (self._w_min_gap, self._window_argmin(), self._w_violations, self._w_contacts,
+                  self._w_peak_tau, self._w_peak_req, self._w_max_slip)
+        buffer.append(t, series, window)
+        self._reset_window()
+        if buffer.rows % self._trail_every == 0 or self._samples == 0:
+            self._trail.append(np.array(series.pose[:, :2], dtype=float))
+            self._trail_ref.append(np.array(series.ref_q_od, dtype=float))
+        self._samples += 1
+        if buffer.full:
+            self._flush()
+
+    def log_event(self, t: float, kind: str, message: str) -> None:
+        """Log a one-line event (``"stop: non-finite state at robot_03"``) at ``/events``."""
+        if self._closed:
+            raise RuntimeError("Recorder.log_event after close")
+        if not kind.isidentifier():
+            raise ValueError(f"event kind must be one word, got {kind!r}")
+        self._rec.set_time(layout.TIMELINE, duration=t)
+        level = _EVENT_LEVELS.get(kind, rr.TextLogLevel.INFO)
+        self._rec.log(layout.EVENTS, rr.TextLog(f"{kind}: {message}", level=level))
+
+    # -- flushing ------------------------------------------------------------------------
+
+    def _send(self, path: str, times: rr.TimeColumn, values: np.ndarray) -> None:
+        rows, width = values.shape
+        offsets = np.arange(0, rows * width + 1, width, dtype=np.int32)
+        column = rr.ComponentColumn(_SCALARS, _ArrowBatch(values.ravel()), offsets=offsets)
+        self._rec.send_columns(path, indexes=[times], columns=[column])
+
+    def _flush(self) -> None:
+        buffer = self._buffer
+        if buffer is None or buffer.rows == 0:
+            return
+        k, n, rec = buffer.rows, self._n, self._rec
+        t = buffer.t[:k]
+        times = rr.TimeColumn(layout.TIMELINE, duration=np.round(t * 1e9).astype(np.int64)
+                              .astype("timedelta64[ns]"))
+        for i in range(n):
+            root = layout.robot_metrics(i)
+            for name, values in buffer.robot_columns(i, self._others[i]):
+                self._send(f"{root}/{name}", times, values)
+        for name, values in buffer.team_columns():
+            self._send(f"{layout.TEAM}/{name}", times, values)
+        self._send(layout.REFERENCE, times, buffer.reference[:k])
+
+        per_row = np.full(k, n)
+        xy = buffer.xy[:k].reshape(-1, 2)
+        phi = buffer.phi[:k].reshape(-1)
+        rec.send_columns(layout.ROBOTS, indexes=[times],
+                         columns=rr.Points2D.columns(positions=xy).partition(per_row))
+        heading = 0.4 * np.stack([np.cos(phi), np.sin(phi)], axis=1)
+        arrows = rr.Arrows2D.columns(origins=xy, vectors=heading).partition(per_row)
+        rec.send_columns(layout.HEADINGS, indexes=[times], columns=arrows)
+        rec.send_columns(layout.DESIRED, indexes=[times], columns=rr.Points2D.columns(
+            positions=buffer.q_d[:k].reshape(-1, 2)).partition(per_row))
+        for disc in (layout.SAFETY_DISCS, layout.SENSING_DISCS):
+            rec.send_columns(disc, indexes=[times],
+                             columns=rr.Ellipses2D.columns(centers=xy).partition(per_row))
+
+        rec.set_time(layout.TIMELINE, duration=float(t[-1]))
+        trail = np.stack([*self._trail, buffer.xy[k - 1]], axis=0)
+        for i in range(n):
+            rec.log(f"{layout.TRAILS}/{layout.robot_name(i)}", rr.LineStrips2D([trail[:, i]]))
+        ref = np.stack([*self._trail_ref, buffer.reference[k - 1, :2]], axis=0)
+        rec.log(layout.REFERENCE_TRAIL, rr.LineStrips2D([ref], colors=[[40, 40, 40]]))
+        buffer.clear()
+
+    # -- the end -------------------------------------------------------------------------
+
+    def close(self, *, status: str, reason: str | None) -> None:
+        """Flush, log the final status, write the footer, rename the file to its final name."""
+        if self._closed:
+            raise RuntimeError("Recorder.close called twice")
+        if status not in STATUSES:
+            raise ValueError(f"status must be one of {', '.join(STATUSES)}, got {status!r}")
+        if self._last is not None:
+            self._record(*self._last)
+            self._last = None
+        self._flush()
+        t_end = self._last_t if self._last_t is not None else 0.0
+        text = status if reason is None else f"{status}: {reason}"
+        self.log_event(t_end, "status", text)
+        final = {"status": status, "reason": reason, "ticks": self._ticks,
+                 "samples": self._samples}
+        self._rec.log(layout.META_STATUS, rr.TextDocument(json.dumps(final)), static=True)
+        self._closed = True
+        self._rec.flush()
+        self._rec.disconnect()
+        os.replace(self._tmp, self._path)
+
+    @property
+    def path(self) -> Path:
+        return self._path
+
+    @property
+    def samples(self) -> int:
+        """The number of samples recorded so far."""
+        return self._samples
+
+    def __enter__(self) -> Recorder:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        if self._closed:
+            return
+        if exc is None:
+            self.close(status="completed", reason=None)
+        elif isinstance(exc, KeyboardInterrupt):
+            self.close(status="interrupted", reason="KeyboardInterrupt")
+        else:
+            self.close(status="failed", reason=f"{type(exc).__name__}: {exc}")

@@ -1,0 +1,358 @@
+"""Recorder -> .rrd -> read_recording round trip on runs whose numbers are known in closed form.
+
+The synthetic run: 4 robots in a column along y (offsets l_i = (0, 4 i), R_lo = 1.8 m, so
+neighbours' safety gap is 0.4 m in formation) follow q_od = (u t, 0), phi_od = 0, with
+position errors e_i(t) = (a_i, b_i) f(t), f(t) = t exp(-t / tau). Robots 1 and 2 share a_i,
+so their distance is 4 + (b_2 - b_1) f(t), smallest at t = tau. Control ticks at 1 kHz,
+recorded at 100 Hz.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pytest
+import rerun as rr
+from rerun.chunk import RrdReader
+from scipy.optimize import brentq
+
+from formation_ctrl.recording import Recorder, TickSeries, team_gaps
+from formation_ctrl.recording.reader import RecordingError, read_recording
+
+N = 4
+NAMES = [f"robot_{i:02d}" for i in range(N)]
+R_LO = np.full(N, 1.8)
+R_HI = np.full(N, 5.0)
+OFFSETS = np.array([[0.0, 4.0 * i] for i in range(N)])
+U = 1.0
+TAU = 2.0
+A = np.array([0.5, 0.3, 0.3, -0.4])
+H = np.array([1.0, 0.5, -0.8, 3.0])
+W = np.array([0.0, 2.0 * np.pi - 0.05, 0.0, 0.0])  # robot 1 turned a full circle
+TAU_LIMIT = 300.0
+SPIKE_T, SPIKE_NM = 0.005, 1.0e8  # a torque request between two recorded samples
+CONTROL_HZ = 1000
+RATE_HZ = 100.0
+SCENARIO_TEXT = "name: synthetic\nrobots: 4\n"
+
+
+def f(t):
+    return t * np.exp(-t / TAU)
+
+
+def f_dot(t):
+    return (1.0 - t / TAU) * np.exp(-t / TAU)
+
+
+def gap_12(t, b):
+    """Safety gap of robots 1 and 2 [m]."""
+    return 4.0 + (b[2] - b[1]) * f(t) - 3.6
+
+
+def lyapunov(t):
+    return 10.0 * np.exp(-t) + 0.5 * (t >= 5.0)
+
+
+def tau_requested(t, i):
+    d = np.exp(-t / 0.1)
+    tau = np.array([50.0 + 1000.0 * (i + 1) * d, 50.0 - 500.0 * (i + 1) * d])
+    if t == SPIKE_T and i == 2:
+        tau[0] = SPIKE_NM
+    return tau
+
+
+def tick(t: float, b: np.ndarray) -> TickSeries:
+    """The team at time t, every field consistent with the positions."""
+    q_od = np.array([U * t, 0.0])
+    err = np.stack([A, b], axis=1) * f(t)
+    q_d = q_od + OFFSETS
+    q = q_d + err
+    heading_error = H * np.exp(-t / TAU) + W
+    gaps = team_gaps(q, R_LO)
+    qdot = np.stack([U + A * f_dot(t), b * f_dot(t)], axis=1)
+    vel = np.stack([np.linalg.norm(qdot, axis=1), -H / TAU * np.exp(-t / TAU)], axis=1)
+    req = np.stack([tau_requested(t, i) for i in range(N)])
+    iu, ju = np.triu_indices(N, 1)
+    pair_gaps = gaps.distances[iu, ju] - 3.6
+    return TickSeries(
+        pose=np.column_stack([q, heading_error]),
+        vel=vel,
+        tau=np.clip(req, -TAU_LIMIT, TAU_LIMIT),
+        tau_requested=req,
+        ref_q_od=q_od,
+        ref_phi_od=0.0,
+        q_d=q_d,
+        position_error=err,
+        heading_error=heading_error,
+        theta_hat=np.tile(np.arange(8.0), (N, 1)) * (1.0 + np.exp(-t)),
+        theta_true=np.tile(np.arange(8.0), (N, 1)),
+        distances=gaps.distances,
+        min_gap=gaps.min_gap,
+        log10_gap_all=gaps.log10_gap_all,
+        negative_gaps=gaps.negative_gaps,
+        lyapunov=float(lyapunov(t)),
+        saturated=np.any(np.abs(req) > TAU_LIMIT, axis=1),
+        slip=0.01 * (np.arange(N) + 1) * abs(math.sin(t)),
+        safety_violations=gaps.negative_gaps,
+        contacts=int(np.count_nonzero(pair_gaps < -0.02)),
+        alpha_phi=np.zeros(N),
+        alpha_v=np.full(N, U),
+        alpha_w=np.zeros(N),
+    )
+
+
+@dataclass(frozen=True)
+class Run:
+    path: Path
+    b: np.ndarray
+    t_end: float
+    ticks: int
+
+
+def write_run(path: Path, *, b: np.ndarray, t_stop: float | None = None,
+              duration: float = 10.0) -> Run:
+    """Write the synthetic run; stop it (status ``stopped``) at ``t_stop`` if given."""
+    rec = Recorder(path, scenario_name="synthetic", scenario_text=SCENARIO_TEXT,
+                   version="0.1.0", plant="analytic", names=NAMES, R_lo=R_LO, R_hi=R_HI,
+                   offsets=OFFSETS, rate_hz=RATE_HZ, extra_static={"seed": "7"})
+    k_end = round(duration * CONTROL_HZ) if t_stop is None else round(t_stop * CONTROL_HZ)
+    for k in range(k_end + 1):
+        t = k / CONTROL_HZ
+        rec.log_tick(t, tick(t, b))
+    t_end = k_end / CONTROL_HZ
+    if t_stop is None:
+        rec.close(status="completed", reason=None)
+    else:
+        reason = "safety disc overlap robot_01-robot_02"
+        rec.log_event(t_end, "stop", reason)
+        rec.close(status="stopped", reason=reason)
+    return Run(path, b, t_end, k_end + 1)
+
+
+B_SAFE = np.array([0.0, 0.2, -0.2, 0.0])
+B_COLLIDE = np.array([0.0, 0.3, -0.3, 0.0])
+
+
+@pytest.fixture(scope="module")
+def safe_run(tmp_path_factory) -> Run:
+    return write_run(tmp_path_factory.mktemp("rec") / "safe.rrd", b=B_SAFE)
+
+
+@pytest.fixture(scope="module")
+def safe_data(safe_run):
+    return read_recording(safe_run.path)
+
+
+def test_samples_are_decimated_to_the_rate_and_keep_the_last_tick(safe_run, safe_data):
+    t = safe_data.time
+    assert t.size == 1001
+    np.testing.assert_allclose(t, np.arange(1001) / RATE_HZ, atol=1e-9)
+    assert safe_data.ticks == safe_run.ticks == 10001
+
+
+def test_series_round_trip(safe_data):
+    d = safe_data
+    t = d.time
+    k = 200  # t = 2 s
+    assert t[k] == pytest.approx(2.0)
+    expected = tick(float(t[k]), B_SAFE)
+    np.testing.assert_allclose(d.position_error[k], expected.position_error, rtol=1e-12)
+    np.testing.assert_allclose(d.heading_error[k], expected.heading_error, rtol=1e-12)
+    np.testing.assert_allclose(d.tau[k], expected.tau, rtol=1e-12)
+    np.testing.assert_allclose(d.tau_requested[k], expected.tau_requested, rtol=1e-12)
+    np.testing.assert_allclose(d.vel[k], expected.vel, rtol=1e-12)
+    np.testing.assert_allclose(d.theta_hat[k], expected.theta_hat, rtol=1e-12)
+    np.testing.assert_allclose(d.distances[k], expected.distances, rtol=1e-12)
+    np.testing.assert_allclose(d.slip[k], expected.slip, rtol=1e-12)
+    np.testing.assert_allclose(d.alpha[k], np.column_stack([np.zeros(N), np.full(N, U),
+                                                            np.zeros(N)]))
+    # x, y travel as float32 in /world/robots; phi is rebuilt from phi_od + heading error
+    np.testing.assert_allclose(d.pose[k, :, :2], expected.pose[:, :2], atol=1e-5)
+    np.testing.assert_allclose(d.pose[k, :, 2], expected.pose[:, 2], rtol=1e-12)
+    np.testing.assert_allclose(d.q_d[k], expected.q_d, atol=1e-5)
+    np.testing.assert_allclose(d.q_od[:, 0], U * t, rtol=1e-12)
+    assert d.distances[k, 1, 2] == pytest.approx(4.0 - 0.4 * TAU / math.e, rel=1e-12)
+    np.testing.assert_array_equal(d.theta_true, np.tile(np.arange(8.0), (N, 1)))
+
+
+def test_static_metadata_round_trips(safe_data):
+    d = safe_data
+    assert (d.scenario, d.plant, d.version, d.names) == ("synthetic", "analytic", "0.1.0",
+                                                         tuple(NAMES))
+    assert d.scenario_text == SCENARIO_TEXT
+    np.testing.assert_array_equal(d.R_lo, R_LO)
+    np.testing.assert_array_equal(d.R_hi, R_HI)
+    np.testing.assert_array_equal(d.offsets, OFFSETS)
+    assert d.focus_robot == N - 1
+    assert d.extra == {"seed": "7"}
+    assert (d.status, d.stop_reason) == ("completed", None)
+    assert [(e.kind, e.message) for e in d.events] == [("status", "completed")]
+
+
+def test_log10_gap_all_at_start_equals_the_product_of_the_gaps(safe_data):
+    # at t = 0 the robots sit on their offsets: gaps 0.4 (x3), 4.4 (x2), 8.4
+    expected = 3 * math.log10(0.4) + 2 * math.log10(4.4) + math.log10(8.4)
+    assert safe_data.team["log10_gap_all"][0, 0] == pytest.approx(expected, rel=1e-12)
+
+
+def test_team_gaps_by_hand():
+    q = np.array([[0.0, 0.0], [3.0, 4.0], [0.0, 3.0]])
+    gaps = team_gaps(q, np.array([1.0, 1.0, 1.5]))
+    # pairs: (0,1) 5-2 = 3, (0,2) 3-2.5 = 0.5, (1,2) sqrt(10)-2.5
+    assert gaps.min_gap == pytest.approx(0.5)
+    assert gaps.min_gap_pair == (0, 2)
+    assert gaps.log10_gap_all == pytest.approx(math.log10(3 * 0.5 * (math.sqrt(10) - 2.5)))
+    assert gaps.negative_gaps == 0
+    touching = team_gaps(np.array([[0.0, 0.0], [1.0, 0.0], [9.0, 0.0]]), np.ones(3))
+    assert touching.negative_gaps == 1 and math.isnan(touching.log10_gap_all)
+
+
+def test_blueprint_is_stored_in_the_file(safe_run):
+    reader = RrdReader(safe_run.path)
+    (blueprint,) = reader.blueprints()
+    names, origins = set(), set()
+    for chunk in reader.stream(store=blueprint):
+        batch = chunk.to_record_batch()
+        for column, found in (("ViewBlueprint:display_name", names),
+                              ("ViewBlueprint:space_origin", origins)):
+            if column in batch.schema.names:
+                found.update(v[0] for v in batch.column(column).to_pylist() if v)
+    assert {"(a) top view", "(b) torques of robot_03 [N m]", "(e) log10 Gap_all"} <= names
+    assert {"/world", "/metrics/robot_03/tau", "/metrics/robot_03/distance",
+            "/metrics/team/log10_gap_all"} <= origins
+
+
+def test_file_appears_under_its_name_only_at_close(tmp_path):
+    path = tmp_path / "run.rrd"
+    rec = Recorder(path, scenario_name="s", scenario_text="", version="0", plant="p",
+                   names=NAMES, R_lo=R_LO, R_hi=R_HI, offsets=OFFSETS)
+    for k in range(150):
+        rec.log_tick(k / 100.0, tick(k / 100.0, B_SAFE))
+    assert not path.exists()
+    partial = list(tmp_path.iterdir())
+    assert len(partial) == 1 and partial[0].name.endswith(".partial")
+    with pytest.raises(RecordingError, match="incomplete recording"):
+        read_recording(partial[0])
+    rec.close(status="interrupted", reason="KeyboardInterrupt")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.rrd"]
+    data = read_recording(path)
+    assert (data.status, data.stop_reason, data.time.size) == ("interrupted",
+                                                                "KeyboardInterrupt", 150)
+
+
+def test_context_manager_records_a_failure(tmp_path):
+    path = tmp_path / "failed.rrd"
+    with pytest.raises(ZeroDivisionError), Recorder(
+            path, scenario_name="s", scenario_text="", version="0", plant="p", names=NAMES,
+            R_lo=R_LO, R_hi=R_HI, offsets=OFFSETS) as rec:
+        rec.log_tick(0.0, tick(0.0, B_SAFE))
+        _ = 1 / 0
+    data = read_recording(path)
+    assert data.status == "failed"
+    assert data.stop_reason == "ZeroDivisionError: division by zero"
+
+
+def test_bad_status_and_bad_shapes_are_refused(tmp_path):
+    rec = Recorder(tmp_path / "x.rrd", scenario_name="s", scenario_text="", version="0",
+                   plant="p", names=NAMES, R_lo=R_LO, R_hi=R_HI, offsets=OFFSETS)
+    good = tick(0.0, B_SAFE)
+    bad = TickSeries(**{**good.__dict__, "tau": np.zeros((N, 3))})
+    with pytest.raises(ValueError, match=r"TickSeries.tau: expected shape \(4, 2\), got \(4, 3\)"):
+        rec.log_tick(0.0, bad)
+    with pytest.raises(ValueError, match="status must be one of"):
+        rec.close(status="done", reason=None)
+
+
+def _one_line_error(path: Path) -> str:
+    with pytest.raises(RecordingError) as info:
+        read_recording(path)
+    message = str(info.value)
+    assert "\n" not in message and str(path) in message
+    return message
+
+
+def test_missing_text_truncated_corrupt_and_foreign_files_are_refused(tmp_path, safe_run):
+    assert "no such recording" in _one_line_error(tmp_path / "nope.rrd")
+    text = tmp_path / "notes.rrd"
+    text.write_text("hello\nworld\n")
+    assert "not a readable Rerun recording" in _one_line_error(text)
+    blob = safe_run.path.read_bytes()
+    truncated = tmp_path / "truncated.rrd"
+    truncated.write_bytes(blob[: len(blob) // 2])
+    _one_line_error(truncated)
+    corrupt = tmp_path / "corrupt.rrd"
+    corrupt.write_bytes(b"\xff" * 64 + blob[64:])
+    _one_line_error(corrupt)
+    foreign = tmp_path / "foreign.rrd"
+    rec = rr.RecordingStream("someone_else")
+    rec.save(foreign)
+    rec.log("/points", rr.Points2D([[0.0, 1.0]]))
+    rec.disconnect()
+    assert "not a formation_ctrl recording" in _one_line_error(foreign)
+
+
+def test_logging_cost_per_tick_for_ten_robots(tmp_path):
+    """Prints the recorder's cost per control tick, N = 10 at 100 Hz for 10 s (not asserted)."""
+    n, rate, duration = 10, 100.0, 10.0
+    angle = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
+    offsets = 8.0 * np.column_stack([np.cos(angle), np.sin(angle)])
+    r_lo = np.full(n, 1.8)
+    rng = np.random.default_rng(0)
+    ticks = []
+    for k in range(int(duration * rate)):
+        t = k / rate
+        q_od = np.array([t, np.sin(t)])
+        q = q_od + offsets + 0.1 * rng.standard_normal((n, 2))
+        gaps = team_gaps(q, r_lo)
+        ticks.append((t, TickSeries(
+            pose=np.column_stack([q, rng.standard_normal(n)]), vel=rng.standard_normal((n, 2)),
+            tau=rng.standard_normal((n, 2)), tau_requested=rng.standard_normal((n, 2)),
+            ref_q_od=q_od, ref_phi_od=0.1, q_d=q_od + offsets, position_error=q - q_od - offsets,
+            heading_error=rng.standard_normal(n), theta_hat=rng.standard_normal((n, 8)),
+            distances=gaps.distances, min_gap=gaps.min_gap, log10_gap_all=gaps.log10_gap_all,
+            negative_gaps=gaps.negative_gaps, lyapunov=1.0, saturated=rng.random(n) > 0.5,
+            slip=rng.random(n), safety_violations=0, contacts=0)))
+    path = tmp_path / "cost.rrd"
+    rec = Recorder(path, scenario_name="cost", scenario_text="", version="0", plant="p",
+                   names=[f"robot_{i:02d}" for i in range(n)], R_lo=r_lo, R_hi=np.full(n, 5.0),
+                   offsets=offsets, rate_hz=rate)
+    start = time.perf_counter()
+    for t, series in ticks:
+        rec.log_tick(t, series)
+    rec.close(status="completed", reason=None)
+    per_tick = (time.perf_counter() - start) / len(ticks)
+    size = path.stat().st_size
+    print(f"\nrecording N={n} at {rate:g} Hz: {per_tick * 1e6:.1f} us per tick (with close), "
+          f"{size / 1e6:.2f} MB per {duration:g} s -> {size / 1e6 * 60 / duration:.1f} MB per 60 s")
+    assert read_recording(path).time.size == len(ticks)
+
+
+@pytest.fixture(scope="module")
+def stopped_run(tmp_path_factory) -> Run:
+    return write_run(tmp_path_factory.mktemp("rec") / "stopped.rrd", b=B_COLLIDE, t_stop=2.501)
+
+
+def test_stopped_run_round_trips_status_reason_and_event(stopped_run):
+    d = read_recording(stopped_run.path)
+    assert (d.status, d.stop_reason) == ("stopped", "safety disc overlap robot_01-robot_02")
+    assert [(e.kind, e.message) for e in d.events] == [
+        ("stop", "safety disc overlap robot_01-robot_02"),
+        ("status", "stopped: safety disc overlap robot_01-robot_02"),
+    ]
+    assert d.events[0].t == pytest.approx(2.501)
+    assert d.time[-1] == pytest.approx(2.501)  # the last tick, off the 100 Hz grid
+    assert d.time[-2] == pytest.approx(2.50)
+
+
+def expected_settle_time() -> float:
+    """Robot 0 has the largest |e_i| = 0.5 f(t); it leaves 0.1 m for good after t = tau."""
+    return brentq(lambda t: 0.5 * f(t) - 0.1, TAU, 10.0)
+
+
+def test_expected_settle_time_is_inside_the_run():
+    t_settle = expected_settle_time()
+    assert 5.0 < t_settle < 10.0 and 0.5 * f(t_settle) == pytest.approx(0.1)
