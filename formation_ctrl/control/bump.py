@@ -47,8 +47,9 @@ class PolynomialBump:
     Closed form (equations.md §1), ``t = clip((x - a)/(b - a), 0, 1)``, ``L = b - a``,
     ``K = (2p+1)!/(p!)^2``, ``P(t) = t^p (1-t)^p``:
 
-    * ``1 - h = I_t(p+1, p+1) = sum_{j=p+1}^{2p+1} C(2p+1, j) t^j (1-t)^(2p+1-j)``,
-      ``h = sum_{j=0}^{p} C(2p+1, j) t^j (1-t)^(2p+1-j)`` (both sums of positive terms);
+    * ``1 - h = I_t(p+1, p+1) = sum_{j=p+1}^{2p+1} C(2p+1, j) t^j (1-t)^(2p+1-j)`` and
+      ``h = I_(1-t)(p+1, p+1)``: the smaller of the two is this sum of positive terms (full
+      relative precision, ~126 t^5 near a for p = 4), the other (>= 1/2) is 1 minus it;
     * ``dh/dx = -K P(t)/L``, ``d2h/dx2 = -K P'(t)/L^2``, ``d3h/dx3 = -K P''(t)/L^3`` on
       ``(a, b)``, zero outside; ``I(b) = L^(2p+1) (p!)^2/(2p+1)!``.
 
@@ -73,19 +74,14 @@ class PolynomialBump:
         L = np.asarray(b, dtype=float) - np.asarray(a, dtype=float)
         return L ** (2 * self.p + 1) / self._K
 
-    def _tails(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(h, 1 - h) as the two halves of the binomial expansion of (t + (1-t))^(2p+1)."""
+    def _tail(self, tau: np.ndarray) -> np.ndarray:
+        """``I_tau(p+1, p+1) = sum_{j=p+1}^{2p+1} C(2p+1, j) tau^j (1-tau)^(2p+1-j)``."""
         n = 2 * self.p + 1
-        s = 1.0 - t
-        h = np.zeros_like(t)
-        one_minus_h = np.zeros_like(t)
-        for j in range(n + 1):
-            term = self._binom[j] * t**j * s ** (n - j)
-            if j <= self.p:
-                h += term
-            else:
-                one_minus_h += term
-        return h, one_minus_h
+        s = 1.0 - tau
+        out = np.zeros_like(tau)
+        for j in range(self.p + 1, n + 1):
+            out += self._binom[j] * tau**j * s ** (n - j)
+        return out
 
     def h(self, x, a, b) -> np.ndarray:
         """Eq. (13) with f = y^p: the bump ``h(x; a, b)`` (dimensionless)."""
@@ -96,8 +92,14 @@ class PolynomialBump:
         x, a, b = _broadcast(x, a, b)
         p = self.p
         L = b - a
-        t = np.clip((x - a) / L, 0.0, 1.0)
-        h, one_minus_h = self._tails(t)
+        # exactly 0 / 1 at and beyond the ends, whatever the rounding of (x - a)/L
+        t = np.where(x >= b, 1.0, np.where(x <= a, 0.0, np.clip((x - a) / L, 0.0, 1.0)))
+        # the smaller of h, 1 - h as the binomial tail (full relative precision); the other,
+        # >= 1/2, from it. By symmetry h(t) = I_(1-t)(p+1, p+1).
+        left = t <= 0.5
+        small = self._tail(np.where(left, t, 1.0 - t))
+        one_minus_h = np.where(left, small, 1.0 - small)
+        h = np.where(left, 1.0 - small, small)
         inside = (x > a) & (x < b)
         s = 1.0 - t
         P = t**p * s**p
@@ -121,14 +123,22 @@ _GL_NODES = 48
 _GL_PANELS = 4
 # The integrand is cut where it has fallen by exp(-_CUTOFF) below its value at the end.
 _CUTOFF = 45.0
-_TAU_FLOOR = 1e-200
+_TAU_FLOOR = 1e-100
+
+
+def _phi(t, c):
+    """``c (1/t + 1/(1-t) - 4) = c (1 - 2t)^2/(t (1-t))``: minus the log of the normalised
+    integrand of (13) for ``f = exp(-1/y)``, ``t in (0, 1)``."""
+    return c * (1.0 - 2.0 * t) ** 2 / (t * (1.0 - t))
 
 
 class SmoothBump:
     """Lemma 1 of [Do2008] with ``f(y) = exp(-1/y)`` (eq. 14, property 4'): a C-infinity bump.
 
     With ``L = b - a``, ``c = 1/L``, ``t = (x - a)/L`` the integrand of (13) is
-    ``f(tau - a) f(b - tau) = exp(-4c) exp(-phi(t))``, ``phi(t) = c (1/t + 1/(1-t) - 4) >= 0``
+    ``f(tau - a) f(b - tau) = exp(-4c) exp(-phi(t))``,
+    ``phi(t) = c (1/t + 1/(1-t) - 4) = c (1 - 2t)^2/(t (1-t)) >= 0`` (the right form is free
+    of cancellation near 1/2)
     (minimum 0 at t = 1/2, symmetric about it), so ``h`` depends on ``(x - a)/L`` and L only.
 
     * ``I(b)`` (normalised, ``J_b = int_0^1 exp(-phi)``) by ``scipy.integrate.quad``, once
@@ -169,12 +179,13 @@ class SmoothBump:
             def integrand(t: float) -> float:
                 if t <= 0.0 or t >= 1.0:
                     return 0.0
-                return float(np.exp(-c * (1.0 / t + 1.0 / (1.0 - t) - 4.0)))
+                return float(np.exp(-_phi(t, c)))
 
-            # Symmetric about 1/2: integrate one half; the integrand is a bump of width
-            # ~ sqrt(L)/6 about 1/2, so split the half interval where it matters.
-            width = min(0.5, 0.25 * np.sqrt(L))
-            pts = sorted({max(1e-300, 0.5 - k * width / 4.0) for k in range(1, 5)})
+            # Symmetric about 1/2: integrate one half. Near 1/2, phi ~ 16 c (t - 1/2)^2, a
+            # Gaussian of sd sqrt(L/32); split [0, 1/2] at 1/2 - width (1/8, 1/4, 1/2, 1)
+            # with width ~ 11 sd, so quad resolves the peak for every L.
+            width = min(0.5, 2.0 * np.sqrt(L))
+            pts = sorted({0.5 - width * f for f in (0.125, 0.25, 0.5, 1.0)} - {0.0})
             half = 0.0
             lo = 0.0
             for hi in [*pts, 0.5]:
@@ -196,18 +207,28 @@ class SmoothBump:
 
     def _log_J_side(self, tau: np.ndarray, c: np.ndarray) -> np.ndarray:
         """``log int_0^tau exp(-phi(t)) dt`` for ``0 < tau <= 1/2`` (quadrature in xi)."""
-        phi_tau = c * (1.0 / tau + 1.0 / (1.0 - tau) - 4.0)
-        # cut-off t_cut < tau where phi(t_cut) = phi(tau) + _CUTOFF: t (1 - t) = 1/K0
-        K0 = 1.0 / (tau * (1.0 - tau)) + _CUTOFF / c
-        t_cut = (2.0 / K0) / (1.0 + np.sqrt(1.0 - 4.0 / K0))
-        xi_max = np.log(tau / t_cut)
+        phi_tau = _phi(tau, c)
+        # cut-off t_cut < tau where phi(t_cut) = phi(tau) + _CUTOFF, i.e.
+        # t_cut (1 - t_cut) = tau (1 - tau)/r with r = 1 + e, e = _CUTOFF tau (1 - tau)/c;
+        # xi_max = log(tau/t_cut) = log1p(e) + log1p(2 e tau/(r (w + 1 - 2 tau))),
+        # w = sqrt(((1 - 2 tau)^2 + e)/r): no cancellation, even for tau -> 0 or 1/2.
+        e = _CUTOFF * tau * (1.0 - tau) / c
+        r = 1.0 + e
+        w = np.sqrt(((1.0 - 2.0 * tau) ** 2 + e) / r)
+        xi_max = np.log1p(e) + np.log1p(2.0 * e * tau / (r * (w + 1.0 - 2.0 * tau)))
         xi = xi_max[..., None] * self._nodes
-        t = tau[..., None] * np.exp(-xi)
-        dphi = c[..., None] * (
-            (1.0 / t - 1.0 / tau[..., None]) + (1.0 / (1.0 - t) - 1.0 / (1.0 - tau[..., None]))
+        tc = tau[..., None]
+        t = tc * np.exp(-xi)
+        # phi(t) - phi(tau) = c (tau - t)(1 - t - tau)/(t tau (1-t)(1-tau)), tau - t >= 0
+        dphi = (
+            c[..., None]
+            * (-tc * np.expm1(-xi))
+            * (1.0 - t - tc)
+            / (t * tc * (1.0 - t) * (1.0 - tc))
         )
         Q = xi_max * np.sum(self._weights * t * np.exp(-dphi), axis=-1)
-        return -phi_tau + np.log(Q)
+        with np.errstate(divide="ignore"):  # Q = 0 only where exp(-phi_tau) = 0 as well
+            return -phi_tau + np.log(Q)
 
     def h(self, x, a, b) -> np.ndarray:
         """Eq. (13) with f = exp(-1/y): the smooth bump ``h(x; a, b)`` (dimensionless)."""
@@ -229,7 +250,7 @@ class SmoothBump:
         c = 1.0 / Li
         t = (xi - ai) / Li
         left = t <= 0.5
-        # below 1e-200 the side integral is exp(-c/tau) ~ 0 already; the floor keeps 1/t finite
+        # below 1e-100 the side integral is exp(-c/tau) = 0 already; the floor keeps t tau normal
         tau = np.maximum(np.where(left, t, 1.0 - t), _TAU_FLOOR)
         J_b = np.empty(Li.shape)
         for Lk in np.unique(Li):
@@ -241,7 +262,7 @@ class SmoothBump:
         u = xi - ai
         v = bi - xi
         # g/I(b) = exp(-phi(t))/(L J_b), computed in log form (no underflow of the parts)
-        phi = c * (1.0 / tau + 1.0 / (1.0 - tau) - 4.0)
+        phi = _phi(tau, c)
         dh = -np.exp(-phi - np.log(Li * J_b))
         nonzero = dh != 0.0  # where g underflows, 1/u^3 may overflow: keep 0, never 0*inf
         u = np.where(nonzero, u, 1.0)
