@@ -158,7 +158,10 @@ def pair_matrix(
         rows = {len(row) for row in value}
         if len(value) != n or rows != {n}:
             raise ScenarioError(
-                source, loc, f"{len(value)} rows of {sorted(rows)} numbers", f"an {n} x {n} matrix"
+                source,
+                loc,
+                f"{len(value)} rows of {sorted(rows)} numbers",
+                f"an N x N matrix with N = {n}",
             )
         out = np.array(value, dtype=float)
         if not np.array_equal(out, out.T):

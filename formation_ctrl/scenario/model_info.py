@@ -15,7 +15,7 @@ import numpy as np
 
 import formation_ctrl
 from formation_ctrl.errors import ModelError
-from formation_ctrl.params import PAPER_ROBOT, DiffDriveParams
+from formation_ctrl.params import DiffDriveParams
 
 MODEL_SUFFIXES = {".xml": "mjcf", ".mjcf": "mjcf", ".urdf": "urdf"}
 ROOT_TAGS = {"mjcf": "mujoco", "urdf": "robot"}
@@ -26,10 +26,6 @@ def models_dirs() -> list[Path]:
     in a source checkout, or inside it when installed)."""
     pkg = Path(formation_ctrl.__file__).resolve().parent
     return [pkg / "models", pkg.parent / "models"]
-
-
-PAPER_MODEL = Path("diffdrive") / "diffdrive.xml"
-"""The paper's robot of Section V, relative to a models directory."""
 
 
 def resolve_model_path(name: str, base_dir: Path) -> Path:
@@ -58,11 +54,6 @@ def model_kind(path: Path) -> str:
     return kind
 
 
-def is_paper_model(path: Path) -> bool:
-    """True for the package's own model of the paper's robot (Section V)."""
-    return any(path == (d / PAPER_MODEL).resolve() for d in models_dirs())
-
-
 @dataclass(frozen=True)
 class ModelInfo:
     """``params``: true physical parameters; ``torque_limit``: the actuators' limit on the
@@ -76,8 +67,8 @@ class ModelInfo:
 def read_model(path: Path) -> ModelInfo:
     """Compile a robot model with MuJoCo and read its parameters.
 
-    The package's paper model gives :data:`~formation_ctrl.params.PAPER_ROBOT` exactly (the
-    numbers it was built from); any other model is measured from the compiled bodies.
+    The parameters are measured from the compiled bodies (for the package's
+    ``diffdrive/diffdrive.xml`` they are the paper's, :data:`~formation_ctrl.params.PAPER_ROBOT`).
     """
     import mujoco  # the scenario module needs MuJoCo only for reading robot models
 
@@ -95,7 +86,7 @@ def read_model(path: Path) -> ModelInfo:
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
     wheels = _wheel_joints(model, path)
-    params = PAPER_ROBOT if is_paper_model(path) else _measure(model, data, wheels, path)
+    params = _measure(model, data, wheels, path)
     return ModelInfo(kind=kind, params=params, torque_limit=_torque_limit(model))
 
 
