@@ -98,7 +98,8 @@ def collision_shapes(
 
 
 def resolve_mesh(urdf_path: Path, filename: str) -> Path | None:
-    """The file a URDF mesh reference points to, or None if it is not on disk."""
+    """The file a URDF mesh reference points to (absolute), or None if it is not on disk."""
+    urdf_path = urdf_path.resolve()
     if filename.startswith("file://"):
         candidate = Path(filename[len("file://"):])
         return candidate if candidate.is_file() else None

@@ -1,0 +1,1 @@
+<mujoco model="not_a_urdf"/>

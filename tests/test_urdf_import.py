@@ -1,0 +1,371 @@
+"""URDF import: derived parameters, MJCF structure, bad files, the import-urdf command."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import shutil
+import warnings
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+from formation_ctrl.models.command import add_import_urdf_command
+from formation_ctrl.models.loader import load_robot_model
+from formation_ctrl.models.mjcf_builder import CONTACT, build_mjcf
+from formation_ctrl.models.mjcf_xml import params_from_model
+from formation_ctrl.models.urdf_import import (
+    DcMotor,
+    UrdfImportWarning,
+    import_diffdrive_urdf,
+)
+from formation_ctrl.models.urdf_tree import UrdfImportError
+from formation_ctrl.params import PAPER_ROBOT
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT / "tests" / "data"
+PAPER_URDF = ROOT / "models" / "diffdrive" / "diffdrive.urdf"
+PAPER_XML = ROOT / "models" / "diffdrive" / "diffdrive.xml"
+PAPER_SCENE = ROOT / "models" / "diffdrive" / "scene.xml"
+BURGER_URDF = ROOT / "models" / "turtlebot3_burger" / "turtlebot3_burger.urdf"
+PARAM_NAMES = ("r", "b", "a", "m_c", "m_w", "I_c", "I_w", "I_m", "d11", "d22")
+
+
+def quiet_import(path, **options):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UrdfImportWarning)
+        return import_diffdrive_urdf(path, **options)
+
+
+def assert_params_close(got, want, tol):
+    for name in PARAM_NAMES:
+        assert getattr(got, name) == pytest.approx(getattr(want, name), rel=tol, abs=tol), name
+
+
+# --- the paper's robot ---------------------------------------------------------------
+
+
+def test_paper_urdf_gives_the_paper_robot():
+    robot = import_diffdrive_urdf(PAPER_URDF)
+    assert robot.warnings == ()
+    assert_params_close(robot.params, PAPER_ROBOT, 1e-12)
+    p = robot.params
+    assert p.m11 == pytest.approx(PAPER_ROBOT.m11, abs=1e-12)
+    assert p.m12 == pytest.approx(PAPER_ROBOT.m12, abs=1e-12)
+    assert p.c == pytest.approx(0.2025, abs=1e-12)
+    assert p.I == pytest.approx(18.83, abs=1e-9)
+    np.testing.assert_allclose(np.diag(p.M_bar), [0.365, 0.85235], atol=1e-12)
+    np.testing.assert_allclose(p.Theta, PAPER_ROBOT.Theta, atol=1e-12)
+    assert (robot.right.joint, robot.left.joint) == ("right_wheel_joint", "left_wheel_joint")
+    assert robot.effort == 300.0 and robot.wheel_speed_limit == 30.0
+    assert [s.link for s in robot.supports] == ["base_link"]
+    assert robot.supports[0].kind == "sphere" and robot.supports[0].lowest == pytest.approx(0)
+
+
+def test_paper_urdf_mjcf_equals_the_hand_written_model():
+    mine = build_mjcf(import_diffdrive_urdf(PAPER_URDF)).compile()
+    hand = mujoco.MjModel.from_xml_path(str(PAPER_XML))
+    for field in ("body_mass", "body_inertia", "body_ipos", "body_iquat", "body_pos",
+                  "dof_damping", "dof_armature", "actuator_gear", "actuator_ctrlrange",
+                  "jnt_axis", "opt.timestep"):
+        obj_m, obj_h = mine, hand
+        for part in field.split("."):
+            obj_m, obj_h = getattr(obj_m, part), getattr(obj_h, part)
+        np.testing.assert_array_equal(obj_m, obj_h, err_msg=field)
+    assert mine.opt.integrator == hand.opt.integrator == mujoco.mjtIntegrator.mjINT_DISCRETE
+    assert mine.opt.cone == hand.opt.cone
+    for name in ("chassis", "right_wheel", "left_wheel"):
+        assert mine.body(name).id == hand.body(name).id
+    for name in ("hull", "caster", "right_wheel", "left_wheel"):
+        g_m, g_h = mine.geom(name), hand.geom(name)
+        for attr in ("type", "size", "pos", "contype", "conaffinity", "condim", "priority",
+                     "friction", "solref", "solimp"):
+            np.testing.assert_array_equal(getattr(g_m, attr), getattr(g_h, attr),
+                                          err_msg=f"{name}.{attr}")
+    for name in ("right_wheel", "left_wheel"):
+        assert mine.actuator(name).trnid[0] == mine.joint(f"{name}_joint").id
+        assert mine.sensor(f"{name}_vel").type == hand.sensor(f"{name}_vel").type
+    assert_params_close(params_from_model(hand), PAPER_ROBOT, 1e-12)
+    assert_params_close(params_from_model(mine), PAPER_ROBOT, 1e-12)
+
+
+def test_contact_classes_equal_the_hand_written_model():
+    spec = mujoco.MjSpec.from_file(str(PAPER_XML))
+    for cls, settings in CONTACT.items():
+        geom = spec.find_default(cls).geom
+        assert geom.condim == settings["condim"], cls
+        np.testing.assert_array_equal(geom.friction, settings["friction"], err_msg=cls)
+        if "solref" in settings:
+            np.testing.assert_array_equal(geom.solref, settings["solref"], err_msg=cls)
+
+
+def _floor(spec: mujoco.MjSpec) -> mujoco.MjSpec:
+    spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05],
+                            contype=0, conaffinity=1)
+    return spec
+
+
+def _open_loop(model: mujoco.MjModel, seconds: float) -> np.ndarray:
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, 0)
+    out = []
+    for k in range(round(seconds / model.opt.timestep)):
+        t = k * model.opt.timestep
+        data.ctrl[:] = [40.0 * np.sin(2.0 * t) + 30.0, 20.0 * np.cos(3.0 * t) + 25.0]
+        mujoco.mj_step(model, data)
+        out.append(np.concatenate([data.qpos, data.qvel]))
+    return np.array(out)
+
+
+def test_paper_urdf_open_loop_response_equals_the_hand_written_model():
+    mine = _open_loop(_floor(build_mjcf(import_diffdrive_urdf(PAPER_URDF))).compile(), 2.0)
+    hand = _open_loop(mujoco.MjModel.from_xml_path(str(PAPER_SCENE)), 2.0)
+    assert np.linalg.norm(hand[-1, :2]) > 0.5  # it moved
+    np.testing.assert_allclose(mine, hand, rtol=0, atol=1e-6)
+
+
+def test_load_robot_model_reads_urdf_and_mjcf_alike():
+    spec_u, params_u = load_robot_model(PAPER_URDF)
+    spec_x, params_x = load_robot_model(PAPER_XML)
+    assert_params_close(params_u, params_x, 1e-12)
+    assert spec_u.compile().nu == spec_x.compile().nu == 2
+
+
+# --- the TurtleBot3 Burger, by hand from its URDF ------------------------------------
+
+
+def test_burger_parameters_by_hand():
+    motor = DcMotor(1.4, 57.0 * 2.0 * math.pi / 60.0, "XL430-W250 at 11.1 V")
+    robot = quiet_import(BURGER_URDF, motor=motor)
+    p = robot.params
+    # wheel_*_link collision cylinder radius="0.033"
+    assert p.r == 0.033
+    # wheel joints at y = +0.08 and -0.080 in base_link
+    assert p.b == pytest.approx(0.08, abs=1e-15)
+    # chassis = base_link 8.2573504e-01 + caster_back_link 0.005 + base_scan 0.114
+    m_c = 0.82573504 + 0.005 + 0.114
+    assert p.m_c == pytest.approx(0.94473504, abs=1e-15)
+    assert p.m_w == 2.8498940e-02
+    # x of the centres of mass (P0 at x = 0): base_link 0, caster -0.081, base_scan -0.032
+    x_c = (0.005 * -0.081 + 0.114 * -0.032) / m_c  # = -0.004053 / 0.94473504
+    assert p.a == pytest.approx(x_c, abs=1e-15)
+    assert p.a == pytest.approx(-0.00429009175, abs=1e-11)
+    # zz moments (no link is yawed) + m * (horizontal distance to P_c)^2
+    I_c = (2.0064271e-03 + 0.82573504 * x_c**2
+           + 0.001 + 0.005 * (-0.081 - x_c) ** 2
+           + 0.001 + 0.114 * (-0.032 - x_c) ** 2)
+    assert p.I_c == pytest.approx(I_c, rel=1e-12)
+    assert p.I_c == pytest.approx(0.00413858036, rel=1e-9)
+    # the joint axis is the wheel link's z axis: I_w = izz
+    assert p.I_w == pytest.approx(2.0712558e-05, rel=1e-12)
+    # the vertical, seen from the wheel link rotated by rpy=-1.57 about x, is
+    # u = (0, sin(-1.57), cos(-1.57)); I_m = u^T I u
+    s, c = math.sin(-1.57), math.cos(-1.57)
+    I_m = 1.1192413e-05 * s * s + 2.0712558e-05 * c * c + 2.0 * -1.4400107e-11 * s * c
+    assert p.I_m == pytest.approx(I_m, rel=1e-12)
+    # the URDF has no damping or limits: the XL430's torque-speed line
+    assert p.d11 == p.d22 == pytest.approx(1.4 / (57.0 * 2.0 * math.pi / 60.0), rel=1e-12)
+    assert p.d11 == pytest.approx(0.23454413, rel=1e-7)
+    assert robot.effort == 1.4
+    assert robot.wheel_speed_limit == pytest.approx(5.96902604, rel=1e-8)
+    assert robot.base_height == pytest.approx(0.0, abs=1e-15)  # footprint on the floor
+    assert [s.link for s in robot.supports] == ["caster_back_link"]
+    assert sorted(s.link for s in robot.hull) == ["base_link", "base_scan"]
+    assert len(robot.skipped_visuals) == 4
+
+
+def test_burger_without_motor_warns_about_damping_and_limits():
+    with pytest.warns(UrdfImportWarning) as record:
+        robot = import_diffdrive_urdf(BURGER_URDF)
+    text = "\n".join(str(w.message) for w in record)
+    assert "wheel 'wheel_right_joint' damping: not in the URDF nor given; using 0.0" in text
+    assert "visual mesh not found, skipped: base_scan: package://" in text
+    assert robot.params.d11 == 0.0 and robot.effort is None
+
+
+def test_burger_model_steps_to_the_motor_line():
+    """Constant torque tau on both wheels: steady speed v = r tau / d (eq. 5 at rest)."""
+    models = ROOT / "models" / "turtlebot3_burger"
+    model = mujoco.MjModel.from_xml_path(str(models / "scene.xml"))
+    params = params_from_model(model)
+    assert_params_close(params, quiet_import(
+        BURGER_URDF, motor=DcMotor(1.4, 57.0 * 2.0 * math.pi / 60.0, "")).params, 1e-12)
+    np.testing.assert_array_equal(model.actuator_ctrlrange, [[-1.4, 1.4], [-1.4, 1.4]])
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, 0)
+    data.ctrl[:] = 0.5
+    for _ in range(1000):
+        mujoco.mj_step(model, data)
+    assert not any(w.number for w in data.warning)
+    assert data.qvel[0] == pytest.approx(0.033 * 0.5 / params.d11, rel=1e-3)
+    assert abs(data.qvel[1]) < 1e-6
+
+
+# --- inertia combination against point masses ----------------------------------------
+
+
+def _rpy(r: float, p: float, y: float) -> np.ndarray:
+    """URDF fixed-axis roll, pitch, yaw: Rz(y) Ry(p) Rx(r)."""
+    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
+    Rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
+    Ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
+    Rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
+    return Rz @ Ry @ Rx
+
+
+def _points(mass: float, inertia: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Six point masses with this mass, centre at 0 and this inertia tensor:
+    second moment S = tr(I)/2 E - I = sum of 2 (m/6) c_k^2 e_k e_k^T."""
+    S = 0.5 * np.trace(inertia) * np.eye(3) - inertia
+    s, E = np.linalg.eigh(S)
+    c = np.sqrt(3.0 * s / mass)
+    pts = np.array([sign * c[k] * E[:, k] for k in range(3) for sign in (1.0, -1.0)])
+    return np.full(6, mass / 6.0), pts
+
+
+def _frame(xyz, rpy) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3], T[:3, 3] = _rpy(*rpy), xyz
+    return T
+
+
+def test_inertia_combination_equals_point_masses():
+    robot = quiet_import(DATA / "rotated_links.urdf")
+    root_base = _frame([0, 0, 0.02], [0, 0, 0])
+    root_arm = root_base @ _frame([-0.2, 0.05, 0.1], [0.4, 0.1, -0.7])
+    root_sensor = root_arm @ _frame([0.1, 0, 0.05], [0, 0.5, 0])
+    links = [  # (link frame, inertial origin, mass, inertia) as written in the file
+        (root_base, _frame([0.05, 0.01, 0.12], [0.3, -0.2, 0.5]), 4.0,
+         [[0.2, 0.01, -0.02], [0.01, 0.25, 0.015], [-0.02, 0.015, 0.3]]),
+        (root_arm, _frame([0.03, -0.01, 0.02], [-0.2, 0.3, 0.1]), 1.5,
+         [[0.02, -0.003, 0.002], [-0.003, 0.03, 0.001], [0.002, 0.001, 0.025]]),
+        (root_sensor, _frame([0, 0, 0], [0.1, 0.2, 0.3]), 0.3, np.diag([0.001, 0.002, 0.0025])),
+    ]
+    masses, points = [], []
+    for link, origin, mass, inertia in links:
+        m, pts = _points(mass, np.array(inertia))
+        T = link @ origin
+        masses.append(m)
+        points.append(pts @ T[:3, :3].T + T[:3, 3])
+    m, x = np.concatenate(masses), np.concatenate(points)
+    com = m @ x / m.sum()
+    d = x - com
+    inertia = sum(mi * (di @ di * np.eye(3) - np.outer(di, di)) for mi, di in zip(m, d,
+                                                                                 strict=True))
+    p0 = np.array([0.0, 0.0, 0.02 + 0.08])  # wheel joints at z = 0.08 in base_link
+    assert robot.chassis.mass == pytest.approx(5.8, abs=1e-14)
+    np.testing.assert_allclose(robot.chassis.com, com - p0, rtol=0, atol=1e-14)
+    np.testing.assert_allclose(robot.chassis.inertia, inertia, rtol=0, atol=1e-14)
+    assert robot.params.I_c == pytest.approx(inertia[2, 2], abs=1e-14)
+    assert robot.params.a == pytest.approx(com[0], abs=1e-14)
+    # the compiled MJCF keeps the full tensor: its zz moment in the body frame is I_c
+    model = build_mjcf(robot).compile()
+    assert params_from_model(model).I_c == pytest.approx(inertia[2, 2], abs=1e-12)
+
+
+def test_rotated_links_wheels_options_and_meshes():
+    with pytest.warns(UrdfImportWarning) as record:
+        robot = import_diffdrive_urdf(DATA / "rotated_links.urdf", damping=0.5, effort=2.0)
+    text = "\n".join(str(w.message) for w in record)
+    assert "off the axis of symmetry (lateral)" in text
+    assert "wheel 'wheel_l' damping: the URDF gives 0.7; option 0.5 ignored" in text
+    assert "skipped: base_link: package://fake_description/meshes/missing.stl" in text
+    assert (robot.right.joint, robot.left.joint) == ("wheel_r", "wheel_l")
+    assert (robot.params.d11, robot.params.d22) == (0.5, 0.7)
+    assert (robot.right.effort_source, robot.left.effort_source) == ("option", "URDF")
+    assert robot.effort == 2.0  # the weaker wheel
+    assert [m.file.name for m in robot.meshes] == ["tetra.obj"]
+    model = build_mjcf(robot).compile()
+    assert model.nmesh == 1
+    np.testing.assert_array_equal(model.dof_damping[-2:], [0.5, 0.7])
+
+
+def test_named_wheels_and_asymmetry_warnings():
+    with pytest.warns(UrdfImportWarning) as record:
+        robot = import_diffdrive_urdf(DATA / "three_wheels.urdf", left_wheel="left_wheel_joint",
+                                      right_wheel="right_wheel_joint")
+    assert robot.params.b == pytest.approx(0.2)
+    assert any("treated as rigid" in str(w.message) for w in record)  # the middle wheel
+    with pytest.warns(UrdfImportWarning) as record:
+        asym = import_diffdrive_urdf(DATA / "asymmetric.urdf")
+    assert any(str(w.message).endswith(
+        "wheels differ in mass m_w [kg]: right 0.5, left 0.6; using the mean 0.55 "
+        "(the paper assumes them equal)") for w in record)
+    assert asym.params.m_w == pytest.approx(0.55)
+    assert asym.right.axis[1] == pytest.approx(-1.0)  # axis "0 -1 0": still the right wheel
+
+
+# --- bad files -----------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("name", "message"),
+    [
+        ("not_xml.urdf", "not XML"),
+        ("not_a_robot.urdf", "not a URDF: root element is <mujoco>"),
+        ("no_wheels.urdf", "no wheel joints"),
+        ("three_wheels.urdf", "3 candidate wheel joints ['left_wheel_joint', "
+         "'middle_wheel_joint', 'right_wheel_joint']"),
+        ("zero_mass.urdf", "link 'base_link': mass 0.0 kg is not positive"),
+        ("negative_mass.urdf", "link 'right_wheel': mass -0.5 kg is not positive"),
+        ("wheel_without_inertial.urdf", "wheel link 'right_wheel' has no <inertial>"),
+        ("chassis_without_inertial.urdf", "no link of the chassis has an <inertial>"),
+        ("inertia_missing.urdf", "link 'base_link': <inertial> lacks <inertia> ixx, iyy, izz"),
+        ("absent.urdf", "no such file"),
+    ],
+)
+def test_bad_urdf_gives_one_line_error(name, message):
+    with pytest.raises(UrdfImportError) as error:
+        quiet_import(DATA / name)
+    text = str(error.value)
+    assert "\n" not in text
+    assert text.startswith(str(DATA / name) + ": ")
+    assert message in text
+
+
+def test_bad_wheel_names_list_the_joints():
+    with pytest.raises(UrdfImportError, match=r"no joint 'front'; joints are \["):
+        quiet_import(PAPER_URDF, left_wheel="front", right_wheel="right_wheel_joint")
+    with pytest.raises(UrdfImportError, match="name both wheel joints"):
+        quiet_import(PAPER_URDF, left_wheel="left_wheel_joint")
+
+
+# --- the import-urdf command ---------------------------------------------------------
+
+
+def _cli(argv: list[str]) -> int:
+    parser = argparse.ArgumentParser(prog="formation-ctrl")
+    add_import_urdf_command(parser.add_subparsers(dest="command"))
+    args = parser.parse_args(argv)
+    return args.handler(args)
+
+
+def test_import_urdf_command_writes_a_model_folder(tmp_path):
+    source = tmp_path / "src" / "rotated_links.urdf"
+    (tmp_path / "src" / "meshes").mkdir(parents=True)
+    shutil.copyfile(DATA / "rotated_links.urdf", source)
+    shutil.copyfile(DATA / "meshes" / "tetra.obj", tmp_path / "src" / "meshes" / "tetra.obj")
+    out = tmp_path / "models" / "rotbot"
+    assert _cli(["import-urdf", str(source), "-o", str(out), "--stall-torque", "2",
+                 "--no-load-rpm", "60", "--motor-source", "test sheet"]) == 0
+    names = sorted(p.name for p in out.iterdir())
+    assert names == ["CHANGELOG.md", "README.md", "assets", "rotated_links.urdf", "rotbot.xml",
+                     "scene.xml"]
+    assert (out / "assets" / "chassis_mesh.obj").is_file()
+    model = mujoco.MjModel.from_xml_path(str(out / "scene.xml"))
+    robot = quiet_import(source, motor=DcMotor(2.0, 2.0 * math.pi, "test sheet"))
+    assert_params_close(params_from_model(model), robot.params, 1e-14)
+    assert model.geom("floor").conaffinity == 1
+    readme = (out / "README.md").read_text()
+    assert f"| I_c | {robot.params.I_c!r} | kg m^2 |" in readme
+    assert "right wheel damping: motor (test sheet)" in readme
+    assert "1. Parse the file" in readme and "8. Checks against" in readme
+    assert "--stall-torque 2.0 --no-load-rpm 60.0" in readme
+
+
+def test_import_urdf_command_errors_are_config_errors(tmp_path):
+    with pytest.raises(UrdfImportError, match="3 candidate wheel joints"):
+        _cli(["import-urdf", str(DATA / "three_wheels.urdf"), "-o", str(tmp_path / "x")])
+    assert not (tmp_path / "x").exists()
