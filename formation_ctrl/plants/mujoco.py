@@ -1,0 +1,363 @@
+"""The MuJoCo plant: N copies of ``models/diffdrive`` on one floor, driven by wheel torques.
+
+The world is built with :class:`mujoco.MjSpec`: every robot's elements carry the name prefix
+``robot_00/``, ``robot_01/``, … (more digits from N > 100). Attaching the robot once per
+robot costs O(N^2) (each attach scans the growing parent); here robots are attached in a
+decimal tree — ten robots into a spec with prefixes ``0/`` … ``9/``, ten such specs into
+the next with prefixes ``0`` … ``9``, … and ``robot_`` on top — so every name is still
+``robot_<index>/<element>`` and the build is O(N log N). Compiling itself grows faster
+than linearly in MuJoCo 4 (see the model README for the times measured).
+
+Robots have free joints, so the initial poses live in ``qpos0`` (a reset puts them back).
+Read/apply/advance use index arrays computed once: no Python loop over robots.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from formation_ctrl.errors import ConfigError, ModelError
+from formation_ctrl.params import DiffDriveParams
+from formation_ctrl.plants.base import StepReport, TeamState
+from formation_ctrl.plants.ideal import _as_n2, omega_from_varpi, varpi_from_omega
+
+MODEL_DIR = Path(__file__).resolve().parents[2] / "models" / "diffdrive"
+DEFAULT_MODEL = MODEL_DIR / "diffdrive.xml"
+"""The robot of Section V of [Do2008] in MJCF."""
+
+CHASSIS, RIGHT_WHEEL, LEFT_WHEEL = "chassis", "right_wheel", "left_wheel"
+RIGHT_JOINT, LEFT_JOINT = "right_wheel_joint", "left_wheel_joint"
+WHEEL_GEOMS = (RIGHT_WHEEL, LEFT_WHEEL)
+INTEGRATORS = {
+    "euler": mujoco.mjtIntegrator.mjINT_EULER,
+    "rk4": mujoco.mjtIntegrator.mjINT_RK4,
+    "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
+    "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+    "discrete": mujoco.mjtIntegrator.mjINT_DISCRETE,
+}
+_OPTION_FIELDS = (
+    "timestep", "gravity", "wind", "magnetic", "density", "viscosity", "impratio", "o_margin",
+    "o_solref", "o_solimp", "o_friction", "integrator", "cone", "jacobian", "solver",
+    "iterations", "tolerance", "ls_iterations", "ls_tolerance", "noslip_iterations",
+    "noslip_tolerance", "ccd_iterations", "ccd_tolerance", "disableflags", "enableflags",
+)  # fmt: skip
+_WARNING_NAMES = tuple(mujoco.mjtWarning(i).name for i in range(mujoco.mjtWarning.mjNWARNING))
+
+
+def robot_prefix(i: int, n: int) -> str:
+    """The name prefix of robot ``i`` in a team of ``n``: ``robot_07/`` (≥ 2 digits)."""
+    return f"robot_{i:0{_digits(n)}d}/"
+
+
+def _digits(n: int) -> int:
+    return max(2, len(str(n - 1)))
+
+
+def load_robot_spec(model_path: str | Path = DEFAULT_MODEL) -> mujoco.MjSpec:
+    """The robot MJCF as a spec, without keyframes (a world has its own initial state)."""
+    path = Path(model_path)
+    if not path.is_file():
+        raise ModelError(f"{path}: robot model not found")
+    try:
+        spec = mujoco.MjSpec.from_file(str(path))
+    except ValueError as err:
+        raise ModelError(f"{path}: {err}") from err
+    for key in list(spec.keys):
+        spec.delete(key)
+    names = {b.name for b in spec.bodies} | {j.name for j in spec.joints}
+    missing = {CHASSIS, RIGHT_WHEEL, LEFT_WHEEL, RIGHT_JOINT, LEFT_JOINT} - names
+    if missing:
+        raise ModelError(f"{path}: a diff-drive robot needs bodies/joints {sorted(missing)}")
+    return spec
+
+
+def _empty_like(robot: mujoco.MjSpec) -> mujoco.MjSpec:
+    spec = mujoco.MjSpec()
+    spec.copy_during_attach = True
+    for name in _OPTION_FIELDS:
+        setattr(spec.option, name, getattr(robot.option, name))
+    spec.compiler.autolimits = robot.compiler.autolimits
+    return spec
+
+
+def _attach_tree(robot: mujoco.MjSpec, n: int, width: int, cache: dict) -> mujoco.MjSpec:
+    """A spec holding robots 0..n-1 with names ``<index, width digits>/<name>``."""
+    key = (n, width)
+    if key in cache:
+        return cache[key]
+    spec = _empty_like(robot)
+    if width == 1:
+        for i in range(n):
+            spec.attach(robot, frame=spec.worldbody.add_frame(), prefix=f"{i}/")
+    else:
+        block = 10 ** (width - 1)
+        for lead in range(math.ceil(n / block)):
+            child = _attach_tree(robot, min(block, n - lead * block), width - 1, cache)
+            spec.attach(child, frame=spec.worldbody.add_frame(), prefix=f"{lead}")
+    cache[key] = spec
+    return spec
+
+
+def build_world(n: int, model_path: str | Path = DEFAULT_MODEL) -> mujoco.MjSpec:
+    """One world of ``n`` robots named ``robot_<i>/…`` on a floor (contype 0, conaffinity 1)."""
+    if n < 1:
+        raise ConfigError(f"a team needs at least one robot, got n = {n}")
+    robot = load_robot_spec(model_path)
+    world = _empty_like(robot)
+    world.modelname = f"{robot.modelname} x {n}"
+    world.worldbody.add_geom(
+        name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0.0, 0.0, 0.05],
+        contype=0, conaffinity=1, rgba=[0.25, 0.35, 0.45, 1.0],
+    )  # fmt: skip
+    world.worldbody.add_light(name="sun", pos=[0.0, 0.0, 20.0], dir=[0.0, 0.0, -1.0])
+    team = _attach_tree(robot, n, _digits(n), {})
+    world.attach(team, frame=world.worldbody.add_frame(), prefix="robot_")
+    return world
+
+
+def robot_params(model: mujoco.MjModel, prefix: str = "") -> DiffDriveParams:
+    """The paper's parameters of one robot read back from a compiled model.
+
+    r: wheel geom radius; b: |y| of the right wheel body; a: x of the chassis centre of
+    mass; I_c: chassis inertia about the vertical through P_c; I_w, I_m: wheel inertia
+    about the axle (y) and a diameter (x); d11, d22: hinge damping.
+    """
+
+    def body(name: str) -> int:
+        return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, prefix + name)
+
+    chassis, right, left = body(CHASSIS), body(RIGHT_WHEEL), body(LEFT_WHEEL)
+    geom_r = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, prefix + RIGHT_WHEEL)
+    jr = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, prefix + RIGHT_JOINT)
+    jl = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, prefix + LEFT_JOINT)
+    if min(chassis, right, left, geom_r, jr, jl) < 0:
+        raise ModelError(f"no diff-drive robot with prefix {prefix!r} in the model")
+    for b in (chassis, right):
+        if not np.allclose(model.body_iquat[b], [1.0, 0.0, 0.0, 0.0]):
+            raise ModelError("robot_params expects principal axes aligned with the body frame")
+    return DiffDriveParams(
+        r=float(model.geom_size[geom_r, 0]),
+        b=float(-model.body_pos[right, 1]),
+        a=float(model.body_ipos[chassis, 0]),
+        m_c=float(model.body_mass[chassis]),
+        m_w=float(model.body_mass[right]),
+        I_c=float(model.body_inertia[chassis, 2]),
+        I_w=float(model.body_inertia[right, 1]),
+        I_m=float(model.body_inertia[right, 0]),
+        d11=float(model.dof_damping[model.jnt_dofadr[jr]]),
+        d22=float(model.dof_damping[model.jnt_dofadr[jl]]),
+    )
+
+
+@dataclass(frozen=True)
+class TeamIndex:
+    """Addresses of every robot's elements in the compiled world, each (N,) or (N, 2)."""
+
+    qpos: np.ndarray  # free-joint qpos address: x y z qw qx qy qz
+    qvel: np.ndarray  # free-joint dof address: vx vy vz (world) wx wy wz (body)
+    wheel_qpos: np.ndarray  # (N, 2) right, left
+    wheel_qvel: np.ndarray  # (N, 2)
+    ctrl: np.ndarray  # (N, 2) actuator of the right and left wheel
+    chassis: np.ndarray  # body ids
+    geom_robot: np.ndarray  # (ngeom,) robot index of every geom, -1 for the world's
+
+    @classmethod
+    def of(cls, model: mujoco.MjModel, n: int) -> TeamIndex:
+        def ids(obj: mujoco.mjtObj, name: str) -> np.ndarray:
+            out = np.array(
+                [mujoco.mj_name2id(model, obj, robot_prefix(i, n) + name) for i in range(n)]
+            )
+            if np.any(out < 0):
+                raise ModelError(f"robot {int(np.argmax(out < 0))} has no {obj.name} {name!r}")
+            return out
+
+        J, A, B = mujoco.mjtObj.mjOBJ_JOINT, mujoco.mjtObj.mjOBJ_ACTUATOR, mujoco.mjtObj.mjOBJ_BODY
+        chassis = ids(B, CHASSIS)
+        free = model.body_jntadr[chassis]
+        if np.any(model.jnt_type[free] != mujoco.mjtJoint.mjJNT_FREE):
+            raise ModelError("the chassis of a robot must have a free joint")
+        wheels = np.stack([ids(J, RIGHT_JOINT), ids(J, LEFT_JOINT)], axis=1)
+        acts = np.stack([ids(A, RIGHT_WHEEL), ids(A, LEFT_WHEEL)], axis=1)
+        if np.any(model.actuator_trnid[acts, 0] != wheels):
+            raise ModelError("actuators right_wheel/left_wheel must drive the wheel joints")
+        robot_of_root = np.full(model.nbody, -1)
+        robot_of_root[chassis] = np.arange(n)
+        robot_of_body = robot_of_root[model.body_rootid]
+        return cls(
+            qpos=model.jnt_qposadr[free],
+            qvel=model.jnt_dofadr[free],
+            wheel_qpos=model.jnt_qposadr[wheels],
+            wheel_qvel=model.jnt_dofadr[wheels],
+            ctrl=acts,
+            chassis=chassis,
+            geom_robot=robot_of_body[model.geom_bodyid],
+        )
+
+
+def _yaw(quat: np.ndarray) -> np.ndarray:
+    """Heading of the body x axis in the floor plane from quaternions (N, 4) [w x y z]."""
+    w, x, y, z = quat.T
+    return np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+def _wrap(a: np.ndarray) -> np.ndarray:
+    return (a + np.pi) % (2.0 * np.pi) - np.pi
+
+
+class MujocoPlant:
+    """N robots of ``model_path`` in one MuJoCo world: a :class:`~formation_ctrl.plants.base.Plant`.
+
+    ``pose0`` (N, 3) [x, y, phi] of P0; initial speeds as ``omega0`` (wheel speeds) or
+    ``vel0`` ([v, w]), the chassis given the matching rolling velocity. Options override
+    the model's ``timestep`` [s], ``integrator`` (one of :data:`INTEGRATORS`) and the
+    wheel ``torque_limit`` [N m] (``math.inf``: unlimited).
+    """
+
+    def __init__(
+        self,
+        pose0: np.ndarray,
+        omega0: np.ndarray | None = None,
+        vel0: np.ndarray | None = None,
+        model_path: str | Path = DEFAULT_MODEL,
+        t0: float = 0.0,
+        timestep: float | None = None,
+        integrator: str | None = None,
+        torque_limit: float | None = None,
+    ) -> None:
+        pose0 = np.asarray(pose0, dtype=float)
+        if pose0.ndim != 2 or pose0.shape[1] != 3:
+            raise ConfigError(f"pose0 must be (N, 3) [x, y, phi], got shape {pose0.shape}")
+        n = pose0.shape[0]
+        self.spec = build_world(n, model_path)
+        self.model = self.spec.compile()
+        m = self.model
+        if timestep is not None:
+            if not timestep > 0.0:
+                raise ConfigError(f"timestep must be positive, got {timestep}")
+            m.opt.timestep = timestep
+        if integrator is not None:
+            if integrator.lower() not in INTEGRATORS:
+                raise ConfigError(
+                    f"unknown integrator {integrator!r}; valid: {sorted(INTEGRATORS)}"
+                )
+            m.opt.integrator = INTEGRATORS[integrator.lower()]
+        self.index = TeamIndex.of(m, n)
+        if torque_limit is not None:
+            self.set_torque_limit(torque_limit)
+        self.params = robot_params(m, robot_prefix(0, n))
+        self._r, self._b = self.params.r, self.params.b
+        ix = self.index
+        m.qpos0[ix.qpos] = pose0[:, 0]
+        m.qpos0[ix.qpos + 1] = pose0[:, 1]
+        m.qpos0[ix.qpos + 3] = np.cos(0.5 * pose0[:, 2])
+        m.qpos0[ix.qpos + 4] = 0.0
+        m.qpos0[ix.qpos + 5] = 0.0
+        m.qpos0[ix.qpos + 6] = np.sin(0.5 * pose0[:, 2])
+        if omega0 is not None and vel0 is not None:
+            raise ConfigError("give either omega0 (wheel speeds) or vel0 ([v, w]), not both")
+        if omega0 is not None:
+            self._omega0 = _as_n2(omega0, n, "omega0")
+        elif vel0 is not None:
+            self._omega0 = omega_from_varpi(_as_n2(vel0, n, "vel0"), self._r, self._b)
+        else:
+            self._omega0 = np.zeros((n, 2))
+        self._phi0 = pose0[:, 2].copy()
+        self._t0 = float(t0)
+        self.data = self.initial_data()
+        self._phi = self._phi0.copy()
+
+    @property
+    def n(self) -> int:
+        return self.index.chassis.shape[0]
+
+    @property
+    def t(self) -> float:
+        return float(self.data.time)
+
+    @property
+    def timestep(self) -> float:
+        return float(self.model.opt.timestep)
+
+    def set_torque_limit(self, limit: float) -> None:
+        """Clamp every wheel torque to [-limit, limit] N m (``math.inf``: no clamp)."""
+        if not limit > 0.0:
+            raise ConfigError(f"torque_limit must be positive, got {limit}")
+        acts = self.index.ctrl.ravel()
+        self.model.actuator_ctrllimited[acts] = 0 if math.isinf(limit) else 1
+        self.model.actuator_ctrlrange[acts] = [-limit, limit] if math.isfinite(limit) else 0.0
+
+    def initial_data(self) -> mujoco.MjData:
+        """A fresh MjData at the initial poses and speeds, rolling without slip (e.g. to
+        replay torques with bare ``mj_step`` for timing)."""
+        m, ix = self.model, self.index
+        d = mujoco.MjData(m)
+        d.time = self._t0
+        varpi = varpi_from_omega(self._omega0, self._r, self._b)
+        d.qvel[ix.qvel] = varpi[:, 0] * np.cos(self._phi0)
+        d.qvel[ix.qvel + 1] = varpi[:, 0] * np.sin(self._phi0)
+        d.qvel[ix.qvel + 5] = varpi[:, 1]
+        d.qvel[ix.wheel_qvel] = self._omega0
+        mujoco.mj_forward(m, d)
+        return d
+
+    def robot_geoms(self, i: int) -> np.ndarray:
+        """Geom ids of robot ``i``."""
+        return np.flatnonzero(self.index.geom_robot == i)
+
+    def read(self) -> TeamState:
+        """Pose of P0 with unwrapped heading, wheel speeds, [v, w] by eq. (4) of [Do2008],
+        and the chassis' own velocity at P0 in its heading frame [forward, lateral, yaw rate]."""
+        d, ix = self.data, self.index
+        q = d.qpos[ix.qpos[:, None] + np.arange(7)]
+        qd = d.qvel[ix.qvel[:, None] + np.arange(6)]
+        omega = d.qvel[ix.wheel_qvel]
+        c, s = np.cos(self._phi), np.sin(self._phi)
+        w, x, y, z = q[:, 3:7].T
+        R2 = np.stack(
+            [2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y)], 1
+        )
+        body_vel = np.stack(
+            [c * qd[:, 0] + s * qd[:, 1], -s * qd[:, 0] + c * qd[:, 1], np.sum(R2 * qd[:, 3:6], 1)],
+            axis=1,
+        )
+        return TeamState(
+            t=self.t,
+            pose=np.stack([q[:, 0], q[:, 1], self._phi.copy()], axis=1),
+            vel=varpi_from_omega(omega, self._r, self._b),
+            omega=omega.copy(),
+            body_vel=body_vel,
+        )
+
+    def apply(self, tau: np.ndarray) -> None:
+        """Wheel torques (N, 2) [N m], [right, left], held until the next call."""
+        self.data.ctrl[self.index.ctrl] = _as_n2(tau, self.n, "tau")
+
+    def advance(self, dt: float) -> StepReport:
+        """``dt / timestep`` physics steps in one ``mj_step`` call (dt a whole multiple)."""
+        h = self.timestep
+        nstep = round(dt / h)
+        if nstep < 1 or abs(nstep * h - dt) > 1e-9 * max(1.0, dt):
+            raise ConfigError(f"dt = {dt} s is not a whole multiple of the timestep {h} s")
+        d = self.data
+        before = d.warning.number.copy()
+        mujoco.mj_step(self.model, d, nstep)
+        yaw = _yaw(d.qpos[self.index.qpos[:, None] + np.arange(3, 7)])
+        self._phi = self._phi + _wrap(yaw - self._phi)
+        raised = np.flatnonzero(d.warning.number > before)
+        return StepReport(
+            contacts=self.robot_contacts(),
+            warnings=tuple(_WARNING_NAMES[k] for k in raised),
+        )
+
+    def robot_contacts(self) -> np.ndarray:
+        """(K, 2) robot index pairs (i < j) in contact now, each pair once."""
+        d = self.data
+        geoms = d.contact.geom[: d.ncon]
+        robots = self.index.geom_robot[geoms]
+        robots = robots[(robots[:, 0] >= 0) & (robots[:, 1] >= 0) & (robots[:, 0] != robots[:, 1])]
+        return np.unique(np.sort(robots, axis=1), axis=0).reshape(-1, 2)
