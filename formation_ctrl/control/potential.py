@@ -46,11 +46,11 @@ def beta_derivs(s, A, B, bump: PolynomialBump | SmoothBump) -> BetaDerivs:
     collided = one_minus_h <= 0.0  # s <= A, or 1 - h underflowed: beta beyond any double
     finite = ~collided
     d = np.where(finite, one_minus_h, 1.0)
-    r1 = h1 / d
-    r2 = h2 / d
-    r3 = h3 / d
-    beta = np.where(finite, h / d, np.inf)
     with np.errstate(over="ignore", invalid="ignore"):
+        r1 = h1 / d
+        r2 = h2 / d
+        r3 = h3 / d
+        beta = np.where(finite, h / d, np.inf)
         beta1 = np.where(finite, r1 / d, -np.inf)
         beta2 = np.where(finite, (r2 + 2.0 * r1**2) / d, np.inf)
         beta3 = np.where(finite, (r3 + 6.0 * r1 * r2 + 6.0 * r1**3) / d, -np.inf)
