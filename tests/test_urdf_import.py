@@ -369,3 +369,13 @@ def test_import_urdf_command_errors_are_config_errors(tmp_path):
     with pytest.raises(UrdfImportError, match="3 candidate wheel joints"):
         _cli(["import-urdf", str(DATA / "three_wheels.urdf"), "-o", str(tmp_path / "x")])
     assert not (tmp_path / "x").exists()
+
+
+def test_centre_of_mass_outside_the_supports_warns(tmp_path):
+    text = PAPER_URDF.read_text().replace('<origin xyz="0.9 0 0.05"', '<origin xyz="-0.9 0 0.05"')
+    path = tmp_path / "tipping.urdf"
+    path.write_text(text)
+    with pytest.warns(UrdfImportWarning, match=r"the centre of mass \(x = 0.28125 m\) is "
+                      r"outside the wheels and supports \(x in \[-0.9, 0\] m\): it would tip"):
+        robot = import_diffdrive_urdf(path)
+    assert robot.supports[0].pos[0] == -0.9

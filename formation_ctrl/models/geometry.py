@@ -111,6 +111,16 @@ def resolve_mesh(urdf_path: Path, filename: str) -> Path | None:
     return candidate if candidate.is_file() else None
 
 
+def _color(tree: UrdfTree, material) -> np.ndarray | None:
+    """A visual's rgba: its own colour, else that of the robot-level material it names."""
+    if material is None:
+        return None
+    if material.color is not None:
+        return np.asarray(material.color.rgba, dtype=float)
+    named = {m.name: m for m in tree.robot.materials}.get(material.name)
+    return None if named is None or named.color is None else np.asarray(named.color.rgba)
+
+
 def mesh_visuals(
     tree: UrdfTree, links: list[str], frame: np.ndarray
 ) -> tuple[tuple[MeshVisual, ...], tuple[str, ...]]:
@@ -130,8 +140,8 @@ def mesh_visuals(
             origin = np.eye(4) if visual.origin is None else visual.origin
             pose = to_body @ tree.link_pose[name] @ origin
             scale = np.ones(3) if mesh.scale is None else np.broadcast_to(mesh.scale, 3)
-            color = None if visual.material is None else visual.material.color
+            color = _color(tree, visual.material)
             found.append(MeshVisual(name, path, np.array(scale, dtype=float), pose[:3, 3].copy(),
                                     _quat(pose[:3, :3]),
-                                    None if color is None else np.asarray(color.rgba)))
+                                    color))
     return tuple(found), tuple(missing)

@@ -170,11 +170,14 @@ def _find_wheels(
                 raise tree.fail(f"joint '{name}' is {tree.joints[name].type}, not a wheel")
         pair = [tree.joints[right], tree.joints[left]]
     else:
-        base, _ = _rigid_group(tree, tree.root, stop={j for j in tree.joints
-                                                      if tree.joints[j].type != "fixed"})
+        movable = {j.name for j in tree.joints.values() if j.type != "fixed"}
+        base, _ = _rigid_group(tree, tree.root, stop=movable)
         cos_tol = np.cos(AXLE_TOLERANCE_RAD)
-        pair = [j for j in tree.joints.values() if j.type == "continuous" and j.parent in base
-                and abs(_axis_in_root(tree, j)[1]) >= cos_tol]
+        pair = [
+            j for j in tree.joints.values()
+            if j.type == "continuous" and j.parent in base
+            and abs(_axis_in_root(tree, j)[1]) >= cos_tol
+        ]  # fmt: skip
         if len(pair) != 2:
             continuous = sorted(j.name for j in tree.joints.values() if j.type == "continuous")
             what = ("no wheel joints" if not pair else
@@ -361,6 +364,7 @@ def import_diffdrive_urdf(
     meshes, missing = mesh_visuals(tree, chassis_links, _translation(p0))
     notes.extend(f"visual mesh not found, skipped: {m}" for m in missing)
     supports, hull = _split_supports(tree, shapes, r)
+    _check_tipping(chassis, (right, left), supports, notes)
     for note in notes:
         warnings.warn(f"{tree.path}: {note}", UrdfImportWarning, stacklevel=2)
     return ImportedRobot(
@@ -371,6 +375,18 @@ def import_diffdrive_urdf(
         rotor_inertia=float(rotor_inertia),
         warnings=tuple(notes),
     )
+
+
+def _check_tipping(
+    chassis: MassProperties, wheels, supports: tuple[Shape, ...], notes: list[str]
+) -> None:
+    """Warn if the whole robot's centre of mass lies outside the span, along x, of the
+    wheel contacts (x of the wheels) and the supports: it would tip over."""
+    robot = combine([chassis, *(w.body for w in wheels)])
+    xs = [w.position[0] for w in wheels] + [s.pos[0] for s in supports]
+    if not min(xs) <= robot.com[0] <= max(xs):
+        notes.append(f"the centre of mass (x = {robot.com[0]:.6g} m) is outside the wheels "
+                     f"and supports (x in [{min(xs):.6g}, {max(xs):.6g}] m): it would tip")
 
 
 def _split_supports(
