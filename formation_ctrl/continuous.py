@@ -1,0 +1,136 @@
+"""Continuous-time closed loop of [Do2008] on the ideal plant (eq. 5) — the law's own setting.
+
+The runner is the one place that knows both sides: the ideal plant's vector field
+(:func:`formation_ctrl.plants.ideal.integrate_closed_loop`) and the controller
+(:func:`formation_ctrl.control.team_control`), evaluated inside the adaptive integrator
+with the estimates ``theta_hat`` (46) integrated alongside the state. Headings are
+integrated continuously and never wrapped. After the run every sample is re-evaluated
+for the diagnostics: torques, errors, the Lyapunov function (44) and the gaps.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from formation_ctrl.control import Gains, RobotDims, TeamOutput, phi_II, phi_II_rate, team_control
+from formation_ctrl.params import DiffDriveParams
+from formation_ctrl.plants.ideal import ClosedLoopResult, integrate_closed_loop
+from formation_ctrl.reference import Reference
+
+
+@dataclass(frozen=True)
+class ContinuousResult:
+    """Samples of a continuous-time run, robot on axis 1 after the time axis (T samples).
+
+    ``t`` (T,) [s]; ``pose`` (T, N, 3); ``vel`` (T, N, 2); ``theta_hat`` (T, N, 8);
+    ``tau`` (T, N, 2) [N m]; ``position_error`` (T, N) ``|q_i - q_id|`` [m];
+    ``heading_error`` (T, N) ``phi_i - phi_od`` wrapped to (-pi, pi] [rad]; ``phi_e`` (T, N)
+    ``phi_ie`` (not wrapped); ``phi_II`` (T,) eq. (44) and ``phi_II_rate`` (T,) eq. (48)
+    with the plant's true parameters; ``min_distance`` (T,) the smallest ``|q_ij|`` [m];
+    ``gap_all`` (T,) ``min_ij |q_ij| - a_ij`` [m] (Fig. 4e); ``status, message, nfev`` of the
+    integrator (status < 0: stopped early, the samples end there); ``wall_time`` [s].
+    """
+
+    t: np.ndarray
+    pose: np.ndarray
+    vel: np.ndarray
+    theta_hat: np.ndarray
+    tau: np.ndarray
+    position_error: np.ndarray
+    heading_error: np.ndarray
+    phi_e: np.ndarray
+    phi_II: np.ndarray
+    phi_II_rate: np.ndarray
+    min_distance: np.ndarray
+    gap_all: np.ndarray
+    status: int
+    message: str
+    nfev: int
+    wall_time: float
+
+
+def pair_distances(q: np.ndarray) -> np.ndarray:
+    """``|q_ij|`` (N, N) [m] with +inf on the diagonal."""
+    d = np.linalg.norm(q[:, None, :] - q[None, :, :], axis=-1)
+    np.fill_diagonal(d, np.inf)
+    return d
+
+
+def simulate_continuous(
+    params: DiffDriveParams,
+    pose0: np.ndarray,
+    vel0: np.ndarray,
+    theta_hat0: np.ndarray,
+    offsets: np.ndarray,
+    reference: Reference,
+    gains: Gains,
+    dims: RobotDims,
+    t_end: float,
+    t_eval: np.ndarray | None = None,
+    adapt: bool = True,
+    method: str = "DOP853",
+    rtol: float = 1e-10,
+    atol: float = 1e-10,
+) -> ContinuousResult:
+    """Integrate eq. (5) of [Do2008] under the continuous-time law (15)-(46) from t = 0.
+
+    ``pose0`` (N, 3), ``vel0`` (N, 2) [v, w], ``theta_hat0`` (N, 8), ``offsets`` (N, 2);
+    ``params`` the true robot (the plant's; the controller sees only ``dims``, ``gains`` and
+    its estimates). ``adapt=False`` freezes ``theta_hat`` at ``theta_hat0``. ``t_eval``:
+    sample times (default: the integrator's own steps).
+    """
+    pose0 = np.asarray(pose0, dtype=float)
+    n = pose0.shape[0]
+    offsets = np.asarray(offsets, dtype=float)
+    state0 = np.concatenate([pose0, np.asarray(vel0, dtype=float)], axis=1)
+    theta0 = np.asarray(theta_hat0, dtype=float).reshape(n, 8)
+    frozen = np.zeros(n * 8)
+
+    def feedback(t: float, state: np.ndarray, aux: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        out = team_control(
+            state[:, :3], state[:, 3:5], aux.reshape(n, 8), offsets, reference.sample(t),
+            gains, dims,
+        )  # fmt: skip
+        return out.tau, (out.theta_hat_dot.ravel() if adapt else frozen)
+
+    start = time.perf_counter()
+    run: ClosedLoopResult = integrate_closed_loop(
+        params, state0, feedback, (0.0, float(t_end)), aux0=theta0.ravel(), method=method,
+        rtol=rtol, atol=atol, t_eval=t_eval,
+    )  # fmt: skip
+    wall = time.perf_counter() - start
+    return _diagnose(run, params, offsets, reference, gains, dims, wall)
+
+
+def _diagnose(
+    run: ClosedLoopResult, params: DiffDriveParams, offsets: np.ndarray, reference: Reference,
+    gains: Gains, dims: RobotDims, wall: float,
+) -> ContinuousResult:  # fmt: skip
+    T, n = run.state.shape[0], run.state.shape[1]
+    theta_hat = run.aux.reshape(T, n, 8)
+    tau = np.empty((T, n, 2))
+    pos_err, head_err, phi_e = np.empty((T, n)), np.empty((T, n)), np.empty((T, n))
+    lyap, rate, dmin, gap = np.empty(T), np.empty(T), np.empty(T), np.empty(T)
+    a = np.broadcast_to(gains.a_ij, (n, n))
+    for k in range(T):
+        pose, vel = run.state[k, :, :3], run.state[k, :, 3:5]
+        ref = reference.sample(run.t[k])
+        out: TeamOutput = team_control(pose, vel, theta_hat[k], offsets, ref, gains, dims)
+        tau[k] = out.tau
+        pos_err[k] = np.linalg.norm(pose[:, :2] - (ref.q_od + offsets), axis=1)
+        head_err[k] = np.angle(np.exp(1j * (pose[:, 2] - ref.phi_od)))
+        phi_e[k] = out.phi_e
+        lyap[k] = phi_II(pose, vel, theta_hat[k], offsets, ref, out, gains, params.Theta, params.M_bar)
+        rate[k] = phi_II_rate(out, ref, gains, params.D_bar)
+        d = pair_distances(pose[:, :2])
+        dmin[k] = d.min()
+        gap[k] = np.min(d - np.where(np.isinf(d), 0.0, a))
+    return ContinuousResult(
+        t=run.t, pose=run.state[:, :, :3], vel=run.state[:, :, 3:5], theta_hat=theta_hat,
+        tau=tau, position_error=pos_err, heading_error=head_err, phi_e=phi_e, phi_II=lyap,
+        phi_II_rate=rate, min_distance=dmin, gap_all=gap, status=run.status,
+        message=run.message, nfev=run.nfev, wall_time=wall,
+    )  # fmt: skip

@@ -1,0 +1,175 @@
+"""One robot's controller (equations.md §6): the per-robot path of the law.
+
+A :class:`RobotController` knows its index, offset ``l_i``, dimensions ``r, b``, its own
+gains and its estimate ``theta_hat``; per control tick it is given its own state, the
+messages it heard and the reference, nothing else (never a mass, inertia or damping).
+It runs the same vectorised functions as :func:`~formation_ctrl.control.team.team_control`,
+with M = 1 and its heard neighbours as the padded axis (sorted by sender).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from formation_ctrl.control.gains import N_THETA, Gains, RobotDims
+from formation_ctrl.control.neighbours import Neighbours
+from formation_ctrl.control.stage_one import StageOne, stage_one
+from formation_ctrl.control.stage_two import StageOneHeard, stage_two
+from formation_ctrl.errors import ConfigError, FormationCtrlError
+from formation_ctrl.reference import ReferenceSample
+
+
+@dataclass(frozen=True)
+class StateMsg:
+    """Exchange 1: robot ``sender``'s ``pose`` (3,) [x, y, phi], ``vel`` (2,) [v, w], ``offset`` (2,)."""
+
+    sender: int
+    pose: np.ndarray
+    vel: np.ndarray
+    offset: np.ndarray
+
+
+@dataclass(frozen=True)
+class StageOneMsg:
+    """Exchange 2: ``alpha_v`` [m/s], ``alpha_v_dot`` [m/s^2] and ``c = phi_je g_j`` (2,) of ``sender``."""
+
+    sender: int
+    alpha_v: float
+    alpha_v_dot: float
+    c: np.ndarray
+
+
+@dataclass(frozen=True)
+class RobotOutput:
+    """One robot's law outputs: ``tau`` (2,) [N m] and ``theta_hat_dot`` (8,) (eq. 46), and
+    the diagnostics ``Omega`` (2,), ``alpha_phi, alpha_v, alpha_w, alpha_v_dot, alpha_w_dot,
+    phi_e, v_ie, w_ie`` and ``sigma`` (2,) (see :class:`~formation_ctrl.control.team.TeamOutput`)."""
+
+    tau: np.ndarray
+    theta_hat_dot: np.ndarray
+    Omega: np.ndarray
+    alpha_phi: float
+    alpha_v: float
+    alpha_w: float
+    alpha_v_dot: float
+    alpha_w_dot: float
+    phi_e: float
+    v_ie: float
+    w_ie: float
+    sigma: np.ndarray
+
+
+class RobotController:
+    """Robot ``index``'s controller of [Do2008], eq. (15)-(46), with two exchanges per tick.
+
+    ``gains`` are the team's; the controller keeps only its own ``k_i, L_i, Gamma_i`` and its
+    row of ``a_ij, b_ij``. ``theta_hat0`` (8,) is the initial estimate; with ``adapt=False``
+    the estimate stays fixed (a control experiment, equations.md §8).
+    """
+
+    def __init__(
+        self,
+        index: int,
+        offset: np.ndarray,
+        dims: RobotDims,
+        gains: Gains,
+        theta_hat0: np.ndarray,
+        adapt: bool = True,
+    ) -> None:
+        if gains.n is not None and not 0 <= index < gains.n:
+            raise ConfigError(f"robot index {index} outside the team of {gains.n}")
+        self.index = int(index)
+        self.offset = np.asarray(offset, dtype=float).reshape(2)
+        own = dims.row(index)
+        self._r, self._b = np.array([float(own.r)]), np.array([float(own.b)])
+        self._k0 = float(gains.k0)
+        self._k = np.array([float(gains.robot_k(index))])
+        self._L = np.array(gains.robot_L(index))[None]
+        self._Gamma = np.array(gains.robot_Gamma(index))[None]
+        self._a_row = gains.a_ij if gains.a_ij.ndim == 0 else gains.a_ij[index].copy()
+        self._b_row = gains.b_ij if gains.b_ij.ndim == 0 else gains.b_ij[index].copy()
+        self._psi, self._bump = gains.psi_fn, gains.bump_fn
+        theta_hat0 = np.asarray(theta_hat0, dtype=float)
+        if theta_hat0.shape != (N_THETA,):
+            raise ConfigError(f"theta_hat0 must have shape ({N_THETA},), got {theta_hat0.shape}")
+        self.theta_hat = theta_hat0.copy()
+        self.adapt = bool(adapt)
+        self._tick: tuple[StateMsg, list[int], Neighbours, StageOne, ReferenceSample] | None = None
+
+    def _row(self, row: np.ndarray | float, senders: list[int]) -> np.ndarray:
+        return np.broadcast_to(row, (len(senders),)) if np.ndim(row) == 0 else row[senders]
+
+    def stage_one(
+        self, own: StateMsg, heard: Sequence[StateMsg], ref: ReferenceSample
+    ) -> StageOneMsg:
+        """Stage I (eq. 15-30, 42 first line) from exchange 1; returns the exchange-2 message."""
+        if own.sender != self.index:
+            raise FormationCtrlError(f"robot {self.index} was given robot {own.sender}'s state")
+        msgs = sorted((m for m in heard if m.sender != self.index), key=lambda m: m.sender)
+        senders = [m.sender for m in msgs]
+        K = len(msgs)
+        nb = Neighbours(
+            mask=np.ones((1, K), dtype=bool),
+            q=np.array([m.pose[:2] for m in msgs], dtype=float).reshape(1, K, 2),
+            phi=np.array([m.pose[2] for m in msgs], dtype=float).reshape(1, K),
+            v=np.array([m.vel[0] for m in msgs], dtype=float).reshape(1, K),
+            w=np.array([m.vel[1] for m in msgs], dtype=float).reshape(1, K),
+            a=self._row(self._a_row, senders).reshape(1, K),
+            b=self._row(self._b_row, senders).reshape(1, K),
+        )
+        pose = np.asarray(own.pose, dtype=float).reshape(1, 3)
+        vel = np.asarray(own.vel, dtype=float).reshape(1, 2)
+        s1 = stage_one(pose, vel, self.offset[None], nb, ref, self._k0, self._psi, self._bump)
+        self._tick = (own, senders, nb, s1, ref)
+        return StageOneMsg(
+            sender=self.index, alpha_v=float(s1.alpha_v[0]),
+            alpha_v_dot=float(s1.alpha_v_dot[0]), c=s1.c[0].copy(),
+        )  # fmt: skip
+
+    def stage_two(self, heard: Sequence[StageOneMsg]) -> RobotOutput:
+        """Step I.2 and Stage II (eq. 38, 42, 43, 46) from exchange 2.
+
+        Needs a message from every robot heard in this tick's exchange 1; messages from
+        others (heard only now) carry no state of this tick and are not used.
+        """
+        if self._tick is None:
+            raise FormationCtrlError(f"robot {self.index}: stage_two called before stage_one")
+        own, senders, nb, s1, ref = self._tick
+        by_sender = {m.sender: m for m in heard}
+        missing = [j for j in senders if j not in by_sender]
+        if missing:
+            raise FormationCtrlError(f"robot {self.index}: no stage-one message from {missing}")
+        K = len(senders)
+        got = [by_sender[j] for j in senders]
+        heard2 = StageOneHeard(
+            alpha_v=np.array([m.alpha_v for m in got], dtype=float).reshape(1, K),
+            alpha_v_dot=np.array([m.alpha_v_dot for m in got], dtype=float).reshape(1, K),
+            c=np.array([m.c for m in got], dtype=float).reshape(1, K, 2),
+        )
+        vel = np.asarray(own.vel, dtype=float).reshape(1, 2)
+        s2 = stage_two(
+            s1, vel, nb, heard2, self.theta_hat[None], ref, self._k0,
+            k=self._k, L=self._L, Gamma=self._Gamma, r=self._r, b=self._b,
+        )  # fmt: skip
+        self._tick = None
+        return RobotOutput(
+            tau=s2.tau[0], theta_hat_dot=s2.theta_hat_dot[0], Omega=s1.Omega[0],
+            alpha_phi=float(s1.alpha_phi[0]), alpha_v=float(s1.alpha_v[0]),
+            alpha_w=float(s2.alpha_w[0]), alpha_v_dot=float(s1.alpha_v_dot[0]),
+            alpha_w_dot=float(s2.alpha_w_dot[0]), phi_e=float(s1.phi_ie[0]),
+            v_ie=float(s2.varpi_ie[0, 0]), w_ie=float(s2.varpi_ie[0, 1]), sigma=s2.sigma[0],
+        )  # fmt: skip
+
+    def advance(self, dt: float, theta_hat_dot: np.ndarray) -> None:
+        """Discrete-time counterpart of the update law (46): ``theta_hat += dt theta_hat_dot``.
+
+        Forward Euler over one control period ``dt`` [s] (sampled control); does nothing
+        when ``adapt`` is False. The continuous-time law integrates (46) exactly instead.
+        """
+        if not dt > 0.0:
+            raise ConfigError(f"dt must be positive, got {dt}")
+        if self.adapt:
+            self.theta_hat = self.theta_hat + dt * np.asarray(theta_hat_dot, dtype=float).reshape(N_THETA)

@@ -1,0 +1,188 @@
+"""Step I.2 and Stage II of [Do2008] (eq. 34-46, equations.md §4-§5).
+
+What robot i computes after exchange 2 (its neighbours' ``alpha_v_j``, ``alpha_v_dot_j``
+and ``c_j = phi_je g_j``): the virtual control ``alpha_w_i`` (38) and its total rate
+(42, second line), the regressor ``Phi_i`` (43), the wheel torques and the update law (46).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from formation_ctrl.control.neighbours import Neighbours, cross2, dot2, sum_neighbours
+from formation_ctrl.control.stage_one import D_Omega, D_u, PairTerms, StageOne
+from formation_ctrl.control.trig import heading_trig
+from formation_ctrl.reference import ReferenceSample
+
+
+@dataclass(frozen=True)
+class StageOneHeard:
+    """Exchange 2 (equations.md §6) in the padded layout: the neighbours' ``alpha_v`` (M, K)
+    [m/s], ``alpha_v_dot`` (M, K) [m/s^2] and ``c = phi_je g_j`` (M, K, 2) [rad/m]."""
+
+    alpha_v: np.ndarray
+    alpha_v_dot: np.ndarray
+    c: np.ndarray
+
+
+@dataclass(frozen=True)
+class StageTwo:
+    """Robot i's Step-I.2 / Stage-II quantities (M robots).
+
+    ``alpha_w, alpha_w_dot`` (M,) eq. (38) and (42) [rad/s, rad/s^2]; ``phi_ie_dot`` (M,);
+    ``D_nu_alpha_phi`` (M,) the last term of (38), the rate of alpha_phi_i along nu [rad/s];
+    ``varpi_ie`` (M, 2) ``[v_ie, w_ie]`` (eq. 15, 34); ``regressor`` (M, 2, 8) Phi_i (43);
+    ``sigma`` (M, 2) the row vector of (46) that multiplies Delta2bar_i;
+    ``tau`` (M, 2) wheel torques [N m]; ``theta_hat_dot`` (M, 8) eq. (46).
+    """
+
+    alpha_w: np.ndarray
+    alpha_w_dot: np.ndarray
+    phi_ie_dot: np.ndarray
+    D_nu_alpha_phi: np.ndarray
+    varpi_ie: np.ndarray
+    regressor: np.ndarray
+    sigma: np.ndarray
+    tau: np.ndarray
+    theta_hat_dot: np.ndarray
+
+
+def _perp(h: np.ndarray) -> np.ndarray:
+    """Rotate 2-vectors by +pi/2: [x, y] -> [-y, x]."""
+    return np.stack([-h[..., 1], h[..., 0]], axis=-1)
+
+
+def W_and_rate(
+    s1: StageOne, nu_i: np.ndarray, nu_ij: np.ndarray, nu_i_dot: np.ndarray,
+    nu_ij_dot: np.ndarray, ref: ReferenceSample,
+) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """``W = D_nu Omega_i`` and its total rate ``W_dot`` (equations.md §4), each (M, 2).
+
+    ``W_dot = nu_i_dot - q_od_ddot + sum_j [beta''' (q.vartheta)(q.nu) q + beta'' ((vartheta.nu
+    + q.nu_dot) q + (q.nu) vartheta + (q.vartheta) nu) + beta' nu_dot]`` (pair differences).
+    """
+    pairs: PairTerms = s1.pairs
+    q, th = pairs.q_ij, s1.vartheta_ij
+    W = D_Omega(nu_i, nu_ij, pairs, ref.q_od_dot)
+    qv, qn = dot2(q, th), dot2(q, nu_ij)
+    vn, qnd = dot2(th, nu_ij), dot2(q, nu_ij_dot)
+    terms = (
+        (pairs.beta3 * qv * qn)[..., None] * q
+        + pairs.beta2[..., None] * ((vn + qnd)[..., None] * q + qn[..., None] * th + qv[..., None] * nu_ij)
+        + pairs.beta1[..., None] * nu_ij_dot
+    )
+    return W, nu_i_dot - ref.q_od_ddot + sum_neighbours(terms)
+
+
+def regressor(
+    v: np.ndarray, w: np.ndarray, alpha_v: np.ndarray, alpha_w: np.ndarray,
+    alpha_v_dot: np.ndarray, alpha_w_dot: np.ndarray,
+) -> np.ndarray:  # fmt: skip
+    """Eq. (43) of [Do2008] as derived from (41) (equations.md §5): Phi_i (M, 2, 8).
+
+    ``Phi_i = [[w^2, -alpha_v, -alpha_w, -alpha_v_dot, 0, 0, 0, 0],
+    [0, 0, 0, 0, -v w, -alpha_v, -alpha_w, -alpha_w_dot]]``, so that
+    ``Phi_i Theta_i = -Cbar(w) varpi - Dbar alpha - Mbar alpha_dot``.
+    """
+    Phi = np.zeros(v.shape + (2, 8))
+    Phi[:, 0, 0] = w * w
+    Phi[:, 0, 1] = -alpha_v
+    Phi[:, 0, 2] = -alpha_w
+    Phi[:, 0, 3] = -alpha_v_dot
+    Phi[:, 1, 4] = -v * w
+    Phi[:, 1, 5] = -alpha_v
+    Phi[:, 1, 6] = -alpha_w
+    Phi[:, 1, 7] = -alpha_w_dot
+    return Phi
+
+
+def sigma_row(s1: StageOne, c_j: np.ndarray) -> np.ndarray:
+    """The bracket of eq. (46) of [Do2008] (equations.md §5), (M, 2):
+
+    ``sigma_i = Omega_i - phi_ie g_i - sum_j (phi_ie g_i - phi_je g_j) M_ij``,
+    ``M_ij = beta'_ij I + beta''_ij q_ij q_ij^T`` (symmetric, so ``M_ji = M_ij``).
+    """
+    pairs = s1.pairs
+    x = s1.c[:, None, :] - c_j
+    xM = pairs.beta1[..., None] * x + (pairs.beta2 * dot2(x, pairs.q_ij))[..., None] * pairs.q_ij
+    return s1.Omega - s1.c - sum_neighbours(xM)
+
+
+def stage_two(
+    s1: StageOne,
+    vel: np.ndarray,
+    nb: Neighbours,
+    heard: StageOneHeard,
+    theta_hat: np.ndarray,
+    ref: ReferenceSample,
+    k0: float,
+    k: np.ndarray,
+    L: np.ndarray,
+    Gamma: np.ndarray,
+    r: np.ndarray,
+    b: np.ndarray,
+) -> StageTwo:
+    """Eq. (38), (42), (43) and (46) of [Do2008] for M robots (equations.md §4-§5).
+
+    ``vel`` (M, 2) [v, w]; ``nb`` exchange 1 and ``heard`` exchange 2 in the padded
+    layout; ``theta_hat`` (M, 8); ``k`` (M,), ``L`` (M, 2, 2), ``Gamma`` (M, 8, 8); ``r, b``
+    (M,) wheel radius and half axle [m]. ``nu_k = [cos phi_k, sin phi_k] alpha_v_k``.
+    """
+    v, w = vel[:, 0], vel[:, 1]
+    alpha_v, alpha_v_dot, phi_ie = s1.alpha_v, s1.alpha_v_dot, s1.phi_ie
+    h_i, h_j = s1.heading, s1.heading_j
+    # nu and its total rate, own and neighbours'
+    nu_i = h_i * alpha_v[:, None]
+    nu_ij = nu_i[:, None, :] - h_j * heard.alpha_v[..., None]
+    nu_i_dot = _perp(h_i) * (w * alpha_v)[:, None] + h_i * alpha_v_dot[:, None]
+    nu_j_dot = _perp(h_j) * (nb.w * heard.alpha_v)[..., None] + h_j * heard.alpha_v_dot[..., None]
+    nu_ij_dot = nu_i_dot[:, None, :] - nu_j_dot
+    W, W_dot = W_and_rate(s1, nu_i, nu_ij, nu_i_dot, nu_ij_dot, ref)
+    # D_nu alpha_phi_i = (u x U)/|u|^2, U = D_nu u_i
+    u, u_dot, u_sq = s1.u, s1.u_dot, s1.u_sq
+    U = D_u(W, s1.Psi, s1.Psi1, ref, k0)
+    uxU = cross2(u, U)
+    A_nu = uxU / u_sq
+    # Omega_i . delta_1i / phi_ie = alpha_v [c Omega.e_a + s Omega.e_a_perp]
+    e_a = np.stack([np.cos(s1.alpha_phi), np.sin(s1.alpha_phi)], axis=-1)
+    e_ap = _perp(e_a)
+    s, c, s_1, c_1 = heading_trig(phi_ie)
+    Om_a, Om_ap = dot2(s1.Omega, e_a), dot2(s1.Omega, e_ap)
+    F = alpha_v * (c * Om_a + s * Om_ap)
+    alpha_w = -k * phi_ie - F + A_nu  # eq. (38)
+    # total rate of alpha_w (eq. 42, second line; equations.md §4)
+    phi_ie_dot = w - s1.alpha_phi_dot
+    u_od, u_od_dot, u_od_ddot = ref.u_od, ref.u_od_dot, ref.u_od_ddot
+    Od = s1.Omega_dot
+    U_dot = -k0 * (
+        2.0 * (u_od_dot * u_od_dot + u_od * u_od_ddot) * s1.Psi
+        + 2.0 * u_od * u_od_dot * s1.Psi1 * (Od + W)
+        + u_od * u_od * s1.Psi2 * Od * W
+        + u_od * u_od * s1.Psi1 * W_dot
+    ) + ref.q_od_dddot
+    A_dot = (cross2(u_dot, U) + cross2(u, U_dot)) / u_sq - 2.0 * uxU * dot2(u, u_dot) / (u_sq * u_sq)
+    F_dot = alpha_v_dot * (c * Om_a + s * Om_ap) + alpha_v * (
+        (c_1 * Om_a + s_1 * Om_ap) * phi_ie_dot
+        + c * dot2(Od, e_a) + s * dot2(Od, e_ap)
+        + (c * Om_ap - s * Om_a) * s1.alpha_phi_dot
+    )
+    alpha_w_dot = -k * phi_ie_dot - F_dot + A_dot
+    # Stage II, eq. (46)
+    Phi = regressor(v, w, alpha_v, alpha_w, alpha_v_dot, alpha_w_dot)
+    varpi_ie = np.stack([v - alpha_v, w - alpha_w], axis=-1)
+    sigma = sigma_row(s1, heard.c)
+    x = (
+        -(L @ varpi_ie[..., None])[..., 0]
+        - (Phi @ theta_hat[..., None])[..., 0]
+        - np.stack([dot2(sigma, h_i), phi_ie], axis=-1)
+    )
+    tau = np.stack([(x[:, 0] + b * x[:, 1]) / r, (x[:, 0] - b * x[:, 1]) / r], axis=-1)
+    Phi_T_varpi = (np.swapaxes(Phi, -1, -2) @ varpi_ie[..., None])[..., 0]
+    theta_hat_dot = (Gamma @ Phi_T_varpi[..., None])[..., 0]
+    return StageTwo(
+        alpha_w=alpha_w, alpha_w_dot=alpha_w_dot, phi_ie_dot=phi_ie_dot,
+        D_nu_alpha_phi=A_nu, varpi_ie=varpi_ie,
+        regressor=Phi, sigma=sigma, tau=tau, theta_hat_dot=theta_hat_dot,
+    )  # fmt: skip

@@ -1,0 +1,121 @@
+"""The whole team's control law in one vectorised call (the in-process path).
+
+:func:`team_control` gathers each robot's heard neighbours into the padded layout and runs
+:func:`~formation_ctrl.control.stage_one.stage_one` and
+:func:`~formation_ctrl.control.stage_two.stage_two` for all N robots at once, exactly the
+functions :class:`~formation_ctrl.control.robot.RobotController` runs for one robot.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from formation_ctrl.control.gains import N_THETA, Gains, RobotDims
+from formation_ctrl.control.neighbours import Neighbours, padded_indices, sensing_neighbours
+from formation_ctrl.control.stage_one import stage_one
+from formation_ctrl.control.stage_two import StageOneHeard, stage_two
+from formation_ctrl.errors import ConfigError
+from formation_ctrl.reference import ReferenceSample
+
+
+@dataclass(frozen=True)
+class TeamOutput:
+    """The law's outputs for N robots, robot on axis 0 ([Do2008] eq. 15-46).
+
+    ``tau`` (N, 2) wheel torques [N m] (right, left) and ``theta_hat_dot`` (N, 8) (eq. 46);
+    ``Omega`` (N, 2) eq. (24) [m]; ``Psi`` (N, 2) psi(Omega); ``alpha_phi, alpha_v,
+    alpha_w`` (N,) eq. (30), (38); ``alpha_v_dot, alpha_w_dot`` (N,) eq. (42); ``phi_e``
+    (N,) ``phi_ie = phi_i - alpha_phi_i`` (not wrapped); ``v_ie, w_ie`` (N,) eq. (15), (34);
+    ``alpha_phi_dot`` (N,) the rate of alpha_phi along the actual motion and
+    ``D_nu_alpha_phi`` (N,) its rate along nu, the last term of (38) [rad/s];
+    ``sigma`` (N, 2) the bracket of (46); ``regressor`` (N, 2, 8) Phi_i (43);
+    ``neighbours`` (N, N) bool, who heard whom.
+    """
+
+    tau: np.ndarray
+    theta_hat_dot: np.ndarray
+    Omega: np.ndarray
+    Psi: np.ndarray
+    alpha_phi: np.ndarray
+    alpha_v: np.ndarray
+    alpha_w: np.ndarray
+    alpha_v_dot: np.ndarray
+    alpha_w_dot: np.ndarray
+    phi_e: np.ndarray
+    v_ie: np.ndarray
+    w_ie: np.ndarray
+    alpha_phi_dot: np.ndarray
+    D_nu_alpha_phi: np.ndarray
+    sigma: np.ndarray
+    regressor: np.ndarray
+    neighbours: np.ndarray
+
+
+def _shaped(name: str, x: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
+    x = np.asarray(x, dtype=float)
+    if x.shape != shape:
+        raise ConfigError(f"team_control: {name} must have shape {shape}, got {x.shape}")
+    return x
+
+
+def _per_robot(x: np.ndarray, n: int, tail: tuple[int, ...]) -> np.ndarray:
+    return np.broadcast_to(x, (n, *tail))
+
+
+def team_control(
+    pose: np.ndarray,
+    vel: np.ndarray,
+    theta_hat: np.ndarray,
+    offsets: np.ndarray,
+    ref: ReferenceSample,
+    gains: Gains,
+    dims: RobotDims,
+    neighbours: np.ndarray | None = None,
+) -> TeamOutput:
+    """Eq. (15)-(46) of [Do2008] for a team: torques and update laws of all N robots.
+
+    ``pose`` (N, 3) [x, y, phi] (phi continuous, never wrapped); ``vel`` (N, 2) [v, w];
+    ``theta_hat`` (N, 8) in the order of Theta (equations.md §5); ``offsets`` (N, 2) l_i
+    [m]; ``ref`` the common reference at this time; ``neighbours`` (N, N) bool "i hears j"
+    (default: ``|q_ij| < b_ij``, i != j). Two exchanges per call are exact (equations.md §6).
+    """
+    pose = np.asarray(pose, dtype=float)
+    if pose.ndim != 2 or pose.shape[1] != 3:
+        raise ConfigError(f"team_control: pose must have shape (N, 3), got {pose.shape}")
+    n = pose.shape[0]
+    vel = _shaped("vel", vel, (n, 2))
+    theta_hat = _shaped("theta_hat", theta_hat, (n, N_THETA))
+    offsets = _shaped("offsets", offsets, (n, 2))
+    gains.check_team(n)
+    q = pose[:, :2]
+    rows = np.arange(n)
+    if neighbours is None:
+        nbr = sensing_neighbours(q, gains.b_ij)
+    else:
+        nbr = np.asarray(neighbours, dtype=bool)
+        if nbr.shape != (n, n):
+            raise ConfigError(f"team_control: neighbours must have shape ({n}, {n}), got {nbr.shape}")
+        nbr = nbr & ~np.eye(n, dtype=bool)
+    idx, mask = padded_indices(nbr)
+    a_ij, b_ij = gains.pair_ab(rows[:, None], idx)
+    nb = Neighbours(
+        mask=mask, q=q[idx], phi=pose[idx, 2], v=vel[idx, 0], w=vel[idx, 1], a=a_ij, b=b_ij
+    )
+    s1 = stage_one(pose, vel, offsets, nb, ref, float(gains.k0), gains.psi_fn, gains.bump_fn)
+    heard = StageOneHeard(alpha_v=s1.alpha_v[idx], alpha_v_dot=s1.alpha_v_dot[idx], c=s1.c[idx])
+    r, b = dims.team(n)
+    s2 = stage_two(
+        s1, vel, nb, heard, theta_hat, ref, float(gains.k0),
+        k=_per_robot(gains.k, n, ()), L=_per_robot(gains.L, n, (2, 2)),
+        Gamma=_per_robot(gains.Gamma, n, (N_THETA, N_THETA)), r=r, b=b,
+    )  # fmt: skip
+    return TeamOutput(
+        tau=s2.tau, theta_hat_dot=s2.theta_hat_dot, Omega=s1.Omega, Psi=s1.Psi,
+        alpha_phi=s1.alpha_phi, alpha_v=s1.alpha_v, alpha_w=s2.alpha_w,
+        alpha_v_dot=s1.alpha_v_dot, alpha_w_dot=s2.alpha_w_dot, phi_e=s1.phi_ie,
+        v_ie=s2.varpi_ie[:, 0], w_ie=s2.varpi_ie[:, 1],
+        alpha_phi_dot=s1.alpha_phi_dot, D_nu_alpha_phi=s2.D_nu_alpha_phi, sigma=s2.sigma, regressor=s2.regressor,
+        neighbours=nbr,
+    )  # fmt: skip

@@ -1,0 +1,73 @@
+"""The smooth heading-error functions of eq. (37)-(38) of [Do2008] (equations.md §3).
+
+``Omega_i^T Delta_1i / phi_ie`` is well defined because ``sin(x)/x`` and ``(cos(x) - 1)/x``
+are smooth on the whole real line; ``alpha_w_dot`` also needs their derivatives. Here
+
+- ``s(x)  = sin(x) / x``,               ``s'(x) = (x cos x - sin x) / x^2``,
+- ``c(x)  = (cos(x) - 1) / x``,         ``c'(x) = (1 - cos x - x sin x) / x^2``,
+
+unnormalised (``numpy.sinc`` is ``sin(pi y)/(pi y)`` and is not used). None of them ever
+divides by a small ``x``: for ``|x| < SERIES_BELOW`` each is its Taylor series in ``x^2``,
+truncated where the next term is below 1e-19 relative; above it the closed forms lose at
+most ~1e-15 relative (``s'`` has the only cancellation, ``3 eps / x^2`` relative).
+"""
+
+from __future__ import annotations
+
+from math import factorial
+
+import numpy as np
+
+SERIES_BELOW = 0.5
+"""|x| below which the series are used [rad]."""
+
+_N_TERMS = 9
+# s(x)  = sum_{n>=0} (-1)^n x^(2n) / (2n+1)!
+_S = [(-1) ** n / factorial(2 * n + 1) for n in range(_N_TERMS)]
+# s'(x) = x * sum_{n>=1} (-1)^n 2n x^(2n-2) / (2n+1)!
+_S1 = [(-1) ** n * 2 * n / factorial(2 * n + 1) for n in range(1, _N_TERMS + 1)]
+# c(x)  = x * sum_{n>=1} (-1)^n x^(2n-2) / (2n)!
+_C = [(-1) ** n / factorial(2 * n) for n in range(1, _N_TERMS + 1)]
+# c'(x) = sum_{n>=1} (-1)^n (2n-1) x^(2n-2) / (2n)!
+_C1 = [(-1) ** n * (2 * n - 1) / factorial(2 * n) for n in range(1, _N_TERMS + 1)]
+
+
+def _poly(coeffs: list[float], y: np.ndarray) -> np.ndarray:
+    """sum_n coeffs[n] y^n by Horner's rule."""
+    acc = np.full_like(y, coeffs[-1])
+    for cn in coeffs[-2::-1]:
+        acc = acc * y + cn
+    return acc
+
+
+def heading_trig(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Eq. (37)-(38) of [Do2008]: ``(s, c, s', c')`` at ``x`` (any shape) [rad -> 1, 1, 1/rad, 1/rad].
+
+    ``s = sin x / x``, ``c = (cos x - 1)/x``, ``s' = ds/dx``, ``c' = dc/dx`` (equations.md §3),
+    all finite and smooth for every real ``x``, including 0 (s = 1, c = 0, s' = 0, c' = -1/2).
+    """
+    x = np.asarray(x, dtype=float)
+    small = np.abs(x) < SERIES_BELOW
+    n_small = int(np.count_nonzero(small))
+    series = _series(x) if n_small else None
+    if n_small == x.size:
+        return series
+    closed = _closed(np.where(small, 1.0, x))  # never at 0
+    if not n_small:
+        return closed
+    return tuple(np.where(small, a, b) for a, b in zip(series, closed, strict=True))
+
+
+def _series(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Taylor series of (s, c, s', c') about 0, accurate to machine precision for |x| < 0.5."""
+    y = x * x
+    return _poly(_S, y), x * _poly(_C, y), x * _poly(_S1, y), _poly(_C1, y)
+
+
+def _closed(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Closed forms of (s, c, s', c') for x != 0; ``1 - cos x = 2 sin^2(x/2)`` avoids cancellation."""
+    sin_x, cos_x = np.sin(x), np.cos(x)
+    sin_half = np.sin(0.5 * x)
+    one_minus_cos = 2.0 * sin_half * sin_half
+    x2 = x * x
+    return sin_x / x, -one_minus_cos / x, (x * cos_x - sin_x) / x2, (one_minus_cos - x * sin_x) / x2
