@@ -189,9 +189,11 @@ def write_model_folder(
     if not changelog.exists():
         changelog.write_text(f"# Changelog of {name}\n\n")
     stamp = datetime.now(UTC).strftime("%Y-%m-%d")
-    with changelog.open("a") as handle:
-        handle.write(f"- {stamp}: generated from `{robot.source.name}` by formation_ctrl "
-                     f"{__version__} import-urdf.\n")
+    entry = (f"- {stamp}: generated from `{robot.source.name}` by formation_ctrl "
+             f"{__version__} import-urdf.\n")
+    if entry not in changelog.read_text():
+        with changelog.open("a") as handle:
+            handle.write(entry)
     if robot.source.resolve() != (out / robot.source.name).resolve():
         shutil.copyfile(robot.source, out / robot.source.name)
     return xml_path
