@@ -55,9 +55,11 @@ def test_closed_forms():
     x = np.linspace(-5, 5, 41)
     arctan, tanh = make_psi("arctan"), make_psi("tanh")
     np.testing.assert_allclose(arctan.d2(x), -2 * x / (1 + x**2) ** 2, rtol=1e-15)
-    np.testing.assert_allclose(tanh.d1(x), 1 - np.tanh(x) ** 2, rtol=1e-13, atol=1e-16)
+    np.testing.assert_allclose(tanh.d1(x), 1 / np.cosh(x) ** 2, rtol=1e-14)
+    # 1 - tanh^2 by subtraction is the less accurate side: absolute agreement only
+    np.testing.assert_allclose(tanh.d1(x), 1 - np.tanh(x) ** 2, rtol=1e-13, atol=1e-15)
     np.testing.assert_allclose(
-        tanh.d2(x), -2 * np.tanh(x) * (1 - np.tanh(x) ** 2), rtol=1e-13, atol=1e-16
+        tanh.d2(x), -2 * np.tanh(x) * (1 - np.tanh(x) ** 2), rtol=1e-13, atol=1e-15
     )
     # elementwise over any shape
     assert arctan.value(np.zeros((3, 2))).shape == (3, 2)
