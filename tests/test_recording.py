@@ -57,52 +57,62 @@ def lyapunov(t):
     return 10.0 * np.exp(-t) + 0.5 * (t >= 5.0)
 
 
-def tau_requested(t, i):
-    d = np.exp(-t / 0.1)
-    tau = np.array([50.0 + 1000.0 * (i + 1) * d, 50.0 - 500.0 * (i + 1) * d])
-    if t == SPIKE_T and i == 2:
-        tau[0] = SPIKE_NM
-    return tau
+def synthetic_ticks(t: np.ndarray, b: np.ndarray) -> list[TickSeries]:
+    """The team at times ``t``, every field consistent with the positions (vectorised)."""
+    K = t.size
+    tc = t[:, None]
+    q_od = np.column_stack([U * t, np.zeros(K)])
+    err = np.stack([A, b], axis=1)[None] * f(t)[:, None, None]
+    q_d = q_od[:, None, :] + OFFSETS[None]
+    q = q_d + err
+    heading_error = H[None] * np.exp(-tc / TAU) + W[None]
+    diff = q[:, :, None, :] - q[:, None, :, :]
+    distances = np.sqrt(np.sum(diff**2, axis=3))
+    iu, ju = np.triu_indices(N, 1)
+    pair_gaps = distances[:, iu, ju] - (R_LO[iu] + R_LO[ju])[None]
+    with np.errstate(invalid="ignore"):
+        log10_gap_all = np.where(np.all(pair_gaps > 0, axis=1),
+                                 np.sum(np.log10(np.abs(pair_gaps)), axis=1), np.nan)
+    qdot = np.stack([U + A[None] * f_dot(tc), b[None] * f_dot(tc)], axis=2)
+    vel = np.stack([np.linalg.norm(qdot, axis=2), -H[None] / TAU * np.exp(-tc / TAU)], axis=2)
+    decay = (np.arange(N) + 1.0)[None] * np.exp(-tc / 0.1)
+    req = np.stack([50.0 + 1000.0 * decay, 50.0 - 500.0 * decay], axis=2)
+    req[t == SPIKE_T, 2, 0] = SPIKE_NM
+    theta_true = np.tile(np.arange(8.0), (N, 1))
+    slip = 0.01 * (np.arange(N) + 1.0)[None] * np.abs(np.sin(tc))
+    return [
+        TickSeries(
+            pose=np.column_stack([q[k], heading_error[k]]),
+            vel=vel[k],
+            tau=np.clip(req[k], -TAU_LIMIT, TAU_LIMIT),
+            tau_requested=req[k],
+            ref_q_od=q_od[k],
+            ref_phi_od=0.0,
+            q_d=q_d[k],
+            position_error=err[k],
+            heading_error=heading_error[k],
+            theta_hat=theta_true * (1.0 + math.exp(-t[k])),
+            theta_true=theta_true,
+            distances=distances[k],
+            min_gap=float(pair_gaps[k].min()),
+            log10_gap_all=float(log10_gap_all[k]),
+            negative_gaps=int(np.count_nonzero(pair_gaps[k] < 0.0)),
+            lyapunov=float(lyapunov(t[k])),
+            saturated=np.any(np.abs(req[k]) > TAU_LIMIT, axis=1),
+            slip=slip[k],
+            safety_violations=int(np.count_nonzero(pair_gaps[k] < 0.0)),
+            contacts=int(np.count_nonzero(pair_gaps[k] < -0.02)),
+            alpha_phi=np.zeros(N),
+            alpha_v=np.full(N, U),
+            alpha_w=np.zeros(N),
+        )
+        for k in range(K)
+    ]
 
 
 def tick(t: float, b: np.ndarray) -> TickSeries:
-    """The team at time t, every field consistent with the positions."""
-    q_od = np.array([U * t, 0.0])
-    err = np.stack([A, b], axis=1) * f(t)
-    q_d = q_od + OFFSETS
-    q = q_d + err
-    heading_error = H * np.exp(-t / TAU) + W
-    gaps = team_gaps(q, R_LO)
-    qdot = np.stack([U + A * f_dot(t), b * f_dot(t)], axis=1)
-    vel = np.stack([np.linalg.norm(qdot, axis=1), -H / TAU * np.exp(-t / TAU)], axis=1)
-    req = np.stack([tau_requested(t, i) for i in range(N)])
-    iu, ju = np.triu_indices(N, 1)
-    pair_gaps = gaps.distances[iu, ju] - 3.6
-    return TickSeries(
-        pose=np.column_stack([q, heading_error]),
-        vel=vel,
-        tau=np.clip(req, -TAU_LIMIT, TAU_LIMIT),
-        tau_requested=req,
-        ref_q_od=q_od,
-        ref_phi_od=0.0,
-        q_d=q_d,
-        position_error=err,
-        heading_error=heading_error,
-        theta_hat=np.tile(np.arange(8.0), (N, 1)) * (1.0 + np.exp(-t)),
-        theta_true=np.tile(np.arange(8.0), (N, 1)),
-        distances=gaps.distances,
-        min_gap=gaps.min_gap,
-        log10_gap_all=gaps.log10_gap_all,
-        negative_gaps=gaps.negative_gaps,
-        lyapunov=float(lyapunov(t)),
-        saturated=np.any(np.abs(req) > TAU_LIMIT, axis=1),
-        slip=0.01 * (np.arange(N) + 1) * abs(math.sin(t)),
-        safety_violations=gaps.negative_gaps,
-        contacts=int(np.count_nonzero(pair_gaps < -0.02)),
-        alpha_phi=np.zeros(N),
-        alpha_v=np.full(N, U),
-        alpha_w=np.zeros(N),
-    )
+    """The team at time ``t``."""
+    return synthetic_ticks(np.array([t]), b)[0]
 
 
 @dataclass(frozen=True)
@@ -120,9 +130,9 @@ def write_run(path: Path, *, b: np.ndarray, t_stop: float | None = None,
                    version="0.1.0", plant="analytic", names=NAMES, R_lo=R_LO, R_hi=R_HI,
                    offsets=OFFSETS, rate_hz=RATE_HZ, extra_static={"seed": "7"})
     k_end = round(duration * CONTROL_HZ) if t_stop is None else round(t_stop * CONTROL_HZ)
-    for k in range(k_end + 1):
-        t = k / CONTROL_HZ
-        rec.log_tick(t, tick(t, b))
+    t = np.arange(k_end + 1) / CONTROL_HZ
+    for t_k, series in zip(t, synthetic_ticks(t, b), strict=True):
+        rec.log_tick(float(t_k), series)
     t_end = k_end / CONTROL_HZ
     if t_stop is None:
         rec.close(status="completed", reason=None)
@@ -152,6 +162,17 @@ def test_samples_are_decimated_to_the_rate_and_keep_the_last_tick(safe_run, safe
     assert t.size == 1001
     np.testing.assert_allclose(t, np.arange(1001) / RATE_HZ, atol=1e-9)
     assert safe_data.ticks == safe_run.ticks == 10001
+
+
+def test_every_sample_round_trips(safe_data):
+    d = safe_data
+    expected = synthetic_ticks(d.time, B_SAFE)
+    np.testing.assert_allclose(d.team["lyapunov"][:, 0], lyapunov(d.time), rtol=1e-12)
+    np.testing.assert_allclose(d.position_error, [s.position_error for s in expected], rtol=1e-12)
+    np.testing.assert_allclose(d.team["log10_gap_all"][:, 0], [s.log10_gap_all for s in expected],
+                               rtol=1e-12)
+    np.testing.assert_allclose(d.q_od, [s.ref_q_od for s in expected], rtol=1e-12)
+    np.testing.assert_allclose(d.pose[:, :, :2], [s.pose[:, :2] for s in expected], atol=1e-5)
 
 
 def test_series_round_trip(safe_data):
@@ -230,8 +251,9 @@ def test_file_appears_under_its_name_only_at_close(tmp_path):
     path = tmp_path / "run.rrd"
     rec = Recorder(path, scenario_name="s", scenario_text="", version="0", plant="p",
                    names=NAMES, R_lo=R_LO, R_hi=R_HI, offsets=OFFSETS)
-    for k in range(150):
-        rec.log_tick(k / 100.0, tick(k / 100.0, B_SAFE))
+    t = np.arange(150) / 100.0
+    for t_k, series in zip(t, synthetic_ticks(t, B_SAFE), strict=True):
+        rec.log_tick(float(t_k), series)
     assert not path.exists()
     partial = list(tmp_path.iterdir())
     assert len(partial) == 1 and partial[0].name.endswith(".partial")

@@ -87,15 +87,14 @@ class SampleBuffer:
         self.rows = k + 1
 
     def robot_columns(self, i: int, others: np.ndarray) -> Iterator[tuple[str, np.ndarray]]:
-        """Robot ``i``'s series as (entity name, (rows, width) contiguous array)."""
+        """Robot ``i``'s series as (entity name, (rows, width) view of the buffer)."""
         k = self.rows
         for name, values in self.robot.items():
-            yield name, np.ascontiguousarray(values[:k, i])
-        yield layout.DISTANCE, np.ascontiguousarray(
-            self.distances[:k, i][:, others])
+            yield name, values[:k, i]
+        yield layout.DISTANCE, self.distances[:k, i][:, others]
 
     def team_columns(self) -> Iterator[tuple[str, np.ndarray]]:
-        """The team series as (entity name, (rows, width) array)."""
+        """The team series as (entity name, (rows, width) view of the buffer)."""
         k = self.rows
         for name, values in self.team.items():
             yield name, values[:k]

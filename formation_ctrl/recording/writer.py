@@ -33,10 +33,16 @@ _SCALARS = rr.Scalars.descriptor_scalars()
 
 
 class _ArrowBatch:
-    """A prebuilt Arrow array of scalars, as the ComponentBatchLike protocol of Rerun."""
+    """A copy of ``values`` as an Arrow array of scalars (Rerun's ComponentBatchLike protocol).
+
+    Always a copy: ``pa.array`` of a float64 numpy array is zero-copy, and Rerun encodes
+    chunks on its own threads after ``send_columns`` returns, while the recorder reuses
+    its buffers (sharing them corrupted samples under load).
+    """
 
     def __init__(self, values: np.ndarray) -> None:
-        self._array = pa.array(values, type=pa.float64())
+        self._array = pa.array(np.array(values, dtype=np.float64, copy=True).ravel(),
+                               type=pa.float64())
 
     def component_descriptor(self) -> rr.ComponentDescriptor:
         return _SCALARS
@@ -259,7 +265,7 @@ class Recorder:
     def _send(self, path: str, times: rr.TimeColumn, values: np.ndarray) -> None:
         rows, width = values.shape
         offsets = np.arange(0, rows * width + 1, width, dtype=np.int32)
-        column = rr.ComponentColumn(_SCALARS, _ArrowBatch(values.ravel()), offsets=offsets)
+        column = rr.ComponentColumn(_SCALARS, _ArrowBatch(values), offsets=offsets)
         self._rec.send_columns(path, indexes=[times], columns=[column])
 
     def _flush(self) -> None:
@@ -279,7 +285,7 @@ class Recorder:
         self._send(layout.REFERENCE, times, buffer.reference[:k])
 
         per_row = np.full(k, n)
-        xy = buffer.xy[:k].reshape(-1, 2)
+        xy = buffer.xy[:k].reshape(-1, 2).copy()  # copies: see _ArrowBatch
         phi = buffer.phi[:k].reshape(-1)
         rec.send_columns(layout.ROBOTS, indexes=[times],
                          columns=rr.Points2D.columns(positions=xy).partition(per_row))
@@ -287,7 +293,7 @@ class Recorder:
         arrows = rr.Arrows2D.columns(origins=xy, vectors=heading).partition(per_row)
         rec.send_columns(layout.HEADINGS, indexes=[times], columns=arrows)
         rec.send_columns(layout.DESIRED, indexes=[times], columns=rr.Points2D.columns(
-            positions=buffer.q_d[:k].reshape(-1, 2)).partition(per_row))
+            positions=buffer.q_d[:k].reshape(-1, 2).copy()).partition(per_row))
         for disc in (layout.SAFETY_DISCS, layout.SENSING_DISCS):
             rec.send_columns(disc, indexes=[times],
                              columns=rr.Ellipses2D.columns(centers=xy).partition(per_row))

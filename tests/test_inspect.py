@@ -1,0 +1,143 @@
+"""``summarize`` / ``inspect`` / ``plot`` on the synthetic runs of test_recording, whose
+summary numbers are known in closed form (see that module's docstring)."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+
+import numpy as np
+import pytest
+from test_recording import (
+    B_COLLIDE,
+    B_SAFE,
+    CONTROL_HZ,
+    SPIKE_NM,
+    TAU,
+    TAU_LIMIT,
+    expected_settle_time,
+    f,
+    gap_12,
+    write_run,
+)
+
+from formation_ctrl.errors import ConfigError
+from formation_ctrl.recording.metrics import (
+    SUMMARY_KEYS,
+    add_inspect_command,
+    format_summary,
+    summarize,
+)
+from formation_ctrl.recording.plot import add_plot_command, plot_fig4
+from formation_ctrl.recording.reader import RecordingError, read_recording
+
+
+@pytest.fixture(scope="module")
+def safe(tmp_path_factory):
+    run = write_run(tmp_path_factory.mktemp("inspect") / "safe.rrd", b=B_SAFE)
+    return run, read_recording(run.path)
+
+
+@pytest.fixture(scope="module")
+def stopped(tmp_path_factory):
+    run = write_run(tmp_path_factory.mktemp("inspect") / "stopped.rrd", b=B_COLLIDE,
+                    t_stop=2.501)
+    return run, read_recording(run.path)
+
+
+def test_summary_of_a_safe_run_matches_the_closed_form(safe):
+    _, data = safe
+    s = summarize(data)
+    assert tuple(s) == SUMMARY_KEYS
+    assert (s["scenario"], s["robots"], s["plant"]) == ("synthetic", 4, "analytic")
+    assert (s["status"], s["stop_reason"]) == ("completed", None)
+    assert s["duration_s"] == pytest.approx(10.0)
+    # robots 1, 2 are closest at t = tau: gap 0.4 - 0.4 tau / e
+    assert s["min_gap_m"] == pytest.approx(0.4 - 0.4 * TAU / math.e, abs=1e-12)
+    assert s["min_gap_m"] == pytest.approx(gap_12(TAU, B_SAFE), abs=1e-12)
+    assert s["min_gap_pair"] == ["robot_01", "robot_02"]
+    assert s["min_gap_time_s"] == pytest.approx(TAU, abs=1e-12)
+    assert (s["safety_violations"], s["contacts"]) == (0, 0)
+    t_settle = expected_settle_time()
+    assert t_settle <= s["settle_time_s"] <= t_settle + 0.01 + 1e-9
+    assert s["final_position_error_m"] == pytest.approx(0.5 * f(10.0), rel=1e-12)
+    # robot 1 ends 2 pi - 0.05 + 0.5 e^-5 from phi_od: wrapped, that is the largest
+    assert s["final_heading_error_rad"] == pytest.approx(0.05 - 0.5 * math.exp(-5.0), rel=1e-9)
+    assert s["peak_torque_nm"] == TAU_LIMIT
+    assert s["peak_requested_torque_nm"] == SPIKE_NM  # at t = 5 ms, between two samples
+    # robot i saturates while 1000 (i + 1) e^(-t / 0.1) > 250, on the 100 Hz sample grid
+    saturated = sum(math.ceil(10.0 * math.log(4.0 * (i + 1))) for i in range(4))
+    assert s["saturated_fraction"] == pytest.approx(saturated / (1001 * 4), rel=1e-12)
+    assert s["max_wheel_slip_mps"] == pytest.approx(0.04, rel=1e-6)
+    # phi_II = 10 e^-t + 0.5 [t >= 5]: the step between samples 4.99 and 5.00
+    rise = 0.5 + 10.0 * (math.exp(-5.0) - math.exp(-4.99))
+    assert s["lyapunov_max_increase"] == pytest.approx(rise, rel=1e-9)
+
+
+def test_summary_of_a_stopped_collision_run(stopped):
+    _, data = stopped
+    s = summarize(data)
+    ticks = np.arange(round(2.501 * CONTROL_HZ) + 1) / CONTROL_HZ
+    gaps = gap_12(ticks, B_COLLIDE)
+    assert (s["status"], s["stop_reason"]) == ("stopped", "safety disc overlap robot_01-robot_02")
+    assert s["duration_s"] == pytest.approx(2.501)
+    assert s["min_gap_m"] == pytest.approx(0.4 - 0.6 * TAU / math.e, abs=1e-12)
+    assert s["min_gap_m"] < 0.0
+    assert s["min_gap_pair"] == ["robot_01", "robot_02"]
+    assert s["min_gap_time_s"] == pytest.approx(TAU, abs=1e-12)
+    # counted over every 1 kHz control tick, not only over the 100 Hz samples
+    assert s["safety_violations"] == np.count_nonzero(gaps < 0.0) > 0
+    assert s["contacts"] == np.count_nonzero(gaps < -0.02) > 0
+    assert s["settle_time_s"] is None
+    # phi_II only decreases here: the largest change is the smallest decrease, the last one
+    assert s["lyapunov_max_increase"] == pytest.approx(
+        10.0 * (math.exp(-2.501) - math.exp(-2.5)), rel=1e-9)
+
+
+def test_summary_handles_a_lyapunov_that_was_never_computed(safe):
+    _, data = safe
+    blank = dataclasses.replace(
+        data, team={**data.team, "lyapunov": np.full_like(data.team["lyapunov"], np.nan)})
+    assert summarize(blank)["lyapunov_max_increase"] is None
+
+
+def _run_cli(add_command, argv):
+    parser = argparse.ArgumentParser()
+    add_command(parser.add_subparsers())
+    args = parser.parse_args(argv)
+    return args.handler(args)
+
+
+def test_inspect_command_prints_json_and_a_table(safe, capsys):
+    run, data = safe
+    assert _run_cli(add_inspect_command, ["inspect", str(run.path), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out) == json.loads(json.dumps(summarize(data)))
+    assert _run_cli(add_inspect_command, ["inspect", str(run.path)]) == 0
+    text = capsys.readouterr().out
+    assert text == format_summary(summarize(data)) + "\n"
+    lines = dict(line.split(None, 1) for line in text.splitlines())
+    assert lines["min_gap_pair"] == "robot_01 - robot_02"
+    assert lines["stop_reason"] == "-"
+    assert float(lines["min_gap_m"]) == pytest.approx(0.4 - 0.4 * TAU / math.e, rel=1e-5)
+
+
+def test_inspect_command_refuses_a_text_file(tmp_path):
+    bad = tmp_path / "bad.rrd"
+    bad.write_text("not a recording\n")
+    with pytest.raises(RecordingError, match="not a readable Rerun recording"):
+        _run_cli(add_inspect_command, ["inspect", str(bad)])
+
+
+def test_plot_writes_fig4_png(safe, tmp_path, capsys):
+    run, data = safe
+    out = plot_fig4(data, tmp_path / "fig4.png")
+    blob = out.read_bytes()
+    assert blob[:8] == b"\x89PNG\r\n\x1a\n" and len(blob) > 50_000
+    assert _run_cli(add_plot_command, ["plot", str(run.path), "-o", str(tmp_path / "all.png"),
+                                       "--all", "--robot", "1"]) == 0
+    assert capsys.readouterr().out.strip() == str(tmp_path / "all.png")
+    assert (tmp_path / "all.png").stat().st_size > 50_000
+    with pytest.raises(ConfigError, match=r"robot 7 is not in 0..3"):
+        plot_fig4(data, tmp_path / "x.png", robot=7)
