@@ -15,7 +15,7 @@ import pytest
 from formation_ctrl.models.command import add_import_urdf_command
 from formation_ctrl.models.loader import load_robot_model
 from formation_ctrl.models.mjcf_builder import CONTACT, build_mjcf
-from formation_ctrl.models.mjcf_xml import params_from_model
+from formation_ctrl.models.mjcf_xml import params_from_model, to_xml
 from formation_ctrl.models.urdf_import import (
     DcMotor,
     UrdfImportWarning,
@@ -23,6 +23,7 @@ from formation_ctrl.models.urdf_import import (
 )
 from formation_ctrl.models.urdf_tree import UrdfImportError
 from formation_ctrl.params import PAPER_ROBOT
+from formation_ctrl.plants.mujoco import DEFAULT_MODEL, MujocoPlant
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "tests" / "data"
@@ -123,7 +124,7 @@ def test_paper_urdf_open_loop_response_equals_the_hand_written_model():
     mine = _open_loop(_floor(build_mjcf(import_diffdrive_urdf(PAPER_URDF))).compile(), 2.0)
     hand = _open_loop(mujoco.MjModel.from_xml_path(str(PAPER_SCENE)), 2.0)
     assert np.linalg.norm(hand[-1, :2]) > 0.5  # it moved
-    np.testing.assert_allclose(mine, hand, rtol=0, atol=1e-6)
+    np.testing.assert_allclose(mine, hand, rtol=0, atol=1e-6)  # measured: 0.0
 
 
 def test_load_robot_model_reads_urdf_and_mjcf_alike():
@@ -379,3 +380,25 @@ def test_centre_of_mass_outside_the_supports_warns(tmp_path):
                       r"outside the wheels and supports \(x in \[-0.9, 0\] m\): it would tip"):
         robot = import_diffdrive_urdf(path)
     assert robot.supports[0].pos[0] == -0.9
+
+
+def test_paper_urdf_in_the_mujoco_plant_equals_the_hand_written_model(tmp_path):
+    """Two robots of each model in helper-1's plant, the same torque profile: same states."""
+    path = tmp_path / "diffdrive_from_urdf.xml"
+    path.write_text(to_xml(build_mjcf(import_diffdrive_urdf(PAPER_URDF))))
+    pose0 = np.array([[0.0, 0.0, 0.3], [5.0, 1.0, -1.0]])
+    plants = [MujocoPlant(pose0, model_path=p) for p in (path, DEFAULT_MODEL)]
+    assert_params_close(plants[0].params, PAPER_ROBOT, 1e-12)
+    states = [[], []]
+    for k in range(250):
+        t = 0.01 * k
+        tau = np.array([[40.0 * np.sin(2.0 * t) + 30.0, 20.0 * np.cos(3.0 * t) + 25.0],
+                        [-10.0 + 5.0 * t, 35.0 * np.sin(t)]])
+        for plant, out in zip(plants, states, strict=True):
+            plant.apply(tau)
+            plant.advance(0.01)
+            s = plant.read()
+            out.append(np.concatenate([s.pose.ravel(), s.vel.ravel(), s.body_vel.ravel()]))
+    mine, hand = np.array(states[0]), np.array(states[1])
+    assert np.abs(hand[-1, :2]).max() > 0.5
+    np.testing.assert_allclose(mine, hand, rtol=0, atol=1e-6)  # measured: 0.0
