@@ -27,9 +27,9 @@ def _arctan_d2(x: np.ndarray) -> np.ndarray:
 
 
 def _sech2(x: np.ndarray) -> np.ndarray:
-    """``1 - tanh(x)^2 = 4 e^(-2|x|) / (1 + e^(-2|x|))^2``, accurate for large |x|."""
-    e = np.exp(-2.0 * np.abs(x))
-    return 4.0 * e / (1.0 + e) ** 2
+    """``1 - tanh(x)^2 = (1/cosh x)^2``: no cancellation for large |x|, never above 1."""
+    with np.errstate(over="ignore"):  # cosh overflows beyond |x| ~ 710: sech^2 = 0 there
+        return (1.0 / np.cosh(x)) ** 2
 
 
 def _tanh_d2(x: np.ndarray) -> np.ndarray:
