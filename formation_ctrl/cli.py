@@ -1,23 +1,102 @@
-"""The ``formation-ctrl`` command."""
+"""The ``formation-ctrl`` command: run, inspect, plot, schema, import-urdf."""
 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 from formation_ctrl import __version__
-from formation_ctrl.errors import FormationCtrlError
+from formation_ctrl.errors import ConfigError, FormationCtrlError
+
+
+def _run(args: argparse.Namespace) -> int:
+    from formation_ctrl.recording.metrics import format_summary, summarize
+    from formation_ctrl.recording.reader import read_recording
+    from formation_ctrl.runner import run_scenario
+    from formation_ctrl.scenario import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    out = Path(args.output) if args.output else Path(Path(args.scenario).stem + ".rrd")
+    if out.suffix != ".rrd":
+        raise ConfigError(f"{out}: -o: expected a path ending in .rrd")
+    if out.exists() and not args.force:
+        raise ConfigError(f"{out}: exists; pass --force to overwrite it")
+    if not out.parent.resolve().is_dir():
+        raise ConfigError(f"{out}: directory {out.parent} does not exist")
+    resolved = scenario.resolve(seed=args.seed, plant=args.plant, horizon=args.horizon)
+    progress = _progress_bar(resolved.horizon) if sys.stderr.isatty() else None
+    try:
+        outcome = run_scenario(resolved, out, processes=args.processes,
+                               progress=progress.update if progress else None)  # fmt: skip
+    finally:
+        if progress is not None:
+            progress.close()
+    summary = summarize(read_recording(out))
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(format_summary(summary))
+        size = out.stat().st_size / 1e6
+        print(f"recording: {out} ({size:.2f} MB); wall time {outcome.wall_s:.1f} s")
+    if outcome.reason is not None:
+        print(f"formation-ctrl: run {outcome.status}: {outcome.reason}", file=sys.stderr)
+    return outcome.exit_code
+
+
+class _progress_bar:  # noqa: N801 - used like a function
+    """A one-line progress bar on stderr (only on a terminal)."""
+
+    def __init__(self, horizon: float) -> None:
+        from tqdm import tqdm
+
+        self._bar = tqdm(total=round(horizon, 3), unit="s", desc="simulated", file=sys.stderr,
+                         bar_format="{desc} {n:.1f}/{total:.1f} s {bar} {elapsed}<{remaining}")
+        self._t = 0.0
+
+    def update(self, t: float) -> None:
+        self._bar.update(round(t - self._t, 3))
+        self._t = t
+
+    def close(self) -> None:
+        self._bar.close()
+
+
+def _add_run_command(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser("run", help="run a scenario headless to a Rerun recording")
+    p.add_argument("scenario", help="scenario YAML file")
+    p.add_argument("-o", "--output", help="recording to write (default: SCENARIO.rrd here)")
+    p.add_argument("--plant", choices=["mujoco", "ideal"], help="override the scenario's plant")
+    p.add_argument("--horizon", type=float, help="override the horizon [s]")
+    p.add_argument("--seed", type=int, help="override the seed (initial headings)")
+    p.add_argument("--processes", action="store_true", help="one OS process per robot")
+    p.add_argument("--force", action="store_true", help="overwrite an existing recording")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.set_defaults(handler=_run)
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from formation_ctrl.models.command import add_import_urdf_command
+    from formation_ctrl.recording.metrics import add_inspect_command
+    from formation_ctrl.recording.plot import add_plot_command
+    from formation_ctrl.scenario import add_schema_command
+
     parser = argparse.ArgumentParser(
         prog="formation-ctrl",
         description="Formation tracking control testbed (Do, IEEE TCST 2008) on MuJoCo + Rerun.",
     )
     parser.add_argument("--version", action="version", version=f"formation-ctrl {__version__}")
-    parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    _add_run_command(sub)
+    add_inspect_command(sub)
+    add_plot_command(sub)
+    add_schema_command(sub)
+    add_import_urdf_command(sub)
     return parser
+
+
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -31,6 +110,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except FormationCtrlError as error:
         print(f"formation-ctrl: {error}", file=sys.stderr)
         return error.exit_code
+    except KeyboardInterrupt:
+        print("formation-ctrl: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

@@ -1,0 +1,102 @@
+"""The law's own setting: continuous-time control on the ideal plant (eq. 5 of [Do2008]).
+
+The controller is evaluated inside the adaptive integrator's right-hand side
+(:func:`formation_ctrl.plants.ideal.integrate_closed_loop`), theta_hat integrated with the
+state. The horizon is integrated in one-second segments so that the recording grows as
+the run goes and an interrupt is honoured at once; each segment starts from the exact end
+state of the previous one. Samples are recorded at the scenario's rate.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+
+from formation_ctrl.control import team_control
+from formation_ctrl.physical import adaptation_rate, limit_torque
+from formation_ctrl.plants.base import TeamState
+from formation_ctrl.plants.ideal import integrate_closed_loop, omega_from_varpi, varpi_from_omega
+from formation_ctrl.recording import Recorder
+from formation_ctrl.runner.controllers import TeamTick
+from formation_ctrl.runner.observe import Observer
+from formation_ctrl.scenario.resolve import ResolvedScenario
+
+SEGMENT_S = 1.0
+"""Length of one integration segment [s]."""
+
+
+def run_continuous(
+    sc: ResolvedScenario,
+    pose0: np.ndarray,
+    rec: Recorder,
+    flag: list[str],
+    progress: Callable[[float], None] | None,
+) -> tuple[float, int]:
+    """Integrate the closed loop over the horizon; returns (t reached, samples recorded)."""
+    from formation_ctrl.runner.run import _stop_at, _team_params, adaptation_options
+
+    if sc.sensing.position_sigma or sc.sensing.heading_sigma or sc.sensing.delay_ticks or \
+            sc.sensing.loss_probability:  # fmt: skip
+        from formation_ctrl.errors import ConfigError
+
+        raise ConfigError(f"{sc.source}: sensing: noise, delay and loss need sampled control "
+                          "(plant.ideal.mode: sampled)")  # fmt: skip
+    params = _team_params(sc)
+    n, s = sc.n, sc.plant_settings
+    r, b = sc.dims.team(n)
+    options = adaptation_options(sc)
+    observer = Observer(sc.params, sc.offsets, sc.R_lo, sc.gains, sc.dims, lyapunov=True)
+
+    def control(t: float, state: np.ndarray, theta_hat: np.ndarray) -> TeamTick:
+        out = team_control(state[:, :3], state[:, 3:5], theta_hat, sc.offsets,
+                           sc.reference.sample(t), sc.gains, sc.dims)  # fmt: skip
+        tau, saturated = limit_torque(out.tau, sc.torque_limit)
+        rate = adaptation_rate(out.theta_hat_dot, theta_hat, saturated, options, None)
+        return TeamTick(tau=tau, tau_requested=out.tau, saturated=saturated,
+                        theta_hat=theta_hat, rate=rate, alpha_phi=out.alpha_phi,
+                        alpha_v=out.alpha_v, alpha_w=out.alpha_w, phi_e=out.phi_e)  # fmt: skip
+
+    def feedback(t: float, state: np.ndarray, aux: np.ndarray):
+        if flag:
+            raise _stop_at("interrupted", f"received {flag[0]}", t, samples)
+        tick = control(t, state, aux.reshape(n, 8))
+        return tick.tau, tick.rate.ravel()
+
+    def log(t: float, state: np.ndarray, theta_hat: np.ndarray) -> None:
+        with np.errstate(all="ignore"):
+            tick = control(t, state, theta_hat)
+        vel = state[:, 3:5]
+        ts = TeamState(t=t, pose=state[:, :3], vel=vel, omega=omega_from_varpi(vel, r, b),
+                       body_vel=np.column_stack([vel[:, 0], np.zeros(n), vel[:, 1]]))  # fmt: skip
+        rec.log_tick(t, observer.series(ts, tick, sc.reference.sample(t), 0, with_lyapunov=True))
+
+    vel0 = varpi_from_omega(sc.omega0, r, b)
+    y = np.concatenate([pose0, vel0], axis=1)
+    theta = np.array(sc.theta_hat0, dtype=float)
+    period = 1.0 / sc.record.rate
+    samples, t = 0, 0.0
+    log(t, y, theta)
+    samples += 1
+    n_seg = max(1, math.ceil(sc.horizon / SEGMENT_S - 1e-9))
+    for k in range(n_seg):
+        t1 = min(sc.horizon, (k + 1) * SEGMENT_S)
+        first = math.floor(t / period + 1e-9) + 1
+        grid = np.arange(first, math.floor(t1 / period + 1e-9) + 1) * period
+        grid = grid[grid <= t1]
+        t_eval = grid if grid.size and np.isclose(grid[-1], t1) else np.append(grid, t1)
+        res = integrate_closed_loop(
+            params, y, feedback, (t, t1), aux0=theta.ravel(), method=s.method, rtol=s.rtol,
+            atol=s.atol, t_eval=t_eval, max_step=np.inf if s.max_step is None else s.max_step,
+        )  # fmt: skip
+        for j in range(res.t.size):
+            log(float(res.t[j]), res.state[j], res.aux[j].reshape(n, 8))
+            samples += 1
+        if res.t.size:
+            t, y, theta = float(res.t[-1]), res.state[-1], res.aux[-1].reshape(n, 8)
+        if res.status < 0:
+            raise _stop_at("stopped", f"integrator stopped: {res.message}", t, samples)
+        if progress is not None:
+            progress(t)
+    return t, samples

@@ -1,0 +1,165 @@
+"""The two ways a run evaluates the team's controllers, with identical results.
+
+- :class:`VectorisedTeam` (default): all N robots at once in this process, calling the
+  law's stage functions with the robot on axis 0 and each receiver's heard broadcasts in
+  the padded layout.
+- :class:`HostedTeam`: one :class:`~formation_ctrl.runner.robot_node.RobotNode` per robot on
+  a lock-step host (:mod:`formation_ctrl.nodes`): in this process, or one OS process per
+  robot (``--processes``), exchanging the messages of equations.md §6.
+
+Both are given exactly what the channel delivered (:class:`formation_ctrl.sensing.HeardStates`)
+and both apply :mod:`formation_ctrl.physical` the same way, so they agree to rounding.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from formation_ctrl.control import Gains, RobotDims, StageOneMsg, StateMsg
+from formation_ctrl.control.gains import N_THETA
+from formation_ctrl.control.neighbours import Neighbours
+from formation_ctrl.control.stage_one import stage_one
+from formation_ctrl.control.stage_two import StageOneHeard, stage_two
+from formation_ctrl.nodes import ControllerSpec, InProcessHost, ProcessHost
+from formation_ctrl.physical import AdaptationOptions, adaptation_rate, limit_torque
+from formation_ctrl.reference import ReferenceSample
+from formation_ctrl.runner.robot_node import NodeOutput, RobotNode
+from formation_ctrl.sensing import HeardStates
+
+
+@dataclass(frozen=True)
+class TeamTick:
+    """The team's control for one tick, robot on axis 0 (see :class:`NodeOutput`)."""
+
+    tau: np.ndarray
+    tau_requested: np.ndarray
+    saturated: np.ndarray
+    theta_hat: np.ndarray
+    rate: np.ndarray
+    alpha_phi: np.ndarray
+    alpha_v: np.ndarray
+    alpha_w: np.ndarray
+    phi_e: np.ndarray
+
+
+@dataclass(frozen=True)
+class TeamSetup:
+    """What the controllers of a team are built from (never the true parameters)."""
+
+    offsets: np.ndarray
+    dims: RobotDims
+    gains: Gains
+    theta_hat0: np.ndarray
+    torque_limit: float | None
+    adaptation: AdaptationOptions
+    control_dt: float
+    names: tuple[str, ...]
+
+
+class VectorisedTeam:
+    """All controllers in one vectorised evaluation (the in-process default)."""
+
+    def __init__(self, setup: TeamSetup) -> None:
+        self.setup = setup
+        n = setup.offsets.shape[0]
+        self._rows = np.arange(n)
+        self._r, self._b = setup.dims.team(n)
+        g = setup.gains
+        self._k = np.broadcast_to(g.k, (n,))
+        self._L = np.broadcast_to(g.L, (n, 2, 2))
+        self._Gamma = np.broadcast_to(g.Gamma, (n, N_THETA, N_THETA))
+        self.theta_hat = np.array(setup.theta_hat0, dtype=float)
+        self._rate = np.zeros_like(self.theta_hat)
+
+    def tick(
+        self, heard: HeardStates, pose: np.ndarray, vel: np.ndarray, ref: ReferenceSample
+    ) -> TeamTick:
+        g, s = self.setup.gains, self.setup
+        index = np.where(heard.heard.mask, heard.heard.index, 0)
+        a, b = g.pair_ab(self._rows[:, None], index)
+        nb = Neighbours(
+            mask=heard.heard.mask, q=heard.pose[..., :2], phi=heard.pose[..., 2],
+            v=heard.vel[..., 0], w=heard.vel[..., 1], a=a, b=b,
+        )  # fmt: skip
+        s1 = stage_one(pose, vel, s.offsets, nb, ref, float(g.k0), g.psi_fn, g.bump_fn)
+        two = StageOneHeard(
+            alpha_v=s1.alpha_v[index], alpha_v_dot=s1.alpha_v_dot[index], c=s1.c[index]
+        )
+        s2 = stage_two(
+            s1, vel, nb, two, self.theta_hat, ref, float(g.k0),
+            k=self._k, L=self._L, Gamma=self._Gamma, r=self._r, b=self._b,
+        )  # fmt: skip
+        tau, saturated = limit_torque(s2.tau, s.torque_limit)
+        self._rate = adaptation_rate(
+            s2.theta_hat_dot, self.theta_hat, saturated, s.adaptation, s.control_dt
+        )
+        return TeamTick(
+            tau=tau, tau_requested=s2.tau, saturated=saturated, theta_hat=self.theta_hat.copy(),
+            rate=self._rate, alpha_phi=s1.alpha_phi, alpha_v=s1.alpha_v, alpha_w=s2.alpha_w,
+            phi_e=s1.phi_ie,
+        )  # fmt: skip
+
+    def advance(self, dt: float) -> None:
+        """theta_hat += dt * rate: the discrete-time counterpart of (46), as RobotNode does."""
+        self.theta_hat = self.theta_hat + dt * self._rate
+
+    def close(self) -> None:
+        """Nothing to release."""
+
+
+class HostedTeam:
+    """One :class:`RobotNode` per robot on a lock-step host (in-process or processes)."""
+
+    def __init__(self, setup: TeamSetup, processes: bool, timeout: float = 5.0) -> None:
+        self.setup = setup
+        n = setup.offsets.shape[0]
+        specs = [
+            ControllerSpec(
+                RobotNode,
+                (i, setup.offsets[i], setup.dims.row(i), setup.gains, setup.theta_hat0[i],
+                 setup.torque_limit, setup.adaptation, setup.control_dt),
+            )
+            for i in range(n)
+        ]
+        if processes:
+            self.host = ProcessHost(specs, names=setup.names, timeout=timeout)
+        else:
+            self.host = InProcessHost(specs, names=setup.names)
+
+    def tick(
+        self, heard: HeardStates, pose: np.ndarray, vel: np.ndarray, ref: ReferenceSample
+    ) -> TeamTick:
+        n = pose.shape[0]
+        offsets = self.setup.offsets
+        own = [StateMsg(i, pose[i], vel[i], offsets[i]) for i in range(n)]
+        heard_msgs: list[list[StateMsg]] = []
+        for i in range(n):
+            senders, rx_pose, rx_vel, rx_offset = heard.rows(i)
+            heard_msgs.append([
+                StateMsg(int(j), rx_pose[k], rx_vel[k], rx_offset[k])
+                for k, j in enumerate(senders)
+            ])
+        stage_one_msgs: list[StageOneMsg] = self.host.stage_one(own, heard_msgs, ref)
+        heard_two = [
+            [stage_one_msgs[int(j)] for j in heard.rows(i)[0]] for i in range(n)
+        ]
+        outs: list[NodeOutput] = self.host.stage_two(heard_two)
+        return TeamTick(
+            tau=np.array([o.tau for o in outs]),
+            tau_requested=np.array([o.tau_requested for o in outs]),
+            saturated=np.array([o.saturated for o in outs]),
+            theta_hat=np.array([o.theta_hat for o in outs]),
+            rate=np.array([o.rate for o in outs]),
+            alpha_phi=np.array([o.alpha_phi for o in outs]),
+            alpha_v=np.array([o.alpha_v for o in outs]),
+            alpha_w=np.array([o.alpha_w for o in outs]),
+            phi_e=np.array([o.phi_e for o in outs]),
+        )
+
+    def advance(self, dt: float) -> None:
+        self.host.advance(dt, [None] * len(self.setup.names))
+
+    def close(self) -> None:
+        self.host.close()

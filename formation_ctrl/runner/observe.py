@@ -1,0 +1,77 @@
+"""What the testbed measures about a run at each recorded tick (it may know the truth).
+
+The controller never sees any of this: the true parameters enter only here, to evaluate
+the Lyapunov function (44) of [Do2008] and to record Theta beside theta_hat.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from formation_ctrl.control import Gains, RobotDims, phi_II, team_control
+from formation_ctrl.params import DiffDriveParams
+from formation_ctrl.plants.base import TeamState
+from formation_ctrl.recording import TickSeries, team_gaps
+from formation_ctrl.reference import ReferenceSample
+from formation_ctrl.runner.controllers import TeamTick
+
+
+class Observer:
+    """Builds the :class:`~formation_ctrl.recording.TickSeries` of a tick."""
+
+    def __init__(
+        self,
+        params: tuple[DiffDriveParams, ...],
+        offsets: np.ndarray,
+        R_lo: np.ndarray,
+        gains: Gains,
+        dims: RobotDims,
+        lyapunov: bool,
+    ) -> None:
+        self.offsets = offsets
+        self.R_lo = R_lo
+        self.gains = gains
+        self.dims = dims
+        self.lyapunov = lyapunov
+        self.theta_true = np.array([p.Theta for p in params])
+        self.M_bar = np.array([p.M_bar for p in params])
+
+    def phi_II(self, state: TeamState, theta_hat: np.ndarray, ref: ReferenceSample) -> float:
+        """Eq. (44) at the true state, with the true Theta and Mbar (nan if not finite)."""
+        with np.errstate(all="ignore"):
+            out = team_control(
+                state.pose, state.vel, theta_hat, self.offsets, ref, self.gains, self.dims
+            )
+            value = phi_II(
+                state.pose, state.vel, theta_hat, self.offsets, ref, out, self.gains,
+                self.theta_true, self.M_bar,
+            )  # fmt: skip
+        return value if np.isfinite(value) else float("nan")
+
+    def series(
+        self,
+        state: TeamState,
+        tick: TeamTick,
+        ref: ReferenceSample,
+        contacts: int,
+        with_lyapunov: bool,
+    ) -> TickSeries:
+        q = state.pose[:, :2]
+        q_d = ref.q_od + self.offsets
+        gaps = team_gaps(q, self.R_lo)
+        slip = np.hypot(state.vel[:, 0] - state.body_vel[:, 0], state.body_vel[:, 1])
+        lyap = (
+            self.phi_II(state, tick.theta_hat, ref)
+            if (self.lyapunov and with_lyapunov)
+            else float("nan")
+        )
+        return TickSeries(
+            pose=state.pose, vel=state.vel, tau=tick.tau, tau_requested=tick.tau_requested,
+            ref_q_od=np.asarray(ref.q_od, dtype=float), ref_phi_od=float(ref.phi_od), q_d=q_d,
+            position_error=q - q_d, heading_error=state.pose[:, 2] - ref.phi_od,
+            theta_hat=tick.theta_hat, distances=gaps.distances, min_gap=gaps.min_gap,
+            log10_gap_all=gaps.log10_gap_all, negative_gaps=gaps.negative_gaps, lyapunov=lyap,
+            saturated=tick.saturated, slip=slip, safety_violations=gaps.negative_gaps,
+            contacts=contacts, theta_true=self.theta_true, alpha_phi=tick.alpha_phi,
+            alpha_v=tick.alpha_v, alpha_w=tick.alpha_w,
+        )  # fmt: skip
