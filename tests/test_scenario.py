@@ -225,3 +225,18 @@ def test_schema_subcommand_prints_the_schema(capsys, tmp_path):
     out = tmp_path / "s.json"
     args = parser.parse_args(["schema", "-o", str(out)])
     assert args.handler(args) == 0 and json.loads(out.read_text()) == scenario_json_schema()
+
+
+def test_the_largest_team_loads_without_n_squared_memory():
+    data = yaml.safe_load(PAPER.read_text())
+    grid = {"generator": "grid", "columns": 100, "spacing": 6.0, "row_spacing": 6.0}
+    data["team"].update(count=10_000, positions=grid)
+    data["formation"]["offsets"] = {**grid, "origin": [-300.0, -300.0]}
+    run = load_scenario_text(yaml.safe_dump(data), "big.yaml", PAPER.parent).resolve()
+    assert run.n == 10_000 and run.a_ij.shape == (10_000, 10_000)
+    assert run.a_ij.strides == (0, 0) and float(run.gains.a_ij) == 3.6  # a view, not 800 MB
+    data["team"]["positions"] = {**grid, "spacing": 3.0}
+    with pytest.raises(
+        ScenarioError, match=r"big\.yaml: team\.positions: robots 0 and 1 start 3 m"
+    ):
+        load_scenario_text(yaml.safe_dump(data), "big.yaml", PAPER.parent)

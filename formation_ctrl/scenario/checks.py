@@ -21,6 +21,13 @@ def _close_pairs(points: np.ndarray, radius: float) -> np.ndarray:
     return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))] if len(pairs) else pairs
 
 
+def _pair_max(pairs: np.ndarray) -> float:
+    """The largest pair constant; a shared value (a broadcast view) is read once."""
+    if not pairs.size:
+        return 0.0
+    return float(pairs[0, 0]) if pairs.strides == (0, 0) else float(pairs.max())
+
+
 def _worst(values: np.ndarray) -> int:
     return int(np.argmin(values))
 
@@ -45,7 +52,7 @@ def check_initial_gaps(
 ) -> None:
     """Eq. (7) of [Do2008]: ||q_i(t0) - q_j(t0)|| - (R_lo_i + R_lo_j) >= eps_1 > 0 for i != j;
     and, for beta_ij of eq. (22) to be finite at t0, ||q_i(t0) - q_j(t0)|| > a_ij."""
-    reach = max(2.0 * float(R_lo.max()), float(np.max(a_ij)) if a_ij.size else 0.0)
+    reach = max(2.0 * float(R_lo.max()), _pair_max(a_ij))
     pairs = _close_pairs(q0, reach)
     if not len(pairs):
         return
@@ -78,7 +85,7 @@ def check_offsets(
 ) -> None:
     """Eq. (10) of [Do2008]: ||l_i - l_j|| - (R_lo_i + R_lo_j) >= eps_2 > 0 for i != j; and
     b_ij <= ||q_ijd|| = ||l_i - l_j|| (eq. 21-22)."""
-    reach = max(2.0 * float(R_lo.max()), float(np.max(b_ij)) if b_ij.size else 0.0)
+    reach = max(2.0 * float(R_lo.max()), _pair_max(b_ij))
     pairs = _close_pairs(offsets, reach)
     if not len(pairs):
         return

@@ -9,6 +9,8 @@ allowed. :func:`from_validation_error` turns a pydantic ``ValidationError`` into
 from __future__ import annotations
 
 import difflib
+import json
+import re
 from collections.abc import Iterable, Sequence
 from typing import Any
 
@@ -17,14 +19,18 @@ from pydantic import BaseModel, ValidationError
 from formation_ctrl.errors import ConfigError
 
 Loc = Sequence[str | int]
+_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
 
 def format_path(loc: Loc) -> str:
-    """``("team", "R_lo", 2)`` -> ``team.R_lo[2]``; the empty path is ``<top>``."""
+    """``("team", "R_lo", 2)`` -> ``team.R_lo[2]``; the empty path is ``<top>``. A key that
+    is not a plain name is quoted: ``team["a b"]``."""
     out = ""
     for part in loc:
         if isinstance(part, int):
             out += f"[{part}]"
+        elif not _NAME.match(str(part)):
+            out += f"[{json.dumps(str(part))}]"
         else:
             out += f".{part}" if out else str(part)
     return out or "<top>"
@@ -235,7 +241,8 @@ def from_validation_error(
         allowed_list = _allowed_keys(model, data, loc[:-1])
         if not suggestion and allowed_list:
             allowed = "allowed keys: " + ", ".join(allowed_list)
-        return ScenarioError(source, loc, f"unknown key '{key}'", allowed)
+        shown = f"'{key}'" if _NAME.match(str(key)) else json.dumps(str(key))
+        return ScenarioError(source, loc, f"unknown key {shown}", allowed)
     tag = [e for e in errs if e["type"] in ("union_tag_invalid", "union_tag_not_found")]
     if tag:
         ctx = tag[0].get("ctx") or {}

@@ -257,7 +257,8 @@ def _resolve(
         return None
     infos = _read_models(model_paths, spec, src)
     params = tuple(infos[p].params for p in model_paths)
-    theta_true = np.array([p.Theta for p in params])
+    theta_of = {path: info.params.Theta for path, info in infos.items()}
+    theta_true = np.array([theta_of[p] for p in model_paths])
     theta_hat0 = fraction * theta_true if fraction is not None else theta_values
     torque_limit = _torque_limit(spec, plant_kind, [infos[p] for p in model_paths])
     p_order = (4 if g.p is None else g.p) if g.bump == "polynomial" else None
