@@ -1,0 +1,218 @@
+"""One OS process per robot (``--processes``): each builds its controller and serves the
+lock-step requests of :mod:`formation_ctrl.nodes.host` over its own pipe.
+
+Requests of one stage go to every worker before any reply is read, so the robots compute
+in parallel. A worker that dies (its exit code), hangs (no reply within ``timeout``) or
+whose controller raises ends the run at that request: every worker is terminated (SIGTERM,
+then SIGKILL after 0.5 s) and :class:`ControllerProcessError` names the robot.
+
+Start method: ``forkserver`` on POSIX, ``spawn`` elsewhere. ``fork`` would copy a parent
+that by then runs threads (MuJoCo, Rerun's recording stream, BLAS), and a child forked
+while another thread holds a lock can deadlock; the fork server is a clean
+single-threaded process, so a worker costs a fork plus the import of its factory's
+module, against a fresh interpreter for ``spawn``.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import time
+import weakref
+from collections.abc import Sequence
+from multiprocessing.connection import Connection, wait
+from multiprocessing.process import BaseProcess
+from typing import Any, NoReturn
+
+from formation_ctrl.nodes.host import (
+    ControllerProcessError,
+    ControllerSpec,
+    LockStepHost,
+    default_names,
+)
+from formation_ctrl.nodes.worker import ERROR, OK, dumps, loads, serve
+
+DEFAULT_START_METHOD = (
+    "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
+)
+_PRELOAD = ["__main__", "numpy", "formation_ctrl.nodes.worker"]
+"""Imported once by the fork server, so that its forks need not: ``__main__`` (which every
+child of spawn or forkserver imports otherwise, e.g. the whole of pytest) and numpy."""
+_GRACE = 0.5
+"""Seconds a worker gets to exit after SIGTERM (and after ``close``) before SIGKILL."""
+
+
+def _terminate(processes: list[BaseProcess], conns: list[Connection]) -> None:
+    """Stop every worker within about 2 x _GRACE seconds and release the pipes."""
+    for p in processes:
+        if p.is_alive():
+            p.terminate()
+    deadline = time.monotonic() + _GRACE
+    for p in processes:
+        p.join(max(deadline - time.monotonic(), 0.0))
+    for p in processes:
+        if p.is_alive():
+            p.kill()
+            p.join(_GRACE)
+    for conn in conns:
+        conn.close()
+    processes.clear()
+    conns.clear()
+
+
+class ProcessHost(LockStepHost):
+    """N worker processes, robot i's controller built there by ``specs[i].build()``.
+
+    ``timeout`` [s]: the longest a request may take before the worker counts as hung;
+    ``start_timeout`` [s]: the same for starting and building. Use as a context manager;
+    ``close`` is idempotent, and workers are also stopped when the host is garbage
+    collected, when the interpreter exits, and (by themselves) when this process dies.
+    """
+
+    def __init__(
+        self,
+        specs: Sequence[ControllerSpec],
+        names: Sequence[str] | None = None,
+        *,
+        timeout: float = 5.0,
+        start_timeout: float = 60.0,
+        start_method: str | None = None,
+    ) -> None:
+        self.names = tuple(names) if names is not None else default_names(len(specs))
+        if len(self.names) != len(specs):
+            raise ValueError(f"{len(specs)} specs but {len(self.names)} names")
+        self.timeout = timeout
+        self.ticks = 0
+        self._processes: list[BaseProcess] = []
+        self._conns: list[Connection] = []
+        self._finalizer = weakref.finalize(self, _terminate, self._processes, self._conns)
+        context = multiprocessing.get_context(start_method or DEFAULT_START_METHOD)
+        if context.get_start_method() == "forkserver":
+            # takes effect when the fork server starts, i.e. with the first host of a run
+            modules = {spec.factory.__module__ for spec in specs} - set(_PRELOAD)
+            context.set_forkserver_preload([*_PRELOAD, *sorted(modules)])
+        try:
+            for name, spec in zip(self.names, specs, strict=True):
+                parent_end, child_end = context.Pipe(duplex=True)
+                process = context.Process(
+                    target=serve, args=(child_end, spec), name=f"formation_ctrl {name}", daemon=True
+                )
+                self._processes.append(process)
+                self._conns.append(parent_end)
+                process.start()
+                child_end.close()
+            self._collect("start", start_timeout)
+        except BaseException:
+            self._finalizer()
+            raise
+
+    @property
+    def pids(self) -> list[int]:
+        """The workers' process ids, in robot order (empty once closed)."""
+        return [p.pid for p in self._processes if p.pid is not None]
+
+    @property
+    def closed(self) -> bool:
+        return not self._finalizer.alive
+
+    def call(self, method: str, per_robot_args: Sequence[tuple[Any, ...]]) -> list[Any]:
+        """As :meth:`LockStepHost.call`; an object passed to several robots in one call
+        (a broadcast heard by many) is pickled once."""
+        self._check_count(method, per_robot_args)
+        packed: dict[int, bytes] = {}  # by id: the objects stay alive in per_robot_args
+
+        def pack(obj: Any) -> bytes:
+            data = packed.get(id(obj))
+            if data is None:
+                data = packed[id(obj)] = dumps(obj)
+            return data
+
+        messages = [
+            dumps(
+                (
+                    "call",
+                    method,
+                    tuple([pack(x) for x in a] if isinstance(a, list) else pack(a) for a in args),
+                )
+            )
+            for args in per_robot_args
+        ]
+        return self._exchange(method, messages)
+
+    def attribute(self, name: str) -> list[Any]:
+        return self._exchange(f"getattr {name}", [dumps(("getattr", name))] * len(self.names))
+
+    def close(self) -> None:
+        """Ask every worker to exit, wait up to 0.5 s, then terminate what is left."""
+        if self.closed:
+            return
+        for conn in self._conns:
+            try:
+                conn.send_bytes(dumps(("close",)))
+            except OSError:
+                pass  # that worker is gone already
+        deadline = time.monotonic() + _GRACE
+        for p in self._processes:
+            p.join(max(deadline - time.monotonic(), 0.0))
+        self._finalizer()
+
+    def _exchange(self, request: str, messages: list[bytes]) -> list[Any]:
+        if self.closed:
+            raise ControllerProcessError("host", request, self.ticks, "the host is closed")
+        try:
+            for i, message in enumerate(messages):
+                try:
+                    self._conns[i].send_bytes(message)
+                except OSError:
+                    self._fail(i, request, self._death(i))
+            return self._collect(request, self.timeout)
+        except BaseException:
+            self._finalizer()  # no worker outlives a failed or interrupted request
+            raise
+
+    def _collect(self, request: str, timeout: float) -> list[Any]:
+        """Read one reply from every worker, watching their sentinels and the clock."""
+        replies: list[Any] = [None] * len(self._conns)
+        pending = {conn: i for i, conn in enumerate(self._conns)}
+        sentinels = {self._processes[i].sentinel: i for i in pending.values()}
+        deadline = time.monotonic() + timeout
+        while pending:
+            remaining = deadline - time.monotonic()
+            ready = set(wait([*pending, *sentinels], timeout=remaining)) if remaining > 0 else set()
+            if not ready:
+                self._fail(min(pending.values()), request, f"no reply within {timeout:g} s (hung)")
+            for conn, i in [(c, i) for c, i in pending.items() if c in ready]:
+                replies[i] = self._read(i, request)
+                del pending[conn], sentinels[self._processes[i].sentinel]
+            for i in [i for s, i in sentinels.items() if s in ready]:
+                if not self._conns[i].poll(0):  # died without a reply
+                    self._fail(i, request, self._death(i))
+        return replies
+
+    def _read(self, i: int, request: str) -> Any:
+        try:
+            reply = self._conns[i].recv_bytes()
+        except (EOFError, OSError):
+            self._fail(i, request, self._death(i))
+        body = memoryview(reply)[len(OK) :]
+        if reply.startswith(OK):
+            return loads(body)
+        if not reply.startswith(ERROR):
+            self._fail(i, request, f"unreadable reply {reply[:16]!r}")
+        type_name, message, traceback_text = loads(body)
+        self._fail(i, request, f"controller raised {type_name}: {message}", traceback_text)
+
+    def _death(self, i: int) -> str:
+        process = self._processes[i]
+        process.join(_GRACE)
+        code = process.exitcode
+        if code is None:
+            return "its pipe closed while the process still runs"
+        if code < 0:
+            return f"worker process died (killed by signal {-code})"
+        return f"worker process died (exit code {code})"
+
+    def _fail(
+        self, i: int, request: str, reason: str, traceback_text: str | None = None
+    ) -> NoReturn:
+        self._finalizer()
+        raise ControllerProcessError(self.names[i], request, self.ticks, reason, traceback_text)

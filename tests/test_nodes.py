@@ -1,0 +1,316 @@
+"""The controller hosts: same results in this process and one process per robot; failures
+of a worker (death, hang, exception, interrupt, dead parent) end the run cleanly."""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from formation_ctrl.nodes import ControllerProcessError, ControllerSpec, InProcessHost, ProcessHost
+from formation_ctrl.sensing import Channel, SensingOptions, neighbours, select
+
+# --- a small controller with the two-stage shape of control/robot.py ------------------------
+
+
+@dataclass(frozen=True)
+class State:
+    sender: int
+    pose: np.ndarray
+    vel: np.ndarray
+
+
+@dataclass(frozen=True)
+class StageOne:
+    sender: int
+    a: float
+    c: np.ndarray
+
+
+@dataclass(frozen=True)
+class Output:
+    tau: np.ndarray
+    x_dot: np.ndarray
+    heard: tuple[int, ...]
+
+
+class ArithmeticController:
+    """Deterministic arithmetic on everything it gets, so that any difference in what a
+    host delivers (order, values, who was heard) changes its outputs.
+
+    ``misbehave``: (method, tick, action) with action "raise", "hang" or "exit", done when
+    that method is called after ``tick`` completed advances.
+    """
+
+    def __init__(self, index: int, gain: float, misbehave: tuple[str, int, str] | None = None):
+        self.index = index
+        self.gain = gain
+        self.misbehave = misbehave
+        self.x = np.array([0.1 * index, -0.2, 0.3])
+        self.ticks = 0
+        self._s1: StageOne | None = None
+
+    def _maybe_misbehave(self, method: str) -> None:
+        if self.misbehave is None or self.misbehave[:2] != (method, self.ticks):
+            return
+        action = self.misbehave[2]
+        if action == "raise":
+            raise ZeroDivisionError(f"robot {self.index} divides by zero\nsecond line")
+        if action == "hang":
+            time.sleep(60.0)
+        if action == "exit":
+            os._exit(3)
+
+    def stage_one(self, own: State, heard: list[State], ref: dict) -> StageOne:
+        self._maybe_misbehave("stage_one")
+        c = self.gain * own.pose[:2] + ref["q"] * ref["t"] + self.x[:2]
+        for k, m in enumerate(heard):
+            c = c + (k + 1) * (m.pose[:2] - own.pose[:2]) * np.sin(m.pose[2]) + 0.5 * m.vel
+        self._s1 = StageOne(self.index, float(np.dot(c, c)) ** 0.5, c)
+        return self._s1
+
+    def stage_two(self, heard: list[StageOne]) -> Output:
+        self._maybe_misbehave("stage_two")
+        tau = self._s1.c * self._s1.a
+        for m in heard:
+            tau = tau - m.a * m.c / (1.0 + m.sender)
+        return Output(tau, np.append(tau, self._s1.a), tuple(m.sender for m in heard))
+
+    def advance(self, dt: float, x_dot: np.ndarray) -> None:
+        self._maybe_misbehave("advance")
+        self.x = self.x + dt * x_dot
+        self.ticks += 1
+
+
+def specs(n: int, misbehave: dict[int, tuple[str, int, str]] | None = None):
+    misbehave = misbehave or {}
+    return [
+        ControllerSpec(ArithmeticController, (i, 1.0 + 0.1 * i, misbehave.get(i))) for i in range(n)
+    ]
+
+
+def run_ticks(host, n: int, ticks: int, seed: int = 0) -> list:
+    """The runner's tick loop: sensing, channel, the two exchanges and advance."""
+    rng = np.random.default_rng(seed)
+    pose = np.column_stack([rng.uniform(0.0, 2.0 * np.sqrt(n), (n, 2)), rng.uniform(-3, 3, n)])
+    vel = rng.normal(size=(n, 2))
+    channel = Channel(SensingOptions(position_noise_sigma=0.01, loss_probability=0.2, seed=seed))
+    trace = []
+    for tick in range(ticks):
+        in_range = neighbours(pose[:, :2], np.linspace(3.0, 6.0, n))
+        rx = channel.transmit(tick, in_range, pose, vel, np.zeros((n, 2)))
+        own = [State(i, pose[i], vel[i]) for i in range(n)]
+        heard = [
+            [State(int(j), p, v) for j, p, v, _ in zip(*rx.rows(i), strict=True)] for i in range(n)
+        ]
+        s1 = host.stage_one(own, heard, {"t": 0.01 * tick, "q": np.array([1.0, -1.0])})
+        out = host.stage_two(select(rx.heard, s1))
+        host.advance(0.01, [o.x_dot for o in out])
+        pose = pose + 0.01 * np.column_stack([vel, np.ones(n)])
+        trace.append((s1, out))
+    trace.append(host.attribute("x"))
+    return trace
+
+
+def assert_same(a, b) -> None:
+    if isinstance(a, np.ndarray):
+        assert a.dtype == b.dtype
+        np.testing.assert_array_equal(a, b)
+    elif isinstance(a, list | tuple):
+        assert type(a) is type(b) and len(a) == len(b)
+        for x, y in zip(a, b, strict=True):
+            assert_same(x, y)
+    elif hasattr(a, "__dataclass_fields__"):
+        assert type(a) is type(b)
+        for name in a.__dataclass_fields__:
+            assert_same(getattr(a, name), getattr(b, name))
+    else:
+        assert a == b
+
+
+# --- helpers to see processes without psutil ------------------------------------------------
+
+
+def gone(pid: int) -> bool:
+    """True once ``pid`` has exited (a zombie counts as exited)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return True
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except FileNotFoundError:
+        return True
+    return stat.rsplit(")", 1)[1].split()[0] == "Z"
+
+
+def all_gone(pids: list[int], within: float) -> bool:
+    deadline = time.monotonic() + within
+    while time.monotonic() < deadline:
+        if all(gone(p) for p in pids):
+            return True
+        time.sleep(0.02)
+    return all(gone(p) for p in pids)
+
+
+@pytest.fixture(autouse=True)
+def no_children_left():
+    yield
+    assert multiprocessing.active_children() == []
+
+
+# --- same results -------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(("start_method", "n"), [("forkserver", 6), ("spawn", 3)])
+def test_process_host_equals_in_process_host(start_method, n):
+    with InProcessHost(specs(n)) as local:
+        expected = run_ticks(local, n, ticks=6)
+    with ProcessHost(specs(n), start_method=start_method) as remote:
+        assert len(set(remote.pids)) == n and os.getpid() not in remote.pids
+        got = run_ticks(remote, n, ticks=6)
+        assert remote.ticks == 6
+    assert_same(expected, got)
+    # the exchange did something: robots heard different neighbours over the run
+    assert len({o.heard for s1, out in expected[:-1] for o in out}) > n
+
+
+def test_in_process_exception_is_the_controllers_own_with_a_note():
+    with InProcessHost(specs(3, {1: ("stage_two", 2, "raise")})) as host:
+        with pytest.raises(ZeroDivisionError) as info:
+            run_ticks(host, 3, ticks=4)
+    assert "in the controller of robot 1 during stage_two at tick 2" in info.value.__notes__
+
+
+# --- failures of a worker ---------------------------------------------------------------------
+
+
+def test_exception_in_a_worker_names_the_robot_and_carries_the_traceback():
+    names = [f"robot_{i:02d}" for i in range(4)]
+    host = ProcessHost(specs(4, {2: ("stage_two", 1, "raise")}), names=names)
+    pids = host.pids
+    with pytest.raises(ControllerProcessError) as info:
+        run_ticks(host, 4, ticks=3)
+    error = info.value
+    assert str(error) == (
+        "robot_02: controller raised ZeroDivisionError: robot 2 divides by zero "
+        "(during stage_two at tick 1)"
+    )
+    assert (error.robot, error.request, error.tick) == ("robot_02", "stage_two", 1)
+    assert "Traceback" in error.traceback_text and "_maybe_misbehave" in error.traceback_text
+    assert "second line" in error.traceback_text
+    assert host.closed and all_gone(pids, within=1.0)
+    with pytest.raises(ControllerProcessError, match="the host is closed"):
+        host.attribute("x")
+
+
+def test_killed_worker_is_reported_and_every_worker_stopped():
+    with ProcessHost(specs(5)) as host:
+        pids = host.pids
+        run_ticks(host, 5, ticks=2)
+        os.kill(pids[3], signal.SIGKILL)
+        t0 = time.monotonic()
+        with pytest.raises(ControllerProcessError) as info:
+            run_ticks(host, 5, ticks=2)
+        assert time.monotonic() - t0 < 1.5
+    assert info.value.robot == "robot 3"
+    assert "killed by signal 9" in str(info.value)
+    assert info.value.tick == 2
+    assert all_gone(pids, within=1.0)
+
+
+def test_worker_exit_code_is_reported():
+    with ProcessHost(specs(3, {0: ("advance", 1, "exit")})) as host:
+        with pytest.raises(
+            ControllerProcessError,
+            match=r"robot 0: worker process died \(exit code 3\) \(during advance at tick 1\)",
+        ):
+            run_ticks(host, 3, ticks=3)
+
+
+def test_hung_worker_times_out_within_the_timeout_plus_one_second():
+    host = ProcessHost(specs(4, {1: ("stage_one", 1, "hang")}), timeout=0.5)
+    pids = host.pids
+    run_ticks(host, 4, ticks=1)
+    t0 = time.monotonic()
+    with pytest.raises(ControllerProcessError, match=r"robot 1: no reply within 0.5 s \(hung\)"):
+        run_ticks(host, 4, ticks=1)
+    assert time.monotonic() - t0 < 1.5
+    assert all_gone(pids, within=1.0)
+
+
+def test_keyboard_interrupt_during_a_request_stops_every_worker():
+    host = ProcessHost(specs(3, {2: ("stage_one", 0, "hang")}))
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGALRM, interrupt)
+    signal.setitimer(signal.ITIMER_REAL, 0.3)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            run_ticks(host, 3, ticks=1)
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0.0)
+        signal.signal(signal.SIGALRM, previous)
+    assert host.closed and all_gone(host_pids := host.pids, within=1.0) and host_pids == []
+
+
+def test_failed_construction_is_reported():
+    bad = [
+        ControllerSpec(ArithmeticController, (0, 1.0)),
+        ControllerSpec(ArithmeticController, ("x",)),
+    ]
+    with pytest.raises(
+        ControllerProcessError,
+        match=r"robot 1: controller raised TypeError: .*during start at tick 0",
+    ):
+        ProcessHost(bad)
+
+
+def test_close_is_idempotent_and_joins_the_workers():
+    host = ProcessHost(specs(3))
+    pids = host.pids
+    host.close()
+    assert host.closed and host.pids == []
+    host.close()
+    assert all_gone(pids, within=1.0)
+
+
+def test_workers_exit_when_the_parent_is_killed(tmp_path):
+    script = textwrap.dedent(
+        f"""
+        import sys, time
+        sys.path.insert(0, {str(Path(__file__).parent)!r})
+        from test_nodes import specs
+        from formation_ctrl.nodes import ProcessHost
+        if __name__ == "__main__":
+            host = ProcessHost(specs(3, {{1: ("stage_one", 0, "hang")}}), timeout=60.0)
+            print(*host.pids, flush=True)
+            import threading
+            threading.Thread(target=host.attribute, args=("x",), daemon=True).start()
+            time.sleep(60)
+        """
+    )
+    path = tmp_path / "parent.py"
+    path.write_text(script)
+    parent = subprocess.Popen([sys.executable, str(path)], stdout=subprocess.PIPE, text=True)
+    try:
+        pids = [int(p) for p in parent.stdout.readline().split()]
+        assert len(pids) == 3 and not any(gone(p) for p in pids)
+        parent.kill()
+        parent.wait()
+        assert all_gone(pids, within=2.0)
+    finally:
+        parent.kill()
+        parent.wait()
+        parent.stdout.close()
