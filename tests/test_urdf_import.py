@@ -402,3 +402,61 @@ def test_paper_urdf_in_the_mujoco_plant_equals_the_hand_written_model(tmp_path):
     mine, hand = np.array(states[0]), np.array(states[1])
     assert np.abs(hand[-1, :2]).max() > 0.5
     np.testing.assert_allclose(mine, hand, rtol=0, atol=1e-6)  # measured: 0.0
+
+
+# --- the generated model folder (menagerie style, as models/diffdrive) ---------------
+
+BURGER_DIR = ROOT / "models" / "turtlebot3_burger"
+WARNING_NAMES = [mujoco.mjtWarning(i).name for i in range(mujoco.mjtWarning.mjNWARNING)]
+
+
+def test_burger_folder_has_its_files_and_style():
+    for name in ("turtlebot3_burger.xml", "scene.xml", "README.md", "CHANGELOG.md",
+                 "turtlebot3_burger.urdf", "notes.md"):
+        assert (BURGER_DIR / name).is_file(), name
+    source = BURGER_DIR / "turtlebot3_burger.urdf"
+    shared = Path("/work/shared/robots/turtlebot3_burger/turtlebot3_burger.urdf")
+    if shared.is_file():  # the copy is unmodified
+        assert source.read_bytes() == shared.read_bytes()
+    readme = (BURGER_DIR / "README.md").read_text()
+    assert "formation-ctrl import-urdf models/turtlebot3_burger/turtlebot3_burger.urdf" in readme
+    assert "| d11 | 0.2345441266617405 | N m s/rad |" in readme
+    xml = BURGER_DIR / "turtlebot3_burger.xml"
+    spec = mujoco.MjSpec.from_file(str(xml))
+    assert spec.compiler.degree == 0 and spec.compiler.autolimits
+    for cls in ("visual", "collision", "wheel", "caster", "hull"):
+        assert spec.find_default(cls) is not None, cls
+    assert all(j.name.endswith("_joint") for j in spec.joints)
+    assert [a.name for a in spec.actuators] == ["right_wheel", "left_wheel"]
+    for act in spec.actuators:
+        assert act.target == act.name + "_joint"
+    assert [k.name for k in spec.keys] == ["home"]
+    lines = xml.read_text().splitlines()
+    assert all((len(line) - len(line.lstrip(" "))) % 2 == 0 for line in lines)
+    model = spec.compile()
+    for kind, count in ((mujoco.mjtObj.mjOBJ_BODY, model.nbody), (mujoco.mjtObj.mjOBJ_JOINT,
+                        model.njnt), (mujoco.mjtObj.mjOBJ_GEOM, model.ngeom),
+                        (mujoco.mjtObj.mjOBJ_ACTUATOR, model.nu),
+                        (mujoco.mjtObj.mjOBJ_SENSOR, model.nsensor)):
+        names = [mujoco.mj_id2name(model, kind, i) for i in range(count)]
+        assert all(names[1:] if kind == mujoco.mjtObj.mjOBJ_BODY else names), (kind, names)
+    hull = model.geom("hull")
+    assert (hull.contype[0], hull.conaffinity[0]) == (2, 2)
+    assert (model.geom("right_wheel").contype[0], model.geom("right_wheel").conaffinity[0]) == (
+        1, 0)
+
+
+def test_burger_scene_steps_under_spread_out_torques_without_warnings():
+    model = mujoco.MjModel.from_xml_path(str(BURGER_DIR / "scene.xml"))
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
+    rng = np.random.default_rng(0)
+    lo, hi = model.actuator_ctrlrange.T
+    for _ in range(40):  # 4 s: a new torque pair every 0.1 s over the whole range
+        data.ctrl[:] = rng.uniform(lo, hi)
+        mujoco.mj_step(model, data, round(0.1 / model.opt.timestep))
+        raised = [WARNING_NAMES[k] for k in np.flatnonzero(data.warning.number)]
+        assert not raised, f"t = {data.time:.2f} s: {raised}"
+        w, x, y, z = data.qpos[3:7]
+        assert abs(2.0 * (w * y - z * x)) < np.sin(np.deg2rad(10.0))  # never tips
+    assert abs(data.qpos[2]) < 1e-3  # still on the floor

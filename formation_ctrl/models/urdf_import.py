@@ -184,7 +184,8 @@ def _find_wheels(
                     f"{len(pair)} candidate wheel joints {sorted(j.name for j in pair)}")
             raise tree.fail(
                 f"{what} (continuous joints on the base with a lateral axis; continuous "
-                f"joints: {continuous}); name them with left_wheel/right_wheel"
+                f"joints: {continuous}); name them with left_wheel/right_wheel "
+                "(--left-wheel/--right-wheel)"
             )
         pair.sort(key=lambda j: tree.joint_pose(j)[1, 3])
     y_right, y_left = (tree.joint_pose(j)[1, 3] for j in pair)
