@@ -183,7 +183,7 @@ class Waypoints(Node):
 Reference = Annotated[Sinusoid | Line | Circle | Waypoints, Field(discriminator="kind")]
 
 
-# --- gains (eq. 22, 25, 26, 35, 41, 42) ---------------------------------------------------
+# --- gains (eq. 22, 25, 26, 38, 46) --------------------------------------------------------
 
 PairMatrix = Annotated[
     list[Annotated[list[Length], Field(min_length=1, max_length=MAX_ROBOTS)]],
@@ -247,7 +247,7 @@ class Projection(Node):
 
 
 class Adaptation(Node):
-    """The update law (eq. 42): ``enabled: false`` freezes theta_hat at theta_hat0 (with
+    """The update law (eq. 46): ``enabled: false`` freezes theta_hat at theta_hat0 (with
     ``team.theta_hat0.fraction: 1`` the control experiment of equations.md §8).
     ``freeze_while_saturated`` and ``projection`` are robustness options, off by default."""
 
