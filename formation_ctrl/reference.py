@@ -301,9 +301,12 @@ class WaypointSpline:
         self.closed = bool(closed)
         if self.closed and not np.array_equal(P[0], P[-1]):
             P = np.vstack([P, P[:1]])
-        if P.shape[0] < (4 if self.closed else 2):
-            need = "3 distinct points" if self.closed else "2 points"
-            raise ConfigError(f"waypoints: need at least {need}, got {len(waypoints)}")
+        # open: with 2 points the natural end conditions leave the quintic undetermined
+        if P.shape[0] < (4 if self.closed else 3):
+            raise ConfigError(
+                f"waypoints: need at least 3 distinct points, got {len(waypoints)} "
+                "(for a straight segment use the 'line' reference)"
+            )
         chords = np.hypot(*np.diff(P, axis=0).T)
         if np.any(chords <= 0.0):
             k = int(np.argmin(chords))
