@@ -184,6 +184,41 @@ def test_process_host_equals_in_process_host(start_method, n):
     assert len({o.heard for s1, out in expected[:-1] for o in out}) > n
 
 
+def test_real_robot_controllers_agree_in_both_hosts():
+    """RobotController of control/robot.py: three ticks with theta_hat integrated, per host."""
+    from control_snapshots import random_snapshot
+
+    from formation_ctrl.control import RobotController, StateMsg
+
+    snap = random_snapshot(5, n=6)
+    n = 6
+    robot_specs = [
+        ControllerSpec(
+            RobotController, (i, snap.offsets[i], snap.dims, snap.gains, snap.theta_hat[i])
+        )
+        for i in range(n)
+    ]
+
+    def run(host):
+        pose, trace = snap.pose.copy(), []
+        for tick in range(3):
+            nb = neighbours(pose[:, :2], 6.0)
+            own = [StateMsg(i, pose[i], snap.vel[i], snap.offsets[i]) for i in range(n)]
+            s1 = host.stage_one(own, select(nb, own), snap.reference.sample(snap.t + 0.01 * tick))
+            out = host.stage_two(select(nb, s1))
+            host.advance(0.01, [o.theta_hat_dot for o in out])
+            pose = pose + 0.01 * np.column_stack([snap.vel[:, 0], snap.vel[:, 0], snap.vel[:, 1]])
+            trace.append((s1, out))
+        return trace, host.attribute("theta_hat")
+
+    with InProcessHost(robot_specs) as local:
+        expected = run(local)
+    with ProcessHost(robot_specs) as remote:
+        got = run(remote)
+    assert_same(expected, got)
+    assert np.all(np.isfinite(expected[1])) and not np.array_equal(expected[1], snap.theta_hat)
+
+
 def test_in_process_exception_is_the_controllers_own_with_a_note():
     with InProcessHost(specs(3, {1: ("stage_two", 2, "raise")})) as host:
         with pytest.raises(ZeroDivisionError) as info:
