@@ -1,4 +1,9 @@
-"""Preallocated numpy buffers holding the samples between two flushes of a recording."""
+"""Preallocated numpy buffers holding the samples between two flushes of a recording.
+
+A sample is packed into three blocks so that taking it costs a handful of numpy calls:
+per robot (every per-robot series side by side, then the distances to all robots), the
+world (pose and desired position per robot) and the team (scalars and the reference).
+"""
 
 from __future__ import annotations
 
@@ -12,34 +17,32 @@ from formation_ctrl.recording.series import TickSeries
 # (min_gap, (i, j, t) of it, violations, contacts, peak |tau|, peak |tau_req|, max slip)
 Window = tuple[float, tuple[float, float, float], int, int, float, float, float]
 
+_TEAM_COLUMNS = tuple((s.name, s.width) for s in layout.TEAM_SERIES)
+
+
+def _slices(widths: list[tuple[str, int]]) -> dict[str, slice]:
+    slices, start = {}, 0
+    for name, width in widths:
+        slices[name] = slice(start, start + width)
+        start += width
+    return slices
+
 
 class SampleBuffer:
-    """Up to ``capacity`` recorded samples of a team of ``n``; arrays have time on axis 0."""
+    """Up to ``capacity`` recorded samples of a team of ``n``; time on axis 0."""
 
     def __init__(self, n: int, capacity: int, *, with_alpha: bool) -> None:
         self.capacity = capacity
         self.rows = 0
         self.with_alpha = with_alpha
-        c = capacity
-        self.t = np.empty(c)
-        self.xy = np.empty((c, n, 2))
-        self.phi = np.empty((c, n))
-        self.q_d = np.empty((c, n, 2))
-        self.reference = np.empty((c, 3))
-        self.robot = {
-            layout.POSITION_ERROR.name: np.empty((c, n, 2)),
-            layout.HEADING_ERROR.name: np.empty((c, n, 1)),
-            layout.TAU.name: np.empty((c, n, 2)),
-            layout.TAU_REQUESTED.name: np.empty((c, n, 2)),
-            layout.VARPI.name: np.empty((c, n, 2)),
-            layout.THETA_HAT.name: np.empty((c, n, layout.THETA_SIZE)),
-            layout.SLIP.name: np.empty((c, n, 1)),
-            layout.SATURATED.name: np.empty((c, n, 1)),
-        }
-        if with_alpha:
-            self.robot[layout.ALPHA.name] = np.empty((c, n, 3))
-        self.distances = np.empty((c, n, n))
-        self.team = {series.name: np.empty((c, series.width)) for series in layout.TEAM_SERIES}
+        series = [*layout.ROBOT_SERIES, *([layout.ALPHA] if with_alpha else [])]
+        self._robot = _slices([(s.name, s.width) for s in series] + [(layout.DISTANCE, n)])
+        width = self._robot[layout.DISTANCE].stop
+        self._team = _slices([*_TEAM_COLUMNS, ("reference", 3)])
+        self.t = np.empty(capacity)
+        self.robot = np.empty((capacity, n, width))
+        self.world = np.empty((capacity, n, 5))  # x, y, phi, x_d, y_d
+        self.team = np.empty((capacity, self._team["reference"].stop))
 
     @property
     def full(self) -> bool:
@@ -49,55 +52,51 @@ class SampleBuffer:
         """Copy one tick into row ``rows``."""
         k = self.rows
         self.t[k] = t
-        self.xy[k] = s.pose[:, :2]
-        self.phi[k] = s.pose[:, 2]
-        self.q_d[k] = s.q_d
-        self.reference[k, :2] = s.ref_q_od
-        self.reference[k, 2] = s.ref_phi_od
-        robot = self.robot
-        robot[layout.POSITION_ERROR.name][k] = s.position_error
-        robot[layout.HEADING_ERROR.name][k, :, 0] = s.heading_error
-        robot[layout.TAU.name][k] = s.tau
-        robot[layout.TAU_REQUESTED.name][k] = s.tau_requested
-        robot[layout.VARPI.name][k] = s.vel
-        robot[layout.THETA_HAT.name][k] = s.theta_hat
-        robot[layout.SLIP.name][k, :, 0] = s.slip
-        robot[layout.SATURATED.name][k, :, 0] = s.saturated
+        parts = [s.position_error, s.heading_error[:, None], s.tau, s.tau_requested, s.vel,
+                 s.theta_hat, s.slip[:, None], s.saturated[:, None]]
         if self.with_alpha:
-            alpha = robot[layout.ALPHA.name]
             if s.has_alpha:
-                alpha[k, :, 0] = s.alpha_phi
-                alpha[k, :, 1] = s.alpha_v
-                alpha[k, :, 2] = s.alpha_w
+                parts += [s.alpha_phi[:, None], s.alpha_v[:, None], s.alpha_w[:, None]]
             else:
-                alpha[k] = np.nan
-        self.distances[k] = s.distances
-        min_gap, argmin, violations, contacts, peak_tau, peak_req, max_slip = window
-        team = self.team
-        team[layout.MIN_GAP.name][k, 0] = min_gap
-        team[layout.MIN_GAP_ARGMIN.name][k] = argmin
-        team[layout.LOG10_GAP_ALL.name][k, 0] = s.log10_gap_all
-        team[layout.NEGATIVE_GAPS.name][k, 0] = s.negative_gaps
-        team[layout.LYAPUNOV.name][k, 0] = s.lyapunov
-        team[layout.SATURATED_COUNT.name][k, 0] = np.count_nonzero(s.saturated)
-        team[layout.CONTACTS.name][k, 0] = contacts
-        team[layout.SAFETY_VIOLATIONS.name][k, 0] = violations
-        team[layout.MAX_SLIP.name][k, 0] = max_slip
-        team[layout.PEAK_TAU.name][k] = (peak_tau, peak_req)
+                parts.append(np.full((s.tau.shape[0], 3), np.nan))
+        parts.append(s.distances)
+        np.concatenate(parts, axis=1, out=self.robot[k])
+        np.concatenate((s.pose, s.q_d), axis=1, out=self.world[k])
+        min_gap, (i, j, t_min), violations, contacts, peak_tau, peak_req, max_slip = window
+        q_od = s.ref_q_od
+        self.team[k] = (min_gap, i, j, t_min, s.log10_gap_all, s.negative_gaps, s.lyapunov,
+                        np.count_nonzero(s.saturated), contacts, violations, max_slip,
+                        peak_tau, peak_req, q_od[0], q_od[1], s.ref_phi_od)
         self.rows = k + 1
 
     def robot_columns(self, i: int, others: np.ndarray) -> Iterator[tuple[str, np.ndarray]]:
         """Robot ``i``'s series as (entity name, (rows, width) view of the buffer)."""
         k = self.rows
-        for name, values in self.robot.items():
-            yield name, values[:k, i]
-        yield layout.DISTANCE, self.distances[:k, i][:, others]
+        for name, columns in self._robot.items():
+            values = self.robot[:k, i, columns]
+            yield name, values[:, others] if name == layout.DISTANCE else values
 
     def team_columns(self) -> Iterator[tuple[str, np.ndarray]]:
         """The team series as (entity name, (rows, width) view of the buffer)."""
-        k = self.rows
-        for name, values in self.team.items():
-            yield name, values[:k]
+        for name, _ in _TEAM_COLUMNS:
+            yield name, self.team[: self.rows, self._team[name]]
+
+    @property
+    def reference(self) -> np.ndarray:
+        """(rows, 3): x_od, y_od, phi_od."""
+        return self.team[: self.rows, self._team["reference"]]
+
+    @property
+    def xy(self) -> np.ndarray:
+        return self.world[: self.rows, :, 0:2]
+
+    @property
+    def phi(self) -> np.ndarray:
+        return self.world[: self.rows, :, 2]
+
+    @property
+    def q_d(self) -> np.ndarray:
+        return self.world[: self.rows, :, 3:5]
 
     def clear(self) -> None:
         self.rows = 0

@@ -87,6 +87,10 @@ class TickSeries:
         if self.has_alpha:
             expected.update(alpha_phi=(n,), alpha_v=(n,), alpha_w=(n,))
         for name, shape in expected.items():
-            got = np.shape(getattr(self, name))
+            value = getattr(self, name)
+            if not isinstance(value, np.ndarray):
+                raise ValueError(f"TickSeries.{name}: expected a numpy array, got "
+                                 f"{type(value).__name__}")
+            got = value.shape
             if got != shape:
                 raise ValueError(f"TickSeries.{name}: expected shape {shape}, got {got}")

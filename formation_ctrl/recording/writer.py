@@ -2,9 +2,13 @@
 
 ``log_tick`` only copies the tick into preallocated numpy buffers (and, between recorded
 samples, updates a few window extrema); the buffers go to Rerun with ``send_columns``
-every ``flush_every_s`` simulated seconds, one chunk per entity. The file is written
-under a temporary name in the same directory and renamed to its final name by
-``close``, after Rerun has written the footer: a file under the final name is complete.
+every ``flush_every_s`` simulated seconds, one chunk per entity. A chunk costs ≈ 50-200 µs
+whatever its length (measured), so with ≈ 10 entities per robot the flush period sets the
+cost per tick: N = 10 at 100 Hz, 1 s ≈ 240, 5 s ≈ 100, 10 s ≈ 75 µs of CPU per tick on a
+loaded 2-core machine. Flushing often buys nothing else: the file is written under a
+temporary name in the same directory and renamed to its final name by ``close``, after
+Rerun has written the footer, so a file under the final name is always complete and a
+crashed run leaves only the temporary file.
 """
 
 from __future__ import annotations
@@ -26,6 +30,8 @@ from formation_ctrl.recording.buffer import SampleBuffer
 from formation_ctrl.recording.series import TickSeries
 
 STATUSES = ("completed", "stopped", "interrupted", "failed")
+# Buffer at most this many float64 values between flushes (≈ 32 MB), whatever the period.
+_MAX_BUFFERED_VALUES = 4_000_000
 _EVENT_LEVELS = {"stop": rr.TextLogLevel.ERROR, "failure": rr.TextLogLevel.ERROR,
                  "warning": rr.TextLogLevel.WARN, "status": rr.TextLogLevel.INFO}
 _TRAIL_HZ = 10.0
@@ -81,7 +87,7 @@ class Recorder:
         offsets: np.ndarray,
         focus_robot: int | None = None,
         rate_hz: float = 100.0,
-        flush_every_s: float = 5.0,
+        flush_every_s: float = 10.0,
         extra_static: dict[str, str] | None = None,
     ) -> None:
         n = len(names)
@@ -112,7 +118,9 @@ class Recorder:
         np.fill_diagonal(self._gap_offset, np.inf)
         self._others = [np.array([j for j in range(n) if j != i]) for i in range(n)]
         self._buffer: SampleBuffer | None = None
-        self._capacity = max(1, math.ceil(flush_every_s * rate_hz))
+        values_per_sample = n * n + 40 * n + 20
+        self._capacity = max(1, min(math.ceil(flush_every_s * rate_hz),
+                                    _MAX_BUFFERED_VALUES // values_per_sample))
         self._trail_every = max(1, round(rate_hz / _TRAIL_HZ))
         self._trail: list[np.ndarray] = []
         self._trail_ref: list[np.ndarray] = []
@@ -226,9 +234,9 @@ class Recorder:
             self._w_min_at = (t, series.distances)
         self._w_violations += int(series.safety_violations)
         self._w_contacts += int(series.contacts)
-        self._w_peak_tau = max(self._w_peak_tau, float(np.max(np.abs(series.tau))))
-        self._w_peak_req = max(self._w_peak_req, float(np.max(np.abs(series.tau_requested))))
-        self._w_max_slip = max(self._w_max_slip, float(np.max(series.slip)))
+        self._w_peak_tau = max(self._w_peak_tau, float(np.abs(series.tau).max()))
+        self._w_peak_req = max(self._w_peak_req, float(np.abs(series.tau_requested).max()))
+        self._w_max_slip = max(self._w_max_slip, float(series.slip.max()))
         if t >= self._next_t:
             self._record(t, series)
             k = math.floor((t - self._t0) / self._period + 1e-6) + 1
@@ -282,27 +290,27 @@ class Recorder:
                 self._send(f"{root}/{name}", times, values)
         for name, values in buffer.team_columns():
             self._send(f"{layout.TEAM}/{name}", times, values)
-        self._send(layout.REFERENCE, times, buffer.reference[:k])
+        self._send(layout.REFERENCE, times, buffer.reference)
 
         per_row = np.full(k, n)
-        xy = buffer.xy[:k].reshape(-1, 2).copy()  # copies: see _ArrowBatch
-        phi = buffer.phi[:k].reshape(-1)
+        xy = buffer.xy.reshape(-1, 2).copy()  # copies: see _ArrowBatch
+        phi = buffer.phi.reshape(-1)
         rec.send_columns(layout.ROBOTS, indexes=[times],
                          columns=rr.Points2D.columns(positions=xy).partition(per_row))
         heading = 0.4 * np.stack([np.cos(phi), np.sin(phi)], axis=1)
         arrows = rr.Arrows2D.columns(origins=xy, vectors=heading).partition(per_row)
         rec.send_columns(layout.HEADINGS, indexes=[times], columns=arrows)
         rec.send_columns(layout.DESIRED, indexes=[times], columns=rr.Points2D.columns(
-            positions=buffer.q_d[:k].reshape(-1, 2).copy()).partition(per_row))
+            positions=buffer.q_d.reshape(-1, 2).copy()).partition(per_row))
         for disc in (layout.SAFETY_DISCS, layout.SENSING_DISCS):
             rec.send_columns(disc, indexes=[times],
                              columns=rr.Ellipses2D.columns(centers=xy).partition(per_row))
 
         rec.set_time(layout.TIMELINE, duration=float(t[-1]))
-        trail = np.stack([*self._trail, buffer.xy[k - 1]], axis=0)
+        trail = np.stack([*self._trail, buffer.xy[-1]], axis=0)
         for i in range(n):
             rec.log(f"{layout.TRAILS}/{layout.robot_name(i)}", rr.LineStrips2D([trail[:, i]]))
-        ref = np.stack([*self._trail_ref, buffer.reference[k - 1, :2]], axis=0)
+        ref = np.stack([*self._trail_ref, buffer.reference[-1, :2]], axis=0)
         rec.log(layout.REFERENCE_TRAIL, rr.LineStrips2D([ref], colors=[[40, 40, 40]]))
         buffer.clear()
 
