@@ -496,3 +496,11 @@ def test_arbitrary_text_loads_or_fails_with_one_scenario_error_line(text):
         load_scenario_text(text, "t.yaml", PAPER.parent)
     except ScenarioError as err:
         assert "\n" not in str(err) and str(err).startswith("t.yaml: ")
+
+
+def test_suggestions_come_from_the_union_member_the_tag_names():
+    err = _error(_text(_set("formation.offsets.columns", 3)))
+    assert err.loc == ("formation", "offsets", "columns")
+    assert err.allowed == "allowed keys: center, generator, radius"
+    err = _error(_text(_set("reference.radius", 3.0)))
+    assert err.allowed == "allowed keys: amplitude, kind, s0, s_dot, wavenumber"

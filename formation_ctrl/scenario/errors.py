@@ -99,22 +99,42 @@ def _walk(data: Any, loc: Loc) -> tuple[list[str | int], Any, bool]:
 
 
 def _allowed_keys(model: type[BaseModel] | None, data: Any, loc: Loc) -> list[str]:
-    """The field names of the model that sits at ``loc`` (for did-you-mean)."""
-    names: set[str] = set()
+    """The field names of the model that sits at ``loc`` (for did-you-mean). Where a union
+    of models sits there, the one whose ``kind``/``generator`` tag the data names."""
     if model is None:
         return []
-    stack: list[tuple[type[BaseModel], Any]] = [(model, data)]
+    models: list[type[BaseModel]] = [model]
+    node = data
     for part in loc:
-        nxt: list[tuple[type[BaseModel], Any]] = []
-        for m, _ in stack:
-            field = m.model_fields.get(part) if isinstance(part, str) else None
-            if field is not None:
-                nxt.extend((sub, None) for sub in _models_in(field.annotation))
-        if nxt:
-            stack = nxt
-    for m, _ in stack:
-        names.update(m.model_fields)
-    return sorted(names)
+        node = node[part] if _has(node, part) else None
+        if isinstance(part, int):
+            continue
+        nxt = [
+            sub
+            for m in models
+            if part in m.model_fields
+            for sub in _models_in(m.model_fields[part].annotation)
+        ]
+        models = nxt or models
+    if isinstance(node, dict):
+        tagged = [m for m in models if _tag_matches(m, node)]
+        models = tagged or models
+    return sorted({name for m in models for name in m.model_fields})
+
+
+def _has(node: Any, part: str | int) -> bool:
+    if isinstance(part, int):
+        return isinstance(node, list) and 0 <= part < len(node)
+    return isinstance(node, dict) and part in node
+
+
+def _tag_matches(model: type[BaseModel], node: dict) -> bool:
+    """True if ``model`` has a Literal ``kind``/``generator`` field equal to the node's."""
+    for tag in ("kind", "generator"):
+        field = model.model_fields.get(tag)
+        if field is not None and tag in node:
+            return node[tag] in getattr(field.annotation, "__args__", ())
+    return False
 
 
 def _models_in(annotation: Any) -> list[type[BaseModel]]:

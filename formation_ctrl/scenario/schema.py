@@ -17,7 +17,6 @@ MAX_ROBOTS = 10_000
 MAX_HORIZON = 1e6  # s
 MAX_LENGTH = 1e6  # m; any coordinate, radius or offset
 MAX_GAIN = 1e12
-MAX_LIST = MAX_ROBOTS * MAX_ROBOTS  # never reached in practice: the counts check first
 
 Num = Annotated[float, Strict(), Field(allow_inf_nan=False)]
 """A finite number (an int is accepted, a string or a bool is not)."""
