@@ -136,10 +136,10 @@ class SmoothBump:
     """Lemma 1 of [Do2008] with ``f(y) = exp(-1/y)`` (eq. 14, property 4'): a C-infinity bump.
 
     With ``L = b - a``, ``c = 1/L``, ``t = (x - a)/L`` the integrand of (13) is
-    ``f(tau - a) f(b - tau) = exp(-4c) exp(-phi(t))``,
-    ``phi(t) = c (1/t + 1/(1-t) - 4) = c (1 - 2t)^2/(t (1-t)) >= 0`` (the right form is free
-    of cancellation near 1/2)
-    (minimum 0 at t = 1/2, symmetric about it), so ``h`` depends on ``(x - a)/L`` and L only.
+    ``f(tau - a) f(b - tau) = exp(-4c) exp(-phi(t))`` with
+    ``phi(t) = c (1/t + 1/(1-t) - 4) = c (1 - 2t)^2/(t (1-t)) >= 0`` (evaluated in the
+    second, cancellation-free form), symmetric about its minimum 0 at t = 1/2; so ``h``
+    depends on ``(x - a)/L`` and L only.
 
     * ``I(b)`` (normalised, ``J_b = int_0^1 exp(-phi)``) by ``scipy.integrate.quad``, once
       per distinct L (cached on the instance; a scenario has few distinct ``b - a``).
@@ -183,7 +183,7 @@ class SmoothBump:
 
             # Symmetric about 1/2: integrate one half. Near 1/2, phi ~ 16 c (t - 1/2)^2, a
             # Gaussian of sd sqrt(L/32); split [0, 1/2] at 1/2 - width (1/8, 1/4, 1/2, 1)
-            # with width ~ 11 sd, so quad resolves the peak for every L.
+            # with width ~ 11 sd, so quad resolves the peak (checked for L from 1e-9 to 1e6).
             width = min(0.5, 2.0 * np.sqrt(L))
             pts = sorted({0.5 - width * f for f in (0.125, 0.25, 0.5, 1.0)} - {0.0})
             half = 0.0
