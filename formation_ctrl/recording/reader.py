@@ -21,7 +21,7 @@ from formation_ctrl.errors import ConfigError
 from formation_ctrl.recording import layout
 
 _SCALARS = "Scalars:scalars"
-_POSITIONS = "Points2D:positions"
+_POSITIONS = "Points3D:positions"
 _TEXT_DOC = "TextDocument:text"
 _TEXT_LOG = "TextLog:text"
 
@@ -215,7 +215,7 @@ def read_recording(path: str | Path) -> RecordingData:
 
     reference = series.get(layout.REFERENCE, 3)
     heading_error = robot(layout.HEADING_ERROR.name, 1)[:, :, 0]
-    xy = series.get(layout.ROBOTS, 2 * n).reshape(T, n, 2)
+    xy = series.get(layout.ROBOTS, 3 * n).reshape(T, n, 3)[:, :, :2]
     pose = np.concatenate([xy, (reference[:, 2:3] + heading_error)[:, :, None]], axis=2)
     distances = np.zeros((T, n, n))
     others = robot(layout.DISTANCE, n - 1)
@@ -249,7 +249,7 @@ def read_recording(path: str | Path) -> RecordingData:
         tau_requested=robot(layout.TAU_REQUESTED.name, 2),
         q_od=reference[:, :2],
         phi_od=reference[:, 2],
-        q_d=series.get(layout.DESIRED, 2 * n).reshape(T, n, 2),
+        q_d=series.get(layout.DESIRED, 3 * n).reshape(T, n, 3)[:, :, :2],
         position_error=robot(layout.POSITION_ERROR.name, 2),
         heading_error=heading_error,
         theta_hat=robot(layout.THETA_HAT.name, layout.THETA_SIZE),

@@ -135,7 +135,8 @@ class Recorder:
         self._reset_window()
 
         self._rec = rr.RecordingStream("formation_ctrl")
-        self._rec.save(self._tmp, default_blueprint=fig4_blueprint(focus))
+        self._rec.save(self._tmp, default_blueprint=fig4_blueprint(
+            focus, self._offsets, float(np.max(self._R_hi))))
         info = {
             "format": layout.FORMAT_NAME,
             "format_version": layout.FORMAT_VERSION,
@@ -168,23 +169,26 @@ class Recorder:
                 static=True)
         rec.log(layout.META_INFO, rr.TextDocument(json.dumps(info)), static=True)
         colors = _colors(self._n, self._focus)
-        rec.log(layout.ROBOTS, rr.Points2D.from_fields(radii=0.15, colors=colors, labels=names),
+        rec.log(layout.WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        rec.log(layout.ROBOTS, rr.Points3D.from_fields(radii=0.15, colors=colors, labels=names),
                 static=True)
-        rec.log(layout.HEADINGS, rr.Arrows2D.from_fields(colors=colors), static=True)
-        rec.log(layout.DESIRED, rr.Points2D.from_fields(radii=0.08, colors=[[150, 150, 150]]),
+        rec.log(layout.HEADINGS, rr.Arrows3D.from_fields(colors=colors), static=True)
+        rec.log(layout.DESIRED, rr.Points3D.from_fields(radii=0.08, colors=[[150, 150, 150]]),
                 static=True)
-        rec.log(layout.SAFETY_DISCS, rr.Ellipses2D.from_fields(
-            half_sizes=np.repeat(self._R_lo[:, None], 2, axis=1), colors=colors), static=True)
-        rec.log(layout.SENSING_DISCS, rr.Ellipses2D.from_fields(
-            half_sizes=np.repeat(self._R_hi[:, None], 2, axis=1),
-            colors=[[120, 120, 120, 90]]), static=True)
+        for path, radius, disc_colors in ((layout.SAFETY_DISCS, self._R_lo, colors),
+                                          (layout.SENSING_DISCS, self._R_hi,
+                                           [[120, 120, 120, 90]])):
+            flat_discs = np.column_stack([radius, radius, np.full(self._n, 0.01)])
+            rec.log(path, rr.Ellipsoids3D.from_fields(
+                half_sizes=flat_discs, colors=disc_colors, line_radii=0.02,
+                fill_mode=rr.components.FillMode.MajorWireframe), static=True)
         for i in range(self._n):
             root = layout.robot_metrics(i)
             for series in (*layout.ROBOT_SERIES, layout.distance_series(i, self._n)):
                 rec.log(f"{root}/{series.name}", rr.SeriesLines(names=list(series.columns)),
                         static=True)
             rec.log(f"{layout.TRAILS}/{layout.robot_name(i)}",
-                    rr.LineStrips2D.from_fields(colors=colors[i:i + 1]), static=True)
+                    rr.LineStrips3D.from_fields(colors=colors[i:i + 1]), static=True)
         for series in layout.TEAM_SERIES:
             rec.log(f"{layout.TEAM}/{series.name}", rr.SeriesLines(names=list(series.columns)),
                     static=True)
@@ -293,25 +297,29 @@ class Recorder:
         self._send(layout.REFERENCE, times, buffer.reference)
 
         per_row = np.full(k, n)
-        xy = buffer.xy.reshape(-1, 2).copy()  # copies: see _ArrowBatch
+        xyz = np.zeros((k * n, 3))  # a fresh array: see _ArrowBatch
+        xyz[:, :2] = buffer.xy.reshape(-1, 2)
         phi = buffer.phi.reshape(-1)
-        rec.send_columns(layout.ROBOTS, indexes=[times],
-                         columns=rr.Points2D.columns(positions=xy).partition(per_row))
-        heading = 0.4 * np.stack([np.cos(phi), np.sin(phi)], axis=1)
-        arrows = rr.Arrows2D.columns(origins=xy, vectors=heading).partition(per_row)
-        rec.send_columns(layout.HEADINGS, indexes=[times], columns=arrows)
-        rec.send_columns(layout.DESIRED, indexes=[times], columns=rr.Points2D.columns(
-            positions=buffer.q_d.reshape(-1, 2).copy()).partition(per_row))
-        for disc in (layout.SAFETY_DISCS, layout.SENSING_DISCS):
-            rec.send_columns(disc, indexes=[times],
-                             columns=rr.Ellipses2D.columns(centers=xy).partition(per_row))
+        heading = 0.4 * np.column_stack([np.cos(phi), np.sin(phi), np.zeros(phi.size)])
+        desired = np.zeros((k * n, 3))
+        desired[:, :2] = buffer.q_d.reshape(-1, 2)
+        for path, columns in (
+            (layout.ROBOTS, rr.Points3D.columns(positions=xyz)),
+            (layout.HEADINGS, rr.Arrows3D.columns(origins=xyz, vectors=heading)),
+            (layout.DESIRED, rr.Points3D.columns(positions=desired)),
+            (layout.SAFETY_DISCS, rr.Ellipsoids3D.columns(centers=xyz)),
+            (layout.SENSING_DISCS, rr.Ellipsoids3D.columns(centers=xyz)),
+        ):
+            rec.send_columns(path, indexes=[times], columns=columns.partition(per_row))
 
         rec.set_time(layout.TIMELINE, duration=float(t[-1]))
         trail = np.stack([*self._trail, buffer.xy[-1]], axis=0)
+        trail = np.concatenate([trail, np.zeros((*trail.shape[:2], 1))], axis=2)
         for i in range(n):
-            rec.log(f"{layout.TRAILS}/{layout.robot_name(i)}", rr.LineStrips2D([trail[:, i]]))
+            rec.log(f"{layout.TRAILS}/{layout.robot_name(i)}", rr.LineStrips3D([trail[:, i]]))
         ref = np.stack([*self._trail_ref, buffer.reference[-1, :2]], axis=0)
-        rec.log(layout.REFERENCE_TRAIL, rr.LineStrips2D([ref], colors=[[40, 40, 40]]))
+        ref = np.column_stack([ref, np.zeros(len(ref))])
+        rec.log(layout.REFERENCE_TRAIL, rr.LineStrips3D([ref], colors=[[40, 40, 40]]))
         buffer.clear()
 
     # -- the end -------------------------------------------------------------------------
