@@ -460,3 +460,37 @@ def test_burger_scene_steps_under_spread_out_torques_without_warnings():
         w, x, y, z = data.qpos[3:7]
         assert abs(2.0 * (w * y - z * x)) < np.sin(np.deg2rad(10.0))  # never tips
     assert abs(data.qpos[2]) < 1e-3  # still on the floor
+
+
+def test_wheel_off_its_axle_and_rotor_inertia(tmp_path):
+    # both wheels' centres of mass 0.01 m ahead and 0.02 m above the axle:
+    # I_w = 0.005 + 1 kg * (0.01^2 + 0.02^2) + rotor 0.001 = 0.0065
+    text = PAPER_URDF.read_text().replace(
+        '<origin xyz="0 0 0" rpy="0 0 0"/>\n      <mass value="1"/>',
+        '<origin xyz="0.01 0 0.02" rpy="0 0 0"/>\n      <mass value="1"/>')
+    path = tmp_path / "off_axle.urdf"
+    path.write_text(text)
+    with pytest.warns(UrdfImportWarning, match="centre of mass 0.0224 m off the axle"):
+        robot = import_diffdrive_urdf(path, rotor_inertia=0.001)
+    assert robot.params.I_w == pytest.approx(0.0065, abs=1e-15)
+    model = build_mjcf(robot).compile()
+    np.testing.assert_array_equal(model.dof_armature[-2:], [0.001, 0.001])
+    assert params_from_model(model).I_w == pytest.approx(0.0065, abs=1e-15)
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    M = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, M)
+    assert M[6, 6] == pytest.approx(0.0065, abs=1e-15)  # the right hinge's own inertia
+
+
+def test_urdf_limits_and_damping_that_are_not_usable(tmp_path):
+    text = PAPER_URDF.read_text()
+    zero = tmp_path / "zero_effort.urdf"
+    zero.write_text(text.replace('effort="300"', 'effort="0"'))
+    with pytest.warns(UrdfImportWarning, match="URDF effort 0 is not positive; ignored"):
+        robot = import_diffdrive_urdf(zero, effort=50.0)
+    assert robot.effort == 50.0
+    garbage = tmp_path / "garbage_damping.urdf"
+    garbage.write_text(text.replace('damping="10"', 'damping="ten"'))
+    with pytest.raises(UrdfImportError, match="damping 'ten' is not a number"):
+        quiet_import(garbage)

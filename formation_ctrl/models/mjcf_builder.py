@@ -92,8 +92,10 @@ def _wheel_body(spec: mujoco.MjSpec, chassis, side: str, wheel: WheelImport, rob
     body.mass = wheel.body.mass
     body.ipos = wheel.body.com - wheel.position
     body.iquat = [1.0, 0.0, 0.0, 0.0]
-    I_x = float(wheel.body.inertia[0, 0])
-    body.inertia = [I_x, wheel.I_w - robot.rotor_inertia, wheel.I_m]
+    # about the centre of mass: MuJoCo adds m (dx^2 + dz^2) for the hinge at the body origin
+    dx, _, dz = body.ipos
+    I_y = wheel.I_w - robot.rotor_inertia - wheel.body.mass * (dx * dx + dz * dz)
+    body.inertia = [float(wheel.body.inertia[0, 0]), I_y, wheel.I_m]
     joint = body.add_joint(name=f"{side}_wheel_joint", type=mujoco.mjtJoint.mjJNT_HINGE,
                            axis=[0.0, 1.0, 0.0])
     if wheel.damping != robot.params.d11:

@@ -96,12 +96,19 @@ def _body_tensor(model: mujoco.MjModel, body: int) -> np.ndarray:
     return R @ np.diag(model.body_inertia[body]) @ R.T
 
 
+def _axle_moment(model: mujoco.MjModel, body: int, tensor: np.ndarray) -> float:
+    """Moment about the hinge line (the body's y axis through its origin)."""
+    dx, _, dz = model.body_ipos[body]
+    return float(tensor[1, 1] + model.body_mass[body] * (dx * dx + dz * dz))
+
+
 def params_from_model(model: mujoco.MjModel, prefix: str = "") -> DiffDriveParams:
     """The paper's parameters of the robot named ``prefix`` in a compiled model.
 
     Expects bodies ``chassis``, ``right_wheel``, ``left_wheel``, hinges
     ``right_wheel_joint``/``left_wheel_joint`` about the wheel body's y axis, sphere
-    geoms ``right_wheel``/``left_wheel`` (radius r). I_w includes the joint armature.
+    geoms ``right_wheel``/``left_wheel`` (radius r). I_w is the moment about the hinge
+    line plus the joint armature.
     """
     def ident(kind: mujoco.mjtObj, name: str) -> int:
         i = mujoco.mj_name2id(model, kind, prefix + name)
@@ -124,8 +131,8 @@ def params_from_model(model: mujoco.MjModel, prefix: str = "") -> DiffDriveParam
         m_c=float(model.body_mass[chassis]),
         m_w=float(np.mean(model.body_mass[wheels])),
         I_c=float(I_c),
-        I_w=float(np.mean([t[1, 1] + model.dof_armature[d] for t, d in zip(tensors, dofs,
-                                                                             strict=True)])),
+        I_w=float(np.mean([_axle_moment(model, w, t) + model.dof_armature[d]
+                           for w, t, d in zip(wheels, tensors, dofs, strict=True)])),
         I_m=float(np.mean([t[2, 2] for t in tensors])),
         d11=float(model.dof_damping[dofs[0]]),
         d22=float(model.dof_damping[dofs[1]]),

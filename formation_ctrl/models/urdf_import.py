@@ -249,6 +249,25 @@ def _pick(
     return fallback, "default"
 
 
+def _urdf_number(
+    tree: UrdfTree, label: str, what: str, raw, notes: list[str], positive: bool = True
+) -> float | None:
+    """A joint's ``damping``/``effort``/``velocity`` as a number; a limit <= 0 (some files
+    write 0 for "none") is ignored with a note, a damping < 0 or a non-number is an error."""
+    if raw is None:
+        return None
+    try:
+        value = float(raw)
+    except ValueError:
+        raise tree.fail(f"{label}: {what} '{raw}' is not a number") from None
+    if positive and not value > 0.0:
+        notes.append(f"{label}: URDF {what} {value:g} is not positive; ignored")
+        return None
+    if value < 0.0 or not np.isfinite(value):
+        raise tree.fail(f"{label}: {what} {value:g} is negative or not finite")
+    return value
+
+
 def _wheel(tree, joint, p0, radius, opts, notes) -> WheelImport:
     """Steps 5 and 7 for one wheel."""
     links, movable = _rigid_group(tree, joint.child, stop=set())
@@ -267,14 +286,18 @@ def _wheel(tree, joint, p0, radius, opts, notes) -> WheelImport:
     I_w = moment_about_line(body, origin, axis) + opts["rotor_inertia"]
     I_m = moment_about_line(body, body.com, np.array([0.0, 0.0, 1.0]))
     dyn, lim, motor = joint.dynamics, joint.limit, opts["motor"]
-    urdf_damping = None if dyn is None or dyn.damping is None else float(dyn.damping)
     label = f"wheel '{joint.name}'"
+    urdf_damping = _urdf_number(tree, label, "damping", None if dyn is None else dyn.damping,
+                                notes, positive=False)
+    urdf_effort = _urdf_number(tree, label, "effort", None if lim is None else lim.effort, notes)
+    urdf_speed = _urdf_number(tree, label, "velocity", None if lim is None else lim.velocity,
+                              notes)
     damping, damping_src = _pick(f"{label} damping", urdf_damping, opts["damping"],
                                  None if motor is None else motor.damping, motor, 0.0, notes)
-    effort, effort_src = _pick(f"{label} effort", None if lim is None else lim.effort,
+    effort, effort_src = _pick(f"{label} effort", urdf_effort,
                                opts["effort"], None if motor is None else motor.stall_torque,
                                motor, None, notes)
-    speed, speed_src = _pick(f"{label} velocity limit", None if lim is None else lim.velocity,
+    speed, speed_src = _pick(f"{label} velocity limit", urdf_speed,
                              opts["wheel_speed_limit"],
                              None if motor is None else motor.no_load_speed, motor, None, notes)
     frame = _translation(origin + p0)
