@@ -21,7 +21,7 @@ import numpy as np
 
 from formation_ctrl.params import DiffDriveParams
 from formation_ctrl.plants.ideal import IdealPlant
-from formation_ctrl.plants.mujoco import MujocoPlant, robot_prefix
+from formation_ctrl.plants.mujoco import MujocoPlant, build_world, robot_prefix
 
 GRAVITY = 9.81
 
@@ -129,7 +129,7 @@ def compare(profile: TorqueProfile, control_dt: float = 0.01, **plant_options) -
     """Drive both plants with ``profile`` (torques held over ``control_dt``) and compare."""
     pose0 = np.array([[0.0, 0.0, 0.3]])
     mj = MujocoPlant(pose0, **plant_options)
-    ideal = IdealPlant(mj.params, pose0, substep=1e-3)
+    ideal = IdealPlant(mj.params, pose0, substep=0.005)
     steps = round(profile.duration / control_dt)
     t = control_dt * np.arange(steps)
     taus = np.ascontiguousarray(profile.tau(t))
@@ -186,10 +186,20 @@ def step_cost(
     return (time.perf_counter() - start) / steps
 
 
+def build_time(n: int) -> tuple[float, float]:
+    """Seconds to build the spec of an ``n``-robot world and to compile it."""
+    start = time.perf_counter()
+    spec = build_world(n)
+    built = time.perf_counter()
+    spec.compile()
+    return built - start, time.perf_counter() - built
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--timestep", type=float, default=None, help="override [s]")
     parser.add_argument("--integrator", default=None, help="override, e.g. implicitfast")
+    parser.add_argument("--build", action="store_true", help="also time world builds")
     args = parser.parse_args(argv)
     opts = {"timestep": args.timestep, "integrator": args.integrator}
     head = (
@@ -208,6 +218,9 @@ def main(argv: list[str] | None = None) -> None:
     print("lat/long: max lateral velocity of P0 / max (wheel-odometry v - forward velocity)")
     for n in (1, 10, 100):
         print(f"mj_step, N = {n:3d}: {1e6 * step_cost(n, **opts):8.1f} us per step")
+    for n in (10, 100, 1000) if args.build else ():
+        spec_s, compile_s = build_time(n)
+        print(f"world of N = {n:4d}: spec {spec_s:6.3f} s, compile {compile_s:6.3f} s")
 
 
 if __name__ == "__main__":

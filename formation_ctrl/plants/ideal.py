@@ -105,12 +105,22 @@ def vector_field(state: np.ndarray, tau: np.ndarray, params: ParamsLike) -> np.n
     """
     dyn = team_dynamics(params, state.shape[0])
     phi, v, w = state[:, 2], state[:, 3], state[:, 4]
-    Bbar_tau_1 = 0.5 * dyn.r * (tau[:, 0] + tau[:, 1])
-    Bbar_tau_2 = 0.5 * dyn.r * (tau[:, 0] - tau[:, 1]) / dyn.b
     D = dyn.D_bar
-    v_dot = (dyn.b * dyn.c * w * w - D[:, 0, 0] * v - D[:, 0, 1] * w + Bbar_tau_1) / dyn.m11bar
-    w_dot = (-(dyn.c / dyn.b) * w * v - D[:, 1, 0] * v - D[:, 1, 1] * w + Bbar_tau_2) / dyn.m22bar
-    return np.stack([v * np.cos(phi), v * np.sin(phi), w, v_dot, w_dot], axis=1)
+    half_r_tau = 0.5 * dyn.r * tau.T  # Bbar tau = [r (t1 + t2)/2, r (t1 - t2)/(2b)]
+    out = np.empty_like(state)
+    out[:, 0] = v * np.cos(phi)
+    out[:, 1] = v * np.sin(phi)
+    out[:, 2] = w
+    out[:, 3] = (
+        dyn.b * dyn.c * w * w - D[:, 0, 0] * v - D[:, 0, 1] * w + half_r_tau[0] + half_r_tau[1]
+    ) / dyn.m11bar
+    out[:, 4] = (
+        -(dyn.c / dyn.b) * w * v
+        - D[:, 1, 0] * v
+        - D[:, 1, 1] * w
+        + (half_r_tau[0] - half_r_tau[1]) / dyn.b
+    ) / dyn.m22bar
+    return out
 
 
 def kinetic_energy(state: np.ndarray, params: ParamsLike) -> np.ndarray:

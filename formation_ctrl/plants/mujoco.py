@@ -357,7 +357,10 @@ class MujocoPlant:
     def robot_contacts(self) -> np.ndarray:
         """(K, 2) robot index pairs (i < j) in contact now, each pair once."""
         d = self.data
-        geoms = d.contact.geom[: d.ncon]
-        robots = self.index.geom_robot[geoms]
-        robots = robots[(robots[:, 0] >= 0) & (robots[:, 1] >= 0) & (robots[:, 0] != robots[:, 1])]
-        return np.unique(np.sort(robots, axis=1), axis=0).reshape(-1, 2)
+        robots = self.index.geom_robot[d.contact.geom[: d.ncon]]
+        i, j = robots.min(axis=1, initial=self.n), robots.max(axis=1, initial=-1)
+        keep = (i >= 0) & (i != j)
+        if not np.any(keep):
+            return np.zeros((0, 2), dtype=int)
+        code = np.unique(i[keep] * self.n + j[keep])
+        return np.stack([code // self.n, code % self.n], axis=1)

@@ -1,6 +1,6 @@
 <!-- The differential-drive robot of Section V of K. D. Do, "Formation Tracking Control of
-     Unicycle-Type Mobile Robots With Limited Sensing Ranges", IEEE TCST 2008 (parameters
-     from its ref. [21]). Provenance, derivation and every modelling choice: README.md. -->
+  Unicycle-Type Mobile Robots With Limited Sensing Ranges", IEEE TCST 2008 (parameters
+  from its ref. [21]). Provenance, derivation and every modelling choice: README.md. -->
 <mujoco model="diffdrive">
   <compiler angle="radian" autolimits="true"/>
 
@@ -35,8 +35,8 @@
     <body name="chassis" childclass="diffdrive">
       <freejoint name="root_joint"/>
       <!-- m_c = 30 kg at P_c = P0 + a x (a = 0.3 m), at axle height; yaw inertia
-           I_c = 15.625 about the vertical through P_c; roll/pitch of a uniform disc of
-           radius sqrt(2 I_c / m_c) and thickness 0.2 m: I_c/2 + m_c 0.2^2/12. -->
+        I_c = 15.625 about the vertical through P_c; roll/pitch of a uniform disc of
+        radius sqrt(2 I_c / m_c) and thickness 0.2 m: I_c/2 + m_c 0.2^2/12. -->
       <inertial pos="0.3 0 0.15" quat="1 0 0 0" mass="30" diaginertia="7.9125 7.9125 15.625"/>
       <geom name="hull" class="hull" size="1.0206207261596576 0.1" pos="0.3 0 0.15"/>
       <geom name="caster" class="caster" pos="0.9 0 0.05"/>
