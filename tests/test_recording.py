@@ -278,6 +278,15 @@ def test_context_manager_records_a_failure(tmp_path):
     assert data.stop_reason == "ZeroDivisionError: division by zero"
 
 
+def test_a_run_closed_before_its_first_tick_says_how_it_ended(tmp_path):
+    path = tmp_path / "empty.rrd"
+    rec = Recorder(path, scenario_name="s", scenario_text="", version="0", plant="p",
+                   names=NAMES, R_lo=R_LO, R_hi=R_HI, offsets=OFFSETS)
+    rec.close(status="failed", reason="controller refused the gains")
+    with pytest.raises(RecordingError, match=r"no samples \(status failed: controller refused"):
+        read_recording(path)
+
+
 def test_bad_status_and_bad_shapes_are_refused(tmp_path):
     rec = Recorder(tmp_path / "x.rrd", scenario_name="s", scenario_text="", version="0",
                    plant="p", names=NAMES, R_lo=R_LO, R_hi=R_HI, offsets=OFFSETS)

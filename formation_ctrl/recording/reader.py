@@ -160,8 +160,6 @@ class _Series:
     def __init__(self, path: Path, columns: dict[str, _Column], master: str) -> None:
         self._path = path
         self._columns = columns
-        if master not in columns:
-            raise RecordingError(f"{path}: the recording holds no samples ({master} is missing)")
         self.time, _ = self._stitch(master)
 
     def _stitch(self, entity: str) -> tuple[np.ndarray, np.ndarray]:
@@ -206,7 +204,13 @@ def read_recording(path: str | Path) -> RecordingData:
     status = json.loads(texts[layout.META_STATUS]) if layout.META_STATUS in texts else {}
     names = tuple(info["names"])
     n = len(names)
-    series = _Series(path, columns, f"{layout.TEAM}/{layout.MIN_GAP.name}")
+    master = f"{layout.TEAM}/{layout.MIN_GAP.name}"
+    if master not in columns:
+        ended = status.get("status", "unknown")
+        if status.get("reason"):
+            ended += f": {status['reason']}"
+        raise RecordingError(f"{path}: the run recorded no samples (status {ended})")
+    series = _Series(path, columns, master)
     T = series.time.size
 
     def robot(name: str, width: int) -> np.ndarray:
