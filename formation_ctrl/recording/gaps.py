@@ -27,9 +27,12 @@ class TeamGaps:
 def team_gaps(q: np.ndarray, R_lo: np.ndarray) -> TeamGaps:
     """Fig. 4(e) of [Do2008]: Gap_all = prod_{i<j} (||q_ij|| - (R_lo_i + R_lo_j))  [m^(N(N-1)/2)].
 
-    The product is formed as a sum of log10 so that it neither overflows nor underflows
-    for large teams. ``q`` is (N, 2) positions of P0 [m], ``R_lo`` (N,) safety radii [m].
-    Needs N >= 2.
+    The paper writes the product over (i, j), i != j, which takes every pair twice and so
+    equals the square of this one (twice its log10) and can never be negative; over i < j,
+    as here, an odd number of overlapping pairs makes it negative (log10: nan) and
+    ``negative_gaps`` counts them. The product is formed as a sum of log10 so that it
+    neither overflows nor underflows for large teams. ``q`` is (N, 2) positions of P0 [m],
+    ``R_lo`` (N,) safety radii [m]. Needs N >= 2.
     """
     q = np.asarray(q, dtype=float)
     R_lo = np.asarray(R_lo, dtype=float)

@@ -91,7 +91,7 @@ def plot_fig4(
 
     ax_e = fig.add_subplot(grid[2, 1])
     ax_e.plot(tw, data.team[layout.LOG10_GAP_ALL.name][window, 0])
-    ax_e.set(title=r"(e) $\log_{10}$ Gap$_{all}$", xlabel="t [s]")
+    ax_e.set(title=r"(e) $\log_{10}$ Gap$_{all}$ (pairs $i < j$)", xlabel="t [s]")
 
     fig.suptitle(f"{data.scenario} — {data.plant} plant, {data.n} robots ({data.status})")
     out = Path(out_png)
