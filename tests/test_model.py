@@ -176,7 +176,7 @@ def test_team_world_names_and_poses(n: int, width: int) -> None:
         assert prefix == f"robot_{i:0{width}d}/"
         assert m.body(prefix + "chassis").id == plant.index.chassis[i]
         assert m.actuator(prefix + "right_wheel").id == plant.index.ctrl[i, 0]
-        assert robot_params(m, prefix) == P
+        assert robot_params(m, prefix) == P == plant.robot_params(i)
         geoms = plant.robot_geoms(i)
         assert {m.geom(g).name for g in geoms} >= {prefix + "hull", prefix + "right_wheel"}
     s = plant.read()

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import math
+
+import mujoco
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -10,6 +13,7 @@ from scipy.optimize import brentq
 
 from formation_ctrl.errors import ConfigError
 from formation_ctrl.params import PAPER_ROBOT, DiffDriveParams
+from formation_ctrl.plants import mujoco as mjp
 from formation_ctrl.plants.base import Plant
 from formation_ctrl.plants.ideal import (
     STATUS_NONFINITE,
@@ -219,3 +223,87 @@ def test_bad_shapes_are_config_errors() -> None:
         plant.apply(np.zeros((3, 2)))
     with pytest.raises(ConfigError, match="expected 2"):
         IdealPlant([P], np.zeros((2, 3)))
+
+
+# --- the MuJoCo plant -------------------------------------------------------------------
+
+
+def test_mujoco_plant_starts_rolling_at_the_given_speeds() -> None:
+    pose0 = np.array([[1.0, -2.0, 7.0], [-4.0, 3.0, -0.5]])
+    omega0 = np.array([[4.0, 2.0], [-1.0, 3.0]])
+    plant = mjp.MujocoPlant(pose0, omega0=omega0)
+    assert isinstance(plant, Plant) and plant.n == 2 and plant.t == 0.0
+    s = plant.read()
+    np.testing.assert_allclose(s.pose, pose0, atol=1e-12)
+    np.testing.assert_allclose(s.omega, omega0)
+    np.testing.assert_allclose(s.vel, varpi_from_omega(omega0, P.r, P.b))
+    np.testing.assert_allclose(s.body_vel[:, [0, 2]], s.vel, atol=1e-12)
+    assert np.all(np.abs(s.body_vel[:, 1]) < 1e-12)
+    same = mjp.MujocoPlant(pose0, vel0=s.vel)
+    np.testing.assert_allclose(same.read().omega, omega0, atol=1e-12)
+
+
+def test_mujoco_heading_is_unwrapped_and_follows_the_ideal_plant() -> None:
+    """Spinning at 3 rad/s for 3 s (the torques hold w; only damping is fought)."""
+    vel0 = np.array([[0.0, 3.0]])
+    tau = np.array([[100.0, -100.0]])
+    plant, ideal = (
+        mjp.MujocoPlant(np.zeros((1, 3)), vel0=vel0),
+        IdealPlant(P, np.zeros((1, 3)), vel0),
+    )
+    for p in (plant, ideal):
+        p.apply(tau)
+        for _ in range(300):
+            p.advance(0.01)
+    a, b = plant.read(), ideal.read()
+    assert a.pose[0, 2] > 2.5 * np.pi
+    assert abs(a.pose[0, 2] - b.pose[0, 2]) < 5e-3
+    assert np.hypot(*(a.pose[0, :2] - b.pose[0, :2])) < 5e-3
+    np.testing.assert_allclose(a.vel, b.vel, atol=2e-3)  # v = b c w^2 / d = 0.091 m/s
+
+
+def test_mujoco_advance_needs_whole_timesteps() -> None:
+    plant = mjp.MujocoPlant(np.zeros((1, 3)), timestep=0.001)
+    assert plant.timestep == 0.001
+    plant.advance(0.003)
+    assert plant.t == pytest.approx(0.003)
+    with pytest.raises(ConfigError, match=r"whole multiple of the timestep 0\.001"):
+        plant.advance(0.0025)
+    with pytest.raises(ConfigError, match="whole multiple"):
+        plant.advance(0.0)
+
+
+def test_mujoco_torque_limit_and_integrator_options() -> None:
+    tau = np.array([[1000.0, -1000.0]])
+    for limit, expect in ((None, 300.0), (50.0, 50.0), (math.inf, 1000.0)):
+        plant = mjp.MujocoPlant(np.zeros((1, 3)), torque_limit=limit)
+        plant.apply(tau)
+        plant.advance(0.002)
+        np.testing.assert_allclose(plant.data.actuator_force, [expect, -expect])
+    plant = mjp.MujocoPlant(np.zeros((1, 3)), integrator="implicitfast")
+    assert plant.model.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    with pytest.raises(ConfigError, match=r"valid: .*discrete"):
+        mjp.MujocoPlant(np.zeros((1, 3)), integrator="verlet")
+    with pytest.raises(ConfigError, match="torque_limit"):
+        mjp.MujocoPlant(np.zeros((1, 3)), torque_limit=-1.0)
+
+
+def test_mujoco_warnings_are_reported_by_name() -> None:
+    plant = mjp.MujocoPlant(np.zeros((1, 3)), torque_limit=math.inf)
+    plant.apply(np.array([[1e30, 0.0]]))
+    assert "mjWARN_BADCTRL" in plant.advance(0.01).warnings
+    plant.apply(np.zeros((1, 2)))
+    assert plant.advance(0.01).warnings == ()
+
+
+def test_mujoco_replay_on_fresh_data_is_identical() -> None:
+    plant = mjp.MujocoPlant(np.array([[0.0, 0.0, 0.2], [4.0, 0.0, 1.0]]))
+    taus = np.random.default_rng(5).uniform(-10, 10, size=(50, 2, 2))
+    d = plant.initial_data()
+    for tau in taus:
+        plant.apply(tau)
+        plant.advance(0.01)
+        d.ctrl[plant.index.ctrl] = tau
+        mujoco.mj_step(plant.model, d, 5)
+    np.testing.assert_array_equal(d.qpos, plant.data.qpos)
+    np.testing.assert_array_equal(d.qvel, plant.data.qvel)

@@ -305,6 +305,10 @@ class MujocoPlant:
         mujoco.mj_forward(m, d)
         return d
 
+    def robot_params(self, i: int) -> DiffDriveParams:
+        """The paper's parameters of robot ``i`` as compiled (see :func:`robot_params`)."""
+        return robot_params(self.model, robot_prefix(i, self.n))
+
     def robot_geoms(self, i: int) -> np.ndarray:
         """Geom ids of robot ``i``."""
         return np.flatnonzero(self.index.geom_robot == i)
