@@ -11,8 +11,17 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from formation_ctrl.models.command import add_import_urdf_command
+from formation_ctrl.models.inertia import (
+    MassProperties,
+    combine,
+    in_frame,
+    is_physical,
+    moment_about_line,
+)
 from formation_ctrl.models.loader import load_robot_model
 from formation_ctrl.models.mjcf_builder import CONTACT, build_mjcf
 from formation_ctrl.models.mjcf_xml import params_from_model, to_xml
@@ -94,12 +103,12 @@ def test_paper_urdf_mjcf_equals_the_hand_written_model():
 
 def test_contact_classes_equal_the_hand_written_model():
     spec = mujoco.MjSpec.from_file(str(PAPER_XML))
-    for cls, settings in CONTACT.items():
+    for cls, contact in CONTACT.items():
         geom = spec.find_default(cls).geom
-        assert geom.condim == settings["condim"], cls
-        np.testing.assert_array_equal(geom.friction, settings["friction"], err_msg=cls)
-        if "solref" in settings:
-            np.testing.assert_array_equal(geom.solref, settings["solref"], err_msg=cls)
+        assert geom.condim == contact["condim"], cls
+        np.testing.assert_array_equal(geom.friction, contact["friction"], err_msg=cls)
+        if "solref" in contact:
+            np.testing.assert_array_equal(geom.solref, contact["solref"], err_msg=cls)
 
 
 def _floor(spec: mujoco.MjSpec) -> mujoco.MjSpec:
@@ -494,3 +503,61 @@ def test_urdf_limits_and_damping_that_are_not_usable(tmp_path):
     garbage.write_text(text.replace('damping="10"', 'damping="ten"'))
     with pytest.raises(UrdfImportError, match="damping 'ten' is not a number"):
         quiet_import(garbage)
+
+
+def test_non_physical_inertia(tmp_path):
+    text = PAPER_URDF.read_text()
+    bad = tmp_path / "bad_chassis_inertia.urdf"
+    bad.write_text(text.replace('ixx="7.9125" ixy="0" ixz="0" iyy="7.9125" iyz="0" izz="15.625"',
+                                'ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="15.625"'))
+    with pytest.raises(UrdfImportError, match="the chassis's combined inertia is not physical"):
+        quiet_import(bad)
+
+
+# --- properties of the inertia algebra (hypothesis) ----------------------------------
+
+_num = st.floats(-1.0, 1.0, allow_nan=False)
+_part = st.tuples(st.floats(0.1, 10.0), st.tuples(_num, _num, _num),
+                  st.tuples(_num, _num, _num), st.tuples(*[st.floats(0.1, 1.0)] * 3))
+
+
+def _body(part) -> MassProperties:
+    """A body from (mass, position, rpy, principal moments scaled to be physical)."""
+    mass, pos, rpy, k = part
+    moments = np.array([k[0] + k[1], k[1] + k[2], k[0] + k[2]])  # triangle inequality holds
+    return in_frame(mass, _frame(pos, rpy), np.diag(moments))
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(_part, min_size=2, max_size=5), st.tuples(_num, _num, _num))
+def test_combination_is_order_free_rotation_equivariant_and_physical(parts, rpy):
+    bodies = [_body(p) for p in parts]
+    whole = combine(bodies)
+    nested = combine([combine(bodies[:1]), combine(bodies[1:])])
+    reverse = combine(bodies[::-1])
+    for other in (nested, reverse):
+        assert other.mass == pytest.approx(whole.mass, rel=1e-12)
+        np.testing.assert_allclose(other.com, whole.com, atol=1e-12)
+        np.testing.assert_allclose(other.inertia, whole.inertia, atol=1e-10)
+    assert is_physical(whole.inertia)
+    # the same bodies seen from a frame rotated by R: the combination rotates with them
+    T = _frame([0.0, 0.0, 0.0], rpy)
+    R = T[:3, :3]
+    turned = combine([in_frame(b.mass, T @ _frame(b.com, [0, 0, 0]), b.inertia) for b in bodies])
+    np.testing.assert_allclose(turned.inertia, R @ whole.inertia @ R.T, atol=1e-10)
+    np.testing.assert_allclose(turned.com, R @ whole.com, atol=1e-12)
+
+
+@settings(max_examples=60, deadline=None)
+@given(_part, st.tuples(_num, _num, _num), st.tuples(_num, _num, _num))
+def test_moment_about_line_equals_point_masses(part, point, axis):
+    u = np.array(axis)
+    if np.linalg.norm(u) < 0.1:
+        u = np.array([0.0, 1.0, 0.0])
+    body = _body(part)
+    m, pts = _points(body.mass, body.inertia)
+    x = pts + body.com - np.array(point)
+    un = u / np.linalg.norm(u)
+    perp = x - np.outer(x @ un, un)
+    expected = float(np.sum(m * np.sum(perp * perp, axis=1)))
+    assert moment_about_line(body, np.array(point), u) == pytest.approx(expected, rel=1e-10)

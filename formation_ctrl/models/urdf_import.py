@@ -33,7 +33,13 @@ import numpy as np
 import yourdfpy
 
 from formation_ctrl.models.geometry import MeshVisual, Shape, collision_shapes, mesh_visuals
-from formation_ctrl.models.inertia import MassProperties, combine, in_frame, moment_about_line
+from formation_ctrl.models.inertia import (
+    MassProperties,
+    combine,
+    in_frame,
+    is_physical,
+    moment_about_line,
+)
 from formation_ctrl.models.urdf_tree import UrdfTree, load_urdf_tree
 from formation_ctrl.params import DiffDriveParams
 
@@ -197,15 +203,29 @@ def _find_wheels(
     return pair[0], pair[1]
 
 
-def _link_mass(tree: UrdfTree, links: list[str], pose_of) -> list[MassProperties]:
+def _link_mass(tree: UrdfTree, links: list[str], notes: list[str]) -> list[MassProperties]:
+    """The inertials of ``links`` in the root frame; a tensor that no rigid body can have
+    (a principal moment <= 0 or above the sum of the other two) is noted."""
     parts = []
     for name in links:
         inertial = tree.links[name].inertial
         if inertial is None:
             continue
+        if not is_physical(inertial.inertia):
+            notes.append(f"link '{name}': its inertia tensor is not physical "
+                         f"(principal moments {np.linalg.eigvalsh(inertial.inertia)})")
         origin = np.eye(4) if inertial.origin is None else inertial.origin
-        parts.append(in_frame(inertial.mass, pose_of(name) @ origin, inertial.inertia))
+        parts.append(in_frame(inertial.mass, tree.link_pose[name] @ origin, inertial.inertia))
     return parts
+
+
+def _combined(tree: UrdfTree, parts: list[MassProperties], what: str) -> MassProperties:
+    """Rigid combination of ``parts``; an error if MuJoCo could not accept the result."""
+    body = combine(parts)
+    if not is_physical(body.inertia):
+        raise tree.fail(f"the {what}'s combined inertia is not physical (principal moments "
+                        f"{np.linalg.eigvalsh(body.inertia)} kg m^2)")
+    return body
 
 
 def _wheel_radius(tree: UrdfTree, joint: yourdfpy.Joint, given: float | None) -> float:
@@ -273,10 +293,10 @@ def _wheel(tree, joint, p0, radius, opts, notes) -> WheelImport:
     links, movable = _rigid_group(tree, joint.child, stop=set())
     if movable:
         notes.append(f"joints {movable} below wheel '{joint.name}' treated as rigid")
-    parts = _link_mass(tree, links, lambda n: tree.link_pose[n])
+    parts = _link_mass(tree, links, notes)
     if not parts:
         raise tree.fail(f"wheel link '{joint.child}' has no <inertial> (missing inertials)")
-    body = combine(parts)
+    body = _combined(tree, parts, f"wheel '{joint.child}'")
     body = MassProperties(body.mass, body.com - p0, body.inertia)
     origin = tree.joint_pose(joint)[:3, 3] - p0
     axis = _axis_in_root(tree, joint)
@@ -361,10 +381,10 @@ def import_diffdrive_urdf(
     chassis_links, movable = _rigid_group(tree, tree.root, stop={right.joint, left.joint})
     if movable:
         notes.append(f"joints {sorted(movable)} are not wheels: treated as rigid at zero")
-    parts = _link_mass(tree, chassis_links, lambda n: tree.link_pose[n])
+    parts = _link_mass(tree, chassis_links, notes)
     if not parts:
         raise tree.fail("no link of the chassis has an <inertial> (missing inertials)")
-    chassis = combine(parts)
+    chassis = _combined(tree, parts, "chassis")
     chassis = MassProperties(chassis.mass, chassis.com - p0, chassis.inertia)
     if abs(chassis.com[1]) > LATERAL_TOL_M:
         notes.append(f"chassis centre of mass is {chassis.com[1]:.6g} m off the axis of "
