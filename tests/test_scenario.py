@@ -240,3 +240,19 @@ def test_the_largest_team_loads_without_n_squared_memory():
         ScenarioError, match=r"big\.yaml: team\.positions: robots 0 and 1 start 3 m"
     ):
         load_scenario_text(yaml.safe_dump(data), "big.yaml", PAPER.parent)
+
+
+def test_model_reader_agrees_with_the_mujoco_plant_reader():
+    import mujoco
+
+    from formation_ctrl.plants.mujoco import robot_params
+
+    path = REPO / "models" / "diffdrive" / "diffdrive.xml"
+    assert read_model(path).params == robot_params(mujoco.MjModel.from_xml_path(str(path)))
+
+
+def test_the_paper_robots_urdf_reads_as_the_paper_robot():
+    info = read_model(REPO / "models" / "diffdrive" / "diffdrive.urdf")
+    assert info.kind == "urdf"
+    for name in ("r", "b", "a", "m_c", "m_w", "I_c", "I_w", "I_m", "d11", "d22"):
+        assert getattr(info.params, name) == pytest.approx(getattr(PAPER_ROBOT, name), rel=1e-9)
