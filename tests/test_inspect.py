@@ -14,16 +14,23 @@ from test_recording import (
     B_COLLIDE,
     B_SAFE,
     CONTROL_HZ,
+    NAMES,
+    OFFSETS,
+    R_HI,
+    R_LO,
     SPIKE_NM,
     TAU,
     TAU_LIMIT,
+    N,
     expected_settle_time,
     f,
     gap_12,
+    synthetic_ticks,
     write_run,
 )
 
 from formation_ctrl.errors import ConfigError
+from formation_ctrl.recording import Recorder
 from formation_ctrl.recording.metrics import (
     SUMMARY_KEYS,
     add_inspect_command,
@@ -101,6 +108,25 @@ def test_summary_handles_a_lyapunov_that_was_never_computed(safe):
     blank = dataclasses.replace(
         data, team={**data.team, "lyapunov": np.full_like(data.team["lyapunov"], np.nan)})
     assert summarize(blank)["lyapunov_max_increase"] is None
+
+
+def test_a_non_finite_sample_is_recorded_as_nan_and_skipped(tmp_path):
+    t = np.arange(5) / 100.0
+    ticks = synthetic_ticks(t, B_SAFE)
+    nan = np.full((N, N), np.nan)
+    ticks[2] = dataclasses.replace(ticks[2], distances=nan, min_gap=math.nan,
+                                   log10_gap_all=math.nan)
+    path = tmp_path / "nan.rrd"
+    rec = Recorder(path, scenario_name="s", scenario_text="", version="0", plant="p",
+                   names=NAMES, R_lo=R_LO, R_hi=R_HI, offsets=OFFSETS)
+    for t_k, series in zip(t, ticks, strict=True):
+        rec.log_tick(float(t_k), series)
+    rec.close(status="stopped", reason="non-finite state")
+    data = read_recording(path)
+    assert math.isnan(data.team["min_gap"][2, 0])
+    assert np.isnan(data.team["min_gap_argmin"][2]).all()
+    s = summarize(data)
+    assert s["min_gap_m"] == pytest.approx(min(ticks[k].min_gap for k in (0, 1, 3, 4)))
 
 
 def _run_cli(add_command, argv):

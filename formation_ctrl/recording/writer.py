@@ -251,11 +251,13 @@ class Recorder:
 
     def _record(self, t: float, series: TickSeries) -> None:
         buffer = self._buffer
-        window = (self._w_min_gap, self._window_argmin(), self._w_violations, self._w_contacts,
+        # no finite gap in the window (a non-finite state): record nan, not +inf
+        min_gap = self._w_min_gap if math.isfinite(self._w_min_gap) else math.nan
+        window = (min_gap, self._window_argmin(), self._w_violations, self._w_contacts,
                   self._w_peak_tau, self._w_peak_req, self._w_max_slip)
         buffer.append(t, series, window)
         self._reset_window()
-        if buffer.rows % self._trail_every == 0 or self._samples == 0:
+        if self._samples % self._trail_every == 0:
             self._trail.append(np.array(series.pose[:, :2], dtype=float))
             self._trail_ref.append(np.array(series.ref_q_od, dtype=float))
         self._samples += 1
