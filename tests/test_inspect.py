@@ -10,6 +10,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 from test_recording import (
     B_COLLIDE,
     B_SAFE,
@@ -35,7 +37,9 @@ from formation_ctrl.recording.metrics import (
     SUMMARY_KEYS,
     add_inspect_command,
     format_summary,
+    settle_time,
     summarize,
+    wrap_to_pi,
 )
 from formation_ctrl.recording.plot import add_plot_command, plot_fig4
 from formation_ctrl.recording.reader import RecordingError, read_recording
@@ -127,6 +131,25 @@ def test_a_non_finite_sample_is_recorded_as_nan_and_skipped(tmp_path):
     assert np.isnan(data.team["min_gap_argmin"][2]).all()
     s = summarize(data)
     assert s["min_gap_m"] == pytest.approx(min(ticks[k].min_gap for k in (0, 1, 3, 4)))
+
+
+@given(angle=st.floats(-50.0, 50.0), turns=st.integers(-5, 5))
+def test_wrap_to_pi_is_the_distance_to_the_nearest_full_turn(angle, turns):
+    wrapped = float(wrap_to_pi(angle))
+    assert 0.0 <= wrapped <= math.pi
+    assert float(wrap_to_pi(angle + 2.0 * math.pi * turns)) == pytest.approx(wrapped, abs=1e-9)
+    assert wrapped == pytest.approx(min(abs(angle - 2.0 * math.pi * k) for k in range(-9, 10)),
+                                    abs=1e-9)
+
+
+def test_settle_time_is_the_start_of_the_last_stretch_inside_the_radius():
+    t = np.arange(6.0)
+    worst = np.array([0.5, 0.05, 0.2, 0.05, 0.01, 0.0])  # leaves 0.1 m for good after t = 3
+    error = np.zeros((6, 2, 2))
+    error[:, 1, 0] = worst
+    assert settle_time(t, error, 0.1) == 3.0
+    assert settle_time(t, error[::-1], 0.1) is None
+    assert settle_time(t, np.zeros((6, 2, 2)), 0.1) == 0.0
 
 
 def _run_cli(add_command, argv):

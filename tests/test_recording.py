@@ -17,6 +17,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 import rerun as rr
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
 from rerun.chunk import RrdReader
 from scipy.optimize import brentq
 
@@ -230,6 +233,31 @@ def test_team_gaps_by_hand():
     assert gaps.negative_gaps == 0
     touching = team_gaps(np.array([[0.0, 0.0], [1.0, 0.0], [9.0, 0.0]]), np.ones(3))
     assert touching.negative_gaps == 1 and math.isnan(touching.log10_gap_all)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    q=arrays(np.float64, st.tuples(st.integers(2, 6), st.just(2)),
+             elements=st.floats(-20.0, 20.0)),
+    radius=st.floats(0.1, 3.0),
+    shift=st.tuples(st.floats(-100.0, 100.0), st.floats(-100.0, 100.0)),
+)
+def test_team_gaps_agree_with_brute_force_and_ignore_translation(q, radius, shift):
+    n = q.shape[0]
+    r_lo = radius * (1.0 + np.arange(n) / n)
+    gaps = team_gaps(q, r_lo)
+    pairs = [(i, j) for i in range(n) for j in range(i + 1, n)]
+    brute = {p: math.dist(q[p[0]], q[p[1]]) - (r_lo[p[0]] + r_lo[p[1]]) for p in pairs}
+    assert gaps.min_gap == pytest.approx(min(brute.values()), abs=1e-12)
+    assert brute[gaps.min_gap_pair] == pytest.approx(gaps.min_gap, abs=1e-12)
+    assert gaps.negative_gaps == sum(g < 0.0 for g in brute.values())
+    if all(g > 1e-3 for g in brute.values()):
+        assert gaps.log10_gap_all == pytest.approx(math.log10(math.prod(brute.values())),
+                                                   rel=1e-9, abs=1e-9)
+    elif any(g <= 0.0 for g in brute.values()):
+        assert math.isnan(gaps.log10_gap_all)
+    moved = team_gaps(q + np.array(shift), r_lo)
+    assert moved.min_gap == pytest.approx(gaps.min_gap, abs=1e-9)
 
 
 def test_blueprint_is_stored_in_the_file(safe_run):

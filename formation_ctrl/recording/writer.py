@@ -71,6 +71,10 @@ class Recorder:
     seconds, and the last tick at ``close``); ticks in between still count towards the
     window series of ``layout`` (min gap, contacts, safety violations, peak torque, slip),
     so no collision or torque peak is lost to decimation.
+
+    ``names`` label the robots (in the viewer and in ``inspect``); entity paths use the
+    index, ``robot_00`` … in the order of ``names``. ``focus_robot`` (default: the last,
+    robot N of the paper) is the one shown in Fig. 4 (b)-(d).
     """
 
     def __init__(
