@@ -504,3 +504,10 @@ def test_suggestions_come_from_the_union_member_the_tag_names():
     assert err.allowed == "allowed keys: center, generator, radius"
     err = _error(_text(_set("reference.radius", 3.0)))
     assert err.allowed == "allowed keys: amplitude, kind, s0, s_dot, wavenumber"
+
+
+def test_keys_that_are_not_strings_are_named_with_their_path():
+    err = _error(_text(lambda d: d["team"].update({1: 2})))
+    assert err.loc == ("team",) and err.found == "a key 1 that is not a string"
+    err = _error(_text(lambda d: d["plant"]["mujoco"].update({True: 2})))
+    assert err.loc == ("plant", "mujoco") and "True" in err.found

@@ -184,8 +184,8 @@ def _allowed_text(err: dict[str, Any]) -> str:
     if kind in ("too_short", "too_long"):
         lo, hi = ctx.get("min_length"), ctx.get("max_length")
         if kind == "too_short":
-            return f"must have at least {lo} items" if lo is not None else _one_line(err["msg"])
-        return f"must have at most {hi} items" if hi is not None else _one_line(err["msg"])
+            return f"must have at least {_items(lo)}" if lo is not None else _one_line(err["msg"])
+        return f"must have at most {_items(hi)}" if hi is not None else _one_line(err["msg"])
     if kind == "literal_error":
         return f"must be one of {ctx.get('expected')}"
     if kind in ("union_tag_invalid", "union_tag_not_found"):
@@ -198,11 +198,15 @@ def _allowed_text(err: dict[str, Any]) -> str:
     return msg[:1].lower() + msg[1:]
 
 
+def _items(count: int) -> str:
+    return f"{count} item" + ("" if count == 1 else "s")
+
+
 def _found_text(err: dict[str, Any], value: Any, exists: bool) -> str:
     if err["type"] == "missing" or not exists:
         return "missing"
     if err["type"] in ("too_short", "too_long") and isinstance(value, list):
-        return f"{len(value)} item" + ("" if len(value) == 1 else "s")
+        return _items(len(value))
     return f"found {show(value)}"
 
 

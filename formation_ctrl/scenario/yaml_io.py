@@ -82,10 +82,24 @@ def parse_yaml(text: str, source: str) -> dict[str, Any]:
         raise ScenarioError(
             source, (), f"a YAML {type(data).__name__}", "a YAML mapping of scenario keys"
         )
-    bad = [k for k in data if not isinstance(k, str)]
-    if bad:
-        raise ScenarioError(source, (), f"a non-string key {bad[0]!r}", "string keys")
+    _check_keys(data, (), source)
     return data
+
+
+def _check_keys(node: Any, loc: tuple[str | int, ...], source: str) -> None:
+    """Every mapping key is a string (YAML would also allow numbers, booleans, null)."""
+    stack = [(node, loc)]
+    while stack:
+        node, loc = stack.pop()
+        if isinstance(node, dict):
+            for key, value in node.items():
+                if not isinstance(key, str):
+                    raise ScenarioError(
+                        source, loc, f"a key {key!r} that is not a string", "names as keys"
+                    )
+                stack.append((value, (*loc, key)))
+        elif isinstance(node, list):
+            stack.extend((value, (*loc, i)) for i, value in enumerate(node))
 
 
 def read_text(path: Path) -> str:
