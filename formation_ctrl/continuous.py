@@ -15,7 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from formation_ctrl.control import Gains, RobotDims, TeamOutput, phi_II, phi_II_rate, team_control
+from formation_ctrl.control import Gains, RobotDims, TeamOutput, phi_II, phi_II_rate
+from formation_ctrl.control.team import TeamLaw
 from formation_ctrl.params import DiffDriveParams
 from formation_ctrl.plants.ideal import ClosedLoopResult, integrate_closed_loop
 from formation_ctrl.reference import Reference
@@ -88,49 +89,111 @@ def simulate_continuous(
     state0 = np.concatenate([pose0, np.asarray(vel0, dtype=float)], axis=1)
     theta0 = np.asarray(theta_hat0, dtype=float).reshape(n, 8)
     frozen = np.zeros(n * 8)
+    law = TeamLaw(gains, dims, n)
 
     def feedback(t: float, state: np.ndarray, aux: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        out = team_control(
-            state[:, :3], state[:, 3:5], aux.reshape(n, 8), offsets, reference.sample(t),
-            gains, dims,
-        )  # fmt: skip
+        out = law(state[:, :3], state[:, 3:5], aux.reshape(n, 8), offsets, reference.sample(t))
         return out.tau, (out.theta_hat_dot.ravel() if adapt else frozen)
 
     start = time.perf_counter()
     run: ClosedLoopResult = integrate_closed_loop(
-        params, state0, feedback, (0.0, float(t_end)), aux0=theta0.ravel(), method=method,
-        rtol=rtol, atol=atol, t_eval=t_eval,
-    )  # fmt: skip
+        params,
+        state0,
+        feedback,
+        (0.0, float(t_end)),
+        aux0=theta0.ravel(),
+        method=method,
+        rtol=rtol,
+        atol=atol,
+        t_eval=t_eval,
+    )
     wall = time.perf_counter() - start
     return _diagnose(run, params, offsets, reference, gains, dims, wall)
 
 
 def _diagnose(
-    run: ClosedLoopResult, params: DiffDriveParams, offsets: np.ndarray, reference: Reference,
-    gains: Gains, dims: RobotDims, wall: float,
-) -> ContinuousResult:  # fmt: skip
+    run: ClosedLoopResult,
+    params: DiffDriveParams,
+    offsets: np.ndarray,
+    reference: Reference,
+    gains: Gains,
+    dims: RobotDims,
+    wall: float,
+) -> ContinuousResult:
     T, n = run.state.shape[0], run.state.shape[1]
     theta_hat = run.aux.reshape(T, n, 8)
     tau = np.empty((T, n, 2))
     pos_err, head_err, phi_e = np.empty((T, n)), np.empty((T, n)), np.empty((T, n))
     lyap, rate, dmin, gap = np.empty(T), np.empty(T), np.empty(T), np.empty(T)
     a = np.broadcast_to(gains.a_ij, (n, n))
+    law = TeamLaw(gains, dims, n)
     for k in range(T):
         pose, vel = run.state[k, :, :3], run.state[k, :, 3:5]
         ref = reference.sample(run.t[k])
-        out: TeamOutput = team_control(pose, vel, theta_hat[k], offsets, ref, gains, dims)
+        out: TeamOutput = law(pose, vel, theta_hat[k], offsets, ref)
         tau[k] = out.tau
         pos_err[k] = np.linalg.norm(pose[:, :2] - (ref.q_od + offsets), axis=1)
         head_err[k] = np.angle(np.exp(1j * (pose[:, 2] - ref.phi_od)))
         phi_e[k] = out.phi_e
-        lyap[k] = phi_II(pose, vel, theta_hat[k], offsets, ref, out, gains, params.Theta, params.M_bar)
+        lyap[k] = phi_II(
+            pose, vel, theta_hat[k], offsets, ref, out, gains, params.Theta, params.M_bar
+        )
         rate[k] = phi_II_rate(out, ref, gains, params.D_bar)
         d = pair_distances(pose[:, :2])
         dmin[k] = d.min()
         gap[k] = np.min(d - np.where(np.isinf(d), 0.0, a))
     return ContinuousResult(
-        t=run.t, pose=run.state[:, :, :3], vel=run.state[:, :, 3:5], theta_hat=theta_hat,
-        tau=tau, position_error=pos_err, heading_error=head_err, phi_e=phi_e, phi_II=lyap,
-        phi_II_rate=rate, min_distance=dmin, gap_all=gap, status=run.status,
-        message=run.message, nfev=run.nfev, wall_time=wall,
-    )  # fmt: skip
+        t=run.t,
+        pose=run.state[:, :, :3],
+        vel=run.state[:, :, 3:5],
+        theta_hat=theta_hat,
+        tau=tau,
+        position_error=pos_err,
+        heading_error=head_err,
+        phi_e=phi_e,
+        phi_II=lyap,
+        phi_II_rate=rate,
+        min_distance=dmin,
+        gap_all=gap,
+        status=run.status,
+        message=run.message,
+        nfev=run.nfev,
+        wall_time=wall,
+    )
+
+
+def paper_setup(seed: int, params: DiffDriveParams | None = None) -> dict:
+    """The Section V scenario of [Do2008] as keyword arguments of :func:`simulate_continuous`.
+
+    N = 10 robots on the two rings of ``paper_rings()``, headings ``random_headings(10,
+    seed)`` used as drawn, wheel speeds 0, ``theta_hat(0) = Theta / 2``, the sinusoid
+    reference (``s_dot = 2``), offsets ``polygon_offsets(10, 10)``; p = 4,
+    ``a_ij = 2 R_lo = 3.6`` m, ``b_ij = R_hi = 5`` m, psi = arctan, ``k0 = 0.1``,
+    ``k_i = 2``, ``L_i = 4 I_2``, ``Gamma_i = 0.2 I_8``.
+    """
+    from formation_ctrl.formations import paper_rings, polygon_offsets, random_headings
+    from formation_ctrl.params import PAPER_ROBOT
+    from formation_ctrl.reference import Sinusoid
+
+    params = PAPER_ROBOT if params is None else params
+    n = 10
+    return dict(
+        params=params,
+        pose0=np.column_stack([paper_rings(n), random_headings(n, seed)]),
+        vel0=np.zeros((n, 2)),
+        theta_hat0=np.tile(params.Theta / 2.0, (n, 1)),
+        offsets=polygon_offsets(n, 10.0),
+        reference=Sinusoid(amplitude=10.0, wavenumber=0.1, s_dot=2.0),
+        gains=Gains(
+            k0=0.1,
+            k=2.0,
+            L=4.0 * np.eye(2),
+            Gamma=0.2 * np.eye(8),
+            psi="arctan",
+            bump="polynomial",
+            p=4,
+            a_ij=3.6,
+            b_ij=5.0,
+        ),
+        dims=RobotDims(r=params.r, b=params.b),
+    )

@@ -65,8 +65,24 @@ def cross(a, b) -> float:
     return float(a[0] * b[1] - a[1] * b[0])
 
 
-def reference_law(pose, vel, theta_hat, offsets, ref, k0, k, L, Gamma, a_ij, b_ij, r, b,
-                  psi="arctan", p=4, neighbours=None):  # fmt: skip
+def reference_law(
+    pose,
+    vel,
+    theta_hat,
+    offsets,
+    ref,
+    k0,
+    k,
+    L,
+    Gamma,
+    a_ij,
+    b_ij,
+    r,
+    b,
+    psi="arctan",
+    p=4,
+    neighbours=None,
+):
     """The whole law for N robots, one robot and one neighbour at a time.
 
     ``k`` (N,), ``L`` (N,2,2), ``Gamma`` (N,8,8), ``a_ij, b_ij`` (N,N), ``r, b`` (N,).
@@ -79,8 +95,10 @@ def reference_law(pose, vel, theta_hat, offsets, ref, k0, k, L, Gamma, a_ij, b_i
     w = [float(vel[i][1]) for i in range(N)]
     hd = [np.array([math.cos(phi[i]), math.sin(phi[i])]) for i in range(N)]
     if neighbours is None:
-        neighbours = [[j for j in range(N) if j != i and np.linalg.norm(q[i] - q[j]) < b_ij[i][j]]
-                      for i in range(N)]  # fmt: skip
+        neighbours = [
+            [j for j in range(N) if j != i and np.linalg.norm(q[i] - q[j]) < b_ij[i][j]]
+            for i in range(N)
+        ]
     else:
         neighbours = [[j for j in range(N) if j != i and neighbours[i][j]] for i in range(N)]
     uod, uod1, uod2 = ref.u_od, ref.u_od_dot, ref.u_od_ddot
@@ -89,8 +107,9 @@ def reference_law(pose, vel, theta_hat, offsets, ref, k0, k, L, Gamma, a_ij, b_i
     for i in range(N):
         for j in neighbours[i]:
             qij = q[i] - q[j]
-            bet[i, j] = beta_scalar(0.5 * float(qij @ qij), 0.5 * a_ij[i][j] ** 2,
-                                    0.5 * b_ij[i][j] ** 2, p)  # fmt: skip
+            bet[i, j] = beta_scalar(
+                0.5 * float(qij @ qij), 0.5 * a_ij[i][j] ** 2, 0.5 * b_ij[i][j] ** 2, p
+            )
     theta = [hd[i] * v[i] for i in range(N)]  # vartheta
 
     def D_Omega(i, z):
@@ -119,17 +138,56 @@ def reference_law(pose, vel, theta_hat, offsets, ref, k0, k, L, Gamma, a_ij, b_i
         ud = -k0 * (2 * uod * uod1 * Ps + uod**2 * Ps1 * Omd) + qod2
         usq = float(u @ u)
         g = (-k0 * uod**2 / usq) * np.array([-u[1] * Ps1[0], u[0] * Ps1[1]])
-        S1.append(dict(Om=Om, Ps=Ps, Ps1=Ps1, Ps2=Ps2, u=u, a_phi=a_phi, a_v=a_v, Omd=Omd,
-                       ud=ud, usq=usq, a_phi_dot=cross(u, ud) / usq,
-                       a_v_dot=float(u @ ud) / a_v, g=g, phi_e=phi[i] - a_phi))  # fmt: skip
+        S1.append(
+            dict(
+                Om=Om,
+                Ps=Ps,
+                Ps1=Ps1,
+                Ps2=Ps2,
+                u=u,
+                a_phi=a_phi,
+                a_v=a_v,
+                Omd=Omd,
+                ud=ud,
+                usq=usq,
+                a_phi_dot=cross(u, ud) / usq,
+                a_v_dot=float(u @ ud) / a_v,
+                g=g,
+                phi_e=phi[i] - a_phi,
+            )
+        )
     nu = [hd[i] * S1[i]["a_v"] for i in range(N)]
-    nud = [np.array([-hd[i][1], hd[i][0]]) * w[i] * S1[i]["a_v"] + hd[i] * S1[i]["a_v_dot"]
-           for i in range(N)]  # fmt: skip
-    res = {key: [] for key in ("tau", "theta_hat_dot", "Omega", "alpha_phi", "alpha_v", "alpha_w",
-                               "alpha_v_dot", "alpha_w_dot", "phi_e", "sigma", "D_nu_alpha_phi")}  # fmt: skip
+    nud = [
+        np.array([-hd[i][1], hd[i][0]]) * w[i] * S1[i]["a_v"] + hd[i] * S1[i]["a_v_dot"]
+        for i in range(N)
+    ]
+    res = {
+        key: []
+        for key in (
+            "tau",
+            "theta_hat_dot",
+            "Omega",
+            "alpha_phi",
+            "alpha_v",
+            "alpha_w",
+            "alpha_v_dot",
+            "alpha_w_dot",
+            "phi_e",
+            "sigma",
+            "D_nu_alpha_phi",
+        )
+    }
     for i in range(N):
         d = S1[i]
-        Om, u, ud, usq, a_v, a_vd, pe = d["Om"], d["u"], d["ud"], d["usq"], d["a_v"], d["a_v_dot"], d["phi_e"]
+        Om, u, ud, usq, a_v, a_vd, pe = (
+            d["Om"],
+            d["u"],
+            d["ud"],
+            d["usq"],
+            d["a_v"],
+            d["a_v_dot"],
+            d["phi_e"],
+        )
         W = D_Omega(i, nu)
         U = -k0 * (2 * uod * uod1 * d["Ps"] + uod**2 * d["Ps1"] * W) + qod2
         Anu = cross(u, U) / usq
@@ -144,19 +202,42 @@ def reference_law(pose, vel, theta_hat, offsets, ref, k0, k, L, Gamma, a_ij, b_i
             _, b1, b2, b3 = bet[i, j]
             qij = q[i] - q[j]
             thij, nuij, nudij = theta[i] - theta[j], nu[i] - nu[j], nud[i] - nud[j]
-            Wd = Wd + b3 * float(qij @ thij) * float(qij @ nuij) * qij + b2 * (
-                (float(thij @ nuij) + float(qij @ nudij)) * qij + float(qij @ nuij) * thij
-                + float(qij @ thij) * nuij) + b1 * nudij  # fmt: skip
+            Wd = (
+                Wd
+                + b3 * float(qij @ thij) * float(qij @ nuij) * qij
+                + b2
+                * (
+                    (float(thij @ nuij) + float(qij @ nudij)) * qij
+                    + float(qij @ nuij) * thij
+                    + float(qij @ thij) * nuij
+                )
+                + b1 * nudij
+            )
         Omd = d["Omd"]
-        Ud = -k0 * (2 * (uod1**2 + uod * uod2) * d["Ps"] + 2 * uod * uod1 * d["Ps1"] * (Omd + W)
-                    + uod**2 * d["Ps2"] * Omd * W + uod**2 * d["Ps1"] * Wd) + qod3  # fmt: skip
+        Ud = (
+            -k0
+            * (
+                2 * (uod1**2 + uod * uod2) * d["Ps"]
+                + 2 * uod * uod1 * d["Ps1"] * (Omd + W)
+                + uod**2 * d["Ps2"] * Omd * W
+                + uod**2 * d["Ps1"] * Wd
+            )
+            + qod3
+        )
         Ad = (cross(ud, U) + cross(u, Ud)) / usq - 2 * cross(u, U) * float(u @ ud) / usq**2
         Fd = a_vd * (c * float(Om @ ea) + s * float(Om @ eap)) + a_v * (
-            (c1 * float(Om @ ea) + s1 * float(Om @ eap)) * ped + c * float(Omd @ ea)
-            + s * float(Omd @ eap) + (c * float(Om @ eap) - s * float(Om @ ea)) * d["a_phi_dot"])  # fmt: skip
+            (c1 * float(Om @ ea) + s1 * float(Om @ eap)) * ped
+            + c * float(Omd @ ea)
+            + s * float(Omd @ eap)
+            + (c * float(Om @ eap) - s * float(Om @ ea)) * d["a_phi_dot"]
+        )
         a_wd = -k[i] * ped - Fd + Ad
-        Phi = np.array([[w[i] ** 2, -a_v, -a_w, -a_vd, 0, 0, 0, 0],
-                        [0, 0, 0, 0, -v[i] * w[i], -a_v, -a_w, -a_wd]])  # fmt: skip
+        Phi = np.array(
+            [
+                [w[i] ** 2, -a_v, -a_w, -a_vd, 0, 0, 0, 0],
+                [0, 0, 0, 0, -v[i] * w[i], -a_v, -a_w, -a_wd],
+            ]
+        )
         sig = Om - pe * d["g"]
         for j in neighbours[i]:
             _, b1, b2, _ = bet[i, j]
@@ -168,8 +249,16 @@ def reference_law(pose, vel, theta_hat, offsets, ref, k0, k, L, Gamma, a_ij, b_i
         Bw = np.array([[1, b[i]], [1, -b[i]]]) / r[i]
         res["tau"].append(Bw @ inner)
         res["theta_hat_dot"].append(Gamma[i] @ Phi.T @ varpi)
-        for key, val in (("Omega", Om), ("alpha_phi", d["a_phi"]), ("alpha_v", a_v),
-                         ("alpha_w", a_w), ("alpha_v_dot", a_vd), ("alpha_w_dot", a_wd),
-                         ("phi_e", pe), ("sigma", sig), ("D_nu_alpha_phi", Anu)):  # fmt: skip
+        for key, val in (
+            ("Omega", Om),
+            ("alpha_phi", d["a_phi"]),
+            ("alpha_v", a_v),
+            ("alpha_w", a_w),
+            ("alpha_v_dot", a_vd),
+            ("alpha_w_dot", a_wd),
+            ("phi_e", pe),
+            ("sigma", sig),
+            ("D_nu_alpha_phi", Anu),
+        ):
             res[key].append(val)
     return {key: np.array(val) for key, val in res.items()}

@@ -49,8 +49,13 @@ def positions_with_band_pairs(rng, n: int, a: np.ndarray, b: np.ndarray, margin:
     return q
 
 
-def random_snapshot(seed: int, n: int | None = None, margin: float = 0.05,
-                    psi: str = "arctan", heading_offsets=(0.0, 1e-9, 1e-4, 0.3, -6.5)) -> Snapshot:  # fmt: skip
+def random_snapshot(
+    seed: int,
+    n: int | None = None,
+    margin: float = 0.05,
+    psi: str = "arctan",
+    heading_offsets=(0.0, 1e-9, 1e-4, 0.3, -6.5),
+) -> Snapshot:
     """A team state with neighbours inside the band and some phi_ie tiny, some large."""
     rng = np.random.default_rng(seed)
     n = int(rng.integers(3, 8)) if n is None else n
@@ -59,8 +64,12 @@ def random_snapshot(seed: int, n: int | None = None, margin: float = 0.05,
     b = a + rng.uniform(1.0, 3.0, size=(n, n))
     b = np.triu(b, 1) + np.triu(b, 1).T + 3 * np.eye(n)
     q = positions_with_band_pairs(rng, n, a, b, margin)
-    reference = Sinusoid(amplitude=rng.uniform(2, 10), wavenumber=rng.uniform(0.05, 0.3),
-                         s_dot=rng.uniform(0.5, 3.0), s0=rng.uniform(-5, 5))  # fmt: skip
+    reference = Sinusoid(
+        amplitude=rng.uniform(2, 10),
+        wavenumber=rng.uniform(0.05, 0.3),
+        s_dot=rng.uniform(0.5, 3.0),
+        s0=rng.uniform(-5, 5),
+    )
     t = float(rng.uniform(0, 30))
     ref = reference.sample(t)
     rho_1 = np.pi / 2 if psi == "arctan" else 1.0

@@ -37,17 +37,30 @@ def _trajectory(snap, offsets_in_time):
     states = {}
     for sign in (1.0, -1.0):
         dts = sorted((d for d in offsets_in_time if d * sign > 0), key=abs)
-        sol = solve_ivp(rhs, (snap.t, snap.t + sign * max(abs(d) for d in dts)), y0,
-                        method="DOP853", rtol=1e-13, atol=1e-13,
-                        t_eval=[snap.t + d for d in dts])  # fmt: skip
+        sol = solve_ivp(
+            rhs,
+            (snap.t, snap.t + sign * max(abs(d) for d in dts)),
+            y0,
+            method="DOP853",
+            rtol=1e-13,
+            atol=1e-13,
+            t_eval=[snap.t + d for d in dts],
+        )
         for d, y in zip(dts, sol.y.T, strict=True):
             states[d] = y.reshape(n, 5)
     return states
 
 
 def _eval(snap, state, t):
-    return team_control(state[:, :3], state[:, 3:5], snap.theta_hat, snap.offsets,
-                        snap.reference.sample(t), snap.gains, snap.dims)  # fmt: skip
+    return team_control(
+        state[:, :3],
+        state[:, 3:5],
+        snap.theta_hat,
+        snap.offsets,
+        snap.reference.sample(t),
+        snap.gains,
+        snap.dims,
+    )
 
 
 def _central(f):
@@ -85,8 +98,15 @@ def test_D_nu_alpha_phi_is_the_rate_along_nu(seed):
     for d in (-2 * H, -H, H, 2 * H):
         pose = snap.pose.copy()
         pose[:, :2] += d * nu
-        f[d] = team_control(pose, snap.vel, snap.theta_hat, snap.offsets,
-                            snap.reference.sample(snap.t + d), snap.gains, snap.dims).alpha_phi  # fmt: skip
+        f[d] = team_control(
+            pose,
+            snap.vel,
+            snap.theta_hat,
+            snap.offsets,
+            snap.reference.sample(snap.t + d),
+            snap.gains,
+            snap.dims,
+        ).alpha_phi
     _assert_rate(_central(f), out0.D_nu_alpha_phi, "D_nu alpha_phi")
 
 

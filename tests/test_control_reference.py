@@ -9,20 +9,41 @@ from control_snapshots import random_snapshot
 
 from formation_ctrl.control import team_control
 
-FIELDS = ("tau", "theta_hat_dot", "Omega", "alpha_phi", "alpha_v", "alpha_w", "alpha_v_dot",
-          "alpha_w_dot", "phi_e", "sigma", "D_nu_alpha_phi")  # fmt: skip
+FIELDS = (
+    "tau",
+    "theta_hat_dot",
+    "Omega",
+    "alpha_phi",
+    "alpha_v",
+    "alpha_w",
+    "alpha_v_dot",
+    "alpha_w_dot",
+    "phi_e",
+    "sigma",
+    "D_nu_alpha_phi",
+)
 
 
 def _reference(snap):
     g = snap.gains
     n = snap.pose.shape[0]
     return reference_law(
-        snap.pose, snap.vel, snap.theta_hat, snap.offsets, snap.ref, float(g.k0),
-        np.broadcast_to(g.k, (n,)), np.broadcast_to(g.L, (n, 2, 2)),
-        np.broadcast_to(g.Gamma, (n, 8, 8)), np.broadcast_to(g.a_ij, (n, n)),
-        np.broadcast_to(g.b_ij, (n, n)), np.broadcast_to(snap.dims.r, (n,)),
-        np.broadcast_to(snap.dims.b, (n,)), psi=g.psi, p=g.p,
-    )  # fmt: skip
+        snap.pose,
+        snap.vel,
+        snap.theta_hat,
+        snap.offsets,
+        snap.ref,
+        float(g.k0),
+        np.broadcast_to(g.k, (n,)),
+        np.broadcast_to(g.L, (n, 2, 2)),
+        np.broadcast_to(g.Gamma, (n, 8, 8)),
+        np.broadcast_to(g.a_ij, (n, n)),
+        np.broadcast_to(g.b_ij, (n, n)),
+        np.broadcast_to(snap.dims.r, (n,)),
+        np.broadcast_to(snap.dims.b, (n,)),
+        psi=g.psi,
+        p=g.p,
+    )
 
 
 def _assert_match(out, ref, rtol=1e-8):
@@ -62,9 +83,23 @@ def test_explicit_neighbour_matrix_matches_plain_loops():
     out = team_control(*snap.args(), neighbours=nbr)
     g = snap.gains
     ref = reference_law(
-        snap.pose, snap.vel, snap.theta_hat, snap.offsets, snap.ref, float(g.k0), g.k, g.L,
-        g.Gamma, g.a_ij, g.b_ij, snap.dims.r, snap.dims.b, psi=g.psi, p=g.p, neighbours=nbr,
-    )  # fmt: skip
+        snap.pose,
+        snap.vel,
+        snap.theta_hat,
+        snap.offsets,
+        snap.ref,
+        float(g.k0),
+        g.k,
+        g.L,
+        g.Gamma,
+        g.a_ij,
+        g.b_ij,
+        snap.dims.r,
+        snap.dims.b,
+        psi=g.psi,
+        p=g.p,
+        neighbours=nbr,
+    )
     _assert_match(out, ref)
 
 

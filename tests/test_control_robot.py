@@ -19,13 +19,16 @@ from formation_ctrl.errors import ConfigError, FormationCtrlError
 
 def _robot_outputs(snap, neighbours, adapt=True):
     n = snap.pose.shape[0]
-    ctrls = [RobotController(i, snap.offsets[i], snap.dims, snap.gains, snap.theta_hat[i], adapt)
-             for i in range(n)]  # fmt: skip
+    ctrls = [
+        RobotController(i, snap.offsets[i], snap.dims, snap.gains, snap.theta_hat[i], adapt)
+        for i in range(n)
+    ]
     states = [StateMsg(i, snap.pose[i], snap.vel[i], snap.offsets[i]) for i in range(n)]
     heard = [[states[j] for j in np.flatnonzero(neighbours[i])] for i in range(n)]
     ones = [c.stage_one(states[i], heard[i], snap.ref) for i, c in enumerate(ctrls)]
-    outs = [c.stage_two([ones[j] for j in np.flatnonzero(neighbours[i])])
-            for i, c in enumerate(ctrls)]  # fmt: skip
+    outs = [
+        c.stage_two([ones[j] for j in np.flatnonzero(neighbours[i])]) for i, c in enumerate(ctrls)
+    ]
     return ctrls, ones, outs
 
 
@@ -35,11 +38,28 @@ def test_per_robot_equals_team(seed):
     team = team_control(*snap.args())
     _, ones, outs = _robot_outputs(snap, team.neighbours)
     for i, out in enumerate(outs):
-        for name in ("tau", "theta_hat_dot", "Omega", "alpha_phi", "alpha_v", "alpha_w",
-                     "alpha_v_dot", "alpha_w_dot", "phi_e", "v_ie", "w_ie", "sigma"):  # fmt: skip
+        for name in (
+            "tau",
+            "theta_hat_dot",
+            "Omega",
+            "alpha_phi",
+            "alpha_v",
+            "alpha_w",
+            "alpha_v_dot",
+            "alpha_w_dot",
+            "phi_e",
+            "v_ie",
+            "w_ie",
+            "sigma",
+        ):
             want = getattr(team, name)[i]
-            np.testing.assert_allclose(getattr(out, name), want, rtol=1e-12,
-                                       atol=1e-12 * max(1.0, np.abs(want).max()), err_msg=name)  # fmt: skip
+            np.testing.assert_allclose(
+                getattr(out, name),
+                want,
+                rtol=1e-12,
+                atol=1e-12 * max(1.0, np.abs(want).max()),
+                err_msg=name,
+            )
         assert ones[i].alpha_v == team.alpha_v[i]
 
 
@@ -68,7 +88,9 @@ def test_controller_refuses_missing_messages_and_foreign_state():
     team = team_control(*snap.args())
     i = int(np.flatnonzero(team.neighbours.any(axis=1))[0])
     ctrl = RobotController(i, snap.offsets[i], snap.dims, snap.gains, snap.theta_hat[i])
-    states = [StateMsg(j, snap.pose[j], snap.vel[j], snap.offsets[j]) for j in range(len(snap.pose))]
+    states = [
+        StateMsg(j, snap.pose[j], snap.vel[j], snap.offsets[j]) for j in range(len(snap.pose))
+    ]
     with pytest.raises(FormationCtrlError, match="state"):
         ctrl.stage_one(states[(i + 1) % len(states)], [], snap.ref)
     with pytest.raises(FormationCtrlError, match="before stage_one"):
@@ -165,7 +187,7 @@ def test_gains_are_frozen_and_team_size_is_checked():
     snap = random_snapshot(1, n=4)
     with pytest.raises(ConfigError, match="3 robots"):
         team_control(*snap.args()[:5], g, snap.dims)
-    with pytest.raises(ConfigError, match="RobotDims.r"):
+    with pytest.raises(ConfigError, match=r"RobotDims\.r"):
         RobotDims(r=-1.0, b=0.5)
     with pytest.raises(ConfigError, match="theta_hat"):
         team_control(snap.pose, snap.vel, snap.theta_hat[:, :6], *snap.args()[3:])

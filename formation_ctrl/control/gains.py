@@ -33,8 +33,12 @@ def _finite(name: str, value: Any) -> np.ndarray:
 
 def _spd(name: str, arr: np.ndarray, dim: int) -> np.ndarray:
     if arr.shape not in ((dim, dim),) and not (arr.ndim == 3 and arr.shape[1:] == (dim, dim)):
-        raise ConfigError(f"{name}: expected shape ({dim}, {dim}) or (N, {dim}, {dim}), got {arr.shape}")
-    if not np.allclose(arr, np.swapaxes(arr, -1, -2), rtol=0.0, atol=1e-12 * max(1.0, np.abs(arr).max())):
+        raise ConfigError(
+            f"{name}: expected shape ({dim}, {dim}) or (N, {dim}, {dim}), got {arr.shape}"
+        )
+    if not np.allclose(
+        arr, np.swapaxes(arr, -1, -2), rtol=0.0, atol=1e-12 * max(1.0, np.abs(arr).max())
+    ):
         raise ConfigError(f"{name}: must be symmetric")
     if np.linalg.eigvalsh(arr).min() <= 0.0:
         raise ConfigError(f"{name}: must be positive definite")
@@ -52,7 +56,9 @@ class RobotDims:
         for name in ("r", "b"):
             arr = _finite(f"RobotDims.{name}", getattr(self, name))
             if arr.ndim > 1 or np.any(arr <= 0.0):
-                raise ConfigError(f"RobotDims.{name}: expected a positive scalar or (N,), got {arr!r}")
+                raise ConfigError(
+                    f"RobotDims.{name}: expected a positive scalar or (N,), got {arr!r}"
+                )
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
 
@@ -65,8 +71,10 @@ class RobotDims:
 
     def row(self, i: int) -> RobotDims:
         """Robot ``i``'s own dimensions."""
-        return RobotDims(r=float(self.r if self.r.ndim == 0 else self.r[i]),
-                         b=float(self.b if self.b.ndim == 0 else self.b[i]))  # fmt: skip
+        return RobotDims(
+            r=float(self.r if self.r.ndim == 0 else self.r[i]),
+            b=float(self.b if self.b.ndim == 0 else self.b[i]),
+        )
 
 
 @dataclass(frozen=True)
@@ -107,7 +115,9 @@ class Gains:
         a, b = _finite("Gains.a_ij", self.a_ij), _finite("Gains.b_ij", self.b_ij)
         for name, arr in (("a_ij", a), ("b_ij", b)):
             if arr.ndim not in (0, 2) or (arr.ndim == 2 and arr.shape[0] != arr.shape[1]):
-                raise ConfigError(f"Gains.{name}: expected a scalar or (N, N), got shape {arr.shape}")
+                raise ConfigError(
+                    f"Gains.{name}: expected a scalar or (N, N), got shape {arr.shape}"
+                )
             if arr.ndim == 2 and not np.array_equal(arr, arr.T):
                 raise ConfigError(f"Gains.{name}: must be symmetric (beta_ij = beta_ji, eq. 21)")
         off = ~np.eye(a.shape[0], dtype=bool) if a.ndim == 2 else True
@@ -117,13 +127,22 @@ class Gains:
         per_robot = ((k, 1), (L, 3), (Gamma, 3), (a, 2), (b, 2))
         sizes = {arr.shape[0] for arr, nd in per_robot if arr.ndim == nd}
         if len(sizes) > 1:
-            raise ConfigError(f"Gains: per-robot entries disagree on the team size: {sorted(sizes)}")
+            raise ConfigError(
+                f"Gains: per-robot entries disagree on the team size: {sorted(sizes)}"
+            )
         try:
             psi_fn = make_psi(self.psi)
             bump_fn = make_bump(self.bump, int(self.p))
         except FormationCtrlError as exc:
             raise ConfigError(f"Gains: {exc}") from exc
-        for name, arr in (("k0", k0), ("k", k), ("L", L), ("Gamma", Gamma), ("a_ij", a), ("b_ij", b)):
+        for name, arr in (
+            ("k0", k0),
+            ("k", k),
+            ("L", L),
+            ("Gamma", Gamma),
+            ("a_ij", a),
+            ("b_ij", b),
+        ):
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
         object.__setattr__(self, "p", int(self.p))

@@ -63,9 +63,7 @@ def phi_II(
     return float(gamma + beta + heading + kinetic + estimate)
 
 
-def phi_II_rate(
-    out: TeamOutput, ref: ReferenceSample, gains: Gains, D_bar: np.ndarray
-) -> float:
+def phi_II_rate(out: TeamOutput, ref: ReferenceSample, gains: Gains, D_bar: np.ndarray) -> float:
     """Eq. (48) of [Do2008]: the rate of phi_II along the closed loop (<= 0),
 
     ``-k0 u_od^2 sum_i Omega_i . Psi(Omega_i) - sum_i k_i phi_ie^2

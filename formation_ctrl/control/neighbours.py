@@ -75,3 +75,19 @@ def dot2(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def cross2(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """2-D cross product ``a_x b_y - a_y b_x`` over the last axis."""
     return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+
+
+def vec2(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Stack two arrays of one shape into 2-vectors on a new last axis."""
+    out = np.empty((*np.shape(x), 2))
+    out[..., 0] = x
+    out[..., 1] = y
+    return out
+
+
+_PERP = np.array([-1.0, 1.0])
+
+
+def perp2(h: np.ndarray) -> np.ndarray:
+    """Rotate 2-vectors on the last axis by +pi/2: [x, y] -> [-y, x]."""
+    return h[..., ::-1] * _PERP

@@ -24,7 +24,8 @@ from formation_ctrl.reference import ReferenceSample
 
 @dataclass(frozen=True)
 class StateMsg:
-    """Exchange 1: robot ``sender``'s ``pose`` (3,) [x, y, phi], ``vel`` (2,) [v, w], ``offset`` (2,)."""
+    """Exchange 1: robot ``sender``'s ``pose`` (3,) [x, y, phi], ``vel`` (2,) [v, w] and
+    ``offset`` (2,) l_j [m]."""
 
     sender: int
     pose: np.ndarray
@@ -34,7 +35,8 @@ class StateMsg:
 
 @dataclass(frozen=True)
 class StageOneMsg:
-    """Exchange 2: ``alpha_v`` [m/s], ``alpha_v_dot`` [m/s^2] and ``c = phi_je g_j`` (2,) of ``sender``."""
+    """Exchange 2: ``alpha_v`` [m/s], ``alpha_v_dot`` [m/s^2] and ``c = phi_je g_j`` (2,)
+    of robot ``sender``."""
 
     sender: int
     alpha_v: float
@@ -46,7 +48,8 @@ class StageOneMsg:
 class RobotOutput:
     """One robot's law outputs: ``tau`` (2,) [N m] and ``theta_hat_dot`` (8,) (eq. 46), and
     the diagnostics ``Omega`` (2,), ``alpha_phi, alpha_v, alpha_w, alpha_v_dot, alpha_w_dot,
-    phi_e, v_ie, w_ie`` and ``sigma`` (2,) (see :class:`~formation_ctrl.control.team.TeamOutput`)."""
+    phi_e, v_ie, w_ie`` and ``sigma`` (2,), as in
+    :class:`~formation_ctrl.control.team.TeamOutput`."""
 
     tau: np.ndarray
     theta_hat_dot: np.ndarray
@@ -125,9 +128,11 @@ class RobotController:
         s1 = stage_one(pose, vel, self.offset[None], nb, ref, self._k0, self._psi, self._bump)
         self._tick = (own, senders, nb, s1, ref)
         return StageOneMsg(
-            sender=self.index, alpha_v=float(s1.alpha_v[0]),
-            alpha_v_dot=float(s1.alpha_v_dot[0]), c=s1.c[0].copy(),
-        )  # fmt: skip
+            sender=self.index,
+            alpha_v=float(s1.alpha_v[0]),
+            alpha_v_dot=float(s1.alpha_v_dot[0]),
+            c=s1.c[0].copy(),
+        )
 
     def stage_two(self, heard: Sequence[StageOneMsg]) -> RobotOutput:
         """Step I.2 and Stage II (eq. 38, 42, 43, 46) from exchange 2.
@@ -151,17 +156,34 @@ class RobotController:
         )
         vel = np.asarray(own.vel, dtype=float).reshape(1, 2)
         s2 = stage_two(
-            s1, vel, nb, heard2, self.theta_hat[None], ref, self._k0,
-            k=self._k, L=self._L, Gamma=self._Gamma, r=self._r, b=self._b,
-        )  # fmt: skip
+            s1,
+            vel,
+            nb,
+            heard2,
+            self.theta_hat[None],
+            ref,
+            self._k0,
+            k=self._k,
+            L=self._L,
+            Gamma=self._Gamma,
+            r=self._r,
+            b=self._b,
+        )
         self._tick = None
         return RobotOutput(
-            tau=s2.tau[0], theta_hat_dot=s2.theta_hat_dot[0], Omega=s1.Omega[0],
-            alpha_phi=float(s1.alpha_phi[0]), alpha_v=float(s1.alpha_v[0]),
-            alpha_w=float(s2.alpha_w[0]), alpha_v_dot=float(s1.alpha_v_dot[0]),
-            alpha_w_dot=float(s2.alpha_w_dot[0]), phi_e=float(s1.phi_ie[0]),
-            v_ie=float(s2.varpi_ie[0, 0]), w_ie=float(s2.varpi_ie[0, 1]), sigma=s2.sigma[0],
-        )  # fmt: skip
+            tau=s2.tau[0],
+            theta_hat_dot=s2.theta_hat_dot[0],
+            Omega=s1.Omega[0],
+            alpha_phi=float(s1.alpha_phi[0]),
+            alpha_v=float(s1.alpha_v[0]),
+            alpha_w=float(s2.alpha_w[0]),
+            alpha_v_dot=float(s1.alpha_v_dot[0]),
+            alpha_w_dot=float(s2.alpha_w_dot[0]),
+            phi_e=float(s1.phi_ie[0]),
+            v_ie=float(s2.varpi_ie[0, 0]),
+            w_ie=float(s2.varpi_ie[0, 1]),
+            sigma=s2.sigma[0],
+        )
 
     def advance(self, dt: float, theta_hat_dot: np.ndarray) -> None:
         """Discrete-time counterpart of the update law (46): ``theta_hat += dt theta_hat_dot``.
@@ -172,4 +194,6 @@ class RobotController:
         if not dt > 0.0:
             raise ConfigError(f"dt must be positive, got {dt}")
         if self.adapt:
-            self.theta_hat = self.theta_hat + dt * np.asarray(theta_hat_dot, dtype=float).reshape(N_THETA)
+            self.theta_hat = self.theta_hat + dt * np.asarray(theta_hat_dot, dtype=float).reshape(
+                N_THETA
+            )

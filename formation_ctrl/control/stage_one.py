@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from formation_ctrl.control.neighbours import Neighbours, cross2, dot2, sum_neighbours
+from formation_ctrl.control.neighbours import Neighbours, cross2, dot2, perp2, sum_neighbours, vec2
 from formation_ctrl.control.potential import beta_derivs
 from formation_ctrl.reference import ReferenceSample
 
@@ -36,19 +36,20 @@ def pair_terms(q: np.ndarray, nb: Neighbours, bump: object) -> PairTerms:
         zeros = np.zeros(nb.mask.shape)
         return PairTerms(q_ij=q_ij, beta1=zeros, beta2=zeros, beta3=zeros)
     s = 0.5 * dot2(q_ij, q_ij)
-    # padded slots: a valid band (A, B) = (0.5, 1) and s = B, so beta's are exactly 0 there
-    A = np.where(nb.mask, 0.5 * nb.a * nb.a, 0.5)
-    B = np.where(nb.mask, 0.5 * nb.b * nb.b, 1.0)
-    _, beta1, beta2, beta3 = beta_derivs(np.where(nb.mask, s, B), A, B, bump)
-    return PairTerms(
-        q_ij=q_ij,
-        beta1=np.where(nb.mask, beta1, 0.0),
-        beta2=np.where(nb.mask, beta2, 0.0),
-        beta3=np.where(nb.mask, beta3, 0.0),
-    )
+    A, B = 0.5 * nb.a * nb.a, 0.5 * nb.b * nb.b
+    if not nb.mask.all():
+        # padded slots: a valid band (A, B) = (0.5, 1) and s = B, where the beta's are
+        # exactly 0 (property 3), whatever the slot's arbitrary contents
+        A = np.where(nb.mask, A, 0.5)
+        B = np.where(nb.mask, B, 1.0)
+        s = np.where(nb.mask, s, B)
+    _, beta1, beta2, beta3 = beta_derivs(s, A, B, bump)
+    return PairTerms(q_ij=q_ij, beta1=beta1, beta2=beta2, beta3=beta3)
 
 
-def D_Omega(z_i: np.ndarray, z_ij: np.ndarray, pairs: PairTerms, q_od_dot: np.ndarray) -> np.ndarray:
+def D_Omega(
+    z_i: np.ndarray, z_ij: np.ndarray, pairs: PairTerms, q_od_dot: np.ndarray
+) -> np.ndarray:
     """Rate of eq. (24) along a velocity field z (equations.md §4) [m/s], (M, 2).
 
     ``D_z Omega_i = (z_i - q_od_dot) + sum_j [beta''_ij (q_ij . z_ij) q_ij + beta'_ij z_ij]``.
@@ -145,8 +146,8 @@ def stage_one(
     u = -k0 * u_od2 * Psi + ref.q_od_dot  # eq. (25)
     alpha_phi, alpha_v = virtual_controls(u, ref)
     phi_ie = phi - alpha_phi  # eq. (15), not wrapped
-    heading = np.stack([np.cos(phi), np.sin(phi)], axis=-1)
-    heading_j = np.stack([np.cos(nb.phi), np.sin(nb.phi)], axis=-1)
+    heading = vec2(np.cos(phi), np.sin(phi))
+    heading_j = vec2(np.cos(nb.phi), np.sin(nb.phi))
     vartheta = heading * v[:, None]
     vartheta_ij = vartheta[:, None, :] - heading_j * nb.v[..., None]
     Omega_dot = D_Omega(vartheta, vartheta_ij, pairs, ref.q_od_dot)
@@ -154,10 +155,26 @@ def stage_one(
     u_sq = dot2(u, u)
     alpha_phi_dot = cross2(u, u_dot) / u_sq
     alpha_v_dot = dot2(u, u_dot) / alpha_v  # eq. (42), first line
-    g = (-k0 * u_od2 / u_sq)[:, None] * np.stack([-u[:, 1] * Psi1[:, 0], u[:, 0] * Psi1[:, 1]], axis=-1)
+    # eq. (46): g_i = d alpha_phi_i / d Omega_i = (-k0 u_od^2/|u|^2) [-u_y psi'(O_x), u_x psi'(O_y)]
+    g = (-k0 * u_od2 / u_sq)[:, None] * perp2(u) * Psi1
     return StageOne(
-        pairs=pairs, Omega=Omega, Psi=Psi, Psi1=Psi1, Psi2=Psi2, u=u, u_sq=u_sq,
-        alpha_phi=alpha_phi, alpha_v=alpha_v, phi_ie=phi_ie, heading=heading,
-        heading_j=heading_j, vartheta_ij=vartheta_ij, Omega_dot=Omega_dot, u_dot=u_dot,
-        alpha_phi_dot=alpha_phi_dot, alpha_v_dot=alpha_v_dot, g=g, c=phi_ie[:, None] * g,
-    )  # fmt: skip
+        pairs=pairs,
+        Omega=Omega,
+        Psi=Psi,
+        Psi1=Psi1,
+        Psi2=Psi2,
+        u=u,
+        u_sq=u_sq,
+        alpha_phi=alpha_phi,
+        alpha_v=alpha_v,
+        phi_ie=phi_ie,
+        heading=heading,
+        heading_j=heading_j,
+        vartheta_ij=vartheta_ij,
+        Omega_dot=Omega_dot,
+        u_dot=u_dot,
+        alpha_phi_dot=alpha_phi_dot,
+        alpha_v_dot=alpha_v_dot,
+        g=g,
+        c=phi_ie[:, None] * g,
+    )

@@ -11,7 +11,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from formation_ctrl.control.neighbours import Neighbours, cross2, dot2, sum_neighbours
+from formation_ctrl.control.neighbours import (
+    Neighbours,
+    cross2,
+    dot2,
+    perp2,
+    sum_neighbours,
+    vec2,
+)
 from formation_ctrl.control.stage_one import D_Omega, D_u, PairTerms, StageOne
 from formation_ctrl.control.trig import heading_trig
 from formation_ctrl.reference import ReferenceSample
@@ -49,15 +56,14 @@ class StageTwo:
     theta_hat_dot: np.ndarray
 
 
-def _perp(h: np.ndarray) -> np.ndarray:
-    """Rotate 2-vectors by +pi/2: [x, y] -> [-y, x]."""
-    return np.stack([-h[..., 1], h[..., 0]], axis=-1)
-
-
 def W_and_rate(
-    s1: StageOne, nu_i: np.ndarray, nu_ij: np.ndarray, nu_i_dot: np.ndarray,
-    nu_ij_dot: np.ndarray, ref: ReferenceSample,
-) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    s1: StageOne,
+    nu_i: np.ndarray,
+    nu_ij: np.ndarray,
+    nu_i_dot: np.ndarray,
+    nu_ij_dot: np.ndarray,
+    ref: ReferenceSample,
+) -> tuple[np.ndarray, np.ndarray]:
     """``W = D_nu Omega_i`` and its total rate ``W_dot`` (equations.md §4), each (M, 2).
 
     ``W_dot = nu_i_dot - q_od_ddot + sum_j [beta''' (q.vartheta)(q.nu) q + beta'' ((vartheta.nu
@@ -70,23 +76,28 @@ def W_and_rate(
     vn, qnd = dot2(th, nu_ij), dot2(q, nu_ij_dot)
     terms = (
         (pairs.beta3 * qv * qn)[..., None] * q
-        + pairs.beta2[..., None] * ((vn + qnd)[..., None] * q + qn[..., None] * th + qv[..., None] * nu_ij)
+        + pairs.beta2[..., None]
+        * ((vn + qnd)[..., None] * q + qn[..., None] * th + qv[..., None] * nu_ij)
         + pairs.beta1[..., None] * nu_ij_dot
     )
     return W, nu_i_dot - ref.q_od_ddot + sum_neighbours(terms)
 
 
 def regressor(
-    v: np.ndarray, w: np.ndarray, alpha_v: np.ndarray, alpha_w: np.ndarray,
-    alpha_v_dot: np.ndarray, alpha_w_dot: np.ndarray,
-) -> np.ndarray:  # fmt: skip
+    v: np.ndarray,
+    w: np.ndarray,
+    alpha_v: np.ndarray,
+    alpha_w: np.ndarray,
+    alpha_v_dot: np.ndarray,
+    alpha_w_dot: np.ndarray,
+) -> np.ndarray:
     """Eq. (43) of [Do2008] as derived from (41) (equations.md §5): Phi_i (M, 2, 8).
 
     ``Phi_i = [[w^2, -alpha_v, -alpha_w, -alpha_v_dot, 0, 0, 0, 0],
     [0, 0, 0, 0, -v w, -alpha_v, -alpha_w, -alpha_w_dot]]``, so that
     ``Phi_i Theta_i = -Cbar(w) varpi - Dbar alpha - Mbar alpha_dot``.
     """
-    Phi = np.zeros(v.shape + (2, 8))
+    Phi = np.zeros((*v.shape, 2, 8))
     Phi[:, 0, 0] = w * w
     Phi[:, 0, 1] = -alpha_v
     Phi[:, 0, 2] = -alpha_w
@@ -136,8 +147,8 @@ def stage_two(
     # nu and its total rate, own and neighbours'
     nu_i = h_i * alpha_v[:, None]
     nu_ij = nu_i[:, None, :] - h_j * heard.alpha_v[..., None]
-    nu_i_dot = _perp(h_i) * (w * alpha_v)[:, None] + h_i * alpha_v_dot[:, None]
-    nu_j_dot = _perp(h_j) * (nb.w * heard.alpha_v)[..., None] + h_j * heard.alpha_v_dot[..., None]
+    nu_i_dot = perp2(h_i) * (w * alpha_v)[:, None] + h_i * alpha_v_dot[:, None]
+    nu_j_dot = perp2(h_j) * (nb.w * heard.alpha_v)[..., None] + h_j * heard.alpha_v_dot[..., None]
     nu_ij_dot = nu_i_dot[:, None, :] - nu_j_dot
     W, W_dot = W_and_rate(s1, nu_i, nu_ij, nu_i_dot, nu_ij_dot, ref)
     # D_nu alpha_phi_i = (u x U)/|u|^2, U = D_nu u_i
@@ -146,8 +157,8 @@ def stage_two(
     uxU = cross2(u, U)
     A_nu = uxU / u_sq
     # Omega_i . delta_1i / phi_ie = alpha_v [c Omega.e_a + s Omega.e_a_perp]
-    e_a = np.stack([np.cos(s1.alpha_phi), np.sin(s1.alpha_phi)], axis=-1)
-    e_ap = _perp(e_a)
+    e_a = vec2(np.cos(s1.alpha_phi), np.sin(s1.alpha_phi))
+    e_ap = perp2(e_a)
     s, c, s_1, c_1 = heading_trig(phi_ie)
     Om_a, Om_ap = dot2(s1.Omega, e_a), dot2(s1.Omega, e_ap)
     F = alpha_v * (c * Om_a + s * Om_ap)
@@ -156,33 +167,46 @@ def stage_two(
     phi_ie_dot = w - s1.alpha_phi_dot
     u_od, u_od_dot, u_od_ddot = ref.u_od, ref.u_od_dot, ref.u_od_ddot
     Od = s1.Omega_dot
-    U_dot = -k0 * (
-        2.0 * (u_od_dot * u_od_dot + u_od * u_od_ddot) * s1.Psi
-        + 2.0 * u_od * u_od_dot * s1.Psi1 * (Od + W)
-        + u_od * u_od * s1.Psi2 * Od * W
-        + u_od * u_od * s1.Psi1 * W_dot
-    ) + ref.q_od_dddot
-    A_dot = (cross2(u_dot, U) + cross2(u, U_dot)) / u_sq - 2.0 * uxU * dot2(u, u_dot) / (u_sq * u_sq)
+    U_dot = (
+        -k0
+        * (
+            2.0 * (u_od_dot * u_od_dot + u_od * u_od_ddot) * s1.Psi
+            + 2.0 * u_od * u_od_dot * s1.Psi1 * (Od + W)
+            + u_od * u_od * s1.Psi2 * Od * W
+            + u_od * u_od * s1.Psi1 * W_dot
+        )
+        + ref.q_od_dddot
+    )
+    A_dot = (cross2(u_dot, U) + cross2(u, U_dot)) / u_sq - 2.0 * uxU * dot2(u, u_dot) / (
+        u_sq * u_sq
+    )
     F_dot = alpha_v_dot * (c * Om_a + s * Om_ap) + alpha_v * (
         (c_1 * Om_a + s_1 * Om_ap) * phi_ie_dot
-        + c * dot2(Od, e_a) + s * dot2(Od, e_ap)
+        + c * dot2(Od, e_a)
+        + s * dot2(Od, e_ap)
         + (c * Om_ap - s * Om_a) * s1.alpha_phi_dot
     )
     alpha_w_dot = -k * phi_ie_dot - F_dot + A_dot
     # Stage II, eq. (46)
     Phi = regressor(v, w, alpha_v, alpha_w, alpha_v_dot, alpha_w_dot)
-    varpi_ie = np.stack([v - alpha_v, w - alpha_w], axis=-1)
+    varpi_ie = vec2(v - alpha_v, w - alpha_w)
     sigma = sigma_row(s1, heard.c)
     x = (
         -(L @ varpi_ie[..., None])[..., 0]
         - (Phi @ theta_hat[..., None])[..., 0]
-        - np.stack([dot2(sigma, h_i), phi_ie], axis=-1)
+        - vec2(dot2(sigma, h_i), phi_ie)
     )
-    tau = np.stack([(x[:, 0] + b * x[:, 1]) / r, (x[:, 0] - b * x[:, 1]) / r], axis=-1)
+    tau = vec2((x[:, 0] + b * x[:, 1]) / r, (x[:, 0] - b * x[:, 1]) / r)  # B_w = Bbar^-1
     Phi_T_varpi = (np.swapaxes(Phi, -1, -2) @ varpi_ie[..., None])[..., 0]
     theta_hat_dot = (Gamma @ Phi_T_varpi[..., None])[..., 0]
     return StageTwo(
-        alpha_w=alpha_w, alpha_w_dot=alpha_w_dot, phi_ie_dot=phi_ie_dot,
-        D_nu_alpha_phi=A_nu, varpi_ie=varpi_ie,
-        regressor=Phi, sigma=sigma, tau=tau, theta_hat_dot=theta_hat_dot,
-    )  # fmt: skip
+        alpha_w=alpha_w,
+        alpha_w_dot=alpha_w_dot,
+        phi_ie_dot=phi_ie_dot,
+        D_nu_alpha_phi=A_nu,
+        varpi_ie=varpi_ie,
+        regressor=Phi,
+        sigma=sigma,
+        tau=tau,
+        theta_hat_dot=theta_hat_dot,
+    )

@@ -60,8 +60,97 @@ def _shaped(name: str, x: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
     return x
 
 
-def _per_robot(x: np.ndarray, n: int, tail: tuple[int, ...]) -> np.ndarray:
-    return np.broadcast_to(x, (n, *tail))
+class TeamLaw:
+    """The law for a team of ``n`` with fixed gains and dimensions, set up once.
+
+    Broadcasts the per-robot constants to (n, ...) arrays at construction, so that a
+    continuous-time run pays only for the law itself per evaluation. Calling it is
+    :func:`team_control`.
+    """
+
+    def __init__(self, gains: Gains, dims: RobotDims, n: int) -> None:
+        gains.check_team(n)
+        self.gains, self.n = gains, n
+        self.k0 = float(gains.k0)
+        self.k = np.broadcast_to(gains.k, (n,))
+        self.L = np.broadcast_to(gains.L, (n, 2, 2))
+        self.Gamma = np.broadcast_to(gains.Gamma, (n, N_THETA, N_THETA))
+        self.a_ij = np.broadcast_to(gains.a_ij, (n, n))
+        self.b_ij = np.broadcast_to(gains.b_ij, (n, n))
+        self.r, self.b = dims.team(n)
+        self.rows = np.arange(n)[:, None]
+
+    def __call__(
+        self,
+        pose: np.ndarray,
+        vel: np.ndarray,
+        theta_hat: np.ndarray,
+        offsets: np.ndarray,
+        ref: ReferenceSample,
+        neighbours: np.ndarray | None = None,
+    ) -> TeamOutput:
+        """See :func:`team_control`."""
+        n = self.n
+        pose = _shaped("pose", pose, (n, 3))
+        vel = _shaped("vel", vel, (n, 2))
+        theta_hat = _shaped("theta_hat", theta_hat, (n, N_THETA))
+        offsets = _shaped("offsets", offsets, (n, 2))
+        q = pose[:, :2]
+        if neighbours is None:
+            nbr = sensing_neighbours(q, self.b_ij)
+        else:
+            nbr = np.asarray(neighbours, dtype=bool)
+            if nbr.shape != (n, n):
+                raise ConfigError(
+                    f"team_control: neighbours must have shape ({n}, {n}), got {nbr.shape}"
+                )
+            nbr = nbr & ~np.eye(n, dtype=bool)
+        idx, mask = padded_indices(nbr)
+        nb = Neighbours(
+            mask=mask,
+            q=q[idx],
+            phi=pose[idx, 2],
+            v=vel[idx, 0],
+            w=vel[idx, 1],
+            a=self.a_ij[self.rows, idx],
+            b=self.b_ij[self.rows, idx],
+        )
+        g = self.gains
+        s1 = stage_one(pose, vel, offsets, nb, ref, self.k0, g.psi_fn, g.bump_fn)
+        heard = StageOneHeard(alpha_v=s1.alpha_v[idx], alpha_v_dot=s1.alpha_v_dot[idx], c=s1.c[idx])
+        s2 = stage_two(
+            s1,
+            vel,
+            nb,
+            heard,
+            theta_hat,
+            ref,
+            self.k0,
+            k=self.k,
+            L=self.L,
+            Gamma=self.Gamma,
+            r=self.r,
+            b=self.b,
+        )
+        return TeamOutput(
+            tau=s2.tau,
+            theta_hat_dot=s2.theta_hat_dot,
+            Omega=s1.Omega,
+            Psi=s1.Psi,
+            alpha_phi=s1.alpha_phi,
+            alpha_v=s1.alpha_v,
+            alpha_w=s2.alpha_w,
+            alpha_v_dot=s1.alpha_v_dot,
+            alpha_w_dot=s2.alpha_w_dot,
+            phi_e=s1.phi_ie,
+            v_ie=s2.varpi_ie[:, 0],
+            w_ie=s2.varpi_ie[:, 1],
+            alpha_phi_dot=s1.alpha_phi_dot,
+            D_nu_alpha_phi=s2.D_nu_alpha_phi,
+            sigma=s2.sigma,
+            regressor=s2.regressor,
+            neighbours=nbr,
+        )
 
 
 def team_control(
@@ -84,38 +173,4 @@ def team_control(
     pose = np.asarray(pose, dtype=float)
     if pose.ndim != 2 or pose.shape[1] != 3:
         raise ConfigError(f"team_control: pose must have shape (N, 3), got {pose.shape}")
-    n = pose.shape[0]
-    vel = _shaped("vel", vel, (n, 2))
-    theta_hat = _shaped("theta_hat", theta_hat, (n, N_THETA))
-    offsets = _shaped("offsets", offsets, (n, 2))
-    gains.check_team(n)
-    q = pose[:, :2]
-    rows = np.arange(n)
-    if neighbours is None:
-        nbr = sensing_neighbours(q, gains.b_ij)
-    else:
-        nbr = np.asarray(neighbours, dtype=bool)
-        if nbr.shape != (n, n):
-            raise ConfigError(f"team_control: neighbours must have shape ({n}, {n}), got {nbr.shape}")
-        nbr = nbr & ~np.eye(n, dtype=bool)
-    idx, mask = padded_indices(nbr)
-    a_ij, b_ij = gains.pair_ab(rows[:, None], idx)
-    nb = Neighbours(
-        mask=mask, q=q[idx], phi=pose[idx, 2], v=vel[idx, 0], w=vel[idx, 1], a=a_ij, b=b_ij
-    )
-    s1 = stage_one(pose, vel, offsets, nb, ref, float(gains.k0), gains.psi_fn, gains.bump_fn)
-    heard = StageOneHeard(alpha_v=s1.alpha_v[idx], alpha_v_dot=s1.alpha_v_dot[idx], c=s1.c[idx])
-    r, b = dims.team(n)
-    s2 = stage_two(
-        s1, vel, nb, heard, theta_hat, ref, float(gains.k0),
-        k=_per_robot(gains.k, n, ()), L=_per_robot(gains.L, n, (2, 2)),
-        Gamma=_per_robot(gains.Gamma, n, (N_THETA, N_THETA)), r=r, b=b,
-    )  # fmt: skip
-    return TeamOutput(
-        tau=s2.tau, theta_hat_dot=s2.theta_hat_dot, Omega=s1.Omega, Psi=s1.Psi,
-        alpha_phi=s1.alpha_phi, alpha_v=s1.alpha_v, alpha_w=s2.alpha_w,
-        alpha_v_dot=s1.alpha_v_dot, alpha_w_dot=s2.alpha_w_dot, phi_e=s1.phi_ie,
-        v_ie=s2.varpi_ie[:, 0], w_ie=s2.varpi_ie[:, 1],
-        alpha_phi_dot=s1.alpha_phi_dot, D_nu_alpha_phi=s2.D_nu_alpha_phi, sigma=s2.sigma, regressor=s2.regressor,
-        neighbours=nbr,
-    )  # fmt: skip
+    return TeamLaw(gains, dims, pose.shape[0])(pose, vel, theta_hat, offsets, ref, neighbours)

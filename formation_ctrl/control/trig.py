@@ -22,29 +22,27 @@ SERIES_BELOW = 0.5
 """|x| below which the series are used [rad]."""
 
 _N_TERMS = 9
-# s(x)  = sum_{n>=0} (-1)^n x^(2n) / (2n+1)!
-_S = [(-1) ** n / factorial(2 * n + 1) for n in range(_N_TERMS)]
-# s'(x) = x * sum_{n>=1} (-1)^n 2n x^(2n-2) / (2n+1)!
-_S1 = [(-1) ** n * 2 * n / factorial(2 * n + 1) for n in range(1, _N_TERMS + 1)]
-# c(x)  = x * sum_{n>=1} (-1)^n x^(2n-2) / (2n)!
-_C = [(-1) ** n / factorial(2 * n) for n in range(1, _N_TERMS + 1)]
-# c'(x) = sum_{n>=1} (-1)^n (2n-1) x^(2n-2) / (2n)!
-_C1 = [(-1) ** n * (2 * n - 1) / factorial(2 * n) for n in range(1, _N_TERMS + 1)]
-
-
-def _poly(coeffs: list[float], y: np.ndarray) -> np.ndarray:
-    """sum_n coeffs[n] y^n by Horner's rule."""
-    acc = np.full_like(y, coeffs[-1])
-    for cn in coeffs[-2::-1]:
-        acc = acc * y + cn
-    return acc
+# Taylor coefficients in y = x^2, one row per function (c and s' carry a factor x):
+# s(x)  = sum_{n>=0} (-1)^n y^n / (2n+1)!
+# c(x)  = x * sum_{n>=1} (-1)^n y^(n-1) / (2n)!
+# s'(x) = x * sum_{n>=1} (-1)^n 2n y^(n-1) / (2n+1)!
+# c'(x) = sum_{n>=1} (-1)^n (2n-1) y^(n-1) / (2n)!
+_COEFFS = np.array(
+    [
+        [(-1) ** n / factorial(2 * n + 1) for n in range(_N_TERMS)],
+        [(-1) ** n / factorial(2 * n) for n in range(1, _N_TERMS + 1)],
+        [(-1) ** n * 2 * n / factorial(2 * n + 1) for n in range(1, _N_TERMS + 1)],
+        [(-1) ** n * (2 * n - 1) / factorial(2 * n) for n in range(1, _N_TERMS + 1)],
+    ]
+)[:, :, None]
 
 
 def heading_trig(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Eq. (37)-(38) of [Do2008]: ``(s, c, s', c')`` at ``x`` (any shape) [rad -> 1, 1, 1/rad, 1/rad].
+    """Eq. (37)-(38) of [Do2008]: ``(s, c, s', c')`` at ``x`` (any shape).
 
     ``s = sin x / x``, ``c = (cos x - 1)/x``, ``s' = ds/dx``, ``c' = dc/dx`` (equations.md §3),
-    all finite and smooth for every real ``x``, including 0 (s = 1, c = 0, s' = 0, c' = -1/2).
+    all finite and smooth for every real ``x`` [rad], including 0 (s = 1, c = 0, s' = 0,
+    c' = -1/2). Each entry is the series or the closed form by its own ``|x|`` only.
     """
     x = np.asarray(x, dtype=float)
     small = np.abs(x) < SERIES_BELOW
@@ -59,13 +57,21 @@ def heading_trig(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.
 
 
 def _series(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Taylor series of (s, c, s', c') about 0, accurate to machine precision for |x| < 0.5."""
-    y = x * x
-    return _poly(_S, y), x * _poly(_C, y), x * _poly(_S1, y), _poly(_C1, y)
+    """Taylor series of (s, c, s', c') about 0, accurate to machine precision for |x| < 0.5.
+
+    The four polynomials in ``x^2`` by one Horner loop over a (4, size) stack.
+    """
+    flat = x.reshape(1, -1)
+    y = flat * flat
+    acc = np.repeat(_COEFFS[:, -1], flat.shape[1], axis=1)
+    for n in range(_N_TERMS - 2, -1, -1):
+        acc = acc * y + _COEFFS[:, n]
+    acc[1:3] *= flat
+    return tuple(row.reshape(x.shape) for row in acc)
 
 
 def _closed(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Closed forms of (s, c, s', c') for x != 0; ``1 - cos x = 2 sin^2(x/2)`` avoids cancellation."""
+    """Closed forms of (s, c, s', c') for x != 0 (``1 - cos x = 2 sin^2(x/2)``, no cancellation)."""
     sin_x, cos_x = np.sin(x), np.cos(x)
     sin_half = np.sin(0.5 * x)
     one_minus_cos = 2.0 * sin_half * sin_half

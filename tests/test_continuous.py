@@ -1,0 +1,144 @@
+"""The continuous-time law on the ideal plant: Lyapunov (44)/(48) and Theorem 1 of [Do2008]."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from control_snapshots import random_snapshot
+from scipy.integrate import solve_ivp
+
+from formation_ctrl.continuous import paper_setup, simulate_continuous
+from formation_ctrl.control import RobotDims, phi_II, phi_II_rate, team_control
+from formation_ctrl.params import PAPER_ROBOT
+from formation_ctrl.plants.ideal import vector_field
+
+SEED = 0
+H = 5e-5
+
+
+def _closed_loop_states(snap, dts):
+    """States (pose, vel, theta_hat) of the closed loop (ideal plant + law) at t0 + dt."""
+    n = snap.pose.shape[0]
+    y0 = np.concatenate([snap.pose, snap.vel, snap.theta_hat], axis=1).ravel()
+
+    def rhs(t, y):
+        Y = y.reshape(n, 13)
+        out = team_control(
+            Y[:, :3],
+            Y[:, 3:5],
+            Y[:, 5:],
+            snap.offsets,
+            snap.reference.sample(t),
+            snap.gains,
+            snap.dims,
+        )
+        f = vector_field(Y[:, :5], out.tau, PAPER_ROBOT)
+        return np.concatenate([f, out.theta_hat_dot], axis=1).ravel()
+
+    states = {}
+    for sign in (1.0, -1.0):
+        ds = sorted((d for d in dts if d * sign > 0), key=abs)
+        sol = solve_ivp(
+            rhs,
+            (snap.t, snap.t + sign * abs(ds[-1])),
+            y0,
+            method="DOP853",
+            rtol=1e-13,
+            atol=1e-13,
+            t_eval=[snap.t + d for d in ds],
+        )
+        for d, y in zip(ds, sol.y.T, strict=True):
+            states[d] = y.reshape(n, 13)
+    return states
+
+
+def _phi_II_at(snap, Y, t):
+    ref = snap.reference.sample(t)
+    out = team_control(Y[:, :3], Y[:, 3:5], Y[:, 5:], snap.offsets, ref, snap.gains, snap.dims)
+    return phi_II(
+        Y[:, :3],
+        Y[:, 3:5],
+        Y[:, 5:],
+        snap.offsets,
+        ref,
+        out,
+        snap.gains,
+        PAPER_ROBOT.Theta,
+        PAPER_ROBOT.M_bar,
+    )
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_phi_II_rate_is_eq_48_pointwise(seed):
+    """d/dt of (44) along the closed loop equals (48), at states with pairs in the band."""
+    snap = random_snapshot(900 + seed, n=5, margin=0.1)
+    snap = dataclasses.replace(snap, dims=RobotDims(PAPER_ROBOT.r, PAPER_ROBOT.b))
+    out0 = team_control(*snap.args())
+    assert out0.neighbours.any()
+    rate = phi_II_rate(out0, snap.ref, snap.gains, PAPER_ROBOT.D_bar)
+    states = _closed_loop_states(snap, (-2 * H, -H, H, 2 * H))
+    f = {d: _phi_II_at(snap, Y, snap.t + d) for d, Y in states.items()}
+    numeric = (8.0 * (f[H] - f[-H]) - (f[2 * H] - f[-2 * H])) / (12.0 * H)
+    assert rate < 0.0
+    assert numeric == pytest.approx(rate, rel=1e-5)
+
+
+def test_phi_II_rate_check_is_sharp():
+    """With a wrong true parameter the rate no longer matches (48): the check can fail."""
+    snap = random_snapshot(901, n=5, margin=0.1)
+    snap = dataclasses.replace(snap, dims=RobotDims(PAPER_ROBOT.r, PAPER_ROBOT.b))
+    out0 = team_control(*snap.args())
+    wrong = phi_II_rate(out0, snap.ref, snap.gains, 1.01 * PAPER_ROBOT.D_bar)
+    states = _closed_loop_states(snap, (-2 * H, -H, H, 2 * H))
+    f = {d: _phi_II_at(snap, Y, snap.t + d) for d, Y in states.items()}
+    numeric = (8.0 * (f[H] - f[-H]) - (f[2 * H] - f[-2 * H])) / (12.0 * H)
+    assert numeric != pytest.approx(wrong, rel=1e-5)
+
+
+@pytest.fixture(scope="module")
+def paper_run():
+    """Section V on the ideal plant, continuous-time, 60 s (seed 0): run once per session."""
+    t_eval = np.unique(np.concatenate([np.linspace(0.0, 0.01, 201), np.linspace(0.01, 60.0, 3000)]))
+    return simulate_continuous(**paper_setup(SEED), t_end=60.0, t_eval=t_eval)
+
+
+def test_paper_run_reaches_the_end(paper_run):
+    assert paper_run.status == 0, paper_run.message
+    assert paper_run.t[-1] == 60.0
+
+
+def test_theorem_1_no_collision(paper_run):
+    """Eq. (11): no pair closer than R_lo_i + R_lo_j = 3.6 m; Gap_all > 0 (Fig. 4e)."""
+    assert paper_run.min_distance.min() > 3.6
+    assert paper_run.gap_all.min() > 0.0
+
+
+def test_theorem_1_convergence(paper_run):
+    """Every position error below 0.1 m from some time before 45 s on; headings converge."""
+    worst = paper_run.position_error.max(axis=1)
+    above = np.flatnonzero(worst >= 0.1)
+    settle = paper_run.t[above[-1] + 1] if above.size else 0.0
+    assert settle < 45.0
+    assert np.all(np.abs(paper_run.heading_error[-1]) < 0.02)
+
+
+def test_lyapunov_never_increases_over_the_first_20_s(paper_run):
+    r = paper_run
+    first = r.t <= 20.0
+    V = r.phi_II[first]
+    assert np.all(np.diff(V) <= 1e-6 * V[0])
+    assert V[-1] < 0.01 * V[0]
+
+
+def test_lyapunov_rate_matches_eq_48_along_the_run(paper_run):
+    """phi_II(t_k+1) - phi_II(t_k) equals the integral of (48) (trapezoid) over the sample gap."""
+    r = paper_run
+    first = r.t <= 20.0
+    t, V, rate = r.t[first], r.phi_II[first], r.phi_II_rate[first]
+    dV = np.diff(V)
+    integral = 0.5 * (rate[1:] + rate[:-1]) * np.diff(t)
+    smooth = t[1:] > 0.05
+    err = np.abs(dV - integral)[smooth]
+    assert np.all(err <= 1e-2 * np.abs(integral[smooth]) + 1e-6 * V[0])
