@@ -38,7 +38,8 @@ def plot_fig4(
     (a) top view of every trajectory (the robot drawn thick) with the reference q_od;
     (b) its wheel torques tau_1, tau_2 [N m]; (c) x - x_d, y - y_d [m] and phi - phi_od
     [rad, wrapped to [-pi, pi) for display]; (d) its distances to the others with the
-    line R_lo_i + R_lo_j; (e) log10 Gap_all. (b)-(e) show t <= ``t_max`` (None: all).
+    line R_lo_i + R_lo_j; (e) log10 Gap_all, shaded where safety discs overlap (Gap_all
+    undefined). (b)-(e) show t <= ``t_max`` (None: all).
     """
     plt = _pyplot()
     focus = data.focus_robot if robot is None else int(robot)
@@ -58,7 +59,8 @@ def plot_fig4(
                   label=name if i == focus else None)
         ax_a.plot(*data.pose[0, i, :2], "o", ms=3, color="grey")
     ax_a.plot(data.q_od[:, 0], data.q_od[:, 1], "k--", lw=1.0, label="reference $q_{od}$")
-    ax_a.set(title="(a) trajectories", xlabel="x [m]", ylabel="y [m]", aspect="equal")
+    ax_a.set(title="(a) trajectories", xlabel="x [m]", ylabel="y [m]")
+    ax_a.set_aspect("equal", adjustable="datalim")
     ax_a.legend(loc="best")
 
     ax_b = fig.add_subplot(grid[1, 0])
@@ -91,6 +93,11 @@ def plot_fig4(
 
     ax_e = fig.add_subplot(grid[2, 1])
     ax_e.plot(tw, data.team[layout.LOG10_GAP_ALL.name][window, 0])
+    overlap = data.team[layout.NEGATIVE_GAPS.name][window, 0] > 0
+    if np.any(overlap):
+        ax_e.fill_between(tw, 0, 1, where=overlap, color="r", alpha=0.2, step="mid",
+                          transform=ax_e.get_xaxis_transform(), label="safety discs overlap")
+        ax_e.legend()
     ax_e.set(title=r"(e) $\log_{10}$ Gap$_{all}$ (pairs $i < j$)", xlabel="t [s]")
 
     fig.suptitle(f"{data.scenario} — {data.plant} plant, {data.n} robots ({data.status})")
