@@ -173,7 +173,10 @@ def compare(profile: TorqueProfile, control_dt: float = 0.01, **plant_options) -
 def step_cost(
     n: int, steps: int = 500, spacing: float = 4.0, seed: int = 0, **plant_options
 ) -> float:
-    """Seconds per ``mj_step`` for ``n`` robots on a grid driven by random in-traction torques."""
+    """CPU seconds per ``mj_step`` for ``n`` robots on a grid under random in-traction torques.
+
+    Process time, not wall time, so that other jobs on the machine inflate it less.
+    """
     side = int(np.ceil(np.sqrt(n)))
     idx = np.arange(n)
     pose0 = np.stack([spacing * (idx % side), spacing * (idx // side), np.zeros(n)], 1)
@@ -181,9 +184,9 @@ def step_cost(
     d = plant.initial_data()
     d.ctrl[plant.index.ctrl] = np.random.default_rng(seed).uniform(-8.0, 8.0, size=(n, 2))
     mujoco.mj_step(plant.model, d, 50)
-    start = time.perf_counter()
+    start = time.process_time()
     mujoco.mj_step(plant.model, d, steps)
-    return (time.perf_counter() - start) / steps
+    return (time.process_time() - start) / steps
 
 
 def build_time(n: int) -> tuple[float, float]:
@@ -217,7 +220,7 @@ def main(argv: list[str] | None = None) -> None:
     print("units: m/s, rad/s, m, rad; %pk: error in % of the ideal run's peak |v|, |w|;")
     print("lat/long: max lateral velocity of P0 / max (wheel-odometry v - forward velocity)")
     for n in (1, 10, 100):
-        print(f"mj_step, N = {n:3d}: {1e6 * step_cost(n, **opts):8.1f} us per step")
+        print(f"mj_step, N = {n:3d}: {1e6 * step_cost(n, **opts):8.1f} us CPU per step")
     for n in (10, 100, 1000) if args.build else ():
         spec_s, compile_s = build_time(n)
         print(f"world of N = {n:4d}: spec {spec_s:6.3f} s, compile {compile_s:6.3f} s")

@@ -266,6 +266,8 @@ class MujocoPlant:
             self._omega0 = omega_from_varpi(_as_n2(vel0, n, "vel0"), self._r, self._b)
         else:
             self._omega0 = np.zeros((n, 2))
+        self._qpos_rows = ix.qpos[:, None] + np.arange(7)  # x y z qw qx qy qz per robot
+        self._qvel_rows = ix.qvel[:, None] + np.arange(6)
         self._phi0 = pose0[:, 2].copy()
         self._t0 = float(t0)
         self.data = self.initial_data()
@@ -317,8 +319,8 @@ class MujocoPlant:
         """Pose of P0 with unwrapped heading, wheel speeds, [v, w] by eq. (4) of [Do2008],
         and the chassis' own velocity at P0 in its heading frame [forward, lateral, yaw rate]."""
         d, ix = self.data, self.index
-        q = d.qpos[ix.qpos[:, None] + np.arange(7)]
-        qd = d.qvel[ix.qvel[:, None] + np.arange(6)]
+        q = d.qpos[self._qpos_rows]
+        qd = d.qvel[self._qvel_rows]
         omega = d.qvel[ix.wheel_qvel]
         c, s = np.cos(self._phi), np.sin(self._phi)
         w, x, y, z = q[:, 3:7].T
@@ -350,7 +352,7 @@ class MujocoPlant:
         d = self.data
         before = d.warning.number.copy()
         mujoco.mj_step(self.model, d, nstep)
-        yaw = _yaw(d.qpos[self.index.qpos[:, None] + np.arange(3, 7)])
+        yaw = _yaw(d.qpos[self._qpos_rows[:, 3:7]])
         self._phi = self._phi + _wrap(yaw - self._phi)
         raised = np.flatnonzero(d.warning.number > before)
         return StepReport(
