@@ -161,6 +161,7 @@ class Recorder:
 
     def _log_static(self, names: list[str], info: dict, scenario_text: str) -> None:
         rec = self._rec
+        rec.send_recording_name(f"{info['scenario']} ({info['plant']})")
         rec.log(layout.SCENARIO_DOC, rr.TextDocument(scenario_text), static=True)
         about = (
             f"# formation_ctrl {info['version']}\n\n"
