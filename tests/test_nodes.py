@@ -16,7 +16,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from formation_ctrl.nodes import ControllerProcessError, ControllerSpec, InProcessHost, ProcessHost
+from formation_ctrl.nodes import ControllerProcessError, ControllerSpec, InProcessHost
+from formation_ctrl.nodes import ProcessHost as _ProcessHost
 from formation_ctrl.sensing import Channel, SensingOptions, neighbours, select
 
 # --- a small controller with the two-stage shape of control/robot.py ------------------------
@@ -91,6 +92,12 @@ class ArithmeticController:
         self.ticks += 1
 
 
+def ProcessHost(*args, **kwargs) -> _ProcessHost:
+    """The host under test. Each worker re-runs pytest's ``__main__`` script and imports this
+    module; its fork server preloads what both import, so that they are cheap."""
+    return _ProcessHost(*args, preload=["pytest", "formation_ctrl.sensing"], **kwargs)
+
+
 def specs(n: int, misbehave: dict[int, tuple[str, int, str]] | None = None):
     misbehave = misbehave or {}
     return [
@@ -153,6 +160,23 @@ def gone(pid: int) -> bool:
     return stat.rsplit(")", 1)[1].split()[0] == "Z"
 
 
+def descendants(pid: int) -> list[int]:
+    """Every living process below ``pid``, from the parent ids in /proc."""
+    children: dict[int, list[int]] = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except (FileNotFoundError, ProcessLookupError):
+            continue
+        children.setdefault(int(fields[1]), []).append(int(stat.parent.name))
+    found, todo = [], [pid]
+    while todo:
+        for child in children.get(todo.pop(), []):
+            found.append(child)
+            todo.append(child)
+    return found
+
+
 def all_gone(pids: list[int], within: float) -> bool:
     deadline = time.monotonic() + within
     while time.monotonic() < deadline:
@@ -171,7 +195,7 @@ def no_children_left():
 # --- same results -------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize(("start_method", "n"), [("forkserver", 6), ("spawn", 3)])
+@pytest.mark.parametrize(("start_method", "n"), [("forkserver", 6), ("spawn", 2)])
 def test_process_host_equals_in_process_host(start_method, n):
     with InProcessHost(specs(n)) as local:
         expected = run_ticks(local, n, ticks=6)
@@ -323,16 +347,14 @@ def test_close_is_idempotent_and_joins_the_workers():
 
 def test_workers_exit_when_the_parent_is_killed(tmp_path):
     script = textwrap.dedent(
-        f"""
-        import sys, time
-        sys.path.insert(0, {str(Path(__file__).parent)!r})
-        from test_nodes import specs
-        from formation_ctrl.nodes import ProcessHost
+        """
+        import threading, time
+        from formation_ctrl.nodes import ControllerSpec, ProcessHost
         if __name__ == "__main__":
-            host = ProcessHost(specs(3, {{1: ("stage_one", 0, "hang")}}), timeout=60.0)
+            host = ProcessHost([ControllerSpec(threading.Event)] * 3, timeout=60.0)
             print(*host.pids, flush=True)
-            import threading
-            threading.Thread(target=host.attribute, args=("x",), daemon=True).start()
+            # every worker busy in Event.wait() when the parent dies
+            threading.Thread(target=host.call, args=("wait", [()] * 3), daemon=True).start()
             time.sleep(60)
         """
     )
@@ -342,9 +364,11 @@ def test_workers_exit_when_the_parent_is_killed(tmp_path):
     try:
         pids = [int(p) for p in parent.stdout.readline().split()]
         assert len(pids) == 3 and not any(gone(p) for p in pids)
+        below = descendants(parent.pid)  # the workers, the fork server, the resource tracker
+        assert set(pids) < set(below)
         parent.kill()
         parent.wait()
-        assert all_gone(pids, within=2.0)
+        assert all_gone(below, within=2.0)
     finally:
         parent.kill()
         parent.wait()

@@ -34,9 +34,8 @@ from formation_ctrl.nodes.worker import ERROR, OK, dumps, loads, serve
 DEFAULT_START_METHOD = (
     "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
 )
-_PRELOAD = ["__main__", "numpy", "formation_ctrl.nodes.worker"]
-"""Imported once by the fork server, so that its forks need not: ``__main__`` (which every
-child of spawn or forkserver imports otherwise, e.g. the whole of pytest) and numpy."""
+_PRELOAD = ["numpy", "formation_ctrl.nodes.worker"]
+"""Imported once by the fork server, so that its forks inherit them."""
 _GRACE = 0.5
 """Seconds a worker gets to exit after SIGTERM (and after ``close``) before SIGKILL."""
 
@@ -63,7 +62,13 @@ class ProcessHost(LockStepHost):
     """N worker processes, robot i's controller built there by ``specs[i].build()``.
 
     ``timeout`` [s]: the longest a request may take before the worker counts as hung;
-    ``start_timeout`` [s]: the same for starting and building. Use as a context manager;
+    ``start_timeout`` [s]: the same for starting and building; ``preload``: modules the
+    fork server imports once when it starts (with the first host of a run), besides
+    numpy and the factories' modules. The fork server of Python 3.11 does not see the
+    parent's ``sys.path`` additions, so only installed modules preload. Every worker
+    re-runs the parent's ``__main__`` script (as with ``spawn``; it must guard its entry
+    point): preloading what that script imports (e.g. ``pytest``) makes this cheap.
+    Use as a context manager;
     ``close`` is idempotent, and workers are also stopped when the host is garbage
     collected, when the interpreter exits, and (by themselves) when this process dies.
     """
@@ -76,6 +81,7 @@ class ProcessHost(LockStepHost):
         timeout: float = 5.0,
         start_timeout: float = 60.0,
         start_method: str | None = None,
+        preload: Sequence[str] = (),
     ) -> None:
         self.names = tuple(names) if names is not None else default_names(len(specs))
         if len(self.names) != len(specs):
@@ -87,9 +93,8 @@ class ProcessHost(LockStepHost):
         self._finalizer = weakref.finalize(self, _terminate, self._processes, self._conns)
         context = multiprocessing.get_context(start_method or DEFAULT_START_METHOD)
         if context.get_start_method() == "forkserver":
-            # takes effect when the fork server starts, i.e. with the first host of a run
-            modules = {spec.factory.__module__ for spec in specs} - set(_PRELOAD)
-            context.set_forkserver_preload([*_PRELOAD, *sorted(modules)])
+            modules = {spec.factory.__module__ for spec in specs} | set(preload)
+            context.set_forkserver_preload([*_PRELOAD, *sorted(modules - set(_PRELOAD))])
         try:
             for name, spec in zip(self.names, specs, strict=True):
                 parent_end, child_end = context.Pipe(duplex=True)
