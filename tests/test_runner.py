@@ -1,0 +1,167 @@
+"""The runner: the control tick of architecture.md, the two controller modes, locality,
+and how a run ends (each way leaves a valid recording that says why)."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import threading
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from formation_ctrl.recording.reader import read_recording
+from formation_ctrl.runner import run_scenario
+from formation_ctrl.scenario import load_scenario, load_scenario_text
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIOS = ROOT / "scenarios"
+
+
+def _scenario(positions: list[list[float]], *, plant: str = "ideal", horizon: float = 0.4,
+              extra: str = "") -> str:  # fmt: skip
+    """Robots 0 and 1 hear each other; the others are far from everybody. Each robot's
+    desired place at t0 is near its start: the law's Omega-weighted heading term grows with
+    the position error (eq. 38), and tens of metres of error ask for spins no sampled
+    controller follows."""
+    n = len(positions)
+    offsets = [[0.0, 0.0], [0.0, 6.0], *positions[2:]][:n]
+    return textwrap.dedent(f"""\
+        name: locality
+        horizon: {horizon}
+        team:
+          count: {n}
+          model: diffdrive/diffdrive.xml
+          R_lo: 1.8
+          R_hi: 5.0
+          positions: {positions}
+          headings: {{mode: explicit, values: {[0.05 * i for i in range(n)]}}}
+          omega0: [6.6, 6.7]
+          theta_hat0: {{fraction: 0.5}}
+        formation:
+          offsets: {offsets}
+        reference: {{kind: line, start: [0.0, 0.0], heading: 0.0, speed: 1.0}}
+        gains: {{k0: 0.1, k: 2.0, L: 4.0, Gamma: 0.2}}
+        plant:
+          kind: {plant}
+          ideal: {{mode: sampled, substep: 0.001}}
+        control_dt: 0.002
+        torque_limit: null
+        record: {{rate: 500.0}}
+        """) + extra
+
+
+def _run(text: str, tmp_path: Path, name: str, **kwargs):
+    sc = load_scenario_text(text, f"{name}.yaml", ROOT / "scenarios").resolve()
+    out = tmp_path / f"{name}.rrd"
+    outcome = run_scenario(sc, out, **kwargs)
+    return outcome, read_recording(out)
+
+
+def test_robot_outside_every_disc_changes_nothing(tmp_path: Path) -> None:
+    """Locality (architecture.md): moving robot 3, far outside the discs of robots 0, 1
+    and 2 and of their neighbours, leaves their recorded torques and paths unchanged."""
+    base = [[0.0, 0.0], [0.5, 4.7], [0.0, 40.0], [60.0, -30.0]]
+    moved = [[0.0, 0.0], [0.5, 4.7], [0.0, 40.0], [-70.0, 90.0]]
+    _, a = _run(_scenario(base), tmp_path, "base")
+    _, b = _run(_scenario(moved), tmp_path, "moved")
+    assert a.time.size == b.time.size > 100
+    # robots 0 and 1 interact (they hear each other), so this is not trivially true
+    assert np.max(a.distances[:, 0, 1]) < 5.0
+    for series in ("tau", "tau_requested", "position_error", "heading_error", "theta_hat"):
+        np.testing.assert_array_equal(getattr(a, series)[:, :3], getattr(b, series)[:, :3])
+    assert not np.array_equal(a.position_error[:, 3], b.position_error[:, 3])
+
+
+def test_neighbour_inside_the_disc_does_change_the_torque(tmp_path: Path) -> None:
+    """The converse, so the locality test can fail: moving robot 1 (inside robot 0's
+    disc) changes robot 0's torque."""
+    _, a = _run(_scenario([[0.0, 0.0], [0.5, 4.7]]), tmp_path, "near")
+    _, b = _run(_scenario([[0.0, 0.0], [-0.5, 4.7]]), tmp_path, "near2")
+    assert np.max(np.abs(a.tau[:, 0] - b.tau[:, 0])) > 1e-3
+
+
+@pytest.mark.parametrize("plant", ["ideal", "mujoco"])
+def test_controller_modes_record_identical_runs(tmp_path: Path, plant: str) -> None:
+    """Vectorised (default), per-robot objects, and one OS process per robot: the same
+    recorded series to 1e-12 (architecture.md: one implementation, two faces)."""
+    text = _scenario([[0.0, 0.0], [0.5, 4.7], [0.0, 40.0]], plant=plant, horizon=0.3)
+    _, vec = _run(text, tmp_path, "vec")
+    _, per = _run(text, tmp_path, "per", per_robot=True)
+    _, proc = _run(text, tmp_path, "proc", processes=True)
+    for other in (per, proc):
+        assert other.time.size == vec.time.size
+        for series in ("tau", "position_error", "heading_error", "theta_hat", "vel"):
+            np.testing.assert_allclose(getattr(other, series), getattr(vec, series),
+                                       rtol=0.0, atol=1e-12)  # fmt: skip
+
+
+def test_same_seed_same_run(tmp_path: Path) -> None:
+    """Determinism: the same scenario and seed give identical recorded series."""
+    text = _scenario([[0.0, 0.0], [0.5, 4.7]], plant="mujoco", horizon=0.2)
+    _, a = _run(text, tmp_path, "a")
+    _, b = _run(text, tmp_path, "b")
+    for series in ("tau", "position_error", "heading_error", "theta_hat", "slip"):
+        np.testing.assert_array_equal(getattr(a, series), getattr(b, series))
+
+
+def test_literal_paper_run_on_mujoco_stops_cleanly_and_says_why(tmp_path: Path) -> None:
+    """equations.md §8: the law taken literally on physics fails; the run stops at the
+    first non-finite torque or state with a valid recording that names the reason."""
+    sc = load_scenario(SCENARIOS / "paper_fig4.yaml").resolve(horizon=4.0)
+    out = tmp_path / "literal.rrd"
+    outcome = run_scenario(sc, out)
+    assert outcome.status == "stopped"
+    assert outcome.exit_code == 1
+    assert "non-finite" in outcome.reason or "MuJoCo warning" in outcome.reason
+    data = read_recording(out)
+    assert data.status == "stopped" and data.stop_reason == outcome.reason
+    assert any(e.kind == "stop" and outcome.reason in e.message for e in data.events)
+    assert data.time[-1] == pytest.approx(outcome.t_end, abs=0.05)
+    assert data.time[-1] < 4.0
+
+
+def test_interrupt_ends_the_run_with_a_valid_recording(tmp_path: Path) -> None:
+    """SIGINT mid-run: status interrupted, exit code 130, recording complete up to it."""
+    text = _scenario([[0.0, 0.0], [0.5, 4.7]], plant="mujoco", horizon=600.0)
+    sc = load_scenario_text(text, "long.yaml", SCENARIOS).resolve()
+    out = tmp_path / "interrupted.rrd"
+    timer = threading.Timer(1.5, os.kill, (os.getpid(), signal.SIGINT))
+    timer.start()
+    try:
+        outcome = run_scenario(sc, out)
+    finally:
+        timer.cancel()
+    assert outcome.status == "interrupted" and outcome.exit_code == 130
+    data = read_recording(out)
+    assert data.status == "interrupted"
+    assert 0.0 < data.time[-1] < 600.0
+
+
+def test_cli_run_then_inspect(tmp_path: Path) -> None:
+    """The README's flow: run a scenario to .rrd, then inspect it (JSON keys stable)."""
+    out = tmp_path / "smoke.rrd"
+    exe = [sys.executable, "-m", "formation_ctrl.cli"]
+    run = subprocess.run([*exe, "run", str(SCENARIOS / "smoke.yaml"), "-o", str(out),
+                          "--horizon", "0.5"], capture_output=True, text=True)  # fmt: skip
+    assert run.returncode == 0, run.stderr
+    again = subprocess.run([*exe, "run", str(SCENARIOS / "smoke.yaml"), "-o", str(out)],
+                           capture_output=True, text=True)  # fmt: skip
+    assert again.returncode == 2 and "--force" in again.stderr
+    assert "Traceback" not in again.stderr and len(again.stderr.strip().splitlines()) == 1
+    insp = subprocess.run([*exe, "inspect", str(out), "--json"], capture_output=True, text=True)
+    assert insp.returncode == 0, insp.stderr
+    import json
+
+    summary = json.loads(insp.stdout)
+    for key in ("scenario", "robots", "plant", "duration_s", "min_gap_m", "min_gap_pair",
+                "min_gap_time_s", "safety_violations", "contacts", "settle_time_s",
+                "final_position_error_m", "final_heading_error_rad", "peak_torque_nm",
+                "saturated_fraction", "max_wheel_slip_mps", "lyapunov_max_increase"):  # fmt: skip
+        assert key in summary
+    assert summary["robots"] == 3 and summary["plant"] == "mujoco"
+    assert summary["duration_s"] == pytest.approx(0.5)
