@@ -336,6 +336,11 @@ def test_failed_construction_is_reported():
         ProcessHost(bad)
 
 
+def test_a_factory_that_cannot_be_sent_is_reported():
+    with pytest.raises(ControllerProcessError, match=r"robot 1: cannot start its worker: .*lambda"):
+        ProcessHost([ControllerSpec(dict), ControllerSpec(lambda: None)])
+
+
 def test_close_is_idempotent_and_joins_the_workers():
     host = ProcessHost(specs(3))
     pids = host.pids

@@ -42,13 +42,14 @@ _GRACE = 0.5
 
 def _terminate(processes: list[BaseProcess], conns: list[Connection]) -> None:
     """Stop every worker within about 2 x _GRACE seconds and release the pipes."""
-    for p in processes:
+    started = [p for p in processes if p.pid is not None]
+    for p in started:
         if p.is_alive():
             p.terminate()
     deadline = time.monotonic() + _GRACE
-    for p in processes:
+    for p in started:
         p.join(max(deadline - time.monotonic(), 0.0))
-    for p in processes:
+    for p in started:
         if p.is_alive():
             p.kill()
             p.join(_GRACE)
@@ -103,8 +104,13 @@ class ProcessHost(LockStepHost):
                 )
                 self._processes.append(process)
                 self._conns.append(parent_end)
-                process.start()
-                child_end.close()
+                try:
+                    process.start()
+                except Exception as exc:  # e.g. a factory that cannot be pickled by name
+                    reason = f"cannot start its worker: {type(exc).__name__}: {exc}"
+                    raise ControllerProcessError(name, "start", 0, reason) from exc
+                finally:
+                    child_end.close()
             self._collect("start", start_timeout)
         except BaseException:
             self._finalizer()
