@@ -1,9 +1,11 @@
 # Six robots form a regular hexagon that travels round a circle of radius 30 m.
 # Offsets: hexagon of circumradius 8 m, so neighbours are 8 m apart (> b_ij = 5 m, so
-# condition (10) and b_ij <= ||q_ijd|| of eq. (21)-(22) hold with room). They start in
-# two rows of three, 6 m apart (> a_ij = 3.6 m), near q_od(0) = (30, 0), and their
-# headings are drawn but represented within pi of alpha_phi(t0), so none turns the long
-# way round. u_od = 2 m/s constant: (26) asks k0 < 1/(2 (pi/2) 2) = 0.159.
+# condition (10) and b_ij <= ||q_ijd|| of eq. (21)-(22) hold with room). They start on a
+# wider hexagon (circumradius 11 m, neighbours 11 m apart: (7) holds, and nobody is in
+# another's sensing disc) about q_od(0) = (30, 0), from rest, with headings drawn from the
+# seed but represented within pi of alpha_phi(t0) (so none turns the long way round), and
+# must close in while speeding up to u_od. u_od = 2 m/s constant:
+# (26) asks k0 < 1/(2 (pi/2) 2) = 0.159.
 name: hexagon_circle
 description: A hexagon of six robots on a circular reference of radius 30 m.
 seed: 1
@@ -14,14 +16,12 @@ team:
   model: diffdrive/diffdrive.xml
   R_lo: 1.8                  # m
   R_hi: 5.0                  # m
-  positions:                 # (24, -4), (30, -4), (36, -4), (24, 4), (30, 4), (36, 4)
-    generator: grid
-    columns: 3
-    spacing: 6.0
-    row_spacing: 8.0
-    origin: [24.0, -4.0]
+  positions:
+    generator: polygon
+    radius: 11.0
+    center: [30.0, 0.0]
   headings:
-    mode: near_alpha_phi
+    mode: near_alpha_phi     # drawn from the seed, then within pi of alpha_phi(t0)
   omega0: [0.0, 0.0]
   theta_hat0:
     fraction: 0.5

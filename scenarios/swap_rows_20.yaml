@@ -1,10 +1,12 @@
 # Collision avoidance under stress: 20 robots in two rows of 10 on a straight reference,
 # and the offsets put each row where the other started, so every robot must cross the
-# other row while the formation moves on. Rows 12 m apart (outside every sensing disc at
-# t0), 5.5 m between neighbours in a row: (7) holds (> 3.6 m) and b_ij = 5 m <= 5.5 m =
-# the smallest ||l_i - l_j|| (eq. 21-22, condition (10)). u_od = 2 m/s: (26) asks
-# k0 < 1/(2 (pi/2) 2) = 0.159; k0 = 0.15 lets a robot move sideways at up to
-# k0 u_od^2 (pi/2) = 0.94 m/s, so the 12 m swap takes ~15-30 s.
+# other row head-on (robot k and robot k + 10 start at the same x and swap places) while
+# the formation moves on. Rows 12 m apart and 8 m between neighbours in a row, both
+# beyond every sensing disc (R_hi = 5 m), so nobody interacts at t0: (7) holds
+# (> 3.6 m), and b_ij = 5 m <= 8 m = the smallest ||l_i - l_j|| (eq. 21-22, (10)).
+# Everyone starts heading along the reference and rolling at its speed, so the swap is
+# the only demand. u_od = 2 m/s: (26) asks k0 < 1/(2 (pi/2) 2) = 0.159; k0 = 0.15 lets
+# a robot move sideways at up to k0 u_od^2 (pi/2) = 0.94 m/s.
 name: swap_rows_20
 description: Two rows of ten robots swap sides while following a straight line.
 seed: 3
@@ -18,36 +20,38 @@ team:
   positions:                 # robots 0-9 at y = -6, robots 10-19 at y = +6
     generator: grid
     columns: 10
-    spacing: 5.5
+    spacing: 8.0
     row_spacing: 12.0
-    origin: [-24.75, -6.0]
+    origin: [-36.0, -6.0]
   headings:
-    mode: near_alpha_phi
+    mode: explicit           # along the reference (phi_od = 0)
+    values: [0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0]
+  omega0: [13.3333, 13.3333] # rad/s: v = r omega = 2 m/s = u_od
   theta_hat0:
     fraction: 0.5
 
 formation:
   offsets:                   # robots 0-9 go to y = +6, robots 10-19 to y = -6
-    - [-24.75, 6]
-    - [-19.25, 6]
-    - [-13.75, 6]
-    - [-8.25, 6]
-    - [-2.75, 6]
-    - [2.75, 6]
-    - [8.25, 6]
-    - [13.75, 6]
-    - [19.25, 6]
-    - [24.75, 6]
-    - [-24.75, -6]
-    - [-19.25, -6]
-    - [-13.75, -6]
-    - [-8.25, -6]
-    - [-2.75, -6]
-    - [2.75, -6]
-    - [8.25, -6]
-    - [13.75, -6]
-    - [19.25, -6]
-    - [24.75, -6]
+    - [-36, 6]
+    - [-28, 6]
+    - [-20, 6]
+    - [-12, 6]
+    - [-4, 6]
+    - [4, 6]
+    - [12, 6]
+    - [20, 6]
+    - [28, 6]
+    - [36, 6]
+    - [-36, -6]
+    - [-28, -6]
+    - [-20, -6]
+    - [-12, -6]
+    - [-4, -6]
+    - [4, -6]
+    - [12, -6]
+    - [20, -6]
+    - [28, -6]
+    - [36, -6]
 
 reference:
   kind: line

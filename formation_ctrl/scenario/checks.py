@@ -163,15 +163,33 @@ def check_pair_constants(
         )
 
 
-def check_bump_order(p: int, source: str) -> None:
-    """Eq. (22) of [Do2008]: a p times differentiable bump with p >= 3."""
-    if p < 3:
+def check_bump(bump: str, p: int | None, source: str) -> int | None:
+    """Eq. (22) of [Do2008]: a p times differentiable bump with p >= 3 (Section V: p = 4,
+    the default); the smooth bump of Lemma 1 takes no p. Returns the order (None: smooth)."""
+    if bump == "smooth":
+        if p is not None:
+            raise ScenarioError(
+                source, ("gains", "p"), f"found {p} with bump 'smooth'",
+                "null: the smooth bump is C-infinity",
+            )  # fmt: skip
+        return None
+    order = 4 if p is None else p
+    if order < 3:
         raise ScenarioError(
-            source,
-            ("gains", "p"),
-            f"found {p}",
+            source, ("gains", "p"), f"found {order}",
             "eq. (22) of [Do2008] needs p >= 3 (beta''' is used)",
-        )
+        )  # fmt: skip
+    return order
+
+
+def check_projection(lower: list[float], upper: list[float], source: str) -> None:
+    """Projection bounds of theta_hat: a non-empty box, lower < upper entry by entry."""
+    for i, (lo, hi) in enumerate(zip(lower, upper, strict=True)):
+        if not lo < hi:
+            raise ScenarioError(
+                source, ("adaptation", "projection", "lower", i), f"{lo:g} >= upper {hi:g}",
+                "lower < upper for every entry",
+            )  # fmt: skip
 
 
 def check_reference(u_od_min: float, u_od_max: float, horizon: float, source: str) -> None:

@@ -223,15 +223,7 @@ def _resolve(
     a_ij = expand.pair_matrix(g.a_ij, a_default, n, src, ("gains", "a_ij"))
     b_ij = expand.pair_matrix(g.b_ij, b_default, n, src, ("gains", "b_ij"))
     checks.check_pair_constants(a_ij, b_ij, R_lo, R_hi, src)
-    if g.bump == "polynomial":
-        checks.check_bump_order(4 if g.p is None else g.p, src)
-    elif g.p is not None:
-        raise ScenarioError(
-            src,
-            ("gains", "p"),
-            f"found {g.p} with bump 'smooth'",
-            "null: the smooth bump is C-infinity",
-        )
+    p_order = checks.check_bump(g.bump, g.p, src)
     checks.check_offsets(offsets, R_lo, b_ij, src, ("formation", "offsets"))
     checks.check_initial_gaps(q0, R_lo, a_ij, src, ("team", "positions"))
     curve, u_min, u_max = _reference(spec, horizon, src)
@@ -245,14 +237,7 @@ def _resolve(
     settings, control_dt = _timing(spec, plant_kind, src)
     if spec.adaptation.projection is not None:
         pr = spec.adaptation.projection
-        bad = [i for i in range(8) if not pr.lower[i] < pr.upper[i]]
-        if bad:
-            raise ScenarioError(
-                src,
-                ("adaptation", "projection", "lower", bad[0]),
-                f"{pr.lower[bad[0]]:g} >= upper {pr.upper[bad[0]]:g}",
-                "lower < upper for every entry",
-            )
+        checks.check_projection(pr.lower, pr.upper, src)
     if not read_models:
         return None
     infos = _read_models(model_paths, spec, src)
@@ -261,7 +246,6 @@ def _resolve(
     theta_true = np.array([theta_of[p] for p in model_paths])
     theta_hat0 = fraction * theta_true if fraction is not None else theta_values
     torque_limit = _torque_limit(spec, plant_kind, [infos[p] for p in model_paths])
-    p_order = (4 if g.p is None else g.p) if g.bump == "polynomial" else None
     try:
         gains = Gains(
             k0=g.k0,
