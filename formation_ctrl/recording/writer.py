@@ -219,6 +219,11 @@ class Recorder:
         i, j = divmod(int(np.argmin(distances + self._gap_offset)), self._n)
         return (float(min(i, j)), float(max(i, j)), t)
 
+    def due(self, t: float) -> bool:
+        """Whether a tick at time ``t`` [s] will be kept as a sample (so that a caller can
+        skip computing what only samples carry, e.g. the Lyapunov function)."""
+        return self._buffer is None or t >= self._next_t
+
     def log_tick(self, t: float, series: TickSeries) -> None:
         """Take one control tick at time ``t`` [s]; record it if a sample is due."""
         if self._closed:

@@ -237,7 +237,8 @@ def _run_sampled(
                                      state.pose, state.vel, sc.offsets)  # fmt: skip
             with np.errstate(all="ignore"):
                 ctl = team.tick(heard, state.pose, state.vel, ref)
-            series = observer.series(state, ctl, ref, contacts, with_lyapunov=True)
+            series = observer.series(state, ctl, ref, contacts,
+                                     with_lyapunov=rec.due(state.t) or tick == n_ticks)  # fmt: skip
             rec.log_tick(state.t, series)
             _check_events(sc, rec, state.t, tick, series, ctl.tau)
             if tick == n_ticks:
