@@ -143,7 +143,7 @@ def test_read_gives_wheel_speeds_and_body_velocity() -> None:
 
 
 def test_heading_is_continuous_not_wrapped() -> None:
-    plant = IdealPlant(P, np.zeros((1, 3)))
+    plant = IdealPlant(P, np.zeros((1, 3)), substep=5e-3)
     plant.apply(np.array([[40.0, -40.0]]))
     plant.advance(10.0)
     phi = plant.read().pose[0, 2]

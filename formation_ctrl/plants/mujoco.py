@@ -344,7 +344,11 @@ class MujocoPlant:
         self.data.ctrl[self.index.ctrl] = _as_n2(tau, self.n, "tau")
 
     def advance(self, dt: float) -> StepReport:
-        """``dt / timestep`` physics steps in one ``mj_step`` call (dt a whole multiple)."""
+        """``dt / timestep`` physics steps in one ``mj_step`` call (dt a whole multiple).
+
+        The heading is unwrapped against the previous call, so a robot must turn by less
+        than pi within one ``dt`` (|w| < pi / dt, e.g. 314 rad/s at dt = 10 ms).
+        """
         h = self.timestep
         nstep = round(dt / h)
         if nstep < 1 or abs(nstep * h - dt) > 1e-9 * max(1.0, dt):
