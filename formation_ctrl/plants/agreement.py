@@ -95,7 +95,7 @@ class Agreement:
         return self.max_err_w / self.peak_w
 
 
-def wheel_normal_loads(model: mujoco.MjModel, prefix: str = "robot_00/") -> float:
+def wheel_normal_load(model: mujoco.MjModel, prefix: str = "robot_00/") -> float:
     """Static normal load on one wheel [N]: the weight less what the caster carries."""
     chassis = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, prefix + "chassis")
     caster = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, prefix + "caster")
@@ -163,7 +163,7 @@ def compare(profile: TorqueProfile, control_dt: float = 0.01, **plant_options) -
             tau_full,
             rows[:, 1, 3:5],
             float(mj.model.geom_friction[geom, 0]),
-            wheel_normal_loads(mj.model),
+            wheel_normal_load(mj.model),
         ),
         max_lateral_slip=float(np.max(np.abs(body[:, 1]))),
         max_longitudinal_slip=float(np.max(np.abs(rows[:, 0, 3] - body[:, 0]))),
