@@ -22,6 +22,7 @@ import mujoco
 import numpy as np
 
 from formation_ctrl.errors import ConfigError, ModelError
+from formation_ctrl.models.mjcf_xml import params_from_model
 from formation_ctrl.params import DiffDriveParams
 from formation_ctrl.plants.base import StepReport, TeamState
 from formation_ctrl.plants.ideal import _as_n2, omega_from_varpi, varpi_from_omega
@@ -121,37 +122,10 @@ def build_world(n: int, model_path: str | Path = DEFAULT_MODEL) -> mujoco.MjSpec
 
 
 def robot_params(model: mujoco.MjModel, prefix: str = "") -> DiffDriveParams:
-    """The paper's parameters of one robot read back from a compiled model.
-
-    r: wheel geom radius; b: |y| of the right wheel body; a: x of the chassis centre of
-    mass; I_c: chassis inertia about the vertical through P_c; I_w, I_m: wheel inertia
-    about the axle (y) and a diameter (x); d11, d22: hinge damping.
-    """
-
-    def body(name: str) -> int:
-        return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, prefix + name)
-
-    chassis, right, left = body(CHASSIS), body(RIGHT_WHEEL), body(LEFT_WHEEL)
-    geom_r = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, prefix + RIGHT_WHEEL)
-    jr = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, prefix + RIGHT_JOINT)
-    jl = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, prefix + LEFT_JOINT)
-    if min(chassis, right, left, geom_r, jr, jl) < 0:
-        raise ModelError(f"no diff-drive robot with prefix {prefix!r} in the model")
-    for b in (chassis, right):
-        if not np.allclose(model.body_iquat[b], [1.0, 0.0, 0.0, 0.0]):
-            raise ModelError("robot_params expects principal axes aligned with the body frame")
-    return DiffDriveParams(
-        r=float(model.geom_size[geom_r, 0]),
-        b=float(-model.body_pos[right, 1]),
-        a=float(model.body_ipos[chassis, 0]),
-        m_c=float(model.body_mass[chassis]),
-        m_w=float(model.body_mass[right]),
-        I_c=float(model.body_inertia[chassis, 2]),
-        I_w=float(model.body_inertia[right, 1]),
-        I_m=float(model.body_inertia[right, 0]),
-        d11=float(model.dof_damping[model.jnt_dofadr[jr]]),
-        d22=float(model.dof_damping[model.jnt_dofadr[jl]]),
-    )
+    """The paper's parameters of one robot read back from a compiled model (the robot named
+    ``prefix``): see :func:`formation_ctrl.models.mjcf_xml.params_from_model`, which also
+    handles chassis inertias whose principal axes are not the body frame's (URDF imports)."""
+    return params_from_model(model, prefix)
 
 
 @dataclass(frozen=True)
