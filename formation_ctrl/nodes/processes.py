@@ -1,10 +1,11 @@
 """One OS process per robot (``--processes``): each builds its controller and serves the
-lock-step requests of :mod:`formation_ctrl.nodes.host` over its own pipe.
+lock-step requests of :mod:`formation_ctrl.nodes.host` over its own Unix socket pair.
 
 Requests of one stage go to every worker before any reply is read, so the robots compute
-in parallel. A worker that dies (its exit code), hangs (no reply within ``timeout``) or
-whose controller raises ends the run at that request: every worker is terminated (SIGTERM,
-then SIGKILL after 0.5 s) and :class:`ControllerProcessError` names the robot.
+in parallel; one ``poll`` object watches every worker's socket and exit sentinel. A worker
+that dies (its exit code), hangs (no reply within ``timeout``) or whose controller raises
+ends the run at that request: every worker is terminated (SIGTERM, then SIGKILL after
+0.5 s) and :class:`ControllerProcessError` names the robot.
 
 Start method: ``forkserver`` on POSIX, ``spawn`` elsewhere. ``fork`` would copy a parent
 that by then runs threads (MuJoCo, Rerun's recording stream, BLAS), and a child forked
@@ -16,10 +17,11 @@ module, against a fresh interpreter for ``spawn``.
 from __future__ import annotations
 
 import multiprocessing
+import select
+import socket
 import time
 import weakref
 from collections.abc import Sequence
-from multiprocessing.connection import Connection, wait
 from multiprocessing.process import BaseProcess
 from typing import Any, NoReturn
 
@@ -29,7 +31,7 @@ from formation_ctrl.nodes.host import (
     LockStepHost,
     default_names,
 )
-from formation_ctrl.nodes.worker import ERROR, OK, dumps, loads, serve
+from formation_ctrl.nodes.worker import ERROR, OK, Wire, dumps, loads, serve
 
 DEFAULT_START_METHOD = (
     "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
@@ -40,7 +42,7 @@ _GRACE = 0.5
 """Seconds a worker gets to exit after SIGTERM (and after ``close``) before SIGKILL."""
 
 
-def _terminate(processes: list[BaseProcess], conns: list[Connection]) -> None:
+def _terminate(processes: list[BaseProcess], conns: list[Wire]) -> None:
     """Stop every worker within about 2 x _GRACE seconds and release the pipes."""
     started = [p for p in processes if p.pid is not None]
     for p in started:
@@ -90,7 +92,9 @@ class ProcessHost(LockStepHost):
         self.timeout = timeout
         self.ticks = 0
         self._processes: list[BaseProcess] = []
-        self._conns: list[Connection] = []
+        self._conns: list[Wire] = []
+        self._poller = select.poll()
+        self._fds: dict[int, tuple[bool, int]] = {}  # fd -> (is the exit sentinel, robot)
         self._finalizer = weakref.finalize(self, _terminate, self._processes, self._conns)
         context = multiprocessing.get_context(start_method or DEFAULT_START_METHOD)
         if context.get_start_method() == "forkserver":
@@ -98,12 +102,12 @@ class ProcessHost(LockStepHost):
             context.set_forkserver_preload([*_PRELOAD, *sorted(modules - set(_PRELOAD))])
         try:
             for name, spec in zip(self.names, specs, strict=True):
-                parent_end, child_end = context.Pipe(duplex=True)
+                parent_end, child_end = socket.socketpair()
                 process = context.Process(
                     target=serve, args=(child_end, spec), name=f"formation_ctrl {name}", daemon=True
                 )
                 self._processes.append(process)
-                self._conns.append(parent_end)
+                self._conns.append(Wire(parent_end))
                 try:
                     process.start()
                 except Exception as exc:  # e.g. a factory that cannot be pickled by name
@@ -111,6 +115,10 @@ class ProcessHost(LockStepHost):
                     raise ControllerProcessError(name, "start", 0, reason) from exc
                 finally:
                     child_end.close()
+                i = len(self._conns) - 1
+                for fd, is_sentinel in ((parent_end.fileno(), False), (process.sentinel, True)):
+                    self._poller.register(fd, select.POLLIN)
+                    self._fds[fd] = (is_sentinel, i)
             self._collect("start", start_timeout)
         except BaseException:
             self._finalizer()
@@ -158,7 +166,7 @@ class ProcessHost(LockStepHost):
             return
         for conn in self._conns:
             try:
-                conn.send_bytes(dumps(("close",)))
+                conn.send(dumps(("close",)))
             except OSError:
                 pass  # that worker is gone already
         deadline = time.monotonic() + _GRACE
@@ -172,7 +180,7 @@ class ProcessHost(LockStepHost):
         try:
             for i, message in enumerate(messages):
                 try:
-                    self._conns[i].send_bytes(message)
+                    self._conns[i].send(message)
                 except OSError:
                     self._fail(i, request, self._death(i))
             return self._collect(request, self.timeout)
@@ -183,25 +191,29 @@ class ProcessHost(LockStepHost):
     def _collect(self, request: str, timeout: float) -> list[Any]:
         """Read one reply from every worker, watching their sentinels and the clock."""
         replies: list[Any] = [None] * len(self._conns)
-        pending = {conn: i for i, conn in enumerate(self._conns)}
-        sentinels = {self._processes[i].sentinel: i for i in pending.values()}
+        pending = set(range(len(self._conns)))
         deadline = time.monotonic() + timeout
         while pending:
             remaining = deadline - time.monotonic()
-            ready = set(wait([*pending, *sentinels], timeout=remaining)) if remaining > 0 else set()
-            if not ready:
-                self._fail(min(pending.values()), request, f"no reply within {timeout:g} s (hung)")
-            for conn, i in [(c, i) for c, i in pending.items() if c in ready]:
-                replies[i] = self._read(i, request)
-                del pending[conn], sentinels[self._processes[i].sentinel]
-            for i in [i for s, i in sentinels.items() if s in ready]:
-                if not self._conns[i].poll(0):  # died without a reply
+            events = self._poller.poll(remaining * 1e3) if remaining > 0 else []
+            if not events:
+                self._fail(min(pending), request, f"no reply within {timeout:g} s (hung)")
+            died = []
+            for fd, _ in events:
+                is_sentinel, i = self._fds[fd]
+                if is_sentinel:
+                    died.append(i)
+                elif i in pending:
+                    replies[i] = self._read(i, request)
+                    pending.discard(i)
+            for i in died:  # a reply sent just before dying was read above
+                if i in pending and not select.select([self._conns[i]], [], [], 0)[0]:
                     self._fail(i, request, self._death(i))
         return replies
 
     def _read(self, i: int, request: str) -> Any:
         try:
-            reply = self._conns[i].recv_bytes()
+            reply = self._conns[i].recv()
         except (EOFError, OSError):
             self._fail(i, request, self._death(i))
         body = memoryview(reply)[len(OK) :]

@@ -1,6 +1,6 @@
 """The loop one robot's controller process runs, and the messages it exchanges.
 
-Wire protocol over a duplex :func:`multiprocessing.Pipe`:
+Wire protocol: length-prefixed messages over a Unix socket pair (:class:`Wire`):
 
 - requests, one pickled tuple each: ``("call", method, packed_args)``, ``("getattr",
   name)``, ``("close",)``. ``packed_args`` holds, for each argument, its own pickle
@@ -8,7 +8,7 @@ Wire protocol over a duplex :func:`multiprocessing.Pipe`:
   pickles a message once however many robots hear it;
 - replies: ``OK + dumps(value)`` or ``ERROR + dumps((type_name, message, traceback))``;
 - the worker sends one reply when its controller is built (or failed to build) and one
-  per ``call`` / ``getattr``; ``close`` and a closed pipe end the loop.
+  per ``call`` / ``getattr``; ``close`` and a closed socket end the loop.
 
 Numpy arrays travel as raw bytes + dtype + shape (:func:`dumps`), several times cheaper
 than numpy's own pickling for the small arrays messages carry.
@@ -26,9 +26,11 @@ import multiprocessing
 import os
 import pickle
 import signal
+import socket
+import struct
 import threading
 import traceback
-from multiprocessing.connection import Connection, wait
+from multiprocessing.connection import wait
 from typing import Any
 
 import numpy as np
@@ -37,6 +39,45 @@ from formation_ctrl.nodes.host import ControllerSpec
 
 EXIT_PARENT_GONE = 75
 """Exit code of a worker whose parent process died."""
+
+
+_HEADER = struct.Struct("!I")
+
+
+class Wire:
+    """One end of a worker's socket: whole messages, each a 4-byte length and its bytes.
+
+    A message that has arrived is read with a single ``recv`` (``multiprocessing``'s
+    ``Connection`` needs two per message; in a VM each system call costs ~20 us).
+    """
+
+    def __init__(self, sock: socket.socket) -> None:
+        self.sock = sock
+        self._buffer = bytearray()
+
+    def fileno(self) -> int:
+        return self.sock.fileno()
+
+    def send(self, data: bytes) -> None:
+        self.sock.sendall(_HEADER.pack(len(data)) + data)
+
+    def recv(self) -> bytes:
+        """The next message; blocks until it is complete. EOFError once the peer is gone."""
+        buffer = self._buffer
+        while True:
+            if len(buffer) >= _HEADER.size:
+                end = _HEADER.size + _HEADER.unpack_from(buffer)[0]
+                if len(buffer) >= end:
+                    message = bytes(buffer[_HEADER.size : end])
+                    del buffer[:end]
+                    return message
+            chunk = self.sock.recv(65536)
+            if not chunk:
+                raise EOFError("the other end of the worker's socket closed")
+            buffer += chunk
+
+    def close(self) -> None:
+        self.sock.close()
 
 
 OK = b"o"
@@ -107,21 +148,23 @@ def _reply(controller: Any, request: tuple[Any, ...]) -> bytes:
         return error_reply(exc)
 
 
-def serve(conn: Connection, spec: ControllerSpec) -> None:
-    """Build the controller from ``spec``, then answer requests until told to close."""
+def serve(sock: socket.socket, spec: ControllerSpec) -> None:
+    """Build the controller from ``spec``, then answer requests on ``sock`` until told to
+    close."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     _exit_with_parent()
+    wire = Wire(sock)
     try:
         controller = spec.build()
     except Exception as exc:
-        conn.send_bytes(error_reply(exc))
+        wire.send(error_reply(exc))
         return
-    conn.send_bytes(OK + dumps(None))
+    wire.send(OK + dumps(None))
     while True:
         try:
-            request = loads(conn.recv_bytes())
+            request = loads(wire.recv())
         except (EOFError, OSError):
             return
         if request[0] == "close":
             return
-        conn.send_bytes(_reply(controller, request))
+        wire.send(_reply(controller, request))
