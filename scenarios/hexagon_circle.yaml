@@ -6,6 +6,9 @@
 # seed but represented within pi of alpha_phi(t0) (so none turns the long way round), and
 # must close in while speeding up to u_od. u_od = 2 m/s constant:
 # (26) asks k0 < 1/(2 (pi/2) 2) = 0.159.
+# Measured over 20 s (formation-ctrl run ... --horizon 20 --json): ideal plant, no
+# collision, closest gap 4.35 m, peak torque 468 N m; on MuJoCo the 300 N m limit
+# saturates and the run stops at t = 9.6 s (non-finite torque near the barrier).
 name: hexagon_circle
 description: A hexagon of six robots on a circular reference of radius 30 m.
 seed: 1
