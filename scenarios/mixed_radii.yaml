@@ -6,6 +6,9 @@
 # circumradius 10 m, neighbours 10 m apart >= every b_ij (<= 8 m), condition (10) and
 # b_ij <= ||q_ijd||. Start on one ring of 12 m: neighbours 12 m apart, (7) holds.
 # u_od <= 1.5 sqrt(1 + 0.5^2) = 1.68 m/s: (26) asks k0 < 1/(pi 1.68) = 0.190.
+# Measured on MuJoCo over 20 s (formation-ctrl run ... --horizon 20 --json): completed,
+# no contact or safety violation, closest gap 5.41 m; the law asked up to 8.0e3 N m and
+# the 300 N m limit held it 8 % of the time.
 name: mixed_radii
 description: Six robots with different safety and sensing radii track a gentle sinusoid.
 seed: 2
