@@ -4,7 +4,9 @@ The controller is evaluated inside the adaptive integrator's right-hand side
 (:func:`formation_ctrl.plants.ideal.integrate_closed_loop`), theta_hat integrated with the
 state. The horizon is integrated in one-second segments so that the recording grows as
 the run goes and an interrupt is honoured at once; each segment starts from the exact end
-state of the previous one. Samples are recorded at the scenario's rate.
+state of the previous one. Every accepted step is shown to the recorder, which keeps
+samples at the scenario's rate and the extrema in between (the ~1e8 N m torque peak of the
+first milliseconds lasts far less than a sample period).
 """
 
 from __future__ import annotations
@@ -65,32 +67,30 @@ def run_continuous(
         return tick.tau, tick.rate.ravel()
 
     def log(t: float, state: np.ndarray, theta_hat: np.ndarray) -> None:
+        """Every accepted integrator step goes to the recorder, which keeps samples at the
+        scenario's rate and the extrema (peak torque, min gap) of the steps in between."""
         with np.errstate(all="ignore"):
             tick = control(t, state, theta_hat)
         vel = state[:, 3:5]
         ts = TeamState(t=t, pose=state[:, :3], vel=vel, omega=omega_from_varpi(vel, r, b),
                        body_vel=np.column_stack([vel[:, 0], np.zeros(n), vel[:, 1]]))  # fmt: skip
-        rec.log_tick(t, observer.series(ts, tick, sc.reference.sample(t), 0, with_lyapunov=True))
+        series = observer.series(ts, tick, sc.reference.sample(t), 0, with_lyapunov=rec.due(t))
+        rec.log_tick(t, series)
 
     vel0 = varpi_from_omega(sc.omega0, r, b)
     y = np.concatenate([pose0, vel0], axis=1)
     theta = np.array(sc.theta_hat0, dtype=float)
-    period = 1.0 / sc.record.rate
     samples, t = 0, 0.0
     log(t, y, theta)
     samples += 1
     n_seg = max(1, math.ceil(sc.horizon / SEGMENT_S - 1e-9))
     for k in range(n_seg):
         t1 = min(sc.horizon, (k + 1) * SEGMENT_S)
-        first = math.floor(t / period + 1e-9) + 1
-        grid = np.arange(first, math.floor(t1 / period + 1e-9) + 1) * period
-        grid = grid[grid <= t1]
-        t_eval = grid if grid.size and np.isclose(grid[-1], t1) else np.append(grid, t1)
         res = integrate_closed_loop(
             params, y, feedback, (t, t1), aux0=theta.ravel(), method=s.method, rtol=s.rtol,
-            atol=s.atol, t_eval=t_eval, max_step=np.inf if s.max_step is None else s.max_step,
+            atol=s.atol, t_eval=None, max_step=np.inf if s.max_step is None else s.max_step,
         )  # fmt: skip
-        for j in range(res.t.size):
+        for j in range(1, res.t.size):
             log(float(res.t[j]), res.state[j], res.aux[j].reshape(n, 8))
             samples += 1
         if res.t.size:

@@ -23,16 +23,14 @@ from pathlib import Path
 import numpy as np
 
 from formation_ctrl import __version__
-from formation_ctrl.control import team_control
 from formation_ctrl.errors import ConfigError, FormationCtrlError
-from formation_ctrl.formations import headings_near
 from formation_ctrl.nodes import ControllerProcessError
 from formation_ctrl.physical import AdaptationOptions
 from formation_ctrl.plants.base import TeamState
-from formation_ctrl.plants.ideal import varpi_from_omega
 from formation_ctrl.recording import Recorder
 from formation_ctrl.runner.controllers import HostedTeam, TeamSetup, VectorisedTeam
 from formation_ctrl.runner.observe import Observer
+from formation_ctrl.runner.start import initial_pose
 from formation_ctrl.scenario.resolve import ResolvedScenario
 from formation_ctrl.sensing import Channel, SensingOptions, neighbours
 
@@ -95,18 +93,6 @@ def adaptation_options(sc: ResolvedScenario) -> AdaptationOptions:
         lower=None if pr is None else np.array(pr.lower, dtype=float),
         upper=None if pr is None else np.array(pr.upper, dtype=float),
     )
-
-
-def initial_pose(sc: ResolvedScenario) -> np.ndarray:
-    """pose0, with headings represented within pi of alpha_phi(t0) when the scenario asks."""
-    pose = np.array(sc.pose0, dtype=float)
-    if sc.headings_mode == "near_alpha_phi":
-        r, b = sc.dims.team(sc.n)
-        vel = varpi_from_omega(sc.omega0, r, b)
-        ref = sc.reference.sample(0.0)
-        out = team_control(pose, vel, sc.theta_hat0, sc.offsets, ref, sc.gains, sc.dims)
-        pose[:, 2] = headings_near(pose[:, 2], out.alpha_phi)
-    return pose
 
 
 def _make_plant(sc: ResolvedScenario, pose0: np.ndarray):
