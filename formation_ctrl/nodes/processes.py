@@ -206,9 +206,10 @@ class ProcessHost(LockStepHost):
                 elif i in pending:
                     replies[i] = self._read(i, request)
                     pending.discard(i)
-            for i in died:  # a reply sent just before dying was read above
-                if i in pending and not select.select([self._conns[i]], [], [], 0)[0]:
-                    self._fail(i, request, self._death(i))
+            for i in died:
+                if i in pending and select.select([self._conns[i]], [], [], 0)[0]:
+                    continue  # its last reply arrived after this poll: read it first
+                self._fail(i, request, self._death(i))
         return replies
 
     def _read(self, i: int, request: str) -> Any:
@@ -229,7 +230,7 @@ class ProcessHost(LockStepHost):
         process.join(_GRACE)
         code = process.exitcode
         if code is None:
-            return "its pipe closed while the process still runs"
+            return "its socket closed while the process still runs"
         if code < 0:
             return f"worker process died (killed by signal {-code})"
         return f"worker process died (exit code {code})"
