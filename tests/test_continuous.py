@@ -7,7 +7,6 @@ import dataclasses
 import numpy as np
 import pytest
 from control_snapshots import random_snapshot
-from scipy.integrate import solve_ivp
 
 from formation_ctrl.continuous import paper_setup, simulate_continuous
 from formation_ctrl.control import RobotDims, phi_II, phi_II_rate, team_control
@@ -15,43 +14,25 @@ from formation_ctrl.params import PAPER_ROBOT
 from formation_ctrl.plants.ideal import vector_field
 
 SEED = 0
-H = 5e-5
+H = 1e-6  # [s]: along f the state moves by |f| H; |v_dot| reaches 1e4 here
 
 
 def _closed_loop_states(snap, dts):
-    """States (pose, vel, theta_hat) of the closed loop (ideal plant + law) at t0 + dt."""
-    n = snap.pose.shape[0]
-    y0 = np.concatenate([snap.pose, snap.vel, snap.theta_hat], axis=1).ravel()
+    """States (pose, vel, theta_hat) at ``x0 + dt f(x0)``, f the closed loop's vector field.
 
-    def rhs(t, y):
-        Y = y.reshape(n, 13)
-        out = team_control(
-            Y[:, :3],
-            Y[:, 3:5],
-            Y[:, 5:],
-            snap.offsets,
-            snap.reference.sample(t),
-            snap.gains,
-            snap.dims,
-        )
-        f = vector_field(Y[:, :5], out.tau, PAPER_ROBOT)
-        return np.concatenate([f, out.theta_hat_dot], axis=1).ravel()
-
-    states = {}
-    for sign in (1.0, -1.0):
-        ds = sorted((d for d in dts if d * sign > 0), key=abs)
-        sol = solve_ivp(
-            rhs,
-            (snap.t, snap.t + sign * abs(ds[-1])),
-            y0,
-            method="DOP853",
-            rtol=1e-13,
-            atol=1e-13,
-            t_eval=[snap.t + d for d in ds],
-        )
-        for d, y in zip(ds, sol.y.T, strict=True):
-            states[d] = y.reshape(n, 13)
-    return states
+    The rate of phi_II along the closed loop at x0 is its directional derivative along
+    ``(f(x0), 1)`` in (state, time): sampled here for central differences, no integration.
+    """
+    out = team_control(*snap.args())
+    f = np.concatenate(
+        [
+            vector_field(np.concatenate([snap.pose, snap.vel], axis=1), out.tau, PAPER_ROBOT),
+            out.theta_hat_dot,
+        ],
+        axis=1,
+    )
+    Y0 = np.concatenate([snap.pose, snap.vel, snap.theta_hat], axis=1)
+    return H, {d: Y0 + d * H * f for d in dts}
 
 
 def _phi_II_at(snap, Y, t):
@@ -70,30 +51,38 @@ def _phi_II_at(snap, Y, t):
     )
 
 
+def _on_paper_robot(snap, seed):
+    """The snapshot with the paper robot's r, b and estimates within +-50 % of Theta."""
+    rng = np.random.default_rng(seed)
+    theta_hat = PAPER_ROBOT.Theta * (1.0 + 0.5 * rng.uniform(-1, 1, size=snap.theta_hat.shape))
+    return dataclasses.replace(
+        snap, dims=RobotDims(PAPER_ROBOT.r, PAPER_ROBOT.b), theta_hat=theta_hat
+    )
+
+
 @pytest.mark.parametrize("seed", range(8))
 def test_phi_II_rate_is_eq_48_pointwise(seed):
     """d/dt of (44) along the closed loop equals (48), at states with pairs in the band."""
-    snap = random_snapshot(900 + seed, n=5, margin=0.1)
-    snap = dataclasses.replace(snap, dims=RobotDims(PAPER_ROBOT.r, PAPER_ROBOT.b))
+    snap = random_snapshot(900 + seed, n=5, margin=0.3)
+    snap = _on_paper_robot(snap, seed)
     out0 = team_control(*snap.args())
     assert out0.neighbours.any()
     rate = phi_II_rate(out0, snap.ref, snap.gains, PAPER_ROBOT.D_bar)
-    states = _closed_loop_states(snap, (-2 * H, -H, H, 2 * H))
-    f = {d: _phi_II_at(snap, Y, snap.t + d) for d, Y in states.items()}
-    numeric = (8.0 * (f[H] - f[-H]) - (f[2 * H] - f[-2 * H])) / (12.0 * H)
+    h, states = _closed_loop_states(snap, (-2, -1, 1, 2))
+    f = {d: _phi_II_at(snap, Y, snap.t + d * h) for d, Y in states.items()}
+    numeric = (8.0 * (f[1] - f[-1]) - (f[2] - f[-2])) / (12.0 * h)
     assert rate < 0.0
     assert numeric == pytest.approx(rate, rel=1e-5)
 
 
 def test_phi_II_rate_check_is_sharp():
     """With a wrong true parameter the rate no longer matches (48): the check can fail."""
-    snap = random_snapshot(901, n=5, margin=0.1)
-    snap = dataclasses.replace(snap, dims=RobotDims(PAPER_ROBOT.r, PAPER_ROBOT.b))
+    snap = _on_paper_robot(random_snapshot(901, n=5, margin=0.3), 1)
     out0 = team_control(*snap.args())
     wrong = phi_II_rate(out0, snap.ref, snap.gains, 1.01 * PAPER_ROBOT.D_bar)
-    states = _closed_loop_states(snap, (-2 * H, -H, H, 2 * H))
-    f = {d: _phi_II_at(snap, Y, snap.t + d) for d, Y in states.items()}
-    numeric = (8.0 * (f[H] - f[-H]) - (f[2 * H] - f[-2 * H])) / (12.0 * H)
+    h, states = _closed_loop_states(snap, (-2, -1, 1, 2))
+    f = {d: _phi_II_at(snap, Y, snap.t + d * h) for d, Y in states.items()}
+    numeric = (8.0 * (f[1] - f[-1]) - (f[2] - f[-2])) / (12.0 * h)
     assert numeric != pytest.approx(wrong, rel=1e-5)
 
 
