@@ -39,7 +39,8 @@ def test_the_scenarios_directory_holds_the_named_files():
 def test_every_scenario_loads_and_resolves(path):
     run = load_scenario(path).resolve()
     n = run.n
-    assert run.pose0.shape == (n, 3) and run.omega0.shape == (n, 2)
+    assert run.pose0.shape == (n, 3)
+    assert run.omega0 is None or run.omega0.shape == (n, 2)  # None: team.omega0: virtual
     assert run.offsets.shape == (n, 2) and run.theta_hat0.shape == (n, 8)
     assert run.a_ij.shape == (n, n) and run.b_ij.shape == (n, n)
     assert len(run.names) == len(set(run.names)) == n
@@ -197,6 +198,16 @@ def test_adaptation_frozen_control_experiment():
     run = load_scenario_text(yaml.safe_dump(data), "frozen.yaml", PAPER.parent).resolve()
     np.testing.assert_allclose(run.theta_hat0, run.theta_true)
     assert run.adaptation.enabled is False
+
+
+def test_omega0_virtual_is_left_to_the_runner_and_misspellings_are_refused():
+    data = yaml.safe_load(PAPER.read_text())
+    data["team"]["omega0"] = "virtual"
+    run = load_scenario_text(yaml.safe_dump(data), "v.yaml", PAPER.parent).resolve()
+    assert run.omega0 is None
+    data["team"]["omega0"] = "virtul"
+    with pytest.raises(ScenarioError, match=r"team\.omega0"):
+        load_scenario_text(yaml.safe_dump(data), "v.yaml", PAPER.parent)
 
 
 def test_json_schema_exports_every_top_level_key():

@@ -40,6 +40,8 @@ class ResolvedScenario:
     ``control_dt`` is None for continuous-time control (ideal plant, mode continuous).
     ``torque_limit`` [N m] per wheel, None for unlimited. ``headings_mode`` says whether
     the runner must represent pose0[:, 2] within pi of alpha_phi(t0) (``near_alpha_phi``).
+    ``omega0`` (N, 2) initial wheel speeds [rad/s]; None for ``team.omega0: virtual`` (the
+    runner sets them from the virtual controls at t0, :mod:`formation_ctrl.runner.start`).
     """
 
     name: str
@@ -50,7 +52,7 @@ class ResolvedScenario:
     model_paths: tuple[Path, ...]
     params: tuple[DiffDriveParams, ...]
     pose0: np.ndarray
-    omega0: np.ndarray
+    omega0: np.ndarray | None
     offsets: np.ndarray
     R_lo: np.ndarray
     R_hi: np.ndarray
@@ -229,7 +231,11 @@ def _resolve(
     curve, u_min, u_max = _reference(spec, horizon, src)
     checks.check_k0(g.k0, make_psi(g.psi).rho_1, u_max, g.psi, src)
     phi0 = expand.headings(spec, seed, src)
-    omega0 = expand.per_robot_rows(spec.team.omega0, n, 2, src, ("team", "omega0"))
+    omega0 = (
+        None
+        if spec.team.omega0 == "virtual"
+        else expand.per_robot_rows(spec.team.omega0, n, 2, src, ("team", "omega0"))
+    )
     fraction, theta_values = expand.theta_fractions(spec, src)
     k = expand.per_robot(g.k, n, src, ("gains", "k"))
     L = expand.spd_matrix(g.L, 2, src, ("gains", "L"))

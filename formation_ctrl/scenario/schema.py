@@ -106,7 +106,9 @@ ModelPath = Annotated[str, Field(min_length=1, max_length=4096)]
 
 
 class Team(Node):
-    """The robots. Scalars apply to every robot; lists give one value per robot."""
+    """The robots. Scalars apply to every robot; lists give one value per robot.
+    ``omega0: virtual`` starts every robot's wheels at its virtual controls
+    (v, w) = (alpha_v_i, alpha_w_i) at t0 (computed by the runner from the initial pose)."""
 
     count: Count
     names: (
@@ -123,7 +125,11 @@ class Team(Node):
     R_hi: PerRobotLength
     positions: Layout
     headings: Headings = Headings()
-    omega0: Vec2 | Annotated[list[Vec2], Field(min_length=1, max_length=MAX_ROBOTS)] = [0.0, 0.0]
+    omega0: (
+        Vec2
+        | Annotated[list[Vec2], Field(min_length=1, max_length=MAX_ROBOTS)]
+        | Literal["virtual"]
+    ) = [0.0, 0.0]
     theta_hat0: ThetaHat0 = ThetaHat0(fraction=0.5)
 
 
