@@ -30,7 +30,7 @@ from formation_ctrl.plants.base import TeamState
 from formation_ctrl.recording import Recorder
 from formation_ctrl.runner.controllers import HostedTeam, TeamSetup, VectorisedTeam
 from formation_ctrl.runner.observe import Observer
-from formation_ctrl.runner.start import initial_pose
+from formation_ctrl.runner.start import with_initial_state
 from formation_ctrl.scenario.resolve import ResolvedScenario
 from formation_ctrl.sensing import Channel, SensingOptions, neighbours
 
@@ -145,7 +145,7 @@ def run_scenario(
     ``progress(t)`` is called now and then with the simulated time.
     """
     start = time.perf_counter()
-    pose0 = initial_pose(sc)
+    sc, pose0 = with_initial_state(sc)
     rec = _recorder(sc, out)
     ticks, t = 0, 0.0
     try:
