@@ -341,6 +341,15 @@ def test_a_factory_that_cannot_be_sent_is_reported():
         ProcessHost([ControllerSpec(dict), ControllerSpec(lambda: None)])
 
 
+def test_workers_run_single_threaded_blas_and_the_parent_keeps_its_environment():
+    before = dict(os.environ)
+    names = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS")
+    with ProcessHost([ControllerSpec(os.getenv, (name,)) for name in names]) as host:
+        got = host.call("__str__", [(), ()])  # each worker's "controller" is its getenv
+    assert got == [before.get("OPENBLAS_NUM_THREADS", "1"), before.get("OMP_NUM_THREADS", "1")]
+    assert dict(os.environ) == before
+
+
 def test_close_is_idempotent_and_joins_the_workers():
     host = ProcessHost(specs(3))
     pids = host.pids

@@ -17,11 +17,13 @@ module, against a fresh interpreter for ``spawn``.
 from __future__ import annotations
 
 import multiprocessing
+import os
 import select
 import socket
 import time
 import weakref
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from multiprocessing.process import BaseProcess
 from typing import Any, NoReturn
 
@@ -40,6 +42,24 @@ _PRELOAD = ["numpy", "formation_ctrl.nodes.worker"]
 """Imported once by the fork server, so that its forks inherit them."""
 _GRACE = 0.5
 """Seconds a worker gets to exit after SIGTERM (and after ``close``) before SIGKILL."""
+
+
+_ONE_THREAD = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+"""One BLAS/OpenMP thread per worker: the processes are the parallelism, and ten workers'
+thread pools spinning on two cores made the per-robot law twice as costly (measured)."""
+
+
+@contextmanager
+def _single_threaded_children() -> Iterator[None]:
+    """Children started inside (and a fork server started inside) get ``_ONE_THREAD`` in
+    their environment, unless the user set those variables; this process's is restored."""
+    added = {k: v for k, v in _ONE_THREAD.items() if k not in os.environ}
+    os.environ.update(added)
+    try:
+        yield
+    finally:
+        for key in added:
+            os.environ.pop(key, None)
 
 
 def _terminate(processes: list[BaseProcess], conns: list[Wire]) -> None:
@@ -101,28 +121,32 @@ class ProcessHost(LockStepHost):
             modules = {spec.factory.__module__ for spec in specs} | set(preload)
             context.set_forkserver_preload([*_PRELOAD, *sorted(modules - set(_PRELOAD))])
         try:
-            for name, spec in zip(self.names, specs, strict=True):
-                parent_end, child_end = socket.socketpair()
-                process = context.Process(
-                    target=serve, args=(child_end, spec), name=f"formation_ctrl {name}", daemon=True
-                )
-                self._processes.append(process)
-                self._conns.append(Wire(parent_end))
-                try:
-                    process.start()
-                except Exception as exc:  # e.g. a factory that cannot be pickled by name
-                    reason = f"cannot start its worker: {type(exc).__name__}: {exc}"
-                    raise ControllerProcessError(name, "start", 0, reason) from exc
-                finally:
-                    child_end.close()
-                i = len(self._conns) - 1
-                for fd, is_sentinel in ((parent_end.fileno(), False), (process.sentinel, True)):
-                    self._poller.register(fd, select.POLLIN)
-                    self._fds[fd] = (is_sentinel, i)
+            with _single_threaded_children():
+                self._start(context, specs)
             self._collect("start", start_timeout)
         except BaseException:
             self._finalizer()
             raise
+
+    def _start(self, context: Any, specs: Sequence[ControllerSpec]) -> None:
+        for name, spec in zip(self.names, specs, strict=True):
+            parent_end, child_end = socket.socketpair()
+            process = context.Process(
+                target=serve, args=(child_end, spec), name=f"formation_ctrl {name}", daemon=True
+            )
+            self._processes.append(process)
+            self._conns.append(Wire(parent_end))
+            try:
+                process.start()
+            except Exception as exc:  # e.g. a factory that cannot be pickled by name
+                reason = f"cannot start its worker: {type(exc).__name__}: {exc}"
+                raise ControllerProcessError(name, "start", 0, reason) from exc
+            finally:
+                child_end.close()
+            i = len(self._conns) - 1
+            for fd, is_sentinel in ((parent_end.fileno(), False), (process.sentinel, True)):
+                self._poller.register(fd, select.POLLIN)
+                self._fds[fd] = (is_sentinel, i)
 
     @property
     def pids(self) -> list[int]:
