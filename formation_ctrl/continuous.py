@@ -30,7 +30,9 @@ class ContinuousResult:
     ``tau`` (T, N, 2) [N m]; ``position_error`` (T, N) ``|q_i - q_id|`` [m];
     ``heading_error`` (T, N) ``phi_i - phi_od`` wrapped to (-pi, pi] [rad]; ``phi_e`` (T, N)
     ``phi_ie`` (not wrapped); ``phi_II`` (T,) eq. (44) and ``phi_II_rate`` (T,) eq. (48)
-    with the plant's true parameters; ``min_distance`` (T,) the smallest ``|q_ij|`` [m];
+    with the plant's true parameters; ``phi_II_rate_integral`` (T,) the integral of (48)
+    from 0, integrated by the solver alongside the state (so ``phi_II - phi_II[0]`` must
+    equal it to the integration error); ``min_distance`` (T,) the smallest ``|q_ij|`` [m];
     ``gap_all`` (T,) ``min_ij |q_ij| - a_ij`` [m] (Fig. 4e); ``status, message, nfev`` of the
     integrator (status < 0: stopped early, the samples end there); ``wall_time`` [s].
     """
@@ -45,6 +47,7 @@ class ContinuousResult:
     phi_e: np.ndarray
     phi_II: np.ndarray
     phi_II_rate: np.ndarray
+    phi_II_rate_integral: np.ndarray
     min_distance: np.ndarray
     gap_all: np.ndarray
     status: int
@@ -90,10 +93,15 @@ def simulate_continuous(
     theta0 = np.asarray(theta_hat0, dtype=float).reshape(n, 8)
     frozen = np.zeros(n * 8)
     law = TeamLaw(gains, dims, n)
+    aux_dot = np.empty(n * 8 + 1)
 
     def feedback(t: float, state: np.ndarray, aux: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        out = law(state[:, :3], state[:, 3:5], aux.reshape(n, 8), offsets, reference.sample(t))
-        return out.tau, (out.theta_hat_dot.ravel() if adapt else frozen)
+        """The law, (46)'s update of theta_hat, and (48) integrated alongside (aux[-1])."""
+        ref = reference.sample(t)
+        out = law(state[:, :3], state[:, 3:5], aux[:-1].reshape(n, 8), offsets, ref)
+        aux_dot[:-1] = out.theta_hat_dot.ravel() if adapt else frozen
+        aux_dot[-1] = phi_II_rate(out, ref, gains, params.D_bar)
+        return out.tau, aux_dot.copy()
 
     start = time.perf_counter()
     run: ClosedLoopResult = integrate_closed_loop(
@@ -101,7 +109,7 @@ def simulate_continuous(
         state0,
         feedback,
         (0.0, float(t_end)),
-        aux0=theta0.ravel(),
+        aux0=np.concatenate([theta0.ravel(), [0.0]]),
         method=method,
         rtol=rtol,
         atol=atol,
@@ -121,7 +129,7 @@ def _diagnose(
     wall: float,
 ) -> ContinuousResult:
     T, n = run.state.shape[0], run.state.shape[1]
-    theta_hat = run.aux.reshape(T, n, 8)
+    theta_hat = run.aux[:, :-1].reshape(T, n, 8)
     tau = np.empty((T, n, 2))
     pos_err, head_err, phi_e = np.empty((T, n)), np.empty((T, n)), np.empty((T, n))
     lyap, rate, dmin, gap = np.empty(T), np.empty(T), np.empty(T), np.empty(T)
@@ -153,6 +161,7 @@ def _diagnose(
         phi_e=phi_e,
         phi_II=lyap,
         phi_II_rate=rate,
+        phi_II_rate_integral=run.aux[:, -1],
         min_distance=dmin,
         gap_all=gap,
         status=run.status,

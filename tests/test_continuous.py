@@ -86,6 +86,31 @@ def test_phi_II_rate_check_is_sharp():
     assert numeric != pytest.approx(wrong, rel=1e-5)
 
 
+def _gentle_setup():
+    """Section V's team started 0.3 m off its formation slots, at speed, theta_hat = Theta."""
+    setup = paper_setup(SEED)
+    ref = setup["reference"].sample(0.0)
+    n = setup["offsets"].shape[0]
+    setup["pose0"] = np.column_stack(
+        [ref.q_od + setup["offsets"] + 0.3, np.full(n, ref.phi_od + 0.2)]
+    )
+    setup["vel0"] = np.column_stack([np.full(n, ref.u_od), np.zeros(n)])
+    setup["theta_hat0"] = np.tile(PAPER_ROBOT.Theta, (n, 1))
+    return setup
+
+
+@pytest.mark.parametrize("adapt", [True, False])
+def test_runner_integrates_eq_48_alongside(adapt):
+    """On a gentle start phi_II - phi_II(0) equals the integral of (48) to 1e-9; with
+    adaptation frozen theta_hat never moves; with it on it does."""
+    r = simulate_continuous(**_gentle_setup(), t_end=2.0, t_eval=np.linspace(0, 2, 41), adapt=adapt)
+    assert r.status == 0
+    np.testing.assert_allclose(r.phi_II - r.phi_II[0], r.phi_II_rate_integral, rtol=0, atol=1e-9)
+    assert np.all(np.diff(r.phi_II) < 0.0)
+    moved = np.abs(r.theta_hat - r.theta_hat[0]).max()
+    assert (moved > 1e-3) if adapt else (moved == 0.0)
+
+
 @pytest.fixture(scope="module")
 def paper_run():
     """Section V on the ideal plant, continuous-time, 60 s (seed 0): run once per session."""
@@ -122,12 +147,19 @@ def test_lyapunov_never_increases_over_the_first_20_s(paper_run):
 
 
 def test_lyapunov_rate_matches_eq_48_along_the_run(paper_run):
-    """phi_II(t_k+1) - phi_II(t_k) equals the integral of (48) (trapezoid) over the sample gap."""
+    """phi_II(t) - phi_II(0) equals the integral of (48), integrated alongside the state."""
     r = paper_run
     first = r.t <= 20.0
-    t, V, rate = r.t[first], r.phi_II[first], r.phi_II_rate[first]
-    dV = np.diff(V)
-    integral = 0.5 * (rate[1:] + rate[:-1]) * np.diff(t)
-    smooth = t[1:] > 0.05
-    err = np.abs(dV - integral)[smooth]
-    assert np.all(err <= 1e-2 * np.abs(integral[smooth]) + 1e-6 * V[0])
+    drift = r.phi_II[first] - r.phi_II[0] - r.phi_II_rate_integral[first]
+    assert np.abs(drift).max() <= 1e-6 * r.phi_II[0]
+    assert np.all(r.phi_II_rate <= 0.0)
+
+
+def test_transient_is_reported_not_hidden(paper_run):
+    """equations.md §8: torque peaks ~1e8 N m in the first ms, theta_hat thrown off Theta."""
+    r = paper_run
+    peak = np.abs(r.tau).max(axis=(1, 2))
+    assert peak.max() > 1e7 and r.t[np.argmax(peak)] < 0.005
+    assert peak[r.t > 45.0].max() < 1e3
+    d22_hat = r.theta_hat[-1, :, 6]
+    assert np.max(np.abs(d22_hat - PAPER_ROBOT.Theta[6])) > 10.0
