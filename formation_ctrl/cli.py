@@ -22,11 +22,15 @@ def _run(args: argparse.Namespace) -> int:
     out = Path(args.output) if args.output else Path(Path(args.scenario).stem + ".rrd")
     if out.suffix != ".rrd":
         raise ConfigError(f"{out}: -o: expected a path ending in .rrd")
+    resolved = scenario.resolve(seed=args.seed, plant=args.plant, horizon=args.horizon)
+    if args.check:
+        print(f"{args.scenario}: valid ({resolved.n} robots, {resolved.plant} plant, "
+              f"horizon {resolved.horizon:g} s)")  # fmt: skip
+        return 0
     if out.exists() and not args.force:
         raise ConfigError(f"{out}: exists; pass --force to overwrite it")
     if not out.parent.resolve().is_dir():
         raise ConfigError(f"{out}: directory {out.parent} does not exist")
-    resolved = scenario.resolve(seed=args.seed, plant=args.plant, horizon=args.horizon)
     progress = _progress_bar(resolved.horizon) if sys.stderr.isatty() else None
     try:
         outcome = run_scenario(resolved, out, processes=args.processes,
@@ -64,8 +68,26 @@ class _progress_bar:  # noqa: N801 - used like a function
         self._bar.close()
 
 
+RUN_EPILOG = """\
+exit codes:
+  0    completed: the horizon was reached
+  1    stopped or failed: a fault whose policy is 'stop' (non-finite state or torque,
+       MuJoCo instability warning, controller process died or hung, safety violation or
+       contact if the scenario's faults: say stop) or an error inside the run
+  2    bad input: the scenario, a model file or an option was refused before anything
+       ran (one line on stderr: file: yaml.path: found; allowed); nothing was written
+  3    internal error of formation-ctrl (a bug: please report the line on stderr)
+  130  interrupted by SIGINT (Ctrl-C) or SIGTERM
+Whenever a run started, its recording is complete up to the last tick and holds the
+status and the reason (formation-ctrl inspect shows both)."""
+
+
 def _add_run_command(subparsers: argparse._SubParsersAction) -> None:
-    p = subparsers.add_parser("run", help="run a scenario headless to a Rerun recording")
+    p = subparsers.add_parser(
+        "run", help="run a scenario headless to a Rerun recording", epilog=RUN_EPILOG,
+        description="Run a scenario headless and record it to a Rerun .rrd file.",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )  # fmt: skip
     p.add_argument("scenario", help="scenario YAML file")
     p.add_argument("-o", "--output", help="recording to write (default: SCENARIO.rrd here)")
     p.add_argument("--plant", choices=["mujoco", "ideal"], help="override the scenario's plant")
@@ -74,6 +96,8 @@ def _add_run_command(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--processes", action="store_true", help="one OS process per robot")
     p.add_argument("--force", action="store_true", help="overwrite an existing recording")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument("--check", action="store_true",
+                   help="validate the scenario (and the options) and exit 0 without running")
     p.set_defaults(handler=_run)
 
 
@@ -97,6 +121,8 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+INTERNAL_ERROR_EXIT = 3
+"""Exit code of an unexpected exception (a bug), reported as one line."""
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -113,6 +139,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("formation-ctrl: interrupted", file=sys.stderr)
         return 130
+    except Exception as error:
+        text = " ".join(f"{type(error).__name__}: {error}".split())
+        print(f"formation-ctrl: internal error (please report): {text}", file=sys.stderr)
+        return INTERNAL_ERROR_EXIT
 
 
 if __name__ == "__main__":

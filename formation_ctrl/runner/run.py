@@ -6,7 +6,8 @@ non-finite state or torque, a MuJoCo instability warning, a controller process t
 or hung, a safety violation or contact when asked to stop on them), ``interrupted``
 (SIGINT / SIGTERM) or ``failed`` (an unexpected error inside the run). In every case the
 recording is closed — complete and valid up to the last tick — with the reason logged as
-an event, and only then renamed to its final name.
+an event, and only then renamed to its final name. The events of a run and what the
+scenario's ``faults`` policy does on each: :mod:`formation_ctrl.runner.events`.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ import threading
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -26,9 +27,9 @@ from formation_ctrl import __version__
 from formation_ctrl.errors import ConfigError, FormationCtrlError
 from formation_ctrl.nodes import ControllerProcessError
 from formation_ctrl.physical import AdaptationOptions
-from formation_ctrl.plants.base import TeamState
 from formation_ctrl.recording import Recorder
 from formation_ctrl.runner.controllers import HostedTeam, TeamSetup, VectorisedTeam
+from formation_ctrl.runner.events import FaultMonitor, StopRunError
 from formation_ctrl.runner.observe import Observer
 from formation_ctrl.runner.start import with_initial_state
 from formation_ctrl.scenario.resolve import ResolvedScenario
@@ -41,7 +42,9 @@ EXIT_CODES = {"completed": 0, "stopped": 1, "failed": 1, "interrupted": 130}
 @dataclass(frozen=True)
 class RunOutcome:
     """How a run ended: ``status`` (see the module docstring), ``reason`` (one line, None
-    when completed), simulated time reached ``t_end`` [s], control ``ticks``, ``wall_s``."""
+    when completed), simulated time reached ``t_end`` [s], control ``ticks``, ``wall_s``,
+    the recording's ``path`` and the fault episodes ``counts`` (see
+    :class:`~formation_ctrl.runner.events.FaultMonitor`)."""
 
     status: str
     reason: str | None
@@ -49,19 +52,20 @@ class RunOutcome:
     ticks: int
     wall_s: float
     path: Path
+    counts: dict[str, int] = field(default_factory=dict)
 
     @property
     def exit_code(self) -> int:
         return EXIT_CODES[self.status]
 
 
-class _StopRunError(Exception):
-    """Ends a run from inside its loop (or inside the integrator's right-hand side)."""
+@dataclass
+class _Progress:
+    """Where a run is: simulated time ``t`` [s] and control ``ticks`` done (for the
+    outcome of a run that ends by an unexpected error)."""
 
-    def __init__(self, status: str, reason: str) -> None:
-        super().__init__(reason)
-        self.status = status
-        self.reason = reason
+    t: float = 0.0
+    ticks: int = 0
 
 
 @contextmanager
@@ -146,47 +150,48 @@ def run_scenario(
     """
     start = time.perf_counter()
     sc, pose0 = with_initial_state(sc)
-    rec = _recorder(sc, out)
-    ticks, t = 0, 0.0
-    try:
-        with _signals_to_flag() as flag:
+    where = _Progress()
+    with _signals_to_flag() as flag:  # before the recording exists: no signal loses it
+        rec = _recorder(sc, out)
+        monitor = FaultMonitor(sc.faults, rec, sc.names)
+        try:
             if sc.control_dt is None:
                 from formation_ctrl.runner.continuous import run_continuous
 
-                t, ticks = run_continuous(sc, pose0, rec, flag, progress)
+                where.t, where.ticks = run_continuous(sc, pose0, rec, flag, progress)
             else:
-                t, ticks = _run_sampled(sc, pose0, rec, flag, progress, processes, per_robot,
-                                        process_timeout)  # fmt: skip
-        status, reason = "completed", None
-    except _StopRunError as stop:
-        status, reason = stop.status, stop.reason
-        t, ticks = getattr(stop, "t", t), getattr(stop, "ticks", ticks)
-    except ControllerProcessError as err:
-        status, reason = "stopped", f"controller process: {err}"
-    except FormationCtrlError as err:
-        status, reason = "failed", str(err)
-    except Exception as err:
-        status, reason = "failed", f"{type(err).__name__}: {err}"
-    if reason is not None:
-        rec.log_event(t, "stop", reason)
-    rec.close(status=status, reason=reason)
-    return RunOutcome(status, reason, t, ticks, time.perf_counter() - start, Path(out))
-
-
-def _policy_stop(sc: ResolvedScenario, event: str) -> bool:
-    return getattr(sc.faults, event) == "stop"
+                _run_sampled(sc, pose0, rec, monitor, flag, where, progress, processes,
+                             per_robot, process_timeout)  # fmt: skip
+            status, reason = "completed", None
+        except StopRunError as stop:
+            status, reason = stop.status, stop.reason
+            where.t, where.ticks = stop.t, stop.ticks
+        except FormationCtrlError as err:
+            status, reason = "failed", str(err)
+        except Exception as err:
+            status, reason = "failed", f"{type(err).__name__}: {err}"
+        if reason is not None:
+            rec.log_event(where.t, "stop", reason)
+        rec.log_event(where.t, "counts", monitor.summary())
+        rec.close(status=status, reason=reason)
+    return RunOutcome(status, reason, where.t, where.ticks, time.perf_counter() - start,
+                      Path(out), dict(monitor.counts))  # fmt: skip
 
 
 def _run_sampled(
     sc: ResolvedScenario,
     pose0: np.ndarray,
     rec: Recorder,
+    monitor: FaultMonitor,
     flag: list[str],
+    where: _Progress,
     progress: Callable[[float], None] | None,
     processes: bool,
     per_robot: bool,
     process_timeout: float,
-) -> tuple[float, int]:
+) -> None:
+    """The control tick of architecture.md, ``horizon / control_dt`` times; every check of
+    :class:`FaultMonitor` at the tick its event happens; ``where`` follows the run."""
     dt = float(sc.control_dt)
     plant = _make_plant(sc, pose0)
     setup = TeamSetup(
@@ -207,68 +212,47 @@ def _run_sampled(
     observer = Observer(sc.params, sc.offsets, sc.R_lo, sc.gains, sc.dims, lyapunov=True)
     n_ticks = max(1, round(sc.horizon / dt))
     contacts = 0
-    state: TeamState = plant.read()
-    tick = 0
     try:
         for tick in range(n_ticks + 1):
             state = plant.read()
-            if flag:
-                raise _stop_at("interrupted", f"received {flag[0]}", state.t, tick)
-            if not (np.all(np.isfinite(state.pose)) and np.all(np.isfinite(state.vel))):
-                bad = _bad_robots(sc, state.pose, state.vel)
-                raise _stop_at("stopped", f"non-finite state at t = {state.t:.6g} s ({bad})",
-                               state.t, tick)  # fmt: skip
+            where.t, where.ticks = state.t, tick
+            monitor.signal(flag, state.t, tick)
+            monitor.state(state.pose, state.vel, state.t, tick)
             ref = sc.reference.sample(state.t)
             heard = channel.transmit(tick, neighbours(state.pose[:, :2], sc.R_hi),
                                      state.pose, state.vel, sc.offsets)  # fmt: skip
-            with np.errstate(all="ignore"):
+            with _process_faults(state.t, tick), np.errstate(all="ignore"):
                 ctl = team.tick(heard, state.pose, state.vel, ref)
             series = observer.series(state, ctl, ref, contacts,
                                      with_lyapunov=rec.due(state.t) or tick == n_ticks)  # fmt: skip
             rec.log_tick(state.t, series)
-            _check_events(sc, rec, state.t, tick, series, ctl.tau)
+            monitor.torque(ctl.tau, state.t, tick)
+            monitor.gaps(series.distances, sc.R_lo, series.min_gap, state.t, tick)
             if tick == n_ticks:
                 break
             plant.apply(ctl.tau)
             report = plant.advance(dt)
-            team.advance(dt)
+            with _process_faults(state.t, tick):
+                team.advance(dt)
             contacts = int(report.contacts.shape[0])
-            if report.warnings:
-                text = f"MuJoCo warning {', '.join(report.warnings)} at t = {plant.t:.6g} s"
-                rec.log_event(plant.t, "warning", text)
-                if _policy_stop(sc, "instability"):
-                    raise _stop_at("stopped", text, plant.t, tick + 1)
+            monitor.contacts(report.contacts, plant.t, tick + 1)
+            monitor.warnings(report.warnings, plant.t, tick + 1)
             if progress is not None and tick % 250 == 0:
                 progress(plant.t)
     finally:
         team.close()
-    return state.t, tick
 
 
-def _check_events(sc, rec, t, tick, series, tau) -> None:
-    if not np.all(np.isfinite(tau)):
-        raise _stop_at("stopped", f"non-finite torque at t = {t:.6g} s "
-                       f"({_bad_robots(sc, tau)})", t, tick)  # fmt: skip
-    if series.safety_violations:
-        rec.log_event(t, "warning", f"{series.safety_violations} safety-disc violation(s), "
-                      f"min gap {series.min_gap:.4g} m at t = {t:.6g} s")  # fmt: skip
-        if _policy_stop(sc, "safety_violation"):
-            raise _stop_at("stopped", f"safety-disc violation at t = {t:.6g} s", t, tick)
-    if series.contacts:
-        rec.log_event(t, "warning", f"{series.contacts} robot-robot contact(s) at t = {t:.6g} s")
-        if _policy_stop(sc, "contact"):
-            raise _stop_at("stopped", f"robot-robot contact at t = {t:.6g} s", t, tick)
+@contextmanager
+def _process_faults(t: float, tick: int) -> Iterator[None]:
+    """A controller process that died, hung or raised stops the run at this tick
+    (``faults.process_death`` is always ``stop``)."""
+    try:
+        yield
+    except ControllerProcessError as err:
+        raise StopRunError("stopped", f"controller process: {err}", t, tick) from None
 
 
-def _bad_robots(sc: ResolvedScenario, *arrays: np.ndarray) -> str:
-    bad = np.zeros(sc.n, dtype=bool)
-    for a in arrays:
-        bad |= ~np.all(np.isfinite(a.reshape(sc.n, -1)), axis=1)
-    names = [sc.names[i] for i in np.flatnonzero(bad)]
-    return ", ".join(names[:5]) + (f" and {len(names) - 5} more" if len(names) > 5 else "")
-
-
-def _stop_at(status: str, reason: str, t: float, ticks: int) -> _StopRunError:
-    stop = _StopRunError(status, reason)
-    stop.t, stop.ticks = t, ticks
-    return stop
+def _stop_at(status: str, reason: str, t: float, ticks: int) -> StopRunError:
+    """The :class:`StopRunError` that ends a run at ``t`` [s] after ``ticks`` ticks."""
+    return StopRunError(status, reason, t, ticks)

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, Strict
+from pydantic import BaseModel, ConfigDict, Field, Strict, ValidationInfo, field_validator
 
 MAX_ROBOTS = 10_000
 MAX_HORIZON = 1e6  # s
@@ -273,18 +273,38 @@ class Sensing(Node):
 
 
 Policy = Literal["stop", "record"]
+_ONLY_STOP = {
+    "nan": "a non-finite state or torque leaves nothing to integrate from",
+    "process_death": "a controller that died or hung leaves its robot without torques",
+    "signal": "SIGINT / SIGTERM ask the run to end",
+}
 
 
 class Faults(Node):
-    """What a run does on each event: ``stop`` ends it (recorded), ``record`` logs and goes
-    on."""
+    """What a run does on each event: ``stop`` ends it at that tick (recorded, with the
+    reason as an event), ``record`` logs an event when the fault starts (a pair entering a
+    violation or contact, a new MuJoCo warning), counts it and goes on.
 
-    nan: Policy = "stop"
+    ``nan`` (a non-finite state or torque), ``process_death`` (a controller process that
+    died, hung or raised, in ``--processes`` mode) and ``signal`` (SIGINT / SIGTERM) can
+    only ``stop``: there is no run to go on with. ``instability`` (a MuJoCo warning),
+    ``safety_violation`` (two safety discs overlap: ||q_ij|| < R_lo_i + R_lo_j, eq. 7) and
+    ``contact`` (two robots' bodies touch in MuJoCo) may do either.
+    """
+
+    nan: Literal["stop"] = "stop"
     instability: Policy = "stop"
-    process_death: Policy = "stop"
-    signal: Policy = "stop"
+    process_death: Literal["stop"] = "stop"
+    signal: Literal["stop"] = "stop"
     safety_violation: Policy = "record"
     contact: Policy = "record"
+
+    @field_validator("nan", "process_death", "signal", mode="before")
+    @classmethod
+    def _only_stop(cls, value: object, info: ValidationInfo) -> object:
+        if value == "record":
+            raise ValueError(f"must be 'stop' ({_ONLY_STOP[info.field_name]})")
+        return value
 
 
 Series = Literal[

@@ -1,0 +1,119 @@
+"""The events of a run and what the scenario's ``faults`` policy does on each.
+
+Every check runs at the control tick the event happens. A fault whose policy is ``stop``
+raises :class:`StopRunError`, which ends the run at that tick; one whose policy is ``record``
+is logged as an event of the recording when it *starts* — a pair of robots entering a
+safety-disc violation or a contact, a MuJoCo warning not raised in the previous period —
+and counted, and the run goes on. A pair that stays in violation for many ticks is one
+episode and one event; it counts again when it leaves and re-enters.
+
+Events and their policy key (``faults.<key>``, defaults in brackets): a non-finite state
+or torque ``nan`` [stop only], a MuJoCo warning ``instability`` [stop], a safety-disc
+violation ``safety_violation`` [record], a robot–robot contact ``contact`` [record], a
+controller process that died or hung ``process_death`` [stop only], SIGINT / SIGTERM
+``signal`` [stop only].
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from formation_ctrl.recording import Recorder
+from formation_ctrl.scenario.schema import Faults
+
+
+class StopRunError(Exception):
+    """Ends a run at simulated time ``t`` [s] after ``ticks`` control ticks; ``status``
+    is ``stopped`` or ``interrupted`` and ``reason`` one line."""
+
+    def __init__(self, status: str, reason: str, t: float, ticks: int) -> None:
+        super().__init__(reason)
+        self.status = status
+        self.reason = reason
+        self.t = t
+        self.ticks = ticks
+
+
+def violating_pairs(distances: np.ndarray, R_lo: np.ndarray) -> set[tuple[int, int]]:
+    """Pairs i < j whose safety discs overlap, ||q_ij|| < R_lo_i + R_lo_j (eq. 7 broken)."""
+    i, j = np.nonzero(np.triu(distances < R_lo[:, None] + R_lo[None, :], k=1))
+    return set(zip(i.tolist(), j.tolist(), strict=True))
+
+
+class FaultMonitor:
+    """Applies ``faults`` to the events of one run and logs them to ``rec``.
+
+    ``counts`` holds, per policy key, how many episodes started (for ``instability``: how
+    many distinct warnings were raised).
+    """
+
+    def __init__(self, faults: Faults, rec: Recorder, names: Sequence[str]) -> None:
+        self.faults = faults
+        self.rec = rec
+        self.names = tuple(names)
+        self.counts = {"safety_violation": 0, "contact": 0, "instability": 0}
+        self._active: dict[str, set] = {key: set() for key in self.counts}
+
+    def _pair(self, pair: tuple[int, int]) -> str:
+        return f"{self.names[pair[0]]} - {self.names[pair[1]]}"
+
+    def _bad(self, *arrays: np.ndarray) -> str:
+        n = len(self.names)
+        bad = np.zeros(n, dtype=bool)
+        for a in arrays:
+            bad |= ~np.all(np.isfinite(np.asarray(a, dtype=float).reshape(n, -1)), axis=1)
+        names = [self.names[i] for i in np.flatnonzero(bad)]
+        more = f" and {len(names) - 5} more" if len(names) > 5 else ""
+        return ", ".join(names[:5]) + more
+
+    def signal(self, flag: Sequence[str], t: float, tick: int) -> None:
+        """A SIGINT / SIGTERM received since the last tick ends the run (``interrupted``)."""
+        if flag:
+            raise StopRunError("interrupted", f"received {flag[0]}", t, tick)
+
+    def state(self, pose: np.ndarray, vel: np.ndarray, t: float, tick: int) -> None:
+        """A non-finite pose or velocity stops the run, naming the robots."""
+        if not (np.all(np.isfinite(pose)) and np.all(np.isfinite(vel))):
+            raise StopRunError("stopped", f"non-finite state at t = {t:.6g} s "
+                          f"({self._bad(pose, vel)})", t, tick)  # fmt: skip
+
+    def torque(self, tau: np.ndarray, t: float, tick: int) -> None:
+        """A non-finite torque stops the run, naming the robots."""
+        if not np.all(np.isfinite(tau)):
+            raise StopRunError("stopped", f"non-finite torque at t = {t:.6g} s "
+                          f"({self._bad(tau)})", t, tick)  # fmt: skip
+
+    def _episodes(self, key: str, current: set, t: float, tick: int, what: str,
+                  detail: str = "") -> None:  # fmt: skip
+        started = sorted(current - self._active[key])
+        self._active[key] = current
+        if not started:
+            return
+        self.counts[key] += len(started)
+        shown = ", ".join(self._pair(p) if isinstance(p, tuple) else str(p) for p in started[:5])
+        more = f" and {len(started) - 5} more" if len(started) > 5 else ""
+        text = f"{what} {shown}{more}{detail} at t = {t:.6g} s"
+        self.rec.log_event(t, "warning", text)
+        if getattr(self.faults, key) == "stop":
+            raise StopRunError("stopped", text, t, tick)
+
+    def gaps(self, distances: np.ndarray, R_lo: np.ndarray, min_gap: float, t: float,
+             tick: int) -> None:  # fmt: skip
+        """Pairs whose safety discs start to overlap (eq. 7 broken)."""
+        self._episodes("safety_violation", violating_pairs(distances, R_lo), t, tick,
+                       "safety-disc violation", f" (min gap {min_gap:.4g} m)")  # fmt: skip
+
+    def contacts(self, pairs: np.ndarray, t: float, tick: int) -> None:
+        """Pairs of robots whose bodies start to touch (MuJoCo contacts, (K, 2) indices)."""
+        current = {(int(min(i, j)), int(max(i, j))) for i, j in np.asarray(pairs).reshape(-1, 2)}
+        self._episodes("contact", current, t, tick, "robot-robot contact")
+
+    def warnings(self, warnings: Sequence[str], t: float, tick: int) -> None:
+        """MuJoCo warnings raised in the period that ended at ``t``."""
+        self._episodes("instability", set(warnings), t, tick, "MuJoCo warning")
+
+    def summary(self) -> str:
+        """One line: the episodes counted, e.g. ``safety_violation 2, contact 0, …``."""
+        return ", ".join(f"{key} {count}" for key, count in self.counts.items())
