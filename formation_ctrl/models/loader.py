@@ -12,29 +12,41 @@ from formation_ctrl.models.mjcf_xml import params_from_model
 from formation_ctrl.models.urdf_import import import_diffdrive_urdf
 from formation_ctrl.params import DiffDriveParams
 
+MJCF_SUFFIXES = (".xml", ".mjcf")
 
-def load_robot_model(path: str | Path, **import_options) -> tuple[mujoco.MjSpec, DiffDriveParams]:
-    """The robot's MjSpec and the parameters of [Do2008] it has.
 
-    ``.urdf``: imported by :func:`import_diffdrive_urdf` (``import_options`` are its
-    keyword options) and built by :func:`build_mjcf`. ``.xml``: read with
-    ``MjSpec.from_file``; the parameters are read back from the compiled model by
-    :func:`params_from_model` (it must have the structure of models/diffdrive).
-    """
+def read_robot_spec(path: str | Path, **import_options) -> mujoco.MjSpec:
+    """The robot's MjSpec: ``.urdf`` imported by :func:`import_diffdrive_urdf`
+    (``import_options`` are its keyword options) and built by :func:`build_mjcf`;
+    ``.xml``/``.mjcf`` read with ``MjSpec.from_file``."""
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix == ".urdf":
-        robot = import_diffdrive_urdf(path, **import_options)
-        return build_mjcf(robot), robot.params
+        return build_mjcf(import_diffdrive_urdf(path, **import_options))
     if import_options:
         raise ModelError(f"{path}: import options {sorted(import_options)} apply to URDFs only")
-    if suffix != ".xml":
-        raise ModelError(f"{path}: a robot model is a .xml (MJCF) or .urdf file")
+    if suffix not in MJCF_SUFFIXES:
+        raise ModelError(f"{path}: a robot model is a .xml/.mjcf (MJCF) or .urdf file")
     if not path.is_file():
         raise ModelError(f"{path}: no such file")
     try:
-        spec = mujoco.MjSpec.from_file(str(path))
-        model = spec.compile()
+        return mujoco.MjSpec.from_file(str(path))
     except ValueError as error:
         raise ModelError(f"{path}: {str(error).splitlines()[0]}") from None
-    return spec, params_from_model(model)
+
+
+def compile_robot(spec: mujoco.MjSpec, source: str) -> mujoco.MjModel:
+    """``spec.compile()``; a MuJoCo compiler error becomes a one-line ModelError."""
+    try:
+        return spec.compile()
+    except ValueError as error:
+        raise ModelError(f"MuJoCo cannot compile {source}: {str(error).splitlines()[0]}") from None
+
+
+def load_robot_model(path: str | Path, **import_options) -> tuple[mujoco.MjSpec, DiffDriveParams]:
+    """The robot's MjSpec (:func:`read_robot_spec`) and the parameters of [Do2008] it has,
+    read back from the compiled spec by :func:`params_from_model` (for a URDF they equal
+    the importer's derivation, which the built MJCF encodes)."""
+    spec = read_robot_spec(path, **import_options)
+    return spec, params_from_model(compile_robot(spec, f"'{Path(path).name}'"),
+                                   source=f"'{Path(path).name}'")

@@ -1,4 +1,5 @@
-"""The MuJoCo plant: N copies of ``models/diffdrive`` on one floor, driven by wheel torques.
+"""The MuJoCo plant: N copies of one robot model (an MJCF or URDF file, or an MjSpec; by
+default ``models/diffdrive``) on one floor, driven by wheel torques.
 
 The world is built with :class:`mujoco.MjSpec`: every robot's elements carry the name prefix
 ``robot_00/``, ``robot_01/``, … (more digits from N > 100). Attaching the robot once per
@@ -22,6 +23,7 @@ import mujoco
 import numpy as np
 
 from formation_ctrl.errors import ConfigError, ModelError
+from formation_ctrl.models.loader import read_robot_spec
 from formation_ctrl.models.mjcf_xml import params_from_model
 from formation_ctrl.params import DiffDriveParams
 from formation_ctrl.plants.base import StepReport, TeamState
@@ -59,21 +61,26 @@ def _digits(n: int) -> int:
     return max(2, len(str(n - 1)))
 
 
-def load_robot_spec(model_path: str | Path = DEFAULT_MODEL) -> mujoco.MjSpec:
-    """The robot MJCF as a spec, without keyframes (a world has its own initial state)."""
-    path = Path(model_path)
-    if not path.is_file():
-        raise ModelError(f"{path}: robot model not found")
-    try:
-        spec = mujoco.MjSpec.from_file(str(path))
-    except ValueError as err:
-        raise ModelError(f"{path}: {err}") from err
+RobotModel = str | Path | mujoco.MjSpec
+"""A robot model: an MJCF (``.xml``/``.mjcf``) or URDF file, or an MjSpec of one robot."""
+
+
+def load_robot_spec(model: RobotModel = DEFAULT_MODEL) -> mujoco.MjSpec:
+    """The robot as a spec of its own, without keyframes (a world has its own initial state).
+
+    A URDF is imported and built by :func:`formation_ctrl.models.loader.read_robot_spec`, so
+    no MJCF needs writing by hand; a given MjSpec is copied, never changed.
+    """
+    if isinstance(model, mujoco.MjSpec):
+        spec, source = model.copy(), f"spec '{model.modelname}'"
+    else:
+        spec, source = read_robot_spec(model), str(model)
     for key in list(spec.keys):
         spec.delete(key)
     names = {b.name for b in spec.bodies} | {j.name for j in spec.joints}
     missing = {CHASSIS, RIGHT_WHEEL, LEFT_WHEEL, RIGHT_JOINT, LEFT_JOINT} - names
     if missing:
-        raise ModelError(f"{path}: a diff-drive robot needs bodies/joints {sorted(missing)}")
+        raise ModelError(f"{source}: a diff-drive robot needs bodies/joints {sorted(missing)}")
     return spec
 
 
@@ -104,11 +111,11 @@ def _attach_tree(robot: mujoco.MjSpec, n: int, width: int, cache: dict) -> mujoc
     return spec
 
 
-def build_world(n: int, model_path: str | Path = DEFAULT_MODEL) -> mujoco.MjSpec:
+def build_world(n: int, model: RobotModel = DEFAULT_MODEL) -> mujoco.MjSpec:
     """One world of ``n`` robots named ``robot_<i>/…`` on a floor (contype 0, conaffinity 1)."""
     if n < 1:
         raise ConfigError(f"a team needs at least one robot, got n = {n}")
-    robot = load_robot_spec(model_path)
+    robot = load_robot_spec(model)
     world = _empty_like(robot)
     world.modelname = f"{robot.modelname} x {n}"
     world.worldbody.add_geom(
@@ -123,9 +130,9 @@ def build_world(n: int, model_path: str | Path = DEFAULT_MODEL) -> mujoco.MjSpec
 
 def robot_params(model: mujoco.MjModel, prefix: str = "") -> DiffDriveParams:
     """The paper's parameters of one robot read back from a compiled model (the robot named
-    ``prefix``): see :func:`formation_ctrl.models.mjcf_xml.params_from_model`, which also
-    handles chassis inertias whose principal axes are not the body frame's (URDF imports)."""
-    return params_from_model(model, prefix)
+    ``prefix``) by the package's one reader,
+    :func:`formation_ctrl.models.mjcf_xml.params_from_model`."""
+    return params_from_model(model, prefix, source=f"robot '{prefix}'" if prefix else "robot")
 
 
 @dataclass(frozen=True)
@@ -186,6 +193,8 @@ def _wrap(a: np.ndarray) -> np.ndarray:
 class MujocoPlant:
     """N robots of ``model_path`` in one MuJoCo world: a :class:`~formation_ctrl.plants.base.Plant`.
 
+    ``model_path`` is an MJCF or URDF file or an MjSpec of one robot (:data:`RobotModel`).
+
     ``pose0`` (N, 3) [x, y, phi] of P0; initial speeds as ``omega0`` (wheel speeds) or
     ``vel0`` ([v, w]), the chassis given the matching rolling velocity. Options override
     the model's ``timestep`` [s], ``integrator`` (one of :data:`INTEGRATORS`) and the
@@ -197,7 +206,7 @@ class MujocoPlant:
         pose0: np.ndarray,
         omega0: np.ndarray | None = None,
         vel0: np.ndarray | None = None,
-        model_path: str | Path = DEFAULT_MODEL,
+        model_path: RobotModel = DEFAULT_MODEL,
         t0: float = 0.0,
         timestep: float | None = None,
         integrator: str | None = None,

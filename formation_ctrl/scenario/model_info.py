@@ -65,132 +65,22 @@ class ModelInfo:
 
 
 def read_model(path: Path) -> ModelInfo:
-    """Compile a robot model with MuJoCo and read its parameters.
+    """Build a robot model as the MuJoCo plant does (a URDF through the importer,
+    :func:`~formation_ctrl.models.loader.read_robot_spec`), compile it and measure its
+    parameters with :func:`~formation_ctrl.models.mjcf_xml.params_from_model`.
 
-    The parameters are measured from the compiled bodies (for the package's
-    ``diffdrive/diffdrive.xml`` they are the paper's, :data:`~formation_ctrl.params.PAPER_ROBOT`).
+    For the package's ``diffdrive/diffdrive.xml`` they are the paper's,
+    :data:`~formation_ctrl.params.PAPER_ROBOT`.
     """
-    import mujoco  # the scenario module needs MuJoCo only for reading robot models
+    # the scenario module needs MuJoCo (and the importer) only for reading robot models
+    from formation_ctrl.models.loader import compile_robot, read_robot_spec
+    from formation_ctrl.models.mjcf_xml import params_from_model
 
     kind = model_kind(path)
-    try:
-        spec = mujoco.MjSpec.from_file(str(path))
-        root = spec.worldbody.first_body()
-        if kind == "urdf" and root is not None and root.first_joint() is None:
-            root.add_freejoint()  # otherwise MuJoCo welds the root link to the world
-        model = spec.compile()
-    except Exception as err:  # mujoco raises ValueError, but the message is the point
-        raise ModelError(
-            f"MuJoCo cannot compile '{path.name}': {str(err).splitlines()[0]}"
-        ) from None
-    data = mujoco.MjData(model)
-    mujoco.mj_forward(model, data)
-    wheels = _wheel_joints(model, path)
-    params = _measure(model, data, wheels, path)
+    source = f"'{path.name}'"
+    model = compile_robot(read_robot_spec(path), source)
+    params = params_from_model(model, source=source)
     return ModelInfo(kind=kind, params=params, torque_limit=_torque_limit(model))
-
-
-def _wheel_joints(model, path: Path) -> list[int]:
-    """The two wheel hinges: the actuated hinge joints, or the only two hinges."""
-    hinge = 3  # mjJNT_HINGE
-    actuated = [
-        int(model.actuator_trnid[a, 0])
-        for a in range(model.nu)
-        if model.actuator_trntype[a] == 0 and model.jnt_type[model.actuator_trnid[a, 0]] == hinge
-    ]
-    joints = actuated or [j for j in range(model.njnt) if model.jnt_type[j] == hinge]
-    if len(joints) != 2:
-        raise ModelError(f"'{path.name}' has {len(joints)} wheel hinge joints, expected 2")
-    return joints
-
-
-def _measure(model, data, wheels: list[int], path: Path) -> DiffDriveParams:
-    """Eq. (1)-(3) inputs from a compiled model: P0 is the midpoint of the wheel anchors,
-    forward is the chassis' x axis, the chassis is everything of the robot but the wheels."""
-    anchors = np.array([data.xanchor[j] for j in wheels])
-    p0 = anchors.mean(axis=0)
-    wheel_bodies = [int(model.jnt_bodyid[j]) for j in wheels]
-    chassis = int(model.body_parentid[wheel_bodies[0]])
-    if chassis != int(model.body_parentid[wheel_bodies[1]]) or chassis == 0:
-        raise ModelError(f"'{path.name}': the two wheels do not hang from one chassis body")
-    forward = data.xmat[chassis].reshape(3, 3)[:, 0].copy()
-    forward[2] = 0.0
-    forward /= np.linalg.norm(forward)
-    left = np.array([-forward[1], forward[0], 0.0])
-    order = np.argsort([(a - p0) @ left for a in anchors])  # right wheel (negative y) first
-    wheels = [wheels[k] for k in order]
-    wheel_bodies = [wheel_bodies[k] for k in order]
-
-    def subtree(body: int) -> list[int]:
-        return [b for b in range(model.nbody) if _ancestor(model, b, body)]
-
-    top = chassis
-    while int(model.body_parentid[top]) != 0:
-        top = int(model.body_parentid[top])
-    wheel_set = {b for w in wheel_bodies for b in subtree(w)}
-    body_set = [b for b in subtree(top) if b not in wheel_set]
-    masses = model.body_mass[body_set]
-    m_c = float(masses.sum())
-    if not m_c > 0.0:
-        raise ModelError(f"'{path.name}': the chassis has no mass")
-    com = (masses[:, None] * data.xipos[body_set]).sum(axis=0) / m_c
-    z = np.array([0.0, 0.0, 1.0])
-    I_c = 0.0
-    for b, m in zip(body_set, masses, strict=True):
-        d = data.xipos[b] - com
-        I_c += _inertia_about(model, data, b, z) + m * (d[0] ** 2 + d[1] ** 2)
-    r = min(_wheel_radius(model, w, path) for w in wheel_bodies)
-    m_w = float(np.mean([model.body_subtreemass[w] for w in wheel_bodies]))
-    axis = data.xaxis[wheels[0]]
-    I_w = float(
-        np.mean(
-            [
-                _inertia_about(model, data, w, axis) + model.dof_armature[model.jnt_dofadr[j]]
-                for w, j in zip(wheel_bodies, wheels, strict=True)
-            ]
-        )
-    )
-    I_m = float(np.mean([_inertia_about(model, data, w, z) for w in wheel_bodies]))
-    return DiffDriveParams(
-        r=r,
-        b=float(np.linalg.norm(anchors[0] - anchors[1]) / 2.0),
-        a=float((com - p0) @ forward),
-        m_c=m_c,
-        m_w=m_w,
-        I_c=float(I_c),
-        I_w=I_w,
-        I_m=I_m,
-        d11=float(model.dof_damping[model.jnt_dofadr[wheels[0]]]),
-        d22=float(model.dof_damping[model.jnt_dofadr[wheels[1]]]),
-    )
-
-
-def _ancestor(model, body: int, of: int) -> bool:
-    while body != 0:
-        if body == of:
-            return True
-        body = int(model.body_parentid[body])
-    return of == 0
-
-
-def _inertia_about(model, data, body: int, axis: np.ndarray) -> float:
-    """Moment of inertia of one body about ``axis`` (world) through its centre of mass."""
-    rot = data.ximat[body].reshape(3, 3)
-    inertia = rot @ np.diag(model.body_inertia[body]) @ rot.T
-    return float(axis @ inertia @ axis)
-
-
-def _wheel_radius(model, body: int, path: Path) -> float:
-    """The largest sphere / cylinder / ellipsoid radius among the wheel body's geoms."""
-    round_types = {2, 4, 5}  # sphere, ellipsoid, cylinder
-    radii = [
-        float(model.geom_size[g, 0])
-        for g in range(model.ngeom)
-        if model.geom_bodyid[g] == body and model.geom_type[g] in round_types
-    ]
-    if not radii:
-        raise ModelError(f"'{path.name}': wheel body {body} has no round geom to give its radius")
-    return max(radii)
 
 
 def _torque_limit(model) -> float | None:
