@@ -12,6 +12,13 @@ that by then runs threads (MuJoCo, Rerun's recording stream, BLAS), and a child 
 while another thread holds a lock can deadlock; the fork server is a clean
 single-threaded process, so a worker costs a fork plus the import of its factory's
 module, against a fresh interpreter for ``spawn``.
+
+Measured on the 2-core VM, 10 robots, busy machine (load 6-9): a bare pipe round trip to
+10 workers takes 220-320 us; a full tick (stage_one, stage_two, advance) of a trivial
+controller with the real message types 2-4 ms (in-process 0.14-0.26 ms), of which 1.4-1.7
+ms is this process's CPU (pickling, ~60 system calls). With the real RobotController the
+law itself dominates: 9-14 ms per tick in-process, 9-20 ms in processes. Starting 6
+workers: 0.2 s once the fork server runs (2-3 s for the first host, which starts it).
 """
 
 from __future__ import annotations
