@@ -324,6 +324,15 @@ def test_keyboard_interrupt_during_a_request_stops_every_worker():
     assert host.closed and all_gone(host_pids := host.pids, within=1.0) and host_pids == []
 
 
+def test_workers_ignore_ctrl_c_the_parent_decides():
+    """Ctrl+C reaches the whole process group; a worker must not die of it mid-tick."""
+    with ProcessHost(specs(2)) as host:
+        os.kill(host.pids[0], signal.SIGINT)
+        time.sleep(0.2)
+        assert len(host.attribute("x")) == 2
+        assert not any(gone(p) for p in host.pids)
+
+
 def test_failed_construction_is_reported():
     bad = [
         ControllerSpec(ArithmeticController, (0, 1.0)),
