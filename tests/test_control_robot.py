@@ -172,11 +172,17 @@ GOOD = dict(k0=0.1, k=2.0, L=4 * np.eye(2), Gamma=0.2 * np.eye(8), a_ij=3.6, b_i
         (dict(a_ij=np.ones((2, 3))), "a_ij"),
         (dict(k=np.ones(3), L=np.tile(np.eye(2), (4, 1, 1))), "team size"),
         (dict(k0=float("nan")), "finite"),
+        (dict(b_ij=None), "required"),
     ],
 )
 def test_gains_validation(change, match):
     with pytest.raises(ConfigError, match=match):
         Gains(**{**GOOD, **change})
+
+
+def test_gains_positional_order_is_the_documented_one():
+    g = Gains(0.1, 2.0, 4 * np.eye(2), 0.2 * np.eye(8), "tanh", "polynomial", 5, 3.6, 5.0)
+    assert (g.psi, g.bump, g.p, float(g.a_ij), float(g.b_ij)) == ("tanh", "polynomial", 5, 3.6, 5.0)
 
 
 def test_gains_are_frozen_and_team_size_is_checked():

@@ -96,8 +96,8 @@ class Gains:
     psi: str = "arctan"
     bump: str = "polynomial"
     p: int = 4
-    a_ij: float | np.ndarray = field(kw_only=True)
-    b_ij: float | np.ndarray = field(kw_only=True)
+    a_ij: float | np.ndarray | None = None
+    b_ij: float | np.ndarray | None = None
     psi_fn: Any = field(init=False, repr=False, compare=False)
     bump_fn: Any = field(init=False, repr=False, compare=False)
 
@@ -112,6 +112,8 @@ class Gains:
         Gamma = _spd("Gains.Gamma", _finite("Gains.Gamma", self.Gamma), N_THETA)
         if isinstance(self.p, bool) or not isinstance(self.p, int | np.integer) or self.p < 3:
             raise ConfigError(f"Gains.p: expected an integer >= 3 (Definition 1), got {self.p!r}")
+        if self.a_ij is None or self.b_ij is None:
+            raise ConfigError("Gains: a_ij and b_ij (eq. 22) are required")
         a, b = _finite("Gains.a_ij", self.a_ij), _finite("Gains.b_ij", self.b_ij)
         for name, arr in (("a_ij", a), ("b_ij", b)):
             if arr.ndim not in (0, 2) or (arr.ndim == 2 and arr.shape[0] != arr.shape[1]):
