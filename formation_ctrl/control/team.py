@@ -169,6 +169,11 @@ def team_control(
     ``theta_hat`` (N, 8) in the order of Theta (equations.md §5); ``offsets`` (N, 2) l_i
     [m]; ``ref`` the common reference at this time; ``neighbours`` (N, N) bool "i hears j"
     (default: ``|q_ij| < b_ij``, i != j). Two exchanges per call are exact (equations.md §6).
+
+    The law is defined only where the paper defines it: with a pair at or inside
+    ``a_ij`` (a collision, beta' = -inf) the outputs are not finite, and condition (26)
+    (``e_par . u_i > 0``) is the scenario's to check. For repeated calls with the same
+    gains (an integrator), build a :class:`TeamLaw` once and call it.
     """
     pose = np.asarray(pose, dtype=float)
     if pose.ndim != 2 or pose.shape[1] != 3:
