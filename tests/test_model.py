@@ -1,4 +1,5 @@
-"""models/diffdrive: the paper's robot in MJCF, checked the menagerie / mjlab / dm_control way."""
+"""models/: every robot folder checked the menagerie / mjlab / dm_control way; models/diffdrive
+(the paper's robot in MJCF) also against the paper's constants."""
 
 from __future__ import annotations
 
@@ -19,7 +20,9 @@ from formation_ctrl.plants.mujoco import (
 )
 
 P = PAPER_ROBOT
-SCENES = sorted(MODEL_DIR.glob("scene*.xml"))
+FOLDERS = sorted(d for d in MODEL_DIR.parent.iterdir() if d.is_dir() and d.name != "__pycache__")
+SCENES = sorted(s for d in FOLDERS for s in d.glob("scene*.xml"))
+ROBOTS = [d / f"{d.name}.xml" for d in FOLDERS]
 WARNINGS = [mujoco.mjtWarning(i).name for i in range(mujoco.mjtWarning.mjNWARNING)]
 
 
@@ -27,27 +30,34 @@ def _robot() -> mujoco.MjModel:
     return mujoco.MjModel.from_xml_path(str(DEFAULT_MODEL))
 
 
-def test_model_folder_has_its_files() -> None:
-    for name in ("diffdrive.xml", "scene.xml", "README.md", "CHANGELOG.md"):
-        assert (MODEL_DIR / name).is_file(), name
-    assert SCENES
+def test_models_holds_the_papers_robot_and_the_burger() -> None:
+    assert {d.name for d in FOLDERS} >= {"diffdrive", "turtlebot3_burger"}
     readme = (MODEL_DIR / "README.md").read_text()
     assert "python -m formation_ctrl.plants.agreement" in readme
 
 
-def test_mjcf_style() -> None:
-    spec = mujoco.MjSpec.from_file(str(DEFAULT_MODEL))
+@pytest.mark.parametrize("folder", FOLDERS, ids=lambda p: p.name)
+def test_model_folder_has_its_files(folder: Path) -> None:
+    for name in (f"{folder.name}.xml", "scene.xml", "README.md", "CHANGELOG.md"):
+        assert (folder / name).is_file(), name
+    assert "scene.xml" in {s.name for s in SCENES if s.parent == folder}
+
+
+@pytest.mark.parametrize("robot", ROBOTS, ids=lambda p: p.parent.name)
+def test_mjcf_style(robot: Path) -> None:
+    spec = mujoco.MjSpec.from_file(str(robot))
     assert spec.compiler.degree == 0 and spec.compiler.autolimits
     assert spec.find_default("visual") is not None and spec.find_default("collision") is not None
     assert all(j.name.endswith("_joint") for j in spec.joints)
+    assert [a.name for a in spec.actuators] == ["right_wheel", "left_wheel"]
     for act in spec.actuators:
         assert act.target == act.name + "_joint"
     assert [k.name for k in spec.keys] == ["home"]
-    text = DEFAULT_MODEL.read_text().splitlines()
+    text = robot.read_text().splitlines()
     assert all((len(l) - len(l.lstrip(" "))) % 2 == 0 for l in text), "2-space indentation"
 
 
-@pytest.mark.parametrize("scene", SCENES, ids=lambda p: p.name)
+@pytest.mark.parametrize("scene", SCENES, ids=lambda p: f"{p.parent.name}/{p.name}")
 def test_scene_steps_under_spread_out_torques_without_warnings(scene: Path) -> None:
     m = mujoco.MjModel.from_xml_path(str(scene))
     d = mujoco.MjData(m)
@@ -63,8 +73,9 @@ def test_scene_steps_under_spread_out_torques_without_warnings(scene: Path) -> N
     assert d.qpos[2] < 0.01  # still on the floor
 
 
-def test_every_element_is_named() -> None:
-    for m in (_robot(), build_world(3).compile()):
+@pytest.mark.parametrize("robot", ROBOTS, ids=lambda p: p.parent.name)
+def test_every_element_is_named(robot: Path) -> None:
+    for m in (mujoco.MjModel.from_xml_path(str(robot)), build_world(3, robot).compile()):
         for kind, count in (
             (mujoco.mjtObj.mjOBJ_BODY, m.nbody),
             (mujoco.mjtObj.mjOBJ_JOINT, m.njnt),
@@ -200,3 +211,14 @@ def test_robots_driven_into_each_other_are_reported() -> None:
     assert set(seen) == {(0, 1)}
     gap = plant.read().pose[1, 0] - plant.read().pose[0, 0]
     assert 2.3 < gap < 2.7  # the hulls (1.02 m about P_c, 0.3 m ahead) stopped them
+
+
+@pytest.mark.parametrize("robot", ROBOTS, ids=lambda p: p.parent.name)
+def test_every_robot_reads_alike_alone_and_in_a_team(robot: Path) -> None:
+    """The one parameter reader gives the same numbers for the robot file and for each robot
+    of a team world (posed anywhere)."""
+    alone = robot_params(mujoco.MjModel.from_xml_path(str(robot)))
+    pose0 = np.array([[0.0, 0.0, 0.0], [3.0, 1.0, 2.0], [-2.0, 4.0, -2.5]])
+    plant = MujocoPlant(pose0, model_path=robot)
+    assert [plant.robot_params(i) for i in range(3)] == [alone] * 3 == [plant.params] * 3
+    assert min(alone.r, alone.b, alone.m_c, alone.m_w, alone.I_c, alone.I_w, alone.I_m) > 0.0

@@ -77,6 +77,7 @@ def load_robot_spec(model: RobotModel = DEFAULT_MODEL) -> mujoco.MjSpec:
         spec, source = read_robot_spec(model), str(model)
     for key in list(spec.keys):
         spec.delete(key)
+    spec.nkey = 0  # a <size nkey> would conflict with the world's on every attach
     names = {b.name for b in spec.bodies} | {j.name for j in spec.joints}
     missing = {CHASSIS, RIGHT_WHEEL, LEFT_WHEEL, RIGHT_JOINT, LEFT_JOINT} - names
     if missing:
