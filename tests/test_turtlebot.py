@@ -147,3 +147,38 @@ def test_turtlebot3_hexagon_short_run_is_healthy(tmp_path):
     assert summary["min_gap_m"] > 0.8  # 1.2 at the start, 0.9 in formation
     assert summary["peak_torque_nm"] <= 1.4 + 1e-12
     assert summary["final_position_error_m"] < 0.3  # 0.3 m at the start
+
+
+def test_the_reader_finds_a_robot_by_structure_and_sums_every_body():
+    """The paper's robot, renamed, with a 2 kg mast (tilted principal axes) on the chassis and
+    a 0.1 kg hub off each wheel's axle: every part counted about the paper's axes."""
+    from formation_ctrl.models.mjcf_xml import params_from_model
+    from formation_ctrl.params import PAPER_ROBOT as P
+
+    spec = mujoco.MjSpec.from_file(str(PAPER_XML))
+    for key in list(spec.keys):
+        spec.delete(key)
+    spec.body("chassis").name = "base"
+    c, s = math.cos(0.3), math.sin(0.3)
+    mast = spec.body("base").add_body(name="mast", pos=[-0.2, 0.1, 0.5], quat=[c, s, 0.0, 0.0])
+    mast.explicitinertial = True
+    mast.mass, mast.ipos, mast.iquat, mast.inertia = 2.0, [0, 0, 0], [1, 0, 0, 0], [0.1, 0.2, 0.3]
+    for side in ("left", "right"):
+        hub = spec.body(f"{side}_wheel").add_body(name=f"{side}_hub", pos=[0.05, 0.0, 0.0])
+        hub.explicitinertial = True
+        hub.mass, hub.ipos, hub.iquat, hub.inertia = 0.1, [0, 0, 0], [1, 0, 0, 0], [1e-4] * 3
+    got = params_from_model(spec.compile())
+    # mast: rotated by 0.6 rad about x, its zz moment is 0.2 sin^2 0.6 + 0.3 cos^2 0.6
+    mast_zz = 0.2 * math.sin(0.6) ** 2 + 0.3 * math.cos(0.6) ** 2
+    m_c = P.m_c + 2.0
+    x_c, y_c = (P.m_c * P.a - 0.4) / m_c, 0.2 / m_c
+    I_c = (P.I_c + P.m_c * (P.a - x_c) ** 2 + P.m_c * y_c**2
+           + mast_zz + 2.0 * ((-0.2 - x_c) ** 2 + (0.1 - y_c) ** 2))
+    wheel_x = 0.1 * 0.05 / 1.1  # the wheel's centre of mass moves ahead with the hub
+    I_m = P.I_m + 1.0 * wheel_x**2 + 1e-4 + 0.1 * (0.05 - wheel_x) ** 2
+    assert got.m_c == pytest.approx(m_c, rel=1e-14) and got.a == pytest.approx(x_c, rel=1e-14)
+    assert got.I_c == pytest.approx(I_c, rel=1e-13)
+    assert got.m_w == pytest.approx(1.1, rel=1e-14)
+    assert got.I_w == pytest.approx(P.I_w + 1e-4 + 0.1 * 0.05**2, rel=1e-13)
+    assert got.I_m == pytest.approx(I_m, rel=1e-13)
+    assert (got.r, got.b, got.d11, got.d22) == (P.r, P.b, P.d11, P.d22)
