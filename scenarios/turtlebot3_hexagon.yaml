@@ -51,8 +51,9 @@
 # heading error 0.010 rad, peak torque 1.4 N m (requested up to 9.8 N m while starting
 # from rest, saturated fraction 0.86 %, all in the first 5 s; after that <= 0.78 N m),
 # wheel slip up to 0.073 m/s in the first 0.5 s, Lyapunov (44) never increasing;
-# 105 s wall (48 s CPU) on the 2-core machine. The damping estimates reach 0.14 of the
-# true 0.2345 by 120 s; the position errors carry the rest (a 0.02-0.04 m residual).
+# 105-167 s wall (48-67 s CPU) on the shared 2-core machine. The damping estimates
+# reach 0.14 of the true 0.2345 by 120 s; the position errors carry the rest (a
+# 0.02-0.04 m residual).
 name: turtlebot3_hexagon
 description: Six TurtleBot3 Burgers in a hexagon on a circle, with their real motor limits.
 seed: 0
