@@ -153,7 +153,7 @@ def test_lyapunov_rate_matches_eq_48_along_the_run(paper_run):
     r = paper_run
     first = r.t <= 20.0
     drift = r.phi_II[first] - r.phi_II[0] - r.phi_II_rate_integral[first]
-    assert np.abs(drift).max() <= 1e-6 * r.phi_II[0]
+    assert np.abs(drift).max() <= 1e-9 * r.phi_II[0]  # measured 1.9e-5 of 5.3e5 (seed 0)
     assert np.all(r.phi_II_rate <= 0.0)
 
 
