@@ -61,15 +61,17 @@ def padded_indices(neighbours: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def sum_neighbours(x: np.ndarray) -> np.ndarray:
     """Sum over the padded neighbour axis 1, slot by slot in order (see the module note)."""
-    acc = np.zeros(x.shape[:1] + x.shape[2:])
-    for k in range(x.shape[1]):
-        acc = acc + x[:, k]
+    if x.shape[1] == 0:
+        return np.zeros(x.shape[:1] + x.shape[2:])
+    acc = x[:, 0].copy()
+    for k in range(1, x.shape[1]):
+        acc += x[:, k]
     return acc
 
 
 def dot2(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Inner product over the last axis of length 2."""
-    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1]
+    return (a * b).sum(axis=-1)
 
 
 def cross2(a: np.ndarray, b: np.ndarray) -> np.ndarray:
