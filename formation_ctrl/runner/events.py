@@ -8,7 +8,8 @@ and counted, and the run goes on. A pair that stays in violation for many ticks 
 episode and one event; it counts again when it leaves and re-enters.
 
 Events and their policy key (``faults.<key>``, defaults in brackets): a non-finite state
-or torque ``nan`` [stop only], a MuJoCo warning ``instability`` [stop], a safety-disc
+or torque ``nan`` [stop only], a MuJoCo warning ``instability`` [stop; a warning on which
+MuJoCo resets its data, e.g. a non-finite acceleration, always stops], a safety-disc
 violation ``safety_violation`` [record], a robot–robot contact ``contact`` [record], a
 controller process that died or hung ``process_death`` [stop only], SIGINT / SIGTERM
 ``signal`` [stop only].
@@ -110,8 +111,16 @@ class FaultMonitor:
         current = {(int(min(i, j)), int(max(i, j))) for i, j in np.asarray(pairs).reshape(-1, 2)}
         self._episodes("contact", current, t, tick, "robot-robot contact")
 
-    def warnings(self, warnings: Sequence[str], t: float, tick: int) -> None:
-        """MuJoCo warnings raised in the period that ended at ``t``."""
+    def warnings(self, warnings: Sequence[str], t: float, tick: int, reset: bool) -> None:
+        """MuJoCo warnings raised in the period that ended at ``t``. ``reset``: MuJoCo
+        reset its data in that period (as it does on a non-finite acceleration), so the
+        run cannot go on whatever ``faults.instability`` says."""
+        if reset:
+            shown = ", ".join(warnings) or "no warning"
+            text = f"MuJoCo reset the simulation ({shown}) at t = {t:.6g} s"
+            self.rec.log_event(t, "warning", text)
+            self.counts["instability"] += 1
+            raise StopRunError("stopped", text, t, tick)
         self._episodes("instability", set(warnings), t, tick, "MuJoCo warning")
 
     def summary(self) -> str:

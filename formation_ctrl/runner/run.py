@@ -211,10 +211,13 @@ def _run_sampled(
     ))  # fmt: skip
     observer = Observer(sc.params, sc.offsets, sc.R_lo, sc.gains, sc.dims, lyapunov=True)
     n_ticks = max(1, round(sc.horizon / dt))
-    contacts = 0
+    report = None  # of the period that ended at this tick
     try:
         for tick in range(n_ticks + 1):
             state = plant.read()
+            if report is not None:  # first: what follows an unstable step is not recorded
+                t_due = where.t + dt  # MuJoCo resets its data (time 0) on some warnings
+                monitor.warnings(report.warnings, t_due, tick, abs(state.t - t_due) > 1e-6 * dt)
             where.t, where.ticks = state.t, tick
             monitor.signal(flag, state.t, tick)
             monitor.state(state.pose, state.vel, state.t, tick)
@@ -223,20 +226,19 @@ def _run_sampled(
                                      state.pose, state.vel, sc.offsets)  # fmt: skip
             with _process_faults(state.t, tick), np.errstate(all="ignore"):
                 ctl = team.tick(heard, state.pose, state.vel, ref)
-            series = observer.series(state, ctl, ref, contacts,
+            contacts = np.zeros((0, 2), dtype=int) if report is None else report.contacts
+            series = observer.series(state, ctl, ref, int(contacts.shape[0]),
                                      with_lyapunov=rec.due(state.t) or tick == n_ticks)  # fmt: skip
             rec.log_tick(state.t, series)
-            monitor.torque(ctl.tau, state.t, tick)
+            monitor.contacts(contacts, state.t, tick)
             monitor.gaps(series.distances, sc.R_lo, series.min_gap, state.t, tick)
+            monitor.torque(ctl.tau, state.t, tick)  # after: a violation makes (22) infinite
             if tick == n_ticks:
                 break
             plant.apply(ctl.tau)
             report = plant.advance(dt)
             with _process_faults(state.t, tick):
                 team.advance(dt)
-            contacts = int(report.contacts.shape[0])
-            monitor.contacts(report.contacts, plant.t, tick + 1)
-            monitor.warnings(report.warnings, plant.t, tick + 1)
             if progress is not None and tick % 250 == 0:
                 progress(plant.t)
     finally:
