@@ -1,0 +1,137 @@
+"""Per-stage wall time of one run, without touching the runner: ``timed_run`` wraps the
+collaborators ``formation_ctrl.runner.run`` builds (plant, sensing, channel, team,
+observer, recorder) in thin timers for the duration of one call, and records the torques
+applied at every tick so that the physics can be replayed alone (``replay_physics``).
+
+Outside ``timed_run`` nothing is wrapped: zero cost when off.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+
+import formation_ctrl.runner.run as run_module
+
+STAGES = ("physics", "sensing", "exchange", "control", "observe", "recording")
+"""Stages of the control loop; ``setup`` (world compile, team and its processes) apart."""
+
+
+@dataclass
+class Timings:
+    """Accumulated seconds per stage (``STAGES``), the applied torques and step counts."""
+
+    seconds: dict[str, float] = field(default_factory=lambda: dict.fromkeys(STAGES, 0.0))
+    torques: list[np.ndarray] = field(default_factory=list)
+    nsteps: list[int] = field(default_factory=list)
+    plant: Any = None
+    setup: float = 0.0
+
+    def timed(self, stage: str, fn: Callable) -> Callable:
+        seconds = self.seconds
+
+        def wrapper(*args: Any, **kwargs: Any) -> Any:
+            t0 = time.perf_counter()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                seconds[stage] += time.perf_counter() - t0
+
+        return wrapper
+
+
+class _TimedPlant:
+    """A plant whose read/apply/advance count as physics; ``apply`` keeps the torques."""
+
+    def __init__(self, plant: Any, timings: Timings) -> None:
+        self._plant = plant
+        self._t = timings
+        self.read = timings.timed("physics", plant.read)
+        self.advance_inner = timings.timed("physics", plant.advance)
+
+    def apply(self, tau: np.ndarray) -> None:
+        t0 = time.perf_counter()
+        self._plant.apply(tau)
+        self._t.torques.append(np.array(self._plant.data.ctrl, copy=True))
+        self._t.seconds["physics"] += time.perf_counter() - t0
+
+    def advance(self, dt: float) -> Any:
+        self._t.nsteps.append(round(dt / self._plant.timestep))
+        return self.advance_inner(dt)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._plant, name)
+
+
+@contextmanager
+def _patched(timings: Timings):
+    saved = {k: getattr(run_module, k) for k in
+             ("_make_plant", "neighbours", "Channel", "VectorisedTeam", "HostedTeam",
+              "Observer", "_recorder")}  # fmt: skip
+
+    def make_plant(*args: Any, **kwargs: Any) -> Any:
+        t0 = time.perf_counter()
+        plant = _TimedPlant(saved["_make_plant"](*args, **kwargs), timings)
+        timings.setup += time.perf_counter() - t0
+        timings.plant = plant._plant
+        return plant
+
+    def wrap_methods(factory: Callable, methods: dict[str, str], setup: bool = False) -> Callable:
+        def build(*args: Any, **kwargs: Any) -> Any:
+            t0 = time.perf_counter()
+            obj = factory(*args, **kwargs)
+            if setup:  # building the team (starting its processes) is setup, not the loop
+                timings.setup += time.perf_counter() - t0
+            for method, stage in methods.items():
+                setattr(obj, method, timings.timed(stage, getattr(obj, method)))
+            return obj
+
+        return build
+
+    run_module._make_plant = make_plant
+    run_module.neighbours = timings.timed("sensing", saved["neighbours"])
+    run_module.Channel = wrap_methods(saved["Channel"], {"transmit": "exchange"})
+    run_module.VectorisedTeam = wrap_methods(saved["VectorisedTeam"],
+                                             {"tick": "control", "advance": "control"}, setup=True)
+    run_module.HostedTeam = wrap_methods(saved["HostedTeam"],
+                                         {"tick": "control", "advance": "control"}, setup=True)
+    run_module.Observer = wrap_methods(saved["Observer"], {"series": "observe"})
+    run_module._recorder = wrap_methods(saved["_recorder"], {"log_tick": "recording"})
+    try:
+        yield
+    finally:
+        for k, v in saved.items():
+            setattr(run_module, k, v)
+
+
+def timed_run(sc: Any, out: Path, **kwargs: Any) -> tuple[Any, Timings]:
+    """``run_scenario(sc, out, **kwargs)`` with per-stage timers; (outcome, timings)."""
+    timings = Timings()
+    with _patched(timings):
+        outcome = run_module.run_scenario(sc, out, **kwargs)
+    return outcome, timings
+
+
+def replay_physics(timings: Timings, repeats: int = 1) -> tuple[float, float]:
+    """Bare physics of the run: the recorded torques replayed with the same ``mj_step``
+    calls from ``plant.initial_data()``. Returns (best wall [s] of ``repeats``, largest
+    |qpos difference| to the run's final state, which must be 0: the replay is faithful)."""
+    plant = timings.plant
+    m = plant.model
+    best = float("inf")
+    for _ in range(repeats):
+        d = plant.initial_data()
+        ctrl = d.ctrl
+        t0 = time.perf_counter()
+        for tau, nstep in zip(timings.torques, timings.nsteps, strict=True):
+            ctrl[:] = tau
+            mujoco.mj_step(m, d, nstep)
+        best = min(best, time.perf_counter() - t0)
+    return best, float(np.max(np.abs(d.qpos - plant.data.qpos)))
