@@ -15,7 +15,7 @@ from formation_ctrl.errors import ConfigError, FormationCtrlError
 def _run(args: argparse.Namespace) -> int:
     from formation_ctrl.recording.metrics import format_summary, summarize
     from formation_ctrl.recording.reader import read_recording
-    from formation_ctrl.runner import run_scenario
+    from formation_ctrl.runner import check_runnable, run_scenario
     from formation_ctrl.scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
@@ -24,6 +24,7 @@ def _run(args: argparse.Namespace) -> int:
         raise ConfigError(f"{out}: -o: expected a path ending in .rrd")
     resolved = scenario.resolve(seed=args.seed, plant=args.plant, horizon=args.horizon)
     if args.check:
+        check_runnable(resolved)
         print(f"{args.scenario}: valid ({resolved.n} robots, {resolved.plant} plant, "
               f"horizon {resolved.horizon:g} s)")  # fmt: skip
         return 0
@@ -43,6 +44,8 @@ def _run(args: argparse.Namespace) -> int:
         print(json.dumps(summary))
     else:
         print(format_summary(summary))
+        episodes = ", ".join(f"{key} {count}" for key, count in outcome.counts.items())
+        print(f"fault episodes: {episodes or '-'}")
         size = out.stat().st_size / 1e6
         print(f"recording: {out} ({size:.2f} MB); wall time {outcome.wall_s:.1f} s")
     if outcome.reason is not None:

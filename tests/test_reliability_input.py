@@ -9,6 +9,7 @@ and a property test mutates valid scenarios and asserts the command's contract.
 from __future__ import annotations
 
 import copy
+import re
 import subprocess
 import sys
 import tempfile
@@ -105,8 +106,6 @@ def test_a_model_with_zero_or_negative_mass_is_refused(model, found, tmp_path, c
     code, _, err = _cli(["run", str(scenario), "-o", str(folder / "out.rrd")], capsys)
     line = _assert_refused(code, err, folder, str(scenario))
     assert f"{scenario}: team.model: " in line
-    import re
-
     assert re.search(found, line, re.IGNORECASE), line
 
 
@@ -132,6 +131,17 @@ def test_bad_scenarios_through_a_real_process(case: str, tmp_path: Path) -> None
     assert expected.get(case, "") in line, line
     if case == "misspelt key":
         assert "rate" in line.split("; ", 1)[1], line
+
+
+def test_a_team_of_two_models_on_mujoco_is_refused_before_a_file_exists(tmp_path, capsys):
+    """A scenario the loader accepts but the MuJoCo plant cannot build (one model per
+    team): refused by ``run`` and by ``run --check`` alike, nothing written."""
+    models = ["diffdrive/diffdrive.xml", "diffdrive/diffdrive.urdf", "diffdrive/diffdrive.xml"]
+    path = _scenario_file(tmp_path, _smoke_with(lambda d: d["team"].update(model=models)))
+    for extra in ([], ["--check"]):
+        code, _, err = _cli(["run", str(path), "-o", str(tmp_path / "o.rrd"), *extra], capsys)
+        line = _assert_refused(code, err, tmp_path, str(path))
+        assert line == f"formation-ctrl: {path}: team.model: one model for the whole team on MuJoCo"
 
 
 def test_check_validates_without_running(tmp_path: Path, capsys) -> None:

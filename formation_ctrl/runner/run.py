@@ -27,6 +27,7 @@ from formation_ctrl import __version__
 from formation_ctrl.errors import ConfigError, FormationCtrlError
 from formation_ctrl.nodes import ControllerProcessError
 from formation_ctrl.physical import AdaptationOptions
+from formation_ctrl.plants.base import Plant
 from formation_ctrl.recording import Recorder
 from formation_ctrl.runner.controllers import HostedTeam, TeamSetup, VectorisedTeam
 from formation_ctrl.runner.events import FaultMonitor, StopRunError
@@ -99,7 +100,15 @@ def adaptation_options(sc: ResolvedScenario) -> AdaptationOptions:
     )
 
 
-def _make_plant(sc: ResolvedScenario, pose0: np.ndarray):
+def check_runnable(sc: ResolvedScenario) -> None:
+    """Raise :class:`ConfigError` if the run of ``sc`` would be refused before it starts
+    (its plant cannot be built); what ``formation-ctrl run --check`` adds to loading."""
+    if sc.control_dt is not None:
+        _, pose0 = with_initial_state(sc)
+        _make_plant(sc, pose0)
+
+
+def _make_plant(sc: ResolvedScenario, pose0: np.ndarray) -> Plant:
     if sc.plant == "mujoco":
         from formation_ctrl.plants.mujoco import MujocoPlant
 
@@ -142,7 +151,9 @@ def run_scenario(
     process_timeout: float = 5.0,
 ) -> RunOutcome:
     """Run ``sc`` and record it to ``out`` (.rrd). Never raises for a run that went wrong
-    once started: the outcome says how it ended and the recording holds it.
+    once started: the outcome says how it ended and the recording holds it. Raises
+    :class:`ConfigError` before anything is written when the plant cannot be built from
+    the scenario (see :func:`check_runnable`).
 
     ``processes``: one OS process per robot; ``per_robot``: per-robot controller objects
     in this process (the same path as ``processes`` without the transport; for tests).
@@ -150,6 +161,7 @@ def run_scenario(
     """
     start = time.perf_counter()
     sc, pose0 = with_initial_state(sc)
+    plant = None if sc.control_dt is None else _make_plant(sc, pose0)  # may refuse: nothing written
     where = _Progress()
     with _signals_to_flag() as flag:  # before the recording exists: no signal loses it
         rec = _recorder(sc, out)
@@ -160,7 +172,7 @@ def run_scenario(
 
                 where.t, where.ticks = run_continuous(sc, pose0, rec, flag, progress)
             else:
-                _run_sampled(sc, pose0, rec, monitor, flag, where, progress, processes,
+                _run_sampled(sc, plant, rec, monitor, flag, where, progress, processes,
                              per_robot, process_timeout)  # fmt: skip
             status, reason = "completed", None
         except StopRunError as stop:
@@ -180,7 +192,7 @@ def run_scenario(
 
 def _run_sampled(
     sc: ResolvedScenario,
-    pose0: np.ndarray,
+    plant: Plant,
     rec: Recorder,
     monitor: FaultMonitor,
     flag: list[str],
@@ -193,7 +205,6 @@ def _run_sampled(
     """The control tick of architecture.md, ``horizon / control_dt`` times; every check of
     :class:`FaultMonitor` at the tick its event happens; ``where`` follows the run."""
     dt = float(sc.control_dt)
-    plant = _make_plant(sc, pose0)
     setup = TeamSetup(
         offsets=sc.offsets, dims=sc.dims, gains=sc.gains, theta_hat0=sc.theta_hat0,
         torque_limit=sc.torque_limit, adaptation=adaptation_options(sc), control_dt=dt,
