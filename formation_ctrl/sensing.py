@@ -36,6 +36,9 @@ T = TypeVar("T")
 _SEARCH_MARGIN = 1e-9
 """Relative margin on the KD-tree radius: pairs the tree's own rounding might drop at
 ``r = max R_hi`` are kept, then decided exactly by ``hypot(dx, dy) < R_hi_i``."""
+_DENSE_MAX = 48
+"""Teams up to this size use the dense distances instead of a KD-tree (the same relation;
+measured crossover ≈ 50 robots)."""
 
 
 @dataclass(frozen=True)
@@ -95,6 +98,16 @@ class Neighbourhood:
         return cls(index=index, count=count)
 
     @classmethod
+    def from_sorted_links(cls, n: int, receiver: np.ndarray, sender: np.ndarray) -> Neighbourhood:
+        """:meth:`from_links` for pairs already receiver-major, ascending (as ``np.nonzero``
+        of an adjacency gives them): no sort."""
+        count = np.bincount(receiver, minlength=n)
+        index = np.full((n, max(int(count.max(initial=0)), 1)), -1, dtype=np.intp)
+        start = np.cumsum(count) - count
+        index[receiver, np.arange(receiver.size) - start[receiver]] = sender
+        return cls(index=index, count=count.astype(np.intp))
+
+    @classmethod
     def from_dense(cls, adjacency: np.ndarray) -> Neighbourhood:
         """Build the padded layout from an (N, N) bool adjacency (diagonal ignored)."""
         adjacency = np.array(adjacency, dtype=bool)
@@ -128,6 +141,8 @@ def neighbours(positions: np.ndarray, R_hi: np.ndarray | float) -> Neighbourhood
     n = q.shape[0]
     if n < 2:
         return Neighbourhood.from_links(n, np.zeros(0, np.intp), np.zeros(0, np.intp))
+    if n <= _DENSE_MAX:
+        return _neighbours_dense(q, radius)
     r_search = float(radius.max()) * (1.0 + _SEARCH_MARGIN)
     pairs = cKDTree(q).query_pairs(r_search, output_type="ndarray")
     a, b = pairs[:, 0], pairs[:, 1]
@@ -137,6 +152,17 @@ def neighbours(positions: np.ndarray, R_hi: np.ndarray | float) -> Neighbourhood
     receiver = np.concatenate((a[a_hears_b], b[b_hears_a]))
     sender = np.concatenate((b[a_hears_b], a[b_hears_a]))
     return Neighbourhood.from_links(n, receiver, sender)
+
+
+def _neighbours_dense(q: np.ndarray, radius: np.ndarray) -> Neighbourhood:
+    """The relation of :func:`neighbours` from the (N, N) distances, for small teams where
+    building a tree costs more (N = 10: ≈ 2x cheaper, measured). Distances are formed as in
+    the tree path, ``hypot`` of the coordinate differences (symmetric to the bit)."""
+    d = np.hypot(q[None, :, 0] - q[:, None, 0], q[None, :, 1] - q[:, None, 1])
+    adjacency = d < radius[:, None]
+    np.fill_diagonal(adjacency, False)
+    receiver, sender = np.nonzero(adjacency)
+    return Neighbourhood.from_sorted_links(q.shape[0], receiver, sender)
 
 
 def neighbours_brute_force(positions: np.ndarray, R_hi: np.ndarray | float) -> Neighbourhood:
