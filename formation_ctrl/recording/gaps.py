@@ -24,7 +24,28 @@ class TeamGaps:
     negative_gaps: int
 
 
-def team_gaps(q: np.ndarray, R_lo: np.ndarray) -> TeamGaps:
+@dataclass(frozen=True)
+class PairIndex:
+    """The pairs i < j of a team in ``np.triu_indices`` order and their safety reach
+    R_lo_i + R_lo_j [m]: what :func:`team_gaps` needs besides the positions, built once
+    per run (:func:`pair_index`)."""
+
+    i: np.ndarray
+    j: np.ndarray
+    reach: np.ndarray
+
+
+def pair_index(R_lo: np.ndarray) -> PairIndex:
+    """The :class:`PairIndex` of a team with safety radii ``R_lo`` (N,) [m], N >= 2."""
+    R_lo = np.asarray(R_lo, dtype=float)
+    n = R_lo.shape[0]
+    if n < 2:
+        raise ValueError(f"team_gaps needs at least 2 robots, got {n}")
+    iu, ju = np.triu_indices(n, k=1)
+    return PairIndex(i=iu, j=ju, reach=R_lo[iu] + R_lo[ju])
+
+
+def team_gaps(q: np.ndarray, R_lo: np.ndarray, pairs: PairIndex | None = None) -> TeamGaps:
     """Fig. 4(e) of [Do2008]: Gap_all = prod_{i<j} (||q_ij|| - (R_lo_i + R_lo_j))  [m^(N(N-1)/2)].
 
     The paper writes the product over (i, j), i != j, which takes every pair twice and so
@@ -32,19 +53,18 @@ def team_gaps(q: np.ndarray, R_lo: np.ndarray) -> TeamGaps:
     as here, an odd number of overlapping pairs makes it negative (log10: nan) and
     ``negative_gaps`` counts them. The product is formed as a sum of log10 so that it
     neither overflows nor underflows for large teams. ``q`` is (N, 2) positions of P0 [m],
-    ``R_lo`` (N,) safety radii [m]. Needs N >= 2.
+    ``R_lo`` (N,) safety radii [m]; ``pairs``: :func:`pair_index` of ``R_lo``, to skip
+    rebuilding it at every call. Needs N >= 2.
     """
     q = np.asarray(q, dtype=float)
-    R_lo = np.asarray(R_lo, dtype=float)
-    n = q.shape[0]
-    if n < 2:
-        raise ValueError(f"team_gaps needs at least 2 robots, got {n}")
+    if pairs is None:
+        pairs = pair_index(R_lo)
+    iu, ju = pairs.i, pairs.j
     diff = q[:, None, :] - q[None, :, :]
     distances = np.sqrt(np.einsum("ijk,ijk->ij", diff, diff))
-    iu, ju = np.triu_indices(n, k=1)
-    gaps = distances[iu, ju] - (R_lo[iu] + R_lo[ju])
+    gaps = distances[iu, ju] - pairs.reach
     k = int(np.argmin(gaps))
-    if np.all(gaps > 0.0):
+    if gaps[k] > 0.0:  # all gaps positive (argmin picks a nan if there is one)
         log10_gap_all = float(np.sum(np.log10(gaps)))
     else:
         log10_gap_all = float("nan")

@@ -12,6 +12,7 @@ from formation_ctrl.control import Gains, RobotDims, phi_II, team_control
 from formation_ctrl.params import DiffDriveParams
 from formation_ctrl.plants.base import TeamState
 from formation_ctrl.recording import TickSeries, team_gaps
+from formation_ctrl.recording.gaps import pair_index
 from formation_ctrl.reference import ReferenceSample
 from formation_ctrl.runner.controllers import TeamTick
 
@@ -35,6 +36,7 @@ class Observer:
         self.lyapunov = lyapunov
         self.theta_true = np.array([p.Theta for p in params])
         self.M_bar = np.array([p.M_bar for p in params])
+        self._pairs = pair_index(R_lo)
 
     def phi_II(self, state: TeamState, theta_hat: np.ndarray, ref: ReferenceSample) -> float:
         """Eq. (44) at the true state, with the true Theta and Mbar (nan if not finite)."""
@@ -58,7 +60,7 @@ class Observer:
     ) -> TickSeries:
         q = state.pose[:, :2]
         q_d = ref.q_od + self.offsets
-        gaps = team_gaps(q, self.R_lo)
+        gaps = team_gaps(q, self.R_lo, self._pairs)
         slip = np.hypot(state.vel[:, 0] - state.body_vel[:, 0], state.body_vel[:, 1])
         lyap = (
             self.phi_II(state, tick.theta_hat, ref)
