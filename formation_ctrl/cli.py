@@ -39,6 +39,9 @@ def _run(args: argparse.Namespace) -> int:
     finally:
         if progress is not None:
             progress.close()
+    if outcome.ticks == 0 and outcome.status != "completed":  # ended before its first tick
+        print(f"formation-ctrl: run {outcome.status}: {outcome.reason}", file=sys.stderr)
+        return outcome.exit_code
     summary = summarize(read_recording(out))
     if args.json:
         print(json.dumps(summary))
@@ -109,6 +112,7 @@ def build_parser() -> argparse.ArgumentParser:
     from formation_ctrl.recording.metrics import add_inspect_command
     from formation_ctrl.recording.plot import add_plot_command
     from formation_ctrl.scenario import add_schema_command
+    from formation_ctrl.sweep import add_sweep_command
 
     parser = argparse.ArgumentParser(
         prog="formation-ctrl",
@@ -121,6 +125,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_plot_command(sub)
     add_schema_command(sub)
     add_import_urdf_command(sub)
+    add_sweep_command(sub)
     return parser
 
 

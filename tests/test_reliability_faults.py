@@ -216,14 +216,14 @@ def _alive(pid: int) -> bool:
         return False
 
 
-def _hit_a_worker_later(sig: int, after_s: float, n: int) -> tuple[threading.Thread, dict]:
-    """Once the ``n`` workers run, wait ``after_s`` and send ``sig`` to robot 1's."""
-    seen: dict = {}
+def _hit_a_worker_later(sig: int, after_s: float) -> tuple[threading.Thread, dict]:
+    """Once the run ticks (``seen["progress"]`` is its progress callback), wait
+    ``after_s`` and send ``sig`` to robot 1's worker."""
+    running = threading.Event()
+    seen: dict = {"progress": lambda t: running.set()}
 
     def go() -> None:
-        deadline = time.monotonic() + 60.0
-        while len(_workers()) < n and time.monotonic() < deadline:
-            time.sleep(0.02)
+        running.wait(60.0)
         time.sleep(after_s)
         workers = _workers()
         seen["pids"] = [p.pid for p in workers]
@@ -250,8 +250,9 @@ def test_a_controller_process_that_dies_or_hangs_stops_the_run(sig, needle, limi
     """``--processes``: robot 1's worker is killed (SIGKILL) or frozen (SIGSTOP) mid-run.
     The run stops within a second of the death (of the 1 s host timeout + 1 s for a
     hang), says which robot and why, and leaves no worker behind."""
-    thread, seen = _hit_a_worker_later(sig, 0.5, 2)
-    outcome, data = _run(_long_run(), tmp_path, "victim", processes=True, process_timeout=1.0)
+    thread, seen = _hit_a_worker_later(sig, 0.5)
+    outcome, data = _run(_long_run(), tmp_path, "victim", processes=True, process_timeout=1.0,
+                         progress=seen["progress"])  # fmt: skip
     took = time.monotonic() - seen["at"]
     thread.join(1.0)
     # a death while the tick's control is computed: that tick is not recorded

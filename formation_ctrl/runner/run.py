@@ -183,6 +183,7 @@ def run_scenario(
         except Exception as err:
             status, reason = "failed", f"{type(err).__name__}: {err}"
         if reason is not None:
+            reason = " ".join(reason.split())  # one line, whatever raised it
             rec.log_event(where.t, "stop", reason)
         rec.log_event(where.t, "counts", monitor.summary())
         rec.close(status=status, reason=reason)
@@ -210,11 +211,12 @@ def _run_sampled(
         torque_limit=sc.torque_limit, adaptation=adaptation_options(sc), control_dt=dt,
         names=sc.names,
     )  # fmt: skip
-    team = (
-        HostedTeam(setup, processes=processes, timeout=process_timeout)
-        if (processes or per_robot)
-        else VectorisedTeam(setup)
-    )
+    with _process_faults(0.0, 0):
+        team = (
+            HostedTeam(setup, processes=processes, timeout=process_timeout)
+            if (processes or per_robot)
+            else VectorisedTeam(setup)
+        )
     s = sc.sensing
     channel = Channel(SensingOptions(
         position_noise_sigma=s.position_sigma, heading_noise_sigma=s.heading_sigma,
