@@ -1,0 +1,327 @@
+"""``formation-ctrl sweep``: one scenario over seeds and a grid of parameter values.
+
+    formation-ctrl sweep SCENARIO.yaml --seeds 100 [--set gains.k0=0.05,0.1 ...]
+                         [--workers N] [--ray ADDRESS|auto|local] [-o results.csv]
+                         [--record DIR] [--horizon S] [--plant KIND]
+
+Every combination of the ``--set`` values (YAML paths into the scenario file, values
+comma-separated — a comma inside [..] or {..} belongs to the value — and read as YAML)
+is validated through the scenario loader before any run
+starts — a bad one stops the sweep with one line naming it. Each (combination, seed) is
+one run (the seed draws the initial headings); runs go to a local process pool
+(:class:`concurrent.futures.ProcessPoolExecutor`, ``--workers``) or to Ray (``--ray``:
+a cluster address, ``auto`` for the running cluster, ``local`` to start one here with
+``--workers`` CPUs; ``pip install formation-ctrl[ray]``). Each run's recording is read
+back and summarised by :func:`formation_ctrl.recording.metrics.summarize` (the ``inspect``
+metrics); recordings are kept in ``--record DIR`` or written to a temporary directory and
+deleted. The table has one row per run (CSV with ``-o``), and a summary is printed:
+completed and collision-free fractions, and the settle-time distribution.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import itertools
+import math
+import os
+import sys
+import tempfile
+from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from formation_ctrl.errors import ConfigError
+from formation_ctrl.recording.metrics import SUMMARY_KEYS, summarize
+from formation_ctrl.recording.reader import read_recording
+from formation_ctrl.runner.run import run_scenario
+from formation_ctrl.scenario import load_scenario_text
+from formation_ctrl.scenario.yaml_io import read_text
+
+_ONE_THREAD = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+"""Workers run with one BLAS/OpenMP thread unless the user chose otherwise: the workers
+are the parallelism (as for the controller processes of formation_ctrl.nodes)."""
+
+
+@dataclass(frozen=True)
+class Setting:
+    """One ``--set PATH=V1,V2``: a dotted YAML ``path`` (list items by index) and values."""
+
+    path: str
+    values: tuple[Any, ...]
+
+
+@dataclass(frozen=True)
+class Job:
+    """One run of a sweep: the scenario ``text`` with ``overrides`` applied, and a seed."""
+
+    run: int
+    overrides: tuple[tuple[str, Any], ...]
+    seed: int
+    text: str
+    source: str
+    base_dir: str
+    horizon: float | None
+    plant: str | None
+    record: str | None
+
+
+def _split_top_level(raw: str) -> list[str]:
+    """Split at the commas outside YAML flow brackets: ``"[0, 1],null"`` -> two values."""
+    parts, depth, start = [], 0, 0
+    for k, ch in enumerate(raw):
+        depth += (ch in "[{") - (ch in "]}")
+        if ch == "," and depth == 0:
+            parts.append(raw[start:k])
+            start = k + 1
+    return [*parts, raw[start:]]
+
+
+def parse_setting(arg: str) -> Setting:
+    """``"gains.k0=0.05,0.1"`` -> Setting("gains.k0", (0.05, 0.1)); ConfigError if malformed."""
+    path, sep, raw = arg.partition("=")
+    path = path.strip()
+    if not sep or not path or not raw.strip() or any(not p for p in path.split(".")):
+        raise ConfigError(f"--set {arg!r}: expected PATH=VALUE[,VALUE...], e.g. gains.k0=0.05,0.1")
+    try:
+        values = tuple(yaml.safe_load(v) for v in _split_top_level(raw))
+    except yaml.YAMLError as err:
+        raise ConfigError(f"--set {arg!r}: a value is not YAML ({str(err).splitlines()[0]})") \
+            from None
+    return Setting(path, values)
+
+
+def apply_override(data: dict, path: str, value: Any) -> None:
+    """Set ``data[path]`` for a dotted ``path`` (integers index lists); ConfigError if the
+    path runs through something that is neither a mapping nor a list."""
+    keys = path.split(".")
+    node: Any = data
+    for depth, key in enumerate(keys):
+        last = depth == len(keys) - 1
+        where = ".".join(keys[: depth + 1])
+        if isinstance(node, dict):
+            if last:
+                node[key] = value
+            else:
+                node = node.setdefault(key, {})
+        elif isinstance(node, list) and key.isdigit() and int(key) < len(node):
+            if last:
+                node[int(key)] = value
+            else:
+                node = node[int(key)]
+        else:
+            raise ConfigError(f"--set {path}: {where} is not in the scenario (no mapping or "
+                              "list item there)")  # fmt: skip
+
+
+def combinations(settings: list[Setting]) -> list[tuple[tuple[str, Any], ...]]:
+    """Every combination of the settings' values, the last setting varying fastest."""
+    grids = [[(s.path, v) for v in s.values] for s in settings]
+    return [tuple(c) for c in itertools.product(*grids)]
+
+
+def _label(overrides: tuple[tuple[str, Any], ...]) -> str:
+    return ", ".join(f"{p}={v}" for p, v in overrides) or "the scenario as written"
+
+
+def scenario_text(base: dict, overrides: tuple[tuple[str, Any], ...]) -> str:
+    """The scenario file with ``overrides`` applied, as YAML text (a comment names them)."""
+    data = yaml.safe_load(yaml.safe_dump(base))  # a deep copy of plain YAML data
+    for path, value in overrides:
+        apply_override(data, path, value)
+    return f"# formation-ctrl sweep: {_label(overrides)}\n" + yaml.safe_dump(data, sort_keys=False)
+
+
+def plan(
+    scenario: Path,
+    settings: list[Setting],
+    seeds: Iterable[int],
+    horizon: float | None = None,
+    plant: str | None = None,
+    record: Path | None = None,
+) -> list[Job]:
+    """The jobs of a sweep, every combination validated (scenario loader and resolve) first:
+    a bad one raises ConfigError naming it."""
+    base = yaml.safe_load(read_text(scenario))
+    if not isinstance(base, dict):
+        raise ConfigError(f"{scenario}: not a scenario mapping")
+    seeds = list(seeds)
+    jobs: list[Job] = []
+    for overrides in combinations(settings):
+        text = scenario_text(base, overrides)
+        try:
+            load_scenario_text(text, str(scenario), scenario.parent).resolve(
+                seed=seeds[0], plant=plant, horizon=horizon)  # fmt: skip
+        except ConfigError as err:
+            raise ConfigError(f"sweep: {_label(overrides)}: {err}") from None
+        for seed in seeds:
+            run = len(jobs)
+            path = None if record is None else str(record / f"run_{run:05d}_seed{seed}.rrd")
+            jobs.append(Job(run, overrides, seed, text, str(scenario), str(scenario.parent),
+                            horizon, plant, path))  # fmt: skip
+    return jobs
+
+
+def run_job(job: Job) -> dict:
+    """Run one job and return its row: run, seed, the overrides, wall_s, the summary."""
+    sc = load_scenario_text(job.text, job.source, job.base_dir).resolve(
+        seed=job.seed, plant=job.plant, horizon=job.horizon)  # fmt: skip
+    row: dict[str, Any] = {"run": job.run, "seed": job.seed, **dict(job.overrides)}
+    with tempfile.TemporaryDirectory(prefix="formation_ctrl_sweep_") as tmp:
+        path = Path(job.record) if job.record is not None else Path(tmp) / "run.rrd"
+        outcome = run_scenario(sc, path)
+        summary = summarize(read_recording(path))
+    row["wall_s"] = round(outcome.wall_s, 3)
+    pair = summary.get("min_gap_pair")
+    summary["min_gap_pair"] = None if pair is None else "-".join(pair)
+    row.update(summary)
+    return row
+
+
+def _pool(jobs: list[Job], workers: int) -> Iterator[dict]:
+    for key, value in _ONE_THREAD.items():
+        os.environ.setdefault(key, value)  # inherited by the workers (spawned below)
+    import multiprocessing
+
+    with ProcessPoolExecutor(max_workers=workers,
+                             mp_context=multiprocessing.get_context("spawn")) as pool:
+        futures = [pool.submit(run_job, job) for job in jobs]
+        for future in as_completed(futures):
+            yield future.result()
+
+
+def _ray(jobs: list[Job], address: str, workers: int) -> Iterator[dict]:
+    try:
+        import ray
+    except ImportError:
+        raise ConfigError("--ray needs Ray: pip install 'formation-ctrl[ray]'") from None
+    started = not ray.is_initialized()
+    if started:
+        env = {"env_vars": dict(_ONE_THREAD)}
+        if address == "local":
+            ray.init(num_cpus=workers, include_dashboard=False, runtime_env=env,
+                     log_to_driver=False)  # fmt: skip
+        else:
+            ray.init(address=address, runtime_env=env, log_to_driver=False)
+    try:
+        remote = ray.remote(num_cpus=1)(run_job)
+        pending = [remote.remote(job) for job in jobs]
+        while pending:
+            done, pending = ray.wait(pending, num_returns=1)
+            yield from ray.get(done)
+    finally:
+        if started:
+            ray.shutdown()
+
+
+def run_sweep(
+    jobs: list[Job],
+    workers: int = 1,
+    ray_address: str | None = None,
+    on_row: Callable[[dict], None] | None = None,
+) -> list[dict]:
+    """Run ``jobs`` (pool of ``workers`` processes, or Ray); rows in job order."""
+    rows = _ray(jobs, ray_address, workers) if ray_address else _pool(jobs, workers)
+    out = []
+    for row in rows:
+        out.append(row)
+        if on_row is not None:
+            on_row(row)
+    return sorted(out, key=lambda r: r["run"])
+
+
+def columns(settings: list[Setting]) -> list[str]:
+    """CSV columns: run, seed, the --set paths, wall_s, then the inspect metrics."""
+    return ["run", "seed", *[s.path for s in settings], "wall_s", *SUMMARY_KEYS]
+
+
+def write_csv(rows: list[dict], path: Path, header: list[str]) -> None:
+    with open(path, "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=header, extrasaction="ignore")
+        writer.writeheader()
+        for row in rows:
+            writer.writerow({k: ("" if row.get(k) is None else row.get(k)) for k in header})
+
+
+def summary(rows: list[dict]) -> dict:
+    """Completed and collision-free fractions (no MuJoCo contact; and no safety-disc
+    violation either: ``safe``), and settle-time quantiles over the runs that settled."""
+    n = len(rows)
+    settle = np.array([r["settle_time_s"] for r in rows if r["settle_time_s"] is not None])
+    q = dict(zip(("p05", "p25", "median", "p75", "p95"),
+                 np.quantile(settle, [0.05, 0.25, 0.5, 0.75, 0.95]).tolist()
+                 if settle.size else [math.nan] * 5, strict=True))  # fmt: skip
+    return {
+        "runs": n,
+        "completed": sum(r["status"] == "completed" for r in rows) / n,
+        "collision_free": sum(r["contacts"] == 0 for r in rows) / n,
+        "safe": sum(r["contacts"] == 0 and r["safety_violations"] == 0 for r in rows) / n,
+        "settled": settle.size / n,
+        "settle_time_s": q,
+    }
+
+
+def format_summary(s: dict) -> str:
+    q = s["settle_time_s"]
+    return (f"{s['runs']} runs: completed {s['completed']:.0%}, collision-free "
+            f"{s['collision_free']:.0%} (no contact), safe {s['safe']:.0%} (no contact, no "
+            f"safety-disc violation), settled {s['settled']:.0%}\n"
+            f"settle time [s] (settled runs): median {q['median']:.3g}, quartiles "
+            f"{q['p25']:.3g}-{q['p75']:.3g}, 5-95% {q['p05']:.3g}-{q['p95']:.3g}")  # fmt: skip
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    settings = [parse_setting(s) for s in args.set]
+    if args.seeds < 1 or args.workers < 1:
+        raise ConfigError("--seeds and --workers must be at least 1")
+    record = None
+    if args.record is not None:
+        record = Path(args.record)
+        record.mkdir(parents=True, exist_ok=True)
+    jobs = plan(Path(args.scenario), settings, range(args.seed_start, args.seed_start + args.seeds),
+                horizon=args.horizon, plant=args.plant, record=record)  # fmt: skip
+    bar = None
+    if sys.stderr.isatty():
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(jobs), unit="run", desc="sweep", file=sys.stderr)
+    try:
+        rows = run_sweep(jobs, args.workers, args.ray,
+                         on_row=None if bar is None else (lambda _row: bar.update(1)))  # fmt: skip
+    finally:
+        if bar is not None:
+            bar.close()
+    if args.output is not None:
+        write_csv(rows, Path(args.output), columns(settings))
+    else:
+        writer = csv.DictWriter(sys.stdout, fieldnames=columns(settings), extrasaction="ignore")
+        writer.writeheader()
+        writer.writerows(rows)
+    print(format_summary(summary(rows)), file=sys.stderr if args.output is None else sys.stdout)
+    return 0
+
+
+def add_sweep_command(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Register ``formation-ctrl sweep``."""
+    p = subparsers.add_parser("sweep", help="run a scenario over seeds and parameter values",
+                              description=__doc__.split("\n\n")[0])  # fmt: skip
+    p.add_argument("scenario", help="scenario YAML file")
+    p.add_argument("--seeds", type=int, default=10, help="seeds per combination (10)")
+    p.add_argument("--seed-start", type=int, default=0, help="first seed (0)")
+    p.add_argument("--set", action="append", default=[], metavar="PATH=V1,V2",
+                   help="a YAML path and its values, e.g. gains.k0=0.05,0.1 (repeatable)")
+    p.add_argument("--workers", type=int, default=os.cpu_count() or 1,
+                   help="local processes, or CPUs of a --ray local instance (all cores)")
+    p.add_argument("--ray", metavar="ADDRESS",
+                   help="run on Ray: a cluster address, 'auto', or 'local' (start one here)")
+    p.add_argument("-o", "--output", help="CSV file of the results (default: stdout)")
+    p.add_argument("--record", metavar="DIR", help="keep every run's recording in DIR")
+    p.add_argument("--horizon", type=float, help="override the horizon [s]")
+    p.add_argument("--plant", choices=("mujoco", "ideal"), help="override the plant")
+    p.set_defaults(handler=_sweep)
+    return p

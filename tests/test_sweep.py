@@ -1,0 +1,94 @@
+"""formation-ctrl sweep: a tiny sweep (smoke.yaml, 2 seeds x 2 values of k, 0.2 s) in a
+local process pool and on a local Ray instance gives one row per run with the inspect
+metrics, the same in both; a bad combination stops before any run with one line naming it."""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+import pytest
+
+from formation_ctrl.cli import main
+from formation_ctrl.errors import ConfigError
+from formation_ctrl.recording.metrics import SUMMARY_KEYS
+from formation_ctrl.sweep import (
+    apply_override,
+    parse_setting,
+    plan,
+    run_sweep,
+    summary,
+)
+
+SMOKE = Path(__file__).resolve().parents[1] / "scenarios" / "smoke.yaml"
+SETTINGS = [parse_setting("gains.k=1.0,2.0")]
+
+
+def _jobs(tmp_path: Path | None = None):
+    return plan(SMOKE, SETTINGS, range(2), horizon=0.2, record=tmp_path)
+
+
+@pytest.fixture(scope="module")
+def pool_rows() -> list[dict]:
+    return run_sweep(_jobs(), workers=2)
+
+
+def _check_rows(rows: list[dict]) -> None:
+    assert [(r["run"], r["seed"], r["gains.k"]) for r in rows] == [
+        (0, 0, 1.0), (1, 1, 1.0), (2, 0, 2.0), (3, 1, 2.0)]  # fmt: skip
+    for r in rows:
+        assert set(SUMMARY_KEYS) <= set(r)
+        assert r["status"] == "completed" and r["robots"] == 3
+        assert r["duration_s"] == pytest.approx(0.2)
+        assert r["contacts"] == 0 and r["safety_violations"] == 0
+        assert 5.0 < r["min_gap_m"] < 6.0  # smoke.yaml: closest pair 5.66 m apart
+    # explicit headings: the seed changes nothing; the gain k changes the torques
+    assert rows[0]["peak_torque_nm"] == rows[1]["peak_torque_nm"]
+    assert rows[2]["peak_torque_nm"] == rows[3]["peak_torque_nm"]
+    assert abs(rows[0]["peak_torque_nm"] - rows[2]["peak_torque_nm"]) > 1.0
+
+
+def test_pool_sweep(pool_rows: list[dict]) -> None:
+    _check_rows(pool_rows)
+    s = summary(pool_rows)
+    assert s["runs"] == 4 and s["completed"] == 1.0 and s["collision_free"] == 1.0
+    assert s["settled"] == 0.0 and math.isnan(s["settle_time_s"]["median"])  # 0.2 s: not yet
+
+
+def test_ray_local_sweep(pool_rows: list[dict]) -> None:
+    pytest.importorskip("ray")  # the [ray] extra; installed in the project's venv
+    rows = run_sweep(_jobs(), workers=2, ray_address="local")
+    _check_rows(rows)
+    for a, b in zip(rows, pool_rows, strict=True):
+        assert {k: v for k, v in a.items() if k != "wall_s"} == \
+               {k: v for k, v in b.items() if k != "wall_s"}
+
+
+def test_cli_writes_csv_and_keeps_recordings(tmp_path: Path, capsys) -> None:
+    out = tmp_path / "results.csv"
+    code = main(["sweep", str(SMOKE), "--seeds", "1", "--set", "gains.k=1.0", "--horizon",
+                 "0.2", "--workers", "1", "-o", str(out), "--record", str(tmp_path / "rrd")])
+    assert code == 0
+    rows = list(csv.DictReader(out.open()))
+    assert len(rows) == 1 and rows[0]["status"] == "completed" and rows[0]["gains.k"] == "1.0"
+    assert len(list((tmp_path / "rrd").glob("*.rrd"))) == 1
+    assert "1 runs: completed 100%, collision-free 100%" in capsys.readouterr().out
+
+
+def test_bad_combination_is_named() -> None:
+    with pytest.raises(ConfigError, match=r"^sweep: gains\.k0=5\.0: .*condition \(26\)"):
+        plan(SMOKE, [parse_setting("gains.k0=0.25,5.0")], range(2), horizon=0.2)
+
+
+def test_settings_and_paths() -> None:
+    s = parse_setting("team.headings.values=[0, 0, 0],null")
+    assert s.path == "team.headings.values" and s.values == ([0, 0, 0], None)
+    with pytest.raises(ConfigError, match="expected PATH=VALUE"):
+        parse_setting("gains.k0")
+    data = {"a": {"b": [1, 2]}}
+    apply_override(data, "a.b.1", 5)
+    apply_override(data, "a.c", 7)
+    assert data == {"a": {"b": [1, 5], "c": 7}}
+    with pytest.raises(ConfigError, match=r"a\.b\.x is not in the scenario"):
+        apply_override(data, "a.b.x", 1)
