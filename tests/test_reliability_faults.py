@@ -5,6 +5,7 @@ child process left behind."""
 
 from __future__ import annotations
 
+import contextlib
 import json
 import multiprocessing
 import os
@@ -65,8 +66,9 @@ def _head_on(*, R_lo: float, gap: float, omega: float, torque_limit: object, hor
 def _run(text: str, tmp_path: Path, name: str, **kwargs):
     sc = load_scenario_text(text, f"{name}.yaml", SCENARIOS).resolve()
     out = tmp_path / f"{name}.rrd"
-    outcome = run_scenario(sc, out, **kwargs)
-    assert not list(tmp_path.glob("*.partial")), "the temporary recording was left behind"
+    with contextlib.chdir(tmp_path):  # MuJoCo writes MUJOCO_LOG.TXT here on a warning
+        outcome = run_scenario(sc, out, **kwargs)
+    assert not list(tmp_path.glob(".*.partial")), "the temporary recording was left behind"
     return outcome, read_recording(out)
 
 
@@ -295,7 +297,7 @@ def test_sigterm_to_the_command(processes: bool, tmp_path: Path) -> None:
     deadline = time.monotonic() + 60.0
     want = 3 if processes else 0  # the fork server and two workers
     while time.monotonic() < deadline and not (
-        list(tmp_path.glob("*.partial")) and len(_descendants(proc.pid)) >= want
+        list(tmp_path.glob(".*.partial")) and len(_descendants(proc.pid)) >= want
     ):
         time.sleep(0.05)
     time.sleep(1.0)
@@ -314,7 +316,7 @@ def test_sigterm_to_the_command(processes: bool, tmp_path: Path) -> None:
     assert took < 5.0, took  # the run itself ends at the next tick; then summary and exit
     time.sleep(1.0)
     assert not [pid for pid in family if _alive(pid)]
-    assert not list(tmp_path.glob("*.partial"))
+    assert not list(tmp_path.glob(".*.partial"))
     insp = subprocess.run([*EXE, "inspect", str(out), "--json"], capture_output=True, text=True)
     summary = json.loads(insp.stdout)
     assert summary["status"] == "interrupted" and summary["stop_reason"] == "received SIGTERM"

@@ -202,7 +202,8 @@ def test_mutated_scenarios_never_give_a_traceback(text: str, draw: int) -> None:
         folder = Path(tmp)
         argv = _argv(text, folder, check=draw != 0)
         err = io.StringIO()
-        with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()), \
+                contextlib.chdir(folder):  # MuJoCo writes MUJOCO_LOG.TXT here on a warning
             code = main(argv)
         message = err.getvalue()
         assert "Traceback" not in message
