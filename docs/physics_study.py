@@ -82,6 +82,13 @@ CONFIGS: dict[str, dict] = {
     "gentle_1ms_true_frozen": GENTLE | MS1 | TRUE_FROZEN,
     "gentle_2ms_true_frozen": GENTLE | TRUE_FROZEN,
     "gentle_2ms_antiwindup_proj": GENTLE | ANTI_WINDUP | PROJECTION,
+    # the paper's free gains varied (a named choice, equations.md §8) on the ring start
+    "gentle_2ms_antiwindup_proj_k0_0.05": GENTLE | ANTI_WINDUP | PROJECTION | {"gains.k0": 0.05},
+    "gentle_2ms_antiwindup_proj_k_1": GENTLE | ANTI_WINDUP | PROJECTION | {"gains.k": 1.0},
+    "gentle_2ms_antiwindup_proj_L_1": GENTLE | ANTI_WINDUP | PROJECTION | {"gains.L": 1.0},
+    "gentle_2ms_antiwindup_proj_L_16": GENTLE | ANTI_WINDUP | PROJECTION | {"gains.L": 16.0},
+    "gentle_2ms_antiwindup_proj_Gamma_0.02": GENTLE | ANTI_WINDUP | PROJECTION
+    | {"gains.Gamma": 0.02},
     "gentle_1ms_true_frozen_idealplant": GENTLE | MS1 | TRUE_FROZEN | IDEAL_HOLD,
     "gentle_1ms_antiwindup_proj_idealplant": GENTLE | MS1 | ANTI_WINDUP | PROJECTION | IDEAL_HOLD,
     "decagon10_1ms": decagon(10.0) | MS1,
