@@ -166,6 +166,23 @@ def test_safety_violation_default_logs_once_and_stop_policy_stops(tmp_path: Path
     assert data_s.team["min_gap"][-1, 0] < 0.0
 
 
+def test_a_recorded_violation_goes_on_while_the_law_still_has_a_torque(tmp_path: Path) -> None:
+    """The same crash with messages 50 ticks (0.1 s) old: robot i's law still sees j
+    outside the disc when the discs really overlap, so ``record`` logs the violation at
+    ~0.054 s and the run goes on, one episode, until the delayed positions cross the
+    barrier too (non-finite torque, ~0.05 s later)."""
+    text = _head_on(R_lo=1.8, gap=3.9, omega=20.0, torque_limit=0.001, horizon=1.0)
+    outcome, data = _run(text + "sensing: {delay_ticks: 50}\n", tmp_path, "delayed")
+    (event,) = _warnings(data, "safety-disc violation robot_00 - robot_01")
+    assert 0.03 < event.t < 0.1
+    _assert_stopped_at(outcome, data, "non-finite torque")
+    assert outcome.t_end > event.t + 0.02 and outcome.counts["safety_violation"] == 1
+    going_on = (data.time > event.t) & (data.time < outcome.t_end)
+    assert np.count_nonzero(going_on) >= 2
+    assert np.all(data.team["min_gap"][going_on, 0] < 0.0)
+    assert np.all(np.isfinite(data.tau[going_on])) and not np.all(np.isfinite(data.tau[-1]))
+
+
 def test_contact_is_logged_when_it_starts_and_counted(tmp_path: Path) -> None:
     """Small safety discs (R_lo 0.3 m), hulls 0.36 m apart closing at 6 m/s: they hit in
     ~0.06 s and stay pressed together. Default (record): the run completes, one event for
