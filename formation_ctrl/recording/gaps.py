@@ -45,7 +45,9 @@ def pair_index(R_lo: np.ndarray) -> PairIndex:
     return PairIndex(i=iu, j=ju, reach=R_lo[iu] + R_lo[ju])
 
 
-def team_gaps(q: np.ndarray, R_lo: np.ndarray, pairs: PairIndex | None = None) -> TeamGaps:
+def team_gaps(
+    q: np.ndarray, R_lo: np.ndarray, pairs: PairIndex | None = None, with_product: bool = True
+) -> TeamGaps:
     """Fig. 4(e) of [Do2008]: Gap_all = prod_{i<j} (||q_ij|| - (R_lo_i + R_lo_j))  [m^(N(N-1)/2)].
 
     The paper writes the product over (i, j), i != j, which takes every pair twice and so
@@ -54,7 +56,9 @@ def team_gaps(q: np.ndarray, R_lo: np.ndarray, pairs: PairIndex | None = None) -
     ``negative_gaps`` counts them. The product is formed as a sum of log10 so that it
     neither overflows nor underflows for large teams. ``q`` is (N, 2) positions of P0 [m],
     ``R_lo`` (N,) safety radii [m]; ``pairs``: :func:`pair_index` of ``R_lo``, to skip
-    rebuilding it at every call. Needs N >= 2.
+    rebuilding it at every call; ``with_product=False`` skips Gap_all (``log10_gap_all`` nan),
+    its N(N-1)/2 logarithms being most of the cost, for ticks that are not recorded.
+    Needs N >= 2.
     """
     q = np.asarray(q, dtype=float)
     if pairs is None:
@@ -64,7 +68,7 @@ def team_gaps(q: np.ndarray, R_lo: np.ndarray, pairs: PairIndex | None = None) -
     distances = np.sqrt(np.einsum("ijk,ijk->ij", diff, diff))
     gaps = distances[iu, ju] - pairs.reach
     k = int(np.argmin(gaps))
-    if gaps[k] > 0.0:  # all gaps positive (argmin picks a nan if there is one)
+    if with_product and gaps[k] > 0.0:  # all gaps positive (argmin picks a nan if any)
         log10_gap_all = float(np.sum(np.log10(gaps)))
     else:
         log10_gap_all = float("nan")

@@ -57,10 +57,15 @@ class Observer:
         ref: ReferenceSample,
         contacts: int,
         with_lyapunov: bool,
+        gap_all: bool = True,
     ) -> TickSeries:
+        """The tick's series; ``with_lyapunov`` evaluates (44) and ``gap_all`` Gap_all
+        (Fig. 4e), otherwise nan: both are recorded at samples only, so a caller that knows
+        the tick will not be recorded skips them (Gap_all's N(N-1)/2 logarithms). Every
+        tick carries the min gap and the violations the window series need."""
         q = state.pose[:, :2]
         q_d = ref.q_od + self.offsets
-        gaps = team_gaps(q, self.R_lo, self._pairs)
+        gaps = team_gaps(q, self.R_lo, self._pairs, with_product=gap_all)
         slip = np.hypot(state.vel[:, 0] - state.body_vel[:, 0], state.body_vel[:, 1])
         lyap = (
             self.phi_II(state, tick.theta_hat, ref)
