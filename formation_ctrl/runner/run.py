@@ -240,8 +240,9 @@ def _run_sampled(
             with _process_faults(state.t, tick), np.errstate(all="ignore"):
                 ctl = team.tick(heard, state.pose, state.vel, ref)
             contacts = np.zeros((0, 2), dtype=int) if report is None else report.contacts
+            due = rec.due(state.t) or tick == n_ticks  # this tick will be recorded
             series = observer.series(state, ctl, ref, int(contacts.shape[0]),
-                                     with_lyapunov=rec.due(state.t) or tick == n_ticks)  # fmt: skip
+                                     with_lyapunov=due, gap_all=due)  # fmt: skip
             rec.log_tick(state.t, series)
             monitor.contacts(contacts, state.t, tick)
             monitor.gaps(series.distances, sc.R_lo, series.min_gap, state.t, tick)
