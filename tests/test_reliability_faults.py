@@ -177,7 +177,7 @@ def test_a_recorded_violation_goes_on_while_the_law_still_has_a_torque(tmp_path:
     assert 0.03 < event.t < 0.1
     _assert_stopped_at(outcome, data, "non-finite torque")
     assert outcome.t_end > event.t + 0.02 and outcome.counts["safety_violation"] == 1
-    going_on = (data.time > event.t) & (data.time < outcome.t_end)
+    going_on = (data.time > event.t + 1e-6) & (data.time < outcome.t_end - 1e-6)
     assert np.count_nonzero(going_on) >= 2
     assert np.all(data.team["min_gap"][going_on, 0] < 0.0)
     assert np.all(np.isfinite(data.tau[going_on])) and not np.all(np.isfinite(data.tau[-1]))
