@@ -302,25 +302,22 @@ class MujocoPlant:
     def read(self) -> TeamState:
         """Pose of P0 with unwrapped heading, wheel speeds, [v, w] by eq. (4) of [Do2008],
         and the chassis' own velocity at P0 in its heading frame [forward, lateral, yaw rate]."""
-        d, ix = self.data, self.index
+        d = self.data
         q = d.qpos[self._qpos_rows]
         qd = d.qvel[self._qvel_rows]
-        omega = d.qvel[ix.wheel_qvel]
+        omega = d.qvel[self.index.wheel_qvel]
         c, s = np.cos(self._phi), np.sin(self._phi)
         w, x, y, z = q[:, 3:7].T
-        R2 = np.stack(
-            [2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y)], 1
-        )
-        body_vel = np.stack(
-            [c * qd[:, 0] + s * qd[:, 1], -s * qd[:, 0] + c * qd[:, 1], np.sum(R2 * qd[:, 3:6], 1)],
-            axis=1,
-        )
+        wx, wy, wz = qd[:, 3:6].T  # body-frame angular velocity; yaw rate = R[2, :] . w_body
+        yaw_rate = (2.0 * (x * z - w * y)) * wx + (2.0 * (y * z + w * x)) * wy \
+            + (1.0 - 2.0 * (x * x + y * y)) * wz
+        vx, vy = qd[:, 0], qd[:, 1]
         return TeamState(
-            t=self.t,
-            pose=np.stack([q[:, 0], q[:, 1], self._phi.copy()], axis=1),
+            t=float(d.time),
+            pose=np.column_stack((q[:, :2], self._phi)),
             vel=varpi_from_omega(omega, self._r, self._b),
-            omega=omega.copy(),
-            body_vel=body_vel,
+            omega=omega,  # a fancy-indexed copy already
+            body_vel=np.column_stack((c * vx + s * vy, c * vy - s * vx, yaw_rate)),
         )
 
     def apply(self, tau: np.ndarray) -> None:
@@ -352,9 +349,10 @@ class MujocoPlant:
         """(K, 2) robot index pairs (i < j) in contact now, each pair once."""
         d = self.data
         robots = self.index.geom_robot[d.contact.geom[: d.ncon]]
-        i, j = robots.min(axis=1, initial=self.n), robots.max(axis=1, initial=-1)
-        keep = (i >= 0) & (i != j)
-        if not np.any(keep):
+        a, b = robots[:, 0], robots[:, 1]
+        keep = (a != b) & (a >= 0) & (b >= 0)  # two robots (floor geoms are -1)
+        if not keep.any():
             return np.zeros((0, 2), dtype=int)
-        code = np.unique(i[keep] * self.n + j[keep])
+        i, j = np.minimum(a[keep], b[keep]), np.maximum(a[keep], b[keep])
+        code = np.unique(i * self.n + j)
         return np.stack([code // self.n, code % self.n], axis=1)
