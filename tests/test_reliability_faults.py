@@ -283,6 +283,20 @@ def test_a_controller_process_that_dies_or_hangs_stops_the_run(sig, needle, limi
     assert not [pid for pid in seen["pids"] if _alive(pid)]
 
 
+def test_a_stop_in_processes_mode_closes_every_worker(tmp_path: Path) -> None:
+    """A fault stop (the safety violation, ``stop``) with one process per robot: the same
+    stop at the same tick as in-process, and no worker left."""
+    text = _head_on(R_lo=1.8, gap=3.9, omega=20.0, torque_limit=0.001, horizon=1.0,
+                    faults="{safety_violation: stop}")  # fmt: skip
+    vec, _ = _run(text, tmp_path, "vec")
+    seen: list[int] = []
+    proc, data = _run(text, tmp_path, "proc", processes=True,
+                      progress=lambda t: seen.extend(p.pid for p in _workers()))  # fmt: skip
+    _assert_stopped_at(proc, data, "safety-disc violation robot_00 - robot_01")
+    assert (proc.reason, proc.t_end, proc.ticks) == (vec.reason, vec.t_end, vec.ticks)
+    assert len(seen) == 2 and _workers() == [] and not [p for p in seen if _alive(p)]
+
+
 # --- SIGTERM to the command ----------------------------------------------------------------
 
 
