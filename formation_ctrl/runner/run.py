@@ -2,8 +2,9 @@
 ../shared/design/architecture.md, and how a run ends.
 
 A run ends ``completed`` (horizon reached), ``stopped`` (a fault whose policy is ``stop``:
-non-finite state or torque, a MuJoCo instability warning, a controller process that died
-or hung, a safety violation or contact when asked to stop on them), ``interrupted``
+non-finite state or torque, a MuJoCo instability warning or a reset of MuJoCo's data, a
+controller process that died or hung, a safety violation or contact when asked to stop
+on them), ``interrupted``
 (SIGINT / SIGTERM) or ``failed`` (an unexpected error inside the run). In every case the
 recording is closed — complete and valid up to the last tick — with the reason logged as
 an event, and only then renamed to its final name. The events of a run and what the
@@ -103,7 +104,9 @@ def adaptation_options(sc: ResolvedScenario) -> AdaptationOptions:
 def check_runnable(sc: ResolvedScenario) -> None:
     """Raise :class:`ConfigError` if the run of ``sc`` would be refused before it starts
     (its plant cannot be built); what ``formation-ctrl run --check`` adds to loading."""
-    if sc.control_dt is not None:
+    if sc.control_dt is None:
+        _team_params(sc)
+    else:
         _, pose0 = with_initial_state(sc)
         _make_plant(sc, pose0)
 
@@ -161,7 +164,11 @@ def run_scenario(
     """
     start = time.perf_counter()
     sc, pose0 = with_initial_state(sc)
-    plant = None if sc.control_dt is None else _make_plant(sc, pose0)  # may refuse: nothing written
+    plant = None  # the plant may refuse the scenario: do it before anything is written
+    if sc.control_dt is None:
+        _team_params(sc)
+    else:
+        plant = _make_plant(sc, pose0)
     where = _Progress()
     with _signals_to_flag() as flag:  # before the recording exists: no signal loses it
         rec = _recorder(sc, out)
