@@ -106,18 +106,24 @@ PHYSICAL = SCENARIOS / "paper_fig4_physical.yaml"
 
 def test_paper_physical_scenario_runs_healthily_with_noise_and_delay(tmp_path: Path) -> None:
     """scenarios/paper_fig4_physical.yaml for 1.5 s with 1 cm / 0.01 rad noise, a 2-tick
-    delay and 5 % loss: completes, no safety violation, no contact, finite series."""
+    delay and 5 % loss: completes, no safety violation, no contact, finite series. Its
+    robots start and stay farther apart than R_hi (measured over the full 60 s: closest
+    gap 1.72 m, i.e. 5.32 m between centres > R_hi = 5 m), so nobody hears anybody and
+    the imperfect channel leaves the run bit-identical to the exact one (locality)."""
     data = yaml.safe_load(load_scenario(PHYSICAL).text)
+    exact = load_scenario_text(yaml.safe_dump(data, sort_keys=False), "physical.yaml",
+                               SCENARIOS).resolve(horizon=1.5)  # fmt: skip
     data["sensing"] = {"position_sigma": 0.01, "heading_sigma": 0.01, "delay_ticks": 2,
                        "loss_probability": 0.05}  # fmt: skip
     text = yaml.safe_dump(data, sort_keys=False)
     run = load_scenario_text(text, "physical_noisy.yaml", SCENARIOS).resolve(horizon=1.5)
-    out = tmp_path / "physical.rrd"
-    outcome = run_scenario(run, out)
+    outcome = run_scenario(run, tmp_path / "physical.rrd")
     assert outcome.status == "completed", outcome.reason
     assert outcome.counts == {"safety_violation": 0, "contact": 0, "instability": 0}
-    data = read_recording(out)
-    assert data.time[-1] == pytest.approx(1.5)
-    assert np.nanmin(data.team["min_gap"][:, 0]) > 0.0
-    assert np.all(np.isfinite(data.tau)) and np.all(np.isfinite(data.pose))
-    assert json.loads(data.extra["sensing"])["delay_ticks"] == 2
+    noisy = read_recording(tmp_path / "physical.rrd")
+    assert noisy.time[-1] == pytest.approx(1.5)
+    assert np.nanmin(noisy.team["min_gap"][:, 0]) > 5.0 - 2 * 1.8
+    assert np.all(np.isfinite(noisy.tau)) and np.all(np.isfinite(noisy.pose))
+    assert json.loads(noisy.extra["sensing"])["delay_ticks"] == 2
+    assert run_scenario(exact, tmp_path / "exact.rrd").status == "completed"
+    _same(noisy, read_recording(tmp_path / "exact.rrd"))
