@@ -300,10 +300,9 @@ class Channel:
             )
         self._last_tick = tick
         opts = self.options
-        if opts.exact:
-            return HeardStates(
-                in_range, gather(in_range, pose), gather(in_range, vel), gather(in_range, offset)
-            )
+        if opts.exact:  # one gather of the packed broadcasts: the same values, a third the calls
+            packed = gather(in_range, np.concatenate((pose, vel, offset), axis=1, dtype=float))
+            return HeardStates(in_range, packed[..., 0:3], packed[..., 3:5], packed[..., 5:7])
         self._history.append((np.array(pose, float), np.array(vel, float), np.array(offset, float)))
         sent_pose, sent_vel, sent_offset = self._history[0]
         heard = in_range
