@@ -11,7 +11,7 @@
 #     from the seed as in the paper and represented within pi of alpha_phi_i(t0)
 #     (headings.mode: near_alpha_phi, equations.md §3). On MuJoCo no option below makes
 #     the ring start work (docs/paper_on_physics.md: every ring variant collides with the
-#     barrier a_ij within 0.7-2.4 s).
+#     barrier a_ij within 2.4 s, whatever the adaptation setting, period or gains).
 #  2. ACTUATOR (torque_limit): 300 N m per wheel, the model's actuator range (about 1.5 x
 #     the law's steady demand of ~200 N m at cruising speed), clipped.
 #  3. CONTROL PERIOD (control_dt): 2 ms, zero-order hold, = the physics step.
