@@ -100,6 +100,7 @@ CONFIGS: dict[str, dict] = {
     "decagon12_2ms": decagon(12.0),
     "decagon12_2ms_virtual_antiwindup_proj": decagon(12.0) | VIRTUAL | ANTI_WINDUP | PROJECTION,
     "decagon12_2ms_true_frozen": decagon(12.0) | TRUE_FROZEN,
+    "decagon8_2ms_antiwindup_proj": decagon(8.0) | ANTI_WINDUP | PROJECTION,
     "decagon15_2ms_antiwindup_proj": decagon(15.0) | ANTI_WINDUP | PROJECTION,
     "decagon12_2ms_antiwindup": decagon(12.0) | ANTI_WINDUP,
     "decagon12_2ms_proj": decagon(12.0) | PROJECTION,
