@@ -73,6 +73,12 @@ CASES = {
         "unknown key 'horizn'",
         "did you mean 'horizon'\\?",
     ),
+    "misspelt required key": (
+        TEXT.replace("horizon: 60.0", "horizonn: 60.0"),
+        "horizonn",
+        "unknown key 'horizonn'",
+        "did you mean 'horizon'\\?",
+    ),
     "unknown team key": (
         _text(_set("team.R_loo", 1.0)),
         "team.R_loo",

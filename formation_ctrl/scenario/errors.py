@@ -92,7 +92,7 @@ def _walk(data: Any, loc: Loc) -> tuple[list[str | int], Any, bool]:
             clean.append(part)
             node = node[part]
         elif i == len(loc) - 1 and isinstance(node, dict) and isinstance(part, str):
-            if not part.startswith(("function-", "tagged-union", "list[", "dict[")):
+            if not part.startswith(("function-", "tagged-union", "list[", "dict[", "literal[")):
                 clean.append(part)
                 exists = False
     return clean, node, exists
@@ -217,18 +217,31 @@ _MISMATCH = {
 """Error types that say a value is of another type altogether: a union member not meant."""
 
 
+def _mismatch(err: dict[str, Any]) -> bool:
+    """A type mismatch: one of ``_MISMATCH``, or a string literal (``omega0: virtual``)
+    offered a value that is not a string at all."""
+    if err["type"] == "literal_error":
+        return not isinstance(err.get("input"), str)
+    return err["type"] in _MISMATCH
+
+
 def _is_prefix(a: tuple, b: tuple) -> bool:
     return len(a) <= len(b) and b[: len(a)] == a
 
 
 def _pick(grouped: dict[tuple[str | int, ...], list[dict[str, Any]]]) -> tuple[str | int, ...]:
     """The path to report. pydantic reports every member of a union; the member meant is
-    the one that did not fail on the type of the whole value: among the paths under the
+    the one that did not fail on the type of the whole value. An unknown key comes first
+    (a misspelt key is then reported as itself, with the closest valid key); otherwise,
+    among the paths under the
     first error's top-level key, the shallowest with an error other than a type mismatch,
     else the deepest (the member that got furthest)."""
+    extra = [k for k, errs in grouped.items() if any(e["type"] == "extra_forbidden" for e in errs)]
+    if extra:  # an unknown key first: a misspelt required key is also reported as missing
+        return extra[0]
     first = next(iter(grouped))
     related = [k for k in grouped if k[:1] == first[:1]]
-    meant = [k for k in related if any(e["type"] not in _MISMATCH for e in grouped[k])]
+    meant = [k for k in related if any(not _mismatch(e) for e in grouped[k])]
     if meant:
         return min(meant, key=len)
     return max(related, key=len)
@@ -254,8 +267,8 @@ def from_validation_error(
     # specific (the union member that got furthest).
     loc = _pick(grouped)
     errs = grouped[loc]
-    if any(e["type"] not in _MISMATCH for e in errs):
-        errs = [e for e in errs if e["type"] not in _MISMATCH]
+    if any(not _mismatch(e) for e in errs):
+        errs = [e for e in errs if not _mismatch(e)]
     value, exists = found_at[loc]
     extra = [e for e in errs if e["type"] == "extra_forbidden"]
     if extra:
