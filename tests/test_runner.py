@@ -165,3 +165,18 @@ def test_cli_run_then_inspect(tmp_path: Path) -> None:
         assert key in summary
     assert summary["robots"] == 3 and summary["plant"] == "mujoco"
     assert summary["duration_s"] == pytest.approx(0.5)
+
+
+def test_continuous_ideal_run_is_the_law_s_own_setting(tmp_path: Path) -> None:
+    """Ideal plant, continuous-time law inside the adaptive integrator: completes, the
+    recording holds every sample, and the Lyapunov function (44) never rises (eq. 48)."""
+    text = _scenario([[0.0, 0.0], [0.5, 4.7], [0.0, 40.0]], horizon=0.5).replace(
+        "ideal: {mode: sampled, substep: 0.001}", "ideal: {mode: continuous}"
+    ).replace("control_dt: 0.002\n", "")
+    outcome, data = _run(text, tmp_path, "continuous")
+    assert outcome.status == "completed" and outcome.exit_code == 0
+    assert data.time[-1] == pytest.approx(0.5)
+    lyap = data.team["lyapunov"]
+    lyap = lyap[np.isfinite(lyap)]
+    assert lyap.size > 50
+    assert np.max(np.diff(lyap)) <= 1e-7 * lyap[0]

@@ -267,6 +267,9 @@ class ClosedLoopResult:
     nfev: int
     t_events: list[np.ndarray] | None
     t_nonfinite: float | None
+    dense: Callable[[np.ndarray], np.ndarray] | None = None
+    """With ``dense_output``: the solver's continuous extension, times (M,) -> flat
+    ``[state.ravel(), aux]`` (M, n_y), accurate to the integration tolerances."""
 
     @property
     def success(self) -> bool:
@@ -285,6 +288,7 @@ def integrate_closed_loop(
     t_eval: np.ndarray | None = None,
     max_step: float = np.inf,
     events: Callable | Sequence[Callable] | None = None,
+    dense_output: bool = False,
 ) -> ClosedLoopResult:
     """Integrate eq. (5) of [Do2008] under continuous-time feedback with ``solve_ivp``.
 
@@ -327,7 +331,7 @@ def integrate_closed_loop(
     with np.errstate(all="ignore"):
         sol = solve_ivp(
             rhs, t_span, y0, method=method, rtol=rtol, atol=atol, t_eval=t_eval,
-            max_step=max_step, events=events,
+            max_step=max_step, events=events, dense_output=dense_output,
         )  # fmt: skip
     status, message = int(sol.status), str(sol.message)
     if status == -1 and first_nonfinite:
@@ -345,5 +349,6 @@ def integrate_closed_loop(
         message=message,
         nfev=int(sol.nfev),
         t_events=sol.t_events,
+        dense=None if sol.sol is None else (lambda times: sol.sol(times).T),
         t_nonfinite=first_nonfinite[0] if first_nonfinite else None,
     )

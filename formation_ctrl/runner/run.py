@@ -177,7 +177,7 @@ def run_scenario(
             if sc.control_dt is None:
                 from formation_ctrl.runner.continuous import run_continuous
 
-                where.t, where.ticks = run_continuous(sc, pose0, rec, flag, progress)
+                where.t, where.ticks = run_continuous(sc, pose0, rec, monitor, flag, progress)
             else:
                 _run_sampled(sc, plant, rec, monitor, flag, where, progress, processes,
                              per_robot, process_timeout)  # fmt: skip
@@ -274,8 +274,3 @@ def _process_faults(t: float, tick: int) -> Iterator[None]:
         yield
     except ControllerProcessError as err:
         raise StopRunError("stopped", f"controller process: {err}", t, tick) from None
-
-
-def _stop_at(status: str, reason: str, t: float, ticks: int) -> StopRunError:
-    """The :class:`StopRunError` that ends a run at ``t`` [s] after ``ticks`` ticks."""
-    return StopRunError(status, reason, t, ticks)
