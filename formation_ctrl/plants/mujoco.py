@@ -191,6 +191,10 @@ def _wrap(a: np.ndarray) -> np.ndarray:
     return (a + np.pi) % (2.0 * np.pi) - np.pi
 
 
+def _discard(_message: str) -> None:
+    """A MuJoCo warning handler that drops the text (the counters in ``d.warning`` stay)."""
+
+
 class MujocoPlant:
     """N robots of ``model_path`` in one MuJoCo world: a :class:`~formation_ctrl.plants.base.Plant`.
 
@@ -336,7 +340,14 @@ class MujocoPlant:
             raise ConfigError(f"dt = {dt} s is not a whole multiple of the timestep {h} s")
         d = self.data
         before = d.warning.number.copy()
-        mujoco.mj_step(self.model, d, nstep)
+        # MuJoCo would print its warnings and write MUJOCO_LOG.TXT into the current folder;
+        # they are reported through d.warning instead (the handler is restored at once).
+        previous = mujoco.get_mju_user_warning()
+        mujoco.set_mju_user_warning(_discard)
+        try:
+            mujoco.mj_step(self.model, d, nstep)
+        finally:
+            mujoco.set_mju_user_warning(previous)
         yaw = _yaw(d.qpos[self._qpos_rows[:, 3:7]])
         self._phi = self._phi + _wrap(yaw - self._phi)
         raised = np.flatnonzero(d.warning.number > before)
