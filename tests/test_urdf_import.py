@@ -392,7 +392,7 @@ def test_centre_of_mass_outside_the_supports_warns(tmp_path):
 
 
 def test_paper_urdf_in_the_mujoco_plant_equals_the_hand_written_model(tmp_path):
-    """Two robots of each model in helper-1's plant, the same torque profile: same states."""
+    """Two robots of each model in the MuJoCo plant, the same torque profile: same states."""
     path = tmp_path / "diffdrive_from_urdf.xml"
     path.write_text(to_xml(build_mjcf(import_diffdrive_urdf(PAPER_URDF))))
     pose0 = np.array([[0.0, 0.0, 0.3], [5.0, 1.0, -1.0]])
