@@ -180,3 +180,16 @@ def test_continuous_ideal_run_is_the_law_s_own_setting(tmp_path: Path) -> None:
     lyap = lyap[np.isfinite(lyap)]
     assert lyap.size > 50
     assert np.max(np.diff(lyap)) <= 1e-7 * lyap[0]
+
+
+def test_smooth_bump_scenario_runs(tmp_path: Path) -> None:
+    """bump: smooth (f = exp(-1/y), Lemma 1) is a working choice end to end, and differs
+    from the polynomial bump where a pair is inside its band."""
+    poly = _scenario([[0.0, 0.0], [0.5, 4.7]], horizon=0.1)
+    smooth = poly.replace("gains: {k0: 0.1,", "gains: {bump: smooth, k0: 0.1,")
+    assert smooth != poly
+    out_s, s = _run(smooth, tmp_path, "smooth")
+    _, p = _run(poly, tmp_path, "poly")
+    assert out_s.status == "completed"
+    assert np.all(np.isfinite(s.tau))
+    assert np.max(np.abs(s.tau[:, 0] - p.tau[:, 0])) > 1e-6

@@ -85,7 +85,8 @@ class Gains:
     the scenario); ``k``: ``k_i`` of eq. (38), scalar or (N,), > 0; ``L``: ``L_i`` of eq. (46),
     (2, 2) or (N, 2, 2) symmetric positive definite; ``Gamma``: ``Gamma_i`` of eq. (46),
     (8, 8) or (N, 8, 8) symmetric positive definite; ``psi``: "arctan" or "tanh" (eq. 26);
-    ``bump``: "polynomial" or "smooth" (eq. 12-14) with order ``p`` >= 3; ``a_ij < b_ij``
+    ``bump``: "polynomial" (eq. 14 with f = y^p, order ``p`` >= 3) or "smooth" (f = exp(-1/y),
+    ``p`` None or left at its default, stored as None); ``a_ij < b_ij``
     (eq. 22) [m], scalars or (N, N) symmetric (diagonal ignored).
     """
 
@@ -95,7 +96,7 @@ class Gains:
     Gamma: np.ndarray
     psi: str = "arctan"
     bump: str = "polynomial"
-    p: int = 4
+    p: int | None = 4
     a_ij: float | np.ndarray | None = None
     b_ij: float | np.ndarray | None = None
     psi_fn: Any = field(init=False, repr=False, compare=False)
@@ -110,7 +111,14 @@ class Gains:
             raise ConfigError(f"Gains.k: expected a positive scalar or (N,), got {self.k!r}")
         L = _spd("Gains.L", _finite("Gains.L", self.L), 2)
         Gamma = _spd("Gains.Gamma", _finite("Gains.Gamma", self.Gamma), N_THETA)
-        if isinstance(self.p, bool) or not isinstance(self.p, int | np.integer) or self.p < 3:
+        smooth = self.bump == "smooth"
+        if smooth and self.p not in (None, 4):
+            raise ConfigError(
+                f"Gains.p: the smooth bump is C-infinity and takes no p, got {self.p!r}"
+            )
+        if not smooth and (
+            isinstance(self.p, bool) or not isinstance(self.p, int | np.integer) or self.p < 3
+        ):
             raise ConfigError(f"Gains.p: expected an integer >= 3 (Definition 1), got {self.p!r}")
         if self.a_ij is None or self.b_ij is None:
             raise ConfigError("Gains: a_ij and b_ij (eq. 22) are required")
@@ -134,7 +142,7 @@ class Gains:
             )
         try:
             psi_fn = make_psi(self.psi)
-            bump_fn = make_bump(self.bump, int(self.p))
+            bump_fn = make_bump(self.bump, None if smooth else int(self.p))
         except FormationCtrlError as exc:
             raise ConfigError(f"Gains: {exc}") from exc
         for name, arr in (
@@ -147,7 +155,7 @@ class Gains:
         ):
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
-        object.__setattr__(self, "p", int(self.p))
+        object.__setattr__(self, "p", None if smooth else int(self.p))
         object.__setattr__(self, "psi_fn", psi_fn)
         object.__setattr__(self, "bump_fn", bump_fn)
 
