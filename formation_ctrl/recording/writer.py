@@ -30,8 +30,11 @@ from formation_ctrl.recording.buffer import SampleBuffer
 from formation_ctrl.recording.series import TickSeries
 
 STATUSES = ("completed", "stopped", "interrupted", "failed")
-# Buffer at most this many float64 values between flushes (≈ 32 MB), whatever the period.
-_MAX_BUFFERED_VALUES = 4_000_000
+# Buffer at most this many float64 values between flushes (≈ 128 MB), whatever the period.
+# It binds only for large teams (a sample holds N² distances): at N = 1000, 16 samples per
+# flush instead of 4 at 32 MB made the recording stage 6x cheaper (7.6 -> 1.25 s per
+# simulated second, A/B in one process), each flush costing per chunk, not per value.
+_MAX_BUFFERED_VALUES = 16_000_000
 _EVENT_LEVELS = {"stop": rr.TextLogLevel.ERROR, "failure": rr.TextLogLevel.ERROR,
                  "warning": rr.TextLogLevel.WARN, "status": rr.TextLogLevel.INFO}
 _TRAIL_HZ = 10.0
