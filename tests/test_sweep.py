@@ -57,7 +57,6 @@ def test_pool_sweep(pool_rows: list[dict]) -> None:
 
 
 def test_ray_local_sweep(pool_rows: list[dict]) -> None:
-    pytest.importorskip("ray")  # the [ray] extra; installed in the project's venv
     rows = run_sweep(_jobs(), workers=2, ray_address="local")
     _check_rows(rows)
     for a, b in zip(rows, pool_rows, strict=True):
