@@ -47,37 +47,37 @@ def check_radii(R_lo: np.ndarray, R_hi: np.ndarray, source: str) -> None:
         )
 
 
+def _pair_gaps(
+    points: np.ndarray, R_lo: np.ndarray, pair: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+    """For every pair closer than the larger of 2 max R_lo and the largest ``pair`` value:
+    ``(i, j, distance, R_lo_i + R_lo_j, pair_ij)``, or None if there is none."""
+    pairs = _close_pairs(points, max(2.0 * float(R_lo.max()), _pair_max(pair)))
+    if not len(pairs):
+        return None
+    i, j = pairs[:, 0], pairs[:, 1]
+    return i, j, np.linalg.norm(points[i] - points[j], axis=1), R_lo[i] + R_lo[j], pair[i, j]
+
+
 def check_initial_gaps(
     q0: np.ndarray, R_lo: np.ndarray, a_ij: np.ndarray, source: str, loc: Loc
 ) -> None:
     """Eq. (7) of [Do2008]: ||q_i(t0) - q_j(t0)|| - (R_lo_i + R_lo_j) >= eps_1 > 0 for i != j;
     and, for beta_ij of eq. (22) to be finite at t0, ||q_i(t0) - q_j(t0)|| > a_ij."""
-    reach = max(2.0 * float(R_lo.max()), _pair_max(a_ij))
-    pairs = _close_pairs(q0, reach)
-    if not len(pairs):
+    found = _pair_gaps(q0, R_lo, a_ij)
+    if found is None:
         return
-    i, j = pairs[:, 0], pairs[:, 1]
-    dist = np.linalg.norm(q0[i] - q0[j], axis=1)
-    lo = R_lo[i] + R_lo[j]
-    gap = dist - lo
-    if np.any(gap <= 0.0):
-        k = _worst(gap)
-        raise ScenarioError(
-            source,
-            loc,
-            f"robots {i[k]} and {j[k]} start {dist[k]:.6g} m apart",
-            f"eq. (7) of [Do2008] needs more than R_lo_i + R_lo_j = {lo[k]:.6g} m",
-        )
-    a = a_ij[i, j]
-    margin = dist - a
-    if np.any(margin <= 0.0):
-        k = _worst(margin)
-        raise ScenarioError(
-            source,
-            loc,
-            f"robots {i[k]} and {j[k]} start {dist[k]:.6g} m apart",
-            f"beta_ij of eq. (22) is infinite there: needs more than a_ij = {a[k]:.6g} m",
-        )
+    i, j, dist, lo, a = found
+    for margin, text, bound in (
+        (dist - lo, "eq. (7) of [Do2008] needs more than R_lo_i + R_lo_j = {:.6g} m", lo),
+        (dist - a, "beta_ij of eq. (22) is infinite there: needs more than a_ij = {:.6g} m", a),
+    ):
+        if np.any(margin <= 0.0):
+            k = _worst(margin)
+            raise ScenarioError(
+                source, loc, f"robots {i[k]} and {j[k]} start {dist[k]:.6g} m apart",
+                text.format(bound[k]),
+            )  # fmt: skip
 
 
 def check_offsets(
@@ -85,32 +85,22 @@ def check_offsets(
 ) -> None:
     """Eq. (10) of [Do2008]: ||l_i - l_j|| - (R_lo_i + R_lo_j) >= eps_2 > 0 for i != j; and
     b_ij <= ||q_ijd|| = ||l_i - l_j|| (eq. 21-22)."""
-    reach = max(2.0 * float(R_lo.max()), _pair_max(b_ij))
-    pairs = _close_pairs(offsets, reach)
-    if not len(pairs):
+    found = _pair_gaps(offsets, R_lo, b_ij)
+    if found is None:
         return
-    i, j = pairs[:, 0], pairs[:, 1]
-    dist = np.linalg.norm(offsets[i] - offsets[j], axis=1)
-    lo = R_lo[i] + R_lo[j]
-    gap = dist - lo
-    if np.any(gap <= 0.0):
-        k = _worst(gap)
+    i, j, dist, lo, b = found
+    if np.any(dist - lo <= 0.0):
+        k = _worst(dist - lo)
         raise ScenarioError(
-            source,
-            loc,
-            f"||l_{i[k]} - l_{j[k]}|| = {dist[k]:.6g} m",
+            source, loc, f"||l_{i[k]} - l_{j[k]}|| = {dist[k]:.6g} m",
             f"eq. (10) of [Do2008] needs more than R_lo_i + R_lo_j = {lo[k]:.6g} m",
-        )
-    b = b_ij[i, j]
-    margin = dist - b
-    if np.any(margin < 0.0):
-        k = _worst(margin)
+        )  # fmt: skip
+    if np.any(dist - b < 0.0):
+        k = _worst(dist - b)
         raise ScenarioError(
-            source,
-            loc,
-            f"||l_{i[k]} - l_{j[k]}|| = {dist[k]:.6g} m < b_ij = {b[k]:.6g} m",
+            source, loc, f"||l_{i[k]} - l_{j[k]}|| = {dist[k]:.6g} m < b_ij = {b[k]:.6g} m",
             "eq. (21)-(22) of [Do2008] need b_ij <= ||q_ijd|| = ||l_i - l_j||",
-        )
+        )  # fmt: skip
 
 
 def check_pair_constants(
