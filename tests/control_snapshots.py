@@ -94,3 +94,19 @@ def random_snapshot(
     for i, off in enumerate(heading_offsets[:n]):
         pose[i, 2] = alpha_phi[i] + off
     return Snapshot(pose, vel, theta_hat, offsets, ref, gains, dims, reference, t)
+
+
+LAW_OUTPUTS = (
+    "tau",
+    "theta_hat_dot",
+    "Omega",
+    "alpha_phi",
+    "alpha_v",
+    "alpha_w",
+    "alpha_v_dot",
+    "alpha_w_dot",
+    "phi_e",
+    "sigma",
+)
+"""The outputs of the law that both of its faces (team, per robot) and the independent
+implementation give; tests compare these."""

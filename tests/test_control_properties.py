@@ -5,25 +5,14 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-from control_snapshots import random_snapshot
+from control_snapshots import LAW_OUTPUTS, random_snapshot
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from formation_ctrl.control import Gains, team_control
 from formation_ctrl.control.trig import heading_trig
 
-FIELDS = (
-    "tau",
-    "theta_hat_dot",
-    "Omega",
-    "alpha_phi",
-    "alpha_v",
-    "alpha_w",
-    "alpha_v_dot",
-    "alpha_w_dot",
-    "phi_e",
-    "sigma",
-)
+FIELDS = LAW_OUTPUTS
 
 
 def _close(a, b, rtol):

@@ -5,23 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from control_reference_impl import reference_law
-from control_snapshots import random_snapshot
+from control_snapshots import LAW_OUTPUTS, random_snapshot
 
 from formation_ctrl.control import team_control
 
-FIELDS = (
-    "tau",
-    "theta_hat_dot",
-    "Omega",
-    "alpha_phi",
-    "alpha_v",
-    "alpha_w",
-    "alpha_v_dot",
-    "alpha_w_dot",
-    "phi_e",
-    "sigma",
-    "D_nu_alpha_phi",
-)
+FIELDS = (*LAW_OUTPUTS, "D_nu_alpha_phi")
 
 
 def _reference(snap):

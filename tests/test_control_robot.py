@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from control_snapshots import random_snapshot
+from control_snapshots import LAW_OUTPUTS, random_snapshot
 
 from formation_ctrl.control import (
     Gains,
@@ -38,20 +38,7 @@ def test_per_robot_equals_team(seed):
     team = team_control(*snap.args())
     _, ones, outs = _robot_outputs(snap, team.neighbours)
     for i, out in enumerate(outs):
-        for name in (
-            "tau",
-            "theta_hat_dot",
-            "Omega",
-            "alpha_phi",
-            "alpha_v",
-            "alpha_w",
-            "alpha_v_dot",
-            "alpha_w_dot",
-            "phi_e",
-            "v_ie",
-            "w_ie",
-            "sigma",
-        ):
+        for name in (*LAW_OUTPUTS, "v_ie", "w_ie"):
             want = getattr(team, name)[i]
             np.testing.assert_allclose(
                 getattr(out, name),
