@@ -24,6 +24,8 @@ from rerun.chunk import RrdReader
 from scipy.optimize import brentq
 
 from formation_ctrl.recording import Recorder, TickSeries, team_gaps
+from formation_ctrl.recording.buffer import SampleBuffer
+from formation_ctrl.recording.gaps import close_gaps
 from formation_ctrl.recording.reader import RecordingError, read_recording
 
 N = 4
@@ -258,6 +260,56 @@ def test_team_gaps_agree_with_brute_force_and_ignore_translation(q, radius, shif
         assert math.isnan(gaps.log10_gap_all)
     moved = team_gaps(q + np.array(shift), r_lo)
     assert moved.min_gap == pytest.approx(gaps.min_gap, abs=1e-9)
+
+
+@settings(max_examples=80, deadline=None)
+@given(
+    q=arrays(np.float64, st.tuples(st.integers(2, 40), st.just(2)),
+             elements=st.floats(-10.0, 10.0).map(lambda x: round(x, 1))),  # ties, duplicates
+    r_lo=st.lists(st.sampled_from([0.2, 0.5, 1.5]), min_size=40, max_size=40),
+)
+def test_close_gaps_equal_team_gaps_bit_for_bit(q, r_lo):
+    r_lo = np.array(r_lo[: q.shape[0]])
+    dense, close = team_gaps(q, r_lo, with_product=False), close_gaps(q, r_lo)
+    assert close.min_gap == dense.min_gap  # exact: the recorded window min must not change
+    assert close.min_gap_pair == dense.min_gap_pair
+    assert close.negative_gaps == dense.negative_gaps
+    pairs = close.distances
+    np.testing.assert_array_equal(pairs.distances, dense.distances[pairs.i, pairs.j])
+    assert np.all(pairs.i < pairs.j) and math.isnan(close.log10_gap_all)
+
+
+def test_close_gaps_of_a_spread_team_keep_only_the_nearest_pairs():
+    # a 30 x 30 grid, spacing 2 m, R_lo = 0.5 m: every gap >= 1 m, the nearest pairs at 2 m
+    xy = np.stack(np.meshgrid(np.arange(30.0), np.arange(30.0)), axis=-1).reshape(-1, 2) * 2.0
+    gaps = close_gaps(xy, np.full(900, 0.5))
+    assert gaps.min_gap == 1.0 and gaps.min_gap_pair == (0, 1) and gaps.negative_gaps == 0
+    assert len(gaps.distances.i) == 2 * 30 * 29  # the grid's edges, not 900 * 899 / 2
+
+
+def test_a_sample_of_close_pairs_records_the_full_distances():
+    q = np.array([[0.0, 0.0], [3.0, 4.0], [0.0, 3.0], [7.0, 1.0]])
+    n = q.shape[0]
+    z2, z1 = np.zeros((n, 2)), np.zeros(n)
+    r_lo = np.full(n, 1.0)
+    series = {}
+    for name, gaps in (("dense", team_gaps(q, r_lo)), ("close", close_gaps(q, r_lo))):
+        series[name] = TickSeries(
+            pose=np.column_stack([q, z1]), vel=z2, tau=z2, tau_requested=z2,
+            ref_q_od=np.zeros(2), ref_phi_od=0.0, q_d=q, position_error=z2, heading_error=z1,
+            theta_hat=np.zeros((n, 8)), distances=gaps.distances, min_gap=gaps.min_gap,
+            log10_gap_all=math.nan, negative_gaps=gaps.negative_gaps, lyapunov=math.nan,
+            saturated=np.zeros(n, dtype=bool), slip=z1, safety_violations=0, contacts=0,
+        )  # fmt: skip
+        series[name].check_shapes(n)
+    window = (0.0, (0.0, 2.0, 0.0), 0, 0, 0.0, 0.0, 0.0)
+    rows = {}
+    for name, s in series.items():
+        buffer = SampleBuffer(n, 1, with_alpha=False)
+        buffer.append(0.0, s, window)
+        rows[name] = buffer.robot[0]
+    np.testing.assert_array_equal(rows["close"], rows["dense"])
+    assert rows["close"][1, -n:][2] == math.sqrt(10.0)
 
 
 def test_blueprint_is_stored_in_the_file(safe_run):

@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from formation_ctrl.recording.gaps import close_gaps
 from formation_ctrl.recording.reader import read_recording
 from formation_ctrl.runner import run_scenario
 from formation_ctrl.runner.events import FaultMonitor, StopRunError, violating_pairs
@@ -206,6 +207,10 @@ def test_violating_pairs_is_eq_7_broken() -> None:
     d = np.linalg.norm(q[:, None] - q[None], axis=-1)
     assert violating_pairs(d, np.full(4, 1.8)) == {(0, 1)}
     assert violating_pairs(d, np.full(4, 1.9)) == {(0, 1), (0, 2)}
+    # the close pairs (a KD-tree) give the same pairs as the (N, N) distances
+    r_lo = np.array([1.8, 1.3, 2.0, 0.5])
+    assert violating_pairs(close_gaps(q, r_lo).distances, r_lo) == {(0, 1), (0, 2)}
+    assert violating_pairs(d, r_lo) == {(0, 1), (0, 2)}
 
 
 @pytest.mark.parametrize("key", ["nan", "process_death", "signal"])

@@ -12,6 +12,7 @@ from collections.abc import Iterator
 import numpy as np
 
 from formation_ctrl.recording import layout
+from formation_ctrl.recording.gaps import ClosePairs, distance_matrix
 from formation_ctrl.recording.series import TickSeries
 
 # (min_gap, (i, j, t) of it, violations, contacts, peak |tau|, peak |tau_req|, max slip)
@@ -59,7 +60,9 @@ class SampleBuffer:
                 parts += [s.alpha_phi[:, None], s.alpha_v[:, None], s.alpha_w[:, None]]
             else:
                 parts.append(np.full((s.tau.shape[0], 3), np.nan))
-        parts.append(s.distances)
+        distances = s.distances
+        parts.append(distance_matrix(s.pose[:, :2]) if isinstance(distances, ClosePairs)
+                     else distances)
         np.concatenate(parts, axis=1, out=self.robot[k])
         np.concatenate((s.pose, s.q_d), axis=1, out=self.world[k])
         min_gap, (i, j, t_min), violations, contacts, peak_tau, peak_req, max_slip = window

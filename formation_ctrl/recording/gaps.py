@@ -5,6 +5,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial import cKDTree
+
+_SEARCH_MARGIN = 1e-9
+"""Relative margin on the KD-tree radius of :func:`close_gaps`: pairs the tree's own
+rounding might drop are kept, then decided exactly from :func:`distance_matrix`'s formula."""
 
 
 @dataclass(frozen=True)
@@ -15,9 +20,10 @@ class TeamGaps:
     gap ||q_ij|| - (R_lo_i + R_lo_j) over pairs i < j [m], negative when two safety discs
     overlap; ``min_gap_pair``: that pair (i, j); ``log10_gap_all``: log10 of Gap_all, nan
     when any gap is <= 0; ``negative_gaps``: the number of pairs with a negative gap.
+    From :func:`close_gaps`, ``distances`` is a :class:`ClosePairs` instead of (N, N).
     """
 
-    distances: np.ndarray
+    distances: np.ndarray | ClosePairs
     min_gap: float
     min_gap_pair: tuple[int, int]
     log10_gap_all: float
@@ -33,6 +39,25 @@ class PairIndex:
     i: np.ndarray
     j: np.ndarray
     reach: np.ndarray
+
+
+@dataclass(frozen=True)
+class ClosePairs:
+    """The pairs i < j of a team (ascending (i, j)) closer than a radius that holds every
+    pair with a negative gap and the pair of the min gap, with ``distances`` (K,)
+    ||q_i - q_j|| [m] computed as in :func:`distance_matrix` (bit for bit)."""
+
+    i: np.ndarray
+    j: np.ndarray
+    distances: np.ndarray
+
+
+def distance_matrix(q: np.ndarray) -> np.ndarray:
+    """(N, N) ||q_i - q_j|| [m] of positions ``q`` (N, 2) [m], zero diagonal."""
+    q = np.asarray(q, dtype=float)
+    dx = q[:, None, 0] - q[None, :, 0]
+    dy = q[:, None, 1] - q[None, :, 1]
+    return np.sqrt(dx * dx + dy * dy)  # no (N, N, 2) temporary: ≈ 4x cheaper at N = 1000
 
 
 def pair_index(R_lo: np.ndarray) -> PairIndex:
@@ -64,9 +89,7 @@ def team_gaps(
     if pairs is None:
         pairs = pair_index(R_lo)
     iu, ju = pairs.i, pairs.j
-    dx = q[:, None, 0] - q[None, :, 0]
-    dy = q[:, None, 1] - q[None, :, 1]
-    distances = np.sqrt(dx * dx + dy * dy)  # no (N, N, 2) temporary: ≈ 4x cheaper at N = 1000
+    distances = distance_matrix(q)
     gaps = distances[iu, ju] - pairs.reach
     k = int(np.argmin(gaps))
     if with_product and gaps[k] > 0.0:  # all gaps positive (argmin picks a nan if any)
@@ -78,5 +101,38 @@ def team_gaps(
         min_gap=float(gaps[k]),
         min_gap_pair=(int(iu[k]), int(ju[k])),
         log10_gap_all=log10_gap_all,
+        negative_gaps=int(np.count_nonzero(gaps < 0.0)),
+    )
+
+
+def close_gaps(q: np.ndarray, R_lo: np.ndarray) -> TeamGaps:
+    """What :func:`team_gaps` gives without Gap_all (``log10_gap_all`` nan), in O(N log N)
+    instead of O(N^2): the same ``min_gap``, ``min_gap_pair`` (ties to the first pair in
+    ``np.triu_indices`` order) and ``negative_gaps``, from the pairs closer than
+    r = max(g, 0) + 2 max R_lo only (``distances`` a :class:`ClosePairs`), where g is the gap
+    of some robot to its nearest neighbour: any pair whose gap is <= g or negative is closer
+    than r. ``q`` (N, 2) [m] must be finite (else use :func:`team_gaps`), N >= 2.
+    """
+    q = np.asarray(q, dtype=float)
+    R_lo = np.asarray(R_lo, dtype=float)
+    if q.shape[0] < 2:
+        raise ValueError(f"close_gaps needs at least 2 robots, got {q.shape[0]}")
+    tree = cKDTree(q)
+    d_nn, k_nn = tree.query(q, k=2)
+    g = float(np.min(d_nn[:, 1] - R_lo - R_lo[k_nn[:, 1]]))
+    r = (max(g, 0.0) + 2.0 * float(np.max(R_lo))) * (1.0 + _SEARCH_MARGIN)
+    ij = tree.query_pairs(r, output_type="ndarray")
+    ij = ij[np.lexsort((ij[:, 1], ij[:, 0]))]
+    iu, ju = ij[:, 0], ij[:, 1]
+    dx = q[iu, 0] - q[ju, 0]
+    dy = q[iu, 1] - q[ju, 1]
+    distances = np.sqrt(dx * dx + dy * dy)
+    gaps = distances - (R_lo[iu] + R_lo[ju])
+    k = int(np.argmin(gaps))
+    return TeamGaps(
+        distances=ClosePairs(i=iu, j=ju, distances=distances),
+        min_gap=float(gaps[k]),
+        min_gap_pair=(int(iu[k]), int(ju[k])),
+        log10_gap_all=float("nan"),
         negative_gaps=int(np.count_nonzero(gaps < 0.0)),
     )

@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from formation_ctrl.recording.gaps import ClosePairs
 from formation_ctrl.recording.layout import THETA_SIZE
 
 
@@ -26,10 +27,13 @@ class TickSeries:
     - ``heading_error`` (N,): phi_i - phi_od [rad], continuous (never wrapped);
     - ``theta_hat`` (N, 8): adaptive estimates; ``theta_true`` (N, 8): the true Theta,
       recorded once (static) from the first tick that carries it;
-    - ``distances`` (N, N): ||q_i - q_j|| [m]; ``min_gap``: min over pairs of
+    - ``distances`` (N, N): ||q_i - q_j|| [m], or only the close pairs
+      (:class:`~formation_ctrl.recording.gaps.ClosePairs`, then the recorder computes the
+      (N, N) from ``pose`` if it records the tick); ``min_gap``: min over pairs of
       ||q_ij|| - (R_lo_i + R_lo_j) [m]; ``log10_gap_all``: log10 of Gap_all (Fig. 4e), nan
       when any gap <= 0; ``negative_gaps``: the number of pairs with a negative gap
-      (``formation_ctrl.recording.gaps.team_gaps`` computes all four);
+      (``formation_ctrl.recording.gaps.team_gaps`` computes all four); ``min_gap_pair``:
+      (i, j), i < j, of ``min_gap``, optional (else found from the (N, N) distances);
     - ``lyapunov``: phi_II of eq. (44) of [Do2008], nan when not computed;
     - ``saturated`` (N,) bool: a robot's torque was limited this tick;
     - ``slip`` (N,): |wheel-odometry speed - chassis speed| [m/s];
@@ -48,7 +52,7 @@ class TickSeries:
     position_error: np.ndarray
     heading_error: np.ndarray
     theta_hat: np.ndarray
-    distances: np.ndarray
+    distances: np.ndarray | ClosePairs
     min_gap: float
     log10_gap_all: float
     negative_gaps: int
@@ -61,6 +65,7 @@ class TickSeries:
     alpha_phi: np.ndarray | None = None
     alpha_v: np.ndarray | None = None
     alpha_w: np.ndarray | None = None
+    min_gap_pair: tuple[int, int] | None = None
 
     @property
     def has_alpha(self) -> bool:
@@ -78,10 +83,11 @@ class TickSeries:
             "position_error": (n, 2),
             "heading_error": (n,),
             "theta_hat": (n, THETA_SIZE),
-            "distances": (n, n),
             "saturated": (n,),
             "slip": (n,),
         }
+        if not isinstance(self.distances, ClosePairs):
+            expected["distances"] = (n, n)
         if self.theta_true is not None:
             expected["theta_true"] = (n, THETA_SIZE)
         if self.has_alpha:

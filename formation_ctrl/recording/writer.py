@@ -207,7 +207,7 @@ class Recorder:
 
     def _reset_window(self) -> None:
         self._w_min_gap = math.inf
-        self._w_min_at: tuple[float, np.ndarray] | None = None
+        self._w_min_at: tuple[float, TickSeries] | None = None
         self._w_violations = 0
         self._w_contacts = 0
         self._w_peak_tau = 0.0
@@ -215,11 +215,15 @@ class Recorder:
         self._w_max_slip = 0.0
 
     def _window_argmin(self) -> tuple[float, float, float]:
-        """(i, j, t) of the window's smallest gap, from the distances of that tick."""
+        """(i, j, t) of the window's smallest gap: its tick's ``min_gap_pair``, else
+        found from that tick's (N, N) distances."""
         if self._w_min_at is None:
             return (math.nan, math.nan, math.nan)
-        t, distances = self._w_min_at
-        i, j = divmod(int(np.argmin(distances + self._gap_offset)), self._n)
+        t, series = self._w_min_at
+        if series.min_gap_pair is not None:
+            i, j = series.min_gap_pair
+        else:
+            i, j = divmod(int(np.argmin(series.distances + self._gap_offset)), self._n)
         return (float(min(i, j)), float(max(i, j)), t)
 
     def due(self, t: float) -> bool:
@@ -248,7 +252,7 @@ class Recorder:
         self._last_t = t
         if series.min_gap < self._w_min_gap:
             self._w_min_gap = float(series.min_gap)
-            self._w_min_at = (t, series.distances)
+            self._w_min_at = (t, series)
         self._w_violations += int(series.safety_violations)
         self._w_contacts += int(series.contacts)
         self._w_peak_tau = max(self._w_peak_tau, float(np.abs(series.tau).max()))

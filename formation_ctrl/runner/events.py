@@ -22,6 +22,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from formation_ctrl.recording import Recorder
+from formation_ctrl.recording.gaps import ClosePairs
 from formation_ctrl.scenario.schema import Faults
 
 
@@ -37,9 +38,16 @@ class StopRunError(Exception):
         self.ticks = ticks
 
 
-def violating_pairs(distances: np.ndarray, R_lo: np.ndarray) -> set[tuple[int, int]]:
-    """Pairs i < j whose safety discs overlap, ||q_ij|| < R_lo_i + R_lo_j (eq. 7 broken)."""
-    i, j = np.nonzero(np.triu(distances < R_lo[:, None] + R_lo[None, :], k=1))
+def violating_pairs(
+    distances: np.ndarray | ClosePairs, R_lo: np.ndarray
+) -> set[tuple[int, int]]:
+    """Pairs i < j whose safety discs overlap, ||q_ij|| < R_lo_i + R_lo_j (eq. 7 broken),
+    from the (N, N) distances or the :class:`ClosePairs` (which hold every such pair)."""
+    if isinstance(distances, ClosePairs):
+        bad = distances.distances < R_lo[distances.i] + R_lo[distances.j]
+        i, j = distances.i[bad], distances.j[bad]
+    else:
+        i, j = np.nonzero(np.triu(distances < R_lo[:, None] + R_lo[None, :], k=1))
     return set(zip(i.tolist(), j.tolist(), strict=True))
 
 
@@ -100,7 +108,7 @@ class FaultMonitor:
         if getattr(self.faults, key) == "stop":
             raise StopRunError("stopped", text, t, tick)
 
-    def gaps(self, distances: np.ndarray, R_lo: np.ndarray, min_gap: float, t: float,
+    def gaps(self, distances: np.ndarray | ClosePairs, R_lo: np.ndarray, min_gap: float, t: float,
              tick: int) -> None:  # fmt: skip
         """Pairs whose safety discs start to overlap (eq. 7 broken)."""
         self._episodes("safety_violation", violating_pairs(distances, R_lo), t, tick,

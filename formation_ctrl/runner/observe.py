@@ -12,7 +12,7 @@ from formation_ctrl.control import Gains, RobotDims, phi_II, team_control
 from formation_ctrl.params import DiffDriveParams
 from formation_ctrl.plants.base import TeamState
 from formation_ctrl.recording import TickSeries, team_gaps
-from formation_ctrl.recording.gaps import pair_index
+from formation_ctrl.recording.gaps import close_gaps, pair_index
 from formation_ctrl.reference import ReferenceSample
 from formation_ctrl.runner.controllers import TeamTick
 
@@ -62,10 +62,15 @@ class Observer:
         """The tick's series; ``with_lyapunov`` evaluates (44) and ``gap_all`` Gap_all
         (Fig. 4e), otherwise nan: both are recorded at samples only, so a caller that knows
         the tick will not be recorded skips them (Gap_all's N(N-1)/2 logarithms). Every
-        tick carries the min gap and the violations the window series need."""
+        tick carries the min gap and the violations the window series need; without
+        ``gap_all`` (and with finite positions) they come from the close pairs only (a
+        KD-tree, O(N log N)) and ``distances`` is those pairs', not the (N, N)."""
         q = state.pose[:, :2]
         q_d = ref.q_od + self.offsets
-        gaps = team_gaps(q, self.R_lo, self._pairs, with_product=gap_all)
+        if gap_all or not np.all(np.isfinite(q)):
+            gaps = team_gaps(q, self.R_lo, self._pairs, with_product=gap_all)
+        else:
+            gaps = close_gaps(q, self.R_lo)
         slip = np.hypot(state.vel[:, 0] - state.body_vel[:, 0], state.body_vel[:, 1])
         lyap = (
             self.phi_II(state, tick.theta_hat, ref)
@@ -80,5 +85,5 @@ class Observer:
             log10_gap_all=gaps.log10_gap_all, negative_gaps=gaps.negative_gaps, lyapunov=lyap,
             saturated=tick.saturated, slip=slip, safety_violations=gaps.negative_gaps,
             contacts=contacts, theta_true=self.theta_true, alpha_phi=tick.alpha_phi,
-            alpha_v=tick.alpha_v, alpha_w=tick.alpha_w,
+            alpha_v=tick.alpha_v, alpha_w=tick.alpha_w, min_gap_pair=gaps.min_gap_pair,
         )  # fmt: skip
