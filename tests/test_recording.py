@@ -305,11 +305,11 @@ def test_a_sample_of_close_pairs_records_the_full_distances():
     window = (0.0, (0.0, 2.0, 0.0), 0, 0, 0.0, 0.0, 0.0)
     rows = {}
     for name, s in series.items():
-        buffer = SampleBuffer(n, 1, with_alpha=False)
+        buffer = SampleBuffer(n, 1, with_alpha=False, focus=n - 1)
         buffer.append(0.0, s, window)
-        rows[name] = buffer.robot[0]
+        rows[name] = buffer.distances[0]
     np.testing.assert_array_equal(rows["close"], rows["dense"])
-    assert rows["close"][1, -n:][2] == math.sqrt(10.0)
+    assert rows["close"][1, 2] == math.sqrt(10.0) and rows["close"][1, 1] == 0.0
 
 
 def test_blueprint_is_stored_in_the_file(safe_run):
@@ -467,3 +467,35 @@ def expected_settle_time() -> float:
 def test_expected_settle_time_is_inside_the_run():
     t_settle = expected_settle_time()
     assert 5.0 < t_settle < 10.0 and 0.5 * f(t_settle) == pytest.approx(0.1)
+
+
+def test_a_large_team_records_only_the_focus_robots_distances(tmp_path):
+    """Above layout.ALL_DISTANCES_MAX robots: the focus robot's row exact, the others nan."""
+    n, focus, rate = 60, 7, 10.0
+    offsets = 3.0 * np.column_stack([np.arange(n) % 10, np.arange(n) // 10]).astype(float)
+    r_lo = np.full(n, 1.0)
+    rng = np.random.default_rng(1)
+    z2, z1 = np.zeros((n, 2)), np.zeros(n)
+    path = tmp_path / "large.rrd"
+    rec = Recorder(path, scenario_name="large", scenario_text="", version="0", plant="p",
+                   names=[f"robot_{i:02d}" for i in range(n)], R_lo=r_lo, R_hi=np.full(n, 5.0),
+                   offsets=offsets, rate_hz=rate, focus_robot=focus)
+    expected = []
+    for k in range(6):
+        t = k / rate
+        q = offsets + 0.2 * rng.standard_normal((n, 2))
+        gaps = close_gaps(q, r_lo) if k % 2 else team_gaps(q, r_lo)
+        expected.append(np.linalg.norm(q[focus] - q, axis=1))
+        rec.log_tick(t, TickSeries(
+            pose=np.column_stack([q, z1]), vel=z2, tau=z2, tau_requested=z2,
+            ref_q_od=np.zeros(2), ref_phi_od=0.0, q_d=offsets, position_error=q - offsets,
+            heading_error=z1, theta_hat=np.zeros((n, 8)), distances=gaps.distances,
+            min_gap=gaps.min_gap, log10_gap_all=gaps.log10_gap_all,
+            negative_gaps=gaps.negative_gaps, lyapunov=math.nan, saturated=z1 > 0.0, slip=z1,
+            safety_violations=0, contacts=0, min_gap_pair=gaps.min_gap_pair))  # fmt: skip
+    rec.close(status="completed", reason=None)
+    data = read_recording(path)
+    assert data.distances.shape == (6, n, n)
+    np.testing.assert_allclose(data.distances[:, focus], np.array(expected), rtol=1e-12)
+    others = [i for i in range(n) if i != focus]
+    assert np.all(np.isnan(data.distances[:, others]))

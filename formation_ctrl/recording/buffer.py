@@ -1,8 +1,9 @@
 """Preallocated numpy buffers holding the samples between two flushes of a recording.
 
 A sample is packed into three blocks so that taking it costs a handful of numpy calls:
-per robot (every per-robot series side by side, then the distances to all robots), the
-world (pose and desired position per robot) and the team (scalars and the reference).
+per robot (every per-robot series side by side), the distances of the robots that record
+them (``layout.distance_robots``) to all robots, the world (pose and desired position per
+robot) and the team (scalars and the reference).
 """
 
 from __future__ import annotations
@@ -30,18 +31,24 @@ def _slices(widths: list[tuple[str, int]]) -> dict[str, slice]:
 
 
 class SampleBuffer:
-    """Up to ``capacity`` recorded samples of a team of ``n``; time on axis 0."""
+    """Up to ``capacity`` recorded samples of a team of ``n`` whose focus robot is
+    ``focus``; time on axis 0."""
 
-    def __init__(self, n: int, capacity: int, *, with_alpha: bool) -> None:
+    def __init__(self, n: int, capacity: int, *, with_alpha: bool, focus: int) -> None:
         self.capacity = capacity
         self.rows = 0
         self.with_alpha = with_alpha
         series = [*layout.ROBOT_SERIES, *([layout.ALPHA] if with_alpha else [])]
-        self._robot = _slices([(s.name, s.width) for s in series] + [(layout.DISTANCE, n)])
-        width = self._robot[layout.DISTANCE].stop
+        self._robot = _slices([(s.name, s.width) for s in series])
+        width = max(c.stop for c in self._robot.values())
         self._team = _slices([*_TEAM_COLUMNS, ("reference", 3)])
+        robots = layout.distance_robots(n, focus)
+        self._all_distances = len(robots) == n
+        self._distance_rows = np.array(robots)
+        self._distance_row = {i: k for k, i in enumerate(robots)}
         self.t = np.empty(capacity)
         self.robot = np.empty((capacity, n, width))
+        self.distances = np.empty((capacity, len(robots), n))
         self.world = np.empty((capacity, n, 5))  # x, y, phi, x_d, y_d
         self.team = np.empty((capacity, self._team["reference"].stop))
 
@@ -60,10 +67,12 @@ class SampleBuffer:
                 parts += [s.alpha_phi[:, None], s.alpha_v[:, None], s.alpha_w[:, None]]
             else:
                 parts.append(np.full((s.tau.shape[0], 3), np.nan))
-        distances = s.distances
-        parts.append(distance_matrix(s.pose[:, :2]) if isinstance(distances, ClosePairs)
-                     else distances)
         np.concatenate(parts, axis=1, out=self.robot[k])
+        if isinstance(s.distances, ClosePairs):
+            rows = None if self._all_distances else self._distance_rows
+            self.distances[k] = distance_matrix(s.pose[:, :2], rows)
+        else:
+            self.distances[k] = s.distances[self._distance_rows]
         np.concatenate((s.pose, s.q_d), axis=1, out=self.world[k])
         min_gap, (i, j, t_min), violations, contacts, peak_tau, peak_req, max_slip = window
         q_od = s.ref_q_od
@@ -73,11 +82,13 @@ class SampleBuffer:
         self.rows = k + 1
 
     def robot_columns(self, i: int, others: np.ndarray) -> Iterator[tuple[str, np.ndarray]]:
-        """Robot ``i``'s series as (entity name, (rows, width) view of the buffer)."""
+        """Robot ``i``'s series as (entity name, (rows, width) view of the buffer), its
+        distances to the robots ``others`` if it records them."""
         k = self.rows
         for name, columns in self._robot.items():
-            values = self.robot[:k, i, columns]
-            yield name, values[:, others] if name == layout.DISTANCE else values
+            yield name, self.robot[:k, i, columns]
+        if i in self._distance_row:
+            yield layout.DISTANCE, self.distances[:k, self._distance_row[i], others]
 
     def team_columns(self) -> Iterator[tuple[str, np.ndarray]]:
         """The team series as (entity name, (rows, width) view of the buffer)."""

@@ -52,11 +52,13 @@ class ClosePairs:
     distances: np.ndarray
 
 
-def distance_matrix(q: np.ndarray) -> np.ndarray:
-    """(N, N) ||q_i - q_j|| [m] of positions ``q`` (N, 2) [m], zero diagonal."""
+def distance_matrix(q: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
+    """(N, N) ||q_i - q_j|| [m] of positions ``q`` (N, 2) [m], zero diagonal; only the
+    rows i in ``rows`` ((K, N), the same numbers) if given."""
     q = np.asarray(q, dtype=float)
-    dx = q[:, None, 0] - q[None, :, 0]
-    dy = q[:, None, 1] - q[None, :, 1]
+    q_i = q if rows is None else q[rows]
+    dx = q_i[:, None, 0] - q[None, :, 0]
+    dy = q_i[:, None, 1] - q[None, :, 1]
     return np.sqrt(dx * dx + dy * dy)  # no (N, N, 2) temporary: ≈ 4x cheaper at N = 1000
 
 

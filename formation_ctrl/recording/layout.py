@@ -88,6 +88,16 @@ ROBOT_SERIES = (
 DISTANCE = "distance"
 
 
+ALL_DISTANCES_MAX = 50
+"""Teams up to this size record every robot's distances to all others (N^2 per sample);
+larger ones only the focus robot's (Fig. 4d), N per sample."""
+
+
+def distance_robots(n: int, focus: int) -> tuple[int, ...]:
+    """The robots whose ``distance`` series a team of ``n`` records (focus robot ``focus``)."""
+    return tuple(range(n)) if n <= ALL_DISTANCES_MAX else (focus,)
+
+
 def distance_series(i: int, n: int) -> Series:
     """Distances ||q_i - q_j|| [m] from robot ``i`` to every other robot j, named by j."""
     return Series(DISTANCE, tuple(robot_name(j) for j in range(n) if j != i))

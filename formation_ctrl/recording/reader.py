@@ -45,7 +45,9 @@ class RecordingData:
 
     ``pose`` x, y come from ``/world/robots`` (float32 in Rerun, ≈ 1e-5 m at 100 m) and
     phi = phi_od + heading_error (float64). Team series marked "window" in ``layout``
-    cover every control tick since the previous sample.
+    cover every control tick since the previous sample. ``distances`` (T, N, N): row i is
+    nan for a robot that records no distances (teams above ``layout.ALL_DISTANCES_MAX``
+    record the focus robot's only).
     """
 
     path: Path
@@ -221,10 +223,13 @@ def read_recording(path: str | Path) -> RecordingData:
     heading_error = robot(layout.HEADING_ERROR.name, 1)[:, :, 0]
     xy = series.get(layout.ROBOTS, 3 * n).reshape(T, n, 3)[:, :, :2]
     pose = np.concatenate([xy, (reference[:, 2:3] + heading_error)[:, :, None]], axis=2)
-    distances = np.zeros((T, n, n))
-    others = robot(layout.DISTANCE, n - 1)
+    focus = int(info["focus_robot"])
+    distances = np.full((T, n, n), np.nan)  # nan: rows of robots that record no distances
     for i in range(n):
-        distances[:, i, [j for j in range(n) if j != i]] = others[:, i]
+        entity = f"{layout.robot_metrics(i)}/{layout.DISTANCE}"
+        if i in layout.distance_robots(n, focus):
+            distances[:, i, [j for j in range(n) if j != i]] = series.get(entity, n - 1)
+            distances[:, i, i] = 0.0
     has_alpha = series.has(f"{layout.robot_metrics(0)}/{layout.ALPHA.name}")
     theta_true = (np.asarray(json.loads(texts[layout.META_THETA_TRUE]))
                   if layout.META_THETA_TRUE in texts else None)

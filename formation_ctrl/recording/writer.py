@@ -31,9 +31,10 @@ from formation_ctrl.recording.series import TickSeries
 
 STATUSES = ("completed", "stopped", "interrupted", "failed")
 # Buffer at most this many float64 values between flushes (≈ 128 MB), whatever the period.
-# It binds only for large teams (a sample holds N² distances): at N = 1000, 16 samples per
-# flush instead of 4 at 32 MB made the recording stage 6x cheaper (7.6 -> 1.25 s per
-# simulated second, A/B in one process), each flush costing per chunk, not per value.
+# It binds only for large teams recording N² distances (N <= layout.ALL_DISTANCES_MAX): it
+# was set when every team did; at N = 1000, 16 samples per flush instead of 4 at 32 MB made
+# the recording stage 6x cheaper (7.6 -> 1.25 s per simulated second, A/B in one process),
+# each flush costing per chunk, not per value.
 _MAX_BUFFERED_VALUES = 16_000_000
 _EVENT_LEVELS = {"stop": rr.TextLogLevel.ERROR, "failure": rr.TextLogLevel.ERROR,
                  "warning": rr.TextLogLevel.WARN, "status": rr.TextLogLevel.INFO}
@@ -125,7 +126,7 @@ class Recorder:
         np.fill_diagonal(self._gap_offset, np.inf)
         self._others = [np.array([j for j in range(n) if j != i]) for i in range(n)]
         self._buffer: SampleBuffer | None = None
-        values_per_sample = n * n + 40 * n + 20
+        values_per_sample = len(layout.distance_robots(n, focus)) * n + 40 * n + 20
         self._capacity = max(1, min(math.ceil(flush_every_s * rate_hz),
                                     _MAX_BUFFERED_VALUES // values_per_sample))
         self._trail_every = max(1, round(rate_hz / _TRAIL_HZ))
@@ -190,9 +191,11 @@ class Recorder:
             rec.log(path, rr.Ellipsoids3D.from_fields(
                 half_sizes=flat_discs, colors=disc_colors, line_radii=0.02,
                 fill_mode=rr.components.FillMode.MajorWireframe), static=True)
+        distance_robots = layout.distance_robots(self._n, self._focus)
         for i in range(self._n):
             root = layout.robot_metrics(i)
-            for series in (*layout.ROBOT_SERIES, layout.distance_series(i, self._n)):
+            distance = (layout.distance_series(i, self._n),) if i in distance_robots else ()
+            for series in (*layout.ROBOT_SERIES, *distance):
                 rec.log(f"{root}/{series.name}", rr.SeriesLines(names=list(series.columns)),
                         static=True)
             rec.log(f"{layout.TRAILS}/{layout.robot_name(i)}",
@@ -237,7 +240,8 @@ class Recorder:
             raise RuntimeError("Recorder.log_tick after close")
         if self._buffer is None:
             series.check_shapes(self._n)
-            self._buffer = SampleBuffer(self._n, self._capacity, with_alpha=series.has_alpha)
+            self._buffer = SampleBuffer(self._n, self._capacity, with_alpha=series.has_alpha,
+                                        focus=self._focus)
             self._t0 = t
             if series.has_alpha:
                 for i in range(self._n):
