@@ -83,7 +83,9 @@ def run_continuous(
         ts = TeamState(t=t, pose=state[:, :3], vel=vel, omega=omega_from_varpi(vel, r, b),
                        body_vel=np.column_stack([vel[:, 0], np.zeros(n), vel[:, 1]]))  # fmt: skip
         monitor.state(ts.pose, vel, t, samples)
-        series = observer.series(ts, tick, sc.reference.sample(t), 0, with_lyapunov=rec.due(t))
+        due = rec.due(t)
+        series = observer.series(ts, tick, sc.reference.sample(t), 0, with_lyapunov=due,
+                                 gap_all=due)  # fmt: skip
         rec.log_tick(t, series)
         monitor.gaps(series.distances, sc.R_lo, series.min_gap, t, samples)
         monitor.torque(tick.tau, t, samples)
