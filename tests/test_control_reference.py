@@ -12,7 +12,7 @@ from formation_ctrl.control import team_control
 FIELDS = (*LAW_OUTPUTS, "D_nu_alpha_phi")
 
 
-def _reference(snap):
+def _reference(snap, neighbours=None):
     g = snap.gains
     n = snap.pose.shape[0]
     return reference_law(
@@ -31,6 +31,7 @@ def _reference(snap):
         np.broadcast_to(snap.dims.b, (n,)),
         psi=g.psi,
         p=g.p,
+        neighbours=neighbours,
     )
 
 
@@ -69,25 +70,7 @@ def test_explicit_neighbour_matrix_matches_plain_loops():
     nbr = nbr & nbr.T
     np.fill_diagonal(nbr, False)
     out = team_control(*snap.args(), neighbours=nbr)
-    g = snap.gains
-    ref = reference_law(
-        snap.pose,
-        snap.vel,
-        snap.theta_hat,
-        snap.offsets,
-        snap.ref,
-        float(g.k0),
-        g.k,
-        g.L,
-        g.Gamma,
-        g.a_ij,
-        g.b_ij,
-        snap.dims.r,
-        snap.dims.b,
-        psi=g.psi,
-        p=g.p,
-        neighbours=nbr,
-    )
+    ref = _reference(snap, neighbours=nbr)
     _assert_match(out, ref)
 
 
