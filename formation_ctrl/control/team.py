@@ -31,7 +31,8 @@ class TeamOutput:
     ``alpha_phi_dot`` (N,) the rate of alpha_phi along the actual motion and
     ``D_nu_alpha_phi`` (N,) its rate along nu, the last term of (38) [rad/s];
     ``sigma`` (N, 2) the bracket of (46); ``regressor`` (N, 2, 8) Phi_i (43);
-    ``neighbours`` (N, N) bool, who heard whom.
+    ``neighbours`` (N, N) bool, who heard whom, or None when the caller gave the
+    neighbours in the padded layout (``padded=``), so that no N x N matrix is ever built.
     """
 
     tau: np.ndarray
@@ -50,7 +51,7 @@ class TeamOutput:
     D_nu_alpha_phi: np.ndarray
     sigma: np.ndarray
     regressor: np.ndarray
-    neighbours: np.ndarray
+    neighbours: np.ndarray | None
 
 
 def _shaped(name: str, x: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
@@ -58,6 +59,24 @@ def _shaped(name: str, x: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
     if x.shape != shape:
         raise ConfigError(f"team_control: {name} must have shape {shape}, got {x.shape}")
     return x
+
+
+def _padded(padded: tuple[np.ndarray, np.ndarray], n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Check the caller's padded neighbours: ``(idx, mask)`` (n, K) int / bool."""
+    idx, mask = np.asarray(padded[0]), np.asarray(padded[1], dtype=bool)
+    if idx.ndim != 2 or idx.shape[0] != n or mask.shape != idx.shape:
+        raise ConfigError(
+            f"team_control: padded (idx, mask) must both have shape ({n}, K), "
+            f"got {idx.shape} and {mask.shape}"
+        )
+    if not np.issubdtype(idx.dtype, np.integer):
+        raise ConfigError(f"team_control: padded idx must be integers, got {idx.dtype}")
+    idx = np.where(mask, idx, 0)  # padding slots may hold anything: point them at robot 0
+    if idx.size and (idx.min() < 0 or idx.max() >= n):
+        raise ConfigError(f"team_control: padded idx must lie in [0, {n})")
+    if np.any(mask & (idx == np.arange(n)[:, None])):
+        raise ConfigError("team_control: padded neighbours list a robot as its own neighbour")
+    return idx, mask
 
 
 class TeamLaw:
@@ -88,24 +107,41 @@ class TeamLaw:
         offsets: np.ndarray,
         ref: ReferenceSample,
         neighbours: np.ndarray | None = None,
+        *,
+        padded: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> TeamOutput:
-        """See :func:`team_control`."""
+        """See :func:`team_control`.
+
+        ``padded = (idx, mask)``, each (N, K) (int, bool), gives the neighbours directly in
+        the layout of :func:`~formation_ctrl.control.neighbours.padded_indices`: slot
+        ``(i, k)`` is robot ``idx[i, k]`` if ``mask[i, k]`` (never i itself), in any order
+        of the real slots (the sums go slot by slot, so the order is the caller's). A
+        caller with a KD-tree thus never builds an N x N matrix; the output's
+        ``neighbours`` is then None. ``padded`` and ``neighbours`` exclude each other.
+        """
         n = self.n
         pose = _shaped("pose", pose, (n, 3))
         vel = _shaped("vel", vel, (n, 2))
         theta_hat = _shaped("theta_hat", theta_hat, (n, N_THETA))
         offsets = _shaped("offsets", offsets, (n, 2))
         q = pose[:, :2]
-        if neighbours is None:
-            nbr = sensing_neighbours(q, self.b_ij)
+        nbr: np.ndarray | None
+        if padded is not None:
+            if neighbours is not None:
+                raise ConfigError("team_control: give neighbours or padded, not both")
+            idx, mask = _padded(padded, n)
+            nbr = None
         else:
-            nbr = np.asarray(neighbours, dtype=bool)
-            if nbr.shape != (n, n):
-                raise ConfigError(
-                    f"team_control: neighbours must have shape ({n}, {n}), got {nbr.shape}"
-                )
-            nbr = nbr & ~np.eye(n, dtype=bool)
-        idx, mask = padded_indices(nbr)
+            if neighbours is None:
+                nbr = sensing_neighbours(q, self.b_ij)
+            else:
+                nbr = np.asarray(neighbours, dtype=bool)
+                if nbr.shape != (n, n):
+                    raise ConfigError(
+                        f"team_control: neighbours must have shape ({n}, {n}), got {nbr.shape}"
+                    )
+                nbr = nbr & ~np.eye(n, dtype=bool)
+            idx, mask = padded_indices(nbr)
         nb = Neighbours(
             mask=mask,
             q=q[idx],
@@ -162,13 +198,17 @@ def team_control(
     gains: Gains,
     dims: RobotDims,
     neighbours: np.ndarray | None = None,
+    *,
+    padded: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> TeamOutput:
     """Eq. (15)-(46) of [Do2008] for a team: torques and update laws of all N robots.
 
     ``pose`` (N, 3) [x, y, phi] (phi continuous, never wrapped); ``vel`` (N, 2) [v, w];
     ``theta_hat`` (N, 8) in the order of Theta (equations.md §5); ``offsets`` (N, 2) l_i
     [m]; ``ref`` the common reference at this time; ``neighbours`` (N, N) bool "i hears j"
-    (default: ``|q_ij| < b_ij``, i != j). Two exchanges per call are exact (equations.md §6).
+    (default: ``|q_ij| < b_ij``, i != j), or ``padded = (idx, mask)`` the same in the
+    padded layout (see :meth:`TeamLaw.__call__`). Two exchanges per call are exact
+    (equations.md §6).
 
     The law is defined only where the paper defines it: with a pair at or inside
     ``a_ij`` (a collision, beta' = -inf) the outputs are not finite, and condition (26)
@@ -178,4 +218,5 @@ def team_control(
     pose = np.asarray(pose, dtype=float)
     if pose.ndim != 2 or pose.shape[1] != 3:
         raise ConfigError(f"team_control: pose must have shape (N, 3), got {pose.shape}")
-    return TeamLaw(gains, dims, pose.shape[0])(pose, vel, theta_hat, offsets, ref, neighbours)
+    law = TeamLaw(gains, dims, pose.shape[0])
+    return law(pose, vel, theta_hat, offsets, ref, neighbours, padded=padded)
