@@ -1,7 +1,8 @@
 """Speed and scale of formation_ctrl on the machine it runs on (benchmarks/README.md).
 
     python benchmarks/bench.py [--horizon 60] [--sizes 10,30,100,300,1000]
-                               [--scaling-horizon 10] [--json OUT.json]
+                               [--scaling-horizon 10] [--set PATH=VALUE ...]
+                               [--versus PATH=VALUE] [--json OUT.json]
 
 1. correctness: the reference runs of benchmarks/reference.py against tests/data (1e-9);
 2. the paper's team on MuJoCo (scenarios/paper_fig4_physical.yaml, recording on): wall,
@@ -11,7 +12,14 @@
 3. the same team with one process per robot (``--processes``), as a ratio to in-process;
 4. scaling: generated grid teams (each robot hears its 4 grid neighbours), a line
    reference, benign gains; each N in its own process (so peak memory is per N); the
-   exponent of loop wall time vs N by least squares on log-log.
+   exponent of loop wall time vs N by least squares on log-log;
+5. with ``--versus PATH=VALUE``: the paper's team over ``--processes-horizon`` as written
+   and with that one setting changed, alternated ``--rounds`` times in this process, and
+   the ratio of their loop times (an A/B of one option measured in one run).
+
+``--set PATH=VALUE`` (the syntax of ``formation-ctrl sweep --set``, one value) changes
+every scenario the benchmark runs, e.g. ``--set kernel=numpy`` or
+``--set plant.kind=mujoco_planar``.
 
 Every timing is one run on a machine that may be shared: compare the ratios (taken in the
 same process, seconds apart), not the absolute times, across machines.
@@ -30,13 +38,17 @@ import time
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import reference
 from timings import STAGES, replay_physics, timed_run
 
-from formation_ctrl.scenario import load_scenario, load_scenario_text
+from formation_ctrl.errors import ConfigError
+from formation_ctrl.scenario import load_scenario_text
+from formation_ctrl.scenario.yaml_io import parse_yaml, read_text
+from formation_ctrl.sweep import apply_override, parse_setting
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "scenarios" / "paper_fig4_physical.yaml"
@@ -74,6 +86,40 @@ record: {{rate: 20.0, trail_length: 5.0}}
 """
 
 
+def with_settings(text: str, name: str, settings: list[tuple[str, object]]):
+    """The scenario ``text`` (file name ``name``) with ``settings`` applied, loaded and
+    checked (model paths relative to scenarios/)."""
+    data = parse_yaml(text, name)
+    for path, value in settings:
+        apply_override(data, path, value)
+    return load_scenario_text(yaml.safe_dump(data, sort_keys=False), name, ROOT / "scenarios")
+
+
+def parse_settings(args: list[str]) -> list[tuple[str, object]]:
+    """``["kernel=numpy"]`` -> ``[("kernel", "numpy")]``; exactly one value per setting."""
+    out = []
+    for arg in args:
+        setting = parse_setting(arg)
+        if len(setting.values) != 1:
+            raise ConfigError(f"--set/--versus {arg!r}: one value only (a sweep takes grids)")
+        out.append((setting.path, setting.values[0]))
+    return out
+
+
+def versus(text: str, settings: list, other: tuple[str, object], horizon: float,
+           rounds: int, tmp: Path) -> dict:
+    """A/B of one setting on the paper's team: loop times alternated ``rounds`` times."""
+    a = with_settings(text, PAPER.name, settings).resolve(horizon=horizon)
+    b = with_settings(text, PAPER.name, [*settings, other]).resolve(horizon=horizon)
+    loops: dict[str, list[float]] = {"as_written": [], "changed": []}
+    for _ in range(rounds):
+        for label, sc in (("as_written", a), ("changed", b)):
+            loops[label].append(measure(sc, tmp / f"versus_{label}.rrd", repeats=1)["loop_s"])
+    best = {k: min(v) for k, v in loops.items()}
+    return {"setting": f"{other[0]}={other[1]}", "horizon_s": horizon, "loop_s": loops,
+            "ratio_changed_to_as_written": best["changed"] / best["as_written"]}
+
+
 def measure(sc, out: Path, processes: bool = False, repeats: int = 3) -> dict:
     """One timed run of ``sc`` and its bare-physics replay."""
     outcome, tm = timed_run(sc, out, processes=processes)
@@ -103,16 +149,17 @@ def check_regression(tmp: Path) -> dict[str, float]:
     return worst
 
 
-def _one_size(n: int, horizon: float) -> dict:
-    sc = load_scenario_text(grid_scenario(n, horizon), f"grid_{n}.yaml", ROOT / "scenarios")
+def _one_size(n: int, horizon: float, settings: list) -> dict:
+    sc = with_settings(grid_scenario(n, horizon), f"grid_{n}.yaml", settings)
     with tempfile.TemporaryDirectory() as tmp:
         return measure(sc.resolve(), Path(tmp) / "run.rrd", repeats=1)
 
 
-def scaling(sizes: list[int], horizon: float) -> list[dict]:
+def scaling(sizes: list[int], horizon: float, set_args: list[str]) -> list[dict]:
     rows = []
     for n in sizes:
-        cmd = [sys.executable, __file__, "--one-size", str(n), "--scaling-horizon", str(horizon)]
+        cmd = [sys.executable, __file__, "--one-size", str(n), "--scaling-horizon", str(horizon),
+               *(f"--set={a}" for a in set_args)]
         done = subprocess.run(cmd, capture_output=True, text=True, check=False)
         if done.returncode != 0:
             print(f"N = {n}: failed\n{done.stderr[-2000:]}", file=sys.stderr)
@@ -161,15 +208,26 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--scaling-horizon", type=float, default=10.0, help="[s] (10)")
     p.add_argument("--sizes", default="10,30,100,300,1000", help="team sizes, comma-separated")
     p.add_argument("--skip", default="", help="parts to skip: regression,paper,processes,scaling")
+    p.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
+                   help="change every scenario run, e.g. kernel=numpy (repeatable)")
+    p.add_argument("--versus", metavar="PATH=VALUE",
+                   help="A/B the paper's team with this one setting changed")
+    p.add_argument("--rounds", type=int, default=3, help="rounds of the --versus A/B (3)")
     p.add_argument("--json", type=Path, help="also write the figures to this JSON file")
     p.add_argument("--one-size", type=int, help=argparse.SUPPRESS)
     args = p.parse_args(argv)
+    try:
+        settings = parse_settings(args.set)
+        other = parse_settings([args.versus])[0] if args.versus else None
+    except ConfigError as err:
+        p.error(str(err))
     if args.one_size is not None:
-        print(json.dumps(_one_size(args.one_size, args.scaling_horizon)))
+        print(json.dumps(_one_size(args.one_size, args.scaling_horizon, settings)))
         return 0
     skip = set(filter(None, args.skip.split(",")))
     result: dict = {"machine": {"load_avg_start": list(np.round(_loadavg(), 2)),
-                                "time": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}}
+                                "time": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())},
+                    "settings": dict(settings)}
     ok = True
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
@@ -180,7 +238,8 @@ def main(argv: list[str] | None = None) -> int:
             print(f"regression vs tests/data (tolerance {reference.TOLERANCE:g}): "
                   + ", ".join(f"{k} {v:.1e}" for k, v in worst.items())
                   + ("  OK" if ok else "  FAILED"))
-        paper = load_scenario(PAPER)
+        paper_text = read_text(PAPER)
+        paper = with_settings(paper_text, PAPER.name, settings)
         if "paper" not in skip:
             result["paper"] = measure(paper.resolve(horizon=args.horizon), tmp / "paper.rrd")
             _print_run("paper (in-process)", result["paper"])
@@ -195,10 +254,18 @@ def main(argv: list[str] | None = None) -> int:
             result["processes"] = procs
         if "scaling" not in skip:
             print(f"scaling (grid teams, {args.scaling_horizon:g} s each, one process per N):")
-            rows = scaling([int(s) for s in args.sizes.split(",")], args.scaling_horizon)
+            rows = scaling([int(s) for s in args.sizes.split(",")], args.scaling_horizon,
+                           args.set)
             result["scaling"] = rows
             result["exponent"] = exponent(rows)
             print(f"  exponent of loop wall vs N: {result['exponent']:.2f}")
+        if other is not None:
+            ab = versus(paper_text, settings, other, args.processes_horizon, args.rounds, tmp)
+            result["versus"] = ab
+            print(f"versus {ab['setting']} ({args.processes_horizon:g} s, best of "
+                  f"{args.rounds}): loop {min(ab['loop_s']['changed']):.2f} s vs "
+                  f"{min(ab['loop_s']['as_written']):.2f} s as written -> ratio "
+                  f"{ab['ratio_changed_to_as_written']:.2f}")
     result["machine"]["load_avg_end"] = list(np.round(_loadavg(), 2))
     if args.json is not None:
         args.json.write_text(json.dumps(result, indent=2))
