@@ -1,12 +1,16 @@
-"""How closely the MuJoCo robot follows eq. (5) of [Do2008]: open-loop torque profiles.
+"""How closely the MuJoCo robots follow eq. (5) of [Do2008]: open-loop torque profiles.
 
-Both plants get the same wheel torques, sampled every ``control_dt`` and held (zero-order
+Two MuJoCo plants are measured: ``mujoco`` (:class:`MujocoPlant`, the contact model) and
+``mujoco_planar`` (:class:`PlanarPlant`, the planar velocity-level model). Each gets the
+same wheel torques as the ideal plant, sampled every ``control_dt`` and held (zero-order
 hold), so any difference is the physics: contact compliance, the integrator, wheel slip.
-``python -m formation_ctrl.plants.agreement`` prints, per profile, the largest errors of
-v, w (and the peaks they are relative to), of the position and heading of P0, the traction
-the profile asks for relative to what friction can give, the slip, and the cost of one
-``mj_step`` for teams of 1, 10 and 100 robots. The model README quotes this table and
-tests/test_plant_agreement.py asserts on it.
+``python -m formation_ctrl.plants.agreement`` prints, per plant and profile, the largest
+errors of v, w (and the peaks they are relative to), of the position and heading of P0,
+the traction the profile asks for relative to what friction can give (a property of the
+profile and the contact robot, the same for both plants), the slip, and the cost of one
+physics step for teams of 1, 10 and 100 robots (``--sizes``). The model README and
+:mod:`formation_ctrl.models.planar` quote these tables; tests/test_plant_agreement.py and
+tests/test_planar_plant.py assert on them.
 """
 
 from __future__ import annotations
@@ -21,9 +25,12 @@ import numpy as np
 
 from formation_ctrl.params import DiffDriveParams
 from formation_ctrl.plants.ideal import IdealPlant
-from formation_ctrl.plants.mujoco import MujocoPlant, build_world, robot_prefix
+from formation_ctrl.plants.mujoco import DEFAULT_MODEL, MujocoPlant, build_world, robot_prefix
+from formation_ctrl.plants.planar import PlanarPlant
 
 GRAVITY = 9.81
+PLANTS = {"mujoco": MujocoPlant, "mujoco_planar": PlanarPlant}
+"""The MuJoCo plants compared with eq. (5), by their scenario ``plant.kind``."""
 
 
 @dataclass(frozen=True)
@@ -125,10 +132,13 @@ def traction_ratio(
     return float(np.max(np.hypot(F_long, F_lat[:, None])) / (mu * load))
 
 
-def compare(profile: TorqueProfile, control_dt: float = 0.01, **plant_options) -> Agreement:
-    """Drive both plants with ``profile`` (torques held over ``control_dt``) and compare."""
+def compare(
+    profile: TorqueProfile, control_dt: float = 0.01, plant: str = "mujoco", **plant_options
+) -> Agreement:
+    """Drive the MuJoCo ``plant`` (a key of :data:`PLANTS`, built with ``plant_options``)
+    and the ideal plant with ``profile`` (torques held over ``control_dt``) and compare."""
     pose0 = np.array([[0.0, 0.0, 0.3]])
-    mj = MujocoPlant(pose0, **plant_options)
+    mj = PLANTS[plant](pose0, **plant_options)
     ideal = IdealPlant(mj.params, pose0, substep=0.005)
     steps = round(profile.duration / control_dt)
     t = control_dt * np.arange(steps)
@@ -146,7 +156,8 @@ def compare(profile: TorqueProfile, control_dt: float = 0.01, **plant_options) -
             mj.advance(control_dt)
             ideal.advance(control_dt)
     err = rows[:, 0] - rows[:, 1]
-    geom = mujoco.mj_name2id(mj.model, mujoco.mjtObj.mjOBJ_GEOM, robot_prefix(0, 1) + "right_wheel")
+    contact = mj.model if plant == "mujoco" else _contact_robot(plant_options)
+    geom = mujoco.mj_name2id(contact, mujoco.mjtObj.mjOBJ_GEOM, robot_prefix(0, 1) + "right_wheel")
     tt = control_dt * np.arange(steps + 1)
     tau_full = np.vstack([taus, taus[-1:]])
     return Agreement(
@@ -162,30 +173,44 @@ def compare(profile: TorqueProfile, control_dt: float = 0.01, **plant_options) -
             tt,
             tau_full,
             rows[:, 1, 3:5],
-            float(mj.model.geom_friction[geom, 0]),
-            wheel_normal_load(mj.model),
+            float(contact.geom_friction[geom, 0]),
+            wheel_normal_load(contact),
         ),
         max_lateral_slip=float(np.max(np.abs(body[:, 1]))),
         max_longitudinal_slip=float(np.max(np.abs(rows[:, 0, 3] - body[:, 0]))),
     )
 
 
+def _contact_robot(plant_options: dict) -> mujoco.MjModel:
+    """The contact model of the robot a planar plant was built from (for the traction)."""
+    return build_world(1, plant_options.get("model_path", DEFAULT_MODEL)).compile()
+
+
 def step_cost(
-    n: int, steps: int = 500, spacing: float = 4.0, seed: int = 0, **plant_options
+    n: int, steps: int = 500, spacing: float = 4.0, seed: int = 0, plant: str = "mujoco",
+    **plant_options,
 ) -> float:
-    """CPU seconds per ``mj_step`` for ``n`` robots on a grid under random in-traction torques.
+    """CPU seconds per physics step for ``n`` robots on a grid under random in-traction
+    torques: a bare ``mj_step`` on the contact model; on the planar model the rewrite of
+    the heading coefficients and one ``mj_step`` (what :meth:`PlanarPlant.advance` does).
 
     Process time, not wall time, so that other jobs on the machine inflate it less.
     """
     side = int(np.ceil(np.sqrt(n)))
     idx = np.arange(n)
     pose0 = np.stack([spacing * (idx % side), spacing * (idx // side), np.zeros(n)], 1)
-    plant = MujocoPlant(pose0, **plant_options)
-    d = plant.initial_data()
-    d.ctrl[plant.index.ctrl] = np.random.default_rng(seed).uniform(-8.0, 8.0, size=(n, 2))
-    mujoco.mj_step(plant.model, d, 50)
+    built = PLANTS[plant](pose0, **plant_options)
+    d = built.initial_data()
+    d.ctrl[built.index.ctrl] = np.random.default_rng(seed).uniform(-8.0, 8.0, size=(n, 2))
+    if isinstance(built, PlanarPlant):
+        built.data = d
+        built.advance(50 * built.timestep)
+        start = time.process_time()
+        built.advance(steps * built.timestep)
+        return (time.process_time() - start) / steps
+    mujoco.mj_step(built.model, d, 50)
     start = time.process_time()
-    mujoco.mj_step(plant.model, d, steps)
+    mujoco.mj_step(built.model, d, steps)
     return (time.process_time() - start) / steps
 
 
@@ -202,6 +227,10 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--timestep", type=float, default=None, help="override [s]")
     parser.add_argument("--integrator", default=None, help="override, e.g. implicitfast")
+    parser.add_argument("--plant", choices=sorted(PLANTS), action="append",
+                        help="the plant(s) to measure (default: both)")
+    parser.add_argument("--sizes", type=int, nargs="+", default=[1, 10, 100],
+                        help="team sizes for the step cost")
     parser.add_argument("--build", action="store_true", help="also time world builds")
     args = parser.parse_args(argv)
     opts = {"timestep": args.timestep, "integrator": args.integrator}
@@ -209,18 +238,24 @@ def main(argv: list[str] | None = None) -> None:
         f"{'profile':46s} {'err v':>8s} {'%pk':>5s} {'err w':>8s} {'%pk':>5s} {'pos':>8s} "
         f"{'phi':>8s} {'F/muN':>6s} {'lat':>8s} {'long':>8s}"
     )
-    print(head)
-    for prof in PROFILES:
-        r = compare(prof, **opts)
-        print(
-            f"{r.profile:46s} {r.max_err_v:8.2e} {100 * r.rel_err_v:5.2f} {r.max_err_w:8.2e} "
-            f"{100 * r.rel_err_w:5.2f} {r.max_err_pos:8.2e} {r.max_err_phi:8.2e} "
-            f"{r.traction_ratio:6.2f} {r.max_lateral_slip:8.2e} {r.max_longitudinal_slip:8.2e}"
-        )
+    plants = args.plant or list(PLANTS)
+    for plant in plants:
+        print(f"plant {plant}")
+        print(head)
+        for prof in PROFILES:
+            r = compare(prof, plant=plant, **opts)
+            print(
+                f"{r.profile:46s} {r.max_err_v:8.2e} {100 * r.rel_err_v:5.2f} "
+                f"{r.max_err_w:8.2e} {100 * r.rel_err_w:5.2f} {r.max_err_pos:8.2e} "
+                f"{r.max_err_phi:8.2e} {r.traction_ratio:6.2f} {r.max_lateral_slip:8.2e} "
+                f"{r.max_longitudinal_slip:8.2e}"
+            )
     print("units: m/s, rad/s, m, rad; %pk: error in % of the ideal run's peak |v|, |w|;")
     print("lat/long: max lateral velocity of P0 / max (wheel-odometry v - forward velocity)")
-    for n in (1, 10, 100):
-        print(f"mj_step, N = {n:3d}: {1e6 * step_cost(n, **opts):8.1f} us CPU per step")
+    for n in args.sizes:
+        for plant in plants:
+            cost = step_cost(n, plant=plant, **opts)
+            print(f"{plant:13s} N = {n:4d}: {1e6 * cost:8.1f} us CPU per step")
     for n in (10, 100, 1000) if args.build else ():
         spec_s, compile_s = build_time(n)
         print(f"world of N = {n:4d}: spec {spec_s:6.3f} s, compile {compile_s:6.3f} s")

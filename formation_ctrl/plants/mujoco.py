@@ -16,6 +16,8 @@ Read/apply/advance use index arrays computed once: no Python loop over robots.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -112,20 +114,32 @@ def _attach_tree(robot: mujoco.MjSpec, n: int, width: int, cache: dict) -> mujoc
     return spec
 
 
-def build_world(n: int, model: RobotModel = DEFAULT_MODEL) -> mujoco.MjSpec:
-    """One world of ``n`` robots named ``robot_<i>/…`` on a floor (contype 0, conaffinity 1)."""
+def empty_world(robot: mujoco.MjSpec, n: int) -> mujoco.MjSpec:
+    """An empty world for ``n`` copies of ``robot``, with the robot's options and compiler."""
     if n < 1:
         raise ConfigError(f"a team needs at least one robot, got n = {n}")
-    robot = load_robot_spec(model)
     world = _empty_like(robot)
     world.modelname = f"{robot.modelname} x {n}"
+    return world
+
+
+def attach_team(world: mujoco.MjSpec, robot: mujoco.MjSpec, n: int) -> None:
+    """Attach ``n`` copies of ``robot`` to ``world``, named ``robot_<i>/…``, in O(N log N)
+    (the decimal tree of the module docstring)."""
+    team = _attach_tree(robot, n, _digits(n), {})
+    world.attach(team, frame=world.worldbody.add_frame(), prefix="robot_")
+
+
+def build_world(n: int, model: RobotModel = DEFAULT_MODEL) -> mujoco.MjSpec:
+    """One world of ``n`` robots named ``robot_<i>/…`` on a floor (contype 0, conaffinity 1)."""
+    robot = load_robot_spec(model)
+    world = empty_world(robot, n)
     world.worldbody.add_geom(
         name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0.0, 0.0, 0.05],
         contype=0, conaffinity=1, rgba=[0.25, 0.35, 0.45, 1.0],
     )  # fmt: skip
     world.worldbody.add_light(name="sun", pos=[0.0, 0.0, 20.0], dir=[0.0, 0.0, -1.0])
-    team = _attach_tree(robot, n, _digits(n), {})
-    world.attach(team, frame=world.worldbody.add_frame(), prefix="robot_")
+    attach_team(world, robot, n)
     return world
 
 
@@ -151,12 +165,7 @@ class TeamIndex:
     @classmethod
     def of(cls, model: mujoco.MjModel, n: int) -> TeamIndex:
         def ids(obj: mujoco.mjtObj, name: str) -> np.ndarray:
-            out = np.array(
-                [mujoco.mj_name2id(model, obj, robot_prefix(i, n) + name) for i in range(n)]
-            )
-            if np.any(out < 0):
-                raise ModelError(f"robot {int(np.argmax(out < 0))} has no {obj.name} {name!r}")
-            return out
+            return team_ids(model, n, obj, name)
 
         J, A, B = mujoco.mjtObj.mjOBJ_JOINT, mujoco.mjtObj.mjOBJ_ACTUATOR, mujoco.mjtObj.mjOBJ_BODY
         chassis = ids(B, CHASSIS)
@@ -167,9 +176,6 @@ class TeamIndex:
         acts = np.stack([ids(A, RIGHT_WHEEL), ids(A, LEFT_WHEEL)], axis=1)
         if np.any(model.actuator_trnid[acts, 0] != wheels):
             raise ModelError("actuators right_wheel/left_wheel must drive the wheel joints")
-        robot_of_root = np.full(model.nbody, -1)
-        robot_of_root[chassis] = np.arange(n)
-        robot_of_body = robot_of_root[model.body_rootid]
         return cls(
             qpos=model.jnt_qposadr[free],
             qvel=model.jnt_dofadr[free],
@@ -177,8 +183,72 @@ class TeamIndex:
             wheel_qvel=model.jnt_dofadr[wheels],
             ctrl=acts,
             chassis=chassis,
-            geom_robot=robot_of_body[model.geom_bodyid],
+            geom_robot=geom_robots(model, chassis),
         )
+
+
+def team_ids(model: mujoco.MjModel, n: int, obj: mujoco.mjtObj, name: str) -> np.ndarray:
+    """(N,) ids of the element ``robot_<i>/<name>`` of type ``obj`` of every robot."""
+    out = np.array([mujoco.mj_name2id(model, obj, robot_prefix(i, n) + name) for i in range(n)])
+    if np.any(out < 0):
+        raise ModelError(f"robot {int(np.argmax(out < 0))} has no {obj.name} {name!r}")
+    return out
+
+
+def geom_robots(model: mujoco.MjModel, roots: np.ndarray) -> np.ndarray:
+    """(ngeom,) robot index of every geom, -1 for the world's; ``roots``: (N,) the body id of
+    each robot's top body (its chassis)."""
+    robot_of_root = np.full(model.nbody, -1)
+    robot_of_root[roots] = np.arange(roots.shape[0])
+    return robot_of_root[model.body_rootid][model.geom_bodyid]
+
+
+def robot_pairs(geom_robot: np.ndarray, data: mujoco.MjData) -> np.ndarray:
+    """(K, 2) robot index pairs (i < j) whose geoms touch in ``data`` now, each pair once;
+    ``geom_robot`` as from :func:`geom_robots`."""
+    n = int(geom_robot.max()) + 1
+    robots = geom_robot[data.contact.geom[: data.ncon]]
+    a, b = robots[:, 0], robots[:, 1]
+    keep = (a != b) & (a >= 0) & (b >= 0)  # two robots (floor geoms are -1)
+    if not keep.any():
+        return np.zeros((0, 2), dtype=int)
+    i, j = np.minimum(a[keep], b[keep]), np.maximum(a[keep], b[keep])
+    code = np.unique(i * n + j)
+    return np.stack([code // n, code % n], axis=1)
+
+
+def set_ctrl_limit(model: mujoco.MjModel, actuators: np.ndarray, limit: float) -> None:
+    """Clamp the controls of ``actuators`` to [-limit, limit] (``math.inf``: no clamp)."""
+    if not limit > 0.0:
+        raise ConfigError(f"torque_limit must be positive, got {limit}")
+    acts = actuators.ravel()
+    model.actuator_ctrllimited[acts] = 0 if math.isinf(limit) else 1
+    model.actuator_ctrlrange[acts] = [-limit, limit] if math.isfinite(limit) else 0.0
+
+
+def whole_steps(dt: float, timestep: float) -> int:
+    """The number of physics steps in ``dt`` [s]; ConfigError unless a whole multiple."""
+    nstep = round(dt / timestep)
+    if nstep < 1 or abs(nstep * timestep - dt) > 1e-9 * max(1.0, dt):
+        raise ConfigError(f"dt = {dt} s is not a whole multiple of the timestep {timestep} s")
+    return nstep
+
+
+@contextmanager
+def warnings_raised(data: mujoco.MjData) -> Iterator[list[str]]:
+    """Collect the names of the MuJoCo warnings raised in ``data`` inside the block (into
+    the yielded list, filled on exit). MuJoCo would print them and write MUJOCO_LOG.TXT into
+    the current folder; they are reported through ``d.warning`` instead (the handler is
+    restored at once)."""
+    raised: list[str] = []
+    before = data.warning.number.copy()
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(_discard)
+    try:
+        yield raised
+    finally:
+        mujoco.set_mju_user_warning(previous)
+    raised.extend(_WARNING_NAMES[k] for k in np.flatnonzero(data.warning.number > before))
 
 
 def _yaw(quat: np.ndarray) -> np.ndarray:
@@ -275,11 +345,7 @@ class MujocoPlant:
 
     def set_torque_limit(self, limit: float) -> None:
         """Clamp every wheel torque to [-limit, limit] N m (``math.inf``: no clamp)."""
-        if not limit > 0.0:
-            raise ConfigError(f"torque_limit must be positive, got {limit}")
-        acts = self.index.ctrl.ravel()
-        self.model.actuator_ctrllimited[acts] = 0 if math.isinf(limit) else 1
-        self.model.actuator_ctrlrange[acts] = [-limit, limit] if math.isfinite(limit) else 0.0
+        set_ctrl_limit(self.model, self.index.ctrl, limit)
 
     def initial_data(self) -> mujoco.MjData:
         """A fresh MjData at the initial poses and speeds, rolling without slip (e.g. to
@@ -334,36 +400,14 @@ class MujocoPlant:
         The heading is unwrapped against the previous call, so a robot must turn by less
         than pi within one ``dt`` (|w| < pi / dt, e.g. 314 rad/s at dt = 10 ms).
         """
-        h = self.timestep
-        nstep = round(dt / h)
-        if nstep < 1 or abs(nstep * h - dt) > 1e-9 * max(1.0, dt):
-            raise ConfigError(f"dt = {dt} s is not a whole multiple of the timestep {h} s")
+        nstep = whole_steps(dt, self.timestep)
         d = self.data
-        before = d.warning.number.copy()
-        # MuJoCo would print its warnings and write MUJOCO_LOG.TXT into the current folder;
-        # they are reported through d.warning instead (the handler is restored at once).
-        previous = mujoco.get_mju_user_warning()
-        mujoco.set_mju_user_warning(_discard)
-        try:
+        with warnings_raised(d) as raised:
             mujoco.mj_step(self.model, d, nstep)
-        finally:
-            mujoco.set_mju_user_warning(previous)
         yaw = _yaw(d.qpos[self._qpos_rows[:, 3:7]])
         self._phi = self._phi + _wrap(yaw - self._phi)
-        raised = np.flatnonzero(d.warning.number > before)
-        return StepReport(
-            contacts=self.robot_contacts(),
-            warnings=tuple(_WARNING_NAMES[k] for k in raised),
-        )
+        return StepReport(contacts=self.robot_contacts(), warnings=tuple(raised))
 
     def robot_contacts(self) -> np.ndarray:
         """(K, 2) robot index pairs (i < j) in contact now, each pair once."""
-        d = self.data
-        robots = self.index.geom_robot[d.contact.geom[: d.ncon]]
-        a, b = robots[:, 0], robots[:, 1]
-        keep = (a != b) & (a >= 0) & (b >= 0)  # two robots (floor geoms are -1)
-        if not keep.any():
-            return np.zeros((0, 2), dtype=int)
-        i, j = np.minimum(a[keep], b[keep]), np.maximum(a[keep], b[keep])
-        code = np.unique(i * self.n + j)
-        return np.stack([code // self.n, code % self.n], axis=1)
+        return robot_pairs(self.index.geom_robot, self.data)

@@ -1,0 +1,261 @@
+"""The planar MuJoCo plant: N robots as planar velocity-level models, driven by wheel torques.
+
+Each robot is :func:`formation_ctrl.models.planar.planar_spec` of a robot of ``models/``
+(by default ``models/diffdrive``): a chassis with slides x, y and a yaw hinge at P0, the
+wheel speeds of eq. (4) of [Do2008] as fixed tendons carrying the motors, the wheel
+damping and spin inertia, and a stiffly damped tendon on the lateral velocity of P0 in
+place of the wheels' contacts with a floor. It reproduces eq. (5) at a fraction of the
+cost of the contact model (no floor contacts, three degrees of freedom per robot instead
+of eight), and robot–robot hull contacts are detected as on :class:`MujocoPlant`.
+
+The tendons' cos phi, sin phi coefficients (``model.wrap_prm``) are rewritten for every
+robot, vectorised, before every physics step: ``advance`` makes one ``mj_step`` per
+physics step. Holding them over a 10 ms control period instead (one ``mj_step(m, d, 5)``)
+was measured 4-5x less accurate (position error 0.73 mm instead of 0.16 mm on the sines
+profile of :mod:`formation_ctrl.plants.agreement`, lateral slip 0.89 instead of 0.19 mm/s).
+
+The world is built with the same O(N log N) decimal attach tree as the contact model
+(:func:`formation_ctrl.plants.mujoco.attach_team`), names ``robot_<i>/…``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from formation_ctrl.errors import ConfigError, ModelError
+from formation_ctrl.models.loader import compile_robot
+from formation_ctrl.models.planar import (
+    JOINTS,
+    LATERAL,
+    LATERAL_DAMPING,
+    TIMESTEP,
+    WHEEL_TENDONS,
+    planar_spec,
+)
+from formation_ctrl.params import DiffDriveParams
+from formation_ctrl.plants.base import StepReport, TeamState
+from formation_ctrl.plants.ideal import _as_n2, omega_from_varpi, varpi_from_omega
+from formation_ctrl.plants.mujoco import (
+    CHASSIS,
+    DEFAULT_MODEL,
+    RobotModel,
+    attach_team,
+    empty_world,
+    geom_robots,
+    load_robot_spec,
+    robot_pairs,
+    robot_params,
+    set_ctrl_limit,
+    team_ids,
+    warnings_raised,
+    whole_steps,
+)
+
+
+@dataclass(frozen=True)
+class PlanarIndex:
+    """Addresses of every robot's elements in the compiled world.
+
+    ``qpos``, ``qvel``: (N, 3) of x, y, yaw of P0; ``ctrl``: (N, 2) motors of the right and
+    left wheel; ``wrap``: (N, 6) ``wrap_prm`` addresses of the coefficients that hold the
+    heading, [right x, right y, left x, left y, lateral x, lateral y]; ``chassis``: body
+    ids; ``geom_robot``: (ngeom,) robot index of every geom.
+    """
+
+    qpos: np.ndarray
+    qvel: np.ndarray
+    ctrl: np.ndarray
+    wrap: np.ndarray
+    chassis: np.ndarray
+    geom_robot: np.ndarray
+
+    @classmethod
+    def of(cls, model: mujoco.MjModel, n: int) -> PlanarIndex:
+        J, T = mujoco.mjtObj.mjOBJ_JOINT, mujoco.mjtObj.mjOBJ_TENDON
+        joints = np.stack([team_ids(model, n, J, name) for name in JOINTS], axis=1)
+        tendons = np.stack(
+            [team_ids(model, n, T, name) for name in (*WHEEL_TENDONS, LATERAL)], axis=1
+        )
+        acts = np.stack(
+            [team_ids(model, n, mujoco.mjtObj.mjOBJ_ACTUATOR, name) for name in WHEEL_TENDONS],
+            axis=1,
+        )
+        if np.any(model.actuator_trnid[acts, 0] != tendons[:, :2]):
+            raise ModelError("actuators right_wheel/left_wheel must drive the wheel tendons")
+        wrap = (model.tendon_adr[tendons][:, :, None] + np.arange(2)).reshape(n, 6)
+        if np.any(model.wrap_objid[wrap] != np.tile(joints[:, :2], 3)):
+            raise ModelError("the tendons' first two coefficients must be of root_x, root_y")
+        chassis = team_ids(model, n, mujoco.mjtObj.mjOBJ_BODY, CHASSIS)
+        return cls(
+            qpos=model.jnt_qposadr[joints],
+            qvel=model.jnt_dofadr[joints],
+            ctrl=acts,
+            wrap=wrap,
+            chassis=chassis,
+            geom_robot=geom_robots(model, chassis),
+        )
+
+
+def build_planar_world(
+    n: int,
+    model: RobotModel = DEFAULT_MODEL,
+    lateral_damping: float = LATERAL_DAMPING,
+    timestep: float = TIMESTEP,
+    integrator: str = "implicitfast",
+) -> tuple[mujoco.MjSpec, DiffDriveParams]:
+    """A world of ``n`` planar robots named ``robot_<i>/…`` (no floor) and the paper's
+    parameters of the robot ``model`` they are built from."""
+    robot = load_robot_spec(model)
+    source = str(model) if not isinstance(model, mujoco.MjSpec) else f"spec '{model.modelname}'"
+    compiled = compile_robot(robot, source)
+    try:
+        planar = planar_spec(compiled, robot.modelname, lateral_damping, timestep, integrator)
+    except ModelError as err:
+        raise ConfigError(f"{source}: {err}") from None
+    world = empty_world(planar, n)
+    attach_team(world, planar, n)
+    return world, robot_params(compiled)
+
+
+class PlanarPlant:
+    """N planar robots of ``model_path`` in one MuJoCo world: a
+    :class:`~formation_ctrl.plants.base.Plant` (see the module docstring).
+
+    ``pose0`` (N, 3) [x, y, phi] of P0; initial speeds as ``omega0`` (wheel speeds) or
+    ``vel0`` ([v, w]). Options: ``timestep`` [s] (default 2 ms), ``lateral_damping``
+    [N s/m] (default 1e6), ``integrator`` (one of
+    :data:`formation_ctrl.models.planar.INTEGRATORS`, default implicitfast) and the wheel
+    ``torque_limit`` [N m] (``math.inf``: unlimited; default the model's actuator range).
+    """
+
+    def __init__(
+        self,
+        pose0: np.ndarray,
+        omega0: np.ndarray | None = None,
+        vel0: np.ndarray | None = None,
+        model_path: RobotModel = DEFAULT_MODEL,
+        t0: float = 0.0,
+        timestep: float | None = None,
+        lateral_damping: float | None = None,
+        integrator: str | None = None,
+        torque_limit: float | None = None,
+    ) -> None:
+        pose0 = np.asarray(pose0, dtype=float)
+        if pose0.ndim != 2 or pose0.shape[1] != 3:
+            raise ConfigError(f"pose0 must be (N, 3) [x, y, phi], got shape {pose0.shape}")
+        n = pose0.shape[0]
+        if timestep is not None and not timestep > 0.0:
+            raise ConfigError(f"timestep must be positive, got {timestep}")
+        self.spec, self.params = build_planar_world(
+            n, model_path,
+            LATERAL_DAMPING if lateral_damping is None else lateral_damping,
+            TIMESTEP if timestep is None else timestep,
+            "implicitfast" if integrator is None else integrator.lower(),
+        )  # fmt: skip
+        self.model = self.spec.compile()
+        self.index = PlanarIndex.of(self.model, n)
+        if torque_limit is not None:
+            set_ctrl_limit(self.model, self.index.ctrl, torque_limit)
+        self._r, self._b = self.params.r, self.params.b
+        self._pose0 = pose0.copy()
+        if omega0 is not None and vel0 is not None:
+            raise ConfigError("give either omega0 (wheel speeds) or vel0 ([v, w]), not both")
+        if omega0 is not None:
+            self._vel0 = varpi_from_omega(_as_n2(omega0, n, "omega0"), self._r, self._b)
+        elif vel0 is not None:
+            self._vel0 = _as_n2(vel0, n, "vel0").copy()
+        else:
+            self._vel0 = np.zeros((n, 2))
+        self._t0 = float(t0)
+        self.data = self.initial_data()
+
+    @property
+    def n(self) -> int:
+        return self.index.chassis.shape[0]
+
+    @property
+    def t(self) -> float:
+        return float(self.data.time)
+
+    @property
+    def timestep(self) -> float:
+        return float(self.model.opt.timestep)
+
+    def initial_data(self) -> mujoco.MjData:
+        """A fresh MjData at the initial poses and speeds (lateral velocity 0), with the
+        tendon coefficients set for the initial headings.
+
+        The poses go into ``qpos``, not ``qpos0``: a slide or hinge joint's ``qpos0`` is
+        its reference (the body sits at its model position when qpos = qpos0), so the
+        model keeps qpos0 = 0 and qpos is the pose itself. (A reset of MuJoCo's data after
+        an instability puts every robot at the origin; the runner stops on it.)"""
+        m, ix = self.model, self.index
+        d = mujoco.MjData(m)
+        d.time = self._t0
+        d.qpos[ix.qpos] = self._pose0
+        phi = self._pose0[:, 2]
+        d.qvel[ix.qvel[:, 0]] = self._vel0[:, 0] * np.cos(phi)
+        d.qvel[ix.qvel[:, 1]] = self._vel0[:, 0] * np.sin(phi)
+        d.qvel[ix.qvel[:, 2]] = self._vel0[:, 1]
+        self.set_heading_coefficients(d)
+        mujoco.mj_forward(m, d)
+        return d
+
+    def set_heading_coefficients(self, d: mujoco.MjData) -> None:
+        """Write cos phi / r, sin phi / r (wheel tendons, eq. 4) and -sin phi, cos phi
+        (lateral tendon) of every robot's current heading into ``model.wrap_prm``."""
+        phi = d.qpos[self.index.qpos[:, 2]]
+        c, s = np.cos(phi), np.sin(phi)
+        cr, sr = c / self._r, s / self._r
+        self.model.wrap_prm[self.index.wrap] = np.column_stack((cr, sr, cr, sr, -s, c))
+
+    def robot_params(self, i: int) -> DiffDriveParams:
+        """The paper's parameters of robot ``i`` (all robots are built from one model)."""
+        if not 0 <= i < self.n:
+            raise ConfigError(f"robot index {i} outside a team of {self.n}")
+        return self.params
+
+    def robot_geoms(self, i: int) -> np.ndarray:
+        """Geom ids of robot ``i``."""
+        return np.flatnonzero(self.index.geom_robot == i)
+
+    def read(self) -> TeamState:
+        """Pose of P0 (the hinge angle is the continuous heading), wheel speeds by eq. (4)
+        (the wheel tendons' velocities), [v, w], and the velocity of P0 in the heading
+        frame [forward, lateral, yaw rate]; the lateral part is the only slip this model has."""
+        d = self.data
+        pose = d.qpos[self.index.qpos]
+        qd = d.qvel[self.index.qvel]
+        c, s = np.cos(pose[:, 2]), np.sin(pose[:, 2])
+        forward = c * qd[:, 0] + s * qd[:, 1]
+        vel = np.column_stack((forward, qd[:, 2]))
+        return TeamState(
+            t=float(d.time),
+            pose=pose,  # a fancy-indexed copy already
+            vel=vel,
+            omega=omega_from_varpi(vel, self._r, self._b),
+            body_vel=np.column_stack((forward, c * qd[:, 1] - s * qd[:, 0], qd[:, 2])),
+        )
+
+    def apply(self, tau: np.ndarray) -> None:
+        """Wheel torques (N, 2) [N m], [right, left], held until the next call."""
+        self.data.ctrl[self.index.ctrl] = _as_n2(tau, self.n, "tau")
+
+    def advance(self, dt: float) -> StepReport:
+        """``dt / timestep`` physics steps (dt a whole multiple), the heading coefficients
+        rewritten before each."""
+        nstep = whole_steps(dt, self.timestep)
+        m, d = self.model, self.data
+        with warnings_raised(d) as raised:
+            for _ in range(nstep):
+                self.set_heading_coefficients(d)
+                mujoco.mj_step(m, d)
+        return StepReport(contacts=self.robot_contacts(), warnings=tuple(raised))
+
+    def robot_contacts(self) -> np.ndarray:
+        """(K, 2) robot index pairs (i < j) whose hulls touch now, each pair once."""
+        return robot_pairs(self.index.geom_robot, self.data)
+
