@@ -2,11 +2,18 @@
 
 Both need the true ``Theta``, ``Mbar`` and ``Dbar``, which the controller never knows;
 they are arguments here, given by whoever evaluates the theory (a test, a recording).
+
+By property 3 of (21), ``beta_ij`` is exactly 0 for ``|q_ij| >= b_ij``: the sum of (44)
+runs over the pairs closer than that only (:func:`beta_support`, a KD-tree beyond a few
+dozen robots), so (44) costs O(N log N), not the O(N^2) of :func:`beta_all_pairs` (kept as
+the all-pairs reference form). The same pairs, as :func:`support_padded`, are the
+neighbours the law's default ``|q_ij| < b_ij`` relation gives.
 """
 
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from formation_ctrl.control.gains import Gains
 from formation_ctrl.control.potential import beta_derivs
@@ -30,6 +37,79 @@ def beta_all_pairs(q: np.ndarray, gains: Gains) -> np.ndarray:
     return np.where(off, beta, 0.0)
 
 
+_DENSE_MAX = 48
+"""Teams up to this size find the pairs of :func:`beta_support` from the dense (N, N)
+distances instead of a KD-tree (the same pairs; a tree does not pay for small teams)."""
+_SEARCH_MARGIN = 1e-9
+"""Relative margin on the KD-tree radius: pairs the tree's rounding might drop at
+``r = max b_ij`` are kept, then decided exactly by ``dx*dx + dy*dy < b_ij**2``."""
+
+
+def beta_support(
+    q: np.ndarray, b_ij: float | np.ndarray, b_max: float | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Property 3 of eq. (21) of [Do2008]: the pairs ``i < j`` with ``|q_ij| < b_ij``,
+    outside which ``beta_ij`` and its derivatives are exactly 0; ``(i, j)`` int arrays,
+    ascending (i, then j).
+
+    ``q`` (N, 2) [m]; ``b_ij`` scalar or (N, N) symmetric [m] (diagonal ignored);
+    ``b_max``: the largest off-diagonal ``b_ij``, if the caller knows it. The test is
+    ``dx*dx + dy*dy < b_ij**2`` on ``dx = x_i - x_j``, ``dy = y_i - y_j``, bit for bit the
+    default neighbour relation of the law (``control.neighbours.sensing_neighbours``).
+    """
+    q = np.asarray(q, dtype=float)
+    b = np.asarray(b_ij, dtype=float)
+    n = q.shape[0]
+    if n <= _DENSE_MAX or not np.all(np.isfinite(q)):  # a tree takes finite points only
+        dx = q[:, None, 0] - q[None, :, 0]
+        dy = q[:, None, 1] - q[None, :, 1]
+        inside = np.triu(dx * dx + dy * dy < np.square(b), k=1)
+        i, j = np.nonzero(inside)
+        return i, j
+    if b_max is None:
+        b_max = float(b) if b.ndim == 0 else float(np.max(b[~np.eye(n, dtype=bool)]))
+    ij = cKDTree(q).query_pairs(b_max * (1.0 + _SEARCH_MARGIN), output_type="ndarray")
+    i, j = ij[:, 0], ij[:, 1]
+    dx = q[i, 0] - q[j, 0]
+    dy = q[i, 1] - q[j, 1]
+    bb = b if b.ndim == 0 else b[i, j]
+    keep = dx * dx + dy * dy < np.square(bb)
+    i, j = i[keep], j[keep]
+    order = np.lexsort((j, i))
+    return i[order], j[order]
+
+
+def support_padded(n: int, pairs: tuple[np.ndarray, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """The pairs of :func:`beta_support` as the law's padded neighbours ``(idx, mask)``
+    (N, K): row i = the j with ``|q_ij| < b_ij`` ascending, as
+    ``control.neighbours.padded_indices`` lays out ``sensing_neighbours`` (padding 0)."""
+    i, j = pairs
+    receiver = np.concatenate((i, j))
+    sender = np.concatenate((j, i))
+    order = np.lexsort((sender, receiver))
+    receiver, sender = receiver[order], sender[order]
+    count = np.bincount(receiver, minlength=n)
+    idx = np.zeros((n, int(count.max(initial=0))), dtype=np.intp)
+    slot = np.arange(receiver.size) - (np.cumsum(count) - count)[receiver]
+    idx[receiver, slot] = sender
+    return idx, np.arange(idx.shape[1]) < count[:, None]
+
+
+def beta_sum(
+    q: np.ndarray, gains: Gains, pairs: tuple[np.ndarray, np.ndarray] | None = None
+) -> float:
+    """``sum_i beta_i / 2 = sum_{i<j} beta_ij`` of eq. (44) of [Do2008] (``beta_i`` of (20),
+    ``beta_ij`` of (22) symmetric), over the pairs of :func:`beta_support` (given, or
+    found here): the all-pairs sum of :func:`beta_all_pairs` to the rounding of the sum."""
+    q = np.asarray(q, dtype=float)
+    i, j = beta_support(q, gains.b_ij) if pairs is None else pairs
+    dx = q[i, 0] - q[j, 0]
+    dy = q[i, 1] - q[j, 1]
+    a, b = gains.pair_ab(i, j)
+    beta, *_ = beta_derivs(0.5 * (dx * dx + dy * dy), 0.5 * a**2, 0.5 * b**2, gains.bump_fn)
+    return float(np.sum(beta))
+
+
 def phi_II(
     pose: np.ndarray,
     vel: np.ndarray,
@@ -40,6 +120,7 @@ def phi_II(
     gains: Gains,
     Theta: np.ndarray,
     M_bar: np.ndarray,
+    pairs: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> float:
     """Eq. (44) of [Do2008] with (18), (19), (20), (36):
 
@@ -47,12 +128,14 @@ def phi_II(
     + varpi_ie^T Mbar_i varpi_ie / 2 + Theta_tilde_i^T Gamma_i^-1 Theta_tilde_i / 2 ]``,
     ``beta_i = sum_{j != i} beta_ij``, ``Theta_tilde_i = Theta_i - theta_hat_i``. ``out`` is
     :func:`~formation_ctrl.control.team.team_control` at the same state; ``Theta`` (8,) or
-    (N, 8) and ``M_bar`` (2, 2) or (N, 2, 2) are the true parameters.
+    (N, 8) and ``M_bar`` (2, 2) or (N, 2, 2) are the true parameters; ``pairs``:
+    :func:`beta_support` of ``pose[:, :2]`` if the caller has it (the beta term sums over
+    those pairs only, :func:`beta_sum`).
     """
     n = pose.shape[0]
     e = pose[:, :2] - (ref.q_od + offsets)
     gamma = 0.5 * np.sum(e * e)
-    beta = 0.5 * np.sum(beta_all_pairs(pose[:, :2], gains))
+    beta = beta_sum(pose[:, :2], gains, pairs)
     heading = 0.5 * np.sum(out.phi_e**2)
     varpi = np.stack([out.v_ie, out.w_ie], axis=-1)
     M = _per_robot(M_bar, n, (2, 2))

@@ -8,13 +8,20 @@ from __future__ import annotations
 
 import numpy as np
 
-from formation_ctrl.control import Gains, RobotDims, phi_II, team_control
+from formation_ctrl.control import Gains, RobotDims, phi_II
+from formation_ctrl.control.lyapunov import beta_support, support_padded
+from formation_ctrl.control.team import TeamLaw
 from formation_ctrl.params import DiffDriveParams
 from formation_ctrl.plants.base import TeamState
 from formation_ctrl.recording import TickSeries, team_gaps
 from formation_ctrl.recording.gaps import close_gaps, pair_index
 from formation_ctrl.reference import ReferenceSample
 from formation_ctrl.runner.controllers import TeamTick
+
+_DENSE_GAPS_MAX = 100
+"""Teams up to this size take the min gap of unrecorded ticks from the (N, N) distances
+(:func:`team_gaps`) rather than a KD-tree (:func:`close_gaps`): the same numbers, and
+cheaper up to ≈ 100 robots (N = 10: 24 vs 117 µs per call, N = 80: 94 vs 172 µs)."""
 
 
 class Observer:
@@ -37,16 +44,24 @@ class Observer:
         self.theta_true = np.array([p.Theta for p in params])
         self.M_bar = np.array([p.M_bar for p in params])
         self._pairs = pair_index(R_lo)
+        self._law = TeamLaw(gains, dims, len(offsets))
+        b = np.asarray(gains.b_ij, dtype=float)
+        n = len(offsets)
+        self._b_max = float(b) if b.ndim == 0 else float(np.max(b[~np.eye(n, dtype=bool)]))
 
     def phi_II(self, state: TeamState, theta_hat: np.ndarray, ref: ReferenceSample) -> float:
-        """Eq. (44) at the true state, with the true Theta and Mbar (nan if not finite)."""
+        """Eq. (44) at the true state, with the true Theta and Mbar (nan if not finite).
+
+        The law's neighbours and the sum of beta_ij are the pairs closer than b_ij
+        (:func:`~formation_ctrl.control.lyapunov.beta_support`, O(N log N)): the law's
+        default relation, and every pair with a nonzero beta_ij (property 3 of eq. 21)."""
         with np.errstate(all="ignore"):
-            out = team_control(
-                state.pose, state.vel, theta_hat, self.offsets, ref, self.gains, self.dims
-            )
+            pairs = beta_support(state.pose[:, :2], self.gains.b_ij, self._b_max)
+            padded = support_padded(len(self.offsets), pairs)
+            out = self._law(state.pose, state.vel, theta_hat, self.offsets, ref, padded=padded)
             value = phi_II(
                 state.pose, state.vel, theta_hat, self.offsets, ref, out, self.gains,
-                self.theta_true, self.M_bar,
+                self.theta_true, self.M_bar, pairs,
             )  # fmt: skip
         return value if np.isfinite(value) else float("nan")
 
@@ -63,11 +78,12 @@ class Observer:
         (Fig. 4e), otherwise nan: both are recorded at samples only, so a caller that knows
         the tick will not be recorded skips them (Gap_all's N(N-1)/2 logarithms). Every
         tick carries the min gap and the violations the window series need; without
-        ``gap_all`` (and with finite positions) they come from the close pairs only (a
-        KD-tree, O(N log N)) and ``distances`` is those pairs', not the (N, N)."""
+        ``gap_all`` (and with finite positions, above ``_DENSE_GAPS_MAX`` robots) they come
+        from the close pairs only (a KD-tree, O(N log N)) and ``distances`` is those pairs',
+        not the (N, N)."""
         q = state.pose[:, :2]
         q_d = ref.q_od + self.offsets
-        if gap_all or not np.all(np.isfinite(q)):
+        if gap_all or q.shape[0] <= _DENSE_GAPS_MAX or not np.all(np.isfinite(q)):
             gaps = team_gaps(q, self.R_lo, self._pairs, with_product=gap_all)
         else:
             gaps = close_gaps(q, self.R_lo)
