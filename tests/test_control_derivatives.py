@@ -124,7 +124,7 @@ def test_rate_check_sees_a_dropped_beta_triple_prime(monkeypatch):
         return stage_one_mod.PairTerms(pt.q_ij, pt.beta1, pt.beta2, np.zeros_like(pt.beta3))
 
     monkeypatch.setattr(stage_one_mod, "pair_terms", without_beta3)
-    wrong = team_control(*snap.args()).alpha_w_dot
+    wrong = team_control(*snap.args(), kernel="numpy").alpha_w_dot  # patched numpy stage
     with pytest.raises(AssertionError, match="alpha_w_dot"):
         _assert_rate(numeric, wrong, "alpha_w_dot")
 

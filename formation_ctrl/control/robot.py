@@ -3,8 +3,9 @@
 A :class:`RobotController` knows its index, offset ``l_i``, dimensions ``r, b``, its own
 gains and its estimate ``theta_hat``; per control tick it is given its own state, the
 messages it heard and the reference, nothing else (never a mass, inertia or damping).
-It runs the same vectorised functions as :func:`~formation_ctrl.control.team.team_control`,
-with M = 1 and its heard neighbours as the padded axis (sorted by sender).
+It runs the same stage functions as :func:`~formation_ctrl.control.team.team_control`
+(compiled or numpy, ``kernel``), with M = 1 and its heard neighbours as the padded axis
+(sorted by sender).
 """
 
 from __future__ import annotations
@@ -15,9 +16,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from formation_ctrl.control.gains import N_THETA, Gains, RobotDims
+from formation_ctrl.control.kernel import Kernel, resolve_kernel, stage_functions
 from formation_ctrl.control.neighbours import Neighbours
-from formation_ctrl.control.stage_one import StageOne, stage_one
-from formation_ctrl.control.stage_two import StageOneHeard, stage_two
+from formation_ctrl.control.stage_one import StageOne
+from formation_ctrl.control.stage_two import StageOneHeard
 from formation_ctrl.errors import ConfigError, FormationCtrlError
 from formation_ctrl.reference import ReferenceSample
 
@@ -70,7 +72,9 @@ class RobotController:
 
     ``gains`` are the team's; the controller keeps only its own ``k_i, L_i, Gamma_i`` and its
     row of ``a_ij, b_ij``. ``theta_hat0`` (8,) is the initial estimate; with ``adapt=False``
-    the estimate stays fixed (a control experiment, equations.md §8).
+    the estimate stays fixed (a control experiment, equations.md §8). ``kernel`` as for
+    :class:`~formation_ctrl.control.team.TeamLaw` (default: compiled where it exists); the
+    attribute ``kernel`` says which one runs.
     """
 
     def __init__(
@@ -81,6 +85,7 @@ class RobotController:
         gains: Gains,
         theta_hat0: np.ndarray,
         adapt: bool = True,
+        kernel: Kernel | None = None,
     ) -> None:
         if gains.n is not None and not 0 <= index < gains.n:
             raise ConfigError(f"robot index {index} outside the team of {gains.n}")
@@ -95,6 +100,8 @@ class RobotController:
         self._a_row = gains.a_ij if gains.a_ij.ndim == 0 else gains.a_ij[index].copy()
         self._b_row = gains.b_ij if gains.b_ij.ndim == 0 else gains.b_ij[index].copy()
         self._psi, self._bump = gains.psi_fn, gains.bump_fn
+        self.kernel: Kernel = resolve_kernel(kernel, gains)
+        self._stage_one, self._stage_two = stage_functions(self.kernel)
         theta_hat0 = np.asarray(theta_hat0, dtype=float)
         if theta_hat0.shape != (N_THETA,):
             raise ConfigError(f"theta_hat0 must have shape ({N_THETA},), got {theta_hat0.shape}")
@@ -125,7 +132,7 @@ class RobotController:
         )
         pose = np.asarray(own.pose, dtype=float).reshape(1, 3)
         vel = np.asarray(own.vel, dtype=float).reshape(1, 2)
-        s1 = stage_one(pose, vel, self.offset[None], nb, ref, self._k0, self._psi, self._bump)
+        s1 = self._stage_one(pose, vel, self.offset[None], nb, ref, self._k0, self._psi, self._bump)
         self._tick = (own, senders, nb, s1, ref)
         return StageOneMsg(
             sender=self.index,
@@ -155,7 +162,7 @@ class RobotController:
             c=np.array([m.c for m in got], dtype=float).reshape(1, K, 2),
         )
         vel = np.asarray(own.vel, dtype=float).reshape(1, 2)
-        s2 = stage_two(
+        s2 = self._stage_two(
             s1,
             vel,
             nb,

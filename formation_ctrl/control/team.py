@@ -3,7 +3,8 @@
 :func:`team_control` gathers each robot's heard neighbours into the padded layout and runs
 :func:`~formation_ctrl.control.stage_one.stage_one` and
 :func:`~formation_ctrl.control.stage_two.stage_two` for all N robots at once, exactly the
-functions :class:`~formation_ctrl.control.robot.RobotController` runs for one robot.
+functions :class:`~formation_ctrl.control.robot.RobotController` runs for one robot — or
+their compiled forms (:mod:`~formation_ctrl.control.kernel`), chosen by ``kernel``.
 """
 
 from __future__ import annotations
@@ -13,9 +14,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from formation_ctrl.control.gains import N_THETA, Gains, RobotDims
+from formation_ctrl.control.kernel import Kernel, resolve_kernel, stage_functions
 from formation_ctrl.control.neighbours import Neighbours, padded_indices, sensing_neighbours
-from formation_ctrl.control.stage_one import stage_one
-from formation_ctrl.control.stage_two import StageOneHeard, stage_two
+from formation_ctrl.control.stage_two import StageOneHeard
 from formation_ctrl.errors import ConfigError
 from formation_ctrl.reference import ReferenceSample
 
@@ -61,6 +62,11 @@ def _shaped(name: str, x: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
     return x
 
 
+def _per_robot(x: np.ndarray, own: bool) -> np.ndarray:
+    """``x`` as is, or (``own``) as a writable C-ordered copy."""
+    return np.array(x, dtype=float, order="C") if own else x
+
+
 def _padded(padded: tuple[np.ndarray, np.ndarray], n: int) -> tuple[np.ndarray, np.ndarray]:
     """Check the caller's padded neighbours: ``(idx, mask)`` (n, K) int / bool."""
     idx, mask = np.asarray(padded[0]), np.asarray(padded[1], dtype=bool)
@@ -85,18 +91,27 @@ class TeamLaw:
     Broadcasts the per-robot constants to (n, ...) arrays at construction, so that a
     continuous-time run pays only for the law itself per evaluation. Calling it is
     :func:`team_control`.
+
+    ``kernel``: ``"compiled"`` (the numba loops of :mod:`.kernel`) or ``"numpy"`` (the
+    vectorised stages); None (the default) takes ``"compiled"`` where it exists, i.e. for
+    the polynomial bump, and ``"numpy"`` for the smooth bump. Asking for ``"compiled"``
+    with the smooth bump is a ConfigError. The attribute ``kernel`` says which one runs.
     """
 
-    def __init__(self, gains: Gains, dims: RobotDims, n: int) -> None:
+    def __init__(self, gains: Gains, dims: RobotDims, n: int, kernel: Kernel | None = None) -> None:
         gains.check_team(n)
         self.gains, self.n = gains, n
+        self.kernel: Kernel = resolve_kernel(kernel, gains)
+        self._stage_one, self._stage_two = stage_functions(self.kernel)
         self.k0 = float(gains.k0)
-        self.k = np.broadcast_to(gains.k, (n,))
-        self.L = np.broadcast_to(gains.L, (n, 2, 2))
-        self.Gamma = np.broadcast_to(gains.Gamma, (n, N_THETA, N_THETA))
+        # the compiled kernel reads the per-robot constants as (n, ...) arrays of its own
+        own = self.kernel == "compiled"
+        self.k = _per_robot(np.broadcast_to(gains.k, (n,)), own)
+        self.L = _per_robot(np.broadcast_to(gains.L, (n, 2, 2)), own)
+        self.Gamma = _per_robot(np.broadcast_to(gains.Gamma, (n, N_THETA, N_THETA)), own)
         self.a_ij = np.broadcast_to(gains.a_ij, (n, n))
         self.b_ij = np.broadcast_to(gains.b_ij, (n, n))
-        self.r, self.b = dims.team(n)
+        self.r, self.b = (_per_robot(x, own) for x in dims.team(n))
         self.rows = np.arange(n)[:, None]
 
     def __call__(
@@ -152,9 +167,9 @@ class TeamLaw:
             b=self.b_ij[self.rows, idx],
         )
         g = self.gains
-        s1 = stage_one(pose, vel, offsets, nb, ref, self.k0, g.psi_fn, g.bump_fn)
+        s1 = self._stage_one(pose, vel, offsets, nb, ref, self.k0, g.psi_fn, g.bump_fn)
         heard = StageOneHeard(alpha_v=s1.alpha_v[idx], alpha_v_dot=s1.alpha_v_dot[idx], c=s1.c[idx])
-        s2 = stage_two(
+        s2 = self._stage_two(
             s1,
             vel,
             nb,
@@ -200,6 +215,7 @@ def team_control(
     neighbours: np.ndarray | None = None,
     *,
     padded: tuple[np.ndarray, np.ndarray] | None = None,
+    kernel: Kernel | None = None,
 ) -> TeamOutput:
     """Eq. (15)-(46) of [Do2008] for a team: torques and update laws of all N robots.
 
@@ -208,7 +224,7 @@ def team_control(
     [m]; ``ref`` the common reference at this time; ``neighbours`` (N, N) bool "i hears j"
     (default: ``|q_ij| < b_ij``, i != j), or ``padded = (idx, mask)`` the same in the
     padded layout (see :meth:`TeamLaw.__call__`). Two exchanges per call are exact
-    (equations.md §6).
+    (equations.md §6). ``kernel`` as for :class:`TeamLaw`.
 
     The law is defined only where the paper defines it: with a pair at or inside
     ``a_ij`` (a collision, beta' = -inf) the outputs are not finite, and condition (26)
@@ -218,5 +234,5 @@ def team_control(
     pose = np.asarray(pose, dtype=float)
     if pose.ndim != 2 or pose.shape[1] != 3:
         raise ConfigError(f"team_control: pose must have shape (N, 3), got {pose.shape}")
-    law = TeamLaw(gains, dims, pose.shape[0])
+    law = TeamLaw(gains, dims, pose.shape[0], kernel)
     return law(pose, vel, theta_hat, offsets, ref, neighbours, padded=padded)

@@ -1,0 +1,386 @@
+"""The law of [Do2008] (eq. 15-46) compiled with numba: the stage functions, loop by loop.
+
+:func:`stage_one` and :func:`stage_two` take and return exactly what
+:func:`.stage_one.stage_one` and :func:`.stage_two.stage_two` do (M robots, neighbours in
+the padded (M, K) layout, :class:`.stage_one.StageOne` / :class:`.stage_two.StageTwo`), so
+every caller of the numpy stages (the team law, one robot's controller, the runner's
+vectorised team) can switch by name (:func:`stage_functions`). Inside, one compiled loop
+per robot and neighbour slot writes into preallocated arrays: no temporary arrays, no
+per-call overhead of a few hundred small numpy operations.
+
+The formulas and their order of operations are the numpy code's (the same equations, the
+same cancellation-free forms, the same constants from :mod:`.trig` and the bump); only the
+elementary functions (sin, cos, atan2, tanh, pow) come from the C library instead of numpy's
+vector library, so results agree to a few units in the last place, not bit for bit.
+Neighbour sums go slot by slot in order and skip padded slots (whose terms are exact zeros
+on the numpy path), so padding never changes a result.
+
+Supported: the polynomial bump (eq. 14, f = y^p, any p >= 1) and psi = arctan or tanh. The
+smooth bump (f = exp(-1/y)) needs a quadrature for ``1 - h`` (Remark 2) and stays on the
+numpy path: :func:`supports` says which, and :class:`.team.TeamLaw` refuses
+``kernel="compiled"`` for it (:data:`KERNELS`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Literal
+
+import numpy as np
+
+from formation_ctrl.control.bump import PolynomialBump
+from formation_ctrl.control.gains import Gains
+from formation_ctrl.control.kernel_math import (
+    PSI_ARCTAN,
+    PSI_TANH,
+    beta_derivs_poly,
+    heading_trig,
+    jit,
+    psi_derivs,
+)
+from formation_ctrl.control.neighbours import Neighbours
+from formation_ctrl.control.psi import Psi
+from formation_ctrl.control.stage_one import PairTerms, StageOne
+from formation_ctrl.control.stage_one import stage_one as numpy_stage_one
+from formation_ctrl.control.stage_two import StageOneHeard, StageTwo
+from formation_ctrl.control.stage_two import stage_two as numpy_stage_two
+from formation_ctrl.errors import ConfigError
+from formation_ctrl.reference import ReferenceSample
+
+Kernel = Literal["compiled", "numpy"]
+KERNELS: tuple[str, ...] = ("compiled", "numpy")
+"""The implementations of the law: this module's compiled loops, or the numpy stages."""
+
+# the reference sample as one vector (see _ref_vector)
+_Q_OD, _Q_OD_DOT, _Q_OD_DDOT, _Q_OD_DDDOT = 0, 2, 4, 6
+_COS_PHI_OD, _SIN_PHI_OD, _PHI_OD, _U_OD, _U_OD_DOT, _U_OD_DDOT = 8, 9, 10, 11, 12, 13
+
+
+def supports(psi: Psi, bump: object) -> bool:
+    """Whether the compiled kernel implements this psi (eq. 25) and bump (eq. 14)."""
+    return isinstance(bump, PolynomialBump) and psi.name in ("arctan", "tanh")
+
+
+def _ref_vector(ref: ReferenceSample) -> np.ndarray:
+    """Eq. (8)-(9): the reference sample as a flat vector for the kernel.
+
+    ``cos phi_od, sin phi_od`` are numpy's, exactly those of :func:`.stage_one.virtual_controls`.
+    """
+    out = np.empty(14)
+    out[_Q_OD : _Q_OD + 2] = ref.q_od
+    out[_Q_OD_DOT : _Q_OD_DOT + 2] = ref.q_od_dot
+    out[_Q_OD_DDOT : _Q_OD_DDOT + 2] = ref.q_od_ddot
+    out[_Q_OD_DDDOT : _Q_OD_DDDOT + 2] = ref.q_od_dddot
+    out[_COS_PHI_OD], out[_SIN_PHI_OD] = np.cos(ref.phi_od), np.sin(ref.phi_od)
+    out[_PHI_OD], out[_U_OD] = ref.phi_od, ref.u_od
+    out[_U_OD_DOT], out[_U_OD_DDOT] = ref.u_od_dot, ref.u_od_ddot
+    return out
+
+
+def _c(x) -> np.ndarray:
+    """``x`` as a writable C-ordered float array (one compiled signature for every caller)."""
+    x = np.asarray(x, dtype=float)
+    if x.flags.c_contiguous and x.flags.writeable:
+        return x
+    return np.array(x, dtype=float, order="C")
+
+
+@jit
+def _stage_one_rows(
+    pose, vel, offset, mask, nq, nphi, nv, na, nb, refv, k0, psi_kind, p, K, binom,
+    q_ij, beta1, beta2, beta3, heading_j, vartheta_ij,
+    Omega, Psi, Psi1, Psi2, u, heading, Omega_dot, u_dot, g, c,
+    u_sq, alpha_phi, alpha_v, phi_ie, alpha_phi_dot, alpha_v_dot,
+):  # fmt: skip
+    """Eq. (15)-(30) and (42), first line, of [Do2008] for M robots (see :func:`stage_one`)."""
+    M, Kn = mask.shape
+    u_od, u_od_dot = refv[_U_OD], refv[_U_OD_DOT]
+    u_od2 = u_od * u_od
+    cp, sp = refv[_COS_PHI_OD], refv[_SIN_PHI_OD]
+    for i in range(M):
+        qx, qy, phi, v = pose[i, 0], pose[i, 1], pose[i, 2], vel[i, 0]
+        hx, hy = math.cos(phi), math.sin(phi)
+        heading[i, 0], heading[i, 1] = hx, hy
+        vtx, vty = hx * v, hy * v  # vartheta_i, the actual velocity
+        S0, S1, D0, D1 = 0.0, 0.0, 0.0, 0.0  # the neighbour sums of (24) and of D Omega
+        for k in range(Kn):
+            dx, dy = qx - nq[i, k, 0], qy - nq[i, k, 1]
+            q_ij[i, k, 0], q_ij[i, k, 1] = dx, dy
+            hjx, hjy = math.cos(nphi[i, k]), math.sin(nphi[i, k])
+            heading_j[i, k, 0], heading_j[i, k, 1] = hjx, hjy
+            zx, zy = vtx - hjx * nv[i, k], vty - hjy * nv[i, k]
+            vartheta_ij[i, k, 0], vartheta_ij[i, k, 1] = zx, zy
+            if not mask[i, k]:  # padding: every beta term exactly 0 (property 3)
+                beta1[i, k], beta2[i, k], beta3[i, k] = 0.0, 0.0, 0.0
+                continue
+            s = 0.5 * (dx * dx + dy * dy)
+            A, B = 0.5 * na[i, k] * na[i, k], 0.5 * nb[i, k] * nb[i, k]
+            b1, b2, b3 = beta_derivs_poly(s, A, B, p, K, binom)  # eq. (21)-(22)
+            beta1[i, k], beta2[i, k], beta3[i, k] = b1, b2, b3
+            S0 += b1 * dx
+            S1 += b1 * dy
+            qz = dx * zx + dy * zy
+            D0 += b2 * qz * dx + b1 * zx
+            D1 += b2 * qz * dy + b1 * zy
+        for d in range(2):  # eq. (24), psi (25), D_vartheta Omega and u (equations.md §4)
+            q_id = refv[_Q_OD + d] + offset[i, d]
+            Om = (qx if d == 0 else qy) - q_id + (S0 if d == 0 else S1)
+            Omega[i, d] = Om
+            P0, P1, P2 = psi_derivs(psi_kind, Om)
+            Psi[i, d], Psi1[i, d], Psi2[i, d] = P0, P1, P2
+            u[i, d] = -k0 * u_od2 * P0 + refv[_Q_OD_DOT + d]
+            Od = (vtx if d == 0 else vty) - refv[_Q_OD_DOT + d] + (D0 if d == 0 else D1)
+            Omega_dot[i, d] = Od
+            u_dot[i, d] = (
+                -k0 * (2.0 * u_od * u_od_dot * P0 + u_od * u_od * P1 * Od) + refv[_Q_OD_DDOT + d]
+            )
+        ux, uy = u[i, 0], u[i, 1]
+        along = cp * ux + sp * uy  # eq. (30)
+        across = -sp * ux + cp * uy
+        alpha_phi[i] = refv[_PHI_OD] + math.atan2(across, along)
+        alpha_v[i] = math.sqrt(ux * ux + uy * uy)
+        phi_ie[i] = phi - alpha_phi[i]  # eq. (15), never wrapped
+        usq = ux * ux + uy * uy
+        u_sq[i] = usq
+        alpha_phi_dot[i] = (ux * u_dot[i, 1] - uy * u_dot[i, 0]) / usq
+        alpha_v_dot[i] = (ux * u_dot[i, 0] + uy * u_dot[i, 1]) / alpha_v[i]  # eq. (42)
+        coef = -k0 * u_od2 / usq  # g_i = d alpha_phi_i / d Omega_i (eq. 46)
+        g[i, 0], g[i, 1] = coef * -uy * Psi1[i, 0], coef * ux * Psi1[i, 1]
+        c[i, 0], c[i, 1] = phi_ie[i] * g[i, 0], phi_ie[i] * g[i, 1]
+
+
+def stage_one(
+    pose: np.ndarray,
+    vel: np.ndarray,
+    offset: np.ndarray,
+    nb: Neighbours,
+    ref: ReferenceSample,
+    k0: float,
+    psi: Psi,
+    bump: PolynomialBump,
+) -> StageOne:
+    """Stage I of [Do2008], eq. (15)-(30) and the first line of (42), compiled.
+
+    Arguments and result as :func:`.stage_one.stage_one` (M robots, padded neighbours);
+    ``psi`` arctan or tanh, ``bump`` polynomial (:func:`supports`).
+    """
+    if not supports(psi, bump):
+        raise ConfigError(f"compiled kernel: no scalar form of psi {psi.name!r} / {bump!r}")
+    mask = np.ascontiguousarray(nb.mask, dtype=np.bool_)
+    M, Kn = mask.shape
+    pairs = PairTerms(
+        q_ij=np.empty((M, Kn, 2)), beta1=np.empty((M, Kn)), beta2=np.empty((M, Kn)),
+        beta3=np.empty((M, Kn)),
+    )  # fmt: skip
+    heading_j, vartheta_ij = np.empty((M, Kn, 2)), np.empty((M, Kn, 2))
+    vec = [np.empty((M, 2)) for _ in range(10)]
+    sca = [np.empty(M) for _ in range(6)]
+    _stage_one_rows(
+        _c(pose), _c(vel), _c(offset), mask, _c(nb.q), _c(nb.phi), _c(nb.v), _c(nb.a),
+        _c(nb.b), _ref_vector(ref), float(k0), PSI_ARCTAN if psi.name == "arctan" else PSI_TANH,
+        bump.p, bump._K, bump._binom, pairs.q_ij, pairs.beta1, pairs.beta2, pairs.beta3,
+        heading_j, vartheta_ij, *vec, *sca,
+    )  # fmt: skip
+    Omega, Psi_, Psi1, Psi2, u, heading, Omega_dot, u_dot, g, c = vec
+    u_sq, alpha_phi, alpha_v, phi_ie, alpha_phi_dot, alpha_v_dot = sca
+    return StageOne(
+        pairs=pairs, Omega=Omega, Psi=Psi_, Psi1=Psi1, Psi2=Psi2, u=u, u_sq=u_sq,
+        alpha_phi=alpha_phi, alpha_v=alpha_v, phi_ie=phi_ie, heading=heading,
+        heading_j=heading_j, vartheta_ij=vartheta_ij, Omega_dot=Omega_dot, u_dot=u_dot,
+        alpha_phi_dot=alpha_phi_dot, alpha_v_dot=alpha_v_dot, g=g, c=c,
+    )  # fmt: skip
+
+
+@jit
+def _stage_two_rows(
+    vel, mask, nw, av_j, avd_j, c_j, theta_hat, refv, k0, k, L, Gamma, r, b,
+    q_ij, beta1, beta2, beta3, heading_j, vartheta_ij,
+    Omega, Psi, Psi1, Psi2, u, heading, Omega_dot, u_dot, c,
+    u_sq, alpha_phi, alpha_v, phi_ie, alpha_phi_dot, alpha_v_dot,
+    alpha_w, alpha_w_dot, phi_ie_dot, D_nu_alpha_phi, varpi_ie, Phi, sigma, tau, theta_hat_dot,
+):  # fmt: skip
+    """Eq. (38), (42), (43) and (46) of [Do2008] for M robots (see :func:`stage_two`)."""
+    M, Kn = mask.shape
+    n_theta = theta_hat.shape[1]
+    u_od, u_od_dot, u_od_ddot = refv[_U_OD], refv[_U_OD_DOT], refv[_U_OD_DDOT]
+    W, W_dot, U, U_dot = np.empty(2), np.empty(2), np.empty(2), np.empty(2)
+    PTv, x = np.empty(n_theta), np.empty(2)
+    for i in range(M):
+        v, w = vel[i, 0], vel[i, 1]
+        av, avd, ph = alpha_v[i], alpha_v_dot[i], phi_ie[i]
+        hx, hy = heading[i, 0], heading[i, 1]
+        nux, nuy = hx * av, hy * av  # nu_i and its total rate
+        ndx, ndy = -hy * (w * av) + hx * avd, hx * (w * av) + hy * avd
+        S0, S1, T0, T1, X0, X1 = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0  # sums of W, W_dot, sigma
+        for kk in range(Kn):
+            if not mask[i, kk]:  # padding: every beta term exactly 0 (property 3)
+                continue
+            b1, b2, b3 = beta1[i, kk], beta2[i, kk], beta3[i, kk]
+            qx, qy = q_ij[i, kk, 0], q_ij[i, kk, 1]
+            tx, ty = vartheta_ij[i, kk, 0], vartheta_ij[i, kk, 1]
+            hjx, hjy = heading_j[i, kk, 0], heading_j[i, kk, 1]
+            avj = av_j[i, kk]
+            zx, zy = nux - hjx * avj, nuy - hjy * avj  # nu_ij
+            wa = nw[i, kk] * avj
+            zdx = ndx - (-hjy * wa + hjx * avd_j[i, kk])  # nu_ij_dot
+            zdy = ndy - (hjx * wa + hjy * avd_j[i, kk])
+            qn = qx * zx + qy * zy
+            S0 += b2 * qn * qx + b1 * zx
+            S1 += b2 * qn * qy + b1 * zy
+            qv, vn, qnd = qx * tx + qy * ty, tx * zx + ty * zy, qx * zdx + qy * zdy
+            T0 += b3 * qv * qn * qx + b2 * ((vn + qnd) * qx + qn * tx + qv * zx) + b1 * zdx
+            T1 += b3 * qv * qn * qy + b2 * ((vn + qnd) * qy + qn * ty + qv * zy) + b1 * zdy
+            xx, xy = c[i, 0] - c_j[i, kk, 0], c[i, 1] - c_j[i, kk, 1]  # the M_ij term of (46)
+            xq = b2 * (xx * qx + xy * qy)
+            X0 += b1 * xx + xq * qx
+            X1 += b1 * xy + xq * qy
+        W[0] = nux - refv[_Q_OD_DOT] + S0  # W = D_nu Omega_i (equations.md §4)
+        W[1] = nuy - refv[_Q_OD_DOT + 1] + S1
+        W_dot[0] = ndx - refv[_Q_OD_DDOT] + T0
+        W_dot[1] = ndy - refv[_Q_OD_DDOT + 1] + T1
+        for d in range(2):  # U = D_nu u_i and its total rate
+            P0, P1, P2, Od = Psi[i, d], Psi1[i, d], Psi2[i, d], Omega_dot[i, d]
+            U[d] = (
+                -k0 * (2.0 * u_od * u_od_dot * P0 + u_od * u_od * P1 * W[d]) + refv[_Q_OD_DDOT + d]
+            )
+            U_dot[d] = (
+                -k0
+                * (
+                    2.0 * (u_od_dot * u_od_dot + u_od * u_od_ddot) * P0
+                    + 2.0 * u_od * u_od_dot * P1 * (Od + W[d])
+                    + u_od * u_od * P2 * Od * W[d]
+                    + u_od * u_od * P1 * W_dot[d]
+                )
+                + refv[_Q_OD_DDDOT + d]
+            )
+        ux, uy, usq = u[i, 0], u[i, 1], u_sq[i]
+        udx, udy = u_dot[i, 0], u_dot[i, 1]
+        uxU = ux * U[1] - uy * U[0]
+        A_nu = uxU / usq  # D_nu alpha_phi_i, the last term of (38)
+        ap, apd = alpha_phi[i], alpha_phi_dot[i]
+        ex, ey = math.cos(ap), math.sin(ap)  # e_a and e_a_perp = [-ey, ex]
+        s, cc, s_1, c_1 = heading_trig(ph)  # eq. (37)
+        Ox, Oy = Omega[i, 0], Omega[i, 1]
+        Om_a, Om_ap = Ox * ex + Oy * ey, Ox * -ey + Oy * ex
+        F = av * (cc * Om_a + s * Om_ap)
+        aw = -k[i] * ph - F + A_nu  # eq. (38)
+        pid = w - apd
+        A_dot = (udx * U[1] - udy * U[0] + (ux * U_dot[1] - uy * U_dot[0])) / usq - (
+            2.0 * uxU * (ux * udx + uy * udy) / (usq * usq)
+        )
+        Odx, Ody = Omega_dot[i, 0], Omega_dot[i, 1]
+        F_dot = avd * (cc * Om_a + s * Om_ap) + av * (
+            (c_1 * Om_a + s_1 * Om_ap) * pid
+            + cc * (Odx * ex + Ody * ey)
+            + s * (Odx * -ey + Ody * ex)
+            + (cc * Om_ap - s * Om_a) * apd
+        )
+        awd = -k[i] * pid - F_dot + A_dot  # eq. (42), second line
+        alpha_w[i], alpha_w_dot[i], phi_ie_dot[i], D_nu_alpha_phi[i] = aw, awd, pid, A_nu
+        # eq. (43): the regressor Phi_i
+        Phi[i, :, :] = 0.0
+        Phi[i, 0, 0], Phi[i, 0, 1], Phi[i, 0, 2], Phi[i, 0, 3] = w * w, -av, -aw, -avd
+        Phi[i, 1, 4], Phi[i, 1, 5], Phi[i, 1, 6], Phi[i, 1, 7] = -v * w, -av, -aw, -awd
+        vp0, vp1 = v - av, w - aw
+        varpi_ie[i, 0], varpi_ie[i, 1] = vp0, vp1
+        sg0, sg1 = Omega[i, 0] - c[i, 0] - X0, Omega[i, 1] - c[i, 1] - X1  # bracket of (46)
+        sigma[i, 0], sigma[i, 1] = sg0, sg1
+        # eq. (46): x = -L varpi - Phi theta_hat - [sigma . h_i, phi_ie]; tau = B_w x
+        for row in range(2):
+            Lv, Pt = 0.0, 0.0
+            Lv += L[i, row, 0] * vp0
+            Lv += L[i, row, 1] * vp1
+            for j in range(n_theta):
+                Pt += Phi[i, row, j] * theta_hat[i, j]
+            x[row] = -Lv - Pt
+        x[0] -= sg0 * hx + sg1 * hy
+        x[1] -= ph
+        tau[i, 0] = (x[0] + b[i] * x[1]) / r[i]
+        tau[i, 1] = (x[0] - b[i] * x[1]) / r[i]
+        for j in range(n_theta):  # theta_hat_dot = Gamma Phi^T varpi
+            acc = 0.0
+            acc += Phi[i, 0, j] * vp0
+            acc += Phi[i, 1, j] * vp1
+            PTv[j] = acc
+        for row in range(n_theta):
+            acc = 0.0
+            for j in range(n_theta):
+                acc += Gamma[i, row, j] * PTv[j]
+            theta_hat_dot[i, row] = acc
+
+
+def stage_two(
+    s1: StageOne,
+    vel: np.ndarray,
+    nb: Neighbours,
+    heard: StageOneHeard,
+    theta_hat: np.ndarray,
+    ref: ReferenceSample,
+    k0: float,
+    k: np.ndarray,
+    L: np.ndarray,
+    Gamma: np.ndarray,
+    r: np.ndarray,
+    b: np.ndarray,
+) -> StageTwo:
+    """Eq. (38), (42), (43) and (46) of [Do2008] for M robots, compiled.
+
+    Arguments and result as :func:`.stage_two.stage_two`: ``s1`` this tick's Stage I (from
+    either implementation), ``nb`` exchange 1 and ``heard`` exchange 2 in the padded layout.
+    """
+    mask = np.ascontiguousarray(nb.mask, dtype=np.bool_)
+    M = mask.shape[0]
+    n_theta = theta_hat.shape[1]
+    pairs = s1.pairs
+    sca = [np.empty(M) for _ in range(4)]
+    varpi_ie, Phi, sigma, tau = np.empty((M, 2)), np.empty((M, 2, n_theta)), np.empty((M, 2)), \
+        np.empty((M, 2))  # fmt: skip
+    theta_hat_dot = np.empty((M, n_theta))
+    _stage_two_rows(
+        _c(vel), mask, _c(nb.w), _c(heard.alpha_v), _c(heard.alpha_v_dot), _c(heard.c),
+        _c(theta_hat), _ref_vector(ref), float(k0), _c(k), _c(L), _c(Gamma), _c(r), _c(b),
+        _c(pairs.q_ij), _c(pairs.beta1), _c(pairs.beta2), _c(pairs.beta3), _c(s1.heading_j),
+        _c(s1.vartheta_ij), _c(s1.Omega), _c(s1.Psi), _c(s1.Psi1), _c(s1.Psi2), _c(s1.u),
+        _c(s1.heading), _c(s1.Omega_dot), _c(s1.u_dot), _c(s1.c), _c(s1.u_sq),
+        _c(s1.alpha_phi), _c(s1.alpha_v), _c(s1.phi_ie), _c(s1.alpha_phi_dot),
+        _c(s1.alpha_v_dot), *sca, varpi_ie, Phi, sigma, tau, theta_hat_dot,
+    )  # fmt: skip
+    alpha_w, alpha_w_dot, phi_ie_dot, D_nu_alpha_phi = sca
+    return StageTwo(
+        alpha_w=alpha_w, alpha_w_dot=alpha_w_dot, phi_ie_dot=phi_ie_dot,
+        D_nu_alpha_phi=D_nu_alpha_phi, varpi_ie=varpi_ie, regressor=Phi, sigma=sigma, tau=tau,
+        theta_hat_dot=theta_hat_dot,
+    )  # fmt: skip
+
+
+StageOneFn = Callable[..., StageOne]
+StageTwoFn = Callable[..., StageTwo]
+
+
+def resolve_kernel(kernel: Kernel | None, gains: Gains) -> Kernel:
+    """The implementation to run for ``gains``: ``kernel``, or by default ``"compiled"``
+    where it exists (:func:`supports`) and ``"numpy"`` otherwise (the smooth bump).
+
+    ConfigError for an unknown name or for ``"compiled"`` with what only numpy implements.
+    """
+    fits = supports(gains.psi_fn, gains.bump_fn)
+    if kernel is None:
+        return "compiled" if fits else "numpy"
+    if kernel not in KERNELS:
+        raise ConfigError(f"unknown kernel {kernel!r}; valid kernels: {', '.join(KERNELS)}")
+    if kernel == "compiled" and not fits:
+        raise ConfigError(
+            f"kernel 'compiled' implements only the polynomial bump, not bump {gains.bump!r}: "
+            "use kernel 'numpy' (valid kernels: compiled, numpy)"
+        )
+    return kernel
+
+
+def stage_functions(kernel: Kernel) -> tuple[StageOneFn, StageTwoFn]:
+    """The ``(stage_one, stage_two)`` pair of the implementation named ``kernel``."""
+    if kernel == "compiled":
+        return stage_one, stage_two
+    if kernel == "numpy":
+        return numpy_stage_one, numpy_stage_two
+    raise ConfigError(f"unknown kernel {kernel!r}; valid kernels: {', '.join(KERNELS)}")
