@@ -329,7 +329,7 @@ CASES = {
         _text(_set("plant.kind", "gazebo")),
         "plant.kind",
         "found 'gazebo'",
-        "'mujoco' or 'ideal'",
+        "'mujoco', 'ideal' or 'mujoco_planar'",
     ),
     "unknown policy": (
         _text(_set("faults.contact", "ignore")),

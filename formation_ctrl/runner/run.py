@@ -112,11 +112,19 @@ def check_runnable(sc: ResolvedScenario) -> None:
 
 
 def _make_plant(sc: ResolvedScenario, pose0: np.ndarray) -> Plant:
-    if sc.plant == "mujoco":
-        from formation_ctrl.plants.mujoco import MujocoPlant
-
+    if sc.plant in ("mujoco", "mujoco_planar"):
         if len(set(sc.model_paths)) != 1:
             raise ConfigError(f"{sc.source}: team.model: one model for the whole team on MuJoCo")
+        if sc.plant == "mujoco_planar":  # the planar model of the team's robot
+            from formation_ctrl.plants.planar import PlanarPlant
+
+            return PlanarPlant(
+                pose0, omega0=sc.omega0, model_path=sc.model_paths[0],
+                timestep=sc.plant_settings.timestep,
+                lateral_damping=sc.plant_settings.lateral_damping, torque_limit=math.inf,
+            )  # fmt: skip
+        from formation_ctrl.plants.mujoco import MujocoPlant
+
         return MujocoPlant(
             pose0, omega0=sc.omega0, model_path=sc.model_paths[0],
             timestep=sc.plant_settings.timestep, torque_limit=math.inf,

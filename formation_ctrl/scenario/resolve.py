@@ -23,12 +23,14 @@ from formation_ctrl.scenario.schema import (
     Faults,
     IdealSettings,
     MujocoSettings,
+    PlanarSettings,
     Record,
     ScenarioSpec,
     Sensing,
 )
 
-PlantKind = Literal["mujoco", "ideal"]
+PlantKind = Literal["mujoco", "ideal", "mujoco_planar"]
+PLANT_KINDS = ("mujoco", "ideal", "mujoco_planar")
 
 
 @dataclass(frozen=True)
@@ -66,7 +68,7 @@ class ResolvedScenario:
     gains: Gains
     dims: RobotDims
     plant: PlantKind
-    plant_settings: MujocoSettings | IdealSettings
+    plant_settings: MujocoSettings | IdealSettings | PlanarSettings
     control_dt: float | None
     torque_limit: float | None
     horizon: float
@@ -131,10 +133,10 @@ def _model_paths(spec: ScenarioSpec, base_dir: Path, source: str) -> tuple[Path,
 
 def _timing(
     spec: ScenarioSpec, plant: PlantKind, source: str
-) -> tuple[MujocoSettings | IdealSettings, float | None]:
+) -> tuple[MujocoSettings | IdealSettings | PlanarSettings, float | None]:
     """The plant's settings and the control period [s] (None: continuous-time control)."""
-    settings = spec.plant.mujoco if plant == "mujoco" else spec.plant.ideal
-    step = spec.plant.mujoco.timestep
+    settings = getattr(spec.plant, plant)
+    step = (spec.plant.mujoco_planar if plant == "mujoco_planar" else spec.plant.mujoco).timestep
     if plant == "ideal" and spec.plant.ideal.mode == "continuous":
         if spec.control_dt is not None:
             raise ScenarioError(
@@ -145,14 +147,14 @@ def _timing(
             )
         return settings, None
     dt = step if spec.control_dt is None else spec.control_dt
-    if plant == "mujoco":
+    if plant != "ideal":
         ratio = dt / step
         if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio) or round(ratio) < 1:
             raise ScenarioError(
                 source,
                 ("control_dt",),
                 f"found {dt:g} s",
-                f"a whole multiple of plant.mujoco.timestep = {step:g} s",
+                f"a whole multiple of plant.{plant}.timestep = {step:g} s",
             )
     return settings, dt
 
@@ -184,8 +186,9 @@ def _override(seed: int | None, plant: str | None, horizon: float | None, source
         isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**63
     ):
         raise ScenarioError(source, ("seed",), f"override {seed!r}", "an integer in [0, 2^63)")
-    if plant is not None and plant not in ("mujoco", "ideal"):
-        raise ScenarioError(source, ("plant", "kind"), f"override {plant!r}", "'mujoco' or 'ideal'")
+    if plant is not None and plant not in PLANT_KINDS:
+        raise ScenarioError(source, ("plant", "kind"), f"override {plant!r}",
+                            " or ".join(f"'{k}'" for k in PLANT_KINDS))
     if horizon is not None and not (
         isinstance(horizon, int | float)
         and not isinstance(horizon, bool)

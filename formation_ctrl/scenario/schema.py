@@ -222,6 +222,15 @@ class MujocoSettings(Node):
     timestep: Annotated[Num, Field(gt=0.0, le=1.0)] = 0.002
 
 
+class PlanarSettings(Node):
+    """The planar velocity-level MuJoCo model (:mod:`formation_ctrl.models.planar`) of the
+    team's robot: physics step ``timestep`` [s] and ``lateral_damping`` [N s/m], the
+    damping of the lateral velocity of P0 that stands for the wheels' no-slip constraint."""
+
+    timestep: Annotated[Num, Field(gt=0.0, le=1.0)] = 0.002
+    lateral_damping: Annotated[Num, Field(gt=0.0, le=1e12)] = 1e6
+
+
 class IdealSettings(Node):
     """The ideal plant, eq. (5): ``continuous`` integrates the closed loop with the adaptive
     ``method`` (scipy solve_ivp) at ``rtol``/``atol``, ``max_step`` [s] (null: none);
@@ -239,9 +248,10 @@ class Plant(Node):
     """Which plant runs (``kind``) and the settings of each (both kept, so that a
     ``--plant`` override finds its settings)."""
 
-    kind: Literal["mujoco", "ideal"] = "mujoco"
+    kind: Literal["mujoco", "ideal", "mujoco_planar"] = "mujoco"
     mujoco: MujocoSettings = MujocoSettings()
     ideal: IdealSettings = IdealSettings()
+    mujoco_planar: PlanarSettings = PlanarSettings()
 
 
 class Projection(Node):
