@@ -34,6 +34,45 @@ Jacobians then are the constant rows B of eq. (4), the rigid body's kinetic ener
 the offset centre of mass gives M(q) and C(qdot) of eq. (1)-(3) restricted to S, and
 the tendon armature adds I_w to m11 (eq. 3); the terms of the armature that depend on
 phi are proportional to the lateral velocity and vanish with it.
+
+Derivation, step by step (checked in tests/test_planar_plant.py):
+
+1. Generalised coordinates q = (x, y, phi) of P0; the no-slip constraint of the wheels is
+   -sin phi xdot + cos phi ydot = 0 (P0 moves along the heading), so qdot = G omega with
+   G = S(phi) B^-1, B the wheel map of eq. (4).
+2. Kinetic energy T = m |v_P0|^2 / 2 + m_c a (rotated x-axis . v_P0) phidot + I phidot^2 / 2
+   + I_w (omega_1^2 + omega_2^2) / 2: the first three terms are one rigid body of mass m
+   with its centre of mass x_G = m_c a / m ahead of P0 and yaw inertia I about P0
+   (:func:`chassis_inertial`), the last the two tendons' armature I_w.
+3. Generalised forces: tau_k and -d_kk omega_k act along wheel tendon k (virtual work
+   tau_k omega_k), i.e. J_k^T (tau_k - d_kk omega_k) with J_k = dq omega_k.
+4. Restricting Lagrange's equations to qdot = G omega gives G^T M G = [[m11, m12], [m12,
+   m11]] and G^T (M Gdot omega + bias) = C(phidot) omega with c = r^2 m_c a / (2 b): eq.
+   (1)-(3) and, through eq. (4), eq. (5)-(6). The test computes both from the compiled model.
+5. The constraint is a damper: a lateral force -c_lat (lateral velocity of P0), c_lat =
+   1e6 N s/m, integrated implicitly (``implicitfast``); its time constant m / c_lat =
+   32 us is far below the step, so the constraint holds to the step's accuracy. Because
+   the Jacobians are written at the heading of the start of each step, the lateral
+   velocity left after a step is about v w h (0.54 mm/s at v = 0.09 m/s, w = 3 rad/s,
+   h = 2 ms); raising c_lat above 1e5 changes nothing measurable.
+
+Measured agreement with eq. (5) (``python -m formation_ctrl.plants.agreement``, open loop,
+torques held 10 ms, 2 ms step; the contact model of ``models/diffdrive`` in brackets):
+
+| profile | v %pk | w %pk | pos [mm] | phi | lat [mm/s] |
+|---|---|---|---|---|---|
+| constant [12, 6] N m | 0.98 (0.99) | 0.42 (0.43) | 0.06 (0.21) | 3.3e-5 (5.4e-5) | 0.02 (0.05) |
+| sines 30 / 25 N m | 0.16 (0.16) | 0.16 (0.17) | 0.16 (0.46) | 1.1e-4 (3.1e-4) | 0.19 (0.39) |
+| [7, 4] -> [-7, -4] N m | 1.96 (1.96) | 0.85 (0.88) | 0.06 (0.08) | 3.3e-5 (4.7e-5) | 0.01 (0.03) |
+| step [60, 20] N m | 0.98 (57) | 0.41 (129) | 0.61 (35) | 2.2e-4 (3.7e-2) | 0.72 (1.4) |
+
+The v, w errors are those of backward Euler on the wheel damping (time constants
+Mbar11/d = 36.5 ms, Mbar22/d = 85 ms), exactly as on the contact model; every error
+halves with the step (1 ms: 0.03 / 0.08 / 0.03 / 0.32 mm). The model has no wheel slip:
+beyond traction it still follows eq. (5), where the contact robot's wheels spin. In closed
+loop (scenarios/smoke.yaml, 1 s, 2 ms control period) it stays within 0.38 mm / 0.36 mrad
+of eq. (5) sampled alike; the contact model ends 18 mm / 26 mrad away, having slipped
+under the law's first 119 N m.
 """
 
 from __future__ import annotations

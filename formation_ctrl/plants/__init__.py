@@ -2,7 +2,9 @@
 
 - :mod:`formation_ctrl.plants.base`: :class:`TeamState`, :class:`StepReport`, :class:`Plant`;
 - :mod:`formation_ctrl.plants.ideal`: eq. (5)-(6) of [Do2008] integrated exactly;
-- :mod:`formation_ctrl.plants.mujoco`: the MuJoCo testbed built from ``models/diffdrive``.
+- :mod:`formation_ctrl.plants.mujoco`: the MuJoCo testbed built from ``models/diffdrive``;
+- :mod:`formation_ctrl.plants.planar`: the planar velocity-level MuJoCo model of the same
+  robot (no floor contacts; the plant of large teams).
 
 Only ``base`` and ``ideal`` are imported here, so that using the ideal plant never loads
 MuJoCo.
