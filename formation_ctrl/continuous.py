@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from formation_ctrl.control import Gains, RobotDims, TeamOutput, phi_II, phi_II_rate
+from formation_ctrl.control.kernel import Kernel
 from formation_ctrl.control.team import TeamLaw
 from formation_ctrl.params import DiffDriveParams
 from formation_ctrl.plants.ideal import ClosedLoopResult, integrate_closed_loop
@@ -78,13 +79,15 @@ def simulate_continuous(
     method: str = "DOP853",
     rtol: float = 1e-10,
     atol: float = 1e-10,
+    kernel: Kernel | None = None,
 ) -> ContinuousResult:
     """Integrate eq. (5) of [Do2008] under the continuous-time law (15)-(46) from t = 0.
 
     ``pose0`` (N, 3), ``vel0`` (N, 2) [v, w], ``theta_hat0`` (N, 8), ``offsets`` (N, 2);
     ``params`` the true robot (the plant's; the controller sees only ``dims``, ``gains`` and
     its estimates). ``adapt=False`` freezes ``theta_hat`` at ``theta_hat0``. ``t_eval``:
-    sample times (default: the integrator's own steps).
+    sample times (default: the integrator's own steps). ``kernel``: the law's
+    implementation (:class:`~formation_ctrl.control.team.TeamLaw`).
     """
     pose0 = np.asarray(pose0, dtype=float)
     n = pose0.shape[0]
@@ -92,7 +95,7 @@ def simulate_continuous(
     state0 = np.concatenate([pose0, np.asarray(vel0, dtype=float)], axis=1)
     theta0 = np.asarray(theta_hat0, dtype=float).reshape(n, 8)
     frozen = np.zeros(n * 8)
-    law = TeamLaw(gains, dims, n)
+    law = TeamLaw(gains, dims, n, kernel)
     aux_dot = np.empty(n * 8 + 1)
 
     def feedback(t: float, state: np.ndarray, aux: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -116,7 +119,7 @@ def simulate_continuous(
         t_eval=t_eval,
     )
     wall = time.perf_counter() - start
-    return _diagnose(run, params, offsets, reference, gains, dims, wall)
+    return _diagnose(run, params, offsets, reference, law, wall)
 
 
 def _diagnose(
@@ -124,8 +127,7 @@ def _diagnose(
     params: DiffDriveParams,
     offsets: np.ndarray,
     reference: Reference,
-    gains: Gains,
-    dims: RobotDims,
+    law: TeamLaw,
     wall: float,
 ) -> ContinuousResult:
     T, n = run.state.shape[0], run.state.shape[1]
@@ -133,8 +135,8 @@ def _diagnose(
     tau = np.empty((T, n, 2))
     pos_err, head_err, phi_e = np.empty((T, n)), np.empty((T, n)), np.empty((T, n))
     lyap, rate, dmin, gap = np.empty(T), np.empty(T), np.empty(T), np.empty(T)
+    gains = law.gains
     a = np.broadcast_to(gains.a_ij, (n, n))
-    law = TeamLaw(gains, dims, n)
     for k in range(T):
         pose, vel = run.state[k, :, :3], run.state[k, :, 3:5]
         ref = reference.sample(run.t[k])

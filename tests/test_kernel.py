@@ -2,14 +2,27 @@
 
 from __future__ import annotations
 
+import dataclasses
+from pathlib import Path
+
 import numpy as np
 import pytest
+import yaml
 from control_snapshots import LAW_OUTPUTS, random_snapshot
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from formation_ctrl.control import team_control
-from formation_ctrl.control.neighbours import padded_indices
-from formation_ctrl.control.team import TeamLaw
+from formation_ctrl.control import RobotController, StateMsg, kernel, team_control
+from formation_ctrl.control.bump import PolynomialBump
+from formation_ctrl.control.kernel_math import PSI_ARCTAN, PSI_TANH, beta_derivs_poly, psi_derivs
+from formation_ctrl.control.kernel_math import heading_trig as kernel_heading_trig
+from formation_ctrl.control.neighbours import Neighbours, padded_indices
+from formation_ctrl.control.potential import beta_derivs
+from formation_ctrl.control.psi import make_psi
+from formation_ctrl.control.team import TeamLaw, TeamOutput
+from formation_ctrl.control.trig import heading_trig
 from formation_ctrl.errors import ConfigError
+from formation_ctrl.scenario import ScenarioError, load_scenario_text
 
 
 @pytest.mark.parametrize("seed", range(4))
@@ -41,3 +54,227 @@ def test_padded_rejects_bad_layouts():
         law(*args, padded=(np.arange(4)[:, None], mask))
     with pytest.raises(ConfigError, match=r"\[0, 4\)"):
         law(*args, padded=(idx + 4, mask))
+
+
+# --- the compiled kernel against the numpy stages -------------------------------------
+
+RTOL = 1e-12
+
+
+def _assert_same_law(want: TeamOutput, got: TeamOutput) -> None:
+    """Every field of the two outputs: the same non-finite entries (NaN, and infinities with
+    their signs), finite entries within RTOL relative to the field's scale in this team.
+
+    The scale of a field is its largest finite magnitude (so entries that are 0, or nearly
+    0 by a cancellation, are compared absolutely at that scale); for phi_e = phi - alpha_phi
+    it is also |alpha_phi|, whose last bits (atan2 of the C library vs numpy's) phi_e
+    inherits absolutely.
+    """
+    for f in dataclasses.fields(TeamOutput):
+        x, y = getattr(want, f.name), getattr(got, f.name)
+        if f.name == "neighbours":
+            assert (x is None) == (y is None)
+            if x is not None:
+                np.testing.assert_array_equal(x, y)
+            continue
+        assert x.shape == y.shape, f.name
+        np.testing.assert_array_equal(np.isnan(x), np.isnan(y), err_msg=f"{f.name}: NaN")
+        inf = np.isinf(x)
+        np.testing.assert_array_equal(inf, np.isinf(y), err_msg=f"{f.name}: inf")
+        np.testing.assert_array_equal(x[inf], y[inf], err_msg=f"{f.name}: sign of inf")
+        fin = np.isfinite(x)
+        if not fin.any():
+            continue
+        scale = np.abs(x[fin]).max()
+        if f.name == "phi_e":
+            scale = max(scale, np.abs(want.alpha_phi[np.isfinite(want.alpha_phi)]).max())
+        np.testing.assert_allclose(y[fin], x[fin], rtol=RTOL, atol=RTOL * scale, err_msg=f.name)
+
+
+def _both(snap, p: int | None = None, **kwargs) -> tuple[TeamOutput, TeamOutput]:
+    gains = snap.gains if p is None else dataclasses.replace(snap.gains, p=p)
+    args = (snap.pose, snap.vel, snap.theta_hat, snap.offsets, snap.ref, gains, snap.dims)
+    return (
+        team_control(*args, kernel="numpy", **kwargs),
+        team_control(*args, kernel="compiled", **kwargs),
+    )
+
+
+@pytest.mark.parametrize("p", [3, 4, 6])
+@pytest.mark.parametrize("psi", ["arctan", "tanh"])
+@pytest.mark.parametrize("margin", [0.05, 1e-9], ids=["inside the band", "very close to a"])
+@pytest.mark.parametrize("seed", range(3))
+def test_compiled_equals_numpy_on_fixed_snapshots(seed, margin, psi, p):
+    snap = random_snapshot(300 + seed, margin=margin, psi=psi)
+    want, got = _both(snap, p)
+    assert want.neighbours.any()
+    assert np.all(np.isfinite(want.tau))
+    _assert_same_law(want, got)
+
+
+def test_compiled_equals_numpy_far_apart_and_hearing_everyone():
+    snap = random_snapshot(11, n=6)
+    far = dataclasses.replace(snap, pose=snap.pose * np.array([100.0, 100.0, 1.0]))
+    want, got = _both(far)
+    assert not want.neighbours.any()
+    _assert_same_law(want, got)
+    everyone = ~np.eye(6, dtype=bool)  # pairs beyond b_ij heard: they add exactly nothing
+    want, got = _both(snap, neighbours=everyone)
+    d = np.linalg.norm(snap.pose[:, None, :2] - snap.pose[None, :, :2], axis=-1)
+    assert np.any(everyone & (d >= snap.gains.b_ij))  # some heard pairs really out of band
+    _assert_same_law(want, got)
+    base = _both(snap)[0]  # as heard by |q_ij| < b_ij
+    _assert_same_law(
+        dataclasses.replace(base, neighbours=None), dataclasses.replace(got, neighbours=None)
+    )
+
+
+def test_compiled_on_uneven_padding_equals_numpy_and_itself():
+    """Uneven neighbour counts, extra padded slots (before the real ones) holding junk:
+    compiled equals numpy, and equals itself bit for bit whatever the padding."""
+    snap = random_snapshot(23, n=7)
+    want = team_control(*snap.args(), kernel="compiled")
+    counts = want.neighbours.sum(axis=1)
+    assert len(set(counts)) > 1
+    idx, mask = padded_indices(want.neighbours)
+    rng = np.random.default_rng(0)
+    n = idx.shape[0]
+    idx2 = np.concatenate([idx, rng.integers(0, n, (n, 3))], axis=1)
+    mask2 = np.concatenate([mask, np.zeros((n, 3), dtype=bool)], axis=1)
+    for i in range(n):  # put robot i's padding first: sums go over real slots only
+        order = np.argsort(mask2[i], kind="stable")
+        idx2[i], mask2[i] = idx2[i, order], mask2[i, order]
+    got = team_control(*snap.args(), kernel="compiled", padded=(idx2, mask2))
+    ref = team_control(*snap.args(), kernel="numpy", padded=(idx2, mask2))
+    for f in dataclasses.fields(TeamOutput):
+        if f.name != "neighbours":
+            np.testing.assert_array_equal(getattr(got, f.name), getattr(want, f.name), f.name)
+    _assert_same_law(ref, dataclasses.replace(got, neighbours=None))
+
+
+def test_compiled_robot_controller_equals_compiled_team_bit_for_bit():
+    snap = random_snapshot(31, n=6)
+    team = team_control(*snap.args(), kernel="compiled")
+    n = snap.pose.shape[0]
+    ctrls = [
+        RobotController(i, snap.offsets[i], snap.dims, snap.gains, snap.theta_hat[i])
+        for i in range(n)
+    ]
+    assert {c.kernel for c in ctrls} == {"compiled"}
+    states = [StateMsg(i, snap.pose[i], snap.vel[i], snap.offsets[i]) for i in range(n)]
+    heard = [np.flatnonzero(team.neighbours[i]) for i in range(n)]
+    ones = [c.stage_one(states[i], [states[j] for j in heard[i]], snap.ref) for i, c in
+            enumerate(ctrls)]  # fmt: skip
+    outs = [c.stage_two([ones[j] for j in heard[i]]) for i, c in enumerate(ctrls)]
+    for i, out in enumerate(outs):
+        for name in ("tau", "theta_hat_dot", "Omega", "alpha_w", "alpha_w_dot", "sigma"):
+            np.testing.assert_array_equal(getattr(out, name), getattr(team, name)[i], name)
+
+
+@pytest.mark.parametrize("p", [3, 6])
+@pytest.mark.parametrize("where", [0.5, 1.0], ids=["inside a", "at a"])
+def test_collision_gives_the_same_infinities(where, p):
+    """A pair at or inside a_ij (beta' = -inf, eq. 21): the same non-finite outputs."""
+    snap = random_snapshot(41, n=4)
+    pose = snap.pose.copy()
+    a01 = snap.gains.a_ij[0, 1]
+    pose[1, :2] = pose[0, :2] + where * a01 * np.array([0.6, 0.8])
+    with np.errstate(all="ignore"):  # the numpy stages meet inf * 0 here
+        want, got = _both(dataclasses.replace(snap, pose=pose), p)
+    assert not np.all(np.isfinite(want.tau[0]))
+    _assert_same_law(want, got)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    n=st.integers(1, 7),
+    margin=st.sampled_from([1e-12, 1e-7, 1e-3, 0.05, 0.3]),
+    psi=st.sampled_from(["arctan", "tanh"]),
+    p=st.sampled_from([3, 4, 5, 6]),
+    spread=st.sampled_from([1.0, 1.0, 3.0]),
+)
+def test_compiled_equals_numpy_property(seed, n, margin, psi, p, spread):
+    snap = random_snapshot(seed, n=n, margin=margin, psi=psi)
+    pose = snap.pose * np.array([spread, spread, 1.0])
+    want, got = _both(dataclasses.replace(snap, pose=pose), p)
+    _assert_same_law(want, got)
+
+
+@pytest.mark.parametrize("p", [1, 2, 3, 4, 6])
+def test_scalar_beta_equals_potential_on_a_grid_with_the_edges(p):
+    """kernel_math.beta_derivs_poly vs potential.beta_derivs: (A, B) and beyond, the ends
+    exactly (0 at and beyond B, the signed infinities at and below A)."""
+    bump = PolynomialBump(p)
+    A, B = 0.7, 2.3
+    s = np.concatenate([
+        np.linspace(-1.0, 3.0, 801), [A, B, np.nextafter(A, B), np.nextafter(B, A)],
+        A + np.geomspace(1e-12, 1e-3, 40), B - np.geomspace(1e-12, 1e-3, 40),
+    ])  # fmt: skip
+    _, b1, b2, b3 = beta_derivs(s, A, B, bump)
+    got = np.array([beta_derivs_poly(x, A, B, p, bump._K, bump._binom) for x in s])
+    for k, want in enumerate((b1, b2, b3)):
+        np.testing.assert_array_equal(np.isinf(got[:, k]), np.isinf(want))
+        np.testing.assert_array_equal(got[np.isinf(want), k], want[np.isinf(want)])
+        fin = np.isfinite(want)
+        np.testing.assert_allclose(got[fin, k], want[fin], rtol=1e-13, atol=0.0)
+    assert np.all(got[s >= B] == 0.0)
+    assert np.all(got[s <= A] == [-np.inf, np.inf, -np.inf])
+    assert not np.isnan(got).any()
+
+
+def test_scalar_psi_and_trig_equal_numpy():
+    x = np.concatenate([np.linspace(-30, 30, 1201), [0.0, 0.5, -0.5, 0.4999999, 800.0]])
+    for name in ("arctan", "tanh"):
+        psi = make_psi(name)
+        kind = PSI_ARCTAN if name == "arctan" else PSI_TANH
+        got = np.array([psi_derivs(kind, v) for v in x])
+        for k, want in enumerate((psi.value(x), psi.d1(x), psi.d2(x))):
+            np.testing.assert_allclose(got[:, k], want, rtol=1e-14, atol=1e-300, err_msg=name)
+    got = np.array([kernel_heading_trig(v) for v in x])
+    for k, want in enumerate(heading_trig(x)):
+        np.testing.assert_allclose(got[:, k], want, rtol=1e-13, atol=1e-16)
+
+
+# --- choosing the kernel ----------------------------------------------------------------
+
+
+def test_kernel_choice_is_visible_and_the_smooth_bump_stays_on_numpy():
+    snap = random_snapshot(5, n=3)
+    assert TeamLaw(snap.gains, snap.dims, 3).kernel == "compiled"
+    assert TeamLaw(snap.gains, snap.dims, 3, kernel="numpy").kernel == "numpy"
+    smooth = dataclasses.replace(snap.gains, bump="smooth", p=None)
+    assert TeamLaw(smooth, snap.dims, 3).kernel == "numpy"
+    assert RobotController(0, snap.offsets[0], snap.dims, smooth, snap.theta_hat[0]).kernel \
+        == "numpy"  # fmt: skip
+    with pytest.raises(ConfigError, match="valid kernels: compiled, numpy"):
+        TeamLaw(smooth, snap.dims, 3, kernel="compiled")
+    with pytest.raises(ConfigError, match="valid kernels: compiled, numpy"):
+        TeamLaw(snap.gains, snap.dims, 3, kernel="numba")  # type: ignore[arg-type]
+    with pytest.raises(ConfigError, match="polynomial"):
+        kernel.stage_one(snap.pose, snap.vel, snap.offsets, Neighbours(
+            mask=np.zeros((3, 0), bool), q=np.zeros((3, 0, 2)), phi=np.zeros((3, 0)),
+            v=np.zeros((3, 0)), w=np.zeros((3, 0)), a=np.zeros((3, 0)), b=np.zeros((3, 0)),
+        ), snap.ref, 0.1, smooth.psi_fn, smooth.bump_fn)  # fmt: skip
+
+
+PAPER = Path(__file__).resolve().parents[1] / "scenarios" / "paper_fig4.yaml"
+
+
+def _resolved(edit=None):
+    data = yaml.safe_load(PAPER.read_text())
+    if edit:
+        edit(data)
+    text = yaml.safe_dump(data, sort_keys=False)
+    return load_scenario_text(text, "scenarios/k.yaml", PAPER.parent).resolve()
+
+
+def test_scenario_kernel_field():
+    assert _resolved().kernel == "compiled"
+    assert _resolved(lambda d: d.update(kernel="numpy")).kernel == "numpy"
+    assert _resolved(lambda d: d["gains"].update(bump="smooth", p=None)).kernel == "numpy"
+    with pytest.raises(ScenarioError, match=r"k\.yaml: kernel: found compiled .*smooth"):
+        _resolved(lambda d: (d.update(kernel="compiled"), d["gains"].update(bump="smooth",
+                                                                             p=None)))  # fmt: skip
+    with pytest.raises(ScenarioError, match="kernel"):
+        _resolved(lambda d: d.update(kernel="fortran"))

@@ -166,7 +166,10 @@ def stage_one(
     ``psi`` arctan or tanh, ``bump`` polynomial (:func:`supports`).
     """
     if not supports(psi, bump):
-        raise ConfigError(f"compiled kernel: no scalar form of psi {psi.name!r} / {bump!r}")
+        raise ConfigError(
+            f"compiled kernel: implements the polynomial bump and psi arctan/tanh, not "
+            f"{bump!r} with psi {psi.name!r}"
+        )
     mask = np.ascontiguousarray(nb.mask, dtype=np.bool_)
     M, Kn = mask.shape
     pairs = PairTerms(

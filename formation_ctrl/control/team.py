@@ -168,7 +168,13 @@ class TeamLaw:
         )
         g = self.gains
         s1 = self._stage_one(pose, vel, offsets, nb, ref, self.k0, g.psi_fn, g.bump_fn)
-        heard = StageOneHeard(alpha_v=s1.alpha_v[idx], alpha_v_dot=s1.alpha_v_dot[idx], c=s1.c[idx])
+        # exchange 2; padded slots hold 0, never a collided robot's non-finite values
+        # (a NaN there would reach the numpy stage's slot sums as 0 * NaN)
+        heard = StageOneHeard(
+            alpha_v=np.where(mask, s1.alpha_v[idx], 0.0),
+            alpha_v_dot=np.where(mask, s1.alpha_v_dot[idx], 0.0),
+            c=np.where(mask[..., None], s1.c[idx], 0.0),
+        )
         s2 = self._stage_two(
             s1,
             vel,

@@ -18,7 +18,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from formation_ctrl.control import team_control
+from formation_ctrl.control.team import TeamLaw
 from formation_ctrl.physical import adaptation_rate, limit_torque
 from formation_ctrl.plants.base import TeamState
 from formation_ctrl.plants.ideal import integrate_closed_loop, omega_from_varpi, varpi_from_omega
@@ -60,9 +60,10 @@ def run_continuous(
     options = adaptation_options(sc)
     observer = Observer(sc.params, sc.offsets, sc.R_lo, sc.gains, sc.dims, lyapunov=True)
 
+    law = TeamLaw(sc.gains, sc.dims, n, sc.kernel)
+
     def control(t: float, state: np.ndarray, theta_hat: np.ndarray) -> TeamTick:
-        out = team_control(state[:, :3], state[:, 3:5], theta_hat, sc.offsets,
-                           sc.reference.sample(t), sc.gains, sc.dims)  # fmt: skip
+        out = law(state[:, :3], state[:, 3:5], theta_hat, sc.offsets, sc.reference.sample(t))
         tau, saturated = limit_torque(out.tau, sc.torque_limit)
         rate = adaptation_rate(out.theta_hat_dot, theta_hat, saturated, options, None)
         return TeamTick(tau=tau, tau_requested=out.tau, saturated=saturated,

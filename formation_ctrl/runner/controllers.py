@@ -19,9 +19,9 @@ import numpy as np
 
 from formation_ctrl.control import Gains, RobotDims, StageOneMsg, StateMsg
 from formation_ctrl.control.gains import N_THETA
+from formation_ctrl.control.kernel import Kernel, resolve_kernel, stage_functions
 from formation_ctrl.control.neighbours import Neighbours
-from formation_ctrl.control.stage_one import stage_one
-from formation_ctrl.control.stage_two import StageOneHeard, stage_two
+from formation_ctrl.control.stage_two import StageOneHeard
 from formation_ctrl.nodes import ControllerSpec, InProcessHost, ProcessHost
 from formation_ctrl.physical import AdaptationOptions, adaptation_rate, limit_torque
 from formation_ctrl.reference import ReferenceSample
@@ -56,20 +56,26 @@ class TeamSetup:
     adaptation: AdaptationOptions
     control_dt: float
     names: tuple[str, ...]
+    kernel: Kernel | None = None  # the law's implementation (control.kernel.resolve_kernel)
 
 
 class VectorisedTeam:
-    """All controllers in one vectorised evaluation (the in-process default)."""
+    """All controllers in one vectorised evaluation (the in-process default), by the
+    compiled or the numpy stages (``setup.kernel``; the attribute ``kernel`` says which)."""
 
     def __init__(self, setup: TeamSetup) -> None:
         self.setup = setup
         n = setup.offsets.shape[0]
         self._rows = np.arange(n)
-        self._r, self._b = setup.dims.team(n)
         g = setup.gains
-        self._k = np.broadcast_to(g.k, (n,))
-        self._L = np.broadcast_to(g.L, (n, 2, 2))
-        self._Gamma = np.broadcast_to(g.Gamma, (n, N_THETA, N_THETA))
+        self.kernel: Kernel = resolve_kernel(setup.kernel, g)
+        self._stage_one, self._stage_two = stage_functions(self.kernel)
+        # the compiled stages read the per-robot constants as arrays of their own
+        own = np.array if self.kernel == "compiled" else np.asarray
+        self._r, self._b = (own(x, dtype=float) for x in setup.dims.team(n))
+        self._k = own(np.broadcast_to(g.k, (n,)), dtype=float)
+        self._L = own(np.broadcast_to(g.L, (n, 2, 2)), dtype=float)
+        self._Gamma = own(np.broadcast_to(g.Gamma, (n, N_THETA, N_THETA)), dtype=float)
         self.theta_hat = np.array(setup.theta_hat0, dtype=float)
         self._rate = np.zeros_like(self.theta_hat)
 
@@ -83,11 +89,11 @@ class VectorisedTeam:
             mask=heard.heard.mask, q=heard.pose[..., :2], phi=heard.pose[..., 2],
             v=heard.vel[..., 0], w=heard.vel[..., 1], a=a, b=b,
         )  # fmt: skip
-        s1 = stage_one(pose, vel, s.offsets, nb, ref, float(g.k0), g.psi_fn, g.bump_fn)
+        s1 = self._stage_one(pose, vel, s.offsets, nb, ref, float(g.k0), g.psi_fn, g.bump_fn)
         two = StageOneHeard(
             alpha_v=s1.alpha_v[index], alpha_v_dot=s1.alpha_v_dot[index], c=s1.c[index]
         )
-        s2 = stage_two(
+        s2 = self._stage_two(
             s1, vel, nb, two, self.theta_hat, ref, float(g.k0),
             k=self._k, L=self._L, Gamma=self._Gamma, r=self._r, b=self._b,
         )  # fmt: skip

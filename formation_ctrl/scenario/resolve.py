@@ -10,6 +10,7 @@ from typing import Literal
 import numpy as np
 
 from formation_ctrl.control.gains import Gains, RobotDims
+from formation_ctrl.control.kernel import Kernel, resolve_kernel
 from formation_ctrl.control.psi import make_psi
 from formation_ctrl.errors import ConfigError
 from formation_ctrl.params import DiffDriveParams
@@ -44,6 +45,8 @@ class ResolvedScenario:
     the runner must represent pose0[:, 2] within pi of alpha_phi(t0) (``near_alpha_phi``).
     ``omega0`` (N, 2) initial wheel speeds [rad/s]; None for ``team.omega0: virtual`` (the
     runner sets them from the virtual controls at t0, :mod:`formation_ctrl.runner.start`).
+    ``kernel`` the law's implementation, resolved (:func:`~formation_ctrl.control.kernel.
+    resolve_kernel`): ``"compiled"``, or ``"numpy"`` if asked or for the smooth bump.
     """
 
     name: str
@@ -77,6 +80,7 @@ class ResolvedScenario:
     sensing: Sensing
     faults: Faults
     record: Record
+    kernel: Kernel
 
 
 _REF_MESSAGE = re.compile(r"^\w+\.(\w+): (.*?)(?:, got .*)?$")
@@ -229,6 +233,11 @@ def _resolve(
     b_ij = expand.pair_matrix(g.b_ij, b_default, n, src, ("gains", "b_ij"))
     checks.check_pair_constants(a_ij, b_ij, R_lo, R_hi, src)
     p_order = checks.check_bump(g.bump, g.p, src)
+    if spec.kernel == "compiled" and g.bump == "smooth":
+        raise ScenarioError(
+            src, ("kernel",), "found compiled with gains.bump 'smooth'",
+            "numpy, or no kernel: the compiled kernel implements the polynomial bump only",
+        )  # fmt: skip
     checks.check_offsets(offsets, R_lo, b_ij, src, ("formation", "offsets"))
     checks.check_initial_gaps(q0, R_lo, a_ij, src, ("team", "positions"))
     curve, u_min, u_max = _reference(spec, horizon, src)
@@ -278,6 +287,7 @@ def _resolve(
         gains=gains, dims=dims, plant=plant_kind, plant_settings=settings, control_dt=control_dt,
         torque_limit=torque_limit, horizon=horizon, seed=seed, adaptation=spec.adaptation,
         sensing=spec.sensing, faults=spec.faults, record=spec.record,
+        kernel=resolve_kernel(spec.kernel, gains),
     )  # fmt: skip
 
 

@@ -361,3 +361,6 @@ class ScenarioSpec(Node):
     sensing: Sensing = Sensing()
     faults: Faults = Faults()
     record: Record = Record()
+    # the law's implementation (formation_ctrl.control.kernel): compiled (numba) or numpy;
+    # left out: compiled, or numpy for bump: smooth, which only numpy implements
+    kernel: Literal["compiled", "numpy"] | None = None
