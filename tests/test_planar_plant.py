@@ -11,6 +11,8 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from formation_ctrl.errors import ConfigError
 from formation_ctrl.models.planar import chassis_inertial, planar_spec
@@ -37,6 +39,9 @@ def _backward_euler_step_error(h: float, tau: float) -> float:
 
 def _planar_robot() -> mujoco.MjModel:
     return planar_spec(mujoco.MjModel.from_xml_path(str(DEFAULT_MODEL))).compile()
+
+
+_PLANAR_ROBOT = _planar_robot()
 
 
 # --- the model --------------------------------------------------------------------------
@@ -76,12 +81,14 @@ def _rolling_jacobian(phi: float) -> np.ndarray:
     ])  # fmt: skip
 
 
-def test_rolling_mass_matrix_and_coriolis_are_the_papers() -> None:
-    """Eq. (1)-(3) of [Do2008] from the compiled planar model restricted to rolling:
-    G^T M G = [[m11, m12], [m12, m11]] (the tendon armature adds I_w to m11) and
-    G^T (M G_dot omega + bias) = C omega with c = r^2 m_c a / (2 b)."""
-    m = _planar_robot()
-    phi, omega = 0.7, np.array([3.0, -1.2])
+@settings(max_examples=60, deadline=None)
+@given(st.floats(-20.0, 20.0), st.floats(-30.0, 30.0), st.floats(-30.0, 30.0))
+def test_rolling_mass_matrix_and_coriolis_are_the_papers(phi: float, w1: float, w2: float) -> None:
+    """Eq. (1)-(3) of [Do2008] from the compiled planar model restricted to rolling, at any
+    heading and wheel speeds: G^T M G = [[m11, m12], [m12, m11]] (the tendon armature adds
+    I_w to m11) and G^T (M G_dot omega + bias) = C omega with c = r^2 m_c a / (2 b)."""
+    m = _PLANAR_ROBOT
+    omega = np.array([w1, w2])
     c, s = np.cos(phi), np.sin(phi)  # tendons right (x y yaw), left (x y yaw), lateral (x y)
     m.wrap_prm[[0, 1, 3, 4, 6, 7]] = [c / P.r, s / P.r, c / P.r, s / P.r, -s, c]
     d = mujoco.MjData(m)
@@ -89,8 +96,8 @@ def test_rolling_mass_matrix_and_coriolis_are_the_papers() -> None:
     G = _rolling_jacobian(phi)
     d.qvel[:] = G @ omega
     mujoco.mj_forward(m, d)
-    np.testing.assert_allclose(d.ten_velocity[:2], omega, rtol=1e-14)  # eq. (4)
-    assert abs(d.ten_velocity[2]) < 1e-14  # no lateral velocity
+    np.testing.assert_allclose(d.ten_velocity[:2], omega, rtol=1e-13, atol=1e-13)  # eq. (4)
+    assert abs(d.ten_velocity[2]) < 1e-13  # no lateral velocity
     M = np.zeros((m.nv, m.nv))
     mujoco.mj_fullM(m, d, M)
     M_red = G.T @ M @ G
@@ -100,7 +107,7 @@ def test_rolling_mass_matrix_and_coriolis_are_the_papers() -> None:
     G_dot[0:2, :] = w * 0.5 * P.r * np.array([[-np.sin(phi)] * 2, [np.cos(phi)] * 2])
     coriolis = G.T @ (M @ G_dot @ omega + d.qfrc_bias)
     C = np.array([[0.0, P.c * w], [-P.c * w, 0.0]])  # eq. (2)
-    np.testing.assert_allclose(coriolis, C @ omega, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(coriolis, C @ omega, rtol=1e-9, atol=1e-10)
 
 
 def test_euler_and_rk4_are_refused() -> None:
