@@ -24,6 +24,7 @@ from __future__ import annotations
 from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from typing import TypeVar
 
 import numpy as np
@@ -56,9 +57,10 @@ class Neighbourhood:
     def n(self) -> int:
         return self.index.shape[0]
 
-    @property
+    @cached_property
     def mask(self) -> np.ndarray:
-        """(N, K) bool: True where ``index`` holds a sender, False on padding."""
+        """(N, K) bool: True where ``index`` holds a sender, False on padding (computed
+        once per neighbourhood: a tick asks for it several times)."""
         return self.index >= 0
 
     @property
@@ -120,11 +122,13 @@ def _validated(positions: np.ndarray, R_hi: np.ndarray | float) -> tuple[np.ndar
     q = np.asarray(positions, dtype=float)
     if q.ndim != 2 or q.shape[1] != 2:
         raise ConfigError(f"sensing: positions must be an (N, 2) array, got shape {q.shape}")
-    if not np.all(np.isfinite(q)):
+    if not np.isfinite(q).all():
         bad = int(np.flatnonzero(~np.all(np.isfinite(q), axis=1))[0])
         raise ConfigError(f"sensing: position of robot {bad} is not finite: {q[bad].tolist()}")
-    radius = np.broadcast_to(np.asarray(R_hi, dtype=float), (q.shape[0],))
-    if not np.all(np.isfinite(radius) & (radius > 0.0)):
+    radius = np.asarray(R_hi, dtype=float)
+    if radius.shape != (q.shape[0],):
+        radius = np.broadcast_to(radius, (q.shape[0],))
+    if not ((radius > 0.0) & (radius < np.inf)).all():  # nan and inf fail too
         bad = int(np.flatnonzero(~(np.isfinite(radius) & (radius > 0.0)))[0])
         raise ConfigError(f"sensing: R_hi of robot {bad} must be positive, got {radius[bad]}")
     return q, radius

@@ -84,13 +84,13 @@ class FaultMonitor:
 
     def state(self, pose: np.ndarray, vel: np.ndarray, t: float, tick: int) -> None:
         """A non-finite pose or velocity stops the run, naming the robots."""
-        if not (np.all(np.isfinite(pose)) and np.all(np.isfinite(vel))):
+        if not (np.isfinite(pose).all() and np.isfinite(vel).all()):
             raise StopRunError("stopped", f"non-finite state at t = {t:.6g} s "
                           f"({self._bad(pose, vel)})", t, tick)  # fmt: skip
 
     def torque(self, tau: np.ndarray, t: float, tick: int) -> None:
         """A non-finite torque stops the run, naming the robots."""
-        if not np.all(np.isfinite(tau)):
+        if not np.isfinite(tau).all():
             raise StopRunError("stopped", f"non-finite torque at t = {t:.6g} s "
                           f"({self._bad(tau)})", t, tick)  # fmt: skip
 
@@ -110,12 +110,18 @@ class FaultMonitor:
 
     def gaps(self, distances: np.ndarray | ClosePairs, R_lo: np.ndarray, min_gap: float, t: float,
              tick: int) -> None:  # fmt: skip
-        """Pairs whose safety discs start to overlap (eq. 7 broken)."""
+        """Pairs whose safety discs start to overlap (eq. 7 broken). ``min_gap`` >= 0 (no
+        pair overlaps: a gap is negative iff ``||q_ij|| < R_lo_i + R_lo_j``) with none in
+        violation before is the common tick: nothing to search."""
+        if min_gap >= 0.0 and not self._active["safety_violation"]:
+            return
         self._episodes("safety_violation", violating_pairs(distances, R_lo), t, tick,
                        "safety-disc violation", f" (min gap {min_gap:.4g} m)")  # fmt: skip
 
     def contacts(self, pairs: np.ndarray, t: float, tick: int) -> None:
         """Pairs of robots whose bodies start to touch (MuJoCo contacts, (K, 2) indices)."""
+        if len(pairs) == 0 and not self._active["contact"]:
+            return
         current = {(int(min(i, j)), int(max(i, j))) for i, j in np.asarray(pairs).reshape(-1, 2)}
         self._episodes("contact", current, t, tick, "robot-robot contact")
 
@@ -129,7 +135,8 @@ class FaultMonitor:
             self.rec.log_event(t, "warning", text)
             self.counts["instability"] += 1
             raise StopRunError("stopped", text, t, tick)
-        self._episodes("instability", set(warnings), t, tick, "MuJoCo warning")
+        if warnings or self._active["instability"]:
+            self._episodes("instability", set(warnings), t, tick, "MuJoCo warning")
 
     def summary(self) -> str:
         """One line: the episodes counted, e.g. ``safety_violation 2, contact 0, …``."""

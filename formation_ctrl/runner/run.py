@@ -252,7 +252,7 @@ def _run_sampled(
             ref = sc.reference.sample(state.t)
             heard = channel.transmit(tick, neighbours(state.pose[:, :2], sc.R_hi),
                                      state.pose, state.vel, sc.offsets)  # fmt: skip
-            with _process_faults(state.t, tick), np.errstate(all="ignore"):
+            with np.errstate(all="ignore"):
                 ctl = team.tick(heard, state.pose, state.vel, ref)
             contacts = np.zeros((0, 2), dtype=int) if report is None else report.contacts
             due = rec.due(state.t) or tick == n_ticks  # this tick will be recorded
@@ -266,10 +266,11 @@ def _run_sampled(
                 break
             plant.apply(ctl.tau)
             report = plant.advance(dt)
-            with _process_faults(state.t, tick):
-                team.advance(dt)
+            team.advance(dt)
             if progress is not None and tick % 250 == 0:
                 progress(plant.t)
+    except ControllerProcessError as err:  # from team.tick / advance: stop at this tick
+        raise _process_stop(err, where.t, where.ticks) from None
     finally:
         team.close()
 
@@ -281,4 +282,9 @@ def _process_faults(t: float, tick: int) -> Iterator[None]:
     try:
         yield
     except ControllerProcessError as err:
-        raise StopRunError("stopped", f"controller process: {err}", t, tick) from None
+        raise _process_stop(err, t, tick) from None
+
+
+def _process_stop(err: ControllerProcessError, t: float, tick: int) -> StopRunError:
+    """The stop of a run whose controller process failed at ``t``, ``tick``."""
+    return StopRunError("stopped", f"controller process: {err}", t, tick)
