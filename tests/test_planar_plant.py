@@ -20,7 +20,7 @@ from formation_ctrl.params import PAPER_ROBOT
 from formation_ctrl.plants.agreement import PROFILES, Agreement, compare
 from formation_ctrl.plants.base import Plant
 from formation_ctrl.plants.ideal import IdealPlant, varpi_from_omega
-from formation_ctrl.plants.mujoco import DEFAULT_MODEL, robot_prefix
+from formation_ctrl.plants.mujoco import DEFAULT_MODEL, robot_params, robot_prefix
 from formation_ctrl.plants.planar import PlanarPlant
 from formation_ctrl.recording.reader import read_recording
 from formation_ctrl.runner import run_scenario
@@ -322,3 +322,28 @@ def test_control_dt_must_be_a_multiple_of_the_planar_timestep() -> None:
     text = _smoke("mujoco_planar") + "\ncontrol_dt: 0.003\n"
     with pytest.raises(ConfigError, match=r"plant\.mujoco_planar\.timestep"):
         load_scenario_text(text, "bad.yaml", ROOT / "scenarios").resolve()
+
+
+def test_any_robot_of_models_gets_its_planar_model_from_its_own_parameters() -> None:
+    """The burger (built from its URDF) as a planar team: the same parameters the contact
+    plant reads, its two primitive hull geoms, its motors' range."""
+    burger = ROOT / "models" / "turtlebot3_burger" / "turtlebot3_burger.xml"
+    plant = PlanarPlant(np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]]), model_path=burger)
+    contact = mujoco.MjModel.from_xml_path(str(burger))
+    assert plant.robot_params(1) == robot_params(contact) != P
+    hulls = {mujoco.mj_id2name(contact, mujoco.mjtObj.mjOBJ_GEOM, g) for g in range(contact.ngeom)
+             if contact.geom_contype[g] == 2 and contact.geom_conaffinity[g] == 2}  # fmt: skip
+    assert {plant.model.geom(g).name for g in plant.robot_geoms(0)} == {
+        robot_prefix(0, 2) + name for name in hulls
+    }
+    np.testing.assert_array_equal(plant.model.actuator_ctrlrange[plant.index.ctrl[0]],
+                                  contact.actuator_ctrlrange)  # fmt: skip
+
+
+def test_a_mesh_hull_is_refused_with_a_reason() -> None:
+    spec = mujoco.MjSpec.from_file(str(DEFAULT_MODEL))
+    spec.add_mesh(name="tetra", uservert=[0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1])
+    spec.geom("hull").type = mujoco.mjtGeom.mjGEOM_MESH
+    spec.geom("hull").meshname = "tetra"
+    with pytest.raises(ConfigError, match="hull geom hull is a mjGEOM_MESH"):
+        PlanarPlant(np.zeros((1, 3)), model_path=spec)

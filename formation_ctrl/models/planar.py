@@ -103,6 +103,11 @@ lateral damping (a time constant m / 1e6 = 32 us against a 2 ms step)."""
 JOINTS = ("root_x", "root_y", "root_yaw")
 WHEEL_TENDONS = ("right_wheel", "left_wheel")
 LATERAL = "lateral"
+PRIMITIVES = frozenset(int(t) for t in (
+    mujoco.mjtGeom.mjGEOM_SPHERE, mujoco.mjtGeom.mjGEOM_CAPSULE, mujoco.mjtGeom.mjGEOM_ELLIPSOID,
+    mujoco.mjtGeom.mjGEOM_CYLINDER, mujoco.mjtGeom.mjGEOM_BOX,
+))  # fmt: skip
+"""Hull shapes the planar model can copy (no mesh assets are carried over)."""
 HULL_BITS = 2
 """The contact bit of hull geoms (platform-notes.md): hulls meet only hulls."""
 
@@ -119,6 +124,10 @@ def _hull_geoms(robot: mujoco.MjModel) -> list[dict]:
     hulls = []
     hull = (robot.geom_contype == HULL_BITS) & (robot.geom_conaffinity == HULL_BITS)
     for g in np.flatnonzero(hull):
+        if int(robot.geom_type[g]) not in PRIMITIVES:
+            name = mujoco.mj_id2name(robot, mujoco.mjtObj.mjOBJ_GEOM, g)
+            raise ModelError(f"hull geom {name or g} is a {mujoco.mjtGeom(robot.geom_type[g]).name}"
+                             ": the planar model copies primitive hulls only")
         quat = np.zeros(4)
         mujoco.mju_mat2Quat(quat, (R.T @ d.geom_xmat[g].reshape(3, 3)).ravel())
         hulls.append({
