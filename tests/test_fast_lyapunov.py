@@ -1,0 +1,158 @@
+"""The Lyapunov function (44) over the pairs closer than b_ij only equals its all-pairs
+form: the pair search (dense and KD-tree paths), the sum of beta_ij, the law on those
+pairs in the padded layout, and the runner's Observer, on random teams up to 200 robots."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from formation_ctrl.control import Gains, RobotDims, team_control
+from formation_ctrl.control.lyapunov import (
+    beta_all_pairs,
+    beta_sum,
+    beta_support,
+    phi_II,
+    support_padded,
+)
+from formation_ctrl.control.neighbours import padded_indices, sensing_neighbours
+from formation_ctrl.control.team import TeamLaw
+from formation_ctrl.params import PAPER_ROBOT
+from formation_ctrl.plants.base import TeamState
+from formation_ctrl.reference import Sinusoid
+from formation_ctrl.runner.controllers import TeamTick
+from formation_ctrl.runner.observe import Observer
+
+A_IJ = 1.0  # m: every generated pair is farther apart than this (no collision: beta finite)
+
+
+def _team(seed: int, n: int, spacing: float, per_pair_b: bool):
+    """A jittered grid of ``n`` robots ``spacing`` apart, every pair farther than a_ij,
+    and gains whose b_ij (scalar or a symmetric (n, n)) put some pairs inside the band."""
+    rng = np.random.default_rng(seed)
+    columns = int(np.ceil(np.sqrt(n)))
+    grid = spacing * np.column_stack([np.arange(n) % columns, np.arange(n) // columns])
+    jitter = (spacing - A_IJ - 0.05) / (2.0 * np.sqrt(2.0))
+    q = grid + rng.uniform(-jitter, jitter, size=(n, 2))
+    if per_pair_b:
+        b = rng.uniform(A_IJ + 0.5, 2.5 * spacing, size=(n, n))
+        b = np.triu(b, 1) + np.triu(b, 1).T + 2.0 * np.eye(n)
+    else:
+        b = float(rng.uniform(A_IJ + 0.5, 2.5 * spacing))
+    gains = Gains(k0=0.1, k=2.0, L=4.0 * np.eye(2), Gamma=0.2 * np.eye(8), a_ij=A_IJ, b_ij=b)
+    pose = np.column_stack([q, rng.uniform(-np.pi, np.pi, n)])
+    vel = np.column_stack([rng.uniform(0.5, 3.0, n), rng.uniform(-1.0, 1.0, n)])
+    theta_hat = PAPER_ROBOT.Theta * rng.uniform(0.3, 2.0, size=(n, 8))
+    offsets = grid - grid.mean(axis=0)
+    ref = Sinusoid().sample(float(rng.uniform(0.0, 30.0)))
+    return q, gains, pose, vel, theta_hat, offsets, ref
+
+
+def _phi_II_all_pairs(pose, theta_hat, offsets, ref, out, gains, Theta, M_bar) -> float:
+    """Eq. (44) written out over every ordered pair, with ``out`` the dense-matrix law."""
+    e = pose[:, :2] - (ref.q_od + offsets)
+    varpi = np.column_stack([out.v_ie, out.w_ie])
+    Theta_tilde = Theta - theta_hat
+    Gamma_inv = np.linalg.inv(gains.Gamma)
+    return float(
+        0.5 * np.sum(e * e)
+        + 0.5 * np.sum(beta_all_pairs(pose[:, :2], gains))
+        + 0.5 * np.sum(out.phi_e**2)
+        + 0.5 * np.einsum("ni,ij,nj->", varpi, M_bar, varpi)
+        + 0.5 * np.einsum("ni,ij,nj->", Theta_tilde, Gamma_inv, Theta_tilde)
+    )
+
+
+teams = st.tuples(
+    st.integers(0, 2**31 - 1),
+    st.integers(2, 200),
+    st.floats(1.6, 6.0),
+    st.booleans(),
+)
+
+
+@settings(max_examples=30, deadline=None)
+@given(teams)
+def test_support_is_the_laws_neighbour_relation(team) -> None:
+    """beta_support = the pairs i < j of sensing_neighbours (|q_ij| < b_ij), on both the
+    dense (N <= 48) and the KD-tree path, and support_padded = padded_indices of it."""
+    seed, n, spacing, per_pair_b = team
+    q, gains, *_ = _team(seed, n, spacing, per_pair_b)
+    nbr = sensing_neighbours(q, gains.b_ij)
+    i, j = beta_support(q, gains.b_ij)
+    i_ref, j_ref = np.nonzero(np.triu(nbr, k=1))
+    np.testing.assert_array_equal(i, i_ref)
+    np.testing.assert_array_equal(j, j_ref)
+    idx, mask = support_padded(n, (i, j))
+    idx_ref, mask_ref = padded_indices(nbr)
+    np.testing.assert_array_equal(mask, mask_ref)
+    np.testing.assert_array_equal(idx[mask], idx_ref[mask_ref])
+
+
+@settings(max_examples=30, deadline=None)
+@given(teams)
+def test_beta_sum_over_close_pairs_is_the_all_pairs_sum(team) -> None:
+    """sum_{i<j} beta_ij over the close pairs = half the (N, N) sum, to 1e-12 relative."""
+    seed, n, spacing, per_pair_b = team
+    q, gains, *_ = _team(seed, n, spacing, per_pair_b)
+    expected = 0.5 * float(np.sum(beta_all_pairs(q, gains)))
+    assert np.isfinite(expected)
+    assert beta_sum(q, gains) == pytest.approx(expected, rel=1e-12, abs=0.0)
+
+
+@settings(max_examples=20, deadline=None)
+@given(teams)
+def test_phi_II_on_close_pairs_is_the_all_pairs_form(team) -> None:
+    """(44) from the law on the close pairs (padded layout) and the close-pair beta sum
+    equals (44) written over all pairs with the dense-matrix law, to 1e-12 relative."""
+    seed, n, spacing, per_pair_b = team
+    q, gains, pose, vel, theta_hat, offsets, ref = _team(seed, n, spacing, per_pair_b)
+    dims = RobotDims(r=0.15, b=0.3)
+    Theta, M_bar = PAPER_ROBOT.Theta, PAPER_ROBOT.M_bar
+    dense = team_control(pose, vel, theta_hat, offsets, ref, gains, dims)
+    expected = _phi_II_all_pairs(pose, theta_hat, offsets, ref, dense, gains, Theta, M_bar)
+    pairs = beta_support(q, gains.b_ij)
+    out = TeamLaw(gains, dims, n)(
+        pose, vel, theta_hat, offsets, ref, padded=support_padded(n, pairs)
+    )
+    value = phi_II(pose, vel, theta_hat, offsets, ref, out, gains, Theta, M_bar, pairs)
+    assert np.isfinite(expected) and expected > 0.0
+    assert value == pytest.approx(expected, rel=1e-12, abs=0.0)
+    assert phi_II(pose, vel, theta_hat, offsets, ref, out, gains, Theta, M_bar) == value
+
+
+@pytest.mark.parametrize("n", [10, 120])
+def test_observer_lyapunov_is_the_all_pairs_form(n: int) -> None:
+    """The runner's Observer (its TeamLaw, b_max and pair search) gives the all-pairs (44)."""
+    _, gains, pose, vel, theta_hat, offsets, ref = _team(7, n, 2.5, per_pair_b=False)
+    dims = RobotDims(r=0.15, b=0.3)
+    observer = Observer((PAPER_ROBOT,) * n, offsets, np.full(n, 0.4), gains, dims, lyapunov=True)
+    state = TeamState(t=0.0, pose=pose, vel=vel, omega=np.zeros((n, 2)), body_vel=vel.copy())
+    dense = team_control(pose, vel, theta_hat, offsets, ref, gains, dims)
+    expected = _phi_II_all_pairs(
+        pose, theta_hat, offsets, ref, dense, gains, PAPER_ROBOT.Theta, PAPER_ROBOT.M_bar
+    )
+    assert observer.phi_II(state, theta_hat, ref) == pytest.approx(expected, rel=1e-12, abs=0.0)
+    tick = TeamTick(
+        tau=np.zeros((n, 2)), tau_requested=np.zeros((n, 2)), saturated=np.zeros(n, bool),
+        theta_hat=theta_hat, rate=np.zeros((n, 8)), alpha_phi=np.zeros(n),
+        alpha_v=np.zeros(n), alpha_w=np.zeros(n), phi_e=np.zeros(n),
+    )  # fmt: skip
+    series = observer.series(state, tick, ref, 0, with_lyapunov=True)
+    assert series.lyapunov == pytest.approx(expected, rel=1e-12, abs=0.0)
+
+
+@pytest.mark.parametrize("n", [2, 60])
+def test_a_pair_exactly_at_b_ij_is_outside(n: int) -> None:
+    """|q_ij| = b_ij exactly contributes nothing (beta = 0, property 3) and is not a pair;
+    one ulp closer it is, on the dense and the tree path alike."""
+    b = 5.0
+    q = np.column_stack([20.0 * np.arange(n), np.zeros(n)])  # all others far apart
+    q[1] = [b, 0.0]
+    i, j = beta_support(q, b)
+    assert i.size == 0
+    q[1] = [np.nextafter(b, 0.0), 0.0]
+    i, j = beta_support(q, b)
+    assert list(zip(i.tolist(), j.tolist(), strict=True)) == [(0, 1)]
