@@ -347,3 +347,22 @@ def test_a_mesh_hull_is_refused_with_a_reason() -> None:
     spec.geom("hull").meshname = "tetra"
     with pytest.raises(ConfigError, match="hull geom hull is a mjGEOM_MESH"):
         PlanarPlant(np.zeros((1, 3)), model_path=spec)
+
+
+def test_replay_on_fresh_data_with_the_same_calls_is_identical() -> None:
+    """Bare physics of a run (benchmarks): from ``initial_data()``, the heading coefficients
+    rewritten before each ``mj_step`` as ``advance`` does, the state is bit-identical."""
+    plant = PlanarPlant(np.array([[0.0, 0.0, 0.2], [4.0, 0.0, 1.0]]))
+    taus = np.random.default_rng(5).uniform(-20, 20, size=(50, 2, 2)) + np.array([40.0, -40.0])
+    d = plant.initial_data()
+    for tau in taus:
+        plant.apply(tau)
+        plant.advance(0.01)
+        d.ctrl[plant.index.ctrl] = tau
+        for _ in range(5):
+            plant.set_heading_coefficients(d)
+            mujoco.mj_step(plant.model, d)
+    np.testing.assert_array_equal(d.qpos, plant.data.qpos)
+    np.testing.assert_array_equal(d.qvel, plant.data.qvel)
+    turned = np.abs(d.qpos[plant.index.qpos[:, 2]] - [0.2, 1.0])
+    assert np.all(turned > 0.3), turned  # the coefficients had to follow the headings
