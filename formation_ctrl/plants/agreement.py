@@ -200,14 +200,15 @@ def step_cost(
     idx = np.arange(n)
     pose0 = np.stack([spacing * (idx % side), spacing * (idx // side), np.zeros(n)], 1)
     built = PLANTS[plant](pose0, **plant_options)
-    d = built.initial_data()
-    d.ctrl[built.index.ctrl] = np.random.default_rng(seed).uniform(-8.0, 8.0, size=(n, 2))
+    tau = np.random.default_rng(seed).uniform(-8.0, 8.0, size=(n, 2))
     if isinstance(built, PlanarPlant):
-        built.data = d
+        built.apply(tau)
         built.advance(50 * built.timestep)
         start = time.process_time()
         built.advance(steps * built.timestep)
         return (time.process_time() - start) / steps
+    d = built.initial_data()
+    d.ctrl[built.index.ctrl] = tau
     mujoco.mj_step(built.model, d, 50)
     start = time.process_time()
     mujoco.mj_step(built.model, d, steps)
