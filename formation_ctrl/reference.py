@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import inspect
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Protocol, runtime_checkable
 
 import numpy as np
@@ -30,7 +31,9 @@ class ReferenceSample:
 
     ``q_od, q_od_dot, q_od_ddot`` are (2,) arrays [m, m/s, m/s^2]; ``phi_od`` [rad],
     ``phi_od_dot`` [rad/s], ``phi_od_ddot`` [rad/s^2], ``u_od`` [m/s], ``u_od_dot``
-    [m/s^2], ``u_od_ddot`` [m/s^3] are floats.
+    [m/s^2], ``u_od_ddot`` [m/s^3] are floats. The derived vectors (``e_par``, ``e_perp``,
+    ``q_od_dddot``) are computed once per sample, on first use (the law asks for them at
+    each of its stages).
     """
 
     q_od: np.ndarray
@@ -43,17 +46,17 @@ class ReferenceSample:
     u_od_dot: float
     u_od_ddot: float
 
-    @property
+    @cached_property
     def e_par(self) -> np.ndarray:
         """``[cos phi_od, sin phi_od]``: the unit tangent of the reference."""
         return np.array([np.cos(self.phi_od), np.sin(self.phi_od)])
 
-    @property
+    @cached_property
     def e_perp(self) -> np.ndarray:
         """``[-sin phi_od, cos phi_od]``: the unit normal, tangent turned by +pi/2."""
         return np.array([-np.sin(self.phi_od), np.cos(self.phi_od)])
 
-    @property
+    @cached_property
     def q_od_dddot(self) -> np.ndarray:
         """Third time derivative of eq. (8)'s q_od [m/s^3] (equations.md §0).
 
