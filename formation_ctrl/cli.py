@@ -96,7 +96,8 @@ def _add_run_command(subparsers: argparse._SubParsersAction) -> None:
     )  # fmt: skip
     p.add_argument("scenario", help="scenario YAML file")
     p.add_argument("-o", "--output", help="recording to write (default: SCENARIO.rrd here)")
-    p.add_argument("--plant", choices=["mujoco", "ideal"], help="override the scenario's plant")
+    p.add_argument("--plant", metavar="KIND",
+                   help="override the scenario's plant.kind (checked like the file's)")
     p.add_argument("--horizon", type=float, help="override the horizon [s]")
     p.add_argument("--seed", type=int, help="override the seed (initial headings)")
     p.add_argument("--processes", action="store_true", help="one OS process per robot")

@@ -41,6 +41,7 @@ from formation_ctrl.recording.metrics import SUMMARY_KEYS, summarize
 from formation_ctrl.recording.reader import read_recording
 from formation_ctrl.runner.run import run_scenario
 from formation_ctrl.scenario import load_scenario_text
+from formation_ctrl.scenario.resolve import PLANT_KINDS
 from formation_ctrl.scenario.yaml_io import read_text
 
 _ONE_THREAD = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
@@ -322,6 +323,6 @@ def add_sweep_command(subparsers: argparse._SubParsersAction) -> argparse.Argume
     p.add_argument("-o", "--output", help="CSV file of the results (default: stdout)")
     p.add_argument("--record", metavar="DIR", help="keep every run's recording in DIR")
     p.add_argument("--horizon", type=float, help="override the horizon [s]")
-    p.add_argument("--plant", choices=("mujoco", "ideal"), help="override the plant")
+    p.add_argument("--plant", choices=PLANT_KINDS, help="override the plant")
     p.set_defaults(handler=_sweep)
     return p
