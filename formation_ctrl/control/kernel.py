@@ -52,7 +52,7 @@ Kernel = Literal["compiled", "numpy"]
 KERNELS: tuple[str, ...] = ("compiled", "numpy")
 """The implementations of the law: this module's compiled loops, or the numpy stages."""
 
-# the reference sample as one vector (see _ref_vector)
+# the reference sample as one vector (see ref_vector)
 _Q_OD, _Q_OD_DOT, _Q_OD_DDOT, _Q_OD_DDDOT = 0, 2, 4, 6
 _COS_PHI_OD, _SIN_PHI_OD, _PHI_OD, _U_OD, _U_OD_DOT, _U_OD_DDOT = 8, 9, 10, 11, 12, 13
 
@@ -62,7 +62,12 @@ def supports(psi: Psi, bump: object) -> bool:
     return isinstance(bump, PolynomialBump) and psi.name in ("arctan", "tanh")
 
 
-def _ref_vector(ref: ReferenceSample) -> np.ndarray:
+def psi_code(psi: Psi) -> int:
+    """The kernel's code of psi (:data:`.kernel_math.PSI_ARCTAN`, ``PSI_TANH``)."""
+    return PSI_ARCTAN if psi.name == "arctan" else PSI_TANH
+
+
+def ref_vector(ref: ReferenceSample) -> np.ndarray:
     """Eq. (8)-(9): the reference sample as a flat vector for the kernel.
 
     ``cos phi_od, sin phi_od`` are numpy's, exactly those of :func:`.stage_one.virtual_controls`.
@@ -89,31 +94,40 @@ def _c(x) -> np.ndarray:
 @jit
 def _stage_one_rows(
     pose, vel, offset, mask, nq, nphi, nv, na, nb, refv, k0, psi_kind, p, K, binom,
-    q_ij, beta1, beta2, beta3, heading_j, vartheta_ij,
+    headings_given, q_ij, beta1, beta2, beta3, heading_j, vartheta_ij,
     Omega, Psi, Psi1, Psi2, u, heading, Omega_dot, u_dot, g, c,
     u_sq, alpha_phi, alpha_v, phi_ie, alpha_phi_dot, alpha_v_dot,
 ):  # fmt: skip
-    """Eq. (15)-(30) and (42), first line, of [Do2008] for M robots (see :func:`stage_one`)."""
+    """Eq. (15)-(30) and (42), first line, of [Do2008] for M robots (see :func:`stage_one`).
+
+    ``headings_given``: ``heading`` and the real slots of ``heading_j`` already hold
+    ``[cos phi, sin phi]`` (the team path computes each robot's once); else they are
+    computed here. Padded slots get ``heading_j = 0``, ``vartheta_ij = vartheta_i``.
+    """
     M, Kn = mask.shape
     u_od, u_od_dot = refv[_U_OD], refv[_U_OD_DOT]
     u_od2 = u_od * u_od
     cp, sp = refv[_COS_PHI_OD], refv[_SIN_PHI_OD]
     for i in range(M):
         qx, qy, phi, v = pose[i, 0], pose[i, 1], pose[i, 2], vel[i, 0]
-        hx, hy = math.cos(phi), math.sin(phi)
-        heading[i, 0], heading[i, 1] = hx, hy
+        if not headings_given:
+            heading[i, 0], heading[i, 1] = math.cos(phi), math.sin(phi)
+        hx, hy = heading[i, 0], heading[i, 1]
         vtx, vty = hx * v, hy * v  # vartheta_i, the actual velocity
         S0, S1, D0, D1 = 0.0, 0.0, 0.0, 0.0  # the neighbour sums of (24) and of D Omega
         for k in range(Kn):
             dx, dy = qx - nq[i, k, 0], qy - nq[i, k, 1]
             q_ij[i, k, 0], q_ij[i, k, 1] = dx, dy
-            hjx, hjy = math.cos(nphi[i, k]), math.sin(nphi[i, k])
-            heading_j[i, k, 0], heading_j[i, k, 1] = hjx, hjy
-            zx, zy = vtx - hjx * nv[i, k], vty - hjy * nv[i, k]
-            vartheta_ij[i, k, 0], vartheta_ij[i, k, 1] = zx, zy
             if not mask[i, k]:  # padding: every beta term exactly 0 (property 3)
                 beta1[i, k], beta2[i, k], beta3[i, k] = 0.0, 0.0, 0.0
+                heading_j[i, k, 0], heading_j[i, k, 1] = 0.0, 0.0
+                vartheta_ij[i, k, 0], vartheta_ij[i, k, 1] = vtx, vty
                 continue
+            if not headings_given:
+                heading_j[i, k, 0], heading_j[i, k, 1] = math.cos(nphi[i, k]), math.sin(nphi[i, k])
+            hjx, hjy = heading_j[i, k, 0], heading_j[i, k, 1]
+            zx, zy = vtx - hjx * nv[i, k], vty - hjy * nv[i, k]
+            vartheta_ij[i, k, 0], vartheta_ij[i, k, 1] = zx, zy
             s = 0.5 * (dx * dx + dy * dy)
             A, B = 0.5 * na[i, k] * na[i, k], 0.5 * nb[i, k] * nb[i, k]
             b1, b2, b3 = beta_derivs_poly(s, A, B, p, K, binom)  # eq. (21)-(22)
@@ -181,8 +195,8 @@ def stage_one(
     sca = [np.empty(M) for _ in range(6)]
     _stage_one_rows(
         _c(pose), _c(vel), _c(offset), mask, _c(nb.q), _c(nb.phi), _c(nb.v), _c(nb.a),
-        _c(nb.b), _ref_vector(ref), float(k0), PSI_ARCTAN if psi.name == "arctan" else PSI_TANH,
-        bump.p, bump._K, bump._binom, pairs.q_ij, pairs.beta1, pairs.beta2, pairs.beta3,
+        _c(nb.b), ref_vector(ref), float(k0), psi_code(psi),
+        bump.p, bump._K, bump._binom, False, pairs.q_ij, pairs.beta1, pairs.beta2, pairs.beta3,
         heading_j, vartheta_ij, *vec, *sca,
     )  # fmt: skip
     Omega, Psi_, Psi1, Psi2, u, heading, Omega_dot, u_dot, g, c = vec
@@ -342,7 +356,7 @@ def stage_two(
     theta_hat_dot = np.empty((M, n_theta))
     _stage_two_rows(
         _c(vel), mask, _c(nb.w), _c(heard.alpha_v), _c(heard.alpha_v_dot), _c(heard.c),
-        _c(theta_hat), _ref_vector(ref), float(k0), _c(k), _c(L), _c(Gamma), _c(r), _c(b),
+        _c(theta_hat), ref_vector(ref), float(k0), _c(k), _c(L), _c(Gamma), _c(r), _c(b),
         _c(pairs.q_ij), _c(pairs.beta1), _c(pairs.beta2), _c(pairs.beta3), _c(s1.heading_j),
         _c(s1.vartheta_ij), _c(s1.Omega), _c(s1.Psi), _c(s1.Psi1), _c(s1.Psi2), _c(s1.u),
         _c(s1.heading), _c(s1.Omega_dot), _c(s1.u_dot), _c(s1.c), _c(s1.u_sq),

@@ -1,7 +1,9 @@
 """Scalar forms of the law's special functions for the compiled kernel (:mod:`.kernel`).
 
 Each function here is the one-element form of a numpy function of the law, with the same
-formula in the same order of operations and the same constants (imported, never retyped):
+formula in the same order of operations and the same constants (imported, never retyped);
+integer powers are repeated products (:func:`_ipow`) where numpy calls its vector pow, a
+difference of a few units in the last place at most, for a tenth of the cost:
 
 * :func:`beta_derivs_poly` = :func:`.potential.beta_derivs` with
   :meth:`.bump.PolynomialBump.derivs` (eq. 13-14, 21-22): ``1 - h`` as the binomial tail
@@ -40,13 +42,23 @@ jit = numba.njit(cache=True, error_model="numpy")
 
 
 @jit
+def _ipow(x: float, n: int) -> float:
+    """``x^n`` for an integer ``n >= 0`` by repeated multiplication (n - 1 roundings at most,
+    so within ~n/2 units in the last place of the exact power, as C's pow is within one)."""
+    out = 1.0
+    for _ in range(n):
+        out *= x
+    return out
+
+
+@jit
 def _tail(tau: float, p: int, binom: np.ndarray) -> float:
     """``I_tau(p+1, p+1) = sum_{j=p+1}^{2p+1} C(2p+1, j) tau^j (1-tau)^(2p+1-j)`` (eq. 13)."""
     n = 2 * p + 1
     s = 1.0 - tau
     out = 0.0
     for j in range(p + 1, n + 1):
-        out += binom[j] * tau ** float(j) * s ** float(n - j)
+        out += binom[j] * _ipow(tau, j) * _ipow(s, n - j)
     return out
 
 
@@ -72,16 +84,17 @@ def bump_derivs_poly(x: float, a: float, b: float, p: int, K: float, binom: np.n
         return h, one_minus_h, 0.0, 0.0, 0.0
     s = 1.0 - t
     fp = float(p)
-    P = t**fp * s**fp
-    P1 = fp * t ** (fp - 1.0) * s ** (fp - 1.0) * (1.0 - 2.0 * t)
+    P = _ipow(t, p) * _ipow(s, p)
+    P1 = fp * _ipow(t, p - 1) * _ipow(s, p - 1) * (1.0 - 2.0 * t)
     if p == 1:
         P2 = -2.0
     else:
+        u = 1.0 - 2.0 * t
         P2 = fp * (
-            (fp - 1.0) * t ** (fp - 2.0) * s ** (fp - 2.0) * (1.0 - 2.0 * t) ** 2.0
-            - 2.0 * t ** (fp - 1.0) * s ** (fp - 1.0)
+            (fp - 1.0) * _ipow(t, p - 2) * _ipow(s, p - 2) * (u * u)
+            - 2.0 * _ipow(t, p - 1) * _ipow(s, p - 1)
         )
-    return h, one_minus_h, -K * P / L, -K * P1 / L**2.0, -K * P2 / L**3.0
+    return h, one_minus_h, -K * P / L, -K * P1 / (L * L), -K * P2 / _ipow(L, 3)
 
 
 @jit
@@ -101,7 +114,7 @@ def beta_derivs_poly(s: float, A: float, B: float, p: int, K: float, binom: np.n
     r3 = h3 / d
     beta1 = r1 / d
     beta2 = (r2 + 2.0 * (r1 * r1)) / d
-    beta3 = (r3 + 6.0 * r1 * r2 + 6.0 * r1**3.0) / d
+    beta3 = (r3 + 6.0 * r1 * r2 + 6.0 * _ipow(r1, 3)) / d
     # an inf - inf next to A resolves to the limit's sign (see potential.beta_derivs)
     if math.isnan(beta2):
         beta2 = np.inf

@@ -14,9 +14,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from formation_ctrl.control.gains import N_THETA, Gains, RobotDims
-from formation_ctrl.control.kernel import Kernel, resolve_kernel, stage_functions
+from formation_ctrl.control.kernel import Kernel, resolve_kernel
+from formation_ctrl.control.kernel_team import TeamConstants, sensing, team_law
 from formation_ctrl.control.neighbours import Neighbours, padded_indices, sensing_neighbours
-from formation_ctrl.control.stage_two import StageOneHeard
+from formation_ctrl.control.stage_one import stage_one
+from formation_ctrl.control.stage_two import StageOneHeard, stage_two
 from formation_ctrl.errors import ConfigError
 from formation_ctrl.reference import ReferenceSample
 
@@ -62,11 +64,6 @@ def _shaped(name: str, x: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
     return x
 
 
-def _per_robot(x: np.ndarray, own: bool) -> np.ndarray:
-    """``x`` as is, or (``own``) as a writable C-ordered copy."""
-    return np.array(x, dtype=float, order="C") if own else x
-
-
 def _padded(padded: tuple[np.ndarray, np.ndarray], n: int) -> tuple[np.ndarray, np.ndarray]:
     """Check the caller's padded neighbours: ``(idx, mask)`` (n, K) int / bool."""
     idx, mask = np.asarray(padded[0]), np.asarray(padded[1], dtype=bool)
@@ -92,27 +89,30 @@ class TeamLaw:
     continuous-time run pays only for the law itself per evaluation. Calling it is
     :func:`team_control`.
 
-    ``kernel``: ``"compiled"`` (the numba loops of :mod:`.kernel`) or ``"numpy"`` (the
-    vectorised stages); None (the default) takes ``"compiled"`` where it exists, i.e. for
-    the polynomial bump, and ``"numpy"`` for the smooth bump. Asking for ``"compiled"``
-    with the smooth bump is a ConfigError. The attribute ``kernel`` says which one runs.
+    ``kernel``: ``"compiled"`` (one compiled call, :func:`.kernel_team.team_law`) or
+    ``"numpy"`` (the vectorised stages); None (the default) takes ``"compiled"`` where it
+    exists, i.e. for the polynomial bump, and ``"numpy"`` for the smooth bump. Asking for
+    ``"compiled"`` with the smooth bump is a ConfigError. The attribute ``kernel`` says
+    which one runs.
     """
 
     def __init__(self, gains: Gains, dims: RobotDims, n: int, kernel: Kernel | None = None) -> None:
         gains.check_team(n)
         self.gains, self.n = gains, n
         self.kernel: Kernel = resolve_kernel(kernel, gains)
-        self._stage_one, self._stage_two = stage_functions(self.kernel)
         self.k0 = float(gains.k0)
-        # the compiled kernel reads the per-robot constants as (n, ...) arrays of its own
-        own = self.kernel == "compiled"
-        self.k = _per_robot(np.broadcast_to(gains.k, (n,)), own)
-        self.L = _per_robot(np.broadcast_to(gains.L, (n, 2, 2)), own)
-        self.Gamma = _per_robot(np.broadcast_to(gains.Gamma, (n, N_THETA, N_THETA)), own)
+        self.k = np.broadcast_to(gains.k, (n,))
+        self.L = np.broadcast_to(gains.L, (n, 2, 2))
+        self.Gamma = np.broadcast_to(gains.Gamma, (n, N_THETA, N_THETA))
         self.a_ij = np.broadcast_to(gains.a_ij, (n, n))
         self.b_ij = np.broadcast_to(gains.b_ij, (n, n))
-        self.r, self.b = (_per_robot(x, own) for x in dims.team(n))
+        self.r, self.b = dims.team(n)
         self.rows = np.arange(n)[:, None]
+        self._compiled = (
+            TeamConstants.of(gains, self.k, self.L, self.Gamma, self.r, self.b)
+            if self.kernel == "compiled"
+            else None
+        )
 
     def __call__(
         self,
@@ -146,6 +146,8 @@ class TeamLaw:
                 raise ConfigError("team_control: give neighbours or padded, not both")
             idx, mask = _padded(padded, n)
             nbr = None
+        elif neighbours is None and self._compiled is not None:
+            nbr, idx, mask = sensing(self._compiled, q)
         else:
             if neighbours is None:
                 nbr = sensing_neighbours(q, self.b_ij)
@@ -157,6 +159,10 @@ class TeamLaw:
                     )
                 nbr = nbr & ~np.eye(n, dtype=bool)
             idx, mask = padded_indices(nbr)
+        if self._compiled is not None:
+            f = team_law(self._compiled, pose, vel, theta_hat, offsets, idx, mask, ref)
+            varpi_ie = f.pop("varpi_ie")
+            return TeamOutput(**f, v_ie=varpi_ie[:, 0], w_ie=varpi_ie[:, 1], neighbours=nbr)
         nb = Neighbours(
             mask=mask,
             q=q[idx],
@@ -167,7 +173,7 @@ class TeamLaw:
             b=self.b_ij[self.rows, idx],
         )
         g = self.gains
-        s1 = self._stage_one(pose, vel, offsets, nb, ref, self.k0, g.psi_fn, g.bump_fn)
+        s1 = stage_one(pose, vel, offsets, nb, ref, self.k0, g.psi_fn, g.bump_fn)
         # exchange 2; padded slots hold 0, never a collided robot's non-finite values
         # (a NaN there would reach the numpy stage's slot sums as 0 * NaN)
         heard = StageOneHeard(
@@ -175,7 +181,7 @@ class TeamLaw:
             alpha_v_dot=np.where(mask, s1.alpha_v_dot[idx], 0.0),
             c=np.where(mask[..., None], s1.c[idx], 0.0),
         )
-        s2 = self._stage_two(
+        s2 = stage_two(
             s1,
             vel,
             nb,
