@@ -34,13 +34,30 @@ from contextlib import contextmanager
 from multiprocessing.process import BaseProcess
 from typing import Any, NoReturn
 
+import numpy as np
+
 from formation_ctrl.nodes.host import (
     ControllerProcessError,
     ControllerSpec,
     LockStepHost,
     default_names,
 )
-from formation_ctrl.nodes.worker import ERROR, OK, Wire, dumps, loads, serve
+from formation_ctrl.nodes.worker import (
+    ARRAY,
+    ARRAY_CALL,
+    CALL,
+    CLOSE,
+    DEFERRED,
+    ERROR,
+    GETATTR,
+    IN_DEFERRED,
+    OK,
+    SENT,
+    Wire,
+    dumps,
+    loads,
+    serve,
+)
 
 DEFAULT_START_METHOD = (
     "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
@@ -49,6 +66,10 @@ _PRELOAD = ["numpy", "formation_ctrl.nodes.worker"]
 """Imported once by the fork server, so that its forks inherit them."""
 _GRACE = 0.5
 """Seconds a worker gets to exit after SIGTERM (and after ``close``) before SIGKILL."""
+
+
+def _is_float_vector(x: Any) -> bool:
+    return type(x) is np.ndarray and x.dtype == np.float64 and x.ndim == 1
 
 
 _ONE_THREAD = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
@@ -94,7 +115,9 @@ class ProcessHost(LockStepHost):
     ``timeout`` [s]: the longest a request may take before the worker counts as hung;
     ``start_timeout`` [s]: the same for starting and building; ``preload``: modules the
     fork server imports once when it starts (with the first host of a run), besides
-    numpy and the factories' modules. The fork server of Python 3.11 does not see the
+    numpy and the factories' modules; a worker of a fork server started without them (by
+    an earlier host) imports them itself before building its controller, within
+    ``start_timeout``. The fork server of Python 3.11 does not see the
     parent's ``sys.path`` additions, so only installed modules preload. Every worker
     re-runs the parent's ``__main__`` script (as with ``spawn``; it must guard its entry
     point): preloading what that script imports (e.g. ``pytest``) makes this cheap.
@@ -122,24 +145,30 @@ class ProcessHost(LockStepHost):
         self._conns: list[Wire] = []
         self._poller = select.poll()
         self._fds: dict[int, tuple[bool, int]] = {}  # fd -> (is the exit sentinel, robot)
+        self._pending: list[bytes] | None = None  # each robot's deferred advance (its body)
+        self._carrying_deferred = False  # the request in flight carries the deferred advance
         self._finalizer = weakref.finalize(self, _terminate, self._processes, self._conns)
         context = multiprocessing.get_context(start_method or DEFAULT_START_METHOD)
+        self._progress = context.RawArray("i", len(specs))
         if context.get_start_method() == "forkserver":
             modules = {spec.factory.__module__ for spec in specs} | set(preload)
             context.set_forkserver_preload([*_PRELOAD, *sorted(modules - set(_PRELOAD))])
         try:
             with _single_threaded_children():
-                self._start(context, specs)
+                self._start(context, specs, list(preload))
             self._collect("start", start_timeout)
         except BaseException:
             self._finalizer()
             raise
 
-    def _start(self, context: Any, specs: Sequence[ControllerSpec]) -> None:
-        for name, spec in zip(self.names, specs, strict=True):
+    def _start(self, context: Any, specs: Sequence[ControllerSpec], imports: list[str]) -> None:
+        for i, (name, spec) in enumerate(zip(self.names, specs, strict=True)):
             parent_end, child_end = socket.socketpair()
             process = context.Process(
-                target=serve, args=(child_end, spec), name=f"formation_ctrl {name}", daemon=True
+                target=serve,
+                args=(child_end, spec, self._progress, i, imports),
+                name=f"formation_ctrl {name}",
+                daemon=True,
             )
             self._processes.append(process)
             self._conns.append(Wire(parent_end))
@@ -150,7 +179,6 @@ class ProcessHost(LockStepHost):
                 raise ControllerProcessError(name, "start", 0, reason) from exc
             finally:
                 child_end.close()
-            i = len(self._conns) - 1
             for fd, is_sentinel in ((parent_end.fileno(), False), (process.sentinel, True)):
                 self._poller.register(fd, select.POLLIN)
                 self._fds[fd] = (is_sentinel, i)
@@ -164,11 +192,9 @@ class ProcessHost(LockStepHost):
     def closed(self) -> bool:
         return not self._finalizer.alive
 
-    def call(self, method: str, per_robot_args: Sequence[tuple[Any, ...]]) -> list[Any]:
-        """As :meth:`LockStepHost.call`; an object passed to several robots in one call
-        (a broadcast heard by many) is pickled once."""
-        self._check_count(method, per_robot_args)
-        packed: dict[int, bytes] = {}  # by id: the objects stay alive in per_robot_args
+    def _body(self, method: str, args: tuple[Any, ...], packed: dict[int, bytes]) -> bytes:
+        """``(method, packed_args)`` pickled; ``packed`` holds the pickles made so far, by
+        object id (the objects stay alive in the caller's arguments)."""
 
         def pack(obj: Any) -> bytes:
             data = packed.get(id(obj))
@@ -176,28 +202,51 @@ class ProcessHost(LockStepHost):
                 data = packed[id(obj)] = dumps(obj)
             return data
 
+        return dumps(
+            (method, tuple([pack(x) for x in a] if isinstance(a, list) else pack(a) for a in args))
+        )
+
+    def call(self, method: str, per_robot_args: Sequence[tuple[Any, ...]]) -> list[Any]:
+        """As :meth:`LockStepHost.call`; an object passed to several robots in one call
+        (a broadcast heard by many) is pickled once, and a lone 1-D float64 array argument
+        is sent as its raw bytes."""
+        self._check_count(method, per_robot_args)
+        packed: dict[int, bytes] = {}
+        head = ARRAY_CALL + method.encode() + b"\0"
         messages = [
-            dumps(
-                (
-                    "call",
-                    method,
-                    tuple([pack(x) for x in a] if isinstance(a, list) else pack(a) for a in args),
-                )
-            )
+            head + args[0].tobytes()
+            if len(args) == 1 and _is_float_vector(args[0])
+            else CALL + self._body(method, args, packed)
             for args in per_robot_args
         ]
         return self._exchange(method, messages)
 
+    def advance(self, dt: float, per_robot_args: Sequence[Any]) -> None:
+        """As :meth:`LockStepHost.advance`, sent with the next request (in the same write,
+        served first): one round trip per tick saved. A failure of the advance is reported
+        with that next request as ``during advance`` at this tick. ``close`` drops an
+        advance no request followed (its controllers are discarded)."""
+        self._check_count("advance per_robot_args", per_robot_args)
+        if self.closed:
+            raise ControllerProcessError("host", "advance", self.ticks, "the host is closed")
+        if self._pending is not None:  # two advances in a row: the first one on its own
+            self._exchange("advance", [CALL + body for body in self._take_pending()])
+        packed: dict[int, bytes] = {}
+        self._pending = [self._body("advance", (dt, x), packed) for x in per_robot_args]
+        self.ticks += 1
+
     def attribute(self, name: str) -> list[Any]:
-        return self._exchange(f"getattr {name}", [dumps(("getattr", name))] * len(self.names))
+        message = GETATTR + name.encode()
+        return self._exchange(f"getattr {name}", [message] * len(self.names))
 
     def close(self) -> None:
         """Ask every worker to exit, wait up to 0.5 s, then terminate what is left."""
         if self.closed:
             return
+        self._pending = None
         for conn in self._conns:
             try:
-                conn.send(dumps(("close",)))
+                conn.send(CLOSE)
             except OSError:
                 pass  # that worker is gone already
         deadline = time.monotonic() + _GRACE
@@ -205,19 +254,31 @@ class ProcessHost(LockStepHost):
             p.join(max(deadline - time.monotonic(), 0.0))
         self._finalizer()
 
+    def _take_pending(self) -> list[bytes]:
+        pending, self._pending = self._pending or [], None
+        return pending
+
     def _exchange(self, request: str, messages: list[bytes]) -> list[Any]:
         if self.closed:
             raise ControllerProcessError("host", request, self.ticks, "the host is closed")
+        deferred = self._take_pending()
+        self._carrying_deferred = bool(deferred)
         try:
             for i, message in enumerate(messages):
                 try:
-                    self._conns[i].send(message)
+                    if deferred:
+                        self._progress[i] = SENT
+                        self._conns[i].send(DEFERRED + deferred[i], message)
+                    else:
+                        self._conns[i].send(message)
                 except OSError:
                     self._fail(i, request, self._death(i))
             return self._collect(request, self.timeout)
         except BaseException:
             self._finalizer()  # no worker outlives a failed or interrupted request
             raise
+        finally:
+            self._carrying_deferred = False
 
     def _collect(self, request: str, timeout: float) -> list[Any]:
         """Read one reply from every worker, watching their sentinels and the clock."""
@@ -248,10 +309,12 @@ class ProcessHost(LockStepHost):
             reply = self._conns[i].recv()
         except (EOFError, OSError):
             self._fail(i, request, self._death(i))
-        body = memoryview(reply)[len(OK) :]
-        if reply.startswith(OK):
+        kind, body = reply[:1], memoryview(reply)[1:]
+        if kind == ARRAY:
+            return np.frombuffer(reply, dtype=np.float64, offset=1).copy()
+        if kind == OK:
             return loads(body)
-        if not reply.startswith(ERROR):
+        if kind != ERROR:
             self._fail(i, request, f"unreadable reply {reply[:16]!r}")
         type_name, message, traceback_text = loads(body)
         self._fail(i, request, f"controller raised {type_name}: {message}", traceback_text)
@@ -269,5 +332,10 @@ class ProcessHost(LockStepHost):
     def _fail(
         self, i: int, request: str, reason: str, traceback_text: str | None = None
     ) -> NoReturn:
+        """Stop every worker and raise for robot ``i``: at the deferred advance if that is
+        where its worker was (its progress counter), else at ``request``."""
+        tick = self.ticks
+        if self._carrying_deferred and self._progress[i] == IN_DEFERRED:
+            request, tick = "advance", tick - 1
         self._finalizer()
-        raise ControllerProcessError(self.names[i], request, self.ticks, reason, traceback_text)
+        raise ControllerProcessError(self.names[i], request, tick, reason, traceback_text)

@@ -1,17 +1,31 @@
 """The loop one robot's controller process runs, and the messages it exchanges.
 
-Wire protocol: length-prefixed messages over a Unix socket pair (:class:`Wire`):
+Wire protocol: length-prefixed messages over a Unix socket pair (:class:`Wire`), each
+request a kind byte and its body:
 
-- requests, one pickled tuple each: ``("call", method, packed_args)``, ``("getattr",
-  name)``, ``("close",)``. ``packed_args`` holds, for each argument, its own pickle
-  (``bytes``), or for a list argument the list of its elements' pickles: the parent
-  pickles a message once however many robots hear it;
-- replies: ``OK + dumps(value)`` or ``ERROR + dumps((type_name, message, traceback))``;
-- the worker sends one reply when its controller is built (or failed to build) and one
-  per ``call`` / ``getattr``; ``close`` and a closed socket end the loop.
+- ``CALL + dumps((method, packed_args))``: ``packed_args`` holds, for each argument, its
+  own pickle (``bytes``), or for a list argument the list of its elements' pickles: the
+  parent pickles a message once however many robots hear it;
+- ``ARRAY_CALL + method + NUL + raw float64 bytes``: a call whose only argument is a
+  1-D float64 array (the fixed-layout messages of
+  :mod:`formation_ctrl.runner.robot_node`), sent without pickling;
+- ``DEFERRED + dumps((method, packed_args))``: a call that is answered only if it fails;
+  the parent sends it in the same write as the request that follows it (``advance`` of
+  tick k with ``stage_one`` of tick k+1: one round trip instead of two);
+- ``GETATTR + name``; ``CLOSE``.
 
-Numpy arrays travel as raw bytes + dtype + shape (:func:`dumps`), several times cheaper
-than numpy's own pickling for the small arrays messages carry.
+Replies: ``OK + dumps(value)``, ``ARRAY + raw bytes`` for a 1-D float64 array value, or
+``ERROR + dumps((type_name, message, traceback))``. The worker sends one reply
+when its controller is built (or failed to build) and one per request other than a
+deferred call that succeeded; ``CLOSE`` and a closed socket end the loop.
+
+``progress`` (shared with the parent, one int per robot) says where a worker is in a
+request that carries a deferred call: the parent writes ``SENT`` before sending it, the
+worker ``IN_DEFERRED`` when it starts the deferred call and ``IN_MAIN`` when that is done,
+so that a worker that dies or hangs is reported at the call it was in.
+
+Numpy arrays inside pickles travel as raw bytes + dtype + shape (:func:`dumps`), several
+times cheaper than numpy's own pickling for the small arrays messages carry.
 
 The worker ignores SIGINT (Ctrl+C reaches the whole process group: the parent decides and
 closes its workers) and exits by itself as soon as its parent process is gone, even while
@@ -21,6 +35,7 @@ its controller is busy: a watchdog thread waits on the parent's sentinel.
 from __future__ import annotations
 
 import copyreg
+import importlib
 import io
 import multiprocessing
 import os
@@ -58,8 +73,9 @@ class Wire:
     def fileno(self) -> int:
         return self.sock.fileno()
 
-    def send(self, data: bytes) -> None:
-        self.sock.sendall(_HEADER.pack(len(data)) + data)
+    def send(self, *messages: bytes) -> None:
+        """Send the messages in order, with one system call."""
+        self.sock.sendall(b"".join(_HEADER.pack(len(m)) + m for m in messages))
 
     def recv(self) -> bytes:
         """The next message; blocks until it is complete. EOFError once the peer is gone."""
@@ -80,8 +96,12 @@ class Wire:
         self.sock.close()
 
 
-OK = b"o"
-ERROR = b"e"
+CALL, ARRAY_CALL, DEFERRED, GETATTR, CLOSE = b"c", b"a", b"d", b"g", b"q"
+"""Request kinds (first byte)."""
+OK, ARRAY, ERROR = b"o", b"f", b"e"
+"""Reply kinds (first byte)."""
+SENT, IN_DEFERRED, IN_MAIN = 0, 1, 2
+"""Values of a worker's ``progress`` during a request that carries a deferred call."""
 
 
 def _rebuild_array(data: bytes, dtype: str, shape: tuple[int, ...]) -> np.ndarray:
@@ -121,6 +141,13 @@ def error_reply(exc: BaseException) -> bytes:
     return ERROR + dumps((type(exc).__name__, message, text))
 
 
+def value_reply(value: Any) -> bytes:
+    """``ARRAY + raw bytes`` for a 1-D float64 array, else ``OK + dumps(value)``."""
+    if type(value) is np.ndarray and value.dtype == np.float64 and value.ndim == 1:
+        return ARRAY + value.tobytes()
+    return OK + dumps(value)
+
+
 def _exit_with_parent() -> None:
     parent = multiprocessing.parent_process()
     if parent is None:
@@ -134,27 +161,32 @@ def _exit_with_parent() -> None:
     threading.Thread(target=watch, name="parent-watchdog", daemon=True).start()
 
 
-def _reply(controller: Any, request: tuple[Any, ...]) -> bytes:
-    try:
-        if request[0] == "call":
-            _, method, packed_args = request
-            value = getattr(controller, method)(*unpack(packed_args))
-        elif request[0] == "getattr":
-            value = getattr(controller, request[1])
-        else:
-            raise ValueError(f"unknown request {request[0]!r}")
-        return OK + dumps(value)
-    except Exception as exc:  # reported to the parent, which raises it with the robot's name
-        return error_reply(exc)
+def _answer(controller: Any, kind: bytes, request: bytes) -> Any:
+    """The value a request asks for (raises what the controller raises)."""
+    if kind == ARRAY_CALL:
+        end = request.index(b"\0")
+        arg = np.frombuffer(request, dtype=np.float64, offset=end + 1).copy()
+        return getattr(controller, request[1:end].decode())(arg)
+    if kind in (CALL, DEFERRED):
+        method, packed_args = loads(memoryview(request)[1:])
+        return getattr(controller, method)(*unpack(packed_args))
+    if kind == GETATTR:
+        return getattr(controller, request[1:].decode())
+    raise ValueError(f"unknown request {kind!r}")
 
 
-def serve(sock: socket.socket, spec: ControllerSpec) -> None:
-    """Build the controller from ``spec``, then answer requests on ``sock`` until told to
-    close."""
+def serve(
+    sock: socket.socket, spec: ControllerSpec, progress: Any, index: int, imports: list[str]
+) -> None:
+    """Import ``imports`` (a no-op for what the fork server imported already), build the
+    controller from ``spec``, then answer requests on ``sock`` until told to close;
+    ``progress[index]`` is this worker's progress counter (module docstring)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     _exit_with_parent()
     wire = Wire(sock)
     try:
+        for module in imports:
+            importlib.import_module(module)
         controller = spec.build()
     except Exception as exc:
         wire.send(error_reply(exc))
@@ -162,9 +194,20 @@ def serve(sock: socket.socket, spec: ControllerSpec) -> None:
     wire.send(OK + dumps(None))
     while True:
         try:
-            request = loads(wire.recv())
+            request = wire.recv()
         except (EOFError, OSError):
             return
-        if request[0] == "close":
+        kind = request[:1]
+        if kind == CLOSE:
             return
-        wire.send(_reply(controller, request))
+        if kind == DEFERRED:
+            progress[index] = IN_DEFERRED
+        try:
+            value = _answer(controller, kind, request)
+        except Exception as exc:  # reported to the parent, which raises it with the robot's name
+            wire.send(error_reply(exc))
+            continue
+        if kind == DEFERRED:
+            progress[index] = IN_MAIN
+        else:
+            wire.send(value_reply(value))

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from formation_ctrl.control import Gains, RobotDims, StageOneMsg, StateMsg
+from formation_ctrl.control import Gains, RobotDims
 from formation_ctrl.control.gains import N_THETA
 from formation_ctrl.control.kernel import Kernel, resolve_kernel, stage_functions
 from formation_ctrl.control.neighbours import Neighbours
@@ -25,13 +25,14 @@ from formation_ctrl.control.stage_two import StageOneHeard
 from formation_ctrl.nodes import ControllerSpec, InProcessHost, ProcessHost
 from formation_ctrl.physical import AdaptationOptions, adaptation_rate, limit_torque
 from formation_ctrl.reference import ReferenceSample
-from formation_ctrl.runner.robot_node import NodeOutput, RobotNode
+from formation_ctrl.runner.robot_node import OUTPUT_FIELDS, RobotNode, pack_reference
 from formation_ctrl.sensing import HeardStates
 
 
 @dataclass(frozen=True)
 class TeamTick:
-    """The team's control for one tick, robot on axis 0 (see :class:`NodeOutput`)."""
+    """The team's control for one tick, robot on axis 0 (see
+    :data:`~formation_ctrl.runner.robot_node.OUTPUT_FIELDS`)."""
 
     tau: np.ndarray
     tau_requested: np.ndarray
@@ -115,6 +116,11 @@ class VectorisedTeam:
         """Nothing to release."""
 
 
+_WARM_UP = ["formation_ctrl.runner.node_warmup"]
+"""What the fork server of the worker processes imports first: it loads the compiled law
+once for every worker (:mod:`formation_ctrl.runner.node_warmup`)."""
+
+
 class HostedTeam:
     """One :class:`RobotNode` per robot on a lock-step host (in-process or processes)."""
 
@@ -125,44 +131,42 @@ class HostedTeam:
             ControllerSpec(
                 RobotNode,
                 (i, setup.offsets[i], setup.dims.row(i), setup.gains, setup.theta_hat0[i],
-                 setup.torque_limit, setup.adaptation, setup.control_dt),
+                 setup.torque_limit, setup.adaptation, setup.control_dt, setup.kernel),
             )
             for i in range(n)
         ]
         if processes:
-            self.host = ProcessHost(specs, names=setup.names, timeout=timeout)
+            self.host = ProcessHost(specs, names=setup.names, timeout=timeout, preload=_WARM_UP)
         else:
             self.host = InProcessHost(specs, names=setup.names)
 
     def tick(
         self, heard: HeardStates, pose: np.ndarray, vel: np.ndarray, ref: ReferenceSample
     ) -> TeamTick:
+        """Exchange 1 and 2 in the fixed layouts of :mod:`~formation_ctrl.runner.robot_node`:
+        robot i gets its own state and, row by row, the broadcasts it heard."""
         n = pose.shape[0]
-        offsets = self.setup.offsets
-        own = [StateMsg(i, pose[i], vel[i], offsets[i]) for i in range(n)]
-        heard_msgs: list[list[StateMsg]] = []
-        for i in range(n):
-            senders, rx_pose, rx_vel, rx_offset = heard.rows(i)
-            heard_msgs.append([
-                StateMsg(int(j), rx_pose[k], rx_vel[k], rx_offset[k])
-                for k, j in enumerate(senders)
-            ])
-        stage_one_msgs: list[StageOneMsg] = self.host.stage_one(own, heard_msgs, ref)
-        heard_two = [
-            [stage_one_msgs[int(j)] for j in heard.rows(i)[0]] for i in range(n)
-        ]
-        outs: list[NodeOutput] = self.host.stage_two(heard_two)
-        return TeamTick(
-            tau=np.array([o.tau for o in outs]),
-            tau_requested=np.array([o.tau_requested for o in outs]),
-            saturated=np.array([o.saturated for o in outs]),
-            theta_hat=np.array([o.theta_hat for o in outs]),
-            rate=np.array([o.rate for o in outs]),
-            alpha_phi=np.array([o.alpha_phi for o in outs]),
-            alpha_v=np.array([o.alpha_v for o in outs]),
-            alpha_w=np.array([o.alpha_w for o in outs]),
-            phi_e=np.array([o.phi_e for o in outs]),
+        senders = np.arange(n, dtype=float)[:, None]
+        own = np.hstack([senders, pose, vel, self.setup.offsets])
+        index = heard.heard.index
+        received = np.concatenate(
+            [index[..., None].astype(float), heard.pose, heard.vel, heard.offset], axis=2
         )
+        count = heard.heard.count
+        ref_row = pack_reference(ref)
+        ones = np.array(self.host.call("stage_one", [
+            (np.concatenate([ref_row, own[i], received[i, : count[i]].ravel()]),)
+            for i in range(n)
+        ]))  # fmt: skip
+        out = np.array(
+            self.host.call("stage_two", [(ones[index[i, : count[i]]].ravel(),) for i in range(n)])
+        )
+        f = {name: out[:, cols] for name, cols in OUTPUT_FIELDS.items()}
+        return TeamTick(
+            tau=f["tau"], tau_requested=f["tau_requested"], saturated=f["saturated"][:, 0] != 0.0,
+            theta_hat=f["theta_hat"], rate=f["rate"], alpha_phi=f["alpha_phi"][:, 0],
+            alpha_v=f["alpha_v"][:, 0], alpha_w=f["alpha_w"][:, 0], phi_e=f["phi_e"][:, 0],
+        )  # fmt: skip
 
     def advance(self, dt: float) -> None:
         self.host.advance(dt, [None] * len(self.setup.names))

@@ -4,38 +4,66 @@ named adaptation options of :mod:`formation_ctrl.physical`.
 A :class:`RobotNode` is what a controller process hosts in ``--processes`` mode (and what
 the in-process per-robot path hosts): it sees its own state, the messages it heard, the
 reference, its dimensions, gains and torque limit — never a true mass, inertia or damping.
+
+Its messages are fixed-layout float64 vectors, so that a process host sends them as raw
+bytes (:mod:`formation_ctrl.nodes.worker`): the contents of
+:class:`~formation_ctrl.control.StateMsg`, :class:`~formation_ctrl.control.StageOneMsg`
+and :class:`~formation_ctrl.reference.ReferenceSample`, field by field in their order,
+with a sender's index as a float (exact below 2**53):
+
+- a state message: ``STATE = [sender, x, y, phi, v, w, l_x, l_y]``;
+- a reference sample: ``REF = [q_od (2), q_od_dot (2), q_od_ddot (2), phi_od, phi_od_dot,
+  phi_od_ddot, u_od, u_od_dot, u_od_ddot]``;
+- a stage-one message: ``ONE = [sender, alpha_v, alpha_v_dot, c_x, c_y]``;
+- the node's output after stage two: ``OUT`` (:data:`OUTPUT_FIELDS`).
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import dataclass
-
 import numpy as np
 
 from formation_ctrl.control import Gains, RobotController, RobotDims, StageOneMsg, StateMsg
+from formation_ctrl.control.kernel import Kernel
 from formation_ctrl.physical import AdaptationOptions, adaptation_rate, limit_torque
 from formation_ctrl.reference import ReferenceSample
 
+STATE_WIDTH = 8
+REF_WIDTH = 12
+ONE_WIDTH = 5
+OUTPUT_FIELDS: dict[str, slice] = {
+    "tau": slice(0, 2),  # applied after the actuator limit [N m]
+    "tau_requested": slice(2, 4),  # the law's [N m]
+    "saturated": slice(4, 5),  # 1.0 when a wheel torque was clipped, else 0.0
+    "theta_hat": slice(5, 13),  # the estimate used this tick
+    "rate": slice(13, 21),  # the update actually applied (eq. 46 unless an option changed it)
+    "alpha_phi": slice(21, 22),
+    "alpha_v": slice(22, 23),
+    "alpha_w": slice(23, 24),
+    "phi_e": slice(24, 25),
+}
+"""Where each output lies in ``OUT`` (25 values)."""
+OUTPUT_WIDTH = 25
 
-@dataclass(frozen=True)
-class NodeOutput:
-    """What robot i reports after a tick's second exchange.
 
-    ``tau`` (2,) applied after the actuator limit and ``tau_requested`` (2,) the law's
-    [N m]; ``saturated``; ``theta_hat`` (8,) the estimate used this tick; ``rate`` (8,) the
-    update actually applied (eq. 46 unless an option changed it); virtual controls.
-    """
+def pack_reference(ref: ReferenceSample) -> np.ndarray:
+    """``REF`` of the module docstring."""
+    return np.concatenate([
+        ref.q_od, ref.q_od_dot, ref.q_od_ddot,
+        [ref.phi_od, ref.phi_od_dot, ref.phi_od_ddot, ref.u_od, ref.u_od_dot, ref.u_od_ddot],
+    ])  # fmt: skip
 
-    tau: np.ndarray
-    tau_requested: np.ndarray
-    saturated: bool
-    theta_hat: np.ndarray
-    rate: np.ndarray
-    alpha_phi: float
-    alpha_v: float
-    alpha_w: float
-    phi_e: float
+
+def unpack_reference(a: np.ndarray) -> ReferenceSample:
+    """The :class:`ReferenceSample` that :func:`pack_reference` packed into ``a``."""
+    return ReferenceSample(
+        q_od=a[0:2].copy(), q_od_dot=a[2:4].copy(), q_od_ddot=a[4:6].copy(),
+        phi_od=float(a[6]), phi_od_dot=float(a[7]), phi_od_ddot=float(a[8]),
+        u_od=float(a[9]), u_od_dot=float(a[10]), u_od_ddot=float(a[11]),
+    )  # fmt: skip
+
+
+def _state(row: np.ndarray) -> StateMsg:
+    return StateMsg(int(row[0]), row[1:4].copy(), row[4:6].copy(), row[6:8].copy())
 
 
 class RobotNode:
@@ -51,8 +79,11 @@ class RobotNode:
         torque_limit: float | None,
         adaptation: AdaptationOptions,
         control_dt: float,
+        kernel: Kernel | None = None,
     ) -> None:
-        self.controller = RobotController(index, offset, dims, gains, theta_hat0, adapt=True)
+        self.controller = RobotController(
+            index, offset, dims, gains, theta_hat0, adapt=True, kernel=kernel
+        )
         self.torque_limit = torque_limit
         self.adaptation = adaptation
         self.control_dt = control_dt
@@ -62,12 +93,19 @@ class RobotNode:
     def theta_hat(self) -> np.ndarray:
         return self.controller.theta_hat
 
-    def stage_one(
-        self, own: StateMsg, heard: Sequence[StateMsg], ref: ReferenceSample
-    ) -> StageOneMsg:
-        return self.controller.stage_one(own, heard, ref)
+    def stage_one(self, packed: np.ndarray) -> np.ndarray:
+        """``packed = [REF, own STATE, one STATE per broadcast heard]`` -> ``ONE``."""
+        ref = unpack_reference(packed[:REF_WIDTH])
+        rows = packed[REF_WIDTH:].reshape(-1, STATE_WIDTH)
+        msg = self.controller.stage_one(_state(rows[0]), [_state(r) for r in rows[1:]], ref)
+        return np.concatenate([[msg.sender, msg.alpha_v, msg.alpha_v_dot], msg.c])
 
-    def stage_two(self, heard: Sequence[StageOneMsg]) -> NodeOutput:
+    def stage_two(self, packed: np.ndarray) -> np.ndarray:
+        """``packed = [one ONE per stage-one broadcast heard]`` -> ``OUT``."""
+        heard = [
+            StageOneMsg(int(r[0]), float(r[1]), float(r[2]), r[3:5].copy())
+            for r in packed.reshape(-1, ONE_WIDTH)
+        ]
         out = self.controller.stage_two(heard)
         tau, saturated = limit_torque(out.tau[None], self.torque_limit)
         theta_hat = self.controller.theta_hat
@@ -75,11 +113,10 @@ class RobotNode:
             out.theta_hat_dot[None], theta_hat[None], saturated, self.adaptation, self.control_dt
         )[0]
         self._rate = rate
-        return NodeOutput(
-            tau=tau[0], tau_requested=out.tau, saturated=bool(saturated[0]),
-            theta_hat=theta_hat.copy(), rate=rate, alpha_phi=out.alpha_phi,
-            alpha_v=out.alpha_v, alpha_w=out.alpha_w, phi_e=out.phi_e,
-        )  # fmt: skip
+        return np.concatenate([
+            tau[0], out.tau, [float(saturated[0])], theta_hat, rate,
+            [out.alpha_phi, out.alpha_v, out.alpha_w, out.phi_e],
+        ])  # fmt: skip
 
     def advance(self, dt: float, _unused: object = None) -> None:
         """Integrate theta_hat over the control period with this tick's applied rate."""

@@ -1,0 +1,60 @@
+"""Imported by the fork server of ``--processes`` runs, never by the runner itself: one
+tick of two made-up :class:`~formation_ctrl.runner.robot_node.RobotNode` s loads the
+compiled law (:mod:`formation_ctrl.control.kernel`, numba's on-disk cache) into the fork
+server, so that every worker forked from it starts with the law loaded.
+
+Without it each worker loads (or compiles) the law in its first tick: measured 0.5–1 s of
+CPU per worker, 10 workers on 2 cores ≈ 4–8 s for the first tick, past the 5 s a request
+may take (the run stops with "no reply … (hung)"). Compiled code is specialised by
+argument types, so the tick covers both forms of the pair gains ``a_ij, b_ij`` (a scalar
+for the team, or an (N, N) matrix) and a robot that hears one neighbour and one that hears
+none; a type it does not cover is compiled by the worker that first needs it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from formation_ctrl.control import Gains, RobotDims
+from formation_ctrl.control.gains import N_THETA
+from formation_ctrl.control.kernel import supports
+from formation_ctrl.physical import AdaptationOptions
+from formation_ctrl.reference import ReferenceSample
+from formation_ctrl.runner.robot_node import RobotNode, pack_reference
+
+_REF = ReferenceSample(
+    q_od=np.zeros(2), q_od_dot=np.array([1.0, 0.0]), q_od_ddot=np.zeros(2),
+    phi_od=0.0, phi_od_dot=0.0, phi_od_ddot=0.0, u_od=1.0, u_od_dot=0.0, u_od_ddot=0.0,
+)  # fmt: skip
+
+
+def _tick(pair_gains: float | np.ndarray) -> None:
+    """Robot 0 hears robot 1 at 3 m (inside b_ij = 5 m), robot 1 hears nobody."""
+    gains = Gains(k0=1.0, k=1.0, L=np.eye(2), Gamma=np.eye(N_THETA), a_ij=pair_gains,
+                  b_ij=5.0 * np.ones_like(pair_gains) if np.ndim(pair_gains) else 5.0)  # fmt: skip
+    if not supports(gains.psi_fn, gains.bump_fn):
+        return
+    offsets = np.array([[0.0, 0.0], [0.0, 3.0]])
+    dims, theta_hat0 = RobotDims(r=0.1, b=0.2), np.ones(N_THETA)
+    nodes = [
+        RobotNode(i, offsets[i], dims, gains, theta_hat0, None, AdaptationOptions(), 0.01)
+        for i in range(2)
+    ]
+    states = np.array([[i, 0.1, 3.0 * i, 0.2, 1.0, 0.0, *offsets[i]] for i in range(2)])
+    ref = pack_reference(_REF)
+    ones = [nodes[0].stage_one(np.concatenate([ref, states[0], states[1]])),
+            nodes[1].stage_one(np.concatenate([ref, states[1]]))]  # fmt: skip
+    nodes[0].stage_two(ones[1])
+    nodes[1].stage_two(np.zeros(0))
+    for node in nodes:
+        node.advance(0.01)
+
+
+def warm_up() -> None:
+    """Run :func:`_tick` with team-wide and with per-pair gains ``a_ij``, ``b_ij``."""
+    with np.errstate(all="ignore"):
+        _tick(1.0)
+        _tick(np.ones((2, 2)))
+
+
+warm_up()
