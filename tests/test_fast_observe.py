@@ -1,0 +1,109 @@
+"""The per-tick shortcuts of the observer and the fault monitor change nothing: the
+unrecorded ticks' gaps (dense up to 100 robots, KD-tree above) are team_gaps' numbers,
+and the monitor, which skips its searches on quiet ticks, logs and counts the same
+episodes as the full search at every tick."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from formation_ctrl.control import Gains, RobotDims
+from formation_ctrl.params import PAPER_ROBOT
+from formation_ctrl.plants.base import TeamState
+from formation_ctrl.recording.gaps import team_gaps
+from formation_ctrl.reference import Sinusoid
+from formation_ctrl.runner.controllers import TeamTick
+from formation_ctrl.runner.events import FaultMonitor, violating_pairs
+from formation_ctrl.runner.observe import Observer
+from formation_ctrl.scenario.schema import Faults
+
+
+class _Events:
+    """A recorder that only keeps the events logged to it."""
+
+    def __init__(self) -> None:
+        self.events: list[tuple[float, str, str]] = []
+
+    def log_event(self, t: float, kind: str, message: str) -> None:
+        self.events.append((t, kind, message))
+
+
+def _full_search(monitor: FaultMonitor, q: np.ndarray, R_lo: np.ndarray, t: float) -> None:
+    """FaultMonitor.gaps / contacts as they were before the quiet-tick shortcut: the pair
+    search at every tick."""
+    gaps = team_gaps(q, R_lo)
+    monitor._episodes("safety_violation", violating_pairs(gaps.distances, R_lo), t, 0,
+                      "safety-disc violation", f" (min gap {gaps.min_gap:.4g} m)")  # fmt: skip
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.integers(2, 12), st.floats(0.0, 0.6))
+def test_monitor_counts_and_logs_what_the_full_search_does(seed, n, overlap_rate) -> None:
+    """Over a run of snapshots where pairs enter and leave violation, the monitor with its
+    shortcut logs the same events and counts the same episodes as the search at every
+    tick; contacts and MuJoCo warnings likewise."""
+    rng = np.random.default_rng(seed)
+    R_lo = rng.uniform(0.3, 1.0, n)
+    fast_rec, full_rec = _Events(), _Events()
+    faults = Faults(safety_violation="record", contact="record", instability="record")
+    names = [f"r{i}" for i in range(n)]
+    fast, full = FaultMonitor(faults, fast_rec, names), FaultMonitor(faults, full_rec, names)
+    base = 4.0 * np.column_stack([np.arange(n), np.zeros(n)])
+    for k in range(30):
+        q = base + rng.normal(0.0, 0.2, (n, 2))
+        if rng.random() < overlap_rate:  # push a random pair into overlap
+            i, j = rng.choice(n, size=2, replace=False)
+            q[j] = q[i] + rng.uniform(0.0, R_lo[i] + R_lo[j]) * np.array([1.0, 0.0])
+        t = 0.01 * k
+        gaps = team_gaps(q, R_lo)
+        fast.gaps(gaps.distances, R_lo, gaps.min_gap, t, 0)
+        _full_search(full, q, R_lo, t)
+        contacts = np.array([[0, 1]]) if rng.random() < overlap_rate else np.zeros((0, 2), int)
+        warnings = ["Nan, Inf or huge value in QACC"] if rng.random() < overlap_rate else []
+        fast.contacts(contacts, t, 0)
+        fast.warnings(warnings, t, 0, reset=False)
+        full._episodes("contact", {(0, 1)} if len(contacts) else set(), t, 0,
+                       "robot-robot contact")  # fmt: skip
+        full._episodes("instability", set(warnings), t, 0, "MuJoCo warning")
+    assert fast_rec.events == full_rec.events
+    assert fast.counts == full.counts
+
+
+def _observer_case(n: int, seed: int):
+    rng = np.random.default_rng(seed)
+    columns = int(np.ceil(np.sqrt(n)))
+    q = 3.0 * np.column_stack([np.arange(n) % columns, np.arange(n) // columns])
+    q = q + rng.normal(0.0, 0.6, (n, 2))  # some pairs overlap (R_lo = 1.2)
+    pose = np.column_stack([q, rng.uniform(-np.pi, np.pi, n)])
+    vel = np.column_stack([rng.uniform(0.5, 2.0, n), rng.uniform(-1.0, 1.0, n)])
+    state = TeamState(t=0.0, pose=pose, vel=vel, omega=np.zeros((n, 2)), body_vel=vel.copy())
+    gains = Gains(k0=0.1, k=2.0, L=4.0 * np.eye(2), Gamma=0.2 * np.eye(8), a_ij=1.0, b_ij=4.0)
+    R_lo = np.full(n, 1.2)
+    observer = Observer((PAPER_ROBOT,) * n, q.copy(), R_lo, gains, RobotDims(r=0.15, b=0.3),
+                        lyapunov=False)  # fmt: skip
+    tick = TeamTick(
+        tau=np.zeros((n, 2)), tau_requested=np.zeros((n, 2)), saturated=np.zeros(n, bool),
+        theta_hat=np.tile(PAPER_ROBOT.Theta, (n, 1)), rate=np.zeros((n, 8)),
+        alpha_phi=np.zeros(n), alpha_v=np.zeros(n), alpha_w=np.zeros(n), phi_e=np.zeros(n),
+    )  # fmt: skip
+    return observer, state, tick, R_lo
+
+
+@pytest.mark.parametrize("n", [10, 100, 101, 300])
+@pytest.mark.parametrize("seed", [0, 1])
+def test_unrecorded_tick_gaps_are_team_gaps(n: int, seed: int) -> None:
+    """On both sides of the dense/KD-tree switch (100 robots) an unrecorded tick carries
+    team_gaps' min gap, its pair, the negative-gap count and the violating pairs."""
+    observer, state, tick, R_lo = _observer_case(n, seed)
+    series = observer.series(state, tick, Sinusoid().sample(0.0), 0, with_lyapunov=False,
+                             gap_all=False)  # fmt: skip
+    full = team_gaps(state.pose[:, :2], R_lo)
+    assert full.negative_gaps > 0  # the case has overlapping pairs
+    assert series.min_gap == full.min_gap
+    assert series.min_gap_pair == full.min_gap_pair
+    assert series.negative_gaps == full.negative_gaps
+    assert np.isnan(series.log10_gap_all)
+    assert violating_pairs(series.distances, R_lo) == violating_pairs(full.distances, R_lo)
