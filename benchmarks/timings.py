@@ -121,10 +121,14 @@ def timed_run(sc: Any, out: Path, **kwargs: Any) -> tuple[Any, Timings]:
 
 def replay_physics(timings: Timings, repeats: int = 1) -> tuple[float, float]:
     """Bare physics of the run: the recorded torques replayed with the same ``mj_step``
-    calls from ``plant.initial_data()``. Returns (best wall [s] of ``repeats``, largest
+    calls (and, for the planar plant, the same coefficient rewrites) from
+    ``plant.initial_data()``. Returns (best wall [s] of ``repeats``, largest
     |qpos difference| to the run's final state, which must be 0: the replay is faithful)."""
     plant = timings.plant
     m = plant.model
+    # the planar plant rewrites its heading-dependent tendon coefficients before every
+    # step (plants/planar.py): part of its physics, so part of the replay
+    rewrite = getattr(plant, "set_heading_coefficients", None)
     best = float("inf")
     for _ in range(repeats):
         d = plant.initial_data()
@@ -132,6 +136,11 @@ def replay_physics(timings: Timings, repeats: int = 1) -> tuple[float, float]:
         t0 = time.perf_counter()
         for tau, nstep in zip(timings.torques, timings.nsteps, strict=True):
             ctrl[:] = tau
-            mujoco.mj_step(m, d, nstep)
+            if rewrite is None:
+                mujoco.mj_step(m, d, nstep)
+            else:
+                for _ in range(nstep):
+                    rewrite(d)
+                    mujoco.mj_step(m, d)
         best = min(best, time.perf_counter() - t0)
     return best, float(np.max(np.abs(d.qpos - plant.data.qpos)))
