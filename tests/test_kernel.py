@@ -16,9 +16,12 @@ from formation_ctrl.control import RobotController, StateMsg, kernel, team_contr
 from formation_ctrl.control.bump import PolynomialBump
 from formation_ctrl.control.kernel_math import PSI_ARCTAN, PSI_TANH, beta_derivs_poly, psi_derivs
 from formation_ctrl.control.kernel_math import heading_trig as kernel_heading_trig
+from formation_ctrl.control.kernel_team import TeamConstants, heard_law
 from formation_ctrl.control.neighbours import Neighbours, padded_indices
 from formation_ctrl.control.potential import beta_derivs
 from formation_ctrl.control.psi import make_psi
+from formation_ctrl.control.stage_one import stage_one
+from formation_ctrl.control.stage_two import StageOneHeard, stage_two
 from formation_ctrl.control.team import TeamLaw, TeamOutput
 from formation_ctrl.control.trig import heading_trig
 from formation_ctrl.errors import ConfigError
@@ -278,3 +281,34 @@ def test_scenario_kernel_field():
                                                                              p=None)))  # fmt: skip
     with pytest.raises(ScenarioError, match="kernel"):
         _resolved(lambda d: d.update(kernel="fortran"))
+
+
+def test_heard_law_equals_the_numpy_stages_on_noisy_messages():
+    """What the runner's vectorised team runs: exchange 1 as received (here perturbed, as
+    noise would), exchange 2 gathered by sender, in one compiled call."""
+    snap = random_snapshot(61, n=6)
+    team = team_control(*snap.args(), kernel="numpy")
+    idx, mask = padded_indices(team.neighbours)
+    index = np.where(mask, idx, 0)
+    rng = np.random.default_rng(3)
+    heard_pose = snap.pose[index] + rng.normal(scale=1e-3, size=(*index.shape, 3))
+    a, b = snap.gains.pair_ab(np.arange(6)[:, None], index)
+    nb = Neighbours(mask=mask, q=heard_pose[..., :2], phi=heard_pose[..., 2],
+                    v=snap.vel[index, 0] + 0.01, w=snap.vel[index, 1], a=a, b=b)  # fmt: skip
+    g = snap.gains
+    law = TeamLaw(g, snap.dims, 6)
+    s1 = stage_one(snap.pose, snap.vel, snap.offsets, nb, snap.ref, float(g.k0), g.psi_fn,
+                   g.bump_fn)  # fmt: skip
+    two = StageOneHeard(alpha_v=s1.alpha_v[index], alpha_v_dot=s1.alpha_v_dot[index],
+                        c=s1.c[index])  # fmt: skip
+    s2 = stage_two(s1, snap.vel, nb, two, snap.theta_hat, snap.ref, float(g.k0), k=law.k,
+                   L=law.L, Gamma=law.Gamma, r=law.r, b=law.b)  # fmt: skip
+    consts = TeamConstants.of(g, law.k, law.L, law.Gamma, law.r, law.b)
+    f = heard_law(consts, snap.pose, snap.vel, snap.theta_hat, snap.offsets, nb, index, snap.ref)
+    want = {"tau": s2.tau, "theta_hat_dot": s2.theta_hat_dot, "alpha_phi": s1.alpha_phi,
+            "alpha_v": s1.alpha_v, "alpha_w": s2.alpha_w, "phi_e": s1.phi_ie,
+            "sigma": s2.sigma, "regressor": s2.regressor}  # fmt: skip
+    assert not np.allclose(s2.tau, team.tau, rtol=1e-6)  # the perturbation is seen
+    for name, x in want.items():
+        scale = np.abs(x).max() if name != "phi_e" else np.abs(s1.alpha_phi).max()
+        np.testing.assert_allclose(f[name], x, rtol=RTOL, atol=RTOL * scale, err_msg=name)

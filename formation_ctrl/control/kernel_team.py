@@ -9,6 +9,10 @@ crossing from Python, whatever N. The per-robot pieces are those of :mod:`.kerne
 results equal :func:`.kernel.stage_one` / :func:`.kernel.stage_two` run on the same
 neighbours bit for bit. Each robot's heading ``[cos phi, sin phi]`` is computed once and
 gathered for those who hear it (the same numbers the per-robot path computes).
+
+:func:`heard_law` is the same call for a team whose exchange 1 is what the channel
+delivered (noisy, delayed, lost: the runner's vectorised team): the heard states come in
+the padded layout, exchange 2 is gathered from this tick's stage one by sender.
 """
 
 from __future__ import annotations
@@ -27,35 +31,20 @@ from formation_ctrl.control.kernel import (
     ref_vector,
 )
 from formation_ctrl.control.kernel_math import jit
+from formation_ctrl.control.neighbours import Neighbours
 from formation_ctrl.reference import ReferenceSample
 
 
 @jit
-def _team_rows(
-    pose, vel, theta_hat, offsets, idx, mask, a_ij, b_ij, refv, k0, psi_kind, p, K, binom,
-    k, L, Gamma, r, b,
+def _law_rows(
+    pose, vel, theta_hat, offsets, idx, mask, nq, nphi, nv, nw, na, nb, heading, heading_j,
+    headings_given, refv, k0, psi_kind, p, K, binom, k, L, Gamma, r, b,
     tau, theta_hat_dot, Omega, Psi, alpha_phi, alpha_v, alpha_w, alpha_v_dot, alpha_w_dot,
     phi_ie, varpi_ie, alpha_phi_dot, D_nu_alpha_phi, sigma, Phi,
 ):  # fmt: skip
-    """Eq. (15)-(46) of [Do2008] for the team, neighbours ``idx``/``mask`` (N, K)."""
+    """Eq. (15)-(46) of [Do2008] for N robots from exchange 1 in the padded layout
+    (``nq, nphi, nv, nw, na, nb``); exchange 2 is gathered here from robot ``idx[i, k]``."""
     n, Kn = mask.shape
-    shared = a_ij.shape[0] == 1  # one a_ij, b_ij for every pair (eq. 22)
-    heading = np.empty((n, 2))
-    for i in range(n):
-        heading[i, 0], heading[i, 1] = math.cos(pose[i, 2]), math.sin(pose[i, 2])
-    # exchange 1 in the padded layout (padded slots: zeros, never read)
-    nq, heading_j = np.zeros((n, Kn, 2)), np.zeros((n, Kn, 2))
-    nphi, nv, nw = np.zeros((n, Kn)), np.zeros((n, Kn)), np.zeros((n, Kn))
-    na, nb = np.ones((n, Kn)), np.full((n, Kn), 2.0)
-    for i in range(n):
-        for kk in range(Kn):
-            if mask[i, kk]:
-                j = idx[i, kk]
-                nq[i, kk, 0], nq[i, kk, 1], nphi[i, kk] = pose[j, 0], pose[j, 1], pose[j, 2]
-                nv[i, kk], nw[i, kk] = vel[j, 0], vel[j, 1]
-                heading_j[i, kk, 0], heading_j[i, kk, 1] = heading[j, 0], heading[j, 1]
-                na[i, kk] = a_ij[0, 0] if shared else a_ij[i, j]
-                nb[i, kk] = b_ij[0, 0] if shared else b_ij[i, j]
     q_ij, vartheta_ij = np.empty((n, Kn, 2)), np.empty((n, Kn, 2))
     beta1, beta2, beta3 = np.empty((n, Kn)), np.empty((n, Kn)), np.empty((n, Kn))
     Psi1, Psi2, u, Omega_dot = (
@@ -67,8 +56,8 @@ def _team_rows(
     u_dot, g, c = np.empty((n, 2)), np.empty((n, 2)), np.empty((n, 2))
     u_sq = np.empty(n)
     _stage_one_rows(
-        pose, vel, offsets, mask, nq, nphi, nv, na, nb, refv, k0, psi_kind, p, K, binom, True,
-        q_ij, beta1, beta2, beta3, heading_j, vartheta_ij,
+        pose, vel, offsets, mask, nq, nphi, nv, na, nb, refv, k0, psi_kind, p, K, binom,
+        headings_given, q_ij, beta1, beta2, beta3, heading_j, vartheta_ij,
         Omega, Psi, Psi1, Psi2, u, heading, Omega_dot, u_dot, g, c,
         u_sq, alpha_phi, alpha_v, phi_ie, alpha_phi_dot, alpha_v_dot,
     )  # fmt: skip
@@ -87,6 +76,41 @@ def _team_rows(
         Omega, Psi, Psi1, Psi2, u, heading, Omega_dot, u_dot, c,
         u_sq, alpha_phi, alpha_v, phi_ie, alpha_phi_dot, alpha_v_dot,
         alpha_w, alpha_w_dot, phi_ie_dot, D_nu_alpha_phi, varpi_ie, Phi, sigma, tau, theta_hat_dot,
+    )  # fmt: skip
+
+
+@jit
+def _team_rows(
+    pose, vel, theta_hat, offsets, idx, mask, a_ij, b_ij, refv, k0, psi_kind, p, K, binom,
+    k, L, Gamma, r, b,
+    tau, theta_hat_dot, Omega, Psi, alpha_phi, alpha_v, alpha_w, alpha_v_dot, alpha_w_dot,
+    phi_ie, varpi_ie, alpha_phi_dot, D_nu_alpha_phi, sigma, Phi,
+):  # fmt: skip
+    """Eq. (15)-(46) of [Do2008] for the team, neighbours ``idx``/``mask`` (N, K):
+    exchange 1 gathered from the team's own arrays, then :func:`_law_rows`."""
+    n, Kn = mask.shape
+    shared = a_ij.shape[0] == 1  # one a_ij, b_ij for every pair (eq. 22)
+    heading = np.empty((n, 2))
+    for i in range(n):
+        heading[i, 0], heading[i, 1] = math.cos(pose[i, 2]), math.sin(pose[i, 2])
+    # exchange 1 in the padded layout (padded slots: zeros, never read)
+    nq, heading_j = np.zeros((n, Kn, 2)), np.zeros((n, Kn, 2))
+    nphi, nv, nw = np.zeros((n, Kn)), np.zeros((n, Kn)), np.zeros((n, Kn))
+    na, nb = np.ones((n, Kn)), np.full((n, Kn), 2.0)
+    for i in range(n):
+        for kk in range(Kn):
+            if mask[i, kk]:
+                j = idx[i, kk]
+                nq[i, kk, 0], nq[i, kk, 1], nphi[i, kk] = pose[j, 0], pose[j, 1], pose[j, 2]
+                nv[i, kk], nw[i, kk] = vel[j, 0], vel[j, 1]
+                heading_j[i, kk, 0], heading_j[i, kk, 1] = heading[j, 0], heading[j, 1]
+                na[i, kk] = a_ij[0, 0] if shared else a_ij[i, j]
+                nb[i, kk] = b_ij[0, 0] if shared else b_ij[i, j]
+    _law_rows(
+        pose, vel, theta_hat, offsets, idx, mask, nq, nphi, nv, nw, na, nb, heading, heading_j,
+        True, refv, k0, psi_kind, p, K, binom, k, L, Gamma, r, b,
+        tau, theta_hat_dot, Omega, Psi, alpha_phi, alpha_v, alpha_w, alpha_v_dot, alpha_w_dot,
+        phi_ie, varpi_ie, alpha_phi_dot, D_nu_alpha_phi, sigma, Phi,
     )  # fmt: skip
 
 
@@ -175,8 +199,47 @@ def team_law(
     :class:`~formation_ctrl.control.team.TeamOutput` but ``neighbours``, by name
     (``varpi_ie`` (N, 2) in place of ``v_ie, w_ie``).
     """
-    n, n_theta = theta_hat.shape
-    out = {
+    out = _outputs(*theta_hat.shape)
+    _team_rows(
+        _c(pose), _c(vel), _c(theta_hat), _c(offsets), np.ascontiguousarray(idx, dtype=np.int64),
+        np.ascontiguousarray(mask, dtype=np.bool_), c.a_ij, c.b_ij, ref_vector(ref), c.k0,
+        c.psi_kind, c.p, c.K, c.binom, c.k, c.L, c.Gamma, c.r, c.b, *out.values(),
+    )  # fmt: skip
+    return out
+
+
+def heard_law(
+    c: TeamConstants,
+    pose: np.ndarray,
+    vel: np.ndarray,
+    theta_hat: np.ndarray,
+    offsets: np.ndarray,
+    nb: Neighbours,
+    index: np.ndarray,
+    ref: ReferenceSample,
+) -> dict[str, np.ndarray]:
+    """Eq. (15)-(46) of [Do2008] for N robots given what each heard, in one compiled call.
+
+    ``nb`` exchange 1 as each robot received it (padded (N, K), noisy or delayed as the
+    channel made it, with ``a_ij, b_ij`` per slot); ``index`` (N, K) the sender of each
+    slot, whose this-tick stage-one values (exchange 2) are gathered. The rest and the
+    result as :func:`team_law`; ``c.a_ij, c.b_ij`` are not used (``nb`` has them).
+    """
+    n, Kn = nb.mask.shape
+    out = _outputs(*theta_hat.shape)
+    _law_rows(
+        _c(pose), _c(vel), _c(theta_hat), _c(offsets), np.ascontiguousarray(index, np.int64),
+        np.ascontiguousarray(nb.mask, dtype=np.bool_), _c(nb.q), _c(nb.phi), _c(nb.v),
+        _c(nb.w), _c(nb.a), _c(nb.b), np.empty((n, 2)), np.empty((n, Kn, 2)), False,
+        ref_vector(ref), c.k0, c.psi_kind, c.p, c.K, c.binom, c.k, c.L, c.Gamma, c.r, c.b,
+        *out.values(),
+    )  # fmt: skip
+    return out
+
+
+def _outputs(n: int, n_theta: int) -> dict[str, np.ndarray]:
+    """The law's output arrays for n robots, in the order the kernels write them."""
+    return {
         "tau": np.empty((n, 2)), "theta_hat_dot": np.empty((n, n_theta)),
         "Omega": np.empty((n, 2)), "Psi": np.empty((n, 2)), "alpha_phi": np.empty(n),
         "alpha_v": np.empty(n), "alpha_w": np.empty(n), "alpha_v_dot": np.empty(n),
@@ -184,9 +247,3 @@ def team_law(
         "alpha_phi_dot": np.empty(n), "D_nu_alpha_phi": np.empty(n), "sigma": np.empty((n, 2)),
         "regressor": np.empty((n, 2, n_theta)),
     }  # fmt: skip
-    _team_rows(
-        _c(pose), _c(vel), _c(theta_hat), _c(offsets), np.ascontiguousarray(idx, dtype=np.int64),
-        np.ascontiguousarray(mask, dtype=np.bool_), c.a_ij, c.b_ij, ref_vector(ref), c.k0,
-        c.psi_kind, c.p, c.K, c.binom, c.k, c.L, c.Gamma, c.r, c.b, *out.values(),
-    )  # fmt: skip
-    return out

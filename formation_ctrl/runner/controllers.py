@@ -19,9 +19,11 @@ import numpy as np
 
 from formation_ctrl.control import Gains, RobotDims
 from formation_ctrl.control.gains import N_THETA
-from formation_ctrl.control.kernel import Kernel, resolve_kernel, stage_functions
+from formation_ctrl.control.kernel import Kernel, resolve_kernel
+from formation_ctrl.control.kernel_team import TeamConstants, heard_law
 from formation_ctrl.control.neighbours import Neighbours
-from formation_ctrl.control.stage_two import StageOneHeard
+from formation_ctrl.control.stage_one import stage_one
+from formation_ctrl.control.stage_two import StageOneHeard, stage_two
 from formation_ctrl.nodes import ControllerSpec, InProcessHost, ProcessHost
 from formation_ctrl.physical import AdaptationOptions, adaptation_rate, limit_torque
 from formation_ctrl.reference import ReferenceSample
@@ -61,8 +63,9 @@ class TeamSetup:
 
 
 class VectorisedTeam:
-    """All controllers in one vectorised evaluation (the in-process default), by the
-    compiled or the numpy stages (``setup.kernel``; the attribute ``kernel`` says which)."""
+    """All controllers in one evaluation (the in-process default): one compiled call
+    (:func:`~formation_ctrl.control.kernel_team.heard_law`) or the vectorised numpy stages,
+    by ``setup.kernel`` (the attribute ``kernel`` says which)."""
 
     def __init__(self, setup: TeamSetup) -> None:
         self.setup = setup
@@ -70,13 +73,15 @@ class VectorisedTeam:
         self._rows = np.arange(n)
         g = setup.gains
         self.kernel: Kernel = resolve_kernel(setup.kernel, g)
-        self._stage_one, self._stage_two = stage_functions(self.kernel)
-        # the compiled stages read the per-robot constants as arrays of their own
-        own = np.array if self.kernel == "compiled" else np.asarray
-        self._r, self._b = (own(x, dtype=float) for x in setup.dims.team(n))
-        self._k = own(np.broadcast_to(g.k, (n,)), dtype=float)
-        self._L = own(np.broadcast_to(g.L, (n, 2, 2)), dtype=float)
-        self._Gamma = own(np.broadcast_to(g.Gamma, (n, N_THETA, N_THETA)), dtype=float)
+        self._r, self._b = setup.dims.team(n)
+        self._k = np.broadcast_to(g.k, (n,))
+        self._L = np.broadcast_to(g.L, (n, 2, 2))
+        self._Gamma = np.broadcast_to(g.Gamma, (n, N_THETA, N_THETA))
+        self._compiled = (
+            TeamConstants.of(g, self._k, self._L, self._Gamma, self._r, self._b)
+            if self.kernel == "compiled"
+            else None
+        )
         self.theta_hat = np.array(setup.theta_hat0, dtype=float)
         self._rate = np.zeros_like(self.theta_hat)
 
@@ -90,22 +95,27 @@ class VectorisedTeam:
             mask=heard.heard.mask, q=heard.pose[..., :2], phi=heard.pose[..., 2],
             v=heard.vel[..., 0], w=heard.vel[..., 1], a=a, b=b,
         )  # fmt: skip
-        s1 = self._stage_one(pose, vel, s.offsets, nb, ref, float(g.k0), g.psi_fn, g.bump_fn)
-        two = StageOneHeard(
-            alpha_v=s1.alpha_v[index], alpha_v_dot=s1.alpha_v_dot[index], c=s1.c[index]
-        )
-        s2 = self._stage_two(
-            s1, vel, nb, two, self.theta_hat, ref, float(g.k0),
-            k=self._k, L=self._L, Gamma=self._Gamma, r=self._r, b=self._b,
-        )  # fmt: skip
-        tau, saturated = limit_torque(s2.tau, s.torque_limit)
+        if self._compiled is not None:
+            f = heard_law(self._compiled, pose, vel, self.theta_hat, s.offsets, nb, index, ref)
+        else:
+            s1 = stage_one(pose, vel, s.offsets, nb, ref, float(g.k0), g.psi_fn, g.bump_fn)
+            two = StageOneHeard(
+                alpha_v=s1.alpha_v[index], alpha_v_dot=s1.alpha_v_dot[index], c=s1.c[index]
+            )
+            s2 = stage_two(
+                s1, vel, nb, two, self.theta_hat, ref, float(g.k0),
+                k=self._k, L=self._L, Gamma=self._Gamma, r=self._r, b=self._b,
+            )  # fmt: skip
+            f = {"tau": s2.tau, "theta_hat_dot": s2.theta_hat_dot, "alpha_phi": s1.alpha_phi,
+                 "alpha_v": s1.alpha_v, "alpha_w": s2.alpha_w, "phi_e": s1.phi_ie}  # fmt: skip
+        tau, saturated = limit_torque(f["tau"], s.torque_limit)
         self._rate = adaptation_rate(
-            s2.theta_hat_dot, self.theta_hat, saturated, s.adaptation, s.control_dt
+            f["theta_hat_dot"], self.theta_hat, saturated, s.adaptation, s.control_dt
         )
         return TeamTick(
-            tau=tau, tau_requested=s2.tau, saturated=saturated, theta_hat=self.theta_hat.copy(),
-            rate=self._rate, alpha_phi=s1.alpha_phi, alpha_v=s1.alpha_v, alpha_w=s2.alpha_w,
-            phi_e=s1.phi_ie,
+            tau=tau, tau_requested=f["tau"], saturated=saturated, theta_hat=self.theta_hat.copy(),
+            rate=self._rate, alpha_phi=f["alpha_phi"], alpha_v=f["alpha_v"],
+            alpha_w=f["alpha_w"], phi_e=f["phi_e"],
         )  # fmt: skip
 
     def advance(self, dt: float) -> None:
