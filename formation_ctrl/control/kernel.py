@@ -72,15 +72,9 @@ def ref_vector(ref: ReferenceSample) -> np.ndarray:
 
     ``cos phi_od, sin phi_od`` are numpy's, exactly those of :func:`.stage_one.virtual_controls`.
     """
-    out = np.empty(14)
-    out[_Q_OD : _Q_OD + 2] = ref.q_od
-    out[_Q_OD_DOT : _Q_OD_DOT + 2] = ref.q_od_dot
-    out[_Q_OD_DDOT : _Q_OD_DDOT + 2] = ref.q_od_ddot
-    out[_Q_OD_DDDOT : _Q_OD_DDDOT + 2] = ref.q_od_dddot
-    out[_COS_PHI_OD], out[_SIN_PHI_OD] = np.cos(ref.phi_od), np.sin(ref.phi_od)
-    out[_PHI_OD], out[_U_OD] = ref.phi_od, ref.u_od
-    out[_U_OD_DOT], out[_U_OD_DDOT] = ref.u_od_dot, ref.u_od_ddot
-    return out
+    phi = ref.phi_od
+    scalars = (np.cos(phi), np.sin(phi), phi, ref.u_od, ref.u_od_dot, ref.u_od_ddot)
+    return np.concatenate((ref.q_od, ref.q_od_dot, ref.q_od_ddot, ref.q_od_dddot, scalars))
 
 
 def _c(x) -> np.ndarray:
