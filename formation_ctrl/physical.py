@@ -15,7 +15,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
+
+jit = numba.njit(cache=True, error_model="numpy")
+"""The compilation options of the element-wise loops here (cached on disk)."""
 
 
 @dataclass(frozen=True)
@@ -47,9 +51,7 @@ def limit_torque(tau_requested: np.ndarray, limit: float | None) -> tuple[np.nda
     """
     if limit is None:
         return tau_requested, np.zeros(tau_requested.shape[0], dtype=bool)
-    tau = np.clip(tau_requested, -limit, limit)
-    saturated = np.any(np.abs(tau_requested) > limit, axis=1)
-    return np.where(np.isfinite(tau_requested), tau, tau_requested), saturated
+    return _clip_torque(np.asarray(tau_requested, dtype=float), float(limit))
 
 
 def adaptation_rate(
@@ -70,11 +72,58 @@ def adaptation_rate(
         return rate
     if not options.enabled:
         return np.zeros_like(rate)
-    out = np.where(saturated[:, None], 0.0, rate) if options.freeze_while_saturated else rate
+    freeze = options.freeze_while_saturated
     if options.lower is None:
-        return out
-    lo, hi = options.lower, options.upper
-    if dt is None:
-        outward = ((theta_hat <= lo) & (out < 0.0)) | ((theta_hat >= hi) & (out > 0.0))
-        return np.where(outward, 0.0, out)
-    return (np.clip(theta_hat + dt * out, lo, hi) - theta_hat) / dt
+        return np.where(saturated[:, None], 0.0, rate) if freeze else rate
+    lo, hi = np.asarray(options.lower, dtype=float), np.asarray(options.upper, dtype=float)
+    return _projected_rate(
+        np.asarray(rate, dtype=float), np.asarray(theta_hat, dtype=float),
+        np.asarray(saturated, dtype=bool), freeze, lo, hi, -1.0 if dt is None else float(dt),
+    )  # fmt: skip
+
+
+@jit
+def _clip_torque(tau_requested: np.ndarray, limit: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`limit_torque` with a limit, element by element as ``np.clip`` (a finite
+    request outside [-limit, limit] becomes the bound; NaN and +-inf are kept)."""
+    m, k = tau_requested.shape
+    tau, saturated = np.empty((m, k)), np.zeros(m, dtype=np.bool_)
+    for i in range(m):
+        for j in range(k):
+            x = tau_requested[i, j]
+            if abs(x) > limit:
+                saturated[i] = True
+            clipped = -limit if x < -limit else limit if x > limit else x
+            tau[i, j] = clipped if np.isfinite(x) else x
+    return tau, saturated
+
+
+@jit
+def _projected_rate(
+    rate: np.ndarray,
+    theta_hat: np.ndarray,
+    saturated: np.ndarray,
+    freeze: bool,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    dt: float,
+) -> np.ndarray:
+    """:func:`adaptation_rate` with a projection onto [lower, upper] (8,), paused for the
+    saturated robots when ``freeze``; ``dt < 0``: continuous time. The clip is ``np.clip``'s
+    (NaN kept, max with the lower bound first, then min with the upper)."""
+    m, k = rate.shape
+    out = np.empty((m, k))
+    for i in range(m):
+        for j in range(k):
+            r = 0.0 if (freeze and saturated[i]) else rate[i, j]
+            th, lo, hi = theta_hat[i, j], lower[j], upper[j]
+            if dt < 0.0:
+                outward = (th <= lo and r < 0.0) or (th >= hi and r > 0.0)
+                out[i, j] = 0.0 if outward else r
+            else:
+                x = th + dt * r
+                if not np.isnan(x):
+                    x = x if x > lo else lo
+                    x = x if x < hi else hi
+                out[i, j] = (x - th) / dt
+    return out

@@ -16,8 +16,6 @@ Read/apply/advance use index arrays computed once: no Python loop over robots.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
-from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -29,6 +27,7 @@ from formation_ctrl.models.loader import read_robot_spec
 from formation_ctrl.models.mjcf_xml import params_from_model
 from formation_ctrl.params import DiffDriveParams
 from formation_ctrl.plants.base import StepReport, TeamState
+from formation_ctrl.plants.compiled import contact_state, touching_pairs, yaw_arguments
 from formation_ctrl.plants.ideal import _as_n2, omega_from_varpi, varpi_from_omega
 
 MODEL_DIR = Path(__file__).resolve().parents[2] / "models" / "diffdrive"
@@ -204,17 +203,16 @@ def geom_robots(model: mujoco.MjModel, roots: np.ndarray) -> np.ndarray:
 
 
 def robot_pairs(geom_robot: np.ndarray, data: mujoco.MjData) -> np.ndarray:
-    """(K, 2) robot index pairs (i < j) whose geoms touch in ``data`` now, each pair once;
-    ``geom_robot`` as from :func:`geom_robots`."""
-    n = int(geom_robot.max()) + 1
-    robots = geom_robot[data.contact.geom[: data.ncon]]
-    a, b = robots[:, 0], robots[:, 1]
-    keep = (a != b) & (a >= 0) & (b >= 0)  # two robots (floor geoms are -1)
-    if not keep.any():
-        return np.zeros((0, 2), dtype=int)
-    i, j = np.minimum(a[keep], b[keep]), np.maximum(a[keep], b[keep])
-    code = np.unique(i * n + j)
-    return np.stack([code // n, code % n], axis=1)
+    """(K, 2) robot index pairs (i < j) whose geoms touch in ``data`` now, each pair once
+    (sorted); ``geom_robot`` as from :func:`geom_robots`."""
+    return team_pairs(geom_robot, data, int(geom_robot.max()) + 1)
+
+
+def team_pairs(geom_robot: np.ndarray, data: mujoco.MjData, n: int) -> np.ndarray:
+    """:func:`robot_pairs` of a team of ``n`` robots (``n`` > every robot index)."""
+    if data.ncon == 0:
+        return np.zeros((0, 2), dtype=np.int64)
+    return touching_pairs(geom_robot, data.contact.geom, n)
 
 
 def set_ctrl_limit(model: mujoco.MjModel, actuators: np.ndarray, limit: float) -> None:
@@ -234,27 +232,30 @@ def whole_steps(dt: float, timestep: float) -> int:
     return nstep
 
 
-@contextmanager
-def warnings_raised(data: mujoco.MjData) -> Iterator[list[str]]:
-    """Collect the names of the MuJoCo warnings raised in ``data`` inside the block (into
-    the yielded list, filled on exit). MuJoCo would print them and write MUJOCO_LOG.TXT into
-    the current folder; they are reported through ``d.warning`` instead (the handler is
-    restored at once)."""
-    raised: list[str] = []
-    before = data.warning.number.copy()
-    previous = mujoco.get_mju_user_warning()
-    mujoco.set_mju_user_warning(_discard)
-    try:
-        yield raised
-    finally:
-        mujoco.set_mju_user_warning(previous)
-    raised.extend(_WARNING_NAMES[k] for k in np.flatnonzero(data.warning.number > before))
+class WarningsRaised:
+    """A context that collects the names of the MuJoCo warnings raised in ``data`` inside
+    the block (into the list it yields, filled on exit). MuJoCo would print them and write
+    MUJOCO_LOG.TXT into the current folder; they are reported through ``d.warning``
+    instead (the handler is restored at once)."""
 
+    __slots__ = ("_before", "_data", "_previous", "raised")
 
-def _yaw(quat: np.ndarray) -> np.ndarray:
-    """Heading of the body x axis in the floor plane from quaternions (N, 4) [w x y z]."""
-    w, x, y, z = quat.T
-    return np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    def __init__(self, data: mujoco.MjData) -> None:
+        self._data = data
+        self.raised: list[str] = []
+
+    def __enter__(self) -> list[str]:
+        self._before = self._data.warning.number.tolist()
+        self._previous = mujoco.get_mju_user_warning()
+        mujoco.set_mju_user_warning(_discard)
+        return self.raised
+
+    def __exit__(self, *exc: object) -> None:
+        mujoco.set_mju_user_warning(self._previous)
+        after = self._data.warning.number.tolist()
+        if after != self._before:
+            counts = zip(_WARNING_NAMES, after, self._before, strict=True)
+            self.raised.extend(name for name, now, before in counts if now > before)
 
 
 def _wrap(a: np.ndarray) -> np.ndarray:
@@ -324,8 +325,8 @@ class MujocoPlant:
             self._omega0 = omega_from_varpi(_as_n2(vel0, n, "vel0"), self._r, self._b)
         else:
             self._omega0 = np.zeros((n, 2))
-        self._qpos_rows = ix.qpos[:, None] + np.arange(7)  # x y z qw qx qy qz per robot
-        self._qvel_rows = ix.qvel[:, None] + np.arange(6)
+        self._n, self._ctrl = n, ix.ctrl  # read by apply() every tick
+        self._nstep, self._steps_of = 0, (None, None)  # advance(): steps of (dt, timestep)
         self._phi0 = pose0[:, 2].copy()
         self._t0 = float(t0)
         self.data = self.initial_data()
@@ -371,28 +372,18 @@ class MujocoPlant:
 
     def read(self) -> TeamState:
         """Pose of P0 with unwrapped heading, wheel speeds, [v, w] by eq. (4) of [Do2008],
-        and the chassis' own velocity at P0 in its heading frame [forward, lateral, yaw rate]."""
-        d = self.data
-        q = d.qpos[self._qpos_rows]
-        qd = d.qvel[self._qvel_rows]
-        omega = d.qvel[self.index.wheel_qvel]
-        c, s = np.cos(self._phi), np.sin(self._phi)
-        w, x, y, z = q[:, 3:7].T
-        wx, wy, wz = qd[:, 3:6].T  # body-frame angular velocity; yaw rate = R[2, :] . w_body
-        yaw_rate = (2.0 * (x * z - w * y)) * wx + (2.0 * (y * z + w * x)) * wy \
-            + (1.0 - 2.0 * (x * x + y * y)) * wz
-        vx, vy = qd[:, 0], qd[:, 1]
-        return TeamState(
-            t=float(d.time),
-            pose=np.column_stack((q[:, :2], self._phi)),
-            vel=varpi_from_omega(omega, self._r, self._b),
-            omega=omega,  # a fancy-indexed copy already
-            body_vel=np.column_stack((c * vx + s * vy, c * vy - s * vx, yaw_rate)),
-        )
+        and the chassis' own velocity at P0 in its heading frame [forward, lateral, yaw rate]
+        (new arrays: a state may be kept across ticks)."""
+        d, ix, phi = self.data, self.index, self._phi
+        pose, vel, omega, body_vel = contact_state(
+            d.qpos, d.qvel, ix.qpos, ix.qvel, ix.wheel_qvel, phi, np.cos(phi), np.sin(phi),
+            self._r, self._b,
+        )  # fmt: skip
+        return TeamState(t=float(d.time), pose=pose, vel=vel, omega=omega, body_vel=body_vel)
 
     def apply(self, tau: np.ndarray) -> None:
         """Wheel torques (N, 2) [N m], [right, left], held until the next call."""
-        self.data.ctrl[self.index.ctrl] = _as_n2(tau, self.n, "tau")
+        self.data.ctrl[self._ctrl] = _as_n2(tau, self._n, "tau")
 
     def advance(self, dt: float) -> StepReport:
         """``dt / timestep`` physics steps in one ``mj_step`` call (dt a whole multiple).
@@ -400,14 +391,16 @@ class MujocoPlant:
         The heading is unwrapped against the previous call, so a robot must turn by less
         than pi within one ``dt`` (|w| < pi / dt, e.g. 314 rad/s at dt = 10 ms).
         """
-        nstep = whole_steps(dt, self.timestep)
-        d = self.data
-        with warnings_raised(d) as raised:
-            mujoco.mj_step(self.model, d, nstep)
-        yaw = _yaw(d.qpos[self._qpos_rows[:, 3:7]])
+        m, d = self.model, self.data
+        timestep = m.opt.timestep
+        if (dt, timestep) != self._steps_of:
+            self._nstep, self._steps_of = whole_steps(dt, timestep), (dt, timestep)
+        with WarningsRaised(d) as raised:
+            mujoco.mj_step(m, d, self._nstep)
+        yaw = np.arctan2(*yaw_arguments(d.qpos, self.index.qpos))
         self._phi = self._phi + _wrap(yaw - self._phi)
         return StepReport(contacts=self.robot_contacts(), warnings=tuple(raised))
 
     def robot_contacts(self) -> np.ndarray:
         """(K, 2) robot index pairs (i < j) in contact now, each pair once."""
-        return robot_pairs(self.index.geom_robot, self.data)
+        return team_pairs(self.index.geom_robot, self.data, self._n)

@@ -46,20 +46,21 @@ from formation_ctrl.models.planar import (
 )
 from formation_ctrl.params import DiffDriveParams
 from formation_ctrl.plants.base import StepReport, TeamState
-from formation_ctrl.plants.ideal import _as_n2, omega_from_varpi, varpi_from_omega
+from formation_ctrl.plants.compiled import planar_rates, write_heading_coefficients
+from formation_ctrl.plants.ideal import _as_n2, varpi_from_omega
 from formation_ctrl.plants.mujoco import (
     CHASSIS,
     DEFAULT_MODEL,
     RobotModel,
+    WarningsRaised,
     attach_team,
     empty_world,
     geom_robots,
     load_robot_spec,
-    robot_pairs,
     robot_params,
     set_ctrl_limit,
     team_ids,
-    warnings_raised,
+    team_pairs,
     whole_steps,
 )
 
@@ -179,6 +180,8 @@ class PlanarPlant:
         else:
             self._vel0 = np.zeros((n, 2))
         self._t0 = float(t0)
+        self._n, self._yaw = n, self.index.qpos[:, 2].copy()  # read every physics step
+        self._nstep, self._steps_of = 0, (None, None)  # advance(): steps of (dt, timestep)
         self.data = self.initial_data()
 
     @property
@@ -216,10 +219,10 @@ class PlanarPlant:
     def set_heading_coefficients(self, d: mujoco.MjData) -> None:
         """Write cos phi / r, sin phi / r (wheel tendons, eq. 4) and -sin phi, cos phi
         (lateral tendon) of every robot's current heading into ``model.wrap_prm``."""
-        phi = d.qpos[self.index.qpos[:, 2]]
-        c, s = np.cos(phi), np.sin(phi)
-        cr, sr = c / self._r, s / self._r
-        self.model.wrap_prm[self.index.wrap] = np.column_stack((cr, sr, cr, sr, -s, c))
+        phi = d.qpos.take(self._yaw)
+        write_heading_coefficients(
+            self.model.wrap_prm, self.index.wrap, np.cos(phi), np.sin(phi), self._r
+        )
 
     def robot_params(self, i: int) -> DiffDriveParams:
         """The paper's parameters of robot ``i`` (all robots are built from one model)."""
@@ -234,37 +237,33 @@ class PlanarPlant:
     def read(self) -> TeamState:
         """Pose of P0 (the hinge angle is the continuous heading), wheel speeds by eq. (4)
         (the wheel tendons' velocities), [v, w], and the velocity of P0 in the heading
-        frame [forward, lateral, yaw rate]; the lateral part is the only slip this model has."""
+        frame [forward, lateral, yaw rate]; the lateral part is the only slip this model has.
+        New arrays: a state may be kept across ticks."""
         d = self.data
         pose = d.qpos[self.index.qpos]
-        qd = d.qvel[self.index.qvel]
-        c, s = np.cos(pose[:, 2]), np.sin(pose[:, 2])
-        forward = c * qd[:, 0] + s * qd[:, 1]
-        vel = np.column_stack((forward, qd[:, 2]))
-        return TeamState(
-            t=float(d.time),
-            pose=pose,  # a fancy-indexed copy already
-            vel=vel,
-            omega=omega_from_varpi(vel, self._r, self._b),
-            body_vel=np.column_stack((forward, c * qd[:, 1] - s * qd[:, 0], qd[:, 2])),
+        phi = pose[:, 2]
+        vel, omega, body_vel = planar_rates(
+            d.qvel, self.index.qvel, np.cos(phi), np.sin(phi), self._r, self._b
         )
+        return TeamState(t=float(d.time), pose=pose, vel=vel, omega=omega, body_vel=body_vel)
 
     def apply(self, tau: np.ndarray) -> None:
         """Wheel torques (N, 2) [N m], [right, left], held until the next call."""
-        self.data.ctrl[self.index.ctrl] = _as_n2(tau, self.n, "tau")
+        self.data.ctrl[self.index.ctrl] = _as_n2(tau, self._n, "tau")
 
     def advance(self, dt: float) -> StepReport:
         """``dt / timestep`` physics steps (dt a whole multiple), the heading coefficients
         rewritten before each."""
-        nstep = whole_steps(dt, self.timestep)
         m, d = self.model, self.data
-        with warnings_raised(d) as raised:
-            for _ in range(nstep):
+        timestep = m.opt.timestep
+        if (dt, timestep) != self._steps_of:
+            self._nstep, self._steps_of = whole_steps(dt, timestep), (dt, timestep)
+        with WarningsRaised(d) as raised:
+            for _ in range(self._nstep):
                 self.set_heading_coefficients(d)
                 mujoco.mj_step(m, d)
         return StepReport(contacts=self.robot_contacts(), warnings=tuple(raised))
 
     def robot_contacts(self) -> np.ndarray:
         """(K, 2) robot index pairs (i < j) whose hulls touch now, each pair once."""
-        return robot_pairs(self.index.geom_robot, self.data)
-
+        return team_pairs(self.index.geom_robot, self.data, self._n)

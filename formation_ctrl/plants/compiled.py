@@ -1,0 +1,123 @@
+"""The per-tick arithmetic of the MuJoCo plants compiled with numba: one call instead of a
+few dozen small numpy operations (each ~0.5-1 us at N = 10, more than the arithmetic).
+
+Bit for bit the numpy code's results: the same products, sums and quotients in the same
+order (IEEE arithmetic is exact to reproduce; no fast-math, no fused multiply-add). The
+elementary functions (cos, sin, arctan2) stay with the callers, in numpy, so that they are
+numpy's, as before. Every function reads MuJoCo's flat ``qpos``/``qvel`` through index
+arrays computed once, and returns new arrays (callers may keep a state across ticks).
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+jit = numba.njit(cache=True, error_model="numpy")
+"""The compilation options of every function here (cached on disk, numpy float errors)."""
+
+
+@jit
+def contact_state(
+    qpos: np.ndarray,
+    qvel: np.ndarray,
+    qpos_adr: np.ndarray,
+    qvel_adr: np.ndarray,
+    wheel_qvel: np.ndarray,
+    phi: np.ndarray,
+    c: np.ndarray,
+    s: np.ndarray,
+    r: float,
+    b: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``(pose (N, 3), vel (N, 2), omega (N, 2), body_vel (N, 3))`` of robots with a free
+    joint at ``qpos_adr``/``qvel_adr``: P0 and the heading ``phi`` (c, s = its cos, sin),
+    [v, w] by eq. (4) of [Do2008] from the wheel speeds, and the chassis' velocity in the
+    heading frame (the yaw rate is R[2, :] . w_body from the quaternion)."""
+    n = qpos_adr.shape[0]
+    pose, vel = np.empty((n, 3)), np.empty((n, 2))
+    omega, body_vel = np.empty((n, 2)), np.empty((n, 3))
+    half_r = 0.5 * r
+    for i in range(n):
+        p, v = qpos_adr[i], qvel_adr[i]
+        pose[i, 0], pose[i, 1], pose[i, 2] = qpos[p], qpos[p + 1], phi[i]
+        w, x, y, z = qpos[p + 3], qpos[p + 4], qpos[p + 5], qpos[p + 6]
+        o1, o2 = qvel[wheel_qvel[i, 0]], qvel[wheel_qvel[i, 1]]
+        omega[i, 0], omega[i, 1] = o1, o2
+        vel[i, 0] = half_r * (o1 + o2)
+        vel[i, 1] = half_r * (o1 - o2) / b
+        vx, vy = qvel[v], qvel[v + 1]
+        wx, wy, wz = qvel[v + 3], qvel[v + 4], qvel[v + 5]
+        body_vel[i, 0] = c[i] * vx + s[i] * vy
+        body_vel[i, 1] = c[i] * vy - s[i] * vx
+        body_vel[i, 2] = (
+            (2.0 * (x * z - w * y)) * wx
+            + (2.0 * (y * z + w * x)) * wy
+            + (1.0 - 2.0 * (x * x + y * y)) * wz
+        )
+    return pose, vel, omega, body_vel
+
+
+@jit
+def yaw_arguments(qpos: np.ndarray, qpos_adr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(2 (w z + x y), 1 - 2 (y^2 + z^2))``, (N,) each: the arctan2 arguments of the
+    heading of the body x axis in the floor plane, from the free joints' quaternions."""
+    n = qpos_adr.shape[0]
+    num, den = np.empty(n), np.empty(n)
+    for i in range(n):
+        p = qpos_adr[i]
+        w, x, y, z = qpos[p + 3], qpos[p + 4], qpos[p + 5], qpos[p + 6]
+        num[i] = 2.0 * (w * z + x * y)
+        den[i] = 1.0 - 2.0 * (y * y + z * z)
+    return num, den
+
+
+@jit
+def planar_rates(
+    qvel: np.ndarray, qvel_adr: np.ndarray, c: np.ndarray, s: np.ndarray, r: float, b: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(vel (N, 2), omega (N, 2), body_vel (N, 3))`` of planar robots (slides x, y and
+    a yaw hinge at P0, ``qvel_adr`` (N, 3)): [v, w] with v the forward velocity of P0,
+    the wheel speeds by eq. (4) of [Do2008], and [forward, lateral, yaw rate]."""
+    n = qvel_adr.shape[0]
+    vel, omega, body_vel = np.empty((n, 2)), np.empty((n, 2)), np.empty((n, 3))
+    for i in range(n):
+        vx, vy, wz = qvel[qvel_adr[i, 0]], qvel[qvel_adr[i, 1]], qvel[qvel_adr[i, 2]]
+        forward = c[i] * vx + s[i] * vy
+        vel[i, 0], vel[i, 1] = forward, wz
+        omega[i, 0] = (forward + b * wz) / r
+        omega[i, 1] = (forward - b * wz) / r
+        body_vel[i, 0], body_vel[i, 1], body_vel[i, 2] = forward, c[i] * vy - s[i] * vx, wz
+    return vel, omega, body_vel
+
+
+@jit
+def write_heading_coefficients(
+    wrap_prm: np.ndarray, wrap: np.ndarray, c: np.ndarray, s: np.ndarray, r: float
+) -> None:
+    """Into ``wrap_prm`` at ``wrap`` (N, 6): cos phi / r, sin phi / r (right and left wheel
+    tendons, eq. 4 of [Do2008]) and -sin phi, cos phi (lateral tendon)."""
+    for i in range(wrap.shape[0]):
+        cr, sr = c[i] / r, s[i] / r
+        wrap_prm[wrap[i, 0]], wrap_prm[wrap[i, 1]] = cr, sr
+        wrap_prm[wrap[i, 2]], wrap_prm[wrap[i, 3]] = cr, sr
+        wrap_prm[wrap[i, 4]], wrap_prm[wrap[i, 5]] = -s[i], c[i]
+
+
+@jit
+def touching_pairs(geom_robot: np.ndarray, geom: np.ndarray, n: int) -> np.ndarray:
+    """(K, 2) robot index pairs (i < j), sorted, each once, of the contacts ``geom``
+    (ncon, 2) between geoms of two different robots (``geom_robot``: robot of each geom,
+    -1 for the world's)."""
+    codes = np.empty(geom.shape[0], dtype=np.int64)
+    k = 0
+    for m in range(geom.shape[0]):
+        a, b = geom_robot[geom[m, 0]], geom_robot[geom[m, 1]]
+        if a >= 0 and b >= 0 and a != b:
+            codes[k] = min(a, b) * n + max(a, b)
+            k += 1
+    codes = np.unique(codes[:k])
+    out = np.empty((codes.shape[0], 2), dtype=np.int64)
+    for m in range(codes.shape[0]):
+        out[m, 0], out[m, 1] = codes[m] // n, codes[m] % n
+    return out
