@@ -283,7 +283,9 @@ def test_killed_worker_is_reported_and_every_worker_stopped():
         assert time.monotonic() - t0 < 1.5
     assert info.value.robot == "robot 3"
     assert "killed by signal 9" in str(info.value)
-    assert info.value.tick == 2
+    # dead before it read the request that carried tick 1's advance: reported at the
+    # caller's request, as without the deferral
+    assert (info.value.request, info.value.tick) == ("stage_one", 2)
     assert all_gone(pids, within=1.0)
 
 
@@ -294,6 +296,47 @@ def test_worker_exit_code_is_reported():
             match=r"robot 0: worker process died \(exit code 3\) \(during advance at tick 1\)",
         ):
             run_ticks(host, 3, ticks=3)
+
+
+@pytest.mark.parametrize(("action", "reason"), [
+    ("raise", "controller raised ZeroDivisionError: robot 2 divides by zero"),
+    ("hang", "no reply within 0.5 s (hung)"),
+])  # fmt: skip
+def test_a_failing_advance_is_reported_at_the_advance(action, reason):
+    """``advance`` travels with the next request; a failure inside it is still reported
+    as ``during advance`` at its own tick, not at the request that carried it."""
+    with ProcessHost(specs(3, {2: ("advance", 1, action)}), timeout=0.5) as host:
+        run_ticks(host, 3, ticks=1)
+        with pytest.raises(ControllerProcessError) as info:
+            run_ticks(host, 3, ticks=2)
+    assert str(info.value) == f"robot 2: {reason} (during advance at tick 1)"
+
+
+class VectorController:
+    """Returns what it was given, scaled in place: the argument must arrive writable."""
+
+    def __init__(self, gain: float) -> None:
+        self.gain = gain
+
+    def scale(self, v: np.ndarray) -> np.ndarray:
+        v *= self.gain
+        return v
+
+    def count(self, v: np.ndarray) -> np.ndarray:
+        return np.arange(v.size)
+
+
+def test_float_vectors_travel_as_raw_bytes_with_their_values_and_dtype():
+    """The fast path (one 1-D float64 argument, a 1-D float64 result) and the pickled one
+    (other dtypes, shapes) give what the in-process host gives."""
+    vectors = [np.array([1.5, -2.0, np.pi, 1e-300, np.nan]), np.zeros(0), np.ones((2, 3))]
+    with InProcessHost([ControllerSpec(VectorController, (g,)) for g in (2.0, -0.5, 3.0)]) as a:
+        expected = [a.call(m, [(v.copy(),) for v in vectors]) for m in ("scale", "count")]
+    with ProcessHost([ControllerSpec(VectorController, (g,)) for g in (2.0, -0.5, 3.0)]) as b:
+        got = [b.call(m, [(v.copy(),) for v in vectors]) for m in ("scale", "count")]
+    assert_same(expected, got)
+    assert np.isnan(got[0][0][4]) and got[0][0][3] == 2e-300 and got[0][2].shape == (2, 3)
+    assert all(r.flags.writeable for r in got[0])
 
 
 def test_hung_worker_times_out_within_the_timeout_plus_one_second():
@@ -396,3 +439,66 @@ def test_workers_exit_when_the_parent_is_killed(tmp_path):
         parent.kill()
         parent.wait()
         parent.stdout.close()
+
+
+# --- the runner's node and its fixed-layout messages ------------------------------------------
+
+
+def test_robot_node_messages_are_the_controllers_field_by_field():
+    """RobotNode's float64 layouts carry StateMsg, ReferenceSample and StageOneMsg field by
+    field: one tick through them equals RobotController plus the actuator limit and the
+    update options called with the message objects, bit for bit, and theta_hat advances
+    by the rate reported."""
+    from control_snapshots import random_snapshot
+
+    from formation_ctrl.control import RobotController, StateMsg
+    from formation_ctrl.physical import AdaptationOptions, adaptation_rate, limit_torque
+    from formation_ctrl.runner.robot_node import (
+        OUTPUT_FIELDS,
+        OUTPUT_WIDTH,
+        RobotNode,
+        pack_reference,
+        unpack_reference,
+    )
+
+    snap = random_snapshot(3, n=5)
+    n, dt, limit = 5, 0.002, 0.5
+    options = AdaptationOptions(freeze_while_saturated=True)
+    ref = pack_reference(snap.ref)
+    assert_same(unpack_reference(ref), snap.ref)
+    nodes = [
+        RobotNode(i, snap.offsets[i], snap.dims.row(i), snap.gains, snap.theta_hat[i], limit,
+                  options, dt)
+        for i in range(n)
+    ]  # fmt: skip
+    ctrls = [
+        RobotController(i, snap.offsets[i], snap.dims.row(i), snap.gains, snap.theta_hat[i])
+        for i in range(n)
+    ]
+    nb = neighbours(snap.pose[:, :2], 6.0)
+    msgs = [StateMsg(i, snap.pose[i], snap.vel[i], snap.offsets[i]) for i in range(n)]
+    rows = [np.concatenate([[i], snap.pose[i], snap.vel[i], snap.offsets[i]]) for i in range(n)]
+    heard = select(nb, list(range(n)))
+    assert sum(len(h) for h in heard) > 0  # the snapshot has robots in range of each other
+    ones = [nodes[i].stage_one(np.concatenate([ref, rows[i], *(rows[j] for j in heard[i])]))
+            for i in range(n)]  # fmt: skip
+    want = [ctrls[i].stage_one(msgs[i], [msgs[j] for j in heard[i]], snap.ref) for i in range(n)]
+    for one, msg in zip(ones, want, strict=True):
+        assert_same(one, np.array([msg.sender, msg.alpha_v, msg.alpha_v_dot, *msg.c]))
+    for i in range(n):
+        out = nodes[i].stage_two(np.concatenate([ones[j] for j in heard[i]] or [np.zeros(0)]))
+        law = ctrls[i].stage_two([want[j] for j in heard[i]])
+        tau, saturated = limit_torque(law.tau[None], limit)
+        rate = adaptation_rate(law.theta_hat_dot[None], snap.theta_hat[i][None], saturated,
+                               options, dt)[0]  # fmt: skip
+        assert out.shape == (OUTPUT_WIDTH,)
+        f = {name: out[cols] for name, cols in OUTPUT_FIELDS.items()}
+        assert_same(f["tau"], tau[0])
+        assert_same(f["tau_requested"], law.tau)
+        assert f["saturated"][0] == float(saturated[0])
+        assert_same(f["theta_hat"], snap.theta_hat[i])
+        assert_same(f["rate"], rate)
+        assert_same(f["phi_e"], np.array([law.phi_e]))
+        assert_same(f["alpha_w"], np.array([law.alpha_w]))
+        nodes[i].advance(dt)
+        assert_same(nodes[i].theta_hat, snap.theta_hat[i] + dt * rate)

@@ -232,7 +232,14 @@ class ProcessHost(LockStepHost):
         if self._pending is not None:  # two advances in a row: the first one on its own
             self._exchange("advance", [CALL + body for body in self._take_pending()])
         packed: dict[int, bytes] = {}
-        self._pending = [self._body("advance", (dt, x), packed) for x in per_robot_args]
+        bodies: dict[int, bytes] = {}  # one body for the robots given the same object
+        pending = []
+        for x in per_robot_args:
+            body = bodies.get(id(x))
+            if body is None:
+                body = bodies[id(x)] = self._body("advance", (dt, x), packed)
+            pending.append(body)
+        self._pending = pending
         self.ticks += 1
 
     def attribute(self, name: str) -> list[Any]:

@@ -54,16 +54,18 @@ def pack_reference(ref: ReferenceSample) -> np.ndarray:
 
 
 def unpack_reference(a: np.ndarray) -> ReferenceSample:
-    """The :class:`ReferenceSample` that :func:`pack_reference` packed into ``a``."""
+    """The :class:`ReferenceSample` that :func:`pack_reference` packed into ``a`` (its
+    arrays are views of ``a``)."""
     return ReferenceSample(
-        q_od=a[0:2].copy(), q_od_dot=a[2:4].copy(), q_od_ddot=a[4:6].copy(),
+        q_od=a[0:2], q_od_dot=a[2:4], q_od_ddot=a[4:6],
         phi_od=float(a[6]), phi_od_dot=float(a[7]), phi_od_ddot=float(a[8]),
         u_od=float(a[9]), u_od_dot=float(a[10]), u_od_ddot=float(a[11]),
     )  # fmt: skip
 
 
 def _state(row: np.ndarray) -> StateMsg:
-    return StateMsg(int(row[0]), row[1:4].copy(), row[4:6].copy(), row[6:8].copy())
+    """A ``STATE`` row as a message; its arrays are views of ``row``."""
+    return StateMsg(int(row[0]), row[1:4], row[4:6], row[6:8])
 
 
 class RobotNode:
@@ -94,7 +96,10 @@ class RobotNode:
         return self.controller.theta_hat
 
     def stage_one(self, packed: np.ndarray) -> np.ndarray:
-        """``packed = [REF, own STATE, one STATE per broadcast heard]`` -> ``ONE``."""
+        """``packed = [REF, own STATE, one STATE per broadcast heard]`` -> ``ONE``.
+
+        The messages given to the controller are views of ``packed``, which the caller
+        hands over (the hosts pass a fresh array per robot and tick)."""
         ref = unpack_reference(packed[:REF_WIDTH])
         rows = packed[REF_WIDTH:].reshape(-1, STATE_WIDTH)
         msg = self.controller.stage_one(_state(rows[0]), [_state(r) for r in rows[1:]], ref)
@@ -103,7 +108,7 @@ class RobotNode:
     def stage_two(self, packed: np.ndarray) -> np.ndarray:
         """``packed = [one ONE per stage-one broadcast heard]`` -> ``OUT``."""
         heard = [
-            StageOneMsg(int(r[0]), float(r[1]), float(r[2]), r[3:5].copy())
+            StageOneMsg(int(r[0]), float(r[1]), float(r[2]), r[3:5])
             for r in packed.reshape(-1, ONE_WIDTH)
         ]
         out = self.controller.stage_two(heard)
