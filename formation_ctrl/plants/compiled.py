@@ -21,9 +21,7 @@ jit = numba.njit(cache=True, error_model="numpy")
 def contact_state(
     qpos: np.ndarray,
     qvel: np.ndarray,
-    qpos_adr: np.ndarray,
-    qvel_adr: np.ndarray,
-    wheel_qvel: np.ndarray,
+    rows: np.ndarray,
     phi: np.ndarray,
     c: np.ndarray,
     s: np.ndarray,
@@ -31,18 +29,19 @@ def contact_state(
     b: float,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """``(pose (N, 3), vel (N, 2), omega (N, 2), body_vel (N, 3))`` of robots with a free
-    joint at ``qpos_adr``/``qvel_adr``: P0 and the heading ``phi`` (c, s = its cos, sin),
-    [v, w] by eq. (4) of [Do2008] from the wheel speeds, and the chassis' velocity in the
-    heading frame (the yaw rate is R[2, :] . w_body from the quaternion)."""
-    n = qpos_adr.shape[0]
+    joint: P0 and the heading ``phi`` (c, s = its cos, sin), [v, w] by eq. (4) of [Do2008]
+    from the wheel speeds, and the chassis' velocity in the heading frame (the yaw rate is
+    R[2, :] . w_body from the quaternion). ``rows`` (N, 4): the free joint's qpos and qvel
+    address and the qvel address of the right and left wheel."""
+    n = rows.shape[0]
     pose, vel = np.empty((n, 3)), np.empty((n, 2))
     omega, body_vel = np.empty((n, 2)), np.empty((n, 3))
     half_r = 0.5 * r
     for i in range(n):
-        p, v = qpos_adr[i], qvel_adr[i]
+        p, v = rows[i, 0], rows[i, 1]
         pose[i, 0], pose[i, 1], pose[i, 2] = qpos[p], qpos[p + 1], phi[i]
         w, x, y, z = qpos[p + 3], qpos[p + 4], qpos[p + 5], qpos[p + 6]
-        o1, o2 = qvel[wheel_qvel[i, 0]], qvel[wheel_qvel[i, 1]]
+        o1, o2 = qvel[rows[i, 2]], qvel[rows[i, 3]]
         omega[i, 0], omega[i, 1] = o1, o2
         vel[i, 0] = half_r * (o1 + o2)
         vel[i, 1] = half_r * (o1 - o2) / b
@@ -70,6 +69,20 @@ def yaw_arguments(qpos: np.ndarray, qpos_adr: np.ndarray) -> tuple[np.ndarray, n
         num[i] = 2.0 * (w * z + x * y)
         den[i] = 1.0 - 2.0 * (y * y + z * z)
     return num, den
+
+
+_PI, _TWO_PI = np.pi, 2.0 * np.pi
+
+
+@jit
+def unwrapped(phi: np.ndarray, yaw: np.ndarray) -> np.ndarray:
+    """``phi + wrap(yaw - phi)`` (N,), wrap to [-pi, pi) as ``(a + pi) % (2 pi) - pi`` with
+    Python's (and numpy's) floored remainder: the heading ``yaw`` in (-pi, pi] made
+    continuous against the previous heading ``phi``."""
+    out = np.empty(phi.shape[0])
+    for i in range(phi.shape[0]):
+        out[i] = phi[i] + (((yaw[i] - phi[i]) + _PI) % _TWO_PI - _PI)
+    return out
 
 
 @jit

@@ -27,7 +27,7 @@ from formation_ctrl.models.loader import read_robot_spec
 from formation_ctrl.models.mjcf_xml import params_from_model
 from formation_ctrl.params import DiffDriveParams
 from formation_ctrl.plants.base import StepReport, TeamState
-from formation_ctrl.plants.compiled import contact_state, touching_pairs, yaw_arguments
+from formation_ctrl.plants.compiled import contact_state, touching_pairs, unwrapped, yaw_arguments
 from formation_ctrl.plants.ideal import _as_n2, omega_from_varpi, varpi_from_omega
 
 MODEL_DIR = Path(__file__).resolve().parents[2] / "models" / "diffdrive"
@@ -236,30 +236,29 @@ class WarningsRaised:
     """A context that collects the names of the MuJoCo warnings raised in ``data`` inside
     the block (into the list it yields, filled on exit). MuJoCo would print them and write
     MUJOCO_LOG.TXT into the current folder; they are reported through ``d.warning``
-    instead (the handler is restored at once)."""
+    instead (the handler is restored at once). One instance may be entered again and again
+    (a new list each time): it keeps a view of ``data``'s warning counters."""
 
-    __slots__ = ("_before", "_data", "_previous", "raised")
+    __slots__ = ("_before", "_counts", "_previous", "data", "raised")
 
     def __init__(self, data: mujoco.MjData) -> None:
-        self._data = data
+        self.data = data
+        self._counts = data.warning.number  # a view: it follows the counters
         self.raised: list[str] = []
 
     def __enter__(self) -> list[str]:
-        self._before = self._data.warning.number.tolist()
+        self.raised = []
+        self._before = self._counts.tolist()
         self._previous = mujoco.get_mju_user_warning()
         mujoco.set_mju_user_warning(_discard)
         return self.raised
 
     def __exit__(self, *exc: object) -> None:
         mujoco.set_mju_user_warning(self._previous)
-        after = self._data.warning.number.tolist()
+        after = self._counts.tolist()
         if after != self._before:
             counts = zip(_WARNING_NAMES, after, self._before, strict=True)
             self.raised.extend(name for name, now, before in counts if now > before)
-
-
-def _wrap(a: np.ndarray) -> np.ndarray:
-    return (a + np.pi) % (2.0 * np.pi) - np.pi
 
 
 def _discard(_message: str) -> None:
@@ -325,11 +324,13 @@ class MujocoPlant:
             self._omega0 = omega_from_varpi(_as_n2(vel0, n, "vel0"), self._r, self._b)
         else:
             self._omega0 = np.zeros((n, 2))
-        self._n, self._ctrl = n, ix.ctrl  # read by apply() every tick
+        self._n, self._ctrl, self._opt = n, ix.ctrl, m.opt  # used every tick
+        self._rows = np.column_stack((ix.qpos, ix.qvel, ix.wheel_qvel))  # read(): (N, 4)
         self._nstep, self._steps_of = 0, (None, None)  # advance(): steps of (dt, timestep)
         self._phi0 = pose0[:, 2].copy()
         self._t0 = float(t0)
         self.data = self.initial_data()
+        self._watch = WarningsRaised(self.data)
         self._phi = self._phi0.copy()
 
     @property
@@ -374,11 +375,10 @@ class MujocoPlant:
         """Pose of P0 with unwrapped heading, wheel speeds, [v, w] by eq. (4) of [Do2008],
         and the chassis' own velocity at P0 in its heading frame [forward, lateral, yaw rate]
         (new arrays: a state may be kept across ticks)."""
-        d, ix, phi = self.data, self.index, self._phi
+        d, phi = self.data, self._phi
         pose, vel, omega, body_vel = contact_state(
-            d.qpos, d.qvel, ix.qpos, ix.qvel, ix.wheel_qvel, phi, np.cos(phi), np.sin(phi),
-            self._r, self._b,
-        )  # fmt: skip
+            d.qpos, d.qvel, self._rows, phi, np.cos(phi), np.sin(phi), self._r, self._b
+        )
         return TeamState(t=float(d.time), pose=pose, vel=vel, omega=omega, body_vel=body_vel)
 
     def apply(self, tau: np.ndarray) -> None:
@@ -391,14 +391,16 @@ class MujocoPlant:
         The heading is unwrapped against the previous call, so a robot must turn by less
         than pi within one ``dt`` (|w| < pi / dt, e.g. 314 rad/s at dt = 10 ms).
         """
-        m, d = self.model, self.data
-        timestep = m.opt.timestep
+        m, d, watch = self.model, self.data, self._watch
+        timestep = self._opt.timestep
         if (dt, timestep) != self._steps_of:
             self._nstep, self._steps_of = whole_steps(dt, timestep), (dt, timestep)
-        with WarningsRaised(d) as raised:
+        if watch.data is not d:
+            watch = self._watch = WarningsRaised(d)
+        with watch as raised:
             mujoco.mj_step(m, d, self._nstep)
         yaw = np.arctan2(*yaw_arguments(d.qpos, self.index.qpos))
-        self._phi = self._phi + _wrap(yaw - self._phi)
+        self._phi = unwrapped(self._phi, yaw)
         return StepReport(contacts=self.robot_contacts(), warnings=tuple(raised))
 
     def robot_contacts(self) -> np.ndarray:

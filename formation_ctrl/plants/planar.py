@@ -180,9 +180,11 @@ class PlanarPlant:
         else:
             self._vel0 = np.zeros((n, 2))
         self._t0 = float(t0)
-        self._n, self._yaw = n, self.index.qpos[:, 2].copy()  # read every physics step
+        self._n, self._yaw = n, self.index.qpos[:, 2].copy()  # used every physics step
+        self._opt, self._wrap_prm = self.model.opt, self.model.wrap_prm  # views of the model
         self._nstep, self._steps_of = 0, (None, None)  # advance(): steps of (dt, timestep)
         self.data = self.initial_data()
+        self._watch = WarningsRaised(self.data)
 
     @property
     def n(self) -> int:
@@ -221,7 +223,7 @@ class PlanarPlant:
         (lateral tendon) of every robot's current heading into ``model.wrap_prm``."""
         phi = d.qpos.take(self._yaw)
         write_heading_coefficients(
-            self.model.wrap_prm, self.index.wrap, np.cos(phi), np.sin(phi), self._r
+            self._wrap_prm, self.index.wrap, np.cos(phi), np.sin(phi), self._r
         )
 
     def robot_params(self, i: int) -> DiffDriveParams:
@@ -254,11 +256,13 @@ class PlanarPlant:
     def advance(self, dt: float) -> StepReport:
         """``dt / timestep`` physics steps (dt a whole multiple), the heading coefficients
         rewritten before each."""
-        m, d = self.model, self.data
-        timestep = m.opt.timestep
+        m, d, watch = self.model, self.data, self._watch
+        timestep = self._opt.timestep
         if (dt, timestep) != self._steps_of:
             self._nstep, self._steps_of = whole_steps(dt, timestep), (dt, timestep)
-        with WarningsRaised(d) as raised:
+        if watch.data is not d:
+            watch = self._watch = WarningsRaised(d)
+        with watch as raised:
             for _ in range(self._nstep):
                 self.set_heading_coefficients(d)
                 mujoco.mj_step(m, d)
