@@ -191,11 +191,16 @@ class Recorder:
             rec.log(path, rr.Ellipsoids3D.from_fields(
                 half_sizes=flat_discs, colors=disc_colors, line_radii=0.02,
                 fill_mode=rr.components.FillMode.MajorWireframe), static=True)
-        distance_robots = layout.distance_robots(self._n, self._focus)
+        distance_robots = set(layout.distance_robots(self._n, self._focus))
+        # the same column names for every robot: one archetype per series, logged N times
+        # (building it is half the cost of a static log; N = 1000 logs ~9000 of them)
+        lines = {s.name: rr.SeriesLines(names=list(s.columns)) for s in layout.ROBOT_SERIES}
         for i in range(self._n):
             root = layout.robot_metrics(i)
-            distance = (layout.distance_series(i, self._n),) if i in distance_robots else ()
-            for series in (*layout.ROBOT_SERIES, *distance):
+            for name, archetype in lines.items():
+                rec.log(f"{root}/{name}", archetype, static=True)
+            if i in distance_robots:
+                series = layout.distance_series(i, self._n)
                 rec.log(f"{root}/{series.name}", rr.SeriesLines(names=list(series.columns)),
                         static=True)
             rec.log(f"{layout.TRAILS}/{layout.robot_name(i)}",
@@ -244,9 +249,10 @@ class Recorder:
                                         focus=self._focus)
             self._t0 = t
             if series.has_alpha:
+                alpha = rr.SeriesLines(names=list(layout.ALPHA.columns))
                 for i in range(self._n):
-                    self._rec.log(f"{layout.robot_metrics(i)}/{layout.ALPHA.name}",
-                                  rr.SeriesLines(names=list(layout.ALPHA.columns)), static=True)
+                    self._rec.log(f"{layout.robot_metrics(i)}/{layout.ALPHA.name}", alpha,
+                                  static=True)
         if not self._theta_true_logged and series.theta_true is not None:
             self._rec.log(layout.META_THETA_TRUE,
                           rr.TextDocument(json.dumps(np.asarray(series.theta_true).tolist())),
