@@ -1,7 +1,8 @@
 """Imported by the fork server of ``--processes`` runs, never by the runner itself: one
 tick of two made-up :class:`~formation_ctrl.runner.robot_node.RobotNode` s loads the
 compiled law (:mod:`formation_ctrl.control.kernel`, numba's on-disk cache) into the fork
-server, so that every worker forked from it starts with the law loaded.
+server, so that every worker forked from it starts with the law loaded (and the compiled
+actuator limit and projection of :mod:`formation_ctrl.physical`).
 
 Without it each worker loads (or compiles) the law in its first tick: measured 0.5–1 s of
 CPU per worker, 10 workers on 2 cores ≈ 4–8 s for the first tick, past the 5 s a request
@@ -36,9 +37,12 @@ def _tick(pair_gains: float | np.ndarray) -> None:
         return
     offsets = np.array([[0.0, 0.0], [0.0, 3.0]])
     dims, theta_hat0 = RobotDims(r=0.1, b=0.2), np.ones(N_THETA)
-    nodes = [
-        RobotNode(i, offsets[i], dims, gains, theta_hat0, None, AdaptationOptions(), 0.01)
-        for i in range(2)
+    projection = AdaptationOptions(
+        freeze_while_saturated=True, lower=np.zeros(N_THETA), upper=np.full(N_THETA, 2.0)
+    )
+    nodes = [  # robot 0: the actuator limit and the projection (compiled in physical)
+        RobotNode(0, offsets[0], dims, gains, theta_hat0, 1.0, projection, 0.01),
+        RobotNode(1, offsets[1], dims, gains, theta_hat0, None, AdaptationOptions(), 0.01),
     ]
     states = np.array([[i, 0.1, 3.0 * i, 0.2, 1.0, 0.0, *offsets[i]] for i in range(2)])
     ref = pack_reference(_REF)

@@ -103,7 +103,7 @@ class RobotNode:
         ref = unpack_reference(packed[:REF_WIDTH])
         rows = packed[REF_WIDTH:].reshape(-1, STATE_WIDTH)
         msg = self.controller.stage_one(_state(rows[0]), [_state(r) for r in rows[1:]], ref)
-        return np.concatenate([[msg.sender, msg.alpha_v, msg.alpha_v_dot], msg.c])
+        return np.array([msg.sender, msg.alpha_v, msg.alpha_v_dot, msg.c[0], msg.c[1]])
 
     def stage_two(self, packed: np.ndarray) -> np.ndarray:
         """``packed = [one ONE per stage-one broadcast heard]`` -> ``OUT``."""
@@ -118,10 +118,11 @@ class RobotNode:
             out.theta_hat_dot[None], theta_hat[None], saturated, self.adaptation, self.control_dt
         )[0]
         self._rate = rate
-        return np.concatenate([
-            tau[0], out.tau, [float(saturated[0])], theta_hat, rate,
-            [out.alpha_phi, out.alpha_v, out.alpha_w, out.phi_e],
-        ])  # fmt: skip
+        packed_out = np.empty(OUTPUT_WIDTH)  # in the order of OUTPUT_FIELDS
+        packed_out[0:2], packed_out[2:4], packed_out[4] = tau[0], out.tau, saturated[0]
+        packed_out[5:13], packed_out[13:21] = theta_hat, rate
+        packed_out[21:] = out.alpha_phi, out.alpha_v, out.alpha_w, out.phi_e
+        return packed_out
 
     def advance(self, dt: float, _unused: object = None) -> None:
         """Integrate theta_hat over the control period with this tick's applied rate."""
