@@ -10,7 +10,9 @@ the next with prefixes ``0`` … ``9``, … and ``robot_`` on top — so every n
 than linearly in MuJoCo 4 (see the model README for the times measured).
 
 Robots have free joints, so the initial poses live in ``qpos0`` (a reset puts them back).
-Read/apply/advance use index arrays computed once: no Python loop over robots.
+Read/apply/advance use index arrays computed once and the compiled loops of
+:mod:`formation_ctrl.plants.compiled` (bit for bit the numpy formulas): per call at N = 10,
+read ~5-10 us, advance ~15 us besides ``mj_step`` (CPU, 2-core machine under load).
 """
 
 from __future__ import annotations
@@ -202,14 +204,9 @@ def geom_robots(model: mujoco.MjModel, roots: np.ndarray) -> np.ndarray:
     return robot_of_root[model.body_rootid][model.geom_bodyid]
 
 
-def robot_pairs(geom_robot: np.ndarray, data: mujoco.MjData) -> np.ndarray:
-    """(K, 2) robot index pairs (i < j) whose geoms touch in ``data`` now, each pair once
-    (sorted); ``geom_robot`` as from :func:`geom_robots`."""
-    return team_pairs(geom_robot, data, int(geom_robot.max()) + 1)
-
-
-def team_pairs(geom_robot: np.ndarray, data: mujoco.MjData, n: int) -> np.ndarray:
-    """:func:`robot_pairs` of a team of ``n`` robots (``n`` > every robot index)."""
+def robot_pairs(geom_robot: np.ndarray, data: mujoco.MjData, n: int) -> np.ndarray:
+    """(K, 2) robot index pairs (i < j) of a team of ``n`` whose geoms touch in ``data``
+    now, each pair once (sorted); ``geom_robot`` as from :func:`geom_robots`."""
     if data.ncon == 0:
         return np.zeros((0, 2), dtype=np.int64)
     return touching_pairs(geom_robot, data.contact.geom, n)
@@ -405,4 +402,4 @@ class MujocoPlant:
 
     def robot_contacts(self) -> np.ndarray:
         """(K, 2) robot index pairs (i < j) in contact now, each pair once."""
-        return team_pairs(self.index.geom_robot, self.data, self._n)
+        return robot_pairs(self.index.geom_robot, self.data, self._n)

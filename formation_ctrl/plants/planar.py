@@ -9,13 +9,14 @@ cost of the contact model (no floor contacts, three degrees of freedom per robot
 of eight), and robot–robot hull contacts are detected as on :class:`MujocoPlant`.
 
 The tendons' cos phi, sin phi coefficients (``model.wrap_prm``) are rewritten for every
-robot, vectorised, before every physics step: ``advance`` makes one ``mj_step`` per
-physics step. Holding them over a 10 ms control period instead
+robot before every physics step (one compiled loop,
+:func:`formation_ctrl.plants.compiled.write_heading_coefficients`): ``advance`` makes one
+``mj_step`` per physics step. Holding them over a 10 ms control period instead
 (``set_heading_coefficients`` once, then ``mj_step(m, d, 5)``) was measured 2-5x less
 accurate on the profiles of :mod:`formation_ctrl.plants.agreement` (position error
 0.29 / 0.73 / 0.09 / 3.1 mm instead of 0.06 / 0.16 / 0.06 / 0.61 mm, lateral slip up to
-3.5 instead of 0.72 mm/s), for a saving of about 5 % (the rewrite costs ~75 us per step
-at N = 1000 against ~1.5 ms for the step itself).
+3.5 instead of 0.72 mm/s), for a saving of about 3 % (the rewrite costs ~40 us per step
+at N = 1000 against ~1.2-1.5 ms for the step itself; ~75 us when vectorised in numpy).
 
 The world is built with the same O(N log N) decimal attach tree as the contact model
 (:func:`formation_ctrl.plants.mujoco.attach_team`), names ``robot_<i>/…``.
@@ -57,10 +58,10 @@ from formation_ctrl.plants.mujoco import (
     empty_world,
     geom_robots,
     load_robot_spec,
+    robot_pairs,
     robot_params,
     set_ctrl_limit,
     team_ids,
-    team_pairs,
     whole_steps,
 )
 
@@ -270,4 +271,4 @@ class PlanarPlant:
 
     def robot_contacts(self) -> np.ndarray:
         """(K, 2) robot index pairs (i < j) whose hulls touch now, each pair once."""
-        return team_pairs(self.index.geom_robot, self.data, self._n)
+        return robot_pairs(self.index.geom_robot, self.data, self._n)
