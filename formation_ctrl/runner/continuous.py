@@ -58,7 +58,9 @@ def run_continuous(
     n, s = sc.n, sc.plant_settings
     r, b = sc.dims.team(n)
     options = adaptation_options(sc)
-    observer = Observer(sc.params, sc.offsets, sc.R_lo, sc.gains, sc.dims, lyapunov=True)
+    observer = Observer(
+        sc.params, sc.offsets, sc.R_lo, sc.gains, sc.dims, lyapunov=True, kernel=sc.kernel
+    )
 
     law = TeamLaw(sc.gains, sc.dims, n, sc.kernel)
 

@@ -35,6 +35,7 @@ class Observer:
         gains: Gains,
         dims: RobotDims,
         lyapunov: bool,
+        kernel: str | None = None,
     ) -> None:
         self.offsets = offsets
         self.R_lo = R_lo
@@ -44,7 +45,7 @@ class Observer:
         self.theta_true = np.array([p.Theta for p in params])
         self.M_bar = np.array([p.M_bar for p in params])
         self._pairs = pair_index(R_lo)
-        self._law = TeamLaw(gains, dims, len(offsets))
+        self._law = TeamLaw(gains, dims, len(offsets), kernel=kernel)
         b = np.asarray(gains.b_ij, dtype=float)
         n = len(offsets)
         self._b_max = float(b) if b.ndim == 0 else float(np.max(b[~np.eye(n, dtype=bool)]))

@@ -224,7 +224,7 @@ def _run_sampled(
     setup = TeamSetup(
         offsets=sc.offsets, dims=sc.dims, gains=sc.gains, theta_hat0=sc.theta_hat0,
         torque_limit=sc.torque_limit, adaptation=adaptation_options(sc), control_dt=dt,
-        names=sc.names,
+        names=sc.names, kernel=sc.kernel,
     )  # fmt: skip
     with _process_faults(0.0, 0):
         team = (
@@ -237,7 +237,9 @@ def _run_sampled(
         position_noise_sigma=s.position_sigma, heading_noise_sigma=s.heading_sigma,
         delay_ticks=s.delay_ticks, loss_probability=s.loss_probability, seed=sc.seed,
     ))  # fmt: skip
-    observer = Observer(sc.params, sc.offsets, sc.R_lo, sc.gains, sc.dims, lyapunov=True)
+    observer = Observer(
+        sc.params, sc.offsets, sc.R_lo, sc.gains, sc.dims, lyapunov=True, kernel=sc.kernel
+    )
     n_ticks = max(1, round(sc.horizon / dt))
     report = None  # of the period that ended at this tick
     try:
