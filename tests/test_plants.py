@@ -271,6 +271,13 @@ def test_mujoco_advance_needs_whole_timesteps() -> None:
         plant.advance(0.0025)
     with pytest.raises(ConfigError, match="whole multiple"):
         plant.advance(0.0)
+    plant.advance(0.003)  # the steps of a period are kept, and follow a new timestep
+    assert plant.t == pytest.approx(0.006)
+    plant.model.opt.timestep = 0.0005
+    plant.advance(0.003)
+    assert plant.t == pytest.approx(0.009)
+    with pytest.raises(ConfigError, match=r"timestep 0\.0005"):
+        plant.advance(0.00075)
 
 
 def test_mujoco_torque_limit_and_integrator_options() -> None:
@@ -294,6 +301,24 @@ def test_mujoco_warnings_are_reported_by_name() -> None:
     assert "mjWARN_BADCTRL" in plant.advance(0.01).warnings
     plant.apply(np.zeros((1, 2)))
     assert plant.advance(0.01).warnings == ()
+    plant.apply(np.array([[1e30, 0.0]]))  # raised again: reported again, by the same watch
+    assert plant.advance(0.01).warnings == ("mjWARN_BADCTRL",)
+    plant.data = plant.initial_data()  # a new MjData: its own counters
+    plant.apply(np.array([[1e30, 0.0]]))
+    assert plant.advance(0.01).warnings == ("mjWARN_BADCTRL",)
+
+
+def test_warnings_raised_reports_only_the_block() -> None:
+    plant = mjp.MujocoPlant(np.zeros((1, 3)), torque_limit=math.inf)
+    watch = mjp.WarningsRaised(plant.data)
+    plant.apply(np.array([[np.nan, 0.0]]))
+    mujoco.mj_step(plant.model, plant.data)  # outside: not reported (MuJoCo prints it)
+    with watch as raised:
+        pass
+    assert raised == []
+    with watch as raised:
+        mujoco.mj_step(plant.model, plant.data)
+    assert raised == ["mjWARN_BADCTRL"]
 
 
 def test_mujoco_replay_on_fresh_data_is_identical() -> None:
