@@ -312,6 +312,21 @@ def test_a_failing_advance_is_reported_at_the_advance(action, reason):
     assert str(info.value) == f"robot 2: {reason} (during advance at tick 1)"
 
 
+def test_two_advances_in_a_row_are_both_served_in_order():
+    """A second ``advance`` before any other request sends the first one on its own; a
+    failure of either is reported at its own tick, and the state is as in process."""
+    with InProcessHost(specs(3)) as local, ProcessHost(specs(3)) as remote:
+        for host in (local, remote):
+            host.advance(0.5, [np.ones(3)] * 3)
+            host.advance(0.25, [np.arange(3.0)] * 3)
+        assert_same(local.attribute("x"), remote.attribute("x"))
+        assert remote.ticks == 2
+    with ProcessHost(specs(3, {1: ("advance", 0, "raise")})) as host:
+        host.advance(0.5, [np.ones(3)] * 3)
+        with pytest.raises(ControllerProcessError, match=r"robot 1: .* advance at tick 0\)"):
+            host.advance(0.5, [np.ones(3)] * 3)
+
+
 class VectorController:
     """Returns what it was given, scaled in place: the argument must arrive writable."""
 

@@ -7,18 +7,36 @@ that dies (its exit code), hangs (no reply within ``timeout``) or whose controll
 ends the run at that request: every worker is terminated (SIGTERM, then SIGKILL after
 0.5 s) and :class:`ControllerProcessError` names the robot.
 
+Two round trips per control tick, not three: :meth:`ProcessHost.advance` sends nothing;
+each worker gets tick k's ``advance`` in the same write as the next request (tick k+1's
+``stage_one``) and runs it first, replying only if it fails. The lock-step order is the
+same, and so is the error: a worker's shared progress counter
+(:mod:`formation_ctrl.nodes.worker`) says whether it died, hung or raised inside the
+advance (reported ``during advance`` at tick k) or after it (at the request that carried
+it). A lone 1-D float64 array argument or result (the runner's fixed-layout messages,
+:mod:`formation_ctrl.runner.robot_node`) travels as raw bytes, without pickling. Shared
+memory would not save more: a worker still needs a wake-up per request, and the system
+calls and scheduling, not the bytes, are the cost.
+
 Start method: ``forkserver`` on POSIX, ``spawn`` elsewhere. ``fork`` would copy a parent
 that by then runs threads (MuJoCo, Rerun's recording stream, BLAS), and a child forked
 while another thread holds a lock can deadlock; the fork server is a clean
 single-threaded process, so a worker costs a fork plus the import of its factory's
-module, against a fresh interpreter for ``spawn``.
+module, against a fresh interpreter for ``spawn``; what the fork server preloads (e.g. the
+compiled law, :mod:`formation_ctrl.runner.node_warmup`) every worker inherits.
 
-Measured on the 2-core VM, 10 robots, busy machine (load 6-9): a bare pipe round trip to
-10 workers takes 220-320 us; a full tick (stage_one, stage_two, advance) of a trivial
-controller with the real message types 2-4 ms (in-process 0.14-0.26 ms), of which 1.4-1.7
-ms is this process's CPU (pickling, ~60 system calls). With the real RobotController the
-law itself dominates: 9-14 ms per tick in-process, 9-20 ms in processes. Starting 6
-workers: 0.2 s once the fork server runs (2-3 s for the first host, which starts it).
+Measured on the 2-core VM, 10 robots on the paper's states, machine loaded by other jobs
+(load 4-9), per control tick: the transport alone (a controller that does no work, the
+runner's real layouts) costs 1.0-1.2 ms of wall time over the same loop in process
+(2.9-3.5 ms with three round trips and pickled message objects), 0.8-0.9 ms of this
+process's CPU (was 1.6-1.9) and 0.08-0.09 ms of CPU per worker (was 0.22-0.26): ~50
+system calls here (2 x 10 sends, 2 x 10 receives, 2-4 polls per round). Busy-polling
+before blocking (0.1 and 0.3 ms) gave no gain and up to 2x this process's CPU. With the
+real RobotNode (compiled law) a tick takes 2.6-3.9 ms of control in processes, 3.2-4.0 ms
+of CPU over the workers, most of it the per-robot law's Python around its compiled loops
+(~0.15-0.2 ms per robot and tick); in process the whole team's law is one compiled call
+(0.2-0.35 ms). Starting 10 workers: 0.2-0.5 s once the fork server runs; the fork server
+itself 3-5 s (numba's import and cache load, once instead of in each worker's first tick).
 """
 
 from __future__ import annotations
@@ -147,6 +165,7 @@ class ProcessHost(LockStepHost):
         self._fds: dict[int, tuple[bool, int]] = {}  # fd -> (is the exit sentinel, robot)
         self._pending: list[bytes] | None = None  # each robot's deferred advance (its body)
         self._carrying_deferred = False  # the request in flight carries the deferred advance
+        self._request_tick = 0  # the tick a failure of the request in flight is reported at
         self._finalizer = weakref.finalize(self, _terminate, self._processes, self._conns)
         context = multiprocessing.get_context(start_method or DEFAULT_START_METHOD)
         self._progress = context.RawArray("i", len(specs))
@@ -230,7 +249,8 @@ class ProcessHost(LockStepHost):
         if self.closed:
             raise ControllerProcessError("host", "advance", self.ticks, "the host is closed")
         if self._pending is not None:  # two advances in a row: the first one on its own
-            self._exchange("advance", [CALL + body for body in self._take_pending()])
+            bodies = self._take_pending()
+            self._exchange("advance", [CALL + body for body in bodies], self.ticks - 1)
         packed: dict[int, bytes] = {}
         bodies: dict[int, bytes] = {}  # one body for the robots given the same object
         pending = []
@@ -265,11 +285,14 @@ class ProcessHost(LockStepHost):
         pending, self._pending = self._pending or [], None
         return pending
 
-    def _exchange(self, request: str, messages: list[bytes]) -> list[Any]:
+    def _exchange(self, request: str, messages: list[bytes], tick: int | None = None) -> list[Any]:
+        """Send each worker its message (after the deferred advance, if one is pending) and
+        collect the replies; a failure is reported at ``tick`` (default: ``ticks``)."""
         if self.closed:
             raise ControllerProcessError("host", request, self.ticks, "the host is closed")
         deferred = self._take_pending()
         self._carrying_deferred = bool(deferred)
+        self._request_tick = self.ticks if tick is None else tick
         try:
             for i, message in enumerate(messages):
                 try:
@@ -341,7 +364,7 @@ class ProcessHost(LockStepHost):
     ) -> NoReturn:
         """Stop every worker and raise for robot ``i``: at the deferred advance if that is
         where its worker was (its progress counter), else at ``request``."""
-        tick = self.ticks
+        tick = self._request_tick
         if self._carrying_deferred and self._progress[i] == IN_DEFERRED:
             request, tick = "advance", tick - 1
         self._finalizer()
