@@ -262,7 +262,55 @@ def _discard(_message: str) -> None:
     """A MuJoCo warning handler that drops the text (the counters in ``d.warning`` stay)."""
 
 
-class MujocoPlant:
+def team_pose0(pose0: np.ndarray) -> np.ndarray:
+    """``pose0`` as an (N, 3) float array [x, y, phi]; ConfigError for another shape."""
+    pose0 = np.asarray(pose0, dtype=float)
+    if pose0.ndim != 2 or pose0.shape[1] != 3:
+        raise ConfigError(f"pose0 must be (N, 3) [x, y, phi], got shape {pose0.shape}")
+    return pose0
+
+
+class WorldPlant:
+    """What the MuJoCo plants share: a compiled ``model``, its ``data``, the team's
+    ``index`` (with ``chassis`` ids), and per-period step counting and warning watching.
+    A subclass sets ``model``, ``data`` and ``index``, then calls :meth:`_start_watch`."""
+
+    model: mujoco.MjModel
+    data: mujoco.MjData
+
+    @property
+    def n(self) -> int:
+        return self.index.chassis.shape[0]
+
+    @property
+    def t(self) -> float:
+        return float(self.data.time)
+
+    @property
+    def timestep(self) -> float:
+        return float(self.model.opt.timestep)
+
+    def _start_watch(self) -> None:
+        self._opt = self.model.opt  # a view: follows a changed timestep
+        self._nstep, self._steps_of = 0, (None, None)  # steps of (dt, timestep)
+        self._watch = WarningsRaised(self.data)
+
+    def _steps(self, dt: float) -> int:
+        """Physics steps in ``dt`` (:func:`whole_steps`), recomputed only when dt or the
+        timestep changed."""
+        timestep = self._opt.timestep
+        if (dt, timestep) != self._steps_of:
+            self._nstep, self._steps_of = whole_steps(dt, timestep), (dt, timestep)
+        return self._nstep
+
+    def _warnings(self) -> WarningsRaised:
+        """The warning watch of the current ``data`` (a new one if ``data`` was replaced)."""
+        if self._watch.data is not self.data:
+            self._watch = WarningsRaised(self.data)
+        return self._watch
+
+
+class MujocoPlant(WorldPlant):
     """N robots of ``model_path`` in one MuJoCo world: a :class:`~formation_ctrl.plants.base.Plant`.
 
     ``model_path`` is an MJCF or URDF file or an MjSpec of one robot (:data:`RobotModel`).
@@ -284,9 +332,7 @@ class MujocoPlant:
         integrator: str | None = None,
         torque_limit: float | None = None,
     ) -> None:
-        pose0 = np.asarray(pose0, dtype=float)
-        if pose0.ndim != 2 or pose0.shape[1] != 3:
-            raise ConfigError(f"pose0 must be (N, 3) [x, y, phi], got shape {pose0.shape}")
+        pose0 = team_pose0(pose0)
         n = pose0.shape[0]
         self.spec = build_world(n, model_path)
         self.model = self.spec.compile()
@@ -321,26 +367,13 @@ class MujocoPlant:
             self._omega0 = omega_from_varpi(_as_n2(vel0, n, "vel0"), self._r, self._b)
         else:
             self._omega0 = np.zeros((n, 2))
-        self._n, self._ctrl, self._opt = n, ix.ctrl, m.opt  # used every tick
+        self._n, self._ctrl = n, ix.ctrl  # used every tick
         self._rows = np.column_stack((ix.qpos, ix.qvel, ix.wheel_qvel))  # read(): (N, 4)
-        self._nstep, self._steps_of = 0, (None, None)  # advance(): steps of (dt, timestep)
         self._phi0 = pose0[:, 2].copy()
         self._t0 = float(t0)
         self.data = self.initial_data()
-        self._watch = WarningsRaised(self.data)
+        self._start_watch()
         self._phi = self._phi0.copy()
-
-    @property
-    def n(self) -> int:
-        return self.index.chassis.shape[0]
-
-    @property
-    def t(self) -> float:
-        return float(self.data.time)
-
-    @property
-    def timestep(self) -> float:
-        return float(self.model.opt.timestep)
 
     def set_torque_limit(self, limit: float) -> None:
         """Clamp every wheel torque to [-limit, limit] N m (``math.inf``: no clamp)."""
@@ -388,14 +421,9 @@ class MujocoPlant:
         The heading is unwrapped against the previous call, so a robot must turn by less
         than pi within one ``dt`` (|w| < pi / dt, e.g. 314 rad/s at dt = 10 ms).
         """
-        m, d, watch = self.model, self.data, self._watch
-        timestep = self._opt.timestep
-        if (dt, timestep) != self._steps_of:
-            self._nstep, self._steps_of = whole_steps(dt, timestep), (dt, timestep)
-        if watch.data is not d:
-            watch = self._watch = WarningsRaised(d)
-        with watch as raised:
-            mujoco.mj_step(m, d, self._nstep)
+        m, d, nstep = self.model, self.data, self._steps(dt)
+        with self._warnings() as raised:
+            mujoco.mj_step(m, d, nstep)
         yaw = np.arctan2(*yaw_arguments(d.qpos, self.index.qpos))
         self._phi = unwrapped(self._phi, yaw)
         return StepReport(contacts=self.robot_contacts(), warnings=tuple(raised))

@@ -53,7 +53,7 @@ from formation_ctrl.plants.mujoco import (
     CHASSIS,
     DEFAULT_MODEL,
     RobotModel,
-    WarningsRaised,
+    WorldPlant,
     attach_team,
     empty_world,
     geom_robots,
@@ -62,7 +62,7 @@ from formation_ctrl.plants.mujoco import (
     robot_params,
     set_ctrl_limit,
     team_ids,
-    whole_steps,
+    team_pose0,
 )
 
 
@@ -131,7 +131,7 @@ def build_planar_world(
     return world, robot_params(compiled)
 
 
-class PlanarPlant:
+class PlanarPlant(WorldPlant):
     """N planar robots of ``model_path`` in one MuJoCo world: a
     :class:`~formation_ctrl.plants.base.Plant` (see the module docstring).
 
@@ -154,9 +154,7 @@ class PlanarPlant:
         integrator: str | None = None,
         torque_limit: float | None = None,
     ) -> None:
-        pose0 = np.asarray(pose0, dtype=float)
-        if pose0.ndim != 2 or pose0.shape[1] != 3:
-            raise ConfigError(f"pose0 must be (N, 3) [x, y, phi], got shape {pose0.shape}")
+        pose0 = team_pose0(pose0)
         n = pose0.shape[0]
         if timestep is not None and not timestep > 0.0:
             raise ConfigError(f"timestep must be positive, got {timestep}")
@@ -182,22 +180,9 @@ class PlanarPlant:
             self._vel0 = np.zeros((n, 2))
         self._t0 = float(t0)
         self._n, self._yaw = n, self.index.qpos[:, 2].copy()  # used every physics step
-        self._opt, self._wrap_prm = self.model.opt, self.model.wrap_prm  # views of the model
-        self._nstep, self._steps_of = 0, (None, None)  # advance(): steps of (dt, timestep)
+        self._wrap_prm = self.model.wrap_prm  # a view of the model
         self.data = self.initial_data()
-        self._watch = WarningsRaised(self.data)
-
-    @property
-    def n(self) -> int:
-        return self.index.chassis.shape[0]
-
-    @property
-    def t(self) -> float:
-        return float(self.data.time)
-
-    @property
-    def timestep(self) -> float:
-        return float(self.model.opt.timestep)
+        self._start_watch()
 
     def initial_data(self) -> mujoco.MjData:
         """A fresh MjData at the initial poses and speeds (lateral velocity 0), with the
@@ -257,14 +242,9 @@ class PlanarPlant:
     def advance(self, dt: float) -> StepReport:
         """``dt / timestep`` physics steps (dt a whole multiple), the heading coefficients
         rewritten before each."""
-        m, d, watch = self.model, self.data, self._watch
-        timestep = self._opt.timestep
-        if (dt, timestep) != self._steps_of:
-            self._nstep, self._steps_of = whole_steps(dt, timestep), (dt, timestep)
-        if watch.data is not d:
-            watch = self._watch = WarningsRaised(d)
-        with watch as raised:
-            for _ in range(self._nstep):
+        m, d, nstep = self.model, self.data, self._steps(dt)
+        with self._warnings() as raised:
+            for _ in range(nstep):
                 self.set_heading_coefficients(d)
                 mujoco.mj_step(m, d)
         return StepReport(contacts=self.robot_contacts(), warnings=tuple(raised))
