@@ -144,7 +144,7 @@ class HostedTeam:
                  setup.torque_limit, setup.adaptation, setup.control_dt, setup.kernel),
             )
             for i in range(n)
-        ]
+        ]  # fmt: skip
         if processes:
             self.host = ProcessHost(specs, names=setup.names, timeout=timeout, preload=_WARM_UP)
         else:
