@@ -72,6 +72,17 @@ class Neighbourhood:
         """The senders robot ``i`` hears, ascending: (count[i],) int."""
         return self.index[i, : self.count[i]]
 
+    @cached_property
+    def pairs(self) -> tuple[np.ndarray, np.ndarray]:
+        """The unordered pairs in the relation, ``(i, j)`` int arrays with i < j, ascending
+        (``np.triu_indices`` order): i hears j, j hears i, or both, each pair once. Every
+        pair closer than the smallest R_hi is one (the fault monitor's candidates)."""
+        receiver, sender = self.links()
+        key = np.minimum(receiver, sender) * self.n + np.maximum(receiver, sender)
+        key.sort()  # a symmetric relation holds each pair twice: keep one
+        key = key[np.concatenate(([True], key[1:] != key[:-1]))] if key.size else key
+        return key // self.n, key % self.n
+
     def links(self) -> tuple[np.ndarray, np.ndarray]:
         """All ordered pairs as ``(receiver, sender)`` int arrays, receiver-major, ascending."""
         receiver, slot = np.nonzero(self.mask)
@@ -89,7 +100,7 @@ class Neighbourhood:
         """Build the padded layout from ordered pairs (any order, no duplicates)."""
         receiver = np.asarray(receiver, dtype=np.intp)
         sender = np.asarray(sender, dtype=np.intp)
-        order = np.lexsort((sender, receiver))
+        order = np.argsort(receiver * n + sender)  # = lexsort((sender, receiver)), 8x cheaper
         receiver, sender = receiver[order], sender[order]
         count = np.bincount(receiver, minlength=n).astype(np.intp)
         width = max(int(count.max(initial=0)), 1)

@@ -81,19 +81,25 @@ class SampleBuffer:
                         peak_tau, peak_req, q_od[0], q_od[1], s.ref_phi_od)
         self.rows = k + 1
 
-    def robot_columns(self, i: int, others: np.ndarray) -> Iterator[tuple[str, np.ndarray]]:
-        """Robot ``i``'s series as (entity name, (rows, width) view of the buffer), its
-        distances to the robots ``others`` if it records them."""
+    def robot_blocks(self) -> list[tuple[str, np.ndarray]]:
+        """Every robot's series as (entity name, (n, rows, width) array): a fresh C-ordered
+        copy per series, so that row i is robot i's contiguous block, handed to Rerun
+        without another copy (it encodes after the buffer is reused)."""
         k = self.rows
-        for name, columns in self._robot.items():
-            yield name, self.robot[:k, i, columns]
-        if i in self._distance_row:
-            yield layout.DISTANCE, self.distances[:k, self._distance_row[i], others]
+        return [(name, np.array(self.robot[:k, :, columns].transpose(1, 0, 2), order="C"))
+                for name, columns in self._robot.items()]  # fmt: skip
+
+    def distance_block(self, i: int, others: np.ndarray) -> np.ndarray | None:
+        """Robot ``i``'s distances to the robots ``others``, (rows, len(others)), a fresh
+        copy; None if it does not record them."""
+        if i not in self._distance_row:
+            return None
+        return np.array(self.distances[: self.rows, self._distance_row[i], others], order="C")
 
     def team_columns(self) -> Iterator[tuple[str, np.ndarray]]:
-        """The team series as (entity name, (rows, width) view of the buffer)."""
+        """The team series as (entity name, (rows, width) fresh copy)."""
         for name, _ in _TEAM_COLUMNS:
-            yield name, self.team[: self.rows, self._team[name]]
+            yield name, np.array(self.team[: self.rows, self._team[name]], order="C")
 
     @property
     def reference(self) -> np.ndarray:

@@ -73,7 +73,11 @@ def pair_index(R_lo: np.ndarray) -> PairIndex:
 
 
 def team_gaps(
-    q: np.ndarray, R_lo: np.ndarray, pairs: PairIndex | None = None, with_product: bool = True
+    q: np.ndarray,
+    R_lo: np.ndarray,
+    pairs: PairIndex | None = None,
+    with_product: bool = True,
+    dense: bool = True,
 ) -> TeamGaps:
     """Fig. 4(e) of [Do2008]: Gap_all = prod_{i<j} (||q_ij|| - (R_lo_i + R_lo_j))  [m^(N(N-1)/2)].
 
@@ -85,14 +89,24 @@ def team_gaps(
     ``R_lo`` (N,) safety radii [m]; ``pairs``: :func:`pair_index` of ``R_lo``, to skip
     rebuilding it at every call; ``with_product=False`` skips Gap_all (``log10_gap_all`` nan),
     its N(N-1)/2 logarithms being most of the cost, for ticks that are not recorded.
-    Needs N >= 2.
+    ``dense=False``: ``distances`` is the :class:`ClosePairs` of every pair i < j instead
+    of the (N, N), formed pair by pair with :func:`distance_matrix`'s formula (the same
+    numbers, ≈ 3x cheaper at N = 1000: no N^2 matrix to build and index). Needs N >= 2.
     """
     q = np.asarray(q, dtype=float)
     if pairs is None:
         pairs = pair_index(R_lo)
     iu, ju = pairs.i, pairs.j
-    distances = distance_matrix(q)
-    gaps = distances[iu, ju] - pairs.reach
+    if dense:
+        distances = distance_matrix(q)
+        pair_distances = distances[iu, ju]
+    else:
+        x, y = q[:, 0], q[:, 1]
+        dx = x[iu] - x[ju]
+        dy = y[iu] - y[ju]
+        pair_distances = np.sqrt(dx * dx + dy * dy)
+        distances = ClosePairs(i=iu, j=ju, distances=pair_distances)
+    gaps = pair_distances - pairs.reach
     k = int(np.argmin(gaps))
     if with_product and gaps[k] > 0.0:  # all gaps positive (argmin picks a nan if any)
         log10_gap_all = float(np.sum(np.log10(gaps)))
@@ -135,6 +149,41 @@ def close_gaps(q: np.ndarray, R_lo: np.ndarray) -> TeamGaps:
         distances=ClosePairs(i=iu, j=ju, distances=distances),
         min_gap=float(gaps[k]),
         min_gap_pair=(int(iu[k]), int(ju[k])),
+        log10_gap_all=float("nan"),
+        negative_gaps=int(np.count_nonzero(gaps < 0.0)),
+    )
+
+
+def covered_gaps(
+    q: np.ndarray, R_lo: np.ndarray, i: np.ndarray, j: np.ndarray, covered: float
+) -> TeamGaps | None:
+    """:func:`close_gaps` from candidate pairs found elsewhere (the sensing relation): the
+    same ``min_gap``, ``min_gap_pair`` and ``negative_gaps``, bit for bit, with no search.
+
+    ``i``, ``j`` (K,): pairs i < j, ascending, holding every pair closer than ``covered``
+    [m]. A pair left out is at least ``covered`` apart, so its gap is at least
+    ``covered - 2 max R_lo``: when the smallest candidate gap is below that bound (and
+    ``covered >= 2 max R_lo``, so that every overlapping pair is a candidate) it is the
+    team's min gap, with all its ties, and the result is exact; otherwise None (use
+    :func:`close_gaps`). ``q`` (N, 2) [m] must be finite.
+    """
+    if i.size == 0:
+        return None
+    R_lo = np.asarray(R_lo, dtype=float)
+    bound = covered - 2.0 * float(np.max(R_lo))
+    if bound < 0.0:
+        return None
+    dx = q[i, 0] - q[j, 0]
+    dy = q[i, 1] - q[j, 1]
+    distances = np.sqrt(dx * dx + dy * dy)
+    gaps = distances - (R_lo[i] + R_lo[j])
+    k = int(np.argmin(gaps))
+    if not gaps[k] < bound:
+        return None
+    return TeamGaps(
+        distances=ClosePairs(i=i, j=j, distances=distances),
+        min_gap=float(gaps[k]),
+        min_gap_pair=(int(i[k]), int(j[k])),
         log10_gap_all=float("nan"),
         negative_gaps=int(np.count_nonzero(gaps < 0.0)),
     )

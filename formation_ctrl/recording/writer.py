@@ -42,23 +42,38 @@ _TRAIL_HZ = 10.0
 _SCALARS = rr.Scalars.descriptor_scalars()
 
 
-class _ArrowBatch:
-    """A copy of ``values`` as an Arrow array of scalars (Rerun's ComponentBatchLike protocol).
+def _lists(values: np.ndarray) -> pa.ListArray:
+    """``values`` (rows, width) as an Arrow list array of ``width`` scalars per row: the
+    array ``rr.ComponentColumn(_SCALARS, values, offsets=...)`` sends, in one Arrow call.
 
-    Always a copy: ``pa.array`` of a float64 numpy array is zero-copy, and Rerun encodes
-    chunks on its own threads after ``send_columns`` returns, while the recorder reuses
-    its buffers (sharing them corrupted samples under load).
-    """
+    ``values`` must be C-contiguous float64 and never written again: ``pa.array`` of it is
+    zero-copy, and Rerun encodes chunks on its own threads after ``send_columns`` returns
+    (sharing the recorder's reused buffers corrupted samples under load)."""
+    if not (values.flags.c_contiguous and values.dtype == np.float64):
+        raise ValueError("_lists: values must be C-contiguous float64")
+    rows, width = values.shape
+    offsets = np.arange(0, rows * width + 1, width, dtype=np.int32)
+    return pa.ListArray.from_arrays(offsets, pa.array(values.reshape(-1)))
 
-    def __init__(self, values: np.ndarray) -> None:
-        self._array = pa.array(np.array(values, dtype=np.float64, copy=True).ravel(),
-                               type=pa.float64())
+
+class _Column:
+    """A list array of scalars as a column for ``send_columns`` (Rerun's ComponentColumn
+    protocol); a slice of a larger one costs no copy."""
+
+    def __init__(self, array: pa.Array) -> None:
+        self._array = array
 
     def component_descriptor(self) -> rr.ComponentDescriptor:
         return _SCALARS
 
     def as_arrow_array(self) -> pa.Array:
         return self._array
+
+
+def _batches(archetype: rr.AsComponents) -> list:
+    """``archetype``'s component batches, to log it many times without rebuilding them
+    (``rec.log(path, batches)`` logs the same components as ``rec.log(path, archetype)``)."""
+    return list(archetype.as_component_batches())
 
 
 def _colors(n: int, focus_robot: int) -> np.ndarray:
@@ -124,7 +139,8 @@ class Recorder:
         # -(R_lo_i + R_lo_j) off the diagonal, +inf on it: argmin(distances + this) = min gap
         self._gap_offset = -(self._R_lo[:, None] + self._R_lo[None, :])
         np.fill_diagonal(self._gap_offset, np.inf)
-        self._others = [np.array([j for j in range(n) if j != i]) for i in range(n)]
+        self._others = {i: np.delete(np.arange(n), i) for i in layout.distance_robots(n, focus)}
+        self._robot_paths = [f"{layout.robot_metrics(i)}/" for i in range(n)]
         self._buffer: SampleBuffer | None = None
         values_per_sample = len(layout.distance_robots(n, focus)) * n + 40 * n + 20
         self._capacity = max(1, min(math.ceil(flush_every_s * rate_hz),
@@ -194,17 +210,22 @@ class Recorder:
         distance_robots = set(layout.distance_robots(self._n, self._focus))
         # the same column names for every robot: one archetype per series, logged N times
         # (building it is half the cost of a static log; N = 1000 logs ~9000 of them)
-        lines = {s.name: rr.SeriesLines(names=list(s.columns)) for s in layout.ROBOT_SERIES}
+        # its component batches built once (building them is most of a static log)
+        lines = {s.name: _batches(rr.SeriesLines(names=list(s.columns)))
+                 for s in layout.ROBOT_SERIES}  # fmt: skip
+        trails = {}  # one LineStrips3D per colour
         for i in range(self._n):
             root = layout.robot_metrics(i)
-            for name, archetype in lines.items():
-                rec.log(f"{root}/{name}", archetype, static=True)
+            for name, batches in lines.items():
+                rec.log(f"{root}/{name}", batches, static=True)
             if i in distance_robots:
                 series = layout.distance_series(i, self._n)
                 rec.log(f"{root}/{series.name}", rr.SeriesLines(names=list(series.columns)),
                         static=True)
-            rec.log(f"{layout.TRAILS}/{layout.robot_name(i)}",
-                    rr.LineStrips3D.from_fields(colors=colors[i:i + 1]), static=True)
+            color = colors[i].tobytes()
+            if color not in trails:
+                trails[color] = _batches(rr.LineStrips3D.from_fields(colors=colors[i:i + 1]))
+            rec.log(f"{layout.TRAILS}/{layout.robot_name(i)}", trails[color], static=True)
         for series in layout.TEAM_SERIES:
             rec.log(f"{layout.TEAM}/{series.name}", rr.SeriesLines(names=list(series.columns)),
                     static=True)
@@ -249,7 +270,7 @@ class Recorder:
                                         focus=self._focus)
             self._t0 = t
             if series.has_alpha:
-                alpha = rr.SeriesLines(names=list(layout.ALPHA.columns))
+                alpha = _batches(rr.SeriesLines(names=list(layout.ALPHA.columns)))
                 for i in range(self._n):
                     self._rec.log(f"{layout.robot_metrics(i)}/{layout.ALPHA.name}", alpha,
                                   static=True)
@@ -303,11 +324,9 @@ class Recorder:
 
     # -- flushing ------------------------------------------------------------------------
 
-    def _send(self, path: str, times: rr.TimeColumn, values: np.ndarray) -> None:
-        rows, width = values.shape
-        offsets = np.arange(0, rows * width + 1, width, dtype=np.int32)
-        column = rr.ComponentColumn(_SCALARS, _ArrowBatch(values), offsets=offsets)
-        self._rec.send_columns(path, indexes=[times], columns=[column])
+    def _send(self, path: str, times: rr.TimeColumn, lists: pa.Array) -> None:
+        """One chunk of ``path``: ``lists`` (a list array, one row per time) at ``times``."""
+        self._rec.send_columns(path, indexes=[times], columns=[_Column(lists)])
 
     def _flush(self) -> None:
         buffer = self._buffer
@@ -317,13 +336,19 @@ class Recorder:
         t = buffer.t[:k]
         times = rr.TimeColumn(layout.TIMELINE, duration=np.round(t * 1e9).astype(np.int64)
                               .astype("timedelta64[ns]"))
+        # one list array per series for the whole team, robot i's chunk a slice of it
+        blocks = [(name, _lists(block.reshape(n * k, -1))) for name, block in
+                  buffer.robot_blocks()]  # fmt: skip
         for i in range(n):
-            root = layout.robot_metrics(i)
-            for name, values in buffer.robot_columns(i, self._others[i]):
-                self._send(f"{root}/{name}", times, values)
+            root = self._robot_paths[i]
+            for name, lists in blocks:
+                self._send(root + name, times, lists.slice(i * k, k))
+            if i in self._others:
+                self._send(root + layout.DISTANCE, times,
+                           _lists(buffer.distance_block(i, self._others[i])))  # fmt: skip
         for name, values in buffer.team_columns():
-            self._send(f"{layout.TEAM}/{name}", times, values)
-        self._send(layout.REFERENCE, times, buffer.reference)
+            self._send(f"{layout.TEAM}/{name}", times, _lists(values))
+        self._send(layout.REFERENCE, times, _lists(np.array(buffer.reference, order="C")))
 
         per_row = np.full(k, n)
         xyz = np.zeros((k * n, 3))  # a fresh array: see _ArrowBatch

@@ -14,14 +14,18 @@ from formation_ctrl.control.team import TeamLaw
 from formation_ctrl.params import DiffDriveParams
 from formation_ctrl.plants.base import TeamState
 from formation_ctrl.recording import TickSeries, team_gaps
-from formation_ctrl.recording.gaps import close_gaps, pair_index
+from formation_ctrl.recording.gaps import close_gaps, covered_gaps, pair_index
 from formation_ctrl.reference import ReferenceSample
 from formation_ctrl.runner.controllers import TeamTick
+from formation_ctrl.sensing import Neighbourhood
 
 _DENSE_GAPS_MAX = 100
 """Teams up to this size take the min gap of unrecorded ticks from the (N, N) distances
 (:func:`team_gaps`) rather than a KD-tree (:func:`close_gaps`): the same numbers, and
 cheaper up to ≈ 100 robots (N = 10: 24 vs 117 µs per call, N = 80: 94 vs 172 µs)."""
+_COVER_MARGIN = 1e-9
+"""Relative margin taken off the smallest R_hi: the sensing relation compares
+``hypot(dx, dy)``, the gaps ``sqrt(dx * dx + dy * dy)``, which may differ in the last bit."""
 
 
 class Observer:
@@ -36,19 +40,27 @@ class Observer:
         dims: RobotDims,
         lyapunov: bool,
         kernel: str | None = None,
+        R_hi: np.ndarray | None = None,
     ) -> None:
         self.offsets = offsets
         self.R_lo = R_lo
         self.gains = gains
         self.dims = dims
         self.lyapunov = lyapunov
-        self.theta_true = np.array([p.Theta for p in params])
-        self.M_bar = np.array([p.M_bar for p in params])
+        # Theta and Mbar are computed properties: once per distinct robot model, not N times
+        models = {id(p): p for p in params}
+        theta = {k: p.Theta for k, p in models.items()}
+        m_bar = {k: p.M_bar for k, p in models.items()}
+        self.theta_true = np.array([theta[id(p)] for p in params])
+        self.M_bar = np.array([m_bar[id(p)] for p in params])
         self._pairs = pair_index(R_lo)
         self._law = TeamLaw(gains, dims, len(offsets), kernel=kernel)
         b = np.asarray(gains.b_ij, dtype=float)
         n = len(offsets)
         self._b_max = float(b) if b.ndim == 0 else float(np.max(b[~np.eye(n, dtype=bool)]))
+        # every pair closer than this is in the sensing relation (Assumption 1)
+        self._covered = (None if R_hi is None
+                         else float(np.min(R_hi)) * (1.0 - _COVER_MARGIN))  # fmt: skip
 
     def phi_II(self, state: TeamState, theta_hat: np.ndarray, ref: ReferenceSample) -> float:
         """Eq. (44) at the true state, with the true Theta and Mbar (nan if not finite).
@@ -74,20 +86,32 @@ class Observer:
         contacts: int,
         with_lyapunov: bool,
         gap_all: bool = True,
+        in_range: Neighbourhood | None = None,
     ) -> TickSeries:
         """The tick's series; ``with_lyapunov`` evaluates (44) and ``gap_all`` Gap_all
         (Fig. 4e), otherwise nan: both are recorded at samples only, so a caller that knows
         the tick will not be recorded skips them (Gap_all's N(N-1)/2 logarithms). Every
-        tick carries the min gap and the violations the window series need; without
-        ``gap_all`` (and with finite positions, above ``_DENSE_GAPS_MAX`` robots) they come
-        from the close pairs only (a KD-tree, O(N log N)) and ``distances`` is those pairs',
-        not the (N, N)."""
+        tick carries the min gap and the violations the window series need. Above
+        ``_DENSE_GAPS_MAX`` robots ``distances`` is never the (N, N) but a
+        :class:`~formation_ctrl.recording.gaps.ClosePairs`: of every pair with ``gap_all``
+        (or non-finite positions), else (finite positions) of the close pairs only (a
+        KD-tree, O(N log N)). ``in_range``: the tick's sensing relation at these positions (an
+        Observer built with ``R_hi``), whose pairs then serve as those close pairs when
+        they hold the min gap (:func:`~formation_ctrl.recording.gaps.covered_gaps`), so
+        that no second search is made: the same numbers."""
         q = state.pose[:, :2]
         q_d = ref.q_od + self.offsets
-        if gap_all or q.shape[0] <= _DENSE_GAPS_MAX or not np.all(np.isfinite(q)):
-            gaps = team_gaps(q, self.R_lo, self._pairs, with_product=gap_all)
+        small = q.shape[0] <= _DENSE_GAPS_MAX
+        if gap_all or small or not np.all(np.isfinite(q)):
+            gaps = team_gaps(q, self.R_lo, self._pairs, with_product=gap_all, dense=small)
         else:
-            gaps = close_gaps(q, self.R_lo)
+            gaps = None
+            if in_range is not None:
+                if self._covered is None:
+                    raise ValueError("Observer.series: in_range needs an Observer with R_hi")
+                gaps = covered_gaps(q, self.R_lo, *in_range.pairs, self._covered)
+            if gaps is None:
+                gaps = close_gaps(q, self.R_lo)
         slip = np.hypot(state.vel[:, 0] - state.body_vel[:, 0], state.body_vel[:, 1])
         lyap = (
             self.phi_II(state, tick.theta_hat, ref)

@@ -237,9 +237,8 @@ def _run_sampled(
         position_noise_sigma=s.position_sigma, heading_noise_sigma=s.heading_sigma,
         delay_ticks=s.delay_ticks, loss_probability=s.loss_probability, seed=sc.seed,
     ))  # fmt: skip
-    observer = Observer(
-        sc.params, sc.offsets, sc.R_lo, sc.gains, sc.dims, lyapunov=True, kernel=sc.kernel
-    )
+    observer = Observer(sc.params, sc.offsets, sc.R_lo, sc.gains, sc.dims, lyapunov=True,
+                        kernel=sc.kernel, R_hi=sc.R_hi)  # fmt: skip
     n_ticks = max(1, round(sc.horizon / dt))
     report = None  # of the period that ended at this tick
     try:
@@ -252,14 +251,15 @@ def _run_sampled(
             monitor.signal(flag, state.t, tick)
             monitor.state(state.pose, state.vel, state.t, tick)
             ref = sc.reference.sample(state.t)
-            heard = channel.transmit(tick, neighbours(state.pose[:, :2], sc.R_hi),
-                                     state.pose, state.vel, sc.offsets)  # fmt: skip
+            in_range = neighbours(state.pose[:, :2], sc.R_hi)
+            heard = channel.transmit(tick, in_range, state.pose, state.vel, sc.offsets)
             with np.errstate(all="ignore"):
                 ctl = team.tick(heard, state.pose, state.vel, ref)
             contacts = np.zeros((0, 2), dtype=int) if report is None else report.contacts
             due = rec.due(state.t) or tick == n_ticks  # this tick will be recorded
             series = observer.series(state, ctl, ref, int(contacts.shape[0]),
-                                     with_lyapunov=due, gap_all=due)  # fmt: skip
+                                     with_lyapunov=due, gap_all=due,
+                                     in_range=in_range)  # fmt: skip
             rec.log_tick(state.t, series)
             monitor.contacts(contacts, state.t, tick)
             monitor.gaps(series.distances, sc.R_lo, series.min_gap, state.t, tick)
