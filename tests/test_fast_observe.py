@@ -107,3 +107,47 @@ def test_unrecorded_tick_gaps_are_team_gaps(n: int, seed: int) -> None:
     assert series.negative_gaps == full.negative_gaps
     assert np.isnan(series.log10_gap_all)
     assert violating_pairs(series.distances, R_lo) == violating_pairs(full.distances, R_lo)
+
+
+@pytest.mark.parametrize("n", [101, 300])
+@pytest.mark.parametrize("R_hi", [3.0, 6.0])
+def test_unrecorded_tick_gaps_from_the_sensing_pairs_are_team_gaps(n: int, R_hi: float) -> None:
+    """With the tick's sensing relation the observer takes the gaps from its pairs (no
+    search of its own): team_gaps' numbers, bit for bit. R_hi = 3 m leaves pairs of the
+    jittered 3 m grid out of the relation, R_hi = 6 m holds all close pairs."""
+    from formation_ctrl.sensing import neighbours
+
+    observer, state, tick, R_lo = _observer_case(n, 0)
+    observer = Observer((PAPER_ROBOT,) * n, observer.offsets, R_lo, observer.gains,
+                        observer.dims, lyapunov=False, R_hi=np.full(n, R_hi))  # fmt: skip
+    in_range = neighbours(state.pose[:, :2], np.full(n, R_hi))
+    series = observer.series(state, tick, Sinusoid().sample(0.0), 0, with_lyapunov=False,
+                             gap_all=False, in_range=in_range)  # fmt: skip
+    full = team_gaps(state.pose[:, :2], R_lo)
+    assert (series.min_gap, series.min_gap_pair) == (full.min_gap, full.min_gap_pair)
+    assert series.negative_gaps == full.negative_gaps > 0
+    assert violating_pairs(series.distances, R_lo) == violating_pairs(full.distances, R_lo)
+    np.testing.assert_array_equal(series.distances.i, in_range.pairs[0])  # no search made
+
+
+def test_sensing_pairs_need_an_observer_that_knows_R_hi() -> None:
+    from formation_ctrl.sensing import neighbours
+
+    observer, state, tick, _ = _observer_case(101, 0)
+    with pytest.raises(ValueError, match="R_hi"):
+        observer.series(state, tick, Sinusoid().sample(0.0), 0, with_lyapunov=False,
+                        gap_all=False, in_range=neighbours(state.pose[:, :2], 6.0))  # fmt: skip
+
+
+@pytest.mark.parametrize("n", [101, 300])
+def test_recorded_tick_gaps_of_a_large_team_are_team_gaps(n: int) -> None:
+    """A recorded tick above 100 robots forms its gaps pair by pair (no (N, N) matrix):
+    the same min gap, pair, count, Gap_all and violating pairs as the dense team_gaps."""
+    observer, state, tick, R_lo = _observer_case(n, 1)
+    state.pose[:, :2] += 10.0 * np.arange(n)[:, None]  # spread: every gap > 0, Gap_all finite
+    series = observer.series(state, tick, Sinusoid().sample(0.0), 0, with_lyapunov=False)
+    full = team_gaps(state.pose[:, :2], R_lo)
+    assert (series.min_gap, series.min_gap_pair) == (full.min_gap, full.min_gap_pair)
+    assert series.log10_gap_all == full.log10_gap_all and np.isfinite(full.log10_gap_all)
+    assert series.negative_gaps == full.negative_gaps
+    assert violating_pairs(series.distances, R_lo) == violating_pairs(full.distances, R_lo)

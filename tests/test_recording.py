@@ -25,7 +25,7 @@ from scipy.optimize import brentq
 
 from formation_ctrl.recording import Recorder, TickSeries, team_gaps
 from formation_ctrl.recording.buffer import SampleBuffer
-from formation_ctrl.recording.gaps import close_gaps
+from formation_ctrl.recording.gaps import close_gaps, covered_gaps
 from formation_ctrl.recording.reader import RecordingError, read_recording
 
 N = 4
@@ -499,3 +499,44 @@ def test_a_large_team_records_only_the_focus_robots_distances(tmp_path):
     np.testing.assert_allclose(data.distances[:, focus], np.array(expected), rtol=1e-12)
     others = [i for i in range(n) if i != focus]
     assert np.all(np.isnan(data.distances[:, others]))
+
+
+@settings(max_examples=80, deadline=None)
+@given(
+    q=arrays(np.float64, st.tuples(st.integers(2, 40), st.just(2)),
+             elements=st.floats(-10.0, 10.0).map(lambda x: round(x, 1))),  # ties, duplicates
+    r_lo=st.lists(st.sampled_from([0.2, 0.5, 1.5]), min_size=40, max_size=40),
+    covered=st.sampled_from([0.5, 3.0, 6.0, 30.0]),
+)
+def test_covered_gaps_equal_team_gaps_bit_for_bit_or_decline(q, r_lo, covered):
+    """From the pairs closer than ``covered`` (and a few farther ones), covered_gaps gives
+    team_gaps' numbers exactly, or None when those pairs cannot prove the min gap."""
+    r_lo = np.array(r_lo[: q.shape[0]])
+    dense = team_gaps(q, r_lo, with_product=False)
+    i, j = np.triu_indices(q.shape[0], k=1)
+    d = dense.distances[i, j]
+    keep = (d < covered) | (np.arange(i.size) % 3 == 0)  # extra pairs change nothing
+    gaps = covered_gaps(q, r_lo, i[keep], j[keep], covered)
+    provable = covered >= 2 * r_lo.max() and np.any(keep) and (
+        np.min(d[keep] - r_lo[i[keep]] - r_lo[j[keep]]) < covered - 2 * r_lo.max())
+    if not provable:
+        assert gaps is None
+        return
+    assert (gaps.min_gap, gaps.min_gap_pair) == (dense.min_gap, dense.min_gap_pair)
+    assert gaps.negative_gaps == dense.negative_gaps
+    np.testing.assert_array_equal(gaps.distances.distances, d[keep])
+
+
+@settings(max_examples=40, deadline=None)
+@given(q=arrays(np.float64, st.tuples(st.integers(2, 30), st.just(2)),
+                elements=st.floats(-10.0, 10.0).map(lambda x: round(x, 1))))
+def test_team_gaps_pair_by_pair_equal_the_dense_ones(q):
+    r_lo = np.full(q.shape[0], 0.5)
+    dense, pairs = team_gaps(q, r_lo), team_gaps(q, r_lo, dense=False)
+    assert (pairs.min_gap, pairs.min_gap_pair) == (dense.min_gap, dense.min_gap_pair)
+    assert pairs.negative_gaps == dense.negative_gaps
+    assert pairs.log10_gap_all == dense.log10_gap_all or (
+        math.isnan(pairs.log10_gap_all) and math.isnan(dense.log10_gap_all))
+    c = pairs.distances
+    np.testing.assert_array_equal(c.distances, dense.distances[c.i, c.j])
+    assert len(c.i) == q.shape[0] * (q.shape[0] - 1) // 2

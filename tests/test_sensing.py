@@ -251,3 +251,22 @@ def test_ticks_must_be_consecutive():
 def test_bad_options_are_config_errors(kwargs, field):
     with pytest.raises(ConfigError, match=f"sensing.{field}"):
         SensingOptions(**kwargs)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.integers(2, 120), st.booleans())
+def test_pairs_are_the_unordered_relation_in_triu_order(seed, n, asymmetric):
+    """Neighbourhood.pairs: each pair in which one robot hears the other, once, i < j,
+    ascending, on both sides of the dense/KD-tree switch; the padded layout of the tree
+    path (argsort of the packed key) is the brute force's."""
+    rng = np.random.default_rng(seed)
+    q = rng.uniform(0.0, 20.0, (n, 2)).round(1)  # ties and boundary pairs
+    R = rng.choice([1.0, 2.5, 4.0], n) if asymmetric else np.full(n, 2.5)
+    fast = neighbours(q, R)
+    slow = neighbours_brute_force(q, R)
+    np.testing.assert_array_equal(fast.index, slow.index)
+    adjacency = slow.dense()
+    i, j = np.nonzero(np.triu(adjacency | adjacency.T, k=1))
+    got_i, got_j = fast.pairs
+    np.testing.assert_array_equal(got_i, i)
+    np.testing.assert_array_equal(got_j, j)
