@@ -40,6 +40,7 @@ _EVENT_LEVELS = {"stop": rr.TextLogLevel.ERROR, "failure": rr.TextLogLevel.ERROR
                  "warning": rr.TextLogLevel.WARN, "status": rr.TextLogLevel.INFO}
 _TRAIL_HZ = 10.0
 _SCALARS = rr.Scalars.descriptor_scalars()
+_STRIPS = rr.LineStrips3D.descriptor_strips()
 
 
 def _lists(values: np.ndarray) -> pa.ListArray:
@@ -57,14 +58,16 @@ def _lists(values: np.ndarray) -> pa.ListArray:
 
 
 class _Column:
-    """A list array of scalars as a column for ``send_columns`` (Rerun's ComponentColumn
-    protocol); a slice of a larger one costs no copy."""
+    """An Arrow array as a column for ``send_columns`` or a batch for ``log`` (Rerun's
+    ComponentColumn / ComponentBatchLike protocol), by default of scalars; a slice of a
+    larger array costs no copy."""
 
-    def __init__(self, array: pa.Array) -> None:
+    def __init__(self, array: pa.Array, descriptor: rr.ComponentDescriptor = _SCALARS) -> None:
         self._array = array
+        self._descriptor = descriptor
 
     def component_descriptor(self) -> rr.ComponentDescriptor:
-        return _SCALARS
+        return self._descriptor
 
     def as_arrow_array(self) -> pa.Array:
         return self._array
@@ -141,6 +144,7 @@ class Recorder:
         np.fill_diagonal(self._gap_offset, np.inf)
         self._others = {i: np.delete(np.arange(n), i) for i in layout.distance_robots(n, focus)}
         self._robot_paths = [f"{layout.robot_metrics(i)}/" for i in range(n)]
+        self._trail_paths = [f"{layout.TRAILS}/{layout.robot_name(i)}" for i in range(n)]
         self._buffer: SampleBuffer | None = None
         values_per_sample = len(layout.distance_robots(n, focus)) * n + 40 * n + 20
         self._capacity = max(1, min(math.ceil(flush_every_s * rate_hz),
@@ -369,8 +373,10 @@ class Recorder:
         rec.set_time(layout.TIMELINE, duration=float(t[-1]))
         trail = np.stack([*self._trail, buffer.xy[-1]], axis=0)
         trail = np.concatenate([trail, np.zeros((*trail.shape[:2], 1))], axis=2)
+        # every robot's strip in one batch, robot i's a slice: what LineStrips3D([strip]) logs
+        strips = rr.components.LineStrip3DBatch(list(trail.transpose(1, 0, 2))).as_arrow_array()
         for i in range(n):
-            rec.log(f"{layout.TRAILS}/{layout.robot_name(i)}", rr.LineStrips3D([trail[:, i]]))
+            rec.log(self._trail_paths[i], [_Column(strips.slice(i, 1), _STRIPS)])
         ref = np.stack([*self._trail_ref, buffer.reference[-1, :2]], axis=0)
         ref = np.column_stack([ref, np.zeros(len(ref))])
         rec.log(layout.REFERENCE_TRAIL, rr.LineStrips3D([ref], colors=[[40, 40, 40]]))
