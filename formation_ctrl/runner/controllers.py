@@ -99,8 +99,11 @@ class VectorisedTeam:
             f = heard_law(self._compiled, pose, vel, self.theta_hat, s.offsets, nb, index, ref)
         else:
             s1 = stage_one(pose, vel, s.offsets, nb, ref, float(g.k0), g.psi_fn, g.bump_fn)
-            two = StageOneHeard(
-                alpha_v=s1.alpha_v[index], alpha_v_dot=s1.alpha_v_dot[index], c=s1.c[index]
+            mask = heard.heard.mask  # padded slots of exchange 2 hold zeros, as in TeamLaw:
+            two = StageOneHeard(  # a collided robot's non-finite values reach only its hearers
+                alpha_v=np.where(mask, s1.alpha_v[index], 0.0),
+                alpha_v_dot=np.where(mask, s1.alpha_v_dot[index], 0.0),
+                c=np.where(mask[..., None], s1.c[index], 0.0),
             )
             s2 = stage_two(
                 s1, vel, nb, two, self.theta_hat, ref, float(g.k0),
