@@ -24,7 +24,7 @@ from formation_ctrl.control.stage_one import stage_one
 from formation_ctrl.control.stage_two import StageOneHeard, stage_two
 from formation_ctrl.control.team import TeamLaw, TeamOutput
 from formation_ctrl.control.trig import heading_trig
-from formation_ctrl.errors import ConfigError
+from formation_ctrl.errors import ConfigError, FormationCtrlError
 from formation_ctrl.scenario import ScenarioError, load_scenario_text
 
 
@@ -312,3 +312,101 @@ def test_heard_law_equals_the_numpy_stages_on_noisy_messages():
     for name, x in want.items():
         scale = np.abs(x).max() if name != "phi_e" else np.abs(s1.alpha_phi).max()
         np.testing.assert_allclose(f[name], x, rtol=RTOL, atol=RTOL * scale, err_msg=name)
+
+
+def _per_robot_stages(snap, gains, i, heard):
+    """Robot i's compiled Stage I and II with M = 1, its neighbours ``heard`` sorted by
+    sender in the padded layout (the per-robot path before kernel_robot.RobotRows)."""
+    js = sorted(heard)
+    K = len(js)
+
+    def row(g):
+        return np.broadcast_to(g, (K,)) if np.ndim(g) == 0 else g[i][js]
+
+    nb = Neighbours(
+        mask=np.ones((1, K), dtype=bool), q=snap.pose[js, :2].reshape(1, K, 2),
+        phi=snap.pose[js, 2].reshape(1, K), v=snap.vel[js, 0].reshape(1, K),
+        w=snap.vel[js, 1].reshape(1, K), a=row(gains.a_ij).reshape(1, K),
+        b=row(gains.b_ij).reshape(1, K),
+    )  # fmt: skip
+    own = snap.dims.row(i)
+    s1 = kernel.stage_one(snap.pose[i][None], snap.vel[i][None], snap.offsets[i][None], nb,
+                          snap.ref, gains.k0, gains.psi_fn, gains.bump_fn)  # fmt: skip
+    return s1, nb, own
+
+
+def _rows_tick(ctrl, snap, i, heard_rows, ones_of):
+    """One tick of ``ctrl`` through the flat rows: returns (stage-one row, RobotRows)."""
+    state = np.concatenate([[i], snap.pose[i], snap.vel[i], snap.offsets[i]])
+    one = ctrl.stage_one_rows(state, heard_rows, kernel.ref_vector(snap.ref))
+    return one, ctrl.stage_two_rows(ones_of(one))
+
+
+@pytest.mark.parametrize("scalar_pair_gains", [False, True], ids=["a_ij matrix", "a_ij scalar"])
+def test_flat_rows_equal_the_compiled_stages_bit_for_bit(scalar_pair_gains):
+    """RobotRows on STATE rows heard in any order with the robot's own among them, ONE
+    rows shuffled after a stale duplicate, and across ticks with changing neighbour counts
+    (buffers reused per K), gives the compiled stages' M = 1 results bit for bit."""
+    snap = random_snapshot(57, n=7)
+    gains = snap.gains
+    if scalar_pair_gains:
+        gains = dataclasses.replace(gains, a_ij=np.float64(2.0), b_ij=np.float64(6.0))
+    n = snap.pose.shape[0]
+    states = np.array([np.concatenate([[j], snap.pose[j], snap.vel[j], snap.offsets[j]])
+                       for j in range(n)])  # fmt: skip
+    rng = np.random.default_rng(5)
+    i = 2
+    ctrl = RobotController(i, snap.offsets[i], snap.dims, gains, snap.theta_hat[i])
+    assert ctrl.rows is not None
+    for heard in ([0, 1, 3, 4, 5, 6], [], [6, 0], [5, 1, 3, 4, 0, 6]):
+        s1, nb, own = _per_robot_stages(snap, gains, i, heard)
+        got = np.array([i, s1.alpha_v[0], s1.alpha_v_dot[0], *s1.c[0]])
+        ones = {j: np.array([j, 0.1 * j, -0.2 * j, 0.3, -0.4 * j]) for j in heard}
+        heard2 = StageOneHeard(
+            alpha_v=np.array([[ones[j][1] for j in sorted(heard)]]).reshape(1, -1),
+            alpha_v_dot=np.array([[ones[j][2] for j in sorted(heard)]]).reshape(1, -1),
+            c=np.array([ones[j][3:5] for j in sorted(heard)]).reshape(1, -1, 2),
+        )
+        s2 = kernel.stage_two(
+            s1, snap.vel[i][None], nb, heard2, snap.theta_hat[i][None], snap.ref, gains.k0,
+            k=np.array([gains.robot_k(i)]), L=np.array(gains.robot_L(i))[None],
+            Gamma=np.array(gains.robot_Gamma(i))[None], r=np.array([float(own.r)]),
+            b=np.array([float(own.b)]),
+        )  # fmt: skip
+        rows = states[rng.permutation([*heard, i])]  # shuffled, with its own row among them
+        junk = np.array([heard[0], 9.0, 9.0, 9.0, 9.0]) if heard else np.zeros((0, 5))
+        order = rng.permutation(len(heard))
+
+        def ones_of(_one, heard=heard, order=order, junk=junk, ones=ones):
+            # a stale duplicate first, then the real rows shuffled (the last one counts)
+            return np.vstack([junk.reshape(-1, 5), *(ones[heard[k]] for k in order)])
+
+        one, t = _rows_tick(ctrl, snap, i, rows, ones_of)
+        np.testing.assert_array_equal(one, got)
+        for name in ("tau", "theta_hat_dot", "alpha_w", "alpha_w_dot", "sigma", "varpi_ie"):
+            np.testing.assert_array_equal(getattr(t, name), getattr(s2, name), name)
+        np.testing.assert_array_equal(t.regressor, s2.regressor)
+        np.testing.assert_array_equal(t.Omega, s1.Omega)
+
+
+def test_flat_rows_refuse_missing_rows_foreign_state_and_order_and_need_compiled():
+    snap = random_snapshot(58, n=4)
+    states = np.array([np.concatenate([[j], snap.pose[j], snap.vel[j], snap.offsets[j]])
+                       for j in range(4)])  # fmt: skip
+    ctrl = RobotController(0, snap.offsets[0], snap.dims, snap.gains, snap.theta_hat[0])
+    refv = kernel.ref_vector(snap.ref)
+    with pytest.raises(FormationCtrlError, match="before stage_one"):
+        ctrl.stage_two_rows(np.zeros(0))
+    with pytest.raises(FormationCtrlError, match="robot 1's state"):
+        ctrl.stage_one_rows(states[1], states[2:], refv)
+    ctrl.stage_one_rows(states[0], states[1:], refv)
+    with pytest.raises(FormationCtrlError, match=r"no stage-one message from \[1, 3\]"):
+        ctrl.stage_two_rows(np.array([2.0, 1.0, 0.0, 0.0, 0.0]))
+    with pytest.raises(FormationCtrlError, match=r"no stage-one message from \[1, 2, 3\]"):
+        ctrl.stage_two_rows(np.zeros(0))
+    numpy_ctrl = RobotController(
+        0, snap.offsets[0], snap.dims, snap.gains, snap.theta_hat[0], kernel="numpy"
+    )
+    assert numpy_ctrl.rows is None
+    with pytest.raises(FormationCtrlError, match="compiled kernel"):
+        numpy_ctrl.stage_one_rows(states[0], states[1:], refv)

@@ -5,7 +5,9 @@ gains and its estimate ``theta_hat``; per control tick it is given its own state
 messages it heard and the reference, nothing else (never a mass, inertia or damping).
 It runs the same stage functions as :func:`~formation_ctrl.control.team.team_control`
 (compiled or numpy, ``kernel``), with M = 1 and its heard neighbours as the padded axis
-(sorted by sender).
+(sorted by sender); compiled, through :class:`~.kernel_robot.RobotRows` (the same loops on
+flat rows, bit for bit), whose row interface :meth:`RobotController.stage_one_rows` /
+:meth:`RobotController.stage_two_rows` a host with fixed-layout messages calls directly.
 """
 
 from __future__ import annotations
@@ -16,7 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from formation_ctrl.control.gains import N_THETA, Gains, RobotDims
-from formation_ctrl.control.kernel import Kernel, resolve_kernel, stage_functions
+from formation_ctrl.control.kernel import Kernel, ref_vector, resolve_kernel, stage_functions
+from formation_ctrl.control.kernel_robot import RobotRows
 from formation_ctrl.control.neighbours import Neighbours
 from formation_ctrl.control.stage_one import StageOne
 from formation_ctrl.control.stage_two import StageOneHeard
@@ -108,6 +111,13 @@ class RobotController:
         self.theta_hat = theta_hat0.copy()
         self.adapt = bool(adapt)
         self._tick: tuple[StateMsg, list[int], Neighbours, StageOne, ReferenceSample] | None = None
+        self.rows: RobotRows | None = None
+        """The compiled flat-row path (None with ``kernel="numpy"``)."""
+        if self.kernel == "compiled":
+            self.rows = RobotRows(
+                self.index, self.offset, self._k0, self._psi, self._bump, self._k, self._L,
+                self._Gamma, self._r, self._b, self._a_row, self._b_row,
+            )  # fmt: skip
 
     def _row(self, row: np.ndarray | float, senders: list[int]) -> np.ndarray:
         return np.broadcast_to(row, (len(senders),)) if np.ndim(row) == 0 else row[senders]
@@ -118,6 +128,9 @@ class RobotController:
         """Stage I (eq. 15-30, 42 first line) from exchange 1; returns the exchange-2 message."""
         if own.sender != self.index:
             raise FormationCtrlError(f"robot {self.index} was given robot {own.sender}'s state")
+        if self.rows is not None:
+            one = self.rows.stage_one(_state_row(own), _state_rows(heard), ref_vector(ref))
+            return StageOneMsg(self.index, float(one[1]), float(one[2]), one[3:5])
         msgs = sorted((m for m in heard if m.sender != self.index), key=lambda m: m.sender)
         senders = [m.sender for m in msgs]
         K = len(msgs)
@@ -147,6 +160,8 @@ class RobotController:
         Needs a message from every robot heard in this tick's exchange 1; messages from
         others (heard only now) carry no state of this tick and are not used.
         """
+        if self.rows is not None:
+            return self._rows_output(_one_rows(heard))
         if self._tick is None:
             raise FormationCtrlError(f"robot {self.index}: stage_two called before stage_one")
         own, senders, nb, s1, ref = self._tick
@@ -192,6 +207,41 @@ class RobotController:
             sigma=s2.sigma[0],
         )
 
+    def stage_one_rows(self, own: np.ndarray, heard: np.ndarray, refv: np.ndarray) -> np.ndarray:
+        """Stage I on flat rows (compiled kernel only): :meth:`.kernel_robot.RobotRows.stage_one`
+        (``own`` a state row ``[sender, x, y, phi, v, w, ...]``, ``heard`` (K, m) such rows,
+        ``refv`` :func:`.kernel.ref_vector`); returns ``[sender, alpha_v, alpha_v_dot, c]``."""
+        if self.rows is None:
+            raise FormationCtrlError(f"robot {self.index}: flat rows need the compiled kernel")
+        return self.rows.stage_one(own, heard, refv)
+
+    def stage_two_rows(self, heard: np.ndarray) -> RobotRows:
+        """Step I.2 and Stage II on flat rows (compiled kernel only): ``heard`` the stage-one
+        rows heard, (K, 5) or flat; returns :attr:`rows`, which holds this tick's results
+        (``tau``, ``theta_hat_dot``, ... of one row each, overwritten by the next tick)."""
+        if self.rows is None:
+            raise FormationCtrlError(f"robot {self.index}: flat rows need the compiled kernel")
+        self.rows.stage_two(heard, self.theta_hat)
+        return self.rows
+
+    def _rows_output(self, heard: np.ndarray) -> RobotOutput:
+        """:meth:`stage_two` through :meth:`stage_two_rows`, as a :class:`RobotOutput`."""
+        t = self.stage_two_rows(heard)
+        return RobotOutput(
+            tau=t.tau[0].copy(),
+            theta_hat_dot=t.theta_hat_dot[0].copy(),
+            Omega=t.Omega[0].copy(),
+            alpha_phi=float(t.alpha_phi[0]),
+            alpha_v=float(t.alpha_v[0]),
+            alpha_w=float(t.alpha_w[0]),
+            alpha_v_dot=float(t.alpha_v_dot[0]),
+            alpha_w_dot=float(t.alpha_w_dot[0]),
+            phi_e=float(t.phi_ie[0]),
+            v_ie=float(t.varpi_ie[0, 0]),
+            w_ie=float(t.varpi_ie[0, 1]),
+            sigma=t.sigma[0].copy(),
+        )
+
     def advance(self, dt: float, theta_hat_dot: np.ndarray) -> None:
         """Discrete-time counterpart of the update law (46): ``theta_hat += dt theta_hat_dot``.
 
@@ -204,3 +254,26 @@ class RobotController:
             self.theta_hat = self.theta_hat + dt * np.asarray(theta_hat_dot, dtype=float).reshape(
                 N_THETA
             )
+
+
+def _state_row(m: StateMsg) -> np.ndarray:
+    """A state message as the row ``[sender, x, y, phi, v, w]``."""
+    row = np.empty(6)
+    row[0], row[1:4], row[4:6] = m.sender, m.pose, m.vel
+    return row
+
+
+def _state_rows(msgs: Sequence[StateMsg]) -> np.ndarray:
+    """State messages as (K, 6) rows of :func:`_state_row`."""
+    rows = np.empty((len(msgs), 6))
+    for row, m in zip(rows, msgs, strict=True):
+        row[0], row[1:4], row[4:6] = m.sender, m.pose, m.vel
+    return rows
+
+
+def _one_rows(msgs: Sequence[StageOneMsg]) -> np.ndarray:
+    """Stage-one messages as (K, 5) rows ``[sender, alpha_v, alpha_v_dot, c_x, c_y]``."""
+    rows = np.empty((len(msgs), 5))
+    for row, m in zip(rows, msgs, strict=True):
+        row[0], row[1], row[2], row[3:5] = m.sender, m.alpha_v, m.alpha_v_dot, m.c
+    return rows

@@ -63,6 +63,22 @@ def unpack_reference(a: np.ndarray) -> ReferenceSample:
     )  # fmt: skip
 
 
+def kernel_reference(a: np.ndarray) -> np.ndarray:
+    """Eq. (8)-(9) of [Do2008]: ``REF`` as the compiled kernel's reference vector, the
+    value of :func:`~formation_ctrl.control.kernel.ref_vector` of
+    ``unpack_reference(a)`` bit for bit (the same operations on the same numbers, with
+    ``q_od_dddot`` of :class:`ReferenceSample`) without building the sample."""
+    phi, phi_dot, phi_ddot, u, u_dot, u_ddot = a[6:12].tolist()
+    cp, sp = np.cos(phi), np.sin(phi)
+    along = u_ddot - u * phi_dot**2
+    across = 2.0 * u_dot * phi_dot + u * phi_ddot
+    out = np.empty(14)
+    out[0:6] = a[0:6]
+    out[6], out[7] = along * cp + across * -sp, along * sp + across * cp  # q_od_dddot
+    out[8:14] = cp, sp, phi, u, u_dot, u_ddot
+    return out
+
+
 def _state(row: np.ndarray) -> StateMsg:
     """A ``STATE`` row as a message; its arrays are views of ``row``."""
     return StateMsg(int(row[0]), row[1:4], row[4:6], row[6:8])
@@ -100,28 +116,50 @@ class RobotNode:
 
         The messages given to the controller are views of ``packed``, which the caller
         hands over (the hosts pass a fresh array per robot and tick)."""
-        ref = unpack_reference(packed[:REF_WIDTH])
         rows = packed[REF_WIDTH:].reshape(-1, STATE_WIDTH)
+        if self.controller.rows is not None:  # compiled: straight on the rows
+            return self.controller.stage_one_rows(
+                rows[0], rows[1:], kernel_reference(packed[:REF_WIDTH])
+            )
+        ref = unpack_reference(packed[:REF_WIDTH])
         msg = self.controller.stage_one(_state(rows[0]), [_state(r) for r in rows[1:]], ref)
         return np.array([msg.sender, msg.alpha_v, msg.alpha_v_dot, msg.c[0], msg.c[1]])
 
     def stage_two(self, packed: np.ndarray) -> np.ndarray:
         """``packed = [one ONE per stage-one broadcast heard]`` -> ``OUT``."""
+        if self.controller.rows is not None:  # compiled: straight on the rows
+            t = self.controller.stage_two_rows(packed)
+            return self._output(t.tau[0], t.theta_hat_dot[0], t.alpha_phi[0], t.alpha_v[0],
+                                t.alpha_w[0], t.phi_ie[0])  # fmt: skip
         heard = [
             StageOneMsg(int(r[0]), float(r[1]), float(r[2]), r[3:5])
             for r in packed.reshape(-1, ONE_WIDTH)
         ]
         out = self.controller.stage_two(heard)
-        tau, saturated = limit_torque(out.tau[None], self.torque_limit)
+        return self._output(
+            out.tau, out.theta_hat_dot, out.alpha_phi, out.alpha_v, out.alpha_w, out.phi_e
+        )
+
+    def _output(
+        self,
+        tau_law: np.ndarray,
+        theta_hat_dot: np.ndarray,
+        alpha_phi: float,
+        alpha_v: float,
+        alpha_w: float,
+        phi_e: float,
+    ) -> np.ndarray:
+        """The actuator limit and the update options applied to the law's outputs: ``OUT``."""
+        tau, saturated = limit_torque(tau_law[None], self.torque_limit)
         theta_hat = self.controller.theta_hat
         rate = adaptation_rate(
-            out.theta_hat_dot[None], theta_hat[None], saturated, self.adaptation, self.control_dt
+            theta_hat_dot[None], theta_hat[None], saturated, self.adaptation, self.control_dt
         )[0]
-        self._rate = rate
+        self._rate = rate.copy()  # may be a view of the law's buffers, rewritten next tick
         packed_out = np.empty(OUTPUT_WIDTH)  # in the order of OUTPUT_FIELDS
-        packed_out[0:2], packed_out[2:4], packed_out[4] = tau[0], out.tau, saturated[0]
+        packed_out[0:2], packed_out[2:4], packed_out[4] = tau[0], tau_law, saturated[0]
         packed_out[5:13], packed_out[13:21] = theta_hat, rate
-        packed_out[21:] = out.alpha_phi, out.alpha_v, out.alpha_w, out.phi_e
+        packed_out[21:] = alpha_phi, alpha_v, alpha_w, phi_e
         return packed_out
 
     def advance(self, dt: float, _unused: object = None) -> None:
