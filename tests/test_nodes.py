@@ -517,3 +517,19 @@ def test_robot_node_messages_are_the_controllers_field_by_field():
         assert_same(f["alpha_w"], np.array([law.alpha_w]))
         nodes[i].advance(dt)
         assert_same(nodes[i].theta_hat, snap.theta_hat[i] + dt * rate)
+
+
+def test_kernel_reference_is_ref_vector_of_the_unpacked_sample_bit_for_bit():
+    """REF straight to the compiled kernel's reference vector equals
+    ``ref_vector(unpack_reference(REF))`` exactly, q_od_dddot included, on random samples."""
+    from formation_ctrl.control.kernel import ref_vector
+    from formation_ctrl.runner.robot_node import kernel_reference, unpack_reference
+
+    rng = np.random.default_rng(11)
+    for scale in (1e-3, 1.0, 50.0):
+        for _ in range(200):
+            ref = rng.normal(scale=scale, size=12)
+            want = ref_vector(unpack_reference(ref))
+            got = kernel_reference(ref)
+            assert got.shape == want.shape == (14,)
+            np.testing.assert_array_equal(got, want)
