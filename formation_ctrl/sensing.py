@@ -169,7 +169,12 @@ def neighbours(positions: np.ndarray, R_hi: np.ndarray | float) -> Neighbourhood
     b_hears_a = d < radius[b]
     receiver = np.concatenate((a[a_hears_b], b[b_hears_a]))
     sender = np.concatenate((b[a_hears_b], a[b_hears_a]))
-    return Neighbourhood.from_links(n, receiver, sender)
+    heard = Neighbourhood.from_links(n, receiver, sender)
+    kept = a_hears_b | b_hears_a  # the tree's pairs have a < b: sort them, no dedup
+    i, j = a[kept], b[kept]
+    order = np.argsort(i * n + j)
+    heard.__dict__["pairs"] = (i[order], j[order])  # primes the cached property
+    return heard
 
 
 def _neighbours_dense(q: np.ndarray, radius: np.ndarray) -> Neighbourhood:

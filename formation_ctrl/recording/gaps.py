@@ -102,9 +102,15 @@ def team_gaps(
         pair_distances = distances[iu, ju]
     else:
         x, y = q[:, 0], q[:, 1]
-        dx = x[iu] - x[ju]
-        dy = y[iu] - y[ju]
-        pair_distances = np.sqrt(dx * dx + dy * dy)
+        rows = np.arange(x.size - 1, -1, -1)  # pair (i, j) of row i for j > i: x_i repeated
+        dx = np.repeat(x, rows)
+        dx -= x[ju]
+        dx *= dx
+        dy = np.repeat(y, rows)
+        dy -= y[ju]
+        dy *= dy
+        dx += dy
+        pair_distances = np.sqrt(dx, out=dx)
         distances = ClosePairs(i=iu, j=ju, distances=pair_distances)
     gaps = pair_distances - pairs.reach
     k = int(np.argmin(gaps))
