@@ -20,11 +20,67 @@ import numpy as np
 
 from formation_ctrl.control.bump import PolynomialBump
 from formation_ctrl.control.kernel import _stage_one_rows, _stage_two_rows, psi_code
+from formation_ctrl.control.kernel_math import jit
 from formation_ctrl.control.psi import Psi
 from formation_ctrl.errors import FormationCtrlError
 
 ONE_WIDTH = 5
 """A stage-one row: ``[sender, alpha_v, alpha_v_dot, c_x, c_y]``."""
+
+
+@jit
+def _heard_order(heard, index, order):
+    """Writes into ``order`` the rows of ``heard`` not sent by ``index``, sorted by sender
+    (stable, as Python's ``sorted``); returns their count K."""
+    K = 0
+    for r in range(heard.shape[0]):
+        s = heard[r, 0]
+        if s == index:
+            continue
+        k = K  # insertion: after every earlier row whose sender is <= s
+        while k > 0 and heard[order[k - 1], 0] > s:
+            order[k] = order[k - 1]
+            k -= 1
+        order[k] = r
+        K += 1
+    return K
+
+
+@jit
+def _gather_heard(
+    heard, order, a_row, b_row, gather_a, gather_b, senders, nq, nphi, nv, nw, na, nb
+):  # fmt: skip
+    """Copies the rows ``heard[order[k]]`` (``[sender, x, y, phi, v, w, ...]``) into the
+    neighbour slots k = 0..K-1 and, if gathered, ``a_row``, ``b_row`` at their senders."""
+    for k in range(senders.shape[0]):
+        r = order[k]
+        senders[k] = heard[r, 0]
+        nq[0, k, 0], nq[0, k, 1] = heard[r, 1], heard[r, 2]
+        nphi[0, k], nv[0, k], nw[0, k] = heard[r, 3], heard[r, 4], heard[r, 5]
+        j = int(heard[r, 0])
+        if gather_a:
+            na[0, k] = a_row[j]
+        if gather_b:
+            nb[0, k] = b_row[j]
+
+
+@jit
+def _gather_ones(ones, senders, av_j, avd_j, c_j, found):
+    """Copies, for each neighbour slot k, the last row of ``ones`` (``[sender, alpha_v,
+    alpha_v_dot, c_x, c_y]``) sent by ``senders[k]``; ``found[k]`` says whether there was
+    one. Returns whether every slot found its row."""
+    complete = True
+    for k in range(senders.shape[0]):
+        r = ones.shape[0] - 1
+        while r >= 0 and ones[r, 0] != senders[k]:  # the last row first
+            r -= 1
+        found[k] = r >= 0
+        if r < 0:
+            complete = False
+            continue
+        av_j[0, k], avd_j[0, k] = ones[r, 1], ones[r, 2]
+        c_j[0, k, 0], c_j[0, k, 1] = ones[r, 3], ones[r, 4]
+    return complete
 
 
 class _Slots:
@@ -46,7 +102,7 @@ class _Slots:
         )  # fmt: skip
         self.heading_j, self.vartheta_ij = np.empty((1, K, 2)), np.empty((1, K, 2))
         self.av_j, self.avd_j, self.c_j = np.empty((1, K)), np.empty((1, K)), np.empty((1, K, 2))
-        self.senders = np.empty(K)
+        self.senders, self.found = np.empty(K), np.empty(K, dtype=np.bool_)
 
 
 class RobotRows:
@@ -80,6 +136,9 @@ class RobotRows:
     ) -> None:
         self.index = int(index)
         self._a_row, self._b_row = a_row, b_row
+        self._a_rows = np.ascontiguousarray(a_row if np.ndim(a_row) else [a_row], dtype=float)
+        self._b_rows = np.ascontiguousarray(b_row if np.ndim(b_row) else [b_row], dtype=float)
+        self._order = np.empty(0, dtype=np.intp)  # _heard_order's rows, grown on demand
         self._slots: dict[int, tuple[_Slots, tuple, tuple]] = {}
         self._K: int | None = None  # this tick's neighbour count, None outside a tick
         c = np.ascontiguousarray
@@ -136,23 +195,15 @@ class RobotRows:
         """
         if int(own[0]) != self.index:
             raise FormationCtrlError(f"robot {self.index} was given robot {int(own[0])}'s state")
-        senders = heard[:, 0]
-        if (senders == self.index).any():
-            heard = heard[senders != self.index]
-            senders = heard[:, 0]
-        order = np.argsort(senders, kind="stable")  # sorted by sender, as the team path
-        heard = heard[order]
-        K = heard.shape[0]
+        if heard.shape[0] > self._order.shape[0]:
+            self._order = np.empty(heard.shape[0], dtype=np.intp)
+        heard = np.ascontiguousarray(heard, dtype=float)
+        K = _heard_order(heard, float(self.index), self._order)  # sorted, as the team path
         s, one, _ = self._slots_for(K)
-        s.senders[:] = heard[:, 0]
-        s.nq[0] = heard[:, 1:3]
-        s.nphi[0], s.nv[0], s.nw[0] = heard[:, 3], heard[:, 4], heard[:, 5]
-        if s.gather_a or s.gather_b:
-            idx = s.senders.astype(np.intp)
-            if s.gather_a:
-                s.na[0] = self._a_row[idx]
-            if s.gather_b:
-                s.nb[0] = self._b_row[idx]
+        _gather_heard(
+            heard, self._order, self._a_rows, self._b_rows, s.gather_a, s.gather_b, s.senders,
+            s.nq, s.nphi, s.nv, s.nw, s.na, s.nb,
+        )  # fmt: skip
         self.pose[0], self.vel[0] = own[1:4], own[4:6]
         self.refv[:] = refv
         _stage_one_rows(*one)
@@ -173,20 +224,10 @@ class RobotRows:
         if K is None:
             raise FormationCtrlError(f"robot {self.index}: stage_two called before stage_one")
         s, _, two = self._slots_for(K)
-        got = heard.reshape(-1, ONE_WIDTH)
-        if got.shape[0] != K or not np.array_equal(got[:, 0], s.senders):
-            order = np.argsort(got[:, 0], kind="stable")
-            sorted_senders = got[order, 0]
-            pos = np.searchsorted(sorted_senders, s.senders, side="right") - 1
-            if sorted_senders.size:
-                found = (pos >= 0) & (sorted_senders[np.maximum(pos, 0)] == s.senders)
-            else:
-                found = np.zeros(K, dtype=bool)
-            if not found.all():
-                missing = [int(j) for j in s.senders[~found]]
-                raise FormationCtrlError(f"robot {self.index}: no stage-one message from {missing}")
-            got = got[order[pos]]
-        s.av_j[0], s.avd_j[0], s.c_j[0] = got[:, 1], got[:, 2], got[:, 3:5]
+        got = np.ascontiguousarray(heard, dtype=float).reshape(-1, ONE_WIDTH)
+        if not _gather_ones(got, s.senders, s.av_j, s.avd_j, s.c_j, s.found):
+            missing = [int(j) for j in s.senders[~s.found]]
+            raise FormationCtrlError(f"robot {self.index}: no stage-one message from {missing}")
         self.theta_hat[0] = theta_hat
         _stage_two_rows(*two)
         self._K = None
