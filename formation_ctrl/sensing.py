@@ -31,6 +31,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from formation_ctrl.errors import ConfigError, FormationCtrlError
+from formation_ctrl.sensing_cells import cell_pairs
 
 T = TypeVar("T")
 
@@ -149,8 +150,9 @@ def neighbours(positions: np.ndarray, R_hi: np.ndarray | float) -> Neighbourhood
     """Assumption 1 of [Do2008]: i hears j (j != i) iff ``||q_i - q_j|| < R_hi_i``  [m].
 
     ``positions``: (N, 2) P0 of every robot [m]; ``R_hi``: (N,) or scalar sensing radius [m].
-    KD-tree pair search with ``r = max R_hi``, then each ordered pair is kept iff strictly
-    inside the receiver's own disc.
+    Candidate pairs within ``r = max R_hi`` (a grid of cells, :mod:`sensing_cells`, or a
+    KD-tree for a sparse team), then each ordered pair is kept iff strictly inside the
+    receiver's own disc.
     """
     q, radius = _validated(positions, R_hi)
     n = q.shape[0]
@@ -159,18 +161,21 @@ def neighbours(positions: np.ndarray, R_hi: np.ndarray | float) -> Neighbourhood
     if n <= _DENSE_MAX:
         return _neighbours_dense(q, radius)
     r_search = float(radius.max()) * (1.0 + _SEARCH_MARGIN)
-    # a sliding-midpoint tree, not median-balanced: the same pairs (query_pairs tests
-    # every candidate's distance), ≈ 1.5x cheaper to build and search at N = 1000
-    tree = cKDTree(q, balanced_tree=False, compact_nodes=False)
-    pairs = tree.query_pairs(r_search, output_type="ndarray")
-    a, b = pairs[:, 0], pairs[:, 1]
+    candidates = cell_pairs(q, r_search)
+    if candidates is None:  # too sparse for a grid of cells
+        # a sliding-midpoint tree, not median-balanced: the same pairs (query_pairs tests
+        # every candidate's distance), ≈ 1.5x cheaper to build and search at N = 1000
+        tree = cKDTree(q, balanced_tree=False, compact_nodes=False)
+        pairs = tree.query_pairs(r_search, output_type="ndarray")
+        candidates = pairs[:, 0], pairs[:, 1]
+    a, b = candidates
     d = np.hypot(q[b, 0] - q[a, 0], q[b, 1] - q[a, 1])
     a_hears_b = d < radius[a]
     b_hears_a = d < radius[b]
     receiver = np.concatenate((a[a_hears_b], b[b_hears_a]))
     sender = np.concatenate((b[a_hears_b], a[b_hears_a]))
     heard = Neighbourhood.from_links(n, receiver, sender)
-    kept = a_hears_b | b_hears_a  # the tree's pairs have a < b: sort them, no dedup
+    kept = a_hears_b | b_hears_a  # the candidates have a < b: sort them, no dedup
     i, j = a[kept], b[kept]
     order = np.argsort(i * n + j)
     heard.__dict__["pairs"] = (i[order], j[order])  # primes the cached property

@@ -19,6 +19,7 @@ from formation_ctrl.sensing import (
     neighbours_brute_force,
     select,
 )
+from formation_ctrl.sensing_cells import cell_pairs
 
 
 def spread_team(n: int, per_robot: float, R: float, seed: int) -> np.ndarray:
@@ -95,8 +96,10 @@ def test_tiny_teams_and_coincident_robots():
     assert nb.dense().tolist() == [[False, True], [True, False]]
 
 
-def test_pair_search_is_linear_in_spread_teams(monkeypatch):
-    """The number of distances evaluated grows like N, not N^2 (a 2000-robot team)."""
+@pytest.mark.parametrize("search", ["cells", "tree"])
+def test_pair_search_is_linear_in_spread_teams(monkeypatch, search):
+    """The number of candidate pairs whose distance is evaluated grows like N, not N^2
+    (a 2000-robot team), by the grid of cells and by the KD-tree (a sparse team's)."""
     evaluated = []
 
     class CountingTree(sensing.cKDTree):
@@ -105,7 +108,15 @@ def test_pair_search_is_linear_in_spread_teams(monkeypatch):
             evaluated.append(len(pairs))
             return pairs
 
+    def counting_cells(q, r):
+        if search == "tree":
+            return None
+        pairs = cell_pairs(q, r)
+        evaluated.append(len(pairs[0]))
+        return pairs
+
     monkeypatch.setattr(sensing, "cKDTree", CountingTree)
+    monkeypatch.setattr(sensing, "cell_pairs", counting_cells)
     for n in (100, 2000):
         nb = neighbours(spread_team(n, per_robot=6.0, R=5.0, seed=n), 5.0)
         assert 4.0 * n < nb.n_links < 8.0 * n
@@ -270,3 +281,34 @@ def test_pairs_are_the_unordered_relation_in_triu_order(seed, n, asymmetric):
     got_i, got_j = fast.pairs
     np.testing.assert_array_equal(got_i, i)
     np.testing.assert_array_equal(got_j, j)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.integers(2, 200), st.sampled_from([0.5, 2.0, 5.0, 50.0]))
+def test_cell_pairs_are_exactly_the_pairs_within_r(seed, n, r):
+    """The grid search returns each pair a < b with dx^2 + dy^2 <= r^2 once, and no other,
+    on teams with duplicates and pairs exactly r apart (coordinates on a lattice of step
+    r / 2, exact in binary)."""
+    rng = np.random.default_rng(seed)
+    m = max(2, int(np.sqrt(n)))  # a lattice of step r / 2, m x m cells of width ~ r
+    q = 0.5 * r * rng.integers(-m, m, (n, 2)).astype(float)
+    got = cell_pairs(q, r)
+    assert got is not None
+    a, b = got
+    dx = q[None, :, 0] - q[:, None, 0]
+    dy = q[None, :, 1] - q[:, None, 1]
+    i, j = np.nonzero(np.triu(dx * dx + dy * dy <= r * r, k=1))
+    assert np.all(a < b)
+    assert sorted(zip(a.tolist(), b.tolist(), strict=True)) == list(zip(i.tolist(), j.tolist(),
+                                                                         strict=True))
+
+
+def test_a_sparse_team_falls_back_to_the_tree_and_gives_the_same_relation():
+    rng = np.random.default_rng(3)
+    q = rng.uniform(0.0, 1.0e4, (200, 2))
+    q[:100] = rng.uniform(0.0, 10.0, (100, 2))  # a dense cluster in a wide, empty box
+    R = np.full(200, 2.0)
+    assert cell_pairs(q, 2.0) is None  # 5000 x 5000 cells for 200 robots
+    fast, slow = neighbours(q, R), neighbours_brute_force(q, R)
+    np.testing.assert_array_equal(fast.index, slow.index)
+    assert fast.n_links > 50
