@@ -115,6 +115,40 @@ def _team_rows(
 
 
 @jit
+def _received_rows(
+    pose, vel, theta_hat, offsets, index, heard_pose, heard_vel, a_ij, b_ij, refv, k0,
+    psi_kind, p, K, binom, k, L, Gamma, r, b, tau, theta_hat_dot, alpha_phi, alpha_v, alpha_w,
+    phi_ie,
+):  # fmt: skip
+    """Eq. (15)-(46) of [Do2008] for N robots from exchange 1 as received: the padded
+    ``index`` (N, K) (-1 on padding), the heard ``heard_pose`` (N, K, 3) and ``heard_vel``
+    (N, K, 2) copied into the slots of :func:`_law_rows`, ``a_ij, b_ij`` (eq. 22) looked up
+    per slot (padding: the pair (i, 0), never read), the scratch outputs allocated here."""
+    n, Kn = index.shape
+    shared = a_ij.shape[0] == 1  # one a_ij, b_ij for every pair (eq. 22)
+    mask = np.empty((n, Kn), dtype=np.bool_)
+    nq, nphi = np.empty((n, Kn, 2)), np.empty((n, Kn))
+    nv, nw, na, nb = np.empty((n, Kn)), np.empty((n, Kn)), np.empty((n, Kn)), np.empty((n, Kn))
+    for i in range(n):
+        for kk in range(Kn):
+            mask[i, kk] = index[i, kk] >= 0
+            j = index[i, kk] if mask[i, kk] else 0
+            nq[i, kk, 0], nq[i, kk, 1] = heard_pose[i, kk, 0], heard_pose[i, kk, 1]
+            nphi[i, kk] = heard_pose[i, kk, 2]
+            nv[i, kk], nw[i, kk] = heard_vel[i, kk, 0], heard_vel[i, kk, 1]
+            na[i, kk] = a_ij[0, 0] if shared else a_ij[i, j]
+            nb[i, kk] = b_ij[0, 0] if shared else b_ij[i, j]
+    n_theta = theta_hat.shape[1]
+    _law_rows(
+        pose, vel, theta_hat, offsets, index, mask, nq, nphi, nv, nw, na, nb,
+        np.empty((n, 2)), np.empty((n, Kn, 2)), False, refv, k0, psi_kind, p, K, binom,
+        k, L, Gamma, r, b, tau, theta_hat_dot, np.empty((n, 2)), np.empty((n, 2)), alpha_phi,
+        alpha_v, alpha_w, np.empty(n), np.empty(n), phi_ie, np.empty((n, 2)), np.empty(n),
+        np.empty(n), np.empty((n, 2)), np.empty((n, 2, n_theta)),
+    )  # fmt: skip
+
+
+@jit
 def _sensing_rows(q, b_ij, nbr):
     """:func:`.neighbours.sensing_neighbours` into ``nbr`` (N, N) (``|q_ij|^2 < b_ij^2``,
     the same arithmetic) and its padded layout ``(idx, mask)`` (N, K), heard j's in index
@@ -233,6 +267,39 @@ def heard_law(
         _c(nb.w), _c(nb.a), _c(nb.b), np.empty((n, 2)), np.empty((n, Kn, 2)), False,
         ref_vector(ref), c.k0, c.psi_kind, c.p, c.K, c.binom, c.k, c.L, c.Gamma, c.r, c.b,
         *out.values(),
+    )  # fmt: skip
+    return out
+
+
+def received_law(
+    c: TeamConstants,
+    pose: np.ndarray,
+    vel: np.ndarray,
+    theta_hat: np.ndarray,
+    offsets: np.ndarray,
+    index: np.ndarray,
+    heard_pose: np.ndarray,
+    heard_vel: np.ndarray,
+    ref: ReferenceSample,
+) -> dict[str, np.ndarray]:
+    """Eq. (15)-(46) of [Do2008] for N robots given what each heard, in one compiled call:
+    :func:`heard_law` on the channel's arrays, with ``a_ij, b_ij`` from ``c`` (bit for bit).
+
+    ``index`` (N, K) int the sender of each slot, -1 on padding; ``heard_pose`` (N, K, 3)
+    and ``heard_vel`` (N, K, 2) the broadcasts received (as
+    :class:`formation_ctrl.sensing.HeardStates` holds them). Returns ``tau``,
+    ``theta_hat_dot``, ``alpha_phi``, ``alpha_v``, ``alpha_w``, ``phi_e``, fresh arrays.
+    """
+    n, n_theta = theta_hat.shape
+    out = {
+        "tau": np.empty((n, 2)), "theta_hat_dot": np.empty((n, n_theta)),
+        "alpha_phi": np.empty(n), "alpha_v": np.empty(n), "alpha_w": np.empty(n),
+        "phi_e": np.empty(n),
+    }  # fmt: skip
+    _received_rows(
+        _c(pose), _c(vel), _c(theta_hat), _c(offsets), np.ascontiguousarray(index, np.int64),
+        _c(heard_pose), _c(heard_vel), c.a_ij, c.b_ij, ref_vector(ref), c.k0, c.psi_kind, c.p,
+        c.K, c.binom, c.k, c.L, c.Gamma, c.r, c.b, *out.values(),
     )  # fmt: skip
     return out
 

@@ -20,7 +20,7 @@ import numpy as np
 from formation_ctrl.control import Gains, RobotDims
 from formation_ctrl.control.gains import N_THETA
 from formation_ctrl.control.kernel import Kernel, resolve_kernel
-from formation_ctrl.control.kernel_team import TeamConstants, heard_law
+from formation_ctrl.control.kernel_team import TeamConstants, received_law
 from formation_ctrl.control.neighbours import Neighbours
 from formation_ctrl.control.stage_one import stage_one
 from formation_ctrl.control.stage_two import StageOneHeard, stage_two
@@ -64,8 +64,9 @@ class TeamSetup:
 
 class VectorisedTeam:
     """All controllers in one evaluation (the in-process default): one compiled call
-    (:func:`~formation_ctrl.control.kernel_team.heard_law`) or the vectorised numpy stages,
-    by ``setup.kernel`` (the attribute ``kernel`` says which)."""
+    (:func:`~formation_ctrl.control.kernel_team.received_law`, straight on the channel's
+    arrays) or the vectorised numpy stages, by ``setup.kernel`` (the attribute ``kernel``
+    says which)."""
 
     def __init__(self, setup: TeamSetup) -> None:
         self.setup = setup
@@ -82,44 +83,55 @@ class VectorisedTeam:
             if self.kernel == "compiled"
             else None
         )
+        self._offsets = np.array(setup.offsets, dtype=float, order="C")
         self.theta_hat = np.array(setup.theta_hat0, dtype=float)
         self._rate = np.zeros_like(self.theta_hat)
 
     def tick(
         self, heard: HeardStates, pose: np.ndarray, vel: np.ndarray, ref: ReferenceSample
     ) -> TeamTick:
-        g, s = self.setup.gains, self.setup
-        index = np.where(heard.heard.mask, heard.heard.index, 0)
-        a, b = g.pair_ab(self._rows[:, None], index)
-        nb = Neighbours(
-            mask=heard.heard.mask, q=heard.pose[..., :2], phi=heard.pose[..., 2],
-            v=heard.vel[..., 0], w=heard.vel[..., 1], a=a, b=b,
-        )  # fmt: skip
+        s = self.setup
         if self._compiled is not None:
-            f = heard_law(self._compiled, pose, vel, self.theta_hat, s.offsets, nb, index, ref)
-        else:
-            s1 = stage_one(pose, vel, s.offsets, nb, ref, float(g.k0), g.psi_fn, g.bump_fn)
-            mask = heard.heard.mask  # padded slots of exchange 2 hold zeros, as in TeamLaw:
-            two = StageOneHeard(  # a collided robot's non-finite values reach only its hearers
-                alpha_v=np.where(mask, s1.alpha_v[index], 0.0),
-                alpha_v_dot=np.where(mask, s1.alpha_v_dot[index], 0.0),
-                c=np.where(mask[..., None], s1.c[index], 0.0),
-            )
-            s2 = stage_two(
-                s1, vel, nb, two, self.theta_hat, ref, float(g.k0),
-                k=self._k, L=self._L, Gamma=self._Gamma, r=self._r, b=self._b,
+            f = received_law(
+                self._compiled, pose, vel, self.theta_hat, self._offsets, heard.heard.index,
+                heard.pose, heard.vel, ref,
             )  # fmt: skip
-            f = {"tau": s2.tau, "theta_hat_dot": s2.theta_hat_dot, "alpha_phi": s1.alpha_phi,
-                 "alpha_v": s1.alpha_v, "alpha_w": s2.alpha_w, "phi_e": s1.phi_ie}  # fmt: skip
+        else:
+            f = self._numpy_law(heard, pose, vel, ref)
         tau, saturated = limit_torque(f["tau"], s.torque_limit)
         self._rate = adaptation_rate(
             f["theta_hat_dot"], self.theta_hat, saturated, s.adaptation, s.control_dt
         )
-        return TeamTick(
-            tau=tau, tau_requested=f["tau"], saturated=saturated, theta_hat=self.theta_hat.copy(),
+        return TeamTick(  # theta_hat itself: advance() rebinds it, never writes into it
+            tau=tau, tau_requested=f["tau"], saturated=saturated, theta_hat=self.theta_hat,
             rate=self._rate, alpha_phi=f["alpha_phi"], alpha_v=f["alpha_v"],
             alpha_w=f["alpha_w"], phi_e=f["phi_e"],
         )  # fmt: skip
+
+    def _numpy_law(
+        self, heard: HeardStates, pose: np.ndarray, vel: np.ndarray, ref: ReferenceSample
+    ) -> dict[str, np.ndarray]:
+        """The vectorised numpy stages on exchange 1 as received (``kernel="numpy"``)."""
+        g, s = self.setup.gains, self.setup
+        mask = heard.heard.mask
+        index = np.where(mask, heard.heard.index, 0)
+        a, b = g.pair_ab(self._rows[:, None], index)
+        nb = Neighbours(
+            mask=mask, q=heard.pose[..., :2], phi=heard.pose[..., 2],
+            v=heard.vel[..., 0], w=heard.vel[..., 1], a=a, b=b,
+        )  # fmt: skip
+        s1 = stage_one(pose, vel, s.offsets, nb, ref, float(g.k0), g.psi_fn, g.bump_fn)
+        two = StageOneHeard(  # padded slots of exchange 2 hold zeros, as in TeamLaw:
+            alpha_v=np.where(mask, s1.alpha_v[index], 0.0),  # a collided robot's
+            alpha_v_dot=np.where(mask, s1.alpha_v_dot[index], 0.0),  # non-finite values
+            c=np.where(mask[..., None], s1.c[index], 0.0),  # reach only its hearers
+        )
+        s2 = stage_two(
+            s1, vel, nb, two, self.theta_hat, ref, float(g.k0),
+            k=self._k, L=self._L, Gamma=self._Gamma, r=self._r, b=self._b,
+        )  # fmt: skip
+        return {"tau": s2.tau, "theta_hat_dot": s2.theta_hat_dot, "alpha_phi": s1.alpha_phi,
+                "alpha_v": s1.alpha_v, "alpha_w": s2.alpha_w, "phi_e": s1.phi_ie}  # fmt: skip
 
     def advance(self, dt: float) -> None:
         """theta_hat += dt * rate: the discrete-time counterpart of (46), as RobotNode does."""
