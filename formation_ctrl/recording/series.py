@@ -27,9 +27,10 @@ class TickSeries:
     - ``heading_error`` (N,): phi_i - phi_od [rad], continuous (never wrapped);
     - ``theta_hat`` (N, 8): adaptive estimates; ``theta_true`` (N, 8): the true Theta,
       recorded once (static) from the first tick that carries it;
-    - ``distances`` (N, N): ||q_i - q_j|| [m], or only the close pairs
-      (:class:`~formation_ctrl.recording.gaps.ClosePairs`, then the recorder computes the
-      (N, N) from ``pose`` if it records the tick); ``min_gap``: min over pairs of
+    - ``distances`` (N, N): ||q_i - q_j|| [m], or pairs i < j holding every overlapping
+      pair and the min gap's (:class:`~formation_ctrl.recording.gaps.ClosePairs`: the
+      close pairs, or every pair; then the recorder computes the rows of the (N, N) it
+      records from ``pose``); ``min_gap``: min over pairs of
       ||q_ij|| - (R_lo_i + R_lo_j) [m]; ``log10_gap_all``: log10 of Gap_all (Fig. 4e), nan
       when any gap <= 0; ``negative_gaps``: the number of pairs with a negative gap
       (``formation_ctrl.recording.gaps.team_gaps`` computes all four); ``min_gap_pair``:
