@@ -117,13 +117,13 @@ def _team_rows(
 @jit
 def _received_rows(
     pose, vel, theta_hat, offsets, index, heard_pose, heard_vel, a_ij, b_ij, refv, k0,
-    psi_kind, p, K, binom, k, L, Gamma, r, b, tau, theta_hat_dot, alpha_phi, alpha_v, alpha_w,
-    phi_ie,
+    psi_kind, p, K, binom, k, L, Gamma, r, b,
 ):  # fmt: skip
     """Eq. (15)-(46) of [Do2008] for N robots from exchange 1 as received: the padded
     ``index`` (N, K) (-1 on padding), the heard ``heard_pose`` (N, K, 3) and ``heard_vel``
     (N, K, 2) copied into the slots of :func:`_law_rows`, ``a_ij, b_ij`` (eq. 22) looked up
-    per slot (padding: the pair (i, 0), never read), the scratch outputs allocated here."""
+    per slot (padding: the pair (i, 0), never read). Returns ``(tau, theta_hat_dot, alpha_phi,
+    alpha_v, alpha_w, phi_ie)``, allocated here with the scratch outputs."""
     n, Kn = index.shape
     shared = a_ij.shape[0] == 1  # one a_ij, b_ij for every pair (eq. 22)
     mask = np.empty((n, Kn), dtype=np.bool_)
@@ -139,6 +139,8 @@ def _received_rows(
             na[i, kk] = a_ij[0, 0] if shared else a_ij[i, j]
             nb[i, kk] = b_ij[0, 0] if shared else b_ij[i, j]
     n_theta = theta_hat.shape[1]
+    tau, theta_hat_dot = np.empty((n, 2)), np.empty((n, n_theta))
+    alpha_phi, alpha_v, alpha_w, phi_ie = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
     _law_rows(
         pose, vel, theta_hat, offsets, index, mask, nq, nphi, nv, nw, na, nb,
         np.empty((n, 2)), np.empty((n, Kn, 2)), False, refv, k0, psi_kind, p, K, binom,
@@ -146,6 +148,7 @@ def _received_rows(
         alpha_v, alpha_w, np.empty(n), np.empty(n), phi_ie, np.empty((n, 2)), np.empty(n),
         np.empty(n), np.empty((n, 2)), np.empty((n, 2, n_theta)),
     )  # fmt: skip
+    return tau, theta_hat_dot, alpha_phi, alpha_v, alpha_w, phi_ie
 
 
 @jit
@@ -290,18 +293,13 @@ def received_law(
     :class:`formation_ctrl.sensing.HeardStates` holds them). Returns ``tau``,
     ``theta_hat_dot``, ``alpha_phi``, ``alpha_v``, ``alpha_w``, ``phi_e``, fresh arrays.
     """
-    n, n_theta = theta_hat.shape
-    out = {
-        "tau": np.empty((n, 2)), "theta_hat_dot": np.empty((n, n_theta)),
-        "alpha_phi": np.empty(n), "alpha_v": np.empty(n), "alpha_w": np.empty(n),
-        "phi_e": np.empty(n),
-    }  # fmt: skip
-    _received_rows(
+    tau, theta_hat_dot, alpha_phi, alpha_v, alpha_w, phi_e = _received_rows(
         _c(pose), _c(vel), _c(theta_hat), _c(offsets), np.ascontiguousarray(index, np.int64),
         _c(heard_pose), _c(heard_vel), c.a_ij, c.b_ij, ref_vector(ref), c.k0, c.psi_kind, c.p,
-        c.K, c.binom, c.k, c.L, c.Gamma, c.r, c.b, *out.values(),
+        c.K, c.binom, c.k, c.L, c.Gamma, c.r, c.b,
     )  # fmt: skip
-    return out
+    return {"tau": tau, "theta_hat_dot": theta_hat_dot, "alpha_phi": alpha_phi,
+            "alpha_v": alpha_v, "alpha_w": alpha_w, "phi_e": phi_e}  # fmt: skip
 
 
 def _outputs(n: int, n_theta: int) -> dict[str, np.ndarray]:
