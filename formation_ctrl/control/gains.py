@@ -185,8 +185,11 @@ class Gains:
         return self.Gamma if self.Gamma.ndim == 2 else self.Gamma[i]
 
     def pair_ab(self, i: np.ndarray, j: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``(a_ij, b_ij)`` for index arrays ``i, j`` of equal shape (or broadcastable)."""
+        """``(a_ij, b_ij)`` for index arrays ``i, j`` of equal shape (or broadcastable),
+        fresh arrays of their broadcast shape (a shared value filled in, a matrix indexed)."""
         shape = np.broadcast(i, j).shape
-        a = self.a_ij if self.a_ij.ndim == 0 else self.a_ij[i, j]
-        b = self.b_ij if self.b_ij.ndim == 0 else self.b_ij[i, j]
-        return np.broadcast_to(a, shape), np.broadcast_to(b, shape)
+
+        def pair(x: np.ndarray) -> np.ndarray:
+            return np.full(shape, x) if x.ndim == 0 else np.asarray(x[i, j])
+
+        return pair(self.a_ij), pair(self.b_ij)
