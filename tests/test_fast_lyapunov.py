@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 
 from formation_ctrl.control import Gains, RobotDims, team_control
 from formation_ctrl.control.lyapunov import (
+    Gamma_inverse,
     beta_all_pairs,
     beta_sum,
     beta_support,
@@ -121,6 +122,11 @@ def test_phi_II_on_close_pairs_is_the_all_pairs_form(team) -> None:
     assert np.isfinite(expected) and expected > 0.0
     assert value == pytest.approx(expected, rel=1e-12, abs=0.0)
     assert phi_II(pose, vel, theta_hat, offsets, ref, out, gains, Theta, M_bar) == value
+    Gamma_inv = Gamma_inverse(gains, n)  # computed once by a caller: the same value, bit for bit
+    np.testing.assert_allclose(Gamma_inv @ np.asarray(gains.Gamma), np.broadcast_to(
+        np.eye(8), (n, 8, 8)), atol=1e-12)  # fmt: skip
+    assert phi_II(pose, vel, theta_hat, offsets, ref, out, gains, Theta, M_bar, pairs,
+                  Gamma_inv) == value  # fmt: skip
 
 
 @pytest.mark.parametrize("n", [10, 120])

@@ -121,6 +121,7 @@ def phi_II(
     Theta: np.ndarray,
     M_bar: np.ndarray,
     pairs: tuple[np.ndarray, np.ndarray] | None = None,
+    Gamma_inv: np.ndarray | None = None,
 ) -> float:
     """Eq. (44) of [Do2008] with (18), (19), (20), (36):
 
@@ -130,7 +131,8 @@ def phi_II(
     :func:`~formation_ctrl.control.team.team_control` at the same state; ``Theta`` (8,) or
     (N, 8) and ``M_bar`` (2, 2) or (N, 2, 2) are the true parameters; ``pairs``:
     :func:`beta_support` of ``pose[:, :2]`` if the caller has it (the beta term sums over
-    those pairs only, :func:`beta_sum`).
+    those pairs only, :func:`beta_sum`); ``Gamma_inv``: :func:`Gamma_inverse` of the
+    gains, for a caller that evaluates (44) often (N 8 x 8 inverses otherwise).
     """
     n = pose.shape[0]
     e = pose[:, :2] - (ref.q_od + offsets)
@@ -141,9 +143,15 @@ def phi_II(
     M = _per_robot(M_bar, n, (2, 2))
     kinetic = 0.5 * np.einsum("ni,nij,nj->", varpi, M, varpi)
     Theta_tilde = _per_robot(Theta, n, (8,)) - theta_hat
-    Gamma_inv = np.linalg.inv(_per_robot(gains.Gamma, n, (8, 8)))
+    if Gamma_inv is None:
+        Gamma_inv = Gamma_inverse(gains, n)
     estimate = 0.5 * np.einsum("ni,nij,nj->", Theta_tilde, Gamma_inv, Theta_tilde)
     return float(gamma + beta + heading + kinetic + estimate)
+
+
+def Gamma_inverse(gains: Gains, n: int) -> np.ndarray:
+    """(N, 8, 8): Gamma_i^-1 of eq. (44) of [Do2008], per robot of a team of ``n``."""
+    return np.linalg.inv(_per_robot(gains.Gamma, n, (8, 8)))
 
 
 def phi_II_rate(out: TeamOutput, ref: ReferenceSample, gains: Gains, D_bar: np.ndarray) -> float:

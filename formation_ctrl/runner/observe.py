@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from formation_ctrl.control import Gains, RobotDims, phi_II
-from formation_ctrl.control.lyapunov import beta_support, support_padded
+from formation_ctrl.control.lyapunov import Gamma_inverse, beta_support, support_padded
 from formation_ctrl.control.team import TeamLaw
 from formation_ctrl.params import DiffDriveParams
 from formation_ctrl.plants.base import TeamState
@@ -55,6 +55,7 @@ class Observer:
         self.M_bar = np.array([m_bar[id(p)] for p in params])
         self._pairs = pair_index(R_lo)
         self._law = TeamLaw(gains, dims, len(offsets), kernel=kernel)
+        self._Gamma_inv = Gamma_inverse(gains, len(offsets))  # constant: once per run
         b = np.asarray(gains.b_ij, dtype=float)
         n = len(offsets)
         self._b_max = float(b) if b.ndim == 0 else float(np.max(b[~np.eye(n, dtype=bool)]))
@@ -74,7 +75,7 @@ class Observer:
             out = self._law(state.pose, state.vel, theta_hat, self.offsets, ref, padded=padded)
             value = phi_II(
                 state.pose, state.vel, theta_hat, self.offsets, ref, out, self.gains,
-                self.theta_true, self.M_bar, pairs,
+                self.theta_true, self.M_bar, pairs, self._Gamma_inv,
             )  # fmt: skip
         return value if np.isfinite(value) else float("nan")
 
