@@ -11,8 +11,10 @@ neighbours bit for bit. Each robot's heading ``[cos phi, sin phi]`` is computed 
 gathered for those who hear it (the same numbers the per-robot path computes).
 
 :func:`heard_law` is the same call for a team whose exchange 1 is what the channel
-delivered (noisy, delayed, lost: the runner's vectorised team): the heard states come in
-the padded layout, exchange 2 is gathered from this tick's stage one by sender.
+delivered (noisy, delayed, lost): the heard states come in the padded layout, exchange 2
+is gathered from this tick's stage one by sender. :func:`received_law` is that call on the
+channel's own arrays, what the runner's vectorised team runs each tick (no
+:class:`~.neighbours.Neighbours` built, ``a_ij, b_ij`` looked up inside the compiled call).
 """
 
 from __future__ import annotations
