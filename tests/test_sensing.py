@@ -299,8 +299,9 @@ def test_cell_pairs_are_exactly_the_pairs_within_r(seed, n, r):
     dy = q[None, :, 1] - q[:, None, 1]
     i, j = np.nonzero(np.triu(dx * dx + dy * dy <= r * r, k=1))
     assert np.all(a < b)
-    assert sorted(zip(a.tolist(), b.tolist(), strict=True)) == list(zip(i.tolist(), j.tolist(),
-                                                                         strict=True))
+    assert sorted(zip(a.tolist(), b.tolist(), strict=True)) == list(
+        zip(i.tolist(), j.tolist(), strict=True)
+    )
 
 
 def test_a_sparse_team_falls_back_to_the_tree_and_gives_the_same_relation():
