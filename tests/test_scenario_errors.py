@@ -479,8 +479,8 @@ def mutated(draw):
             parent[last] = parent[last] * draw(st.sampled_from([-1.0, 0.0, 0.5, 2.0, 1e6])) + draw(
                 st.floats(-3, 3)
             )
-        else:
-            parent[last] = draw(WEIRD)
+        else:  # a copy: sampled_from hands out the same list objects every time
+            parent[last] = copy.deepcopy(draw(WEIRD))
     return yaml.safe_dump(data)
 
 
@@ -517,3 +517,22 @@ def test_keys_that_are_not_strings_are_named_with_their_path():
     assert err.loc == ("team",) and err.found == "a key 1 that is not a string"
     err = _error(_text(lambda d: d["plant"]["mujoco"].update({True: 2})))
     assert err.loc == ("plant", "mujoco") and "True" in err.found
+
+
+def test_a_recursive_alias_is_one_line_not_a_hang():
+    """``&x [*x]`` makes a list that contains itself: refused with its path, at once."""
+    err = _error(_text(lambda d: None) + "extra: &x [1, *x]\n")
+    assert err.loc == ("extra", 1) and "recursive alias" in err.found
+    err = _error(_text(lambda d: None) + "extra: &m {a: {b: *m}}\n")  # PyYAML refuses it
+    assert err.loc == () and "recursive node" in err.found
+
+
+def test_shared_aliases_are_walked_once_and_accepted():
+    """An anchor used twice is an ordinary value (the scenario loads as without it), and a
+    chain of aliases that doubles at every level (a 'billion laughs') is walked once per
+    distinct value, not once per path: it fails on its unknown key at once."""
+    text = _text(lambda d: None).replace("  R_lo: 1.8", "  R_lo: &r 1.8\n  R_hi_copy_of_lo: *r", 1)
+    assert "R_hi_copy_of_lo" in _error(text).found
+    levels = "".join(f"l{k}: &l{k} [*l{k - 1}, *l{k - 1}]\n" for k in range(1, 40))
+    err = _error(_text(lambda d: None) + "l0: &l0 [1]\n" + levels)
+    assert err.loc == ("l0",)

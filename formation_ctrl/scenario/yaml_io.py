@@ -87,19 +87,37 @@ def parse_yaml(text: str, source: str) -> dict[str, Any]:
 
 
 def _check_keys(node: Any, loc: tuple[str | int, ...], source: str) -> None:
-    """Every mapping key is a string (YAML would also allow numbers, booleans, null)."""
-    stack = [(node, loc)]
+    """Every mapping key is a string (YAML would also allow numbers, booleans, null), and no
+    mapping or list contains itself (a recursive alias such as ``a: &x [*x]``, which
+    nothing could validate or walk to its end). Shared aliases are fine: a value is
+    walked once however often it is referenced."""
+    on_path: set[int] = set()  # ids of the containers enclosing the one being walked
+    done: set[int] = set()
+    stack: list[tuple[Any, tuple[str | int, ...], bool]] = [(node, loc, False)]
     while stack:
-        node, loc = stack.pop()
+        node, loc, leaving = stack.pop()
+        if leaving:
+            on_path.discard(id(node))
+            done.add(id(node))
+            continue
+        if not isinstance(node, dict | list) or id(node) in done:
+            continue
+        if id(node) in on_path:
+            raise ScenarioError(
+                source, loc, "a recursive alias (a value that contains itself)",
+                "plain values, or aliases of values that do not contain themselves",
+            )  # fmt: skip
+        on_path.add(id(node))
+        stack.append((node, loc, True))
         if isinstance(node, dict):
             for key, value in node.items():
                 if not isinstance(key, str):
                     raise ScenarioError(
                         source, loc, f"a key {key!r} that is not a string", "names as keys"
                     )
-                stack.append((value, (*loc, key)))
-        elif isinstance(node, list):
-            stack.extend((value, (*loc, i)) for i, value in enumerate(node))
+                stack.append((value, (*loc, key), False))
+        else:
+            stack.extend((value, (*loc, i), False) for i, value in enumerate(node))
 
 
 def read_text(path: Path) -> str:
