@@ -192,20 +192,7 @@ class RobotController:
             b=self._b,
         )
         self._tick = None
-        return RobotOutput(
-            tau=s2.tau[0],
-            theta_hat_dot=s2.theta_hat_dot[0],
-            Omega=s1.Omega[0],
-            alpha_phi=float(s1.alpha_phi[0]),
-            alpha_v=float(s1.alpha_v[0]),
-            alpha_w=float(s2.alpha_w[0]),
-            alpha_v_dot=float(s1.alpha_v_dot[0]),
-            alpha_w_dot=float(s2.alpha_w_dot[0]),
-            phi_e=float(s1.phi_ie[0]),
-            v_ie=float(s2.varpi_ie[0, 0]),
-            w_ie=float(s2.varpi_ie[0, 1]),
-            sigma=s2.sigma[0],
-        )
+        return _robot_output(s1, s2)
 
     def stage_one_rows(self, own: np.ndarray, heard: np.ndarray, refv: np.ndarray) -> np.ndarray:
         """Stage I on flat rows (compiled kernel only): :meth:`.kernel_robot.RobotRows.stage_one`
@@ -227,20 +214,7 @@ class RobotController:
     def _rows_output(self, heard: np.ndarray) -> RobotOutput:
         """:meth:`stage_two` through :meth:`stage_two_rows`, as a :class:`RobotOutput`."""
         t = self.stage_two_rows(heard)
-        return RobotOutput(
-            tau=t.tau[0].copy(),
-            theta_hat_dot=t.theta_hat_dot[0].copy(),
-            Omega=t.Omega[0].copy(),
-            alpha_phi=float(t.alpha_phi[0]),
-            alpha_v=float(t.alpha_v[0]),
-            alpha_w=float(t.alpha_w[0]),
-            alpha_v_dot=float(t.alpha_v_dot[0]),
-            alpha_w_dot=float(t.alpha_w_dot[0]),
-            phi_e=float(t.phi_ie[0]),
-            v_ie=float(t.varpi_ie[0, 0]),
-            w_ie=float(t.varpi_ie[0, 1]),
-            sigma=t.sigma[0].copy(),
-        )
+        return _robot_output(t, t)
 
     def advance(self, dt: float, theta_hat_dot: np.ndarray) -> None:
         """Discrete-time counterpart of the update law (46): ``theta_hat += dt theta_hat_dot``.
@@ -277,3 +251,24 @@ def _one_rows(msgs: Sequence[StageOneMsg]) -> np.ndarray:
     for row, m in zip(rows, msgs, strict=True):
         row[0], row[1], row[2], row[3:5] = m.sender, m.alpha_v, m.alpha_v_dot, m.c
     return rows
+
+
+def _robot_output(one, two) -> RobotOutput:
+    """The one-robot :class:`RobotOutput` of a tick from its Stage-I quantities ``one``
+    (Omega, alpha_phi, alpha_v, alpha_v_dot, phi_ie) and its Stage-II quantities ``two``
+    (tau, theta_hat_dot, alpha_w, alpha_w_dot, varpi_ie, sigma), each with one row; arrays
+    are copied (the compiled rows are overwritten by the next tick)."""
+    return RobotOutput(
+        tau=two.tau[0].copy(),
+        theta_hat_dot=two.theta_hat_dot[0].copy(),
+        Omega=one.Omega[0].copy(),
+        alpha_phi=float(one.alpha_phi[0]),
+        alpha_v=float(one.alpha_v[0]),
+        alpha_w=float(two.alpha_w[0]),
+        alpha_v_dot=float(one.alpha_v_dot[0]),
+        alpha_w_dot=float(two.alpha_w_dot[0]),
+        phi_e=float(one.phi_ie[0]),
+        v_ie=float(two.varpi_ie[0, 0]),
+        w_ie=float(two.varpi_ie[0, 1]),
+        sigma=two.sigma[0].copy(),
+    )
