@@ -10,6 +10,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from formation_ctrl.control import Gains, RobotDims, team_control
+from formation_ctrl.control.bump import PolynomialBump
+from formation_ctrl.control.kernel_math import beta_poly, beta_sum_poly
 from formation_ctrl.control.lyapunov import (
     Gamma_inverse,
     beta_all_pairs,
@@ -19,6 +21,7 @@ from formation_ctrl.control.lyapunov import (
     support_padded,
 )
 from formation_ctrl.control.neighbours import padded_indices, sensing_neighbours
+from formation_ctrl.control.potential import beta_derivs
 from formation_ctrl.control.team import TeamLaw
 from formation_ctrl.params import PAPER_ROBOT
 from formation_ctrl.plants.base import TeamState
@@ -162,3 +165,35 @@ def test_a_pair_exactly_at_b_ij_is_outside(n: int) -> None:
     q[1] = [np.nextafter(b, 0.0), 0.0]
     i, j = beta_support(q, b)
     assert list(zip(i.tolist(), j.tolist(), strict=True)) == [(0, 1)]
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    st.integers(1, 6),
+    st.floats(0.1, 2.0),
+    st.floats(0.2, 5.0),
+    st.lists(st.floats(-0.2, 1.2), min_size=1, max_size=30),
+)
+def test_compiled_beta_is_the_numpy_beta(p: int, a: float, width: float, ts) -> None:
+    """kernel_math.beta_poly = potential.beta_derivs' beta with the polynomial bump, to
+    1e-13 relative inside (A, B) (pow vs repeated products), and exactly at the ends:
+    0 for s >= B, +inf for s <= A; beta_sum_poly is their sum over the given pairs."""
+    bump = PolynomialBump(p)
+    A, B = 0.5 * a**2, 0.5 * (a + width) ** 2
+    s = A + np.asarray(ts) * (B - A)
+    s = np.concatenate([s, [A, B, np.nextafter(A, B), np.nextafter(B, A)]])
+    expected = beta_derivs(s, A, B, bump)[0]
+    got = np.array([beta_poly(x, A, B, bump.p, bump._K, bump._binom) for x in s])
+    np.testing.assert_array_equal(got[s <= A], np.inf)
+    np.testing.assert_array_equal(got[s >= B], 0.0)
+    inside = (s > A) & (s < B)
+    np.testing.assert_allclose(got[inside], expected[inside], rtol=1e-13, atol=0.0)
+    # their sum over pairs of robots |q_ij| = sqrt(2 s) apart on the x axis
+    d = np.sqrt(2.0 * s[inside])
+    q = np.zeros((2 * d.size, 2))
+    q[1::2, 0] = d
+    i, j = np.arange(0, 2 * d.size, 2), np.arange(1, 2 * d.size, 2)
+    ai, bi = np.full(d.size, a), np.full(d.size, a + width)
+    total = beta_sum_poly(q, i, j, ai, bi, bump.p, bump._K, bump._binom)
+    s_q = 0.5 * ((q[i, 0] - q[j, 0]) ** 2)
+    assert total == pytest.approx(float(np.sum(beta_derivs(s_q, A, B, bump)[0])), rel=1e-12)

@@ -167,3 +167,37 @@ def heading_trig(x: float):
         (x * cos_x - sin_x) / x2,
         (one_minus_cos - x * sin_x) / x2,
     )
+
+
+@jit
+def beta_poly(s: float, A: float, B: float, p: int, K: float, binom: np.ndarray) -> float:
+    """Eq. (22) of [Do2008]: ``beta = h / (1 - h)`` at ``s = |q_ij|^2/2``, the value only
+    (:func:`.potential.beta_derivs`'s first output with the polynomial bump): exactly 0 for
+    ``s >= B``, ``+inf`` where ``1 - h = 0`` (``s <= A``, a collision)."""
+    h, one_minus_h, _, _, _ = bump_derivs_poly(s, A, B, p, K, binom)
+    if one_minus_h <= 0.0:
+        return np.inf
+    return h / one_minus_h
+
+
+@jit
+def beta_sum_poly(
+    q: np.ndarray,
+    i: np.ndarray,
+    j: np.ndarray,
+    a: np.ndarray,
+    b: np.ndarray,
+    p: int,
+    K: float,
+    binom: np.ndarray,
+) -> float:
+    """``sum_k beta_(i_k j_k)`` of eq. (44) of [Do2008] with the polynomial bump (eq. 22):
+    the pairs ``(i, j)`` (K,) of positions ``q`` (N, 2) [m], ``a``/``b`` (K,) their
+    ``a_ij``/``b_ij`` [m]; ``s``, ``A``, ``B`` formed as :func:`.lyapunov.beta_sum` forms
+    them, summed in pair order."""
+    out = 0.0
+    for k in range(i.shape[0]):
+        dx = q[i[k], 0] - q[j[k], 0]
+        dy = q[i[k], 1] - q[j[k], 1]
+        out += beta_poly(0.5 * (dx * dx + dy * dy), 0.5 * a[k] ** 2, 0.5 * b[k] ** 2, p, K, binom)
+    return out

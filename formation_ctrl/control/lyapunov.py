@@ -15,7 +15,9 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
+from formation_ctrl.control.bump import PolynomialBump
 from formation_ctrl.control.gains import Gains
+from formation_ctrl.control.kernel_math import beta_sum_poly
 from formation_ctrl.control.potential import beta_derivs
 from formation_ctrl.control.team import TeamOutput
 from formation_ctrl.reference import ReferenceSample
@@ -100,13 +102,19 @@ def beta_sum(
 ) -> float:
     """``sum_i beta_i / 2 = sum_{i<j} beta_ij`` of eq. (44) of [Do2008] (``beta_i`` of (20),
     ``beta_ij`` of (22) symmetric), over the pairs of :func:`beta_support` (given, or
-    found here): the all-pairs sum of :func:`beta_all_pairs` to the rounding of the sum."""
+    found here): the all-pairs sum of :func:`beta_all_pairs` to the rounding of the sum.
+    With the polynomial bump the values come from the compiled scalar form
+    (:func:`~formation_ctrl.control.kernel_math.beta_sum_poly`, beta only, one call; equal
+    to the numpy form to a few units in the last place), else from :func:`beta_derivs`."""
     q = np.asarray(q, dtype=float)
     i, j = beta_support(q, gains.b_ij) if pairs is None else pairs
+    a, b = gains.pair_ab(i, j)
+    bump = gains.bump_fn
+    if isinstance(bump, PolynomialBump):
+        return float(beta_sum_poly(q, i, j, a, b, bump.p, bump._K, bump._binom))
     dx = q[i, 0] - q[j, 0]
     dy = q[i, 1] - q[j, 1]
-    a, b = gains.pair_ab(i, j)
-    beta, *_ = beta_derivs(0.5 * (dx * dx + dy * dy), 0.5 * a**2, 0.5 * b**2, gains.bump_fn)
+    beta, *_ = beta_derivs(0.5 * (dx * dx + dy * dy), 0.5 * a**2, 0.5 * b**2, bump)
     return float(np.sum(beta))
 
 
