@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from formation_ctrl.control import Gains, RobotDims
 from formation_ctrl.params import PAPER_ROBOT
 from formation_ctrl.plants.base import TeamState
-from formation_ctrl.recording.gaps import team_gaps
+from formation_ctrl.recording.gaps import distance_matrix, team_gaps
 from formation_ctrl.reference import Sinusoid
 from formation_ctrl.runner.controllers import TeamTick
 from formation_ctrl.runner.events import FaultMonitor, violating_pairs
@@ -151,3 +151,32 @@ def test_recorded_tick_gaps_of_a_large_team_are_team_gaps(n: int) -> None:
     assert series.log10_gap_all == full.log10_gap_all and np.isfinite(full.log10_gap_all)
     assert series.negative_gaps == full.negative_gaps
     assert violating_pairs(series.distances, R_lo) == violating_pairs(full.distances, R_lo)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.integers(2, 40), st.sampled_from(["finite", "nan", "inf"]))
+def test_dense_team_gaps_are_the_numpy_forms(seed: int, n: int, fault: str) -> None:
+    """team_gaps' compiled dense path = distance_matrix, argmin and count_nonzero of the
+    pair gaps, bit for bit (a non-finite position: NaN distances, the first NaN's pair),
+    on a strided (N, 2) view of poses with ties and overlaps; and the same numbers as
+    the pair-by-pair (dense=False) path."""
+    rng = np.random.default_rng(seed)
+    pose = np.round(rng.uniform(0.0, 0.6 * np.sqrt(n), (n, 3)), 1)  # rounded: exact ties
+    if fault != "finite":
+        pose[rng.integers(n), rng.integers(2)] = np.nan if fault == "nan" else -np.inf
+    q = pose[:, :2]
+    R_lo = rng.choice([0.1, 0.2, 0.3], n)
+    gaps = team_gaps(q, R_lo)
+    with np.errstate(invalid="ignore"):  # inf - inf on the faulty robot's entries
+        expected = distance_matrix(q)
+        sparse = team_gaps(q, R_lo, dense=False)
+    np.testing.assert_array_equal(gaps.distances, expected)
+    iu, ju = np.triu_indices(n, k=1)
+    pair_gaps = expected[iu, ju] - (R_lo[iu] + R_lo[ju])
+    k = int(np.argmin(pair_gaps))
+    np.testing.assert_array_equal(gaps.min_gap, pair_gaps[k])
+    assert gaps.min_gap_pair == (int(iu[k]), int(ju[k]))
+    assert gaps.negative_gaps == int(np.count_nonzero(pair_gaps < 0.0))
+    np.testing.assert_array_equal(sparse.distances.distances, expected[iu, ju])
+    assert (sparse.min_gap_pair, sparse.negative_gaps) == (gaps.min_gap_pair, gaps.negative_gaps)
+    np.testing.assert_array_equal(sparse.log10_gap_all, gaps.log10_gap_all)

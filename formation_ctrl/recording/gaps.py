@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 from scipy.spatial import cKDTree
 
@@ -62,6 +63,34 @@ def distance_matrix(q: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray
     return np.sqrt(dx * dx + dy * dy)  # no (N, N, 2) temporary: ≈ 4x cheaper at N = 1000
 
 
+@numba.njit(cache=True, error_model="numpy")
+def _dense_gaps(q: np.ndarray, iu: np.ndarray, ju: np.ndarray, reach: np.ndarray):
+    """The dense path of :func:`team_gaps` in one compiled call: ``(distances, gaps, k,
+    negative)`` = :func:`distance_matrix` of ``q`` (every entry by its formula, bit for
+    bit: a non-finite position gives its NaN/inf diagonal too), the pair gaps
+    ``distances[iu, ju] - reach``, ``k`` = ``np.argmin(gaps)`` (the first NaN if any, else
+    the first minimum) and the number of negative gaps."""
+    n = q.shape[0]
+    distances = np.empty((n, n))
+    for i in range(n):
+        for j in range(n):
+            dx = q[i, 0] - q[j, 0]
+            dy = q[i, 1] - q[j, 1]
+            distances[i, j] = np.sqrt(dx * dx + dy * dy)
+    m = iu.shape[0]
+    gaps = np.empty(m)
+    k = 0
+    negative = 0
+    for p in range(m):
+        g = distances[iu[p], ju[p]] - reach[p]
+        gaps[p] = g
+        if g < 0.0:
+            negative += 1
+        if not np.isnan(gaps[k]) and (np.isnan(g) or g < gaps[k]):
+            k = p
+    return distances, gaps, k, negative
+
+
 def pair_index(R_lo: np.ndarray) -> PairIndex:
     """The :class:`PairIndex` of a team with safety radii ``R_lo`` (N,) [m], N >= 2."""
     R_lo = np.asarray(R_lo, dtype=float)
@@ -97,9 +126,8 @@ def team_gaps(
     if pairs is None:
         pairs = pair_index(R_lo)
     iu, ju = pairs.i, pairs.j
-    if dense:
-        distances = distance_matrix(q)
-        pair_distances = distances[iu, ju]
+    if dense:  # one compiled call: the numbers of distance_matrix, argmin, count_nonzero
+        distances, gaps, k, negative = _dense_gaps(q, iu, ju, pairs.reach)
     else:
         x, y = q[:, 0], q[:, 1]
         rows = np.arange(x.size - 1, -1, -1)  # pair (i, j) of row i for j > i: x_i repeated
@@ -112,8 +140,9 @@ def team_gaps(
         dx += dy
         pair_distances = np.sqrt(dx, out=dx)
         distances = ClosePairs(i=iu, j=ju, distances=pair_distances)
-    gaps = pair_distances - pairs.reach
-    k = int(np.argmin(gaps))
+        gaps = pair_distances - pairs.reach
+        k = int(np.argmin(gaps))
+        negative = int(np.count_nonzero(gaps < 0.0))
     if with_product and gaps[k] > 0.0:  # all gaps positive (argmin picks a nan if any)
         log10_gap_all = float(np.sum(np.log10(gaps)))
     else:
@@ -123,7 +152,7 @@ def team_gaps(
         min_gap=float(gaps[k]),
         min_gap_pair=(int(iu[k]), int(ju[k])),
         log10_gap_all=log10_gap_all,
-        negative_gaps=int(np.count_nonzero(gaps < 0.0)),
+        negative_gaps=int(negative),
     )
 
 
