@@ -19,11 +19,14 @@ is identical whichever host runs the controllers.
 
 from __future__ import annotations
 
+import itertools
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from types import TracebackType
 from typing import Any, Protocol, Self
+
+import numpy as np
 
 from formation_ctrl.errors import FormationCtrlError
 
@@ -76,6 +79,8 @@ class ControllerHost(Protocol):
 
     def call(self, method: str, per_robot_args: Sequence[tuple[Any, ...]]) -> list[Any]: ...
 
+    def call_vectors(self, method: str, flat: np.ndarray, bounds: np.ndarray) -> np.ndarray: ...
+
     def attribute(self, name: str) -> list[Any]: ...
 
     def stage_one(
@@ -110,6 +115,16 @@ class LockStepHost(ABC):
     @abstractmethod
     def call(self, method: str, per_robot_args: Sequence[tuple[Any, ...]]) -> list[Any]:
         """``controller_i.method(*per_robot_args[i])`` for every robot i, in robot order."""
+
+    def call_vectors(self, method: str, flat: np.ndarray, bounds: np.ndarray) -> np.ndarray:
+        """``controller_i.method(flat[bounds[i]:bounds[i + 1]])`` for every robot i, each
+        returning a 1-D float64 array of one common length m: the (N, m) array of them.
+
+        ``flat`` (1-D float64, C order) is handed over: robot i's argument may be a view
+        of it, so the caller builds a fresh one per call."""
+        self._check_count(method, bounds[1:])
+        edges = bounds.tolist()
+        return np.array(self.call(method, [(flat[a:b],) for a, b in itertools.pairwise(edges)]))
 
     @abstractmethod
     def attribute(self, name: str) -> list[Any]:

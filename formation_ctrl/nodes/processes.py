@@ -41,6 +41,7 @@ itself 3-5 s (numba's import and cache load, once instead of in each worker's fi
 
 from __future__ import annotations
 
+import itertools
 import multiprocessing
 import os
 import select
@@ -240,6 +241,17 @@ class ProcessHost(LockStepHost):
         ]
         return self._exchange(method, messages)
 
+    def call_vectors(self, method: str, flat: np.ndarray, bounds: np.ndarray) -> np.ndarray:
+        """As :meth:`LockStepHost.call_vectors`: robot i's slice of ``flat`` is sent from
+        ``flat``'s memory (no per-robot array or bytes object) and the replies are read
+        into one (N, m) array, m the length of robot 0's reply."""
+        self._check_count(method, bounds[1:])
+        view = memoryview(np.ascontiguousarray(flat, dtype=np.float64)).cast("B")
+        head = ARRAY_CALL + method.encode() + b"\0"
+        edges = (bounds * 8).tolist()
+        messages = [(head, view[a:b]) for a, b in itertools.pairwise(edges)]
+        return self._exchange(method, messages, vectors=True)
+
     def advance(self, dt: float, per_robot_args: Sequence[Any]) -> None:
         """As :meth:`LockStepHost.advance`, sent with the next request (in the same write,
         served first): one round trip per tick saved. A failure of the advance is reported
@@ -285,9 +297,12 @@ class ProcessHost(LockStepHost):
         pending, self._pending = self._pending or [], None
         return pending
 
-    def _exchange(self, request: str, messages: list[bytes], tick: int | None = None) -> list[Any]:
-        """Send each worker its message (after the deferred advance, if one is pending) and
-        collect the replies; a failure is reported at ``tick`` (default: ``ticks``)."""
+    def _exchange(
+        self, request: str, messages: list[Any], tick: int | None = None, vectors: bool = False
+    ) -> Any:
+        """Send each worker its message (bytes, or a tuple of parts; after the deferred
+        advance, if one is pending) and collect the replies (``vectors``: into one array,
+        :meth:`_collect`); a failure is reported at ``tick`` (default: ``ticks``)."""
         if self.closed:
             raise ControllerProcessError("host", request, self.ticks, "the host is closed")
         deferred = self._take_pending()
@@ -303,16 +318,18 @@ class ProcessHost(LockStepHost):
                         self._conns[i].send(message)
                 except OSError:
                     self._fail(i, request, self._death(i))
-            return self._collect(request, self.timeout)
+            return self._collect(request, self.timeout, vectors)
         except BaseException:
             self._finalizer()  # no worker outlives a failed or interrupted request
             raise
         finally:
             self._carrying_deferred = False
 
-    def _collect(self, request: str, timeout: float) -> list[Any]:
-        """Read one reply from every worker, watching their sentinels and the clock."""
+    def _collect(self, request: str, timeout: float, vectors: bool = False) -> Any:
+        """Read one reply from every worker, watching their sentinels and the clock: the
+        list of them, or with ``vectors`` the (N, m) array of their float64 vectors."""
         replies: list[Any] = [None] * len(self._conns)
+        rows: np.ndarray | None = None
         pending = set(range(len(self._conns)))
         deadline = time.monotonic() + timeout
         while pending:
@@ -326,19 +343,41 @@ class ProcessHost(LockStepHost):
                 if is_sentinel:
                     died.append(i)
                 elif i in pending:
-                    replies[i] = self._read(i, request)
+                    if vectors:
+                        rows = self._read_row(i, request, rows)
+                    else:
+                        replies[i] = self._read(i, request)
                     pending.discard(i)
             for i in died:
                 if i in pending and select.select([self._conns[i]], [], [], 0)[0]:
                     continue  # its last reply arrived after this poll: read it first
                 self._fail(i, request, self._death(i))
-        return replies
+        return replies if not vectors else rows
 
-    def _read(self, i: int, request: str) -> Any:
+    def _read_row(self, i: int, request: str, rows: np.ndarray | None) -> np.ndarray:
+        """Robot i's float64 vector reply written into ``rows[i]`` (allocated, (N, m), at
+        the first reply); an error reply or a vector of another length fails the run."""
+        reply = self._receive(i, request)
+        if reply[:1] != ARRAY:
+            self._read(i, request, reply)  # raises for an error; else returns a value:
+            self._fail(i, request, f"a reply that is not a float64 vector {reply[:16]!r}")
+        m = (len(reply) - 1) // 8
+        if rows is None:
+            rows = np.empty((len(self._conns), m))
+        if m != rows.shape[1] or len(reply) != 1 + 8 * m:
+            self._fail(i, request, f"a reply of {len(reply) - 1} bytes, not {rows.shape[1]} floats")
+        rows[i] = np.frombuffer(reply, dtype=np.float64, offset=1)
+        return rows
+
+    def _receive(self, i: int, request: str) -> bytes:
         try:
-            reply = self._conns[i].recv()
+            return self._conns[i].recv()
         except (EOFError, OSError):
             self._fail(i, request, self._death(i))
+
+    def _read(self, i: int, request: str, reply: bytes | None = None) -> Any:
+        if reply is None:
+            reply = self._receive(i, request)
         kind, body = reply[:1], memoryview(reply)[1:]
         if kind == ARRAY:
             return np.frombuffer(reply, dtype=np.float64, offset=1).copy()

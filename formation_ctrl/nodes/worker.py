@@ -73,13 +73,31 @@ class Wire:
     def fileno(self) -> int:
         return self.sock.fileno()
 
-    def send(self, *messages: bytes) -> None:
-        """Send the messages in order, with one system call."""
-        self.sock.sendall(b"".join(_HEADER.pack(len(m)) + m for m in messages))
+    def send(self, *messages: Any) -> None:
+        """Send the messages in order, with one system call (``sendmsg``, no copy into one
+        buffer); a message is a bytes-like object or a tuple of them (its parts)."""
+        parts: list[Any] = []
+        for m in messages:
+            pieces = m if type(m) is tuple else (m,)
+            parts.append(_HEADER.pack(sum([memoryview(p).nbytes for p in pieces])))
+            parts.extend(pieces)
+        sent = self.sock.sendmsg(parts)
+        total = sum([memoryview(p).nbytes for p in parts])
+        if sent < total:  # a partial write (a message larger than the socket's buffer)
+            self.sock.sendall(b"".join([bytes(p) for p in parts])[sent:])
 
     def recv(self) -> bytes:
         """The next message; blocks until it is complete. EOFError once the peer is gone."""
         buffer = self._buffer
+        if not buffer:  # the usual case: one recv holds exactly one whole message
+            chunk = self.sock.recv(65536)
+            if not chunk:
+                raise EOFError("the other end of the worker's socket closed")
+            if len(chunk) >= _HEADER.size and _HEADER.unpack_from(chunk)[0] + _HEADER.size == len(
+                chunk
+            ):
+                return chunk[_HEADER.size :]
+            buffer += chunk
         while True:
             if len(buffer) >= _HEADER.size:
                 end = _HEADER.size + _HEADER.unpack_from(buffer)[0]

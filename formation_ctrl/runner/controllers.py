@@ -27,7 +27,14 @@ from formation_ctrl.control.stage_two import StageOneHeard, stage_two
 from formation_ctrl.nodes import ControllerSpec, InProcessHost, ProcessHost
 from formation_ctrl.physical import AdaptationOptions, adaptation_rate, limit_torque
 from formation_ctrl.reference import ReferenceSample
-from formation_ctrl.runner.robot_node import OUTPUT_FIELDS, RobotNode, pack_reference
+from formation_ctrl.runner.robot_node import (
+    ONE_WIDTH,
+    OUTPUT_FIELDS,
+    REF_WIDTH,
+    STATE_WIDTH,
+    RobotNode,
+    pack_reference,
+)
 from formation_ctrl.sensing import HeardStates
 
 
@@ -141,6 +148,26 @@ class VectorisedTeam:
         """Nothing to release."""
 
 
+def _bounds(lengths: np.ndarray) -> np.ndarray:
+    """Where each robot's message starts in one flat buffer, and where the last ends."""
+    bounds = np.zeros(lengths.shape[0] + 1, dtype=np.intp)
+    np.cumsum(lengths, out=bounds[1:])
+    return bounds
+
+
+def _stage_one_gather(count: np.ndarray) -> np.ndarray:
+    """Indices into ``[REF, N own STATEs, the heard STATE rows receiver-major]`` that
+    make every robot's stage-one message ``[REF, own STATE, heard STATEs]`` back to back
+    (one gather instead of a concatenate per robot)."""
+    n, head = count.shape[0], REF_WIDTH + STATE_WIDTH
+    lengths = head + STATE_WIDTH * count
+    robot = np.repeat(np.arange(n), lengths)
+    p = np.arange(robot.shape[0]) - np.repeat(_bounds(lengths)[:-1], lengths)  # in its message
+    heard_start = REF_WIDTH + STATE_WIDTH * n + STATE_WIDTH * (np.cumsum(count) - count)
+    own = REF_WIDTH + STATE_WIDTH * robot + (p - REF_WIDTH)
+    return np.where(p < REF_WIDTH, p, np.where(p < head, own, heard_start[robot] + (p - head)))
+
+
 _WARM_UP = ["formation_ctrl.runner.node_warmup"]
 """What the fork server of the worker processes imports first: it loads the compiled law
 once for every worker (:mod:`formation_ctrl.runner.node_warmup`)."""
@@ -160,6 +187,7 @@ class HostedTeam:
             )
             for i in range(n)
         ]  # fmt: skip
+        self._senders = np.arange(n, dtype=float)[:, None]
         if processes:
             self.host = ProcessHost(specs, names=setup.names, timeout=timeout, preload=_WARM_UP)
         else:
@@ -170,22 +198,16 @@ class HostedTeam:
     ) -> TeamTick:
         """Exchange 1 and 2 in the fixed layouts of :mod:`~formation_ctrl.runner.robot_node`:
         robot i gets its own state and, row by row, the broadcasts it heard."""
-        n = pose.shape[0]
-        senders = np.arange(n, dtype=float)[:, None]
-        own = np.hstack([senders, pose, vel, self.setup.offsets])
-        index = heard.heard.index
-        received = np.concatenate(
-            [index[..., None].astype(float), heard.pose, heard.vel, heard.offset], axis=2
+        mask, count = heard.heard.mask, heard.heard.count
+        senders = heard.heard.index[mask]  # every receiver's senders, receiver-major
+        own = np.hstack([self._senders, pose, vel, self.setup.offsets])
+        received = np.hstack(
+            [senders[:, None].astype(float), heard.pose[mask], heard.vel[mask], heard.offset[mask]]
         )
-        count = heard.heard.count
-        ref_row = pack_reference(ref)
-        ones = np.array(self.host.call("stage_one", [
-            (np.concatenate([ref_row, own[i], received[i, : count[i]].ravel()]),)
-            for i in range(n)
-        ]))  # fmt: skip
-        out = np.array(
-            self.host.call("stage_two", [(ones[index[i, : count[i]]].ravel(),) for i in range(n)])
-        )
+        source = np.concatenate([pack_reference(ref), own.ravel(), received.ravel()])
+        ones = self.host.call_vectors("stage_one", source[_stage_one_gather(count)],
+                                      _bounds(REF_WIDTH + STATE_WIDTH * (count + 1)))  # fmt: skip
+        out = self.host.call_vectors("stage_two", ones[senders].ravel(), _bounds(ONE_WIDTH * count))
         f = {name: out[:, cols] for name, cols in OUTPUT_FIELDS.items()}
         return TeamTick(
             tau=f["tau"], tau_requested=f["tau_requested"], saturated=f["saturated"][:, 0] != 0.0,
