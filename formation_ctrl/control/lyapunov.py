@@ -17,7 +17,7 @@ from scipy.spatial import cKDTree
 
 from formation_ctrl.control.bump import PolynomialBump
 from formation_ctrl.control.gains import Gains
-from formation_ctrl.control.kernel_math import beta_sum_poly
+from formation_ctrl.control.kernel_math import beta_sum_poly, jit
 from formation_ctrl.control.potential import beta_derivs
 from formation_ctrl.control.team import TeamOutput
 from formation_ctrl.reference import ReferenceSample
@@ -63,11 +63,7 @@ def beta_support(
     b = np.asarray(b_ij, dtype=float)
     n = q.shape[0]
     if n <= _DENSE_MAX or not np.all(np.isfinite(q)):  # a tree takes finite points only
-        dx = q[:, None, 0] - q[None, :, 0]
-        dy = q[:, None, 1] - q[None, :, 1]
-        inside = np.triu(dx * dx + dy * dy < np.square(b), k=1)
-        i, j = np.nonzero(inside)
-        return i, j
+        return _dense_support(q, np.broadcast_to(np.square(b), (n, n)))
     if b_max is None:
         b_max = float(b) if b.ndim == 0 else float(np.max(b[~np.eye(n, dtype=bool)]))
     ij = cKDTree(q).query_pairs(b_max * (1.0 + _SEARCH_MARGIN), output_type="ndarray")
@@ -81,20 +77,65 @@ def beta_support(
     return i[order], j[order]
 
 
+@jit
+def _dense_support(q: np.ndarray, b2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The dense path of :func:`beta_support` in one compiled call: the pairs ``i < j``
+    (row by row, ascending) with ``dx*dx + dy*dy < b2[i, j]``, ``b2`` (N, N) = ``b_ij**2``."""
+    n = q.shape[0]
+    inside = np.zeros((n, n), dtype=np.bool_)
+    count = 0
+    for i in range(n):
+        for j in range(i + 1, n):
+            dx = q[i, 0] - q[j, 0]
+            dy = q[i, 1] - q[j, 1]
+            if dx * dx + dy * dy < b2[i, j]:
+                inside[i, j] = True
+                count += 1
+    pi = np.empty(count, dtype=np.intp)
+    pj = np.empty(count, dtype=np.intp)
+    k = 0
+    for i in range(n):
+        for j in range(i + 1, n):
+            if inside[i, j]:
+                pi[k] = i
+                pj[k] = j
+                k += 1
+    return pi, pj
+
+
+@jit
+def _padded_from_pairs(n: int, i: np.ndarray, j: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`support_padded` in one compiled call. Pairs ascending (i, then j) give each
+    row its neighbours ascending when appended in pair order: row r gets the pairs
+    ``(x, r)``, ``x < r``, before the pairs ``(r, y)``, each group in ascending order."""
+    count = np.zeros(n, dtype=np.intp)
+    for k in range(i.shape[0]):
+        count[i[k]] += 1
+        count[j[k]] += 1
+    width = 0
+    for r in range(n):
+        width = max(width, count[r])
+    idx = np.zeros((n, width), dtype=np.intp)
+    mask = np.zeros((n, width), dtype=np.bool_)
+    fill = np.zeros(n, dtype=np.intp)
+    for k in range(i.shape[0]):
+        a, b = i[k], j[k]
+        idx[a, fill[a]] = b
+        mask[a, fill[a]] = True
+        fill[a] += 1
+        idx[b, fill[b]] = a
+        mask[b, fill[b]] = True
+        fill[b] += 1
+    return idx, mask
+
+
 def support_padded(n: int, pairs: tuple[np.ndarray, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-    """The pairs of :func:`beta_support` as the law's padded neighbours ``(idx, mask)``
-    (N, K): row i = the j with ``|q_ij| < b_ij`` ascending, as
-    ``control.neighbours.padded_indices`` lays out ``sensing_neighbours`` (padding 0)."""
+    """The pairs of :func:`beta_support` (``i < j``, ascending (i, then j), as it gives them)
+    as the law's padded neighbours ``(idx, mask)`` (N, K): row i = the j with
+    ``|q_ij| < b_ij`` ascending, as ``control.neighbours.padded_indices`` lays out
+    ``sensing_neighbours`` (padding 0)."""
     i, j = pairs
-    receiver = np.concatenate((i, j))
-    sender = np.concatenate((j, i))
-    order = np.lexsort((sender, receiver))
-    receiver, sender = receiver[order], sender[order]
-    count = np.bincount(receiver, minlength=n)
-    idx = np.zeros((n, int(count.max(initial=0))), dtype=np.intp)
-    slot = np.arange(receiver.size) - (np.cumsum(count) - count)[receiver]
-    idx[receiver, slot] = sender
-    return idx, np.arange(idx.shape[1]) < count[:, None]
+    return _padded_from_pairs(n, np.asarray(i, dtype=np.intp), np.asarray(j, dtype=np.intp))
 
 
 def beta_sum(
