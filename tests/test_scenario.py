@@ -24,7 +24,8 @@ from formation_ctrl.scenario.model_info import read_model
 REPO = Path(__file__).resolve().parents[1]
 SCENARIOS = sorted((REPO / "scenarios").glob("*.yaml"))
 PAPER = REPO / "scenarios" / "paper_fig4.yaml"
-TURTLEBOT = Path("/work/shared/robots/turtlebot3_burger/turtlebot3_burger.urdf")
+TURTLEBOT = REPO / "models" / "turtlebot3_burger" / "turtlebot3_burger.urdf"
+"""The upstream TurtleBot3 URDF, kept unmodified in the repo (tests/test_urdf_import.py)."""
 
 
 def test_the_scenarios_directory_holds_the_named_files():
