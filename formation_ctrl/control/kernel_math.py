@@ -201,3 +201,19 @@ def beta_sum_poly(
         dy = q[i[k], 1] - q[j[k], 1]
         out += beta_poly(0.5 * (dx * dx + dy * dy), 0.5 * a[k] ** 2, 0.5 * b[k] ** 2, p, K, binom)
     return out
+
+
+@jit
+def quadratic_sum(x: np.ndarray, M: np.ndarray) -> float:
+    """``sum_n x_n^T M_n x_n`` for ``x`` (N, m) and ``M`` (N, m, m): the kinetic and the
+    estimate terms of eq. (44) of [Do2008] (``varpi_ie^T Mbar_i varpi_ie``,
+    ``Theta_tilde_i^T Gamma_i^-1 Theta_tilde_i``) in one compiled call (numpy's einsum
+    ``"ni,nij,nj->"`` to the rounding of the sum)."""
+    out = 0.0
+    for n in range(x.shape[0]):
+        for i in range(x.shape[1]):
+            row = 0.0
+            for j in range(x.shape[1]):
+                row += M[n, i, j] * x[n, j]
+            out += x[n, i] * row
+    return out

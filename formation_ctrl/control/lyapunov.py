@@ -17,14 +17,16 @@ from scipy.spatial import cKDTree
 
 from formation_ctrl.control.bump import PolynomialBump
 from formation_ctrl.control.gains import Gains
-from formation_ctrl.control.kernel_math import beta_sum_poly, jit
+from formation_ctrl.control.kernel_math import beta_sum_poly, jit, quadratic_sum
 from formation_ctrl.control.potential import beta_derivs
 from formation_ctrl.control.team import TeamOutput
 from formation_ctrl.reference import ReferenceSample
 
 
 def _per_robot(x: np.ndarray, n: int, tail: tuple[int, ...]) -> np.ndarray:
-    return np.broadcast_to(np.asarray(x, dtype=float), (n, *tail))
+    x = np.asarray(x, dtype=float)
+    shape = (n, *tail)
+    return x if x.shape == shape else np.broadcast_to(x, shape)
 
 
 def beta_all_pairs(q: np.ndarray, gains: Gains) -> np.ndarray:
@@ -190,11 +192,11 @@ def phi_II(
     heading = 0.5 * np.sum(out.phi_e**2)
     varpi = np.stack([out.v_ie, out.w_ie], axis=-1)
     M = _per_robot(M_bar, n, (2, 2))
-    kinetic = 0.5 * np.einsum("ni,nij,nj->", varpi, M, varpi)
+    kinetic = 0.5 * quadratic_sum(varpi, M)
     Theta_tilde = _per_robot(Theta, n, (8,)) - theta_hat
     if Gamma_inv is None:
         Gamma_inv = Gamma_inverse(gains, n)
-    estimate = 0.5 * np.einsum("ni,nij,nj->", Theta_tilde, Gamma_inv, Theta_tilde)
+    estimate = 0.5 * quadratic_sum(Theta_tilde, Gamma_inv)
     return float(gamma + beta + heading + kinetic + estimate)
 
 
