@@ -354,6 +354,33 @@ def test_float_vectors_travel_as_raw_bytes_with_their_values_and_dtype():
     assert all(r.flags.writeable for r in got[0])
 
 
+def test_call_vectors_gives_every_robot_its_slice_and_stacks_the_replies():
+    """One flat buffer, robot i's slice its argument: the (N, m) array of the replies is
+    the same in both hosts, row i robot i's, also for empty slices; a reply that is not
+    a float64 vector of the common length ends the run naming a robot."""
+    gains = (2.0, -0.5, 3.0)
+    flat = np.array([1.5, -2.0, np.pi, 1e-300, np.nan, 7.0])
+    bounds = np.array([0, 2, 4, 6])
+    with InProcessHost([ControllerSpec(VectorController, (g,)) for g in gains]) as a:
+        expected = a.call_vectors("scale", flat.copy(), bounds)
+        expected_empty = a.call_vectors("scale", np.zeros(0), np.zeros(4, dtype=np.intp))
+    with ProcessHost([ControllerSpec(VectorController, (g,)) for g in gains]) as b:
+        got = b.call_vectors("scale", flat.copy(), bounds)
+        got_empty = b.call_vectors("scale", np.zeros(0), np.zeros(4, dtype=np.intp))
+        assert b.call_vectors("scale", flat.copy(), bounds).flags.writeable
+    want = np.array([flat[0:2] * 2.0, flat[2:4] * -0.5, flat[4:6] * 3.0])
+    assert_same(expected, want)
+    assert_same(got, want)
+    assert got_empty.shape == expected_empty.shape == (3, 0)
+    with ProcessHost([ControllerSpec(VectorController, (g,)) for g in gains]) as c:
+        with pytest.raises(ControllerProcessError, match=r"robot \d: a reply of \d+ bytes, not"):
+            c.call_vectors("scale", flat.copy(), np.array([0, 1, 3, 6]))
+        assert c.closed
+    with ProcessHost([ControllerSpec(VectorController, (g,)) for g in gains]) as d:
+        with pytest.raises(ControllerProcessError, match=r"not a float64 vector .* at tick 0"):
+            d.call_vectors("count", flat.copy(), bounds)
+
+
 def test_hung_worker_times_out_within_the_timeout_plus_one_second():
     host = ProcessHost(specs(4, {1: ("stage_one", 1, "hang")}), timeout=0.5)
     pids = host.pids
@@ -459,7 +486,8 @@ def test_workers_exit_when_the_parent_is_killed(tmp_path):
 # --- the runner's node and its fixed-layout messages ------------------------------------------
 
 
-def test_robot_node_messages_are_the_controllers_field_by_field():
+@pytest.mark.parametrize("kernel", ["numpy", "compiled"])
+def test_robot_node_messages_are_the_controllers_field_by_field(kernel):
     """RobotNode's float64 layouts carry StateMsg, ReferenceSample and StageOneMsg field by
     field: one tick through them equals RobotController plus the actuator limit and the
     update options called with the message objects, bit for bit, and theta_hat advances
@@ -483,13 +511,16 @@ def test_robot_node_messages_are_the_controllers_field_by_field():
     assert_same(unpack_reference(ref), snap.ref)
     nodes = [
         RobotNode(i, snap.offsets[i], snap.dims.row(i), snap.gains, snap.theta_hat[i], limit,
-                  options, dt)
+                  options, dt, kernel)
         for i in range(n)
     ]  # fmt: skip
     ctrls = [
-        RobotController(i, snap.offsets[i], snap.dims.row(i), snap.gains, snap.theta_hat[i])
+        RobotController(
+            i, snap.offsets[i], snap.dims.row(i), snap.gains, snap.theta_hat[i], kernel=kernel
+        )
         for i in range(n)
     ]
+    assert (nodes[0].controller.rows is None) == (kernel == "numpy")
     nb = neighbours(snap.pose[:, :2], 6.0)
     msgs = [StateMsg(i, snap.pose[i], snap.vel[i], snap.offsets[i]) for i in range(n)]
     rows = [np.concatenate([[i], snap.pose[i], snap.vel[i], snap.offsets[i]]) for i in range(n)]

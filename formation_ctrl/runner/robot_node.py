@@ -127,39 +127,34 @@ class RobotNode:
 
     def stage_two(self, packed: np.ndarray) -> np.ndarray:
         """``packed = [one ONE per stage-one broadcast heard]`` -> ``OUT``."""
-        if self.controller.rows is not None:  # compiled: straight on the rows
+        if self.controller.rows is not None:  # compiled: straight on the rows, (1, k) each
             t = self.controller.stage_two_rows(packed)
-            return self._output(t.tau[0], t.theta_hat_dot[0], t.alpha_phi[0], t.alpha_v[0],
-                                t.alpha_w[0], t.phi_ie[0])  # fmt: skip
+            return self._output(t.tau, t.theta_hat_dot, t.alpha_phi, t.alpha_v, t.alpha_w, t.phi_ie)
         heard = [
             StageOneMsg(int(r[0]), float(r[1]), float(r[2]), r[3:5])
             for r in packed.reshape(-1, ONE_WIDTH)
         ]
         out = self.controller.stage_two(heard)
         return self._output(
-            out.tau, out.theta_hat_dot, out.alpha_phi, out.alpha_v, out.alpha_w, out.phi_e
-        )
+            out.tau[None], out.theta_hat_dot[None],
+            np.array([out.alpha_phi, out.alpha_v, out.alpha_w, out.phi_e]),
+        )  # fmt: skip
 
     def _output(
-        self,
-        tau_law: np.ndarray,
-        theta_hat_dot: np.ndarray,
-        alpha_phi: float,
-        alpha_v: float,
-        alpha_w: float,
-        phi_e: float,
+        self, tau_law: np.ndarray, theta_hat_dot: np.ndarray, *diagnostics: np.ndarray
     ) -> np.ndarray:
-        """The actuator limit and the update options applied to the law's outputs: ``OUT``."""
-        tau, saturated = limit_torque(tau_law[None], self.torque_limit)
+        """The actuator limit and the update options applied to the law's outputs
+        ``tau_law`` (1, 2) and ``theta_hat_dot`` (1, 8): ``OUT``, its last four values
+        ``diagnostics`` (alpha_phi, alpha_v, alpha_w, phi_e; 1-D, in that order)."""
+        tau, saturated = limit_torque(tau_law, self.torque_limit)
         theta_hat = self.controller.theta_hat
         rate = adaptation_rate(
-            theta_hat_dot[None], theta_hat[None], saturated, self.adaptation, self.control_dt
-        )[0]
-        self._rate = rate.copy()  # may be a view of the law's buffers, rewritten next tick
-        packed_out = np.empty(OUTPUT_WIDTH)  # in the order of OUTPUT_FIELDS
-        packed_out[0:2], packed_out[2:4], packed_out[4] = tau[0], tau_law, saturated[0]
-        packed_out[5:13], packed_out[13:21] = theta_hat, rate
-        packed_out[21:] = alpha_phi, alpha_v, alpha_w, phi_e
+            theta_hat_dot, theta_hat[None], saturated, self.adaptation, self.control_dt
+        )
+        packed_out = np.concatenate(  # in the order of OUTPUT_FIELDS; saturated as 1.0/0.0
+            (tau[0], tau_law[0], saturated, theta_hat, rate[0], *diagnostics)
+        )
+        self._rate = packed_out[13:21].copy()  # OUT is handed to the caller
         return packed_out
 
     def advance(self, dt: float, _unused: object = None) -> None:
