@@ -77,12 +77,14 @@ class Wire:
         """Send the messages in order, with one system call (``sendmsg``, no copy into one
         buffer); a message is a bytes-like object or a tuple of them (its parts)."""
         parts: list[Any] = []
+        total = 0
         for m in messages:
             pieces = m if type(m) is tuple else (m,)
-            parts.append(_HEADER.pack(sum([memoryview(p).nbytes for p in pieces])))
+            size = sum([memoryview(p).nbytes for p in pieces])
+            parts.append(_HEADER.pack(size))
             parts.extend(pieces)
+            total += _HEADER.size + size
         sent = self.sock.sendmsg(parts)
-        total = sum([memoryview(p).nbytes for p in parts])
         if sent < total:  # a partial write (a message larger than the socket's buffer)
             self.sock.sendall(b"".join([bytes(p) for p in parts])[sent:])
 
@@ -159,10 +161,11 @@ def error_reply(exc: BaseException) -> bytes:
     return ERROR + dumps((type(exc).__name__, message, text))
 
 
-def value_reply(value: Any) -> bytes:
-    """``ARRAY + raw bytes`` for a 1-D float64 array, else ``OK + dumps(value)``."""
+def value_reply(value: Any) -> bytes | tuple[bytes, np.ndarray]:
+    """``ARRAY + raw bytes`` for a 1-D float64 array (as the parts ``(ARRAY, array)``, for
+    :meth:`Wire.send`), else ``OK + dumps(value)``."""
     if type(value) is np.ndarray and value.dtype == np.float64 and value.ndim == 1:
-        return ARRAY + value.tobytes()
+        return ARRAY, np.ascontiguousarray(value)
     return OK + dumps(value)
 
 
