@@ -14,7 +14,10 @@ same, and so is the error: a worker's shared progress counter
 (:mod:`formation_ctrl.nodes.worker`) says whether it died, hung or raised inside the
 advance (reported ``during advance`` at tick k) or after it (at the request that carried
 it). A lone 1-D float64 array argument or result (the runner's fixed-layout messages,
-:mod:`formation_ctrl.runner.robot_node`) travels as raw bytes, without pickling. Shared
+:mod:`formation_ctrl.runner.robot_node`) travels as raw bytes, without pickling;
+:meth:`ProcessHost.call_vectors` sends each robot its slice of one flat buffer straight
+from that buffer's memory (one ``sendmsg`` of header, kind and slice) and reads the
+replies into one (N, m) array. Shared
 memory would not save more: a worker still needs a wake-up per request, and the system
 calls and scheduling, not the bytes, are the cost.
 
@@ -35,8 +38,13 @@ before blocking (0.1 and 0.3 ms) gave no gain and up to 2x this process's CPU. W
 real RobotNode (compiled law) a tick takes 2.6-3.9 ms of control in processes, 3.2-4.0 ms
 of CPU over the workers, most of it the per-robot law's Python around its compiled loops
 (~0.15-0.2 ms per robot and tick); in process the whole team's law is one compiled call
-(0.2-0.35 ms). Starting 10 workers: 0.2-0.5 s once the fork server runs; the fork server
-itself 3-5 s (numba's import and cache load, once instead of in each worker's first tick).
+(0.2-0.35 ms). With ``call_vectors`` (one gather per stage in the runner, replies into
+one array, replies sent from the array's memory), at load 3-5: this process's CPU per
+tick 0.77-0.79 ms (0.83 before, same script), 3.5 polls per round (was ~5); what is left
+is the system calls themselves (20 ``sendmsg``, 20 ``recv``, ~7 ``poll`` per tick;
+the Python of the tick, its gather and the reads ~0.15 ms). Starting 10 workers: 0.2-0.5
+s once the fork server runs; the fork server itself 3-5 s (numba's import and cache load,
+once instead of in each worker's first tick).
 """
 
 from __future__ import annotations
