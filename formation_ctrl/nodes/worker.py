@@ -59,6 +59,10 @@ EXIT_PARENT_GONE = 75
 _HEADER = struct.Struct("!I")
 
 
+_VIEWS = (np.ndarray, memoryview)
+"""Parts whose size is ``nbytes`` (a memoryview of bytes or an array); ``len`` for bytes."""
+
+
 class Wire:
     """One end of a worker's socket: whole messages, each a 4-byte length and its bytes.
 
@@ -80,7 +84,7 @@ class Wire:
         total = 0
         for m in messages:
             pieces = m if type(m) is tuple else (m,)
-            size = sum([memoryview(p).nbytes for p in pieces])
+            size = sum([p.nbytes if type(p) in _VIEWS else len(p) for p in pieces])
             parts.append(_HEADER.pack(size))
             parts.extend(pieces)
             total += _HEADER.size + size
