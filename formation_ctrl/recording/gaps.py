@@ -118,9 +118,11 @@ def team_gaps(
     ``R_lo`` (N,) safety radii [m]; ``pairs``: :func:`pair_index` of ``R_lo``, to skip
     rebuilding it at every call; ``with_product=False`` skips Gap_all (``log10_gap_all`` nan),
     its N(N-1)/2 logarithms being most of the cost, for ticks that are not recorded.
-    ``dense=False``: ``distances`` is the :class:`ClosePairs` of every pair i < j instead
-    of the (N, N), formed pair by pair with :func:`distance_matrix`'s formula (the same
-    numbers, ≈ 3x cheaper at N = 1000: no N^2 matrix to build and index). Needs N >= 2.
+    The dense path is one compiled call (:func:`_dense_gaps`, bit for bit the numpy
+    forms; N = 10 without Gap_all: 7 µs, 24 µs in numpy). ``dense=False``: ``distances``
+    is the :class:`ClosePairs` of every pair i < j instead of the (N, N), formed pair by
+    pair with :func:`distance_matrix`'s formula (the same numbers; no N^2 matrix for the
+    recorder to index: it computes the rows it records). Needs N >= 2.
     """
     q = np.asarray(q, dtype=float)
     if pairs is None:

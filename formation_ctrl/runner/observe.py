@@ -21,8 +21,9 @@ from formation_ctrl.sensing import Neighbourhood
 
 _DENSE_GAPS_MAX = 100
 """Teams up to this size take the min gap of unrecorded ticks from the (N, N) distances
-(:func:`team_gaps`) rather than a KD-tree (:func:`close_gaps`): the same numbers, and
-cheaper up to ≈ 100 robots (N = 10: 24 vs 117 µs per call, N = 80: 94 vs 172 µs)."""
+(:func:`team_gaps`, one compiled call) rather than a KD-tree (:func:`close_gaps`): the
+same numbers, and cheaper up to ≈ 200 robots (N = 10: 7 vs 96 µs per call, N = 100: 54 vs
+183 µs, N = 200: 202 vs 264 µs; kept at 100, where both are well apart)."""
 _COVER_MARGIN = 1e-9
 """Relative margin taken off the smallest R_hi: the sensing relation compares
 ``hypot(dx, dy)``, the gaps ``sqrt(dx * dx + dy * dy)``, which may differ in the last bit."""
