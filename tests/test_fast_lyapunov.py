@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from formation_ctrl.control import Gains, RobotDims, team_control
 from formation_ctrl.control.bump import PolynomialBump
-from formation_ctrl.control.kernel_math import beta_poly, beta_sum_poly
+from formation_ctrl.control.kernel_math import beta_poly, beta_sum_poly, quadratic_sum
 from formation_ctrl.control.lyapunov import (
     Gamma_inverse,
     beta_all_pairs,
@@ -197,3 +197,21 @@ def test_compiled_beta_is_the_numpy_beta(p: int, a: float, width: float, ts) -> 
     total = beta_sum_poly(q, i, j, ai, bi, bump.p, bump._K, bump._binom)
     s_q = 0.5 * ((q[i, 0] - q[j, 0]) ** 2)
     assert total == pytest.approx(float(np.sum(beta_derivs(s_q, A, B, bump)[0])), rel=1e-12)
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.integers(1, 50), st.sampled_from([2, 8]))
+def test_compiled_quadratic_sum_is_einsum(seed: int, n: int, m: int) -> None:
+    """kernel_math.quadratic_sum = einsum("ni,nij,nj->") to 1e-13 relative, on (N, m, m)
+    matrices and on a shared one broadcast to (N, m, m) (a stride-0 view)."""
+    rng = np.random.default_rng(seed)
+    x = rng.normal(size=(n, m))
+    A = rng.normal(size=(n, m, m))
+    M = A @ A.transpose(0, 2, 1) + np.eye(m)  # positive definite: no cancellation to 0
+    assert quadratic_sum(x, M) == pytest.approx(
+        float(np.einsum("ni,nij,nj->", x, M, x)), rel=1e-13, abs=0.0
+    )
+    shared = np.broadcast_to(M[0], (n, m, m))
+    assert quadratic_sum(x, shared) == pytest.approx(
+        float(np.einsum("ni,ij,nj->", x, M[0], x)), rel=1e-13, abs=0.0
+    )
