@@ -11,8 +11,9 @@ per-call overhead of a few hundred small numpy operations.
 The formulas and their order of operations are the numpy code's (the same equations, the
 same cancellation-free forms, the same constants from :mod:`.trig` and the bump); only the
 elementary functions (sin, cos, atan, atan2, tanh, cosh) come from the C library instead of
-numpy's vector library and integer powers are repeated products, so results agree to a few
-units in the last place, not bit for bit (tests/test_kernel.py: 1e-12 of each output's scale).
+numpy's vector library (integer powers are the C library's pow, as numpy's), so results
+agree to a few units in the last place, not bit for bit (tests/test_kernel.py: 1e-12 of
+each output's scale).
 Neighbour sums go slot by slot in order and skip padded slots (whose terms are exact zeros
 on the numpy path), so padding never changes a result.
 

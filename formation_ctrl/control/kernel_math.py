@@ -2,8 +2,10 @@
 
 Each function here is the one-element form of a numpy function of the law, with the same
 formula in the same order of operations and the same constants (imported, never retyped);
-integer powers are repeated products (:func:`_ipow`) where numpy calls its vector pow, a
-difference of a few units in the last place at most, for a tenth of the cost:
+integer powers go through the C library's ``pow`` (:func:`_ipow`), as numpy's ``x**n``
+does (repeated products were ~1.5x cheaper at N = 1000 but differed from numpy by a few
+units in the last place, which a cancellation near the barrier amplified past the 1e-12
+the tests hold the kernel to):
 
 * :func:`beta_derivs_poly` = :func:`.potential.beta_derivs` with
   :meth:`.bump.PolynomialBump.derivs` (eq. 13-14, 21-22): ``1 - h`` as the binomial tail
@@ -43,12 +45,9 @@ jit = numba.njit(cache=True, error_model="numpy")
 
 @jit
 def _ipow(x: float, n: int) -> float:
-    """``x^n`` for an integer ``n >= 0`` by repeated multiplication (n - 1 roundings at most,
-    so within ~n/2 units in the last place of the exact power, as C's pow is within one)."""
-    out = 1.0
-    for _ in range(n):
-        out *= x
-    return out
+    """``x^n`` for an integer ``n >= 0`` as numpy's ``x**n`` computes it: the C library's
+    ``pow`` (numpy's shortcuts for n = 0, 1, 2 give the same numbers: pow is exact there)."""
+    return math.pow(x, float(n))
 
 
 @jit
