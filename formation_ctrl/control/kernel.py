@@ -2,11 +2,12 @@
 
 :func:`stage_one` and :func:`stage_two` take and return exactly what
 :func:`.stage_one.stage_one` and :func:`.stage_two.stage_two` do (M robots, neighbours in
-the padded (M, K) layout, :class:`.stage_one.StageOne` / :class:`.stage_two.StageTwo`), so
-every caller of the numpy stages (the team law, one robot's controller, the runner's
-vectorised team) can switch by name (:func:`stage_functions`). Inside, one compiled loop
-per robot and neighbour slot writes into preallocated arrays: no temporary arrays, no
-per-call overhead of a few hundred small numpy operations.
+the padded (M, K) layout, :class:`.stage_one.StageOne` / :class:`.stage_two.StageTwo`): the
+compiled stages as a library user would call the numpy ones, and the reference the
+runner's entries on the same loops are tested against (:mod:`.kernel_team` for the team,
+:mod:`.kernel_robot` for one robot). Inside, one compiled loop per robot and neighbour
+slot (``_stage_one_rows``, ``_stage_two_rows``) writes into preallocated arrays: no
+temporary arrays, no per-call overhead of a few hundred small numpy operations.
 
 The formulas and their order of operations are the numpy code's (the same equations, the
 same cancellation-free forms, the same constants from :mod:`.trig` and the bump); only the
@@ -26,7 +27,6 @@ numpy path: :func:`supports` says which, and :class:`.team.TeamLaw` refuses
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from typing import Literal
 
 import numpy as np
@@ -44,9 +44,7 @@ from formation_ctrl.control.kernel_math import (
 from formation_ctrl.control.neighbours import Neighbours
 from formation_ctrl.control.psi import Psi
 from formation_ctrl.control.stage_one import PairTerms, StageOne
-from formation_ctrl.control.stage_one import stage_one as numpy_stage_one
 from formation_ctrl.control.stage_two import StageOneHeard, StageTwo
-from formation_ctrl.control.stage_two import stage_two as numpy_stage_two
 from formation_ctrl.errors import ConfigError
 from formation_ctrl.reference import ReferenceSample
 
@@ -367,10 +365,6 @@ def stage_two(
     )  # fmt: skip
 
 
-StageOneFn = Callable[..., StageOne]
-StageTwoFn = Callable[..., StageTwo]
-
-
 def resolve_kernel(kernel: Kernel | None, gains: Gains) -> Kernel:
     """The implementation to run for ``gains``: ``kernel``, or by default ``"compiled"``
     where it exists (:func:`supports`) and ``"numpy"`` otherwise (the smooth bump).
@@ -389,11 +383,3 @@ def resolve_kernel(kernel: Kernel | None, gains: Gains) -> Kernel:
         )
     return kernel
 
-
-def stage_functions(kernel: Kernel) -> tuple[StageOneFn, StageTwoFn]:
-    """The ``(stage_one, stage_two)`` pair of the implementation named ``kernel``."""
-    if kernel == "compiled":
-        return stage_one, stage_two
-    if kernel == "numpy":
-        return numpy_stage_one, numpy_stage_two
-    raise ConfigError(f"unknown kernel {kernel!r}; valid kernels: {', '.join(KERNELS)}")

@@ -18,11 +18,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from formation_ctrl.control.gains import N_THETA, Gains, RobotDims
-from formation_ctrl.control.kernel import Kernel, ref_vector, resolve_kernel, stage_functions
+from formation_ctrl.control.kernel import Kernel, ref_vector, resolve_kernel
 from formation_ctrl.control.kernel_robot import RobotRows
 from formation_ctrl.control.neighbours import Neighbours
-from formation_ctrl.control.stage_one import StageOne
-from formation_ctrl.control.stage_two import StageOneHeard
+from formation_ctrl.control.stage_one import StageOne, stage_one
+from formation_ctrl.control.stage_two import StageOneHeard, stage_two
 from formation_ctrl.errors import ConfigError, FormationCtrlError
 from formation_ctrl.reference import ReferenceSample
 
@@ -104,7 +104,6 @@ class RobotController:
         self._b_row = gains.b_ij if gains.b_ij.ndim == 0 else gains.b_ij[index].copy()
         self._psi, self._bump = gains.psi_fn, gains.bump_fn
         self.kernel: Kernel = resolve_kernel(kernel, gains)
-        self._stage_one, self._stage_two = stage_functions(self.kernel)
         theta_hat0 = np.asarray(theta_hat0, dtype=float)
         if theta_hat0.shape != (N_THETA,):
             raise ConfigError(f"theta_hat0 must have shape ({N_THETA},), got {theta_hat0.shape}")
@@ -145,7 +144,7 @@ class RobotController:
         )
         pose = np.asarray(own.pose, dtype=float).reshape(1, 3)
         vel = np.asarray(own.vel, dtype=float).reshape(1, 2)
-        s1 = self._stage_one(pose, vel, self.offset[None], nb, ref, self._k0, self._psi, self._bump)
+        s1 = stage_one(pose, vel, self.offset[None], nb, ref, self._k0, self._psi, self._bump)
         self._tick = (own, senders, nb, s1, ref)
         return StageOneMsg(
             sender=self.index,
@@ -177,7 +176,7 @@ class RobotController:
             c=np.array([m.c for m in got], dtype=float).reshape(1, K, 2),
         )
         vel = np.asarray(own.vel, dtype=float).reshape(1, 2)
-        s2 = self._stage_two(
+        s2 = stage_two(
             s1,
             vel,
             nb,
