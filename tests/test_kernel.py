@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from control_snapshots import LAW_OUTPUTS, random_snapshot
+from control_snapshots import LAW_OUTPUTS, heard_law, random_snapshot
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -16,7 +16,7 @@ from formation_ctrl.control import RobotController, StateMsg, kernel, team_contr
 from formation_ctrl.control.bump import PolynomialBump
 from formation_ctrl.control.kernel_math import PSI_ARCTAN, PSI_TANH, beta_derivs_poly, psi_derivs
 from formation_ctrl.control.kernel_math import heading_trig as kernel_heading_trig
-from formation_ctrl.control.kernel_team import TeamConstants, heard_law
+from formation_ctrl.control.kernel_team import TeamConstants
 from formation_ctrl.control.neighbours import Neighbours, padded_indices
 from formation_ctrl.control.potential import beta_derivs
 from formation_ctrl.control.psi import make_psi

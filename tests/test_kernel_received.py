@@ -1,5 +1,5 @@
 """The runner's compiled entry on the channel's arrays (kernel_team.received_law) equals the
-same law on a built Neighbours (kernel_team.heard_law) bit for bit."""
+same law on a built Neighbours (control_snapshots.heard_law) bit for bit."""
 
 from __future__ import annotations
 
@@ -7,10 +7,10 @@ import dataclasses
 
 import numpy as np
 import pytest
-from control_snapshots import random_snapshot
+from control_snapshots import heard_law, random_snapshot
 
 from formation_ctrl.control import team_control
-from formation_ctrl.control.kernel_team import TeamConstants, heard_law, received_law
+from formation_ctrl.control.kernel_team import TeamConstants, received_law
 from formation_ctrl.control.neighbours import Neighbours, padded_indices
 from formation_ctrl.control.team import TeamLaw
 

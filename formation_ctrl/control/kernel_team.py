@@ -10,11 +10,11 @@ results equal :func:`.kernel.stage_one` / :func:`.kernel.stage_two` run on the s
 neighbours bit for bit. Each robot's heading ``[cos phi, sin phi]`` is computed once and
 gathered for those who hear it (the same numbers the per-robot path computes).
 
-:func:`heard_law` is the same call for a team whose exchange 1 is what the channel
-delivered (noisy, delayed, lost): the heard states come in the padded layout, exchange 2
-is gathered from this tick's stage one by sender. :func:`received_law` is that call on the
-channel's own arrays, what the runner's vectorised team runs each tick (no
-:class:`~.neighbours.Neighbours` built, ``a_ij, b_ij`` looked up inside the compiled call).
+:func:`received_law` is the same call for a team whose exchange 1 is what the channel
+delivered (noisy, delayed, lost), on the channel's own arrays: what the runner's vectorised
+team runs each tick (the heard states copied into the padded slots and ``a_ij, b_ij``
+looked up inside the compiled call; exchange 2 gathered from this tick's stage one by
+sender).
 """
 
 from __future__ import annotations
@@ -33,7 +33,6 @@ from formation_ctrl.control.kernel import (
     ref_vector,
 )
 from formation_ctrl.control.kernel_math import jit
-from formation_ctrl.control.neighbours import Neighbours
 from formation_ctrl.reference import ReferenceSample
 
 
@@ -247,35 +246,6 @@ def team_law(
     return out
 
 
-def heard_law(
-    c: TeamConstants,
-    pose: np.ndarray,
-    vel: np.ndarray,
-    theta_hat: np.ndarray,
-    offsets: np.ndarray,
-    nb: Neighbours,
-    index: np.ndarray,
-    ref: ReferenceSample,
-) -> dict[str, np.ndarray]:
-    """Eq. (15)-(46) of [Do2008] for N robots given what each heard, in one compiled call.
-
-    ``nb`` exchange 1 as each robot received it (padded (N, K), noisy or delayed as the
-    channel made it, with ``a_ij, b_ij`` per slot); ``index`` (N, K) the sender of each
-    slot, whose this-tick stage-one values (exchange 2) are gathered. The rest and the
-    result as :func:`team_law`; ``c.a_ij, c.b_ij`` are not used (``nb`` has them).
-    """
-    n, Kn = nb.mask.shape
-    out = _outputs(*theta_hat.shape)
-    _law_rows(
-        _c(pose), _c(vel), _c(theta_hat), _c(offsets), np.ascontiguousarray(index, np.int64),
-        np.ascontiguousarray(nb.mask, dtype=np.bool_), _c(nb.q), _c(nb.phi), _c(nb.v),
-        _c(nb.w), _c(nb.a), _c(nb.b), np.empty((n, 2)), np.empty((n, Kn, 2)), False,
-        ref_vector(ref), c.k0, c.psi_kind, c.p, c.K, c.binom, c.k, c.L, c.Gamma, c.r, c.b,
-        *out.values(),
-    )  # fmt: skip
-    return out
-
-
 def received_law(
     c: TeamConstants,
     pose: np.ndarray,
@@ -287,8 +257,8 @@ def received_law(
     heard_vel: np.ndarray,
     ref: ReferenceSample,
 ) -> dict[str, np.ndarray]:
-    """Eq. (15)-(46) of [Do2008] for N robots given what each heard, in one compiled call:
-    :func:`heard_law` on the channel's arrays, with ``a_ij, b_ij`` from ``c`` (bit for bit).
+    """Eq. (15)-(46) of [Do2008] for N robots given what each heard, in one compiled call,
+    on the channel's arrays, with ``a_ij, b_ij`` from ``c``.
 
     ``index`` (N, K) int the sender of each slot, -1 on padding; ``heard_pose`` (N, K, 3)
     and ``heard_vel`` (N, K, 2) the broadcasts received (as
