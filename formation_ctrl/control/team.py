@@ -18,7 +18,7 @@ from formation_ctrl.control.kernel import Kernel, resolve_kernel
 from formation_ctrl.control.kernel_team import TeamConstants, sensing, team_law
 from formation_ctrl.control.neighbours import Neighbours, padded_indices, sensing_neighbours
 from formation_ctrl.control.stage_one import stage_one
-from formation_ctrl.control.stage_two import StageOneHeard, stage_two
+from formation_ctrl.control.stage_two import gather_stage_one, stage_two
 from formation_ctrl.errors import ConfigError
 from formation_ctrl.reference import ReferenceSample
 
@@ -174,13 +174,7 @@ class TeamLaw:
         )
         g = self.gains
         s1 = stage_one(pose, vel, offsets, nb, ref, self.k0, g.psi_fn, g.bump_fn)
-        # exchange 2; padded slots hold 0, never a collided robot's non-finite values
-        # (a NaN there would reach the numpy stage's slot sums as 0 * NaN)
-        heard = StageOneHeard(
-            alpha_v=np.where(mask, s1.alpha_v[idx], 0.0),
-            alpha_v_dot=np.where(mask, s1.alpha_v_dot[idx], 0.0),
-            c=np.where(mask[..., None], s1.c[idx], 0.0),
-        )
+        heard = gather_stage_one(s1, idx, mask)
         s2 = stage_two(
             s1,
             vel,

@@ -23,7 +23,7 @@ from formation_ctrl.control.kernel import Kernel, resolve_kernel
 from formation_ctrl.control.kernel_team import TeamConstants, received_law
 from formation_ctrl.control.neighbours import Neighbours
 from formation_ctrl.control.stage_one import stage_one
-from formation_ctrl.control.stage_two import StageOneHeard, stage_two
+from formation_ctrl.control.stage_two import gather_stage_one, stage_two
 from formation_ctrl.nodes import ControllerSpec, InProcessHost, ProcessHost
 from formation_ctrl.physical import AdaptationOptions, adaptation_rate, limit_torque
 from formation_ctrl.reference import ReferenceSample
@@ -128,11 +128,7 @@ class VectorisedTeam:
             v=heard.vel[..., 0], w=heard.vel[..., 1], a=a, b=b,
         )  # fmt: skip
         s1 = stage_one(pose, vel, s.offsets, nb, ref, float(g.k0), g.psi_fn, g.bump_fn)
-        two = StageOneHeard(  # padded slots of exchange 2 hold zeros, as in TeamLaw:
-            alpha_v=np.where(mask, s1.alpha_v[index], 0.0),  # a collided robot's
-            alpha_v_dot=np.where(mask, s1.alpha_v_dot[index], 0.0),  # non-finite values
-            c=np.where(mask[..., None], s1.c[index], 0.0),  # reach only its hearers
-        )
+        two = gather_stage_one(s1, index, mask)
         s2 = stage_two(
             s1, vel, nb, two, self.theta_hat, ref, float(g.k0),
             k=self._k, L=self._L, Gamma=self._Gamma, r=self._r, b=self._b,
