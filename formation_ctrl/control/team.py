@@ -108,11 +108,12 @@ class TeamLaw:
         self.b_ij = np.broadcast_to(gains.b_ij, (n, n))
         self.r, self.b = dims.team(n)
         self.rows = np.arange(n)[:, None]
-        self._compiled = (
+        self.constants: TeamConstants | None = (
             TeamConstants.of(gains, self.k, self.L, self.Gamma, self.r, self.b)
             if self.kernel == "compiled"
             else None
         )
+        """The compiled law's constants (None on the numpy kernel)."""
 
     def __call__(
         self,
@@ -146,8 +147,8 @@ class TeamLaw:
                 raise ConfigError("team_control: give neighbours or padded, not both")
             idx, mask = _padded(padded, n)
             nbr = None
-        elif neighbours is None and self._compiled is not None:
-            nbr, idx, mask = sensing(self._compiled, q)
+        elif neighbours is None and self.constants is not None:
+            nbr, idx, mask = sensing(self.constants, q)
         else:
             if neighbours is None:
                 nbr = sensing_neighbours(q, self.b_ij)
@@ -159,8 +160,8 @@ class TeamLaw:
                     )
                 nbr = nbr & ~np.eye(n, dtype=bool)
             idx, mask = padded_indices(nbr)
-        if self._compiled is not None:
-            f = team_law(self._compiled, pose, vel, theta_hat, offsets, idx, mask, ref)
+        if self.constants is not None:
+            f = team_law(self.constants, pose, vel, theta_hat, offsets, idx, mask, ref)
             varpi_ie = f.pop("varpi_ie")
             return TeamOutput(**f, v_ie=varpi_ie[:, 0], w_ie=varpi_ie[:, 1], neighbours=nbr)
         nb = Neighbours(

@@ -18,12 +18,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from formation_ctrl.control import Gains, RobotDims
-from formation_ctrl.control.gains import N_THETA
-from formation_ctrl.control.kernel import Kernel, resolve_kernel
-from formation_ctrl.control.kernel_team import TeamConstants, received_law
+from formation_ctrl.control.kernel import Kernel
+from formation_ctrl.control.kernel_team import received_law
 from formation_ctrl.control.neighbours import Neighbours
 from formation_ctrl.control.stage_one import stage_one
 from formation_ctrl.control.stage_two import gather_stage_one, stage_two
+from formation_ctrl.control.team import TeamLaw
 from formation_ctrl.nodes import ControllerSpec, InProcessHost, ProcessHost
 from formation_ctrl.physical import AdaptationOptions, adaptation_rate, limit_torque
 from formation_ctrl.reference import ReferenceSample
@@ -79,17 +79,8 @@ class VectorisedTeam:
         self.setup = setup
         n = setup.offsets.shape[0]
         self._rows = np.arange(n)
-        g = setup.gains
-        self.kernel: Kernel = resolve_kernel(setup.kernel, g)
-        self._r, self._b = setup.dims.team(n)
-        self._k = np.broadcast_to(g.k, (n,))
-        self._L = np.broadcast_to(g.L, (n, 2, 2))
-        self._Gamma = np.broadcast_to(g.Gamma, (n, N_THETA, N_THETA))
-        self._compiled = (
-            TeamConstants.of(g, self._k, self._L, self._Gamma, self._r, self._b)
-            if self.kernel == "compiled"
-            else None
-        )
+        self._law = TeamLaw(setup.gains, setup.dims, n, setup.kernel)  # its team constants
+        self.kernel: Kernel = self._law.kernel
         self._offsets = np.array(setup.offsets, dtype=float, order="C")
         self.theta_hat = np.array(setup.theta_hat0, dtype=float)
         self._rate = np.zeros_like(self.theta_hat)
@@ -98,9 +89,9 @@ class VectorisedTeam:
         self, heard: HeardStates, pose: np.ndarray, vel: np.ndarray, ref: ReferenceSample
     ) -> TeamTick:
         s = self.setup
-        if self._compiled is not None:
+        if self._law.constants is not None:
             f = received_law(
-                self._compiled, pose, vel, self.theta_hat, self._offsets, heard.heard.index,
+                self._law.constants, pose, vel, self.theta_hat, self._offsets, heard.heard.index,
                 heard.pose, heard.vel, ref,
             )  # fmt: skip
         else:
@@ -119,7 +110,7 @@ class VectorisedTeam:
         self, heard: HeardStates, pose: np.ndarray, vel: np.ndarray, ref: ReferenceSample
     ) -> dict[str, np.ndarray]:
         """The vectorised numpy stages on exchange 1 as received (``kernel="numpy"``)."""
-        g, s = self.setup.gains, self.setup
+        g, s, law = self.setup.gains, self.setup, self._law
         mask = heard.heard.mask
         index = np.where(mask, heard.heard.index, 0)
         a, b = g.pair_ab(self._rows[:, None], index)
@@ -127,11 +118,11 @@ class VectorisedTeam:
             mask=mask, q=heard.pose[..., :2], phi=heard.pose[..., 2],
             v=heard.vel[..., 0], w=heard.vel[..., 1], a=a, b=b,
         )  # fmt: skip
-        s1 = stage_one(pose, vel, s.offsets, nb, ref, float(g.k0), g.psi_fn, g.bump_fn)
+        s1 = stage_one(pose, vel, s.offsets, nb, ref, law.k0, g.psi_fn, g.bump_fn)
         two = gather_stage_one(s1, index, mask)
         s2 = stage_two(
-            s1, vel, nb, two, self.theta_hat, ref, float(g.k0),
-            k=self._k, L=self._L, Gamma=self._Gamma, r=self._r, b=self._b,
+            s1, vel, nb, two, self.theta_hat, ref, law.k0,
+            k=law.k, L=law.L, Gamma=law.Gamma, r=law.r, b=law.b,
         )  # fmt: skip
         return {"tau": s2.tau, "theta_hat_dot": s2.theta_hat_dot, "alpha_phi": s1.alpha_phi,
                 "alpha_v": s1.alpha_v, "alpha_w": s2.alpha_w, "phi_e": s1.phi_ie}  # fmt: skip
