@@ -176,19 +176,7 @@ def close_gaps(q: np.ndarray, R_lo: np.ndarray) -> TeamGaps:
     r = (max(g, 0.0) + 2.0 * float(np.max(R_lo))) * (1.0 + _SEARCH_MARGIN)
     ij = tree.query_pairs(r, output_type="ndarray")
     ij = ij[np.lexsort((ij[:, 1], ij[:, 0]))]
-    iu, ju = ij[:, 0], ij[:, 1]
-    dx = q[iu, 0] - q[ju, 0]
-    dy = q[iu, 1] - q[ju, 1]
-    distances = np.sqrt(dx * dx + dy * dy)
-    gaps = distances - (R_lo[iu] + R_lo[ju])
-    k = int(np.argmin(gaps))
-    return TeamGaps(
-        distances=ClosePairs(i=iu, j=ju, distances=distances),
-        min_gap=float(gaps[k]),
-        min_gap_pair=(int(iu[k]), int(ju[k])),
-        log10_gap_all=float("nan"),
-        negative_gaps=int(np.count_nonzero(gaps < 0.0)),
-    )
+    return _pair_gaps(q, R_lo, ij[:, 0], ij[:, 1])
 
 
 def covered_gaps(
@@ -210,13 +198,19 @@ def covered_gaps(
     bound = covered - 2.0 * float(np.max(R_lo))
     if bound < 0.0:
         return None
+    gaps = _pair_gaps(q, R_lo, i, j)
+    return gaps if gaps.min_gap < bound else None
+
+
+def _pair_gaps(q: np.ndarray, R_lo: np.ndarray, i: np.ndarray, j: np.ndarray) -> TeamGaps:
+    """The gaps of the pairs ``(i, j)`` (K,) only, i < j ascending, K >= 1: a
+    :class:`TeamGaps` without Gap_all whose ``distances`` is their :class:`ClosePairs`
+    (:func:`distance_matrix`'s formula), the min gap the first smallest in pair order."""
     dx = q[i, 0] - q[j, 0]
     dy = q[i, 1] - q[j, 1]
     distances = np.sqrt(dx * dx + dy * dy)
     gaps = distances - (R_lo[i] + R_lo[j])
     k = int(np.argmin(gaps))
-    if not gaps[k] < bound:
-        return None
     return TeamGaps(
         distances=ClosePairs(i=i, j=j, distances=distances),
         min_gap=float(gaps[k]),
