@@ -63,9 +63,29 @@ class ReferenceSample:
         ``(u_od_ddot - u_od phi_od_dot^2) e_par
         + (2 u_od_dot phi_od_dot + u_od phi_od_ddot) e_perp``.
         """
-        along = self.u_od_ddot - self.u_od * self.phi_od_dot**2
-        across = 2.0 * self.u_od_dot * self.phi_od_dot + self.u_od * self.phi_od_ddot
-        return along * self.e_par + across * self.e_perp
+        e_par = self.e_par
+        return q_od_dddot_of(
+            e_par[0], e_par[1], self.phi_od_dot, self.phi_od_ddot, self.u_od, self.u_od_dot,
+            self.u_od_ddot,
+        )  # fmt: skip
+
+
+def q_od_dddot_of(
+    cos_phi: float,
+    sin_phi: float,
+    phi_od_dot: float,
+    phi_od_ddot: float,
+    u_od: float,
+    u_od_dot: float,
+    u_od_ddot: float,
+) -> np.ndarray:
+    """Third time derivative of eq. (8)'s q_od [m/s^3] (equations.md §0) from the heading's
+    cosine and sine and the reference's scalar rates:
+    ``(u_od_ddot - u_od phi_od_dot^2) e_par + (2 u_od_dot phi_od_dot + u_od phi_od_ddot)
+    e_perp``, ``e_par = [cos, sin]``, ``e_perp = [-sin, cos]``."""
+    along = u_od_ddot - u_od * phi_od_dot**2
+    across = 2.0 * u_od_dot * phi_od_dot + u_od * phi_od_ddot
+    return np.array([along * cos_phi + across * -sin_phi, along * sin_phi + across * cos_phi])
 
 
 @runtime_checkable

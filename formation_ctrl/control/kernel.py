@@ -73,8 +73,27 @@ def ref_vector(ref: ReferenceSample) -> np.ndarray:
     ``cos phi_od, sin phi_od`` are numpy's, exactly those of :func:`.stage_one.virtual_controls`.
     """
     phi = ref.phi_od
-    scalars = (np.cos(phi), np.sin(phi), phi, ref.u_od, ref.u_od_dot, ref.u_od_ddot)
-    return np.concatenate((ref.q_od, ref.q_od_dot, ref.q_od_ddot, ref.q_od_dddot, scalars))
+    return ref_vector_of(
+        (ref.q_od, ref.q_od_dot, ref.q_od_ddot), ref.q_od_dddot, np.cos(phi), np.sin(phi), phi,
+        ref.u_od, ref.u_od_dot, ref.u_od_ddot,
+    )  # fmt: skip
+
+
+def ref_vector_of(
+    q_od_to_ddot: tuple[np.ndarray, ...],
+    q_od_dddot: np.ndarray,
+    cos_phi: float,
+    sin_phi: float,
+    phi_od: float,
+    u_od: float,
+    u_od_dot: float,
+    u_od_ddot: float,
+) -> np.ndarray:
+    """The kernel's reference vector (14,) from its parts: ``q_od_to_ddot`` the arrays
+    holding q_od, q_od_dot, q_od_ddot in order (6 values), then q_od_dddot and the scalars
+    (the layout of this module's ``_Q_OD`` … ``_U_OD_DDOT``)."""
+    scalars = (cos_phi, sin_phi, phi_od, u_od, u_od_dot, u_od_ddot)
+    return np.concatenate((*q_od_to_ddot, q_od_dddot, scalars))
 
 
 def _c(x) -> np.ndarray:

@@ -23,9 +23,9 @@ from __future__ import annotations
 import numpy as np
 
 from formation_ctrl.control import Gains, RobotController, RobotDims, StageOneMsg, StateMsg
-from formation_ctrl.control.kernel import Kernel
+from formation_ctrl.control.kernel import Kernel, ref_vector_of
 from formation_ctrl.physical import AdaptationOptions, adaptation_rate, limit_torque
-from formation_ctrl.reference import ReferenceSample
+from formation_ctrl.reference import ReferenceSample, q_od_dddot_of
 
 STATE_WIDTH = 8
 REF_WIDTH = 12
@@ -70,13 +70,8 @@ def kernel_reference(a: np.ndarray) -> np.ndarray:
     ``q_od_dddot`` of :class:`ReferenceSample`) without building the sample."""
     phi, phi_dot, phi_ddot, u, u_dot, u_ddot = a[6:12].tolist()
     cp, sp = np.cos(phi), np.sin(phi)
-    along = u_ddot - u * phi_dot**2
-    across = 2.0 * u_dot * phi_dot + u * phi_ddot
-    out = np.empty(14)
-    out[0:6] = a[0:6]
-    out[6], out[7] = along * cp + across * -sp, along * sp + across * cp  # q_od_dddot
-    out[8:14] = cp, sp, phi, u, u_dot, u_ddot
-    return out
+    dddot = q_od_dddot_of(cp, sp, phi_dot, phi_ddot, u, u_dot, u_ddot)
+    return ref_vector_of((a[0:6],), dddot, cp, sp, phi, u, u_dot, u_ddot)
 
 
 def _state(row: np.ndarray) -> StateMsg:
