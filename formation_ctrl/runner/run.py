@@ -104,11 +104,16 @@ def adaptation_options(sc: ResolvedScenario) -> AdaptationOptions:
 def check_runnable(sc: ResolvedScenario) -> None:
     """Raise :class:`ConfigError` if the run of ``sc`` would be refused before it starts
     (its plant cannot be built); what ``formation-ctrl run --check`` adds to loading."""
+    _checked_plant(*with_initial_state(sc))
+
+
+def _checked_plant(sc: ResolvedScenario, pose0: np.ndarray) -> Plant | None:
+    """The sampled run's plant, or None for a continuous-time run (whose robot parameters
+    are checked instead); ConfigError if the scenario cannot give it."""
     if sc.control_dt is None:
         _team_params(sc)
-    else:
-        _, pose0 = with_initial_state(sc)
-        _make_plant(sc, pose0)
+        return None
+    return _make_plant(sc, pose0)
 
 
 def _make_plant(sc: ResolvedScenario, pose0: np.ndarray) -> Plant:
@@ -172,11 +177,7 @@ def run_scenario(
     """
     start = time.perf_counter()
     sc, pose0 = with_initial_state(sc)
-    plant = None  # the plant may refuse the scenario: do it before anything is written
-    if sc.control_dt is None:
-        _team_params(sc)
-    else:
-        plant = _make_plant(sc, pose0)
+    plant = _checked_plant(sc, pose0)  # it may refuse the scenario: before anything is written
     where = _Progress()
     with _signals_to_flag() as flag:  # before the recording exists: no signal loses it
         rec = _recorder(sc, out)
