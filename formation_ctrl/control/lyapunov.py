@@ -67,7 +67,7 @@ def beta_support(
     if n <= _DENSE_MAX or not np.all(np.isfinite(q)):  # a tree takes finite points only
         return _dense_support(q, np.broadcast_to(np.square(b), (n, n)))
     if b_max is None:
-        b_max = float(b) if b.ndim == 0 else float(np.max(b[~np.eye(n, dtype=bool)]))
+        b_max = largest_b(b_ij, n)
     ij = cKDTree(q).query_pairs(b_max * (1.0 + _SEARCH_MARGIN), output_type="ndarray")
     i, j = ij[:, 0], ij[:, 1]
     dx = q[i, 0] - q[j, 0]
@@ -77,6 +77,13 @@ def beta_support(
     i, j = i[keep], j[keep]
     order = np.lexsort((j, i))
     return i[order], j[order]
+
+
+def largest_b(b_ij: float | np.ndarray, n: int) -> float:
+    """The largest ``b_ij`` of a team of ``n`` (scalar, or (N, N) off the diagonal) [m]:
+    the search radius of :func:`beta_support`."""
+    b = np.asarray(b_ij, dtype=float)
+    return float(b) if b.ndim == 0 else float(np.max(b[~np.eye(n, dtype=bool)]))
 
 
 @jit

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from formation_ctrl.control import Gains, RobotDims, phi_II
-from formation_ctrl.control.lyapunov import Gamma_inverse, beta_support, support_padded
+from formation_ctrl.control.lyapunov import Gamma_inverse, beta_support, largest_b, support_padded
 from formation_ctrl.control.team import TeamLaw
 from formation_ctrl.params import DiffDriveParams
 from formation_ctrl.plants.base import TeamState
@@ -57,9 +57,7 @@ class Observer:
         self._pairs = pair_index(R_lo)
         self._law = TeamLaw(gains, dims, len(offsets), kernel=kernel)
         self._Gamma_inv = Gamma_inverse(gains, len(offsets))  # constant: once per run
-        b = np.asarray(gains.b_ij, dtype=float)
-        n = len(offsets)
-        self._b_max = float(b) if b.ndim == 0 else float(np.max(b[~np.eye(n, dtype=bool)]))
+        self._b_max = largest_b(gains.b_ij, len(offsets))
         # every pair closer than this is in the sensing relation (Assumption 1)
         self._covered = (None if R_hi is None
                          else float(np.min(R_hi)) * (1.0 - _COVER_MARGIN))  # fmt: skip
