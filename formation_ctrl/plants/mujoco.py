@@ -273,7 +273,7 @@ def team_pose0(pose0: np.ndarray) -> np.ndarray:
 class WorldPlant:
     """What the MuJoCo plants share: a compiled ``model``, its ``data``, the team's
     ``index`` (with ``chassis`` ids), and per-period step counting and warning watching.
-    A subclass sets ``model``, ``data`` and ``index``, then calls :meth:`_start_watch`."""
+    A subclass sets ``model``, ``data`` and ``index``, then calls :meth:`_ready`."""
 
     model: mujoco.MjModel
     data: mujoco.MjData
@@ -290,7 +290,21 @@ class WorldPlant:
     def timestep(self) -> float:
         return float(self.model.opt.timestep)
 
-    def _start_watch(self) -> None:
+    def robot_geoms(self, i: int) -> np.ndarray:
+        """Geom ids of robot ``i``."""
+        return np.flatnonzero(self.index.geom_robot == i)
+
+    def apply(self, tau: np.ndarray) -> None:
+        """Wheel torques (N, 2) [N m], [right, left], held until the next call."""
+        self.data.ctrl[self.index.ctrl] = _as_n2(tau, self._n, "tau")
+
+    def robot_contacts(self) -> np.ndarray:
+        """(K, 2) robot index pairs (i < j) whose geoms touch now, each pair once."""
+        return robot_pairs(self.index.geom_robot, self.data, self._n)
+
+    def _ready(self) -> None:
+        """What every tick uses, set once ``model``, ``data`` and ``index`` exist."""
+        self._n = self.n
         self._opt = self.model.opt  # a view: follows a changed timestep
         self._nstep, self._steps_of = 0, (None, None)  # steps of (dt, timestep)
         self._watch = WarningsRaised(self.data)
@@ -367,12 +381,11 @@ class MujocoPlant(WorldPlant):
             self._omega0 = omega_from_varpi(_as_n2(vel0, n, "vel0"), self._r, self._b)
         else:
             self._omega0 = np.zeros((n, 2))
-        self._n, self._ctrl = n, ix.ctrl  # used every tick
         self._rows = np.column_stack((ix.qpos, ix.qvel, ix.wheel_qvel))  # read(): (N, 4)
         self._phi0 = pose0[:, 2].copy()
         self._t0 = float(t0)
         self.data = self.initial_data()
-        self._start_watch()
+        self._ready()
         self._phi = self._phi0.copy()
 
     def set_torque_limit(self, limit: float) -> None:
@@ -397,10 +410,6 @@ class MujocoPlant(WorldPlant):
         """The paper's parameters of robot ``i`` as compiled (see :func:`robot_params`)."""
         return robot_params(self.model, robot_prefix(i, self.n))
 
-    def robot_geoms(self, i: int) -> np.ndarray:
-        """Geom ids of robot ``i``."""
-        return np.flatnonzero(self.index.geom_robot == i)
-
     def read(self) -> TeamState:
         """Pose of P0 with unwrapped heading, wheel speeds, [v, w] by eq. (4) of [Do2008],
         and the chassis' own velocity at P0 in its heading frame [forward, lateral, yaw rate]
@@ -410,10 +419,6 @@ class MujocoPlant(WorldPlant):
             d.qpos, d.qvel, self._rows, phi, np.cos(phi), np.sin(phi), self._r, self._b
         )
         return TeamState(t=float(d.time), pose=pose, vel=vel, omega=omega, body_vel=body_vel)
-
-    def apply(self, tau: np.ndarray) -> None:
-        """Wheel torques (N, 2) [N m], [right, left], held until the next call."""
-        self.data.ctrl[self._ctrl] = _as_n2(tau, self._n, "tau")
 
     def advance(self, dt: float) -> StepReport:
         """``dt / timestep`` physics steps in one ``mj_step`` call (dt a whole multiple).
@@ -428,6 +433,3 @@ class MujocoPlant(WorldPlant):
         self._phi = unwrapped(self._phi, yaw)
         return StepReport(contacts=self.robot_contacts(), warnings=tuple(raised))
 
-    def robot_contacts(self) -> np.ndarray:
-        """(K, 2) robot index pairs (i < j) in contact now, each pair once."""
-        return robot_pairs(self.index.geom_robot, self.data, self._n)

@@ -58,7 +58,6 @@ from formation_ctrl.plants.mujoco import (
     empty_world,
     geom_robots,
     load_robot_spec,
-    robot_pairs,
     robot_params,
     set_ctrl_limit,
     team_ids,
@@ -179,10 +178,10 @@ class PlanarPlant(WorldPlant):
         else:
             self._vel0 = np.zeros((n, 2))
         self._t0 = float(t0)
-        self._n, self._yaw = n, self.index.qpos[:, 2].copy()  # used every physics step
+        self._yaw = self.index.qpos[:, 2].copy()  # used every physics step
         self._wrap_prm = self.model.wrap_prm  # a view of the model
         self.data = self.initial_data()
-        self._start_watch()
+        self._ready()
 
     def initial_data(self) -> mujoco.MjData:
         """A fresh MjData at the initial poses and speeds (lateral velocity 0), with the
@@ -218,10 +217,6 @@ class PlanarPlant(WorldPlant):
             raise ConfigError(f"robot index {i} outside a team of {self.n}")
         return self.params
 
-    def robot_geoms(self, i: int) -> np.ndarray:
-        """Geom ids of robot ``i``."""
-        return np.flatnonzero(self.index.geom_robot == i)
-
     def read(self) -> TeamState:
         """Pose of P0 (the hinge angle is the continuous heading), wheel speeds by eq. (4)
         (the wheel tendons' velocities), [v, w], and the velocity of P0 in the heading
@@ -235,10 +230,6 @@ class PlanarPlant(WorldPlant):
         )
         return TeamState(t=float(d.time), pose=pose, vel=vel, omega=omega, body_vel=body_vel)
 
-    def apply(self, tau: np.ndarray) -> None:
-        """Wheel torques (N, 2) [N m], [right, left], held until the next call."""
-        self.data.ctrl[self.index.ctrl] = _as_n2(tau, self._n, "tau")
-
     def advance(self, dt: float) -> StepReport:
         """``dt / timestep`` physics steps (dt a whole multiple), the heading coefficients
         rewritten before each."""
@@ -249,6 +240,3 @@ class PlanarPlant(WorldPlant):
                 mujoco.mj_step(m, d)
         return StepReport(contacts=self.robot_contacts(), warnings=tuple(raised))
 
-    def robot_contacts(self) -> np.ndarray:
-        """(K, 2) robot index pairs (i < j) whose hulls touch now, each pair once."""
-        return robot_pairs(self.index.geom_robot, self.data, self._n)
