@@ -151,20 +151,33 @@ def initial_state(
     omega0: np.ndarray | None = None,
 ) -> np.ndarray:
     """The (N, 5) state from poses (N, 3) and either [v, w] (N, 2) or wheel speeds (N, 2)."""
+    pose0 = team_pose0(pose0)
+    n = pose0.shape[0]
+    dyn = team_dynamics(params, n)
+    return np.concatenate([pose0, initial_varpi(omega0, vel0, n, dyn.r, dyn.b)], axis=1)
+
+
+def team_pose0(pose0: np.ndarray) -> np.ndarray:
+    """``pose0`` as an (N, 3) float array [x, y, phi]; ConfigError for another shape."""
     pose0 = np.asarray(pose0, dtype=float)
     if pose0.ndim != 2 or pose0.shape[1] != 3:
         raise ConfigError(f"pose0 must be (N, 3) [x, y, phi], got shape {pose0.shape}")
-    n = pose0.shape[0]
-    dyn = team_dynamics(params, n)
-    if vel0 is not None and omega0 is not None:
-        raise ConfigError("give either vel0 ([v, w]) or omega0 (wheel speeds), not both")
+    return pose0
+
+
+def initial_varpi(
+    omega0: np.ndarray | None, vel0: np.ndarray | None, n: int, r, b
+) -> np.ndarray:
+    """The initial [v, w] (N, 2) of a team: from wheel speeds ``omega0`` by eq. (4) (wheel
+    radius ``r``, half axle ``b``), or ``vel0`` itself (a copy), or zeros; ConfigError if
+    both are given."""
+    if omega0 is not None and vel0 is not None:
+        raise ConfigError("give either omega0 (wheel speeds) or vel0 ([v, w]), not both")
     if omega0 is not None:
-        vel = varpi_from_omega(_as_n2(omega0, n, "omega0"), dyn.r, dyn.b)
-    elif vel0 is not None:
-        vel = _as_n2(vel0, n, "vel0")
-    else:
-        vel = np.zeros((n, 2))
-    return np.concatenate([pose0, vel], axis=1)
+        return varpi_from_omega(_as_n2(omega0, n, "omega0"), r, b)
+    if vel0 is not None:
+        return _as_n2(vel0, n, "vel0").copy()
+    return np.zeros((n, 2))
 
 
 def _as_n2(a: np.ndarray, n: int, name: str) -> np.ndarray:

@@ -30,7 +30,7 @@ from formation_ctrl.models.mjcf_xml import params_from_model
 from formation_ctrl.params import DiffDriveParams
 from formation_ctrl.plants.base import StepReport, TeamState
 from formation_ctrl.plants.compiled import contact_state, touching_pairs, unwrapped, yaw_arguments
-from formation_ctrl.plants.ideal import _as_n2, omega_from_varpi, varpi_from_omega
+from formation_ctrl.plants.ideal import _as_n2, omega_from_varpi, team_pose0, varpi_from_omega
 
 MODEL_DIR = Path(__file__).resolve().parents[2] / "models" / "diffdrive"
 DEFAULT_MODEL = MODEL_DIR / "diffdrive.xml"
@@ -260,14 +260,6 @@ class WarningsRaised:
 
 def _discard(_message: str) -> None:
     """A MuJoCo warning handler that drops the text (the counters in ``d.warning`` stay)."""
-
-
-def team_pose0(pose0: np.ndarray) -> np.ndarray:
-    """``pose0`` as an (N, 3) float array [x, y, phi]; ConfigError for another shape."""
-    pose0 = np.asarray(pose0, dtype=float)
-    if pose0.ndim != 2 or pose0.shape[1] != 3:
-        raise ConfigError(f"pose0 must be (N, 3) [x, y, phi], got shape {pose0.shape}")
-    return pose0
 
 
 class WorldPlant:

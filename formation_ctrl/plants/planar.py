@@ -48,7 +48,7 @@ from formation_ctrl.models.planar import (
 from formation_ctrl.params import DiffDriveParams
 from formation_ctrl.plants.base import StepReport, TeamState
 from formation_ctrl.plants.compiled import planar_rates, write_heading_coefficients
-from formation_ctrl.plants.ideal import _as_n2, varpi_from_omega
+from formation_ctrl.plants.ideal import initial_varpi, team_pose0
 from formation_ctrl.plants.mujoco import (
     CHASSIS,
     DEFAULT_MODEL,
@@ -61,7 +61,6 @@ from formation_ctrl.plants.mujoco import (
     robot_params,
     set_ctrl_limit,
     team_ids,
-    team_pose0,
 )
 
 
@@ -169,14 +168,7 @@ class PlanarPlant(WorldPlant):
             set_ctrl_limit(self.model, self.index.ctrl, torque_limit)
         self._r, self._b = self.params.r, self.params.b
         self._pose0 = pose0.copy()
-        if omega0 is not None and vel0 is not None:
-            raise ConfigError("give either omega0 (wheel speeds) or vel0 ([v, w]), not both")
-        if omega0 is not None:
-            self._vel0 = varpi_from_omega(_as_n2(omega0, n, "omega0"), self._r, self._b)
-        elif vel0 is not None:
-            self._vel0 = _as_n2(vel0, n, "vel0").copy()
-        else:
-            self._vel0 = np.zeros((n, 2))
+        self._vel0 = initial_varpi(omega0, vel0, n, self._r, self._b)
         self._t0 = float(t0)
         self._yaw = self.index.qpos[:, 2].copy()  # used every physics step
         self._wrap_prm = self.model.wrap_prm  # a view of the model
