@@ -82,6 +82,7 @@ from formation_ctrl.nodes.worker import (
     SENT,
     Wire,
     dumps,
+    is_float_vector,
     loads,
     serve,
 )
@@ -93,10 +94,6 @@ _PRELOAD = ["numpy", "formation_ctrl.nodes.worker"]
 """Imported once by the fork server, so that its forks inherit them."""
 _GRACE = 0.5
 """Seconds a worker gets to exit after SIGTERM (and after ``close``) before SIGKILL."""
-
-
-def _is_float_vector(x: Any) -> bool:
-    return type(x) is np.ndarray and x.dtype == np.float64 and x.ndim == 1
 
 
 _ONE_THREAD = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
@@ -243,7 +240,7 @@ class ProcessHost(LockStepHost):
         head = ARRAY_CALL + method.encode() + b"\0"
         messages = [
             head + args[0].tobytes()
-            if len(args) == 1 and _is_float_vector(args[0])
+            if len(args) == 1 and is_float_vector(args[0])
             else CALL + self._body(method, args, packed)
             for args in per_robot_args
         ]

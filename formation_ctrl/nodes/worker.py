@@ -165,10 +165,15 @@ def error_reply(exc: BaseException) -> bytes:
     return ERROR + dumps((type(exc).__name__, message, text))
 
 
+def is_float_vector(x: Any) -> bool:
+    """A 1-D float64 numpy array: what travels as raw bytes (``ARRAY_CALL``, ``ARRAY``)."""
+    return type(x) is np.ndarray and x.dtype == np.float64 and x.ndim == 1
+
+
 def value_reply(value: Any) -> bytes | tuple[bytes, np.ndarray]:
     """``ARRAY + raw bytes`` for a 1-D float64 array (as the parts ``(ARRAY, array)``, for
     :meth:`Wire.send`), else ``OK + dumps(value)``."""
-    if type(value) is np.ndarray and value.dtype == np.float64 and value.ndim == 1:
+    if is_float_vector(value):
         return ARRAY, np.ascontiguousarray(value)
     return OK + dumps(value)
 
