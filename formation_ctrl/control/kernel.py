@@ -27,7 +27,7 @@ numpy path: :func:`supports` says which, and :class:`.team.TeamLaw` refuses
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import Literal, get_args
 
 import numpy as np
 
@@ -49,7 +49,7 @@ from formation_ctrl.errors import ConfigError
 from formation_ctrl.reference import ReferenceSample
 
 Kernel = Literal["compiled", "numpy"]
-KERNELS: tuple[str, ...] = ("compiled", "numpy")
+KERNELS: tuple[str, ...] = get_args(Kernel)
 """The implementations of the law: this module's compiled loops, or the numpy stages."""
 
 # the reference sample as one vector (see ref_vector)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal
+from typing import get_args
 
 import numpy as np
 
@@ -25,13 +25,13 @@ from formation_ctrl.scenario.schema import (
     IdealSettings,
     MujocoSettings,
     PlanarSettings,
+    PlantKind,
     Record,
     ScenarioSpec,
     Sensing,
 )
 
-PlantKind = Literal["mujoco", "ideal", "mujoco_planar"]
-PLANT_KINDS = ("mujoco", "ideal", "mujoco_planar")
+PLANT_KINDS: tuple[str, ...] = get_args(PlantKind)
 
 
 @dataclass(frozen=True)

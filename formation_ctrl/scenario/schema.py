@@ -13,6 +13,8 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, Strict, ValidationInfo, field_validator
 
+from formation_ctrl.control.kernel import Kernel
+
 MAX_ROBOTS = 10_000
 MAX_HORIZON = 1e6  # s
 MAX_LENGTH = 1e6  # m; any coordinate, radius or offset
@@ -244,11 +246,15 @@ class IdealSettings(Node):
     substep: Annotated[Num, Field(gt=0.0, le=1.0)] = 1e-3
 
 
+PlantKind = Literal["mujoco", "ideal", "mujoco_planar"]
+"""The plants a scenario can run on (``plant.kind``, ``--plant``)."""
+
+
 class Plant(Node):
     """Which plant runs (``kind``) and the settings of each (both kept, so that a
     ``--plant`` override finds its settings)."""
 
-    kind: Literal["mujoco", "ideal", "mujoco_planar"] = "mujoco"
+    kind: PlantKind = "mujoco"
     mujoco: MujocoSettings = MujocoSettings()
     ideal: IdealSettings = IdealSettings()
     mujoco_planar: PlanarSettings = PlanarSettings()
@@ -363,4 +369,4 @@ class ScenarioSpec(Node):
     record: Record = Record()
     # the law's implementation (formation_ctrl.control.kernel): compiled (numba) or numpy;
     # left out: compiled, or numpy for bump: smooth, which only numpy implements
-    kernel: Literal["compiled", "numpy"] | None = None
+    kernel: Kernel | None = None
