@@ -212,9 +212,8 @@ class Recorder:
                 half_sizes=flat_discs, colors=disc_colors, line_radii=0.02,
                 fill_mode=rr.components.FillMode.MajorWireframe), static=True)
         distance_robots = set(layout.distance_robots(self._n, self._focus))
-        # the same column names for every robot: one archetype per series, logged N times
-        # (building it is half the cost of a static log; N = 1000 logs ~9000 of them)
-        # its component batches built once (building them is most of a static log)
+        # the same column names for every robot: each series' component batches built once
+        # and logged N times (building them is most of a static log; N = 1000 logs ~9000)
         lines = {s.name: _batches(rr.SeriesLines(names=list(s.columns)))
                  for s in layout.ROBOT_SERIES}  # fmt: skip
         trails = {}  # one LineStrips3D per colour
@@ -355,7 +354,7 @@ class Recorder:
         self._send(layout.REFERENCE, times, _lists(np.array(buffer.reference, order="C")))
 
         per_row = np.full(k, n)
-        xyz = np.zeros((k * n, 3))  # a fresh array: see _ArrowBatch
+        xyz = np.zeros((k * n, 3))  # a fresh array: Rerun encodes it later (see _lists)
         xyz[:, :2] = buffer.xy.reshape(-1, 2)
         phi = buffer.phi.reshape(-1)
         heading = 0.4 * np.column_stack([np.cos(phi), np.sin(phi), np.zeros(phi.size)])
