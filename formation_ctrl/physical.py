@@ -15,11 +15,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
-jit = numba.njit(cache=True, error_model="numpy")
-"""The compilation options of the element-wise loops here (cached on disk)."""
+from formation_ctrl.jit import jit
 
 
 @dataclass(frozen=True)

@@ -11,10 +11,9 @@ on the candidates, so the search only has to hold every pair closer than ``r``.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
-jit = numba.njit(cache=True, error_model="numpy")
+from formation_ctrl.jit import jit
 
 _CELL_MARGIN = 1e-9
 """Cells are ``r (1 + _CELL_MARGIN)`` wide: a pair within ``r`` never lands two cells

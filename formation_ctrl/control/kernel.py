@@ -38,7 +38,6 @@ from formation_ctrl.control.kernel_math import (
     PSI_TANH,
     beta_derivs_poly,
     heading_trig,
-    jit,
     psi_derivs,
 )
 from formation_ctrl.control.neighbours import Neighbours
@@ -46,6 +45,7 @@ from formation_ctrl.control.psi import Psi
 from formation_ctrl.control.stage_one import PairTerms, StageOne
 from formation_ctrl.control.stage_two import StageOneHeard, StageTwo
 from formation_ctrl.errors import ConfigError
+from formation_ctrl.jit import jit
 from formation_ctrl.reference import ReferenceSample
 
 Kernel = Literal["compiled", "numpy"]

@@ -26,11 +26,11 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
 from formation_ctrl.control.psi import PSI_NAMES
 from formation_ctrl.control.trig import _COEFFS, SERIES_BELOW
+from formation_ctrl.jit import jit
 
 PSI_ARCTAN = PSI_NAMES.index("arctan")
 """Code of psi = arctan for :func:`psi_derivs`."""
@@ -38,9 +38,6 @@ PSI_TANH = PSI_NAMES.index("tanh")
 """Code of psi = tanh for :func:`psi_derivs`."""
 
 _TRIG = np.ascontiguousarray(_COEFFS[:, :, 0])  # (4, n_terms): trig's own coefficients
-
-jit = numba.njit(cache=True, error_model="numpy")
-"""The compilation options of every kernel function (cached on disk, numpy float errors)."""
 
 
 @jit

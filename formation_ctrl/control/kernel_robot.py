@@ -20,9 +20,9 @@ import numpy as np
 
 from formation_ctrl.control.bump import PolynomialBump
 from formation_ctrl.control.kernel import _stage_one_rows, _stage_two_rows, psi_code
-from formation_ctrl.control.kernel_math import jit
 from formation_ctrl.control.psi import Psi
 from formation_ctrl.errors import FormationCtrlError
+from formation_ctrl.jit import jit
 
 ONE_WIDTH = 5
 """A stage-one row: ``[sender, alpha_v, alpha_v_dot, c_x, c_y]``."""

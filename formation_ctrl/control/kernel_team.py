@@ -32,7 +32,7 @@ from formation_ctrl.control.kernel import (
     psi_code,
     ref_vector,
 )
-from formation_ctrl.control.kernel_math import jit
+from formation_ctrl.jit import jit
 from formation_ctrl.reference import ReferenceSample
 
 

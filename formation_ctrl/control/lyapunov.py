@@ -17,9 +17,10 @@ from scipy.spatial import cKDTree
 
 from formation_ctrl.control.bump import PolynomialBump
 from formation_ctrl.control.gains import Gains
-from formation_ctrl.control.kernel_math import beta_sum_poly, jit, quadratic_sum
+from formation_ctrl.control.kernel_math import beta_sum_poly, quadratic_sum
 from formation_ctrl.control.potential import beta_derivs
 from formation_ctrl.control.team import TeamOutput
+from formation_ctrl.jit import jit
 from formation_ctrl.reference import ReferenceSample
 
 

@@ -10,11 +10,9 @@ arrays computed once, and returns new arrays (callers may keep a state across ti
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
-jit = numba.njit(cache=True, error_model="numpy")
-"""The compilation options of every function here (cached on disk, numpy float errors)."""
+from formation_ctrl.jit import jit
 
 
 @jit

@@ -4,9 +4,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 from scipy.spatial import cKDTree
+
+from formation_ctrl.jit import jit
 
 _SEARCH_MARGIN = 1e-9
 """Relative margin on the KD-tree radius of :func:`close_gaps`: pairs the tree's own
@@ -63,7 +64,7 @@ def distance_matrix(q: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray
     return np.sqrt(dx * dx + dy * dy)  # no (N, N, 2) temporary: ≈ 4x cheaper at N = 1000
 
 
-@numba.njit(cache=True, error_model="numpy")
+@jit
 def _dense_gaps(q: np.ndarray, iu: np.ndarray, ju: np.ndarray, reach: np.ndarray):
     """The dense path of :func:`team_gaps` in one compiled call: ``(distances, gaps, k,
     negative)`` = :func:`distance_matrix` of ``q`` (every entry by its formula, bit for
