@@ -83,6 +83,7 @@ def test_yaw_is_the_numpy_heading_of_the_quaternion(n: int, seed: int) -> None:
     assert abs(np.arctan2(*yaw_arguments(qpos, rows[:1, 0].copy()))[0] - np.pi / 2) < 1e-15
 
 
+@settings(deadline=None)  # the first example compiles the loop (cold numba cache)
 @given(arrays(float, 12, elements=ANY), arrays(float, 12, elements=ANY))
 def test_unwrap_is_the_numpy_floored_remainder(phi: np.ndarray, yaw: np.ndarray) -> None:
     with np.errstate(all="ignore"):
@@ -155,6 +156,7 @@ def _limit_numpy(tau: np.ndarray, limit: float) -> tuple[np.ndarray, np.ndarray]
     return np.where(np.isfinite(tau), clipped, tau), np.any(np.abs(tau) > limit, axis=1)
 
 
+@settings(deadline=None)  # the first example compiles the loop (cold numba cache)
 @given(arrays(float, st.tuples(st.integers(1, 12), st.just(2)), elements=FINITE | SPECIAL),
        st.sampled_from([300.0, 1.0, np.inf]))  # fmt: skip
 def test_limit_torque_is_numpy_clip_keeping_non_finite_requests(tau, limit) -> None:
@@ -178,6 +180,7 @@ def _rate_numpy(rate, theta_hat, saturated, options, dt):
     return (np.clip(theta_hat + dt * out, lo, hi) - theta_hat) / dt
 
 
+@settings(deadline=None)  # the first example compiles the loop (cold numba cache)
 @given(
     st.integers(1, 8), st.integers(0, 2**32 - 1), st.booleans(),
     st.sampled_from([None, 0.002, 0.01]),
