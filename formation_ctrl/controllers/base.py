@@ -1,0 +1,138 @@
+"""The controller extension point: what a robot's controller is given and what it returns.
+
+One :class:`Controller` object runs per robot (in this process or in a process of its
+own). Every control period the runner builds each robot's :class:`Observation` — its own
+state, the common reference, and exactly what the channel delivered from the robots
+inside its sensing disc — and calls, for every robot first, :meth:`Controller.broadcast`
+(the optional second exchange), then :meth:`Controller.step` with the broadcasts it heard
+(:class:`Messages`). ``step`` returns the wheel torques for the next period.
+
+A controller never sees the plant's true mass, inertia or damping: :class:`RobotInfo`
+holds only what a robot knows of itself (its dimensions, its sensing radii, its motor
+limit, its control period); nominal model values, if a controller wants them, come
+through its own ``params``. See docs/controllers.md.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+
+from formation_ctrl.reference import ReferenceSample
+
+
+def _empty(*shape: int, dtype: type = float) -> np.ndarray:
+    return np.zeros((0, *shape), dtype=dtype)
+
+
+@dataclass(frozen=True)
+class RobotInfo:
+    """What robot ``index`` knows of itself, fixed for a run.
+
+    ``name`` its name in the scenario; ``offset`` (2,) l_i, its place in the formation
+    relative to the reference q_od, world frame [m] (eq. 8 of [Do2008]); ``r`` wheel radius
+    and ``b`` half the wheel track [m]; ``R_lo`` its safety radius and ``R_hi`` its sensing
+    radius [m]; ``torque_limit`` its motors' bound [N m] (None: unbounded);
+    ``control_dt`` its control period [s] (None: continuous-time control).
+    """
+
+    index: int
+    name: str
+    offset: np.ndarray
+    r: float
+    b: float
+    R_lo: float
+    R_hi: float
+    torque_limit: float | None
+    control_dt: float | None
+
+
+@dataclass(frozen=True)
+class NeighbourStates:
+    """The state broadcasts a robot received this tick, one row per sender (k of them):
+    ``index`` (k,) int the senders, ascending; ``pose`` (k, 3) [x, y, phi]; ``vel`` (k, 2)
+    [v, w]; ``offset`` (k, 2) their l_j. Noise, delay and loss are already applied."""
+
+    index: np.ndarray = field(default_factory=lambda: _empty(dtype=int))
+    pose: np.ndarray = field(default_factory=lambda: _empty(3))
+    vel: np.ndarray = field(default_factory=lambda: _empty(2))
+    offset: np.ndarray = field(default_factory=lambda: _empty(2))
+
+    def __len__(self) -> int:
+        return int(self.index.shape[0])
+
+
+@dataclass(frozen=True)
+class SensedObstacles:
+    """The obstacles whose boundary lies inside a robot's sensing disc, one row each:
+    ``index`` (k,) int the obstacle ids, ``point`` (k, 2) the closest boundary point [m],
+    ``distance`` (k,) the distance from the robot's position to it [m]."""
+
+    index: np.ndarray = field(default_factory=lambda: _empty(dtype=int))
+    point: np.ndarray = field(default_factory=lambda: _empty(2))
+    distance: np.ndarray = field(default_factory=lambda: _empty())
+
+    def __len__(self) -> int:
+        return int(self.index.shape[0])
+
+
+@dataclass(frozen=True)
+class Observation:
+    """What robot i has at time ``t`` [s]: its own ``pose`` (3,) [x, y, phi] (phi
+    continuous, from the x axis) and ``vel`` (2,) [v, w]; the common reference ``ref`` at
+    t; the ``neighbours`` it heard; the ``obstacles`` in its disc."""
+
+    t: float
+    pose: np.ndarray
+    vel: np.ndarray
+    ref: ReferenceSample
+    neighbours: NeighbourStates = field(default_factory=NeighbourStates)
+    obstacles: SensedObstacles = field(default_factory=SensedObstacles)
+
+
+@dataclass(frozen=True)
+class Messages:
+    """The second exchange as a robot received it: ``index`` (k,) int the senders (the
+    robots it heard this tick that broadcast), ``data`` (k, m) float their broadcasts."""
+
+    index: np.ndarray
+    data: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.index.shape[0])
+
+
+class Controller(ABC):
+    """One robot's controller. Subclass it, implement :meth:`step`, and register the
+    class (see :mod:`formation_ctrl.controllers.registry`).
+
+    ``kind`` is the name a scenario's ``controller.kind`` uses for it. Construction gets
+    the robot's :class:`RobotInfo` and the scenario's ``controller.params``; a controller
+    refuses bad params by raising :class:`formation_ctrl.errors.ConfigError` (or
+    ``ValueError``/``TypeError``) with a one-line message.
+    """
+
+    kind: ClassVar[str] = ""
+
+    def __init__(self, robot: RobotInfo, params: dict[str, Any]) -> None:
+        self.robot = robot
+        self.params = dict(params)
+
+    def broadcast(self, obs: Observation) -> np.ndarray | None:
+        """The optional second exchange: a (m,) vector that reaches every robot that heard
+        this one this tick, as :class:`Messages` in its :meth:`step`. Called for every
+        robot before any ``step``. The default broadcasts nothing (``messages`` is None)."""
+        return None
+
+    @abstractmethod
+    def step(self, obs: Observation, messages: Messages | None = None) -> np.ndarray:
+        """(2,) wheel torques [N m], wheel 1 = right, for the next control period."""
+
+    def series(self) -> dict[str, float | np.ndarray]:
+        """What this controller wants recorded after the last :meth:`step`, name -> a float
+        or a 1-D array (recorded under ``/metrics/robot_NN/controller/NAME``). Every call
+        of a run must return the same names and shapes. The default records nothing."""
+        return {}
