@@ -79,13 +79,15 @@ def settle_time(trace: Trace, errors: np.ndarray, tol: float = 0.1) -> float | N
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("names", nargs="*", default=sorted(SOURCES), choices=sorted(SOURCES))
+    ap.add_argument("names", nargs="*", metavar="NAME", help=f"of {sorted(SOURCES)}")
     ap.add_argument("--plant", choices=["mujoco", "ideal"], default="mujoco")
     args = ap.parse_args()
+    for name in set(args.names) - set(SOURCES):
+        ap.error(f"unknown scenario {name!r}; allowed: {', '.join(sorted(SOURCES))}")
     print("| scenario | plant | settle < 0.1 m [s] | final max error [m] | closest pair [m] "
           "| contacts | peak torque [N m] |")  # fmt: skip
     print("|---|---|---|---|---|---|---|")
-    for name in args.names:
+    for name in args.names or sorted(SOURCES):
         trace, run = consensus_loop(name, args.plant)
         err = position_errors(trace, run)
         settle = settle_time(trace, err)
