@@ -3,6 +3,7 @@ checks fail when they should (a wrong team face, a controller that peeks)."""
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import ClassVar
 
 import numpy as np
@@ -164,3 +165,19 @@ def test_close_loop_drives_the_plant_with_the_torques_it_records():
     for _ in range(49):
         direct.advance(0.01)
     np.testing.assert_array_equal(trace.pose[-1], direct.read().pose)
+
+
+def test_the_guide_s_testing_example_runs():
+    """docs/controllers.md's "Testing your own controller" block, with a controller that
+    drives both wheels at 50 N m times its 'gain'."""
+
+    class MyController(Quiet):
+        def step(self, obs, messages=None):
+            return np.full(2, 50.0 * self.params["gain"])
+
+    guide = (Path(__file__).resolve().parents[2] / "docs" / "controllers.md").read_text()
+    block = guide.split("## Testing your own controller")[1].split("```python\n")[1]
+    namespace = {"MyController": MyController}
+    exec(compile(block.split("```")[0], "docs/controllers.md", "exec"), namespace)
+    assert namespace["tau"].shape == (3, 2) and np.all(namespace["tau"] == 75.0)
+    assert namespace["trace"].pose.shape == (3000, 3, 3)
