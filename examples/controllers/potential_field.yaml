@@ -1,9 +1,9 @@
 # The example controller of docs/controllers.md (potential_field.py beside this file,
 # loaded through kind: python) on the smoke team (scenarios/smoke.yaml: three of the
 # paper's robots about 1 m from their places in a triangle, on a straight line at 1 m/s),
-# for 30 s on MuJoCo. Measured with the per-robot controllers on the ideal channel
-# (tests/controllers/test_example_potential_field.py, ideal plant): every position error
-# < 0.01 m by 5 s.
+# for 30 s on MuJoCo. tests/controllers/test_example_potential_field.py drives the same
+# team with these params on the ideal plant (eq. 5), per-robot controllers on the ideal
+# channel: every position error < 0.01 m at 10 s.
 name: potential_field
 description: The example potential-field controller on the smoke team, 30 s.
 seed: 0
