@@ -47,7 +47,7 @@ from formation_ctrl.reference import ReferenceSample
 class ConsensusParams(BaseModel):
     """``controller.params`` of ``kind: consensus``; every field has a default."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
 
     ell: float = Field(0.5, gt=0.0, description="distance of the controlled point ahead of P0 [m]")
     k_p: float = Field(1.0, ge=0.0, description="gain on the robot's own formation error [1/s]")

@@ -191,6 +191,8 @@ def test_series_has_the_same_names_every_step():
         ({"ell": 0.0}, r"^controller\.params\.ell: found 0\.0; .*greater than 0"),
         ({"k_c": -1.0}, r"^controller\.params\.k_c: found -1\.0; .*greater than or equal to 0"),
         ({"v_max": "fast"}, r"^controller\.params\.v_max: found 'fast'; .*number"),
+        ({"k_p": float("inf")}, r"^controller\.params\.k_p: found inf; .*finite number"),
+        ({"ell": True}, r"^controller\.params\.ell: found True; .*valid number"),
     ],
 )
 def test_bad_params_are_one_line_errors_naming_the_parameter(params, match):
