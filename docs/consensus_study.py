@@ -3,9 +3,10 @@ in closed loop, the per-robot controllers on the ideal channel
 (formation_ctrl.controllers.testing.close_loop), on MuJoCo or the ideal plant (eq. 5 of
 [Do2008]). Usage (from the repository root):
 
-    python docs/consensus_study.py [--plant mujoco|ideal] [NAME ...]
+    python docs/consensus_study.py [--plant mujoco|ideal] [--seed S ...] [NAME ...]
 
-prints one markdown table row per scenario (default: both). The team, start, reference
+prints one markdown table row per scenario (default: both) and seed (default: the file's;
+the seed draws the initial headings where the team's headings are drawn). The team, start, reference
 and plant settings are those of the scenario each consensus scenario takes its team from
 (tests/controllers/test_consensus_closed_loop.py checks that they agree); the controller
 params, control period, torque limit and horizon are the consensus scenario's own.
@@ -36,10 +37,13 @@ def scenario_yaml(name: str) -> dict:
     return yaml.safe_load((SCENARIOS / f"{name}.yaml").read_text())
 
 
-def consensus_loop(name: str, plant_kind: str) -> tuple[Trace, ResolvedScenario]:
-    """Scenario ``name``'s run over its horizon on ``plant_kind`` ("mujoco" or "ideal")."""
+def consensus_loop(
+    name: str, plant_kind: str, seed: int | None = None
+) -> tuple[Trace, ResolvedScenario]:
+    """Scenario ``name``'s run over its horizon on ``plant_kind`` ("mujoco" or "ideal"),
+    with ``seed`` instead of the file's if given."""
     mine = scenario_yaml(name)
-    run = load_scenario(SCENARIOS / f"{SOURCES[name]}.yaml").resolve()
+    run = load_scenario(SCENARIOS / f"{SOURCES[name]}.yaml").resolve(seed=seed)
     dt, limit = mine["control_dt"], mine["torque_limit"]
     infos = robot_infos(run.offsets, run.R_hi[0], run.R_lo[0], limit, dt)
     team = make_team(Consensus, infos, mine["controller"]["params"])
@@ -77,25 +81,32 @@ def settle_time(trace: Trace, errors: np.ndarray, tol: float = 0.1) -> float | N
     return None if above[-1] + 1 == trace.t.size else float(trace.t[above[-1] + 1])
 
 
+def row(name: str, plant_kind: str, seed: int | None) -> None:
+    """Print the markdown row of one run."""
+    trace, run = consensus_loop(name, plant_kind, seed)
+    err = position_errors(trace, run)
+    settle = "never" if (t := settle_time(trace, err)) is None else f"{t:.2f}"
+    print(
+        f"| {name} | {run.seed} | {plant_kind} | {settle} | {err[-1].max():.2e} "
+        f"| {closest_pair(trace):.2f} | {int(trace.contacts.sum())} "
+        f"| {np.abs(trace.tau).max():.1f} |"
+    )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("names", nargs="*", metavar="NAME", help=f"of {sorted(SOURCES)}")
     ap.add_argument("--plant", choices=["mujoco", "ideal"], default="mujoco")
+    ap.add_argument("--seed", type=int, nargs="+", default=[None])
     args = ap.parse_args()
     for name in set(args.names) - set(SOURCES):
         ap.error(f"unknown scenario {name!r}; allowed: {', '.join(sorted(SOURCES))}")
-    print("| scenario | plant | settle < 0.1 m [s] | final max error [m] | closest pair [m] "
+    print("| scenario | seed | plant | settle < 0.1 m [s] | final max error [m] | closest pair [m] "
           "| contacts | peak torque [N m] |")  # fmt: skip
-    print("|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|")
     for name in args.names or sorted(SOURCES):
-        trace, run = consensus_loop(name, args.plant)
-        err = position_errors(trace, run)
-        settle = settle_time(trace, err)
-        print(
-            f"| {name} | {args.plant} | {'never' if settle is None else f'{settle:.2f}'} "
-            f"| {err[-1].max():.2e} | {closest_pair(trace):.2f} | {int(trace.contacts.sum())} "
-            f"| {np.abs(trace.tau).max():.1f} |"
-        )
+        for seed in args.seed:
+            row(name, args.plant, seed)
 
 
 if __name__ == "__main__":

@@ -81,8 +81,10 @@ def parse_params(model: type[BaseModel], params: dict[str, Any]) -> BaseModel:
 
 def point_ahead(pose: np.ndarray, ell: float) -> np.ndarray:
     """[Lawton2003]: h = q + ell [cos phi, sin phi] [m]; ``pose`` (..., 3) -> (..., 2)."""
-    phi = pose[..., 2]
-    return pose[..., :2] + ell * np.stack([np.cos(phi), np.sin(phi)], axis=-1)
+    h = pose[..., :2].copy()
+    h[..., 0] += ell * np.cos(pose[..., 2])
+    h[..., 1] += ell * np.sin(pose[..., 2])
+    return h
 
 
 def formation_error(
@@ -139,10 +141,11 @@ def wheel_torque(
     tau = p.damping * omega_ref + p.k_omega * err + p.k_i * grown
     if limit is None:
         return tau, grown
-    windup = (np.abs(tau) > limit) & (np.sign(tau) == np.sign(err))
-    kept = np.where(windup, integral, grown)
-    tau = p.damping * omega_ref + p.k_omega * err + p.k_i * kept
-    return np.clip(tau, -limit, limit), kept
+    windup = (np.abs(tau) > limit) & (tau * err > 0.0)
+    if windup.any():
+        grown = np.where(windup, integral, grown)
+        tau = p.damping * omega_ref + p.k_omega * err + p.k_i * grown
+    return np.minimum(np.maximum(tau, -limit), limit), grown
 
 
 class Consensus(Controller):
@@ -169,7 +172,7 @@ class Consensus(Controller):
             e_i, e_heard, desired_point_velocity(obs.ref, p.ell), p.k_p, p.k_c
         )
         v, w = unicycle_from_point(h_cmd, float(obs.pose[2]), p.ell)
-        v, w = float(np.clip(v, -p.v_max, p.v_max)), float(np.clip(w, -p.w_max, p.w_max))
+        v, w = min(max(v, -p.v_max), p.v_max), min(max(w, -p.w_max), p.w_max)
         dt = 0.0 if self._t_last is None else obs.t - self._t_last
         self._t_last = obs.t
         omega = wheel_speeds(float(obs.vel[0]), float(obs.vel[1]), robot.r, robot.b)
