@@ -34,6 +34,7 @@ local information exchange", Int. J. Robust Nonlinear Control 17(10-11), 2007.
 
 from __future__ import annotations
 
+from difflib import get_close_matches
 from typing import Any
 
 import numpy as np
@@ -70,9 +71,11 @@ def parse_params(model: type[BaseModel], params: dict[str, Any]) -> BaseModel:
         first = err.errors()[0]
         name = ".".join(str(p) for p in first["loc"]) or "(all)"
         if first["type"] == "extra_forbidden":
+            close = get_close_matches(name, model.model_fields, n=1)
+            hint = f"did you mean {close[0]!r}? " if close else ""
             allowed = ", ".join(model.model_fields)
             raise ConfigError(
-                f"controller.params.{name}: unknown parameter; allowed: {allowed}"
+                f"controller.params.{name}: unknown parameter; {hint}allowed: {allowed}"
             ) from None
         raise ConfigError(
             f"controller.params.{name}: found {first.get('input')!r}; {first['msg']}"

@@ -187,7 +187,11 @@ def test_series_has_the_same_names_every_step():
 @pytest.mark.parametrize(
     ("params", "match"),
     [
-        ({"kp": 1.0}, r"^controller\.params\.kp: unknown parameter; allowed: ell, k_p, k_c"),
+        (
+            {"kp": 1.0},
+            r"^controller\.params\.kp: unknown parameter; did you mean 'k_p'\? allowed: ell, k_p",
+        ),
+        ({"zzz": 1.0}, r"^controller\.params\.zzz: unknown parameter; allowed: ell, k_p, k_c"),
         ({"ell": 0.0}, r"^controller\.params\.ell: found 0\.0; .*greater than 0"),
         ({"k_c": -1.0}, r"^controller\.params\.k_c: found -1\.0; .*greater than or equal to 0"),
         ({"v_max": "fast"}, r"^controller\.params\.v_max: found 'fast'; .*number"),
