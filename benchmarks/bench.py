@@ -18,7 +18,7 @@
    the ratio of their loop times (an A/B of one option measured in one run).
 
 ``--set PATH=VALUE`` (the syntax of ``formation-ctrl sweep --set``, one value) changes
-every scenario the benchmark runs, e.g. ``--set kernel=numpy`` or
+every scenario the benchmark runs, e.g. ``--set controller.params.backend=numpy`` or
 ``--set plant.kind=mujoco_planar``.
 
 Every timing is one run on a machine that may be shared: compare the ratios (taken in the
@@ -96,7 +96,7 @@ def with_settings(text: str, name: str, settings: list[tuple[str, object]]):
 
 
 def parse_settings(args: list[str]) -> list[tuple[str, object]]:
-    """``["kernel=numpy"]`` -> ``[("kernel", "numpy")]``; exactly one value per setting."""
+    """``["plant.kind=ideal"]`` -> ``[("plant.kind", "ideal")]``; one value per setting."""
     out = []
     for arg in args:
         setting = parse_setting(arg)
@@ -209,7 +209,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--sizes", default="10,30,100,300,1000", help="team sizes, comma-separated")
     p.add_argument("--skip", default="", help="parts to skip: regression,paper,processes,scaling")
     p.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
-                   help="change every scenario run, e.g. kernel=numpy (repeatable)")
+                   help="change every scenario run, e.g. plant.kind=ideal (repeatable)")
     p.add_argument("--versus", metavar="PATH=VALUE",
                    help="A/B the paper's team with this one setting changed")
     p.add_argument("--rounds", type=int, default=3, help="rounds of the --versus A/B (3)")

@@ -1,4 +1,5 @@
-"""The ``formation-ctrl`` command: run, inspect, plot, schema, import-urdf."""
+"""The ``formation-ctrl`` command: run, inspect, plot, schema, import-urdf, sweep,
+controllers."""
 
 from __future__ import annotations
 
@@ -109,6 +110,7 @@ def _add_run_command(subparsers: argparse._SubParsersAction) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from formation_ctrl.controllers.command import add_controllers_command
     from formation_ctrl.models.command import add_import_urdf_command
     from formation_ctrl.recording.metrics import add_inspect_command
     from formation_ctrl.recording.plot import add_plot_command
@@ -127,6 +129,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_schema_command(sub)
     add_import_urdf_command(sub)
     add_sweep_command(sub)
+    add_controllers_command(sub)
     return parser
 
 

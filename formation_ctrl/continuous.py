@@ -15,9 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from formation_ctrl.control import Gains, RobotDims, TeamOutput, phi_II, phi_II_rate
-from formation_ctrl.control.kernel import Kernel
-from formation_ctrl.control.team import TeamLaw
+from formation_ctrl.control import Gains, RobotDims, phi_II, phi_II_rate
+from formation_ctrl.controllers.do2008 import TeamLaw, TeamOutput
 from formation_ctrl.params import DiffDriveParams
 from formation_ctrl.plants.ideal import ClosedLoopResult, integrate_closed_loop
 from formation_ctrl.reference import Reference
@@ -79,15 +78,15 @@ def simulate_continuous(
     method: str = "DOP853",
     rtol: float = 1e-10,
     atol: float = 1e-10,
-    kernel: Kernel | None = None,
+    backend: str | None = None,
 ) -> ContinuousResult:
     """Integrate eq. (5) of [Do2008] under the continuous-time law (15)-(46) from t = 0.
 
     ``pose0`` (N, 3), ``vel0`` (N, 2) [v, w], ``theta_hat0`` (N, 8), ``offsets`` (N, 2);
     ``params`` the true robot (the plant's; the controller sees only ``dims``, ``gains`` and
     its estimates). ``adapt=False`` freezes ``theta_hat`` at ``theta_hat0``. ``t_eval``:
-    sample times (default: the integrator's own steps). ``kernel``: the law's
-    implementation (:class:`~formation_ctrl.control.team.TeamLaw`).
+    sample times (default: the integrator's own steps). ``backend``: the law's
+    implementation (:class:`~formation_ctrl.controllers.do2008.TeamLaw`).
     """
     pose0 = np.asarray(pose0, dtype=float)
     n = pose0.shape[0]
@@ -95,7 +94,7 @@ def simulate_continuous(
     state0 = np.concatenate([pose0, np.asarray(vel0, dtype=float)], axis=1)
     theta0 = np.asarray(theta_hat0, dtype=float).reshape(n, 8)
     frozen = np.zeros(n * 8)
-    law = TeamLaw(gains, dims, n, kernel)
+    law = TeamLaw(gains, dims, n, backend)
     aux_dot = np.empty(n * 8 + 1)
 
     def feedback(t: float, state: np.ndarray, aux: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -3,10 +3,10 @@
 :func:`stage_one` and :func:`stage_two` take and return exactly what
 :func:`.stage_one.stage_one` and :func:`.stage_two.stage_two` do (M robots, neighbours in
 the padded (M, K) layout, :class:`.stage_one.StageOne` / :class:`.stage_two.StageTwo`): the
-compiled stages as a library user would call the numpy ones, and the reference the
-runner's entries on the same loops are tested against (:mod:`.kernel_team` for the team,
-:mod:`.kernel_robot` for one robot). Inside, one compiled loop per robot and neighbour
-slot (``_stage_one_rows``, ``_stage_two_rows``) writes into preallocated arrays: no
+compiled stages as a library user would call the numpy ones, tested against them
+(tests/test_kernel.py); the ``do2008`` controller's ``backend: compiled``
+(:mod:`formation_ctrl.controllers.do2008.backend`). Inside, one compiled loop per robot and
+neighbour slot (``_stage_one_rows``, ``_stage_two_rows``) writes into preallocated arrays: no
 temporary arrays, no per-call overhead of a few hundred small numpy operations.
 
 The formulas and their order of operations are the numpy code's (the same equations, the
@@ -20,19 +20,17 @@ on the numpy path), so padding never changes a result.
 
 Supported: the polynomial bump (eq. 14, f = y^p, any p >= 1) and psi = arctan or tanh. The
 smooth bump (f = exp(-1/y)) needs a quadrature for ``1 - h`` (Remark 2) and stays on the
-numpy path: :func:`supports` says which, and :class:`.team.TeamLaw` refuses
-``kernel="compiled"`` for it (:data:`KERNELS`).
+numpy path: :func:`supports` says which, and the law's ``backend: compiled`` is refused for
+it (:mod:`formation_ctrl.controllers.do2008.backend`).
 """
 
 from __future__ import annotations
 
 import math
-from typing import Literal, get_args
 
 import numpy as np
 
 from formation_ctrl.control.bump import PolynomialBump
-from formation_ctrl.control.gains import Gains
 from formation_ctrl.control.kernel_math import (
     PSI_ARCTAN,
     PSI_TANH,
@@ -47,10 +45,6 @@ from formation_ctrl.control.stage_two import StageOneHeard, StageTwo
 from formation_ctrl.errors import ConfigError
 from formation_ctrl.jit import jit
 from formation_ctrl.reference import ReferenceSample
-
-Kernel = Literal["compiled", "numpy"]
-KERNELS: tuple[str, ...] = get_args(Kernel)
-"""The implementations of the law: this module's compiled loops, or the numpy stages."""
 
 # the reference sample as one vector (see ref_vector)
 _Q_OD, _Q_OD_DOT, _Q_OD_DDOT, _Q_OD_DDDOT = 0, 2, 4, 6
@@ -382,23 +376,3 @@ def stage_two(
         D_nu_alpha_phi=D_nu_alpha_phi, varpi_ie=varpi_ie, regressor=Phi, sigma=sigma, tau=tau,
         theta_hat_dot=theta_hat_dot,
     )  # fmt: skip
-
-
-def resolve_kernel(kernel: Kernel | None, gains: Gains) -> Kernel:
-    """The implementation to run for ``gains``: ``kernel``, or by default ``"compiled"``
-    where it exists (:func:`supports`) and ``"numpy"`` otherwise (the smooth bump).
-
-    ConfigError for an unknown name or for ``"compiled"`` with what only numpy implements.
-    """
-    fits = supports(gains.psi_fn, gains.bump_fn)
-    if kernel is None:
-        return "compiled" if fits else "numpy"
-    if kernel not in KERNELS:
-        raise ConfigError(f"unknown kernel {kernel!r}; valid kernels: {', '.join(KERNELS)}")
-    if kernel == "compiled" and not fits:
-        raise ConfigError(
-            f"kernel 'compiled' implements only the polynomial bump, not bump {gains.bump!r}: "
-            "use kernel 'numpy' (valid kernels: compiled, numpy)"
-        )
-    return kernel
-

@@ -12,6 +12,8 @@ neighbours the law's default ``|q_ij| < b_ij`` relation gives.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 from scipy.spatial import cKDTree
 
@@ -19,9 +21,11 @@ from formation_ctrl.control.bump import PolynomialBump
 from formation_ctrl.control.gains import Gains
 from formation_ctrl.control.kernel_math import beta_sum_poly, quadratic_sum
 from formation_ctrl.control.potential import beta_derivs
-from formation_ctrl.control.team import TeamOutput
 from formation_ctrl.jit import jit
 from formation_ctrl.reference import ReferenceSample
+
+if TYPE_CHECKING:
+    from formation_ctrl.controllers.do2008 import TeamOutput
 
 
 def _per_robot(x: np.ndarray, n: int, tail: tuple[int, ...]) -> np.ndarray:

@@ -16,11 +16,13 @@ through its own ``params``. See docs/controllers.md.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
 import numpy as np
 
+from formation_ctrl.errors import FormationCtrlError
 from formation_ctrl.reference import ReferenceSample
 
 
@@ -116,6 +118,10 @@ class Controller(ABC):
     """
 
     kind: ClassVar[str] = ""
+    team: ClassVar[type[TeamController] | None] = None
+    """The optional team face (a :class:`TeamController` subclass), used in process."""
+    series_columns: ClassVar[dict[str, tuple[str, ...]]] = {}
+    """Optional names of the columns of a vector series (default ``NAME_k``)."""
 
     def __init__(self, robot: RobotInfo, params: dict[str, Any]) -> None:
         self.robot = robot
@@ -136,3 +142,103 @@ class Controller(ABC):
         or a 1-D array (recorded under ``/metrics/robot_NN/controller/NAME``). Every call
         of a run must return the same names and shapes. The default records nothing."""
         return {}
+
+
+class ControllerError(FormationCtrlError):
+    """A controller misbehaved during a run: it raised, or returned something that is not
+    (2,) finite wheel torques. ``robot`` its robot's name, ``kind`` its kind; the message
+    is one line naming both and what happened. The run stops on it (exit 1)."""
+
+    exit_code = 1
+
+    def __init__(self, robot: str, kind: str, what: str) -> None:
+        super().__init__(f"{robot} (controller {kind}): {what}")
+        self.robot, self.kind, self.what = robot, kind, what
+
+
+# -- the optional team face ------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class TeamNeighbours:
+    """Every robot's :class:`NeighbourStates` at once, in the padded layout: ``index``
+    (N, K) int the senders of receiver i, ascending, -1 on padding; ``pose`` (N, K, 3),
+    ``vel`` (N, K, 2), ``offset`` (N, K, 2) (arbitrary finite values on padding)."""
+
+    index: np.ndarray
+    pose: np.ndarray
+    vel: np.ndarray
+    offset: np.ndarray
+
+    @property
+    def mask(self) -> np.ndarray:
+        """(N, K) bool: True where ``index`` holds a sender."""
+        return self.index >= 0
+
+
+@dataclass(frozen=True)
+class TeamObservation:
+    """Every robot's :class:`Observation` at once, robot on axis 0: ``t`` [s], ``pose``
+    (N, 3), ``vel`` (N, 2), the common ``ref`` and the ``neighbours`` each heard."""
+
+    t: float
+    pose: np.ndarray
+    vel: np.ndarray
+    ref: ReferenceSample
+    neighbours: TeamNeighbours
+
+
+@dataclass(frozen=True)
+class TeamMessages:
+    """The second exchange for the whole team, in the slots of the observation's
+    neighbours: ``index`` (N, K) as there, ``data`` (N, K, m) robot ``index[i, k]``'s
+    broadcast (zeros on padding)."""
+
+    index: np.ndarray
+    data: np.ndarray
+
+
+class TeamController(ABC):
+    """The optional team face of a controller kind (``Controller.team``): the same law for
+    the N robots at once, robot on axis 0, for speed in process. It must give the numbers of
+    the per-robot face (tested). Built from every robot's :class:`RobotInfo` and the
+    common ``params``; the runner calls :meth:`broadcast` and :meth:`step` once per tick
+    (the exchange between them is the runner's, :mod:`formation_ctrl.controllers.exchange`).
+    """
+
+    def __init__(self, robots: Sequence[RobotInfo], params: dict[str, Any]) -> None:
+        self.robots = tuple(robots)
+        self.params = dict(params)
+
+    def broadcast(self, obs: TeamObservation) -> np.ndarray | None:
+        """(N, m) every robot's broadcast, or None (no second exchange)."""
+        return None
+
+    @abstractmethod
+    def step(self, obs: TeamObservation, messages: TeamMessages | None = None) -> np.ndarray:
+        """(N, 2) wheel torques [N m] for the next control period."""
+
+    def series(self) -> dict[str, np.ndarray]:
+        """As :meth:`Controller.series`, every value with the robot on axis 0 ((N,) or
+        (N, w))."""
+        return {}
+
+
+class ContinuousTime(ABC):
+    """The continuous-time face of a team controller whose only memory is a state x (N, s)
+    it integrates by dx/dt (the paper's law: theta_hat, eq. 46). The ideal plant's
+    continuous mode integrates x with the plant's state: before each evaluation it calls
+    :meth:`set_state`, after :meth:`TeamController.step` it reads :meth:`state_rate`. A
+    controller with this face does not integrate x itself when ``control_dt`` is None."""
+
+    @abstractmethod
+    def state(self) -> np.ndarray:
+        """(N, s) the current state x."""
+
+    @abstractmethod
+    def set_state(self, x: np.ndarray) -> None:
+        """Make ``x`` (N, s) the state the next step uses."""
+
+    @abstractmethod
+    def state_rate(self) -> np.ndarray:
+        """(N, s) dx/dt at the last step."""

@@ -34,11 +34,12 @@ class SampleBuffer:
     """Up to ``capacity`` recorded samples of a team of ``n`` whose focus robot is
     ``focus``; time on axis 0."""
 
-    def __init__(self, n: int, capacity: int, *, with_alpha: bool, focus: int) -> None:
+    def __init__(self, n: int, capacity: int, *, controller: list[layout.Series],
+                 focus: int) -> None:  # fmt: skip
         self.capacity = capacity
         self.rows = 0
-        self.with_alpha = with_alpha
-        series = [*layout.ROBOT_SERIES, *([layout.ALPHA] if with_alpha else [])]
+        self._controller = [s.name.rpartition("/")[2] for s in controller]
+        series = [*layout.ROBOT_SERIES, *controller]
         self._robot = _slices([(s.name, s.width) for s in series])
         width = max(c.stop for c in self._robot.values())
         self._team = _slices([*_TEAM_COLUMNS, ("reference", 3)])
@@ -61,12 +62,8 @@ class SampleBuffer:
         k = self.rows
         self.t[k] = t
         parts = [s.position_error, s.heading_error[:, None], s.tau, s.tau_requested, s.vel,
-                 s.theta_hat, s.slip[:, None], s.saturated[:, None]]
-        if self.with_alpha:
-            if s.has_alpha:
-                parts += [s.alpha_phi[:, None], s.alpha_v[:, None], s.alpha_w[:, None]]
-            else:
-                parts.append(np.full((s.tau.shape[0], 3), np.nan))
+                 s.slip[:, None], s.saturated[:, None]]
+        parts += [s.controller[name] for name in self._controller]
         np.concatenate(parts, axis=1, out=self.robot[k])
         if isinstance(s.distances, ClosePairs):
             rows = None if self._all_distances else self._distance_rows

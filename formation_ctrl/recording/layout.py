@@ -69,20 +69,37 @@ class Series:
 
 
 # Per-robot series below /metrics/robot_XX. ``distance`` depends on the team and is built
-# by ``distance_series``; ``alpha`` is present only when the runner gives alpha_phi etc.
+# by ``distance_series``; the controller's own (the paper's law: ``theta_hat``, ``alpha``)
+# below ``controller/``, by ``controller_series``.
 POSITION_ERROR = Series("position_error", ("x", "y"))
 HEADING_ERROR = Series("heading_error", ("phi",))
 TAU = Series("tau", ("tau_1", "tau_2"))
 TAU_REQUESTED = Series("tau_requested", ("tau_1", "tau_2"))
 VARPI = Series("varpi", ("v", "w"))
-THETA_HAT = Series("theta_hat", tuple(f"theta_hat_{k}" for k in range(THETA_SIZE)))
 SLIP = Series("slip", ("slip",))
 SATURATED = Series("saturated", ("saturated",))
-ALPHA = Series("alpha", ("alpha_phi", "alpha_v", "alpha_w"))
 
 ROBOT_SERIES = (
-    POSITION_ERROR, HEADING_ERROR, TAU, TAU_REQUESTED, VARPI, THETA_HAT, SLIP, SATURATED,
+    POSITION_ERROR, HEADING_ERROR, TAU, TAU_REQUESTED, VARPI, SLIP, SATURATED,
 )
+
+CONTROLLER = "controller"
+"""Below a robot's metrics: the series its controller gives (``Controller.series()``)."""
+
+
+def controller_series(name: str, width: int, columns: tuple[str, ...] | None = None) -> Series:
+    """A controller series ``name`` of ``width`` values, at ``controller/NAME`` below a
+    robot's metrics root; its columns ``columns`` if the controller names them, else
+    ``NAME`` (one value) or ``NAME_k``."""
+    if columns is None or len(columns) != width:
+        columns = (name,) if width == 1 else tuple(f"{name}_{k}" for k in range(width))
+    return Series(f"{CONTROLLER}/{name}", tuple(columns))
+
+
+def robot_controller(i: int, name: str) -> str:
+    """The entity path of robot ``i``'s controller series ``name``:
+    ``/metrics/robot_NN/controller/NAME``."""
+    return f"{robot_metrics(i)}/{CONTROLLER}/{name}"
 
 
 DISTANCE = "distance"

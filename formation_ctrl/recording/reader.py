@@ -77,12 +77,22 @@ class RecordingData:
     q_d: np.ndarray
     position_error: np.ndarray
     heading_error: np.ndarray
-    theta_hat: np.ndarray
     distances: np.ndarray
     slip: np.ndarray
     saturated: np.ndarray
-    alpha: np.ndarray | None
     team: dict[str, np.ndarray]
+    controller: dict[str, np.ndarray]
+
+    @property
+    def theta_hat(self) -> np.ndarray | None:
+        """(T, N, 8) the paper's law's estimates (its ``theta_hat`` series), or None for a
+        controller that records none."""
+        return self.controller.get("theta_hat")
+
+    @property
+    def alpha(self) -> np.ndarray | None:
+        """(T, N, 3) alpha_phi, alpha_v, alpha_w of the paper's law, or None."""
+        return self.controller.get("alpha")
 
     @property
     def n(self) -> int:
@@ -184,8 +194,9 @@ class _Series:
             )
         return values
 
-    def has(self, entity: str) -> bool:
-        return entity in self._columns
+    def width(self, entity: str) -> int:
+        """The number of values per sample of ``entity``."""
+        return int(self._columns[entity].values[0].shape[1])
 
 
 def read_recording(path: str | Path) -> RecordingData:
@@ -230,7 +241,8 @@ def read_recording(path: str | Path) -> RecordingData:
         if i in layout.distance_robots(n, focus):
             distances[:, i, [j for j in range(n) if j != i]] = series.get(entity, n - 1)
             distances[:, i, i] = 0.0
-    has_alpha = series.has(f"{layout.robot_metrics(0)}/{layout.ALPHA.name}")
+    prefix = layout.robot_controller(0, "")
+    controller_names = sorted(e[len(prefix):] for e in columns if e.startswith(prefix))
     theta_true = (np.asarray(json.loads(texts[layout.META_THETA_TRUE]))
                   if layout.META_THETA_TRUE in texts else None)
     return RecordingData(
@@ -261,10 +273,10 @@ def read_recording(path: str | Path) -> RecordingData:
         q_d=series.get(layout.DESIRED, 3 * n).reshape(T, n, 3)[:, :, :2],
         position_error=robot(layout.POSITION_ERROR.name, 2),
         heading_error=heading_error,
-        theta_hat=robot(layout.THETA_HAT.name, layout.THETA_SIZE),
         distances=distances,
         slip=robot(layout.SLIP.name, 1)[:, :, 0],
         saturated=robot(layout.SATURATED.name, 1)[:, :, 0] > 0.5,
-        alpha=robot(layout.ALPHA.name, 3) if has_alpha else None,
         team={s.name: series.get(f"{layout.TEAM}/{s.name}", s.width) for s in layout.TEAM_SERIES},
+        controller={name: robot(f"{layout.CONTROLLER}/{name}", series.width(
+            layout.robot_controller(0, name))) for name in controller_names},
     )

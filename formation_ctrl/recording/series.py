@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from formation_ctrl.recording.gaps import ClosePairs
-from formation_ctrl.recording.layout import THETA_SIZE
+from formation_ctrl.recording.layout import THETA_SIZE, Series, controller_series
 
 
 @dataclass(frozen=True)
@@ -25,8 +25,10 @@ class TickSeries:
     - ``q_d`` (N, 2): desired positions q_id = q_od + l_i (eq. 8) [m];
     - ``position_error`` (N, 2): q_i - q_id [m];
     - ``heading_error`` (N,): phi_i - phi_od [rad], continuous (never wrapped);
-    - ``theta_hat`` (N, 8): adaptive estimates; ``theta_true`` (N, 8): the true Theta,
-      recorded once (static) from the first tick that carries it;
+    - ``controller`` name -> (N, w): the controller's series (``Controller.series()``),
+      columns named by ``controller_columns`` (name -> column names, optional);
+      ``theta_true`` (N, 8): the true Theta, recorded once (static) from the first tick
+      that carries it;
     - ``distances`` (N, N): ||q_i - q_j|| [m], or pairs i < j holding every overlapping
       pair and the min gap's (:class:`~formation_ctrl.recording.gaps.ClosePairs`: the
       close pairs, or every pair; then the recorder computes the rows of the (N, N) it
@@ -40,7 +42,6 @@ class TickSeries:
     - ``slip`` (N,): |wheel-odometry speed - chassis speed| [m/s];
     - ``safety_violations``: pairs closer than R_lo_i + R_lo_j this tick;
     - ``contacts``: pairs whose hulls touch this tick;
-    - ``alpha_phi``, ``alpha_v``, ``alpha_w`` (N,): virtual controls (eqs. 14, 25), optional.
     """
 
     pose: np.ndarray
@@ -52,7 +53,6 @@ class TickSeries:
     q_d: np.ndarray
     position_error: np.ndarray
     heading_error: np.ndarray
-    theta_hat: np.ndarray
     distances: np.ndarray | ClosePairs
     min_gap: float
     log10_gap_all: float
@@ -63,14 +63,14 @@ class TickSeries:
     safety_violations: int
     contacts: int
     theta_true: np.ndarray | None = None
-    alpha_phi: np.ndarray | None = None
-    alpha_v: np.ndarray | None = None
-    alpha_w: np.ndarray | None = None
     min_gap_pair: tuple[int, int] | None = None
+    controller: dict[str, np.ndarray] = field(default_factory=dict)
+    controller_columns: dict[str, tuple[str, ...]] = field(default_factory=dict)
 
-    @property
-    def has_alpha(self) -> bool:
-        return self.alpha_phi is not None and self.alpha_v is not None and self.alpha_w is not None
+    def controller_layout(self) -> list[Series]:
+        """The recorded form of ``controller``: one :class:`Series` per name."""
+        return [controller_series(name, value.shape[1], self.controller_columns.get(name))
+                for name, value in self.controller.items()]  # fmt: skip
 
     def check_shapes(self, n: int) -> None:
         """Raise ``ValueError`` naming the first field whose shape does not fit a team of ``n``."""
@@ -83,7 +83,6 @@ class TickSeries:
             "q_d": (n, 2),
             "position_error": (n, 2),
             "heading_error": (n,),
-            "theta_hat": (n, THETA_SIZE),
             "saturated": (n,),
             "slip": (n,),
         }
@@ -91,8 +90,10 @@ class TickSeries:
             expected["distances"] = (n, n)
         if self.theta_true is not None:
             expected["theta_true"] = (n, THETA_SIZE)
-        if self.has_alpha:
-            expected.update(alpha_phi=(n,), alpha_v=(n,), alpha_w=(n,))
+        for name, value in self.controller.items():
+            if not isinstance(value, np.ndarray) or value.ndim != 2 or value.shape[0] != n:
+                raise ValueError(f"TickSeries.controller[{name!r}]: expected ({n}, w), got "
+                                 f"{getattr(value, 'shape', type(value).__name__)}")
         for name, shape in expected.items():
             value = getattr(self, name)
             if not isinstance(value, np.ndarray):

@@ -269,14 +269,14 @@ class Recorder:
             raise RuntimeError("Recorder.log_tick after close")
         if self._buffer is None:
             series.check_shapes(self._n)
-            self._buffer = SampleBuffer(self._n, self._capacity, with_alpha=series.has_alpha,
+            controller = series.controller_layout()
+            self._buffer = SampleBuffer(self._n, self._capacity, controller=controller,
                                         focus=self._focus)
             self._t0 = t
-            if series.has_alpha:
-                alpha = _batches(rr.SeriesLines(names=list(layout.ALPHA.columns)))
+            for s in controller:
+                lines = _batches(rr.SeriesLines(names=list(s.columns)))
                 for i in range(self._n):
-                    self._rec.log(f"{layout.robot_metrics(i)}/{layout.ALPHA.name}", alpha,
-                                  static=True)
+                    self._rec.log(f"{layout.robot_metrics(i)}/{s.name}", lines, static=True)
         if not self._theta_true_logged and series.theta_true is not None:
             self._rec.log(layout.META_THETA_TRUE,
                           rr.TextDocument(json.dumps(np.asarray(series.theta_true).tolist())),

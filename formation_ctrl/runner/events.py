@@ -88,11 +88,11 @@ class FaultMonitor:
             raise StopRunError("stopped", f"non-finite state at t = {t:.6g} s "
                           f"({self._bad(pose, vel)})", t, tick)  # fmt: skip
 
-    def torque(self, tau: np.ndarray, t: float, tick: int) -> None:
-        """A non-finite torque stops the run, naming the robots."""
+    def torque(self, tau: np.ndarray, t: float, tick: int, kind: str) -> None:
+        """A non-finite torque stops the run, naming the robots and the controller kind."""
         if not np.isfinite(tau).all():
             raise StopRunError("stopped", f"non-finite torque at t = {t:.6g} s "
-                          f"({self._bad(tau)})", t, tick)  # fmt: skip
+                          f"({self._bad(tau)}; controller {kind})", t, tick)  # fmt: skip
 
     def _episodes(self, key: str, current: set, t: float, tick: int, what: str,
                   detail: str = "") -> None:  # fmt: skip

@@ -1,8 +1,9 @@
-"""Imported by the fork server of ``--processes`` runs, never by the runner itself: one
-tick of two made-up :class:`~formation_ctrl.runner.robot_node.RobotNode` s loads the
-compiled law (:mod:`formation_ctrl.control.kernel`, numba's on-disk cache) into the fork
-server, so that every worker forked from it starts with the law loaded (and the compiled
-actuator limit and projection of :mod:`formation_ctrl.physical`).
+"""Imported by the fork server of ``--processes`` runs of the ``do2008`` controller, never
+by the runner itself: one tick of two made-up robots' :class:`~formation_ctrl.runner.
+robot_node.RobotNode` s loads the compiled law (:mod:`formation_ctrl.control.kernel`,
+numba's on-disk cache) into the fork server, so that every worker forked from it starts
+with the law loaded (and the compiled actuator limit and projection of
+:mod:`formation_ctrl.physical`).
 
 Without it each worker loads (or compiles) the law in its first tick: measured 0.5–1 s of
 CPU per worker, 10 workers on 2 cores ≈ 4–8 s for the first tick, past the 5 s a request
@@ -16,42 +17,74 @@ from __future__ import annotations
 
 import numpy as np
 
-from formation_ctrl.control import Gains, RobotDims
+from formation_ctrl.control import Gains
 from formation_ctrl.control.gains import N_THETA
-from formation_ctrl.control.kernel import supports
+from formation_ctrl.controllers.base import (
+    RobotInfo,
+    TeamMessages,
+    TeamNeighbours,
+    TeamObservation,
+)
+from formation_ctrl.controllers.registry import ControllerRef
 from formation_ctrl.physical import AdaptationOptions
 from formation_ctrl.reference import ReferenceSample
-from formation_ctrl.runner.robot_node import RobotNode, pack_reference
+from formation_ctrl.runner.robot_node import RobotNode, pack_messages, pack_observations
 
 _REF = ReferenceSample(
-    q_od=np.zeros(2), q_od_dot=np.array([1.0, 0.0]), q_od_ddot=np.zeros(2),
-    phi_od=0.0, phi_od_dot=0.0, phi_od_ddot=0.0, u_od=1.0, u_od_dot=0.0, u_od_ddot=0.0,
-)  # fmt: skip
+    q_od=np.zeros(2),
+    q_od_dot=np.array([1.0, 0.0]),
+    q_od_ddot=np.zeros(2),
+    phi_od=0.0,
+    phi_od_dot=0.0,
+    phi_od_ddot=0.0,
+    u_od=1.0,
+    u_od_dot=0.0,
+    u_od_ddot=0.0,
+)
 
 
 def _tick(pair_gains: float | np.ndarray) -> None:
     """Robot 0 hears robot 1 at 3 m (inside b_ij = 5 m), robot 1 hears nobody."""
-    gains = Gains(k0=1.0, k=1.0, L=np.eye(2), Gamma=np.eye(N_THETA), a_ij=pair_gains,
-                  b_ij=5.0 * np.ones_like(pair_gains) if np.ndim(pair_gains) else 5.0)  # fmt: skip
-    if not supports(gains.psi_fn, gains.bump_fn):
-        return
+    gains = Gains(
+        k0=1.0,
+        k=1.0,
+        L=np.eye(2),
+        Gamma=np.eye(N_THETA),
+        a_ij=pair_gains,
+        b_ij=5.0 * np.ones_like(pair_gains) if np.ndim(pair_gains) else 5.0,
+    )
     offsets = np.array([[0.0, 0.0], [0.0, 3.0]])
-    dims, theta_hat0 = RobotDims(r=0.1, b=0.2), np.ones(N_THETA)
     projection = AdaptationOptions(
         freeze_while_saturated=True, lower=np.zeros(N_THETA), upper=np.full(N_THETA, 2.0)
     )
+    ref = ControllerRef("do2008")
     nodes = [  # robot 0: the actuator limit and the projection (compiled in physical)
-        RobotNode(0, offsets[0], dims, gains, theta_hat0, 1.0, projection, 0.01),
-        RobotNode(1, offsets[1], dims, gains, theta_hat0, None, AdaptationOptions(), 0.01),
+        RobotNode(
+            ref,
+            RobotInfo(i, f"robot {i}", offsets[i], 0.1, 0.2, 1.0, 5.0, limit, 0.01),
+            {
+                "gains": gains,
+                "theta_hat0": np.ones(N_THETA),
+                "adaptation": options,
+                "backend": "compiled",
+            },
+            f"robot {i}",
+        )
+        for i, (limit, options) in enumerate(((1.0, projection), (None, AdaptationOptions())))
     ]
-    states = np.array([[i, 0.1, 3.0 * i, 0.2, 1.0, 0.0, *offsets[i]] for i in range(2)])
-    ref = pack_reference(_REF)
-    ones = [nodes[0].stage_one(np.concatenate([ref, states[0], states[1]])),
-            nodes[1].stage_one(np.concatenate([ref, states[1]]))]  # fmt: skip
-    nodes[0].stage_two(ones[1])
-    nodes[1].stage_two(np.zeros(0))
-    for node in nodes:
-        node.advance(0.01)
+    pose = np.array([[0.1, 0.0, 0.2], [0.1, 3.0, 0.2]])
+    vel = np.array([[1.0, 0.0], [1.0, 0.0]])
+    index = np.array([[1], [-1]])
+    heard = TeamNeighbours(
+        index=index, pose=pose[[1, 0], None], vel=vel[[1, 0], None], offset=offsets[[1, 0], None]
+    )  # robot 0 hears 1 (slot 0 of each)
+    flat, bounds = pack_observations(TeamObservation(0.0, pose, vel, _REF, heard))
+    sent = [node.broadcast(flat[bounds[i] : bounds[i + 1]]) for i, node in enumerate(nodes)]
+    data = np.zeros((2, 1, 4))
+    data[0, 0] = sent[1][1:]
+    flat, bounds = pack_messages(TeamMessages(index, data), 2)
+    for i, node in enumerate(nodes):
+        node.step(flat[bounds[i] : bounds[i + 1]])
 
 
 def warm_up() -> None:

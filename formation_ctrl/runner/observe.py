@@ -1,16 +1,17 @@
 """What the testbed measures about a run at each recorded tick (it may know the truth).
 
-The controller never sees any of this: the true parameters enter only here, to evaluate
-the Lyapunov function (44) of [Do2008] and to record Theta beside theta_hat.
+The controller never sees any of this: the true parameters enter only here, to record
+Theta and — when the controller is the paper's law, whose estimate theta_hat is its
+``theta_hat`` series — to evaluate the Lyapunov function (44) of [Do2008].
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from formation_ctrl.control import Gains, RobotDims, phi_II
+from formation_ctrl.control import phi_II
 from formation_ctrl.control.lyapunov import Gamma_inverse, beta_support, largest_b, support_padded
-from formation_ctrl.control.team import TeamLaw
+from formation_ctrl.controllers.do2008 import TeamLaw
 from formation_ctrl.params import DiffDriveParams
 from formation_ctrl.plants.base import TeamState
 from formation_ctrl.recording import TickSeries, team_gaps
@@ -30,24 +31,25 @@ _COVER_MARGIN = 1e-9
 
 
 class Observer:
-    """Builds the :class:`~formation_ctrl.recording.TickSeries` of a tick."""
+    """Builds the :class:`~formation_ctrl.recording.TickSeries` of a tick.
+
+    ``law``: the paper's law of the run (its gains, dimensions, backend) when the
+    controller is ``do2008``, for (44); None: no Lyapunov function (recorded as nan).
+    ``columns``: the column names of the controller's series (``Controller.series_columns``).
+    """
 
     def __init__(
         self,
         params: tuple[DiffDriveParams, ...],
         offsets: np.ndarray,
         R_lo: np.ndarray,
-        gains: Gains,
-        dims: RobotDims,
-        lyapunov: bool,
-        kernel: str | None = None,
+        law: TeamLaw | None,
         R_hi: np.ndarray | None = None,
+        columns: dict[str, tuple[str, ...]] | None = None,
     ) -> None:
         self.offsets = offsets
         self.R_lo = R_lo
-        self.gains = gains
-        self.dims = dims
-        self.lyapunov = lyapunov
+        self.columns = dict(columns or {})
         # Theta and Mbar are computed properties: once per distinct robot model, not N times
         models = {id(p): p for p in params}
         theta = {k: p.Theta for k, p in models.items()}
@@ -55,9 +57,10 @@ class Observer:
         self.theta_true = np.array([theta[id(p)] for p in params])
         self.M_bar = np.array([m_bar[id(p)] for p in params])
         self._pairs = pair_index(R_lo)
-        self._law = TeamLaw(gains, dims, len(offsets), kernel=kernel)
-        self._Gamma_inv = Gamma_inverse(gains, len(offsets))  # constant: once per run
-        self._b_max = largest_b(gains.b_ij, len(offsets))
+        self._law = law
+        if law is not None:
+            self._Gamma_inv = Gamma_inverse(law.gains, len(offsets))  # constant: once per run
+            self._b_max = largest_b(law.gains.b_ij, len(offsets))
         # every pair closer than this is in the sensing relation (Assumption 1)
         self._covered = (None if R_hi is None
                          else float(np.min(R_hi)) * (1.0 - _COVER_MARGIN))  # fmt: skip
@@ -68,12 +71,13 @@ class Observer:
         The law's neighbours and the sum of beta_ij are the pairs closer than b_ij
         (:func:`~formation_ctrl.control.lyapunov.beta_support`, O(N log N)): the law's
         default relation, and every pair with a nonzero beta_ij (property 3 of eq. 21)."""
+        law = self._law
         with np.errstate(all="ignore"):
-            pairs = beta_support(state.pose[:, :2], self.gains.b_ij, self._b_max)
+            pairs = beta_support(state.pose[:, :2], law.gains.b_ij, self._b_max)
             padded = support_padded(len(self.offsets), pairs)
-            out = self._law(state.pose, state.vel, theta_hat, self.offsets, ref, padded=padded)
+            out = law(state.pose, state.vel, theta_hat, self.offsets, ref, padded=padded)
             value = phi_II(
-                state.pose, state.vel, theta_hat, self.offsets, ref, out, self.gains,
+                state.pose, state.vel, theta_hat, self.offsets, ref, out, law.gains,
                 self.theta_true, self.M_bar, pairs, self._Gamma_inv,
             )  # fmt: skip
         return value if np.isfinite(value) else float("nan")
@@ -114,17 +118,17 @@ class Observer:
                 gaps = close_gaps(q, self.R_lo)
         slip = np.hypot(state.vel[:, 0] - state.body_vel[:, 0], state.body_vel[:, 1])
         lyap = (
-            self.phi_II(state, tick.theta_hat, ref)
-            if (self.lyapunov and with_lyapunov)
+            self.phi_II(state, tick.series["theta_hat"], ref)
+            if (self._law is not None and with_lyapunov)
             else float("nan")
         )
         return TickSeries(
             pose=state.pose, vel=state.vel, tau=tick.tau, tau_requested=tick.tau_requested,
             ref_q_od=np.asarray(ref.q_od, dtype=float), ref_phi_od=float(ref.phi_od), q_d=q_d,
             position_error=q - q_d, heading_error=state.pose[:, 2] - ref.phi_od,
-            theta_hat=tick.theta_hat, distances=gaps.distances, min_gap=gaps.min_gap,
+            distances=gaps.distances, min_gap=gaps.min_gap,
             log10_gap_all=gaps.log10_gap_all, negative_gaps=gaps.negative_gaps, lyapunov=lyap,
             saturated=tick.saturated, slip=slip, safety_violations=gaps.negative_gaps,
-            contacts=contacts, theta_true=self.theta_true, alpha_phi=tick.alpha_phi,
-            alpha_v=tick.alpha_v, alpha_w=tick.alpha_w, min_gap_pair=gaps.min_gap_pair,
+            contacts=contacts, theta_true=self.theta_true, min_gap_pair=gaps.min_gap_pair,
+            controller=tick.series, controller_columns=self.columns,
         )  # fmt: skip

@@ -1,157 +1,160 @@
-"""One robot as it runs on its own: the paper's controller plus its actuator and the
-named adaptation options of :mod:`formation_ctrl.physical`.
+"""One robot's controller as a lock-step host serves it: in this process, or in a process
+of its own (``--processes``), exchanging fixed-layout float64 vectors.
 
-A :class:`RobotNode` is what a controller process hosts in ``--processes`` mode (and what
-the in-process per-robot path hosts): it sees its own state, the messages it heard, the
-reference, its dimensions, gains and torque limit — never a true mass, inertia or damping.
+A :class:`RobotNode` builds robot i's :class:`~formation_ctrl.controllers.Controller`
+(from its :class:`~formation_ctrl.controllers.registry.ControllerRef`, so that a worker
+process resolves the class itself) and answers the two requests of a tick. Its messages
+are flat float64 vectors, sent between processes as raw bytes (never unpickled:
+:mod:`formation_ctrl.nodes.worker`); indices travel as floats (exact below 2**53):
 
-Its messages are fixed-layout float64 vectors, so that a process host sends them as raw
-bytes (:mod:`formation_ctrl.nodes.worker`): the contents of
-:class:`~formation_ctrl.control.StateMsg`, :class:`~formation_ctrl.control.StageOneMsg`
-and :class:`~formation_ctrl.reference.ReferenceSample`, field by field in their order,
-with a sender's index as a float (exact below 2**53):
-
-- a state message: ``STATE = [sender, x, y, phi, v, w, l_x, l_y]``;
+- an observation: ``OBS = [t, REF (12), pose (3), vel (2), k, k rows of
+  [sender, x, y, phi, v, w, l_x, l_y]]`` (what the channel delivered);
 - a reference sample: ``REF = [q_od (2), q_od_dot (2), q_od_ddot (2), phi_od, phi_od_dot,
   phi_od_ddot, u_od, u_od_dot, u_od_ddot]``;
-- a stage-one message: ``ONE = [sender, alpha_v, alpha_v_dot, c_x, c_y]``;
-- the node's output after stage two: ``OUT`` (:data:`OUTPUT_FIELDS`).
+- the broadcast reply: ``[1, data (m)]``, or ``[0]`` for None;
+- messages heard: ``MSG = [k, m, k rows of [sender, data (m)]]``, or ``[-1]`` for None;
+- the step reply: ``[tau (2), the series flattened in the order of series_layout()]``.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import Any
+
 import numpy as np
 
-from formation_ctrl.control import Gains, RobotController, RobotDims, StageOneMsg, StateMsg
-from formation_ctrl.control.kernel import Kernel, ref_vector_of
-from formation_ctrl.physical import AdaptationOptions, adaptation_rate, limit_torque
-from formation_ctrl.reference import ReferenceSample, q_od_dddot_of
+from formation_ctrl.controllers.base import (
+    Messages,
+    NeighbourStates,
+    Observation,
+    RobotInfo,
+    TeamMessages,
+    TeamObservation,
+)
+from formation_ctrl.controllers.exchange import call, checked_torque
+from formation_ctrl.controllers.registry import ControllerRef
+from formation_ctrl.reference import ReferenceSample
 
-STATE_WIDTH = 8
 REF_WIDTH = 12
-ONE_WIDTH = 5
-OUTPUT_FIELDS: dict[str, slice] = {
-    "tau": slice(0, 2),  # applied after the actuator limit [N m]
-    "tau_requested": slice(2, 4),  # the law's [N m]
-    "saturated": slice(4, 5),  # 1.0 when a wheel torque was clipped, else 0.0
-    "theta_hat": slice(5, 13),  # the estimate used this tick
-    "rate": slice(13, 21),  # the update actually applied (eq. 46 unless an option changed it)
-    "alpha_phi": slice(21, 22),
-    "alpha_v": slice(22, 23),
-    "alpha_w": slice(23, 24),
-    "phi_e": slice(24, 25),
-}
-"""Where each output lies in ``OUT`` (25 values)."""
-OUTPUT_WIDTH = 25
+STATE_WIDTH = 8
+_HEAD = 1 + REF_WIDTH + 5  # t, REF, pose, vel
 
 
 def pack_reference(ref: ReferenceSample) -> np.ndarray:
     """``REF`` of the module docstring."""
-    return np.concatenate([
-        ref.q_od, ref.q_od_dot, ref.q_od_ddot,
-        [ref.phi_od, ref.phi_od_dot, ref.phi_od_ddot, ref.u_od, ref.u_od_dot, ref.u_od_ddot],
-    ])  # fmt: skip
+    return np.concatenate(
+        [
+            ref.q_od,
+            ref.q_od_dot,
+            ref.q_od_ddot,
+            [ref.phi_od, ref.phi_od_dot, ref.phi_od_ddot, ref.u_od, ref.u_od_dot, ref.u_od_ddot],
+        ]
+    )
 
 
 def unpack_reference(a: np.ndarray) -> ReferenceSample:
-    """The :class:`ReferenceSample` that :func:`pack_reference` packed into ``a`` (its
-    arrays are views of ``a``)."""
+    """The :class:`ReferenceSample` that :func:`pack_reference` packed into ``a``."""
     return ReferenceSample(
-        q_od=a[0:2], q_od_dot=a[2:4], q_od_ddot=a[4:6],
-        phi_od=float(a[6]), phi_od_dot=float(a[7]), phi_od_ddot=float(a[8]),
-        u_od=float(a[9]), u_od_dot=float(a[10]), u_od_ddot=float(a[11]),
-    )  # fmt: skip
+        q_od=a[0:2],
+        q_od_dot=a[2:4],
+        q_od_ddot=a[4:6],
+        phi_od=float(a[6]),
+        phi_od_dot=float(a[7]),
+        phi_od_ddot=float(a[8]),
+        u_od=float(a[9]),
+        u_od_dot=float(a[10]),
+        u_od_ddot=float(a[11]),
+    )
 
 
-def kernel_reference(a: np.ndarray) -> np.ndarray:
-    """Eq. (8)-(9) of [Do2008]: ``REF`` as the compiled kernel's reference vector, the
-    value of :func:`~formation_ctrl.control.kernel.ref_vector` of
-    ``unpack_reference(a)`` bit for bit (the same operations on the same numbers, with
-    ``q_od_dddot`` of :class:`ReferenceSample`) without building the sample."""
-    phi, phi_dot, phi_ddot, u, u_dot, u_ddot = a[6:12].tolist()
-    cp, sp = np.cos(phi), np.sin(phi)
-    dddot = q_od_dddot_of(cp, sp, phi_dot, phi_ddot, u, u_dot, u_ddot)
-    return ref_vector_of((a[0:6],), dddot, cp, sp, phi, u, u_dot, u_ddot)
+def pack_observations(obs: TeamObservation) -> tuple[np.ndarray, np.ndarray]:
+    """Every robot's ``OBS`` back to back and the bounds of each in the flat buffer."""
+    nb = obs.neighbours
+    head = np.concatenate([[obs.t], pack_reference(obs.ref)])
+    parts, lengths = [], []
+    for i in range(obs.pose.shape[0]):
+        c = int(np.count_nonzero(nb.index[i] >= 0))
+        rows = np.column_stack([nb.index[i, :c], nb.pose[i, :c], nb.vel[i, :c], nb.offset[i, :c]])
+        parts += [head, obs.pose[i], obs.vel[i], [c], rows.ravel()]
+        lengths.append(_HEAD + 1 + STATE_WIDTH * c)
+    return np.concatenate(parts).astype(float), _bounds(lengths)
 
 
-def _state(row: np.ndarray) -> StateMsg:
-    """A ``STATE`` row as a message; its arrays are views of ``row``."""
-    return StateMsg(int(row[0]), row[1:4], row[4:6], row[6:8])
+def unpack_observation(a: np.ndarray) -> Observation:
+    """The :class:`Observation` of an ``OBS`` vector (its arrays are views of ``a``)."""
+    c = int(a[_HEAD])
+    rows = a[_HEAD + 1 :].reshape(c, STATE_WIDTH)
+    heard = NeighbourStates(
+        index=rows[:, 0].astype(np.intp), pose=rows[:, 1:4], vel=rows[:, 4:6], offset=rows[:, 6:8]
+    )
+    return Observation(
+        t=float(a[0]),
+        pose=a[1 + REF_WIDTH : 4 + REF_WIDTH],
+        vel=a[4 + REF_WIDTH : _HEAD],
+        ref=unpack_reference(a[1 : 1 + REF_WIDTH]),
+        neighbours=heard,
+    )
+
+
+def pack_messages(messages: TeamMessages | None, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Every robot's ``MSG`` back to back and their bounds."""
+    if messages is None:
+        return np.full(n, -1.0), _bounds([1] * n)
+    m = messages.data.shape[2]
+    parts, lengths = [], []
+    for i in range(n):
+        c = int(np.count_nonzero(messages.index[i] >= 0))
+        rows = np.column_stack([messages.index[i, :c], messages.data[i, :c]])
+        parts += [[c, m], rows.ravel()]
+        lengths.append(2 + (1 + m) * c)
+    return np.concatenate(parts).astype(float), _bounds(lengths)
+
+
+def unpack_messages(a: np.ndarray) -> Messages | None:
+    """The :class:`Messages` of a ``MSG`` vector (None for ``[-1]``)."""
+    if a[0] < 0:
+        return None
+    c, m = int(a[0]), int(a[1])
+    rows = a[2:].reshape(c, 1 + m)
+    return Messages(index=rows[:, 0].astype(np.intp), data=rows[:, 1:])
+
+
+def _bounds(lengths: Sequence[int]) -> np.ndarray:
+    """Where each robot's vector starts in one flat buffer, and where the last ends."""
+    bounds = np.zeros(len(lengths) + 1, dtype=np.intp)
+    np.cumsum(lengths, out=bounds[1:])
+    return bounds
 
 
 class RobotNode:
-    """Robot ``index``'s controller of [Do2008] with its actuator limit and update options."""
+    """Robot ``robot.index``'s controller (class from ``ref``) behind the vector requests."""
 
     def __init__(
-        self,
-        index: int,
-        offset: np.ndarray,
-        dims: RobotDims,
-        gains: Gains,
-        theta_hat0: np.ndarray,
-        torque_limit: float | None,
-        adaptation: AdaptationOptions,
-        control_dt: float,
-        kernel: Kernel | None = None,
+        self, ref: ControllerRef, robot: RobotInfo, params: dict[str, Any], name: str
     ) -> None:
-        self.controller = RobotController(
-            index, offset, dims, gains, theta_hat0, adapt=True, kernel=kernel
-        )
-        self.torque_limit = torque_limit
-        self.adaptation = adaptation
-        self.control_dt = control_dt
-        self._rate = np.zeros(8)
+        self.name, self.kind = name, ref.kind
+        self.controller = ref.load()(robot, params)
+        self._obs: Observation | None = None
+        self._layout: list[tuple[str, int]] | None = None
 
-    @property
-    def theta_hat(self) -> np.ndarray:
-        return self.controller.theta_hat
+    def broadcast(self, packed: np.ndarray) -> np.ndarray:
+        """``OBS`` -> ``[1, data]`` or ``[0]``."""
+        self._obs = unpack_observation(packed)
+        sent = call(self.controller, "broadcast", self.name, self._obs)
+        if sent is None:
+            return np.zeros(1)
+        return np.concatenate([[1.0], np.asarray(sent, dtype=float).ravel()])
 
-    def stage_one(self, packed: np.ndarray) -> np.ndarray:
-        """``packed = [REF, own STATE, one STATE per broadcast heard]`` -> ``ONE``.
+    def step(self, packed: np.ndarray) -> np.ndarray:
+        """``MSG`` -> ``[tau (2), series]``."""
+        tau = call(self.controller, "step", self.name, self._obs, unpack_messages(packed))
+        tau = checked_torque(tau, self.name, self.kind)
+        series = call(self.controller, "series", self.name)
+        values = [np.atleast_1d(np.asarray(series[name], dtype=float)).ravel() for name in series]
+        if self._layout is None:
+            self._layout = [(name, v.shape[0]) for name, v in zip(series, values, strict=True)]
+        return np.concatenate([tau, *values])
 
-        The messages given to the controller are views of ``packed``, which the caller
-        hands over (the hosts pass a fresh array per robot and tick)."""
-        rows = packed[REF_WIDTH:].reshape(-1, STATE_WIDTH)
-        if self.controller.rows is not None:  # compiled: straight on the rows
-            return self.controller.stage_one_rows(
-                rows[0], rows[1:], kernel_reference(packed[:REF_WIDTH])
-            )
-        ref = unpack_reference(packed[:REF_WIDTH])
-        msg = self.controller.stage_one(_state(rows[0]), [_state(r) for r in rows[1:]], ref)
-        return np.array([msg.sender, msg.alpha_v, msg.alpha_v_dot, msg.c[0], msg.c[1]])
-
-    def stage_two(self, packed: np.ndarray) -> np.ndarray:
-        """``packed = [one ONE per stage-one broadcast heard]`` -> ``OUT``."""
-        if self.controller.rows is not None:  # compiled: straight on the rows, (1, k) each
-            t = self.controller.stage_two_rows(packed)
-            return self._output(t.tau, t.theta_hat_dot, t.alpha_phi, t.alpha_v, t.alpha_w, t.phi_ie)
-        heard = [
-            StageOneMsg(int(r[0]), float(r[1]), float(r[2]), r[3:5])
-            for r in packed.reshape(-1, ONE_WIDTH)
-        ]
-        out = self.controller.stage_two(heard)
-        return self._output(
-            out.tau[None], out.theta_hat_dot[None],
-            np.array([out.alpha_phi, out.alpha_v, out.alpha_w, out.phi_e]),
-        )  # fmt: skip
-
-    def _output(
-        self, tau_law: np.ndarray, theta_hat_dot: np.ndarray, *diagnostics: np.ndarray
-    ) -> np.ndarray:
-        """The actuator limit and the update options applied to the law's outputs
-        ``tau_law`` (1, 2) and ``theta_hat_dot`` (1, 8): ``OUT``, its last four values
-        ``diagnostics`` (alpha_phi, alpha_v, alpha_w, phi_e; 1-D, in that order)."""
-        tau, saturated = limit_torque(tau_law, self.torque_limit)
-        theta_hat = self.controller.theta_hat
-        rate = adaptation_rate(
-            theta_hat_dot, theta_hat[None], saturated, self.adaptation, self.control_dt
-        )
-        packed_out = np.concatenate(  # in the order of OUTPUT_FIELDS; saturated as 1.0/0.0
-            (tau[0], tau_law[0], saturated, theta_hat, rate[0], *diagnostics)
-        )
-        self._rate = packed_out[13:21].copy()  # OUT is handed to the caller
-        return packed_out
-
-    def advance(self, dt: float, _unused: object = None) -> None:
-        """Integrate theta_hat over the control period with this tick's applied rate."""
-        self.controller.advance(dt, self._rate)
+    def series_layout(self) -> list[tuple[str, int]]:
+        """The names and widths of the series in the step reply (after the first step)."""
+        return list(self._layout or [])

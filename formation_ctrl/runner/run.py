@@ -25,12 +25,13 @@ from pathlib import Path
 import numpy as np
 
 from formation_ctrl import __version__
+from formation_ctrl.controllers.base import ContinuousTime, ControllerError
+from formation_ctrl.controllers.do2008 import TeamLaw
 from formation_ctrl.errors import ConfigError, FormationCtrlError
 from formation_ctrl.nodes import ControllerProcessError
-from formation_ctrl.physical import AdaptationOptions
 from formation_ctrl.plants.base import Plant
 from formation_ctrl.recording import Recorder
-from formation_ctrl.runner.controllers import HostedTeam, TeamSetup, VectorisedTeam
+from formation_ctrl.runner.controllers import ControlledTeam, build_team, team_observation
 from formation_ctrl.runner.events import FaultMonitor, StopRunError
 from formation_ctrl.runner.observe import Observer
 from formation_ctrl.runner.start import with_initial_state
@@ -89,16 +90,14 @@ def _signals_to_flag() -> Iterator[list[str]]:
             signal.signal(s, h)
 
 
-def adaptation_options(sc: ResolvedScenario) -> AdaptationOptions:
-    """The scenario's adaptation settings as :class:`AdaptationOptions`."""
-    a = sc.adaptation
-    pr = a.projection
-    return AdaptationOptions(
-        enabled=a.enabled,
-        freeze_while_saturated=a.freeze_while_saturated,
-        lower=None if pr is None else np.array(pr.lower, dtype=float),
-        upper=None if pr is None else np.array(pr.upper, dtype=float),
-    )
+def observer(sc: ResolvedScenario, **kwargs: object) -> Observer:
+    """The run's observer: with the Lyapunov function (44) when the controller is the
+    paper's law (its gains and backend), and the controller's series column names."""
+    law = None
+    if sc.paper_law:
+        law = TeamLaw(sc.gains, sc.dims, sc.n, sc.controller.params.get("backend"))
+    columns = sc.controller.ref.load().series_columns
+    return Observer(sc.params, sc.offsets, sc.R_lo, law, columns=columns, **kwargs)
 
 
 def check_runnable(sc: ResolvedScenario) -> None:
@@ -112,6 +111,13 @@ def _checked_plant(sc: ResolvedScenario, pose0: np.ndarray) -> Plant | None:
     are checked instead); ConfigError if the scenario cannot give it."""
     if sc.control_dt is None:
         _team_params(sc)
+        team = sc.controller.ref.load().team
+        if team is None or not issubclass(team, ContinuousTime):
+            raise ConfigError(
+                f"{sc.source}: plant.ideal.mode: continuous needs a controller with a "
+                f"continuous-time face (its state derivative), which controller.kind "
+                f"{sc.controller.ref.kind!r} has not; use plant.ideal.mode: sampled"
+            )
         return None
     return _make_plant(sc, pose0)
 
@@ -222,24 +228,16 @@ def _run_sampled(
     """The control tick of architecture.md, ``horizon / control_dt`` times; every check of
     :class:`FaultMonitor` at the tick its event happens; ``where`` follows the run."""
     dt = float(sc.control_dt)
-    setup = TeamSetup(
-        offsets=sc.offsets, dims=sc.dims, gains=sc.gains, theta_hat0=sc.theta_hat0,
-        torque_limit=sc.torque_limit, adaptation=adaptation_options(sc), control_dt=dt,
-        names=sc.names, kernel=sc.kernel,
-    )  # fmt: skip
     with _process_faults(0.0, 0):
-        team = (
-            HostedTeam(setup, processes=processes, timeout=process_timeout)
-            if (processes or per_robot)
-            else VectorisedTeam(setup)
-        )
+        built = build_team(sc.controller, processes=processes, per_robot=per_robot,
+                           timeout=process_timeout)  # fmt: skip
+        team = ControlledTeam(sc.controller, built)
     s = sc.sensing
     channel = Channel(SensingOptions(
         position_noise_sigma=s.position_sigma, heading_noise_sigma=s.heading_sigma,
         delay_ticks=s.delay_ticks, loss_probability=s.loss_probability, seed=sc.seed,
     ))  # fmt: skip
-    observer = Observer(sc.params, sc.offsets, sc.R_lo, sc.gains, sc.dims, lyapunov=True,
-                        kernel=sc.kernel, R_hi=sc.R_hi)  # fmt: skip
+    obs = observer(sc, R_hi=sc.R_hi)
     n_ticks = max(1, round(sc.horizon / dt))
     report = None  # of the period that ended at this tick
     try:
@@ -255,25 +253,26 @@ def _run_sampled(
             in_range = neighbours(state.pose[:, :2], sc.R_hi)
             heard = channel.transmit(tick, in_range, state.pose, state.vel, sc.offsets)
             with np.errstate(all="ignore"):
-                ctl = team.tick(heard, state.pose, state.vel, ref)
+                ctl = team.tick(team_observation(state.t, heard, state.pose, state.vel, ref))
             contacts = np.zeros((0, 2), dtype=int) if report is None else report.contacts
             due = rec.due(state.t) or tick == n_ticks  # this tick will be recorded
-            series = observer.series(state, ctl, ref, int(contacts.shape[0]),
+            series = obs.series(state, ctl, ref, int(contacts.shape[0]),
                                      with_lyapunov=due, gap_all=due,
                                      in_range=in_range)  # fmt: skip
             rec.log_tick(state.t, series)
             monitor.contacts(contacts, state.t, tick)
             monitor.gaps(series.distances, sc.R_lo, series.min_gap, state.t, tick)
-            monitor.torque(ctl.tau, state.t, tick)  # after: a violation makes (22) infinite
+            monitor.torque(ctl.tau, state.t, tick, team.kind)  # after: (22) can be infinite
             if tick == n_ticks:
                 break
             plant.apply(ctl.tau)
             report = plant.advance(dt)
-            team.advance(dt)
             if progress is not None and tick % 250 == 0:
                 progress(plant.t)
-    except ControllerProcessError as err:  # from team.tick / advance: stop at this tick
+    except ControllerProcessError as err:  # from team.tick: stop at this tick
         raise _process_stop(err, where.t, where.ticks) from None
+    except ControllerError as err:
+        raise StopRunError("stopped", f"controller: {err}", where.t, where.ticks) from None
     finally:
         team.close()
 

@@ -6,7 +6,8 @@ import dataclasses
 
 import numpy as np
 
-from formation_ctrl.control import team_control
+from formation_ctrl.controllers.do2008 import team_control
+from formation_ctrl.errors import ConfigError
 from formation_ctrl.formations import headings_near
 from formation_ctrl.plants.ideal import omega_from_varpi, varpi_from_omega
 from formation_ctrl.scenario.resolve import ResolvedScenario
@@ -15,7 +16,14 @@ from formation_ctrl.scenario.resolve import ResolvedScenario
 def _stage_one_at_t0(sc: ResolvedScenario, pose: np.ndarray):
     """The law at t0. Its virtual controls alpha_phi, alpha_v, alpha_w (eq. 30, 38) depend on
     positions, headings and the reference only, never on the robots' velocities
-    (equations.md §4), so the velocity passed here is irrelevant to them."""
+    (equations.md §4), so the velocity passed here is irrelevant to them. Only the paper's
+    law has them: another controller kind is a ConfigError."""
+    if not sc.paper_law:
+        raise ConfigError(
+            f"{sc.source}: team.headings.mode near_alpha_phi and team.omega0 virtual use the "
+            f"do2008 law's virtual controls; controller.kind {sc.controller.ref.kind!r} needs "
+            "headings and omega0 given as numbers (or the defaults)"
+        )
     r, b = sc.dims.team(sc.n)
     vel = np.zeros((sc.n, 2)) if sc.omega0 is None else varpi_from_omega(sc.omega0, r, b)
     ref = sc.reference.sample(0.0)

@@ -10,10 +10,12 @@ from typing import get_args
 import numpy as np
 
 from formation_ctrl.control.gains import Gains, RobotDims
-from formation_ctrl.control.kernel import Kernel, resolve_kernel
 from formation_ctrl.control.psi import make_psi
+from formation_ctrl.controllers.base import RobotInfo
+from formation_ctrl.controllers.registry import PYTHON, ControllerRef, ControllerSetup
 from formation_ctrl.errors import ConfigError
 from formation_ctrl.params import DiffDriveParams
+from formation_ctrl.physical import AdaptationOptions
 from formation_ctrl.reference import make_reference
 from formation_ctrl.scenario import checks, expand
 from formation_ctrl.scenario.errors import ScenarioError, show
@@ -45,8 +47,9 @@ class ResolvedScenario:
     the runner must represent pose0[:, 2] within pi of alpha_phi(t0) (``near_alpha_phi``).
     ``omega0`` (N, 2) initial wheel speeds [rad/s]; None for ``team.omega0: virtual`` (the
     runner sets them from the virtual controls at t0, :mod:`formation_ctrl.runner.start`).
-    ``kernel`` the law's implementation, resolved (:func:`~formation_ctrl.control.kernel.
-    resolve_kernel`): ``"compiled"``, or ``"numpy"`` if asked or for the smooth bump.
+    ``controller`` what the robots' controllers are built from (their class, params and
+    :class:`~formation_ctrl.controllers.RobotInfo`); ``gains`` the paper's law's, None for
+    another controller kind (whose gain conditions are not the paper's).
     """
 
     name: str
@@ -68,7 +71,7 @@ class ResolvedScenario:
     headings_mode: str
     reference: object
     u_od_bounds: tuple[float, float]
-    gains: Gains
+    gains: Gains | None
     dims: RobotDims
     plant: PlantKind
     plant_settings: MujocoSettings | IdealSettings | PlanarSettings
@@ -80,7 +83,17 @@ class ResolvedScenario:
     sensing: Sensing
     faults: Faults
     record: Record
-    kernel: Kernel
+    controller: ControllerSetup
+
+    @property
+    def paper_law(self) -> bool:
+        """Whether the controller is the paper's law (``kind: do2008``)."""
+        return self.controller.ref.kind == PAPER_KIND
+
+
+PAPER_KIND = "do2008"
+_DO2008_PARAMS = {"backend": ("compiled", "numpy")}
+"""What a scenario's ``controller.params`` may hold for do2008 (its gains are ``gains``)."""
 
 
 _REF_MESSAGE = re.compile(r"^\w+\.(\w+): (.*?)(?:, got .*)?$")
@@ -220,7 +233,14 @@ def _resolve(
     q0 = expand.layout(spec.team.positions, n, src, ("team", "positions"))
     offsets = expand.layout(spec.formation.offsets, n, src, ("formation", "offsets"))
     g = spec.gains
-    if n > expand.DENSE_PAIR_LIMIT and (np.ptp(R_lo) > 0 or np.ptp(R_hi) > 0):
+    ref = _controller_ref(spec, sc.base_dir, src)
+    paper = ref.kind == PAPER_KIND
+    if paper and g is None:
+        raise ScenarioError(src, ("gains",), "missing", "the gains of the do2008 controller "
+                            "(k0, k, L, Gamma; eq. 22, 25, 38, 46)")  # fmt: skip
+    if paper:
+        _check_do2008_params(spec.controller.params, g.bump, src)
+    if g is not None and n > expand.DENSE_PAIR_LIMIT and (np.ptp(R_lo) > 0 or np.ptp(R_hi) > 0):
         if g.a_ij is None or g.b_ij is None or isinstance(g.a_ij, list) or isinstance(g.b_ij, list):
             raise ScenarioError(
                 src,
@@ -229,19 +249,16 @@ def _resolve(
                 f"uniform radii (or numbers for a_ij, b_ij) above {expand.DENSE_PAIR_LIMIT} robots",
             )
     a_default, b_default = expand.default_pairs(R_lo, R_hi)
-    a_ij = expand.pair_matrix(g.a_ij, a_default, n, src, ("gains", "a_ij"))
-    b_ij = expand.pair_matrix(g.b_ij, b_default, n, src, ("gains", "b_ij"))
-    checks.check_pair_constants(a_ij, b_ij, R_lo, R_hi, src)
-    p_order = checks.check_bump(g.bump, g.p, src)
-    if spec.kernel == "compiled" and g.bump == "smooth":
-        raise ScenarioError(
-            src, ("kernel",), "found compiled with gains.bump 'smooth'",
-            "numpy, or no kernel: the compiled kernel implements the polynomial bump only",
-        )  # fmt: skip
-    checks.check_offsets(offsets, R_lo, b_ij, src, ("formation", "offsets"))
+    a_ij = expand.pair_matrix(None if g is None else g.a_ij, a_default, n, src, ("gains", "a_ij"))
+    b_ij = expand.pair_matrix(None if g is None else g.b_ij, b_default, n, src, ("gains", "b_ij"))
+    if paper:  # the paper's conditions (21)-(22), p: only for the paper's law
+        checks.check_pair_constants(a_ij, b_ij, R_lo, R_hi, src)
+        p_order = checks.check_bump(g.bump, g.p, src)
+        checks.check_offsets(offsets, R_lo, b_ij, src, ("formation", "offsets"))
     checks.check_initial_gaps(q0, R_lo, a_ij, src, ("team", "positions"))
     curve, u_min, u_max = _reference(spec, horizon, src)
-    checks.check_k0(g.k0, make_psi(g.psi).rho_1, u_max, g.psi, src)
+    if paper:  # condition (26)
+        checks.check_k0(g.k0, make_psi(g.psi).rho_1, u_max, g.psi, src)
     phi0 = expand.headings(spec, seed, src)
     omega0 = (
         None
@@ -249,9 +266,10 @@ def _resolve(
         else expand.per_robot_rows(spec.team.omega0, n, 2, src, ("team", "omega0"))
     )
     fraction, theta_values = expand.theta_fractions(spec, src)
-    k = expand.per_robot(g.k, n, src, ("gains", "k"))
-    L = expand.spd_matrix(g.L, 2, src, ("gains", "L"))
-    Gamma = expand.spd_matrix(g.Gamma, 8, src, ("gains", "Gamma"))
+    if paper:
+        k = expand.per_robot(g.k, n, src, ("gains", "k"))
+        L = expand.spd_matrix(g.L, 2, src, ("gains", "L"))
+        Gamma = expand.spd_matrix(g.Gamma, 8, src, ("gains", "Gamma"))
     settings, control_dt = _timing(spec, plant_kind, src)
     if spec.adaptation.projection is not None:
         pr = spec.adaptation.projection
@@ -264,21 +282,37 @@ def _resolve(
     theta_true = np.array([theta_of[p] for p in model_paths])
     theta_hat0 = fraction * theta_true if fraction is not None else theta_values
     torque_limit = _torque_limit(spec, plant_kind, [infos[p] for p in model_paths])
+    gains = None
     try:
-        gains = Gains(
-            k0=g.k0,
-            k=float(k[0]) if np.ptp(k) == 0 else k,
-            L=L,
-            Gamma=Gamma,
-            psi=g.psi,
-            bump=g.bump,
-            p=p_order,
-            a_ij=_compact(a_ij),
-            b_ij=_compact(b_ij),
-        )
+        if paper:
+            gains = Gains(
+                k0=g.k0,
+                k=float(k[0]) if np.ptp(k) == 0 else k,
+                L=L,
+                Gamma=Gamma,
+                psi=g.psi,
+                bump=g.bump,
+                p=p_order,
+                a_ij=_compact(a_ij),
+                b_ij=_compact(b_ij),
+            )
         dims = RobotDims(r=np.array([p.r for p in params]), b=np.array([p.b for p in params]))
     except ConfigError as err:
         raise ScenarioError(src, ("gains",), "gains the controller refuses", str(err)) from None
+    robots = tuple(
+        RobotInfo(index=i, name=names[i], offset=offsets[i].copy(), r=float(params[i].r),
+                  b=float(params[i].b), R_lo=float(R_lo[i]), R_hi=float(R_hi[i]),
+                  torque_limit=torque_limit, control_dt=control_dt)
+        for i in range(n)
+    )  # fmt: skip
+    if paper:
+        controller_params = {"gains": gains, "theta_hat0": theta_hat0,
+                             "adaptation": adaptation_options(spec.adaptation),
+                             **spec.controller.params}  # fmt: skip
+    else:
+        controller_params = dict(spec.controller.params)
+    setup = ControllerSetup(ref, controller_params, robots, names)
+    _check_builds(setup, src)
     return ResolvedScenario(
         name=spec.name, source=src, text=sc.text, n=n, names=names, model_paths=model_paths,
         params=params, pose0=np.column_stack([q0, phi0]), omega0=omega0, offsets=offsets,
@@ -286,9 +320,63 @@ def _resolve(
         headings_mode=spec.team.headings.mode, reference=curve, u_od_bounds=(u_min, u_max),
         gains=gains, dims=dims, plant=plant_kind, plant_settings=settings, control_dt=control_dt,
         torque_limit=torque_limit, horizon=horizon, seed=seed, adaptation=spec.adaptation,
-        sensing=spec.sensing, faults=spec.faults, record=spec.record,
-        kernel=resolve_kernel(spec.kernel, gains),
+        sensing=spec.sensing, faults=spec.faults, record=spec.record, controller=setup,
     )  # fmt: skip
+
+
+def adaptation_options(a: Adaptation) -> AdaptationOptions:
+    """The scenario's adaptation settings as the do2008 controller's
+    :class:`~formation_ctrl.physical.AdaptationOptions`."""
+    pr = a.projection
+    return AdaptationOptions(
+        enabled=a.enabled,
+        freeze_while_saturated=a.freeze_while_saturated,
+        lower=None if pr is None else np.array(pr.lower, dtype=float),
+        upper=None if pr is None else np.array(pr.upper, dtype=float),
+    )
+
+
+def _controller_ref(spec: ScenarioSpec, base_dir: Path, src: str) -> ControllerRef:
+    """The controller's class reference, its class loaded once to check it (one-line
+    ScenarioError naming ``controller.entry`` or ``controller.kind``)."""
+    c = spec.controller
+    ref = ControllerRef(c.kind, c.entry, Path(base_dir))
+    try:
+        ref.load()
+    except ConfigError as err:
+        loc = ("controller", "entry") if (c.kind == PYTHON or c.entry) else ("controller", "kind")
+        raise ScenarioError(src, loc, str(err), "a Controller subclass: kind python with entry "
+                            "'file.py:Class' (relative to the scenario) or 'module:Class', or "
+                            "a kind `formation-ctrl controllers` lists") from None  # fmt: skip
+    return ref
+
+
+def _check_do2008_params(params: dict, bump: str, src: str) -> None:
+    """The scenario's ``controller.params`` for do2008: ``backend`` only."""
+    for key, value in params.items():
+        if key not in _DO2008_PARAMS:
+            raise ScenarioError(src, ("controller", "params", key), "unknown for do2008",
+                                "backend (its gains are the gains section)")  # fmt: skip
+        if value not in _DO2008_PARAMS[key]:
+            raise ScenarioError(src, ("controller", "params", key), f"found {value!r}",
+                                " or ".join(_DO2008_PARAMS[key]))  # fmt: skip
+    if params.get("backend") == "compiled" and bump == "smooth":
+        raise ScenarioError(
+            src, ("controller", "params", "backend"), "found compiled with gains.bump 'smooth'",
+            "numpy, or no backend: the compiled backend implements the polynomial bump only",
+        )  # fmt: skip
+
+
+def _check_builds(setup: ControllerSetup, src: str) -> None:
+    """Build robot 0's controller once: params it rejects are a one-line ScenarioError
+    naming ``controller.params`` (nothing is written)."""
+    cls = setup.ref.load()
+    try:
+        cls(setup.robots[0], setup.params)
+    except Exception as exc:
+        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise ScenarioError(src, ("controller", "params"), f"{cls.__name__} refused them: "
+                            f"{first}", "params the controller accepts") from None  # fmt: skip
 
 
 def _compact(pairs: np.ndarray) -> float | np.ndarray:

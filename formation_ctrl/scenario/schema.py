@@ -9,11 +9,9 @@ error can name the exact YAML path. All quantities SI: m, s, rad, N m, Hz.
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, Strict, ValidationInfo, field_validator
-
-from formation_ctrl.control.kernel import Kernel
 
 MAX_ROBOTS = 10_000
 MAX_HORIZON = 1e6  # s
@@ -349,6 +347,18 @@ class Record(Node):
     trail_length: Annotated[Num, Field(ge=0.0, le=MAX_HORIZON)] = 10.0
 
 
+class Controller(Node):
+    """The robots' controller (docs/controllers.md): ``kind`` a registered kind
+    (``formation-ctrl controllers`` lists them; default ``do2008``, the paper's law, whose
+    gains are the ``gains`` section), or ``python`` with ``entry`` ``"file.py:Class"``
+    (relative to the scenario's folder) or ``"package.module:Class"``; ``params`` what
+    every robot's controller is built with (do2008: ``backend: compiled | numpy``)."""
+
+    kind: Annotated[str, Field(min_length=1, max_length=200)] = "do2008"
+    entry: Annotated[str, Field(min_length=1, max_length=1000)] | None = None
+    params: dict[str, Any] = {}
+
+
 class ScenarioSpec(Node):
     """A whole scenario file."""
 
@@ -359,7 +369,8 @@ class ScenarioSpec(Node):
     team: Team
     formation: Formation
     reference: Reference
-    gains: Gains
+    gains: Gains | None = None
+    controller: Controller = Controller()
     plant: Plant = Plant()
     control_dt: Annotated[Num, Field(gt=0.0, le=10.0)] | None = None
     torque_limit: Annotated[Num, Field(gt=0.0, le=1e12)] | Literal["model"] | None = "model"
@@ -367,6 +378,3 @@ class ScenarioSpec(Node):
     sensing: Sensing = Sensing()
     faults: Faults = Faults()
     record: Record = Record()
-    # the law's implementation (formation_ctrl.control.kernel): compiled (numba) or numpy;
-    # left out: compiled, or numpy for bump: smooth, which only numpy implements
-    kernel: Kernel | None = None

@@ -1,10 +1,9 @@
-"""The whole team's control law in one vectorised call (the in-process path).
+"""The law of [Do2008] for a team at given states: :func:`team_control`, :class:`TeamLaw`.
 
-:func:`team_control` gathers each robot's heard neighbours into the padded layout and runs
-:func:`~formation_ctrl.control.stage_one.stage_one` and
-:func:`~formation_ctrl.control.stage_two.stage_two` for all N robots at once, exactly the
-functions :class:`~formation_ctrl.control.robot.RobotController` runs for one robot — or
-their compiled forms (:mod:`~formation_ctrl.control.kernel`), chosen by ``kernel``.
+What the continuous-time loop, the Lyapunov function (44) and the tests evaluate: the N
+robots' exact states as exchange 1, neighbours ``|q_ij| < b_ij`` by default (property 3 of
+eq. 21), run through :class:`.controller.Do2008Team` and the one exchange of a control
+tick (:func:`formation_ctrl.controllers.exchange.exchange`).
 """
 
 from __future__ import annotations
@@ -14,11 +13,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from formation_ctrl.control.gains import N_THETA, Gains, RobotDims
-from formation_ctrl.control.kernel import Kernel, resolve_kernel
-from formation_ctrl.control.kernel_team import TeamConstants, sensing, team_law
-from formation_ctrl.control.neighbours import Neighbours, padded_indices, sensing_neighbours
-from formation_ctrl.control.stage_one import stage_one
-from formation_ctrl.control.stage_two import gather_stage_one, stage_two
+from formation_ctrl.control.neighbours import padded_indices, sensing_neighbours
+from formation_ctrl.controllers.base import RobotInfo, TeamNeighbours, TeamObservation
+from formation_ctrl.controllers.do2008.controller import Do2008Team
+from formation_ctrl.controllers.exchange import exchange
 from formation_ctrl.errors import ConfigError
 from formation_ctrl.reference import ReferenceSample
 
@@ -83,37 +81,26 @@ def _padded(padded: tuple[np.ndarray, np.ndarray], n: int) -> tuple[np.ndarray, 
 
 
 class TeamLaw:
-    """The law for a team of ``n`` with fixed gains and dimensions, set up once.
+    """The law for a team of ``n`` with fixed gains and dimensions, set up once (an
+    integrator calls it many times). Calling it is :func:`team_control`.
 
-    Broadcasts the per-robot constants to (n, ...) arrays at construction, so that a
-    continuous-time run pays only for the law itself per evaluation. Calling it is
-    :func:`team_control`.
-
-    ``kernel``: ``"compiled"`` (one compiled call, :func:`.kernel_team.team_law`) or
-    ``"numpy"`` (the vectorised stages); None (the default) takes ``"compiled"`` where it
-    exists, i.e. for the polynomial bump, and ``"numpy"`` for the smooth bump. Asking for
-    ``"compiled"`` with the smooth bump is a ConfigError. The attribute ``kernel`` says
-    which one runs.
+    ``backend``: as the ``do2008`` param (:func:`.backend.resolve_backend`); the attribute
+    ``backend`` says which one runs.
     """
 
-    def __init__(self, gains: Gains, dims: RobotDims, n: int, kernel: Kernel | None = None) -> None:
+    def __init__(self, gains: Gains, dims: RobotDims, n: int, backend: str | None = None) -> None:
         gains.check_team(n)
         self.gains, self.n = gains, n
-        self.kernel: Kernel = resolve_kernel(kernel, gains)
-        self.k0 = float(gains.k0)
-        self.k = np.broadcast_to(gains.k, (n,))
-        self.L = np.broadcast_to(gains.L, (n, 2, 2))
-        self.Gamma = np.broadcast_to(gains.Gamma, (n, N_THETA, N_THETA))
-        self.a_ij = np.broadcast_to(gains.a_ij, (n, n))
-        self.b_ij = np.broadcast_to(gains.b_ij, (n, n))
-        self.r, self.b = dims.team(n)
-        self.rows = np.arange(n)[:, None]
-        self.constants: TeamConstants | None = (
-            TeamConstants.of(gains, self.k, self.L, self.Gamma, self.r, self.b)
-            if self.kernel == "compiled"
-            else None
-        )
-        """The compiled law's constants (None on the numpy kernel)."""
+        r, b = dims.team(n)
+        robots = [
+            RobotInfo(
+                i, f"robot {i}", np.zeros(2), float(r[i]), float(b[i]), 0.0, np.inf, None, None
+            )
+            for i in range(n)
+        ]
+        params = {"gains": gains, "theta_hat0": np.zeros((n, N_THETA)), "backend": backend}
+        self.team = Do2008Team(robots, params)
+        self.backend = self.team.law.backend
 
     def __call__(
         self,
@@ -129,29 +116,26 @@ class TeamLaw:
         """See :func:`team_control`.
 
         ``padded = (idx, mask)``, each (N, K) (int, bool), gives the neighbours directly in
-        the layout of :func:`~formation_ctrl.control.neighbours.padded_indices`: slot
-        ``(i, k)`` is robot ``idx[i, k]`` if ``mask[i, k]`` (never i itself), in any order
-        of the real slots (the sums go slot by slot, so the order is the caller's). A
-        caller with a KD-tree thus never builds an N x N matrix; the output's
-        ``neighbours`` is then None. ``padded`` and ``neighbours`` exclude each other.
+        the padded layout: slot ``(i, k)`` is robot ``idx[i, k]`` if ``mask[i, k]`` (never
+        i itself), in any order of the real slots (the sums go slot by slot, so the order
+        is the caller's). A caller with a KD-tree thus never builds an N x N matrix; the
+        output's ``neighbours`` is then None. ``padded`` and ``neighbours`` exclude each
+        other.
         """
         n = self.n
         pose = _shaped("pose", pose, (n, 3))
         vel = _shaped("vel", vel, (n, 2))
         theta_hat = _shaped("theta_hat", theta_hat, (n, N_THETA))
         offsets = _shaped("offsets", offsets, (n, 2))
-        q = pose[:, :2]
         nbr: np.ndarray | None
         if padded is not None:
             if neighbours is not None:
                 raise ConfigError("team_control: give neighbours or padded, not both")
             idx, mask = _padded(padded, n)
             nbr = None
-        elif neighbours is None and self.constants is not None:
-            nbr, idx, mask = sensing(self.constants, q)
         else:
             if neighbours is None:
-                nbr = sensing_neighbours(q, self.b_ij)
+                nbr = sensing_neighbours(pose[:, :2], self.gains.b_ij)
             else:
                 nbr = np.asarray(neighbours, dtype=bool)
                 if nbr.shape != (n, n):
@@ -160,36 +144,13 @@ class TeamLaw:
                     )
                 nbr = nbr & ~np.eye(n, dtype=bool)
             idx, mask = padded_indices(nbr)
-        if self.constants is not None:
-            f = team_law(self.constants, pose, vel, theta_hat, offsets, idx, mask, ref)
-            varpi_ie = f.pop("varpi_ie")
-            return TeamOutput(**f, v_ie=varpi_ie[:, 0], w_ie=varpi_ie[:, 1], neighbours=nbr)
-        nb = Neighbours(
-            mask=mask,
-            q=q[idx],
-            phi=pose[idx, 2],
-            v=vel[idx, 0],
-            w=vel[idx, 1],
-            a=self.a_ij[self.rows, idx],
-            b=self.b_ij[self.rows, idx],
+        heard = TeamNeighbours(
+            index=np.where(mask, idx, -1), pose=pose[idx], vel=vel[idx], offset=offsets[idx]
         )
-        g = self.gains
-        s1 = stage_one(pose, vel, offsets, nb, ref, self.k0, g.psi_fn, g.bump_fn)
-        heard = gather_stage_one(s1, idx, mask)
-        s2 = stage_two(
-            s1,
-            vel,
-            nb,
-            heard,
-            theta_hat,
-            ref,
-            self.k0,
-            k=self.k,
-            L=self.L,
-            Gamma=self.Gamma,
-            r=self.r,
-            b=self.b,
-        )
+        law = self.team.law
+        law.offsets, law.theta_hat = offsets, theta_hat
+        exchange(self.team, TeamObservation(t=0.0, pose=pose, vel=vel, ref=ref, neighbours=heard))
+        s1, s2 = law.s1, law.s2
         return TeamOutput(
             tau=s2.tau,
             theta_hat_dot=s2.theta_hat_dot,
@@ -222,7 +183,7 @@ def team_control(
     neighbours: np.ndarray | None = None,
     *,
     padded: tuple[np.ndarray, np.ndarray] | None = None,
-    kernel: Kernel | None = None,
+    backend: str | None = None,
 ) -> TeamOutput:
     """Eq. (15)-(46) of [Do2008] for a team: torques and update laws of all N robots.
 
@@ -231,7 +192,7 @@ def team_control(
     [m]; ``ref`` the common reference at this time; ``neighbours`` (N, N) bool "i hears j"
     (default: ``|q_ij| < b_ij``, i != j), or ``padded = (idx, mask)`` the same in the
     padded layout (see :meth:`TeamLaw.__call__`). Two exchanges per call are exact
-    (equations.md §6). ``kernel`` as for :class:`TeamLaw`.
+    (equations.md §6). ``backend`` as for :class:`TeamLaw`.
 
     The law is defined only where the paper defines it: with a pair at or inside
     ``a_ij`` (a collision, beta' = -inf) the outputs are not finite, and condition (26)
@@ -241,5 +202,5 @@ def team_control(
     pose = np.asarray(pose, dtype=float)
     if pose.ndim != 2 or pose.shape[1] != 3:
         raise ConfigError(f"team_control: pose must have shape (N, 3), got {pose.shape}")
-    law = TeamLaw(gains, dims, pose.shape[0], kernel)
+    law = TeamLaw(gains, dims, pose.shape[0], backend)
     return law(pose, vel, theta_hat, offsets, ref, neighbours, padded=padded)

@@ -1,0 +1,147 @@
+"""The control tick's two exchanges, written once for every controller.
+
+Every tick, for every controller kind and every way of running it (architecture.md):
+every robot's ``broadcast`` first, then each broadcast routed to the robots that heard its
+sender this tick (exchange 2 of equations.md §6), then every robot's ``step``.
+:func:`exchange` does this for a :class:`~formation_ctrl.controllers.base.TeamController`:
+a kind's own team face, :class:`PerRobotTeam` (its per-robot objects in this process), or
+the runner's host of one OS process per robot.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from formation_ctrl.controllers.base import (
+    Controller,
+    ControllerError,
+    Messages,
+    NeighbourStates,
+    Observation,
+    TeamController,
+    TeamMessages,
+    TeamObservation,
+)
+
+
+def route(index: np.ndarray, sent: np.ndarray) -> TeamMessages:
+    """Exchange 2: slot ``(i, k)`` gets robot ``index[i, k]``'s broadcast ``sent`` (N, m);
+    padded slots (-1) get zeros, never another robot's values."""
+    mask = index >= 0
+    data = np.where(mask[..., None], sent[np.where(mask, index, 0)], 0.0)
+    return TeamMessages(index=index, data=data)
+
+
+def exchange(team: TeamController, obs: TeamObservation) -> np.ndarray:
+    """One tick of ``team``: broadcast, route, step; the (N, 2) torques it returns."""
+    sent = team.broadcast(obs)
+    messages = None if sent is None else route(obs.neighbours.index, np.asarray(sent, float))
+    return team.step(obs, messages)
+
+
+def robot_observation(obs: TeamObservation, i: int) -> Observation:
+    """Robot ``i``'s :class:`Observation` from the team's: its own state and the senders
+    it heard (their slots without the padding)."""
+    nb = obs.neighbours
+    c = int(np.count_nonzero(nb.index[i] >= 0))
+    heard = NeighbourStates(
+        index=nb.index[i, :c], pose=nb.pose[i, :c], vel=nb.vel[i, :c], offset=nb.offset[i, :c]
+    )
+    return Observation(t=obs.t, pose=obs.pose[i], vel=obs.vel[i], ref=obs.ref, neighbours=heard)
+
+
+def robot_messages(messages: TeamMessages, i: int) -> Messages:
+    """Robot ``i``'s :class:`Messages` from the team's (its real slots)."""
+    c = int(np.count_nonzero(messages.index[i] >= 0))
+    return Messages(index=messages.index[i, :c], data=messages.data[i, :c])
+
+
+def checked_torque(tau: object, robot: str, kind: str) -> np.ndarray:
+    """``tau`` as (2,) float64, or :class:`ControllerError` naming ``robot`` and ``kind``
+    (finiteness is the fault monitor's, which stops the run on it too)."""
+    try:
+        out = np.asarray(tau, dtype=float)
+    except (TypeError, ValueError):
+        raise ControllerError(
+            robot, kind, f"step returned {type(tau).__name__}, not (2,) wheel torques"
+        ) from None
+    if out.shape != (2,):
+        raise ControllerError(
+            robot, kind, f"step returned shape {out.shape}, not (2,) wheel torques"
+        )
+    return out
+
+
+def call(controller: Controller, method: str, robot: str, *args: object) -> object:
+    """``controller.method(*args)``; an exception it raises becomes a one-line
+    :class:`ControllerError` naming the robot and the controller's kind."""
+    try:
+        return getattr(controller, method)(*args)
+    except ControllerError:
+        raise
+    except Exception as exc:
+        first = str(exc).splitlines()[0] if str(exc) else ""
+        raise ControllerError(
+            robot, controller.kind, f"{method} raised {type(exc).__name__}: {first}"
+        ) from exc
+
+
+def stack_series(rows: Sequence[dict[str, object]]) -> dict[str, np.ndarray]:
+    """Per-robot ``series()`` dicts as one dict of (N, w) arrays (a float: w = 1)."""
+    if not rows or not rows[0]:
+        return {}
+    return {
+        name: np.array([np.atleast_1d(np.asarray(r[name], dtype=float)) for r in rows])
+        for name in rows[0]
+    }
+
+
+class PerRobotTeam(TeamController):
+    """N per-robot :class:`Controller` objects in this process, one after the other, as a
+    team: what runs a kind without a team face (or when asked for the per-robot path)."""
+
+    def __init__(self, controllers: Sequence[Controller], names: Sequence[str]) -> None:
+        super().__init__([c.robot for c in controllers], {})
+        self.controllers = list(controllers)
+        self.names = tuple(names)
+
+    def broadcast(self, obs: TeamObservation) -> np.ndarray | None:
+        sent = [
+            call(c, "broadcast", name, robot_observation(obs, i))
+            for i, (c, name) in enumerate(zip(self.controllers, self.names, strict=True))
+        ]
+        if all(s is None for s in sent):
+            return None
+        return broadcasts(sent, self.names, self.controllers[0].kind)
+
+    def step(self, obs: TeamObservation, messages: TeamMessages | None = None) -> np.ndarray:
+        tau = np.empty((len(self.controllers), 2))
+        for i, (c, name) in enumerate(zip(self.controllers, self.names, strict=True)):
+            heard = None if messages is None else robot_messages(messages, i)
+            tau[i] = checked_torque(
+                call(c, "step", name, robot_observation(obs, i), heard), name, c.kind
+            )
+        return tau
+
+    def series(self) -> dict[str, np.ndarray]:
+        return stack_series(
+            [call(c, "series", name) for c, name in zip(self.controllers, self.names, strict=True)]
+        )
+
+
+def broadcasts(sent: Sequence[object], names: Sequence[str], kind: str) -> np.ndarray:
+    """Every robot's broadcast as (N, m); :class:`ControllerError` for a robot that sent
+    nothing while others did, or a vector of another length."""
+    rows = []
+    for s, name in zip(sent, names, strict=True):
+        if s is None:
+            raise ControllerError(
+                name, kind, "broadcast returned None while other robots broadcast"
+            )
+        rows.append(np.asarray(s, dtype=float).ravel())
+    widths = {r.shape[0] for r in rows}
+    if len(widths) != 1:
+        raise ControllerError(names[0], kind, f"broadcasts of different lengths {sorted(widths)}")
+    return np.array(rows)
