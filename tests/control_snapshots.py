@@ -6,10 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from formation_ctrl.control import Gains, RobotDims, team_control
-from formation_ctrl.control.kernel import _c, ref_vector
-from formation_ctrl.control.kernel_team import TeamConstants, _law_rows, _outputs
-from formation_ctrl.control.neighbours import Neighbours
+from formation_ctrl.control import Gains, RobotDims
+from formation_ctrl.controllers.do2008 import team_control
 from formation_ctrl.reference import ReferenceSample, Sinusoid
 
 
@@ -113,34 +111,3 @@ LAW_OUTPUTS = (
 )
 """The outputs of the law that both of its faces (team, per robot) and the independent
 implementation give; tests compare these."""
-
-
-def heard_law(
-    c: TeamConstants,
-    pose: np.ndarray,
-    vel: np.ndarray,
-    theta_hat: np.ndarray,
-    offsets: np.ndarray,
-    nb: Neighbours,
-    index: np.ndarray,
-    ref: ReferenceSample,
-) -> dict[str, np.ndarray]:
-    """The compiled law of the whole team (``kernel_team._law_rows``) on a built
-    :class:`Neighbours`: the reference the runner's entry on the channel's arrays
-    (``kernel_team.received_law``) is tested against, with every output.
-
-    ``nb`` exchange 1 as each robot received it (padded (N, K), noisy or delayed as the
-    channel made it, with ``a_ij, b_ij`` per slot); ``index`` (N, K) the sender of each
-    slot, whose this-tick stage-one values (exchange 2) are gathered. The rest and the
-    result as ``kernel_team.team_law``; ``c.a_ij, c.b_ij`` are not used (``nb`` has them).
-    """
-    n, Kn = nb.mask.shape
-    out = _outputs(*theta_hat.shape)
-    _law_rows(
-        _c(pose), _c(vel), _c(theta_hat), _c(offsets), np.ascontiguousarray(index, np.int64),
-        np.ascontiguousarray(nb.mask, dtype=np.bool_), _c(nb.q), _c(nb.phi), _c(nb.v),
-        _c(nb.w), _c(nb.a), _c(nb.b), np.empty((n, 2)), np.empty((n, Kn, 2)), False,
-        ref_vector(ref), c.k0, c.psi_kind, c.p, c.K, c.binom, c.k, c.L, c.Gamma, c.r, c.b,
-        *out.values(),
-    )  # fmt: skip
-    return out

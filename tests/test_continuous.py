@@ -9,7 +9,8 @@ import pytest
 from control_snapshots import random_snapshot
 
 from formation_ctrl.continuous import paper_setup, simulate_continuous
-from formation_ctrl.control import RobotDims, phi_II, phi_II_rate, team_control
+from formation_ctrl.control import RobotDims, phi_II, phi_II_rate
+from formation_ctrl.controllers.do2008 import team_control
 from formation_ctrl.params import PAPER_ROBOT
 from formation_ctrl.plants.ideal import vector_field
 

@@ -13,8 +13,8 @@ import pytest
 from control_snapshots import random_snapshot
 from scipy.integrate import solve_ivp
 
-from formation_ctrl.control import team_control
 from formation_ctrl.control.trig import _closed, _series, heading_trig
+from formation_ctrl.controllers.do2008 import team_control
 from formation_ctrl.params import PAPER_ROBOT
 from formation_ctrl.plants.ideal import vector_field
 
@@ -124,7 +124,7 @@ def test_rate_check_sees_a_dropped_beta_triple_prime(monkeypatch):
         return stage_one_mod.PairTerms(pt.q_ij, pt.beta1, pt.beta2, np.zeros_like(pt.beta3))
 
     monkeypatch.setattr(stage_one_mod, "pair_terms", without_beta3)
-    wrong = team_control(*snap.args(), kernel="numpy").alpha_w_dot  # patched numpy stage
+    wrong = team_control(*snap.args(), backend="numpy").alpha_w_dot  # patched numpy stage
     with pytest.raises(AssertionError, match="alpha_w_dot"):
         _assert_rate(numeric, wrong, "alpha_w_dot")
 

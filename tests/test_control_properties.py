@@ -9,8 +9,9 @@ from control_snapshots import LAW_OUTPUTS, random_snapshot
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from formation_ctrl.control import Gains, team_control
+from formation_ctrl.control import Gains
 from formation_ctrl.control.trig import heading_trig
+from formation_ctrl.controllers.do2008 import team_control
 
 FIELDS = LAW_OUTPUTS
 

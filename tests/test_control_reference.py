@@ -7,7 +7,7 @@ import pytest
 from control_reference_impl import reference_law
 from control_snapshots import LAW_OUTPUTS, random_snapshot
 
-from formation_ctrl.control import team_control
+from formation_ctrl.controllers.do2008 import team_control
 
 FIELDS = (*LAW_OUTPUTS, "D_nu_alpha_phi")
 

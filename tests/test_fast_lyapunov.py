@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from formation_ctrl.control import Gains, RobotDims, team_control
+from formation_ctrl.control import Gains, RobotDims
 from formation_ctrl.control.bump import PolynomialBump
 from formation_ctrl.control.kernel_math import beta_poly, beta_sum_poly, quadratic_sum
 from formation_ctrl.control.lyapunov import (
@@ -22,7 +22,7 @@ from formation_ctrl.control.lyapunov import (
 )
 from formation_ctrl.control.neighbours import padded_indices, sensing_neighbours
 from formation_ctrl.control.potential import beta_derivs
-from formation_ctrl.control.team import TeamLaw
+from formation_ctrl.controllers.do2008 import TeamLaw, team_control
 from formation_ctrl.params import PAPER_ROBOT
 from formation_ctrl.plants.base import TeamState
 from formation_ctrl.reference import Sinusoid

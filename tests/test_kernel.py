@@ -8,23 +8,20 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from control_snapshots import LAW_OUTPUTS, heard_law, random_snapshot
+from control_snapshots import LAW_OUTPUTS, random_snapshot
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from formation_ctrl.control import RobotController, StateMsg, kernel, team_control
+from formation_ctrl.control import kernel
 from formation_ctrl.control.bump import PolynomialBump
 from formation_ctrl.control.kernel_math import PSI_ARCTAN, PSI_TANH, beta_derivs_poly, psi_derivs
 from formation_ctrl.control.kernel_math import heading_trig as kernel_heading_trig
-from formation_ctrl.control.kernel_team import TeamConstants
 from formation_ctrl.control.neighbours import Neighbours, padded_indices
 from formation_ctrl.control.potential import beta_derivs
 from formation_ctrl.control.psi import make_psi
-from formation_ctrl.control.stage_one import stage_one
-from formation_ctrl.control.stage_two import StageOneHeard, stage_two
-from formation_ctrl.control.team import TeamLaw, TeamOutput
 from formation_ctrl.control.trig import heading_trig
-from formation_ctrl.errors import ConfigError, FormationCtrlError
+from formation_ctrl.controllers.do2008 import TeamLaw, TeamOutput, team_control
+from formation_ctrl.errors import ConfigError
 from formation_ctrl.scenario import ScenarioError, load_scenario_text
 
 
@@ -98,8 +95,8 @@ def _both(snap, p: int | None = None, **kwargs) -> tuple[TeamOutput, TeamOutput]
     gains = snap.gains if p is None else dataclasses.replace(snap.gains, p=p)
     args = (snap.pose, snap.vel, snap.theta_hat, snap.offsets, snap.ref, gains, snap.dims)
     return (
-        team_control(*args, kernel="numpy", **kwargs),
-        team_control(*args, kernel="compiled", **kwargs),
+        team_control(*args, backend="numpy", **kwargs),
+        team_control(*args, backend="compiled", **kwargs),
     )
 
 
@@ -136,7 +133,7 @@ def test_compiled_on_uneven_padding_equals_numpy_and_itself():
     """Uneven neighbour counts, extra padded slots (before the real ones) holding junk:
     compiled equals numpy, and equals itself bit for bit whatever the padding."""
     snap = random_snapshot(23, n=7)
-    want = team_control(*snap.args(), kernel="compiled")
+    want = team_control(*snap.args(), backend="compiled")
     counts = want.neighbours.sum(axis=1)
     assert len(set(counts)) > 1
     idx, mask = padded_indices(want.neighbours)
@@ -147,31 +144,12 @@ def test_compiled_on_uneven_padding_equals_numpy_and_itself():
     for i in range(n):  # put robot i's padding first: sums go over real slots only
         order = np.argsort(mask2[i], kind="stable")
         idx2[i], mask2[i] = idx2[i, order], mask2[i, order]
-    got = team_control(*snap.args(), kernel="compiled", padded=(idx2, mask2))
-    ref = team_control(*snap.args(), kernel="numpy", padded=(idx2, mask2))
+    got = team_control(*snap.args(), backend="compiled", padded=(idx2, mask2))
+    ref = team_control(*snap.args(), backend="numpy", padded=(idx2, mask2))
     for f in dataclasses.fields(TeamOutput):
         if f.name != "neighbours":
             np.testing.assert_array_equal(getattr(got, f.name), getattr(want, f.name), f.name)
     _assert_same_law(ref, dataclasses.replace(got, neighbours=None))
-
-
-def test_compiled_robot_controller_equals_compiled_team_bit_for_bit():
-    snap = random_snapshot(31, n=6)
-    team = team_control(*snap.args(), kernel="compiled")
-    n = snap.pose.shape[0]
-    ctrls = [
-        RobotController(i, snap.offsets[i], snap.dims, snap.gains, snap.theta_hat[i])
-        for i in range(n)
-    ]
-    assert {c.kernel for c in ctrls} == {"compiled"}
-    states = [StateMsg(i, snap.pose[i], snap.vel[i], snap.offsets[i]) for i in range(n)]
-    heard = [np.flatnonzero(team.neighbours[i]) for i in range(n)]
-    ones = [c.stage_one(states[i], [states[j] for j in heard[i]], snap.ref) for i, c in
-            enumerate(ctrls)]  # fmt: skip
-    outs = [c.stage_two([ones[j] for j in heard[i]]) for i, c in enumerate(ctrls)]
-    for i, out in enumerate(outs):
-        for name in ("tau", "theta_hat_dot", "Omega", "alpha_w", "alpha_w_dot", "sigma"):
-            np.testing.assert_array_equal(getattr(out, name), getattr(team, name)[i], name)
 
 
 @pytest.mark.parametrize("p", [3, 6])
@@ -239,21 +217,19 @@ def test_scalar_psi_and_trig_equal_numpy():
         np.testing.assert_allclose(got[:, k], want, rtol=1e-13, atol=1e-16)
 
 
-# --- choosing the kernel ----------------------------------------------------------------
+# --- choosing the backend ----------------------------------------------------------------
 
 
-def test_kernel_choice_is_visible_and_the_smooth_bump_stays_on_numpy():
+def test_backend_choice_is_visible_and_the_smooth_bump_stays_on_numpy():
     snap = random_snapshot(5, n=3)
-    assert TeamLaw(snap.gains, snap.dims, 3).kernel == "compiled"
-    assert TeamLaw(snap.gains, snap.dims, 3, kernel="numpy").kernel == "numpy"
+    assert TeamLaw(snap.gains, snap.dims, 3).backend == "compiled"
+    assert TeamLaw(snap.gains, snap.dims, 3, backend="numpy").backend == "numpy"
     smooth = dataclasses.replace(snap.gains, bump="smooth", p=None)
-    assert TeamLaw(smooth, snap.dims, 3).kernel == "numpy"
-    assert RobotController(0, snap.offsets[0], snap.dims, smooth, snap.theta_hat[0]).kernel \
-        == "numpy"  # fmt: skip
-    with pytest.raises(ConfigError, match="valid kernels: compiled, numpy"):
-        TeamLaw(smooth, snap.dims, 3, kernel="compiled")
-    with pytest.raises(ConfigError, match="valid kernels: compiled, numpy"):
-        TeamLaw(snap.gains, snap.dims, 3, kernel="numba")  # type: ignore[arg-type]
+    assert TeamLaw(smooth, snap.dims, 3).backend == "numpy"
+    with pytest.raises(ConfigError, match="valid backends: compiled, numpy"):
+        TeamLaw(smooth, snap.dims, 3, backend="compiled")
+    with pytest.raises(ConfigError, match="valid backends: compiled, numpy"):
+        TeamLaw(snap.gains, snap.dims, 3, backend="numba")
     with pytest.raises(ConfigError, match="polynomial"):
         kernel.stage_one(snap.pose, snap.vel, snap.offsets, Neighbours(
             mask=np.zeros((3, 0), bool), q=np.zeros((3, 0, 2)), phi=np.zeros((3, 0)),
@@ -272,141 +248,24 @@ def _resolved(edit=None):
     return load_scenario_text(text, "scenarios/k.yaml", PAPER.parent).resolve()
 
 
-def test_scenario_kernel_field():
-    assert _resolved().kernel == "compiled"
-    assert _resolved(lambda d: d.update(kernel="numpy")).kernel == "numpy"
-    assert _resolved(lambda d: d["gains"].update(bump="smooth", p=None)).kernel == "numpy"
-    with pytest.raises(ScenarioError, match=r"k\.yaml: kernel: found compiled .*smooth"):
-        _resolved(lambda d: (d.update(kernel="compiled"), d["gains"].update(bump="smooth",
+def _backend(sc) -> str:
+    return TeamLaw(sc.gains, sc.dims, sc.n, sc.controller.params.get("backend")).backend
+
+
+def _with_backend(name):
+    return lambda d: d.update(controller={"kind": "do2008", "params": {"backend": name}})
+
+
+def test_scenario_backend_param():
+    assert _backend(_resolved()) == "compiled"
+    assert _backend(_resolved(_with_backend("numpy"))) == "numpy"
+    assert _backend(_resolved(lambda d: d["gains"].update(bump="smooth", p=None))) == "numpy"
+    with pytest.raises(
+        ScenarioError, match=r"k\.yaml: controller\.params\.backend: found compiled .*smooth"
+    ):
+        _resolved(lambda d: (_with_backend("compiled")(d), d["gains"].update(bump="smooth",
                                                                              p=None)))  # fmt: skip
-    with pytest.raises(ScenarioError, match="kernel"):
-        _resolved(lambda d: d.update(kernel="fortran"))
-
-
-def test_heard_law_equals_the_numpy_stages_on_noisy_messages():
-    """What the runner's vectorised team runs: exchange 1 as received (here perturbed, as
-    noise would), exchange 2 gathered by sender, in one compiled call."""
-    snap = random_snapshot(61, n=6)
-    team = team_control(*snap.args(), kernel="numpy")
-    idx, mask = padded_indices(team.neighbours)
-    index = np.where(mask, idx, 0)
-    rng = np.random.default_rng(3)
-    heard_pose = snap.pose[index] + rng.normal(scale=1e-3, size=(*index.shape, 3))
-    a, b = snap.gains.pair_ab(np.arange(6)[:, None], index)
-    nb = Neighbours(mask=mask, q=heard_pose[..., :2], phi=heard_pose[..., 2],
-                    v=snap.vel[index, 0] + 0.01, w=snap.vel[index, 1], a=a, b=b)  # fmt: skip
-    g = snap.gains
-    law = TeamLaw(g, snap.dims, 6)
-    s1 = stage_one(snap.pose, snap.vel, snap.offsets, nb, snap.ref, float(g.k0), g.psi_fn,
-                   g.bump_fn)  # fmt: skip
-    two = StageOneHeard(alpha_v=s1.alpha_v[index], alpha_v_dot=s1.alpha_v_dot[index],
-                        c=s1.c[index])  # fmt: skip
-    s2 = stage_two(s1, snap.vel, nb, two, snap.theta_hat, snap.ref, float(g.k0), k=law.k,
-                   L=law.L, Gamma=law.Gamma, r=law.r, b=law.b)  # fmt: skip
-    consts = TeamConstants.of(g, law.k, law.L, law.Gamma, law.r, law.b)
-    f = heard_law(consts, snap.pose, snap.vel, snap.theta_hat, snap.offsets, nb, index, snap.ref)
-    want = {"tau": s2.tau, "theta_hat_dot": s2.theta_hat_dot, "alpha_phi": s1.alpha_phi,
-            "alpha_v": s1.alpha_v, "alpha_w": s2.alpha_w, "phi_e": s1.phi_ie,
-            "sigma": s2.sigma, "regressor": s2.regressor}  # fmt: skip
-    assert not np.allclose(s2.tau, team.tau, rtol=1e-6)  # the perturbation is seen
-    for name, x in want.items():
-        scale = np.abs(x).max() if name != "phi_e" else np.abs(s1.alpha_phi).max()
-        np.testing.assert_allclose(f[name], x, rtol=RTOL, atol=RTOL * scale, err_msg=name)
-
-
-def _per_robot_stages(snap, gains, i, heard):
-    """Robot i's compiled Stage I and II with M = 1, its neighbours ``heard`` sorted by
-    sender in the padded layout (the per-robot path before kernel_robot.RobotRows)."""
-    js = sorted(heard)
-    K = len(js)
-
-    def row(g):
-        return np.broadcast_to(g, (K,)) if np.ndim(g) == 0 else g[i][js]
-
-    nb = Neighbours(
-        mask=np.ones((1, K), dtype=bool), q=snap.pose[js, :2].reshape(1, K, 2),
-        phi=snap.pose[js, 2].reshape(1, K), v=snap.vel[js, 0].reshape(1, K),
-        w=snap.vel[js, 1].reshape(1, K), a=row(gains.a_ij).reshape(1, K),
-        b=row(gains.b_ij).reshape(1, K),
-    )  # fmt: skip
-    own = snap.dims.row(i)
-    s1 = kernel.stage_one(snap.pose[i][None], snap.vel[i][None], snap.offsets[i][None], nb,
-                          snap.ref, gains.k0, gains.psi_fn, gains.bump_fn)  # fmt: skip
-    return s1, nb, own
-
-
-def _rows_tick(ctrl, snap, i, heard_rows, ones_of):
-    """One tick of ``ctrl`` through the flat rows: returns (stage-one row, RobotRows)."""
-    state = np.concatenate([[i], snap.pose[i], snap.vel[i], snap.offsets[i]])
-    one = ctrl.stage_one_rows(state, heard_rows, kernel.ref_vector(snap.ref))
-    return one, ctrl.stage_two_rows(ones_of(one))
-
-
-@pytest.mark.parametrize("scalar_pair_gains", [False, True], ids=["a_ij matrix", "a_ij scalar"])
-def test_flat_rows_equal_the_compiled_stages_bit_for_bit(scalar_pair_gains):
-    """RobotRows on STATE rows heard in any order with the robot's own among them, ONE
-    rows shuffled after a stale duplicate, and across ticks with changing neighbour counts
-    (buffers reused per K), gives the compiled stages' M = 1 results bit for bit."""
-    snap = random_snapshot(57, n=7)
-    gains = snap.gains
-    if scalar_pair_gains:
-        gains = dataclasses.replace(gains, a_ij=np.float64(2.0), b_ij=np.float64(6.0))
-    n = snap.pose.shape[0]
-    states = np.array([np.concatenate([[j], snap.pose[j], snap.vel[j], snap.offsets[j]])
-                       for j in range(n)])  # fmt: skip
-    rng = np.random.default_rng(5)
-    i = 2
-    ctrl = RobotController(i, snap.offsets[i], snap.dims, gains, snap.theta_hat[i])
-    assert ctrl.rows is not None
-    for heard in ([0, 1, 3, 4, 5, 6], [], [6, 0], [5, 1, 3, 4, 0, 6]):
-        s1, nb, own = _per_robot_stages(snap, gains, i, heard)
-        got = np.array([i, s1.alpha_v[0], s1.alpha_v_dot[0], *s1.c[0]])
-        ones = {j: np.array([j, 0.1 * j, -0.2 * j, 0.3, -0.4 * j]) for j in heard}
-        heard2 = StageOneHeard(
-            alpha_v=np.array([[ones[j][1] for j in sorted(heard)]]).reshape(1, -1),
-            alpha_v_dot=np.array([[ones[j][2] for j in sorted(heard)]]).reshape(1, -1),
-            c=np.array([ones[j][3:5] for j in sorted(heard)]).reshape(1, -1, 2),
-        )
-        s2 = kernel.stage_two(
-            s1, snap.vel[i][None], nb, heard2, snap.theta_hat[i][None], snap.ref, gains.k0,
-            k=np.array([gains.robot_k(i)]), L=np.array(gains.robot_L(i))[None],
-            Gamma=np.array(gains.robot_Gamma(i))[None], r=np.array([float(own.r)]),
-            b=np.array([float(own.b)]),
-        )  # fmt: skip
-        rows = states[rng.permutation([*heard, i])]  # shuffled, with its own row among them
-        junk = np.array([heard[0], 9.0, 9.0, 9.0, 9.0]) if heard else np.zeros((0, 5))
-        order = rng.permutation(len(heard))
-
-        def ones_of(_one, heard=heard, order=order, junk=junk, ones=ones):
-            # a stale duplicate first, then the real rows shuffled (the last one counts)
-            return np.vstack([junk.reshape(-1, 5), *(ones[heard[k]] for k in order)])
-
-        one, t = _rows_tick(ctrl, snap, i, rows, ones_of)
-        np.testing.assert_array_equal(one, got)
-        for name in ("tau", "theta_hat_dot", "alpha_w", "alpha_w_dot", "sigma", "varpi_ie"):
-            np.testing.assert_array_equal(getattr(t, name), getattr(s2, name), name)
-        np.testing.assert_array_equal(t.regressor, s2.regressor)
-        np.testing.assert_array_equal(t.Omega, s1.Omega)
-
-
-def test_flat_rows_refuse_missing_rows_foreign_state_and_order_and_need_compiled():
-    snap = random_snapshot(58, n=4)
-    states = np.array([np.concatenate([[j], snap.pose[j], snap.vel[j], snap.offsets[j]])
-                       for j in range(4)])  # fmt: skip
-    ctrl = RobotController(0, snap.offsets[0], snap.dims, snap.gains, snap.theta_hat[0])
-    refv = kernel.ref_vector(snap.ref)
-    with pytest.raises(FormationCtrlError, match="before stage_one"):
-        ctrl.stage_two_rows(np.zeros(0))
-    with pytest.raises(FormationCtrlError, match="robot 1's state"):
-        ctrl.stage_one_rows(states[1], states[2:], refv)
-    ctrl.stage_one_rows(states[0], states[1:], refv)
-    with pytest.raises(FormationCtrlError, match=r"no stage-one message from \[1, 3\]"):
-        ctrl.stage_two_rows(np.array([2.0, 1.0, 0.0, 0.0, 0.0]))
-    with pytest.raises(FormationCtrlError, match=r"no stage-one message from \[1, 2, 3\]"):
-        ctrl.stage_two_rows(np.zeros(0))
-    numpy_ctrl = RobotController(
-        0, snap.offsets[0], snap.dims, snap.gains, snap.theta_hat[0], kernel="numpy"
-    )
-    assert numpy_ctrl.rows is None
-    with pytest.raises(FormationCtrlError, match="compiled kernel"):
-        numpy_ctrl.stage_one_rows(states[0], states[1:], refv)
+    with pytest.raises(ScenarioError, match=r"controller\.params\.backend: found 'fortran'"):
+        _resolved(_with_backend("fortran"))
+    with pytest.raises(ScenarioError, match="kernel"):  # the old key is gone
+        _resolved(lambda d: d.update(backend="numpy"))

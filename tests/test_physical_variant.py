@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from formation_ctrl.control import team_control
+from formation_ctrl.controllers.do2008 import team_control
 from formation_ctrl.plants.ideal import varpi_from_omega
 from formation_ctrl.recording import read_recording
 from formation_ctrl.recording.metrics import summarize

@@ -74,9 +74,9 @@ def checked_torque(tau: object, robot: str, kind: str) -> np.ndarray:
     return out
 
 
-def call(controller: Controller, method: str, robot: str, *args: object) -> object:
+def call(controller: Controller, method: str, robot: str, kind: str, *args: object) -> object:
     """``controller.method(*args)``; an exception it raises becomes a one-line
-    :class:`ControllerError` naming the robot and the controller's kind."""
+    :class:`ControllerError` naming the robot and the controller's ``kind``."""
     try:
         return getattr(controller, method)(*args)
     except ControllerError:
@@ -84,7 +84,7 @@ def call(controller: Controller, method: str, robot: str, *args: object) -> obje
     except Exception as exc:
         first = str(exc).splitlines()[0] if str(exc) else ""
         raise ControllerError(
-            robot, controller.kind, f"{method} raised {type(exc).__name__}: {first}"
+            robot, kind, f"{method} raised {type(exc).__name__}: {first}"
         ) from exc
 
 
@@ -100,34 +100,38 @@ def stack_series(rows: Sequence[dict[str, object]]) -> dict[str, np.ndarray]:
 
 class PerRobotTeam(TeamController):
     """N per-robot :class:`Controller` objects in this process, one after the other, as a
-    team: what runs a kind without a team face (or when asked for the per-robot path)."""
+    team: what runs a kind without a team face. ``kind`` names them in errors."""
 
-    def __init__(self, controllers: Sequence[Controller], names: Sequence[str]) -> None:
+    def __init__(self, controllers: Sequence[Controller], names: Sequence[str], kind: str) -> None:
         super().__init__([c.robot for c in controllers], {})
         self.controllers = list(controllers)
         self.names = tuple(names)
+        self.kind = kind
 
     def broadcast(self, obs: TeamObservation) -> np.ndarray | None:
         sent = [
-            call(c, "broadcast", name, robot_observation(obs, i))
+            call(c, "broadcast", name, self.kind, robot_observation(obs, i))
             for i, (c, name) in enumerate(zip(self.controllers, self.names, strict=True))
         ]
         if all(s is None for s in sent):
             return None
-        return broadcasts(sent, self.names, self.controllers[0].kind)
+        return broadcasts(sent, self.names, self.kind)
 
     def step(self, obs: TeamObservation, messages: TeamMessages | None = None) -> np.ndarray:
         tau = np.empty((len(self.controllers), 2))
         for i, (c, name) in enumerate(zip(self.controllers, self.names, strict=True)):
             heard = None if messages is None else robot_messages(messages, i)
             tau[i] = checked_torque(
-                call(c, "step", name, robot_observation(obs, i), heard), name, c.kind
+                call(c, "step", name, self.kind, robot_observation(obs, i), heard), name, self.kind
             )
         return tau
 
     def series(self) -> dict[str, np.ndarray]:
         return stack_series(
-            [call(c, "series", name) for c, name in zip(self.controllers, self.names, strict=True)]
+            [
+                call(c, "series", name, self.kind)
+                for c, name in zip(self.controllers, self.names, strict=True)
+            ]
         )
 
 

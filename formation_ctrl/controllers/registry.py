@@ -111,6 +111,11 @@ class ControllerRef:
     entry: str | None = None
     base_dir: Path | None = None
 
+    @property
+    def label(self) -> str:
+        """How errors name the kind: ``do2008``, or ``python file.py:Class``."""
+        return f"{PYTHON} {self.entry}" if self.kind == PYTHON else self.kind
+
     def load(self) -> type[Controller]:
         """The class; ConfigError (one line) if it cannot be had."""
         if self.kind == PYTHON:

@@ -64,7 +64,8 @@ def build_team(
     cls = setup.ref.load()
     if cls.team is not None:
         return cls.team(setup.robots, setup.params)
-    return PerRobotTeam([cls(robot, setup.params) for robot in setup.robots], setup.names)
+    controllers = [cls(robot, setup.params) for robot in setup.robots]
+    return PerRobotTeam(controllers, setup.names, setup.ref.label)
 
 
 def team_observation(
@@ -98,7 +99,7 @@ class ControlledTeam:
 
     def __init__(self, setup: ControllerSetup, team: TeamController) -> None:
         self.setup, self.team = setup, team
-        self.kind = setup.ref.kind
+        self.kind = setup.ref.label
 
     def tick(self, obs: TeamObservation) -> TeamTick:
         n = len(self.setup.robots)

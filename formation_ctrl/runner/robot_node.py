@@ -132,7 +132,7 @@ class RobotNode:
     def __init__(
         self, ref: ControllerRef, robot: RobotInfo, params: dict[str, Any], name: str
     ) -> None:
-        self.name, self.kind = name, ref.kind
+        self.name, self.kind = name, ref.label
         self.controller = ref.load()(robot, params)
         self._obs: Observation | None = None
         self._layout: list[tuple[str, int]] | None = None
@@ -140,16 +140,18 @@ class RobotNode:
     def broadcast(self, packed: np.ndarray) -> np.ndarray:
         """``OBS`` -> ``[1, data]`` or ``[0]``."""
         self._obs = unpack_observation(packed)
-        sent = call(self.controller, "broadcast", self.name, self._obs)
+        sent = call(self.controller, "broadcast", self.name, self.kind, self._obs)
         if sent is None:
             return np.zeros(1)
         return np.concatenate([[1.0], np.asarray(sent, dtype=float).ravel()])
 
     def step(self, packed: np.ndarray) -> np.ndarray:
         """``MSG`` -> ``[tau (2), series]``."""
-        tau = call(self.controller, "step", self.name, self._obs, unpack_messages(packed))
+        tau = call(
+            self.controller, "step", self.name, self.kind, self._obs, unpack_messages(packed)
+        )
         tau = checked_torque(tau, self.name, self.kind)
-        series = call(self.controller, "series", self.name)
+        series = call(self.controller, "series", self.name, self.kind)
         values = [np.atleast_1d(np.asarray(series[name], dtype=float)).ravel() for name in series]
         if self._layout is None:
             self._layout = [(name, v.shape[0]) for name, v in zip(series, values, strict=True)]
