@@ -78,7 +78,8 @@ def scenario(
     """Three robots near their places (0 and 1 within each other's disc, 2 far away),
     the controller ``controller`` (YAML flow mapping), no gains section."""
     positions = positions or [[0.0, 0.5], [3.0, 0.5], [40.0, 0.0]]
-    return textwrap.dedent(f"""\
+    return (
+        textwrap.dedent(f"""\
         name: plugin
         horizon: {horizon}
         team:
@@ -98,7 +99,9 @@ def scenario(
           ideal: {{mode: sampled, substep: 0.002}}
         control_dt: 0.01
         record: {{rate: 100.0}}
-        """) + extra
+        """)
+        + extra
+    )
 
 
 def write(tmp_path: Path, text: str, name: str = "plugin.yaml") -> Path:

@@ -137,7 +137,7 @@ def test_observer_lyapunov_is_the_all_pairs_form(n: int) -> None:
     """The runner's Observer (its TeamLaw, b_max and pair search) gives the all-pairs (44)."""
     _, gains, pose, vel, theta_hat, offsets, ref = _team(7, n, 2.5, per_pair_b=False)
     dims = RobotDims(r=0.15, b=0.3)
-    observer = Observer((PAPER_ROBOT,) * n, offsets, np.full(n, 0.4), gains, dims, lyapunov=True)
+    observer = Observer((PAPER_ROBOT,) * n, offsets, np.full(n, 0.4), TeamLaw(gains, dims, n))
     state = TeamState(t=0.0, pose=pose, vel=vel, omega=np.zeros((n, 2)), body_vel=vel.copy())
     dense = team_control(pose, vel, theta_hat, offsets, ref, gains, dims)
     expected = _phi_II_all_pairs(
@@ -146,8 +146,7 @@ def test_observer_lyapunov_is_the_all_pairs_form(n: int) -> None:
     assert observer.phi_II(state, theta_hat, ref) == pytest.approx(expected, rel=1e-12, abs=0.0)
     tick = TeamTick(
         tau=np.zeros((n, 2)), tau_requested=np.zeros((n, 2)), saturated=np.zeros(n, bool),
-        theta_hat=theta_hat, rate=np.zeros((n, 8)), alpha_phi=np.zeros(n),
-        alpha_v=np.zeros(n), alpha_w=np.zeros(n), phi_e=np.zeros(n),
+        series={"theta_hat": theta_hat},
     )  # fmt: skip
     series = observer.series(state, tick, ref, 0, with_lyapunov=True)
     assert series.lyapunov == pytest.approx(expected, rel=1e-12, abs=0.0)

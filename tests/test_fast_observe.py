@@ -10,7 +10,6 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from formation_ctrl.control import Gains, RobotDims
 from formation_ctrl.params import PAPER_ROBOT
 from formation_ctrl.plants.base import TeamState
 from formation_ctrl.recording.gaps import distance_matrix, team_gaps
@@ -80,14 +79,11 @@ def _observer_case(n: int, seed: int):
     pose = np.column_stack([q, rng.uniform(-np.pi, np.pi, n)])
     vel = np.column_stack([rng.uniform(0.5, 2.0, n), rng.uniform(-1.0, 1.0, n)])
     state = TeamState(t=0.0, pose=pose, vel=vel, omega=np.zeros((n, 2)), body_vel=vel.copy())
-    gains = Gains(k0=0.1, k=2.0, L=4.0 * np.eye(2), Gamma=0.2 * np.eye(8), a_ij=1.0, b_ij=4.0)
     R_lo = np.full(n, 1.2)
-    observer = Observer((PAPER_ROBOT,) * n, q.copy(), R_lo, gains, RobotDims(r=0.15, b=0.3),
-                        lyapunov=False)  # fmt: skip
+    observer = Observer((PAPER_ROBOT,) * n, q.copy(), R_lo, None)
     tick = TeamTick(
         tau=np.zeros((n, 2)), tau_requested=np.zeros((n, 2)), saturated=np.zeros(n, bool),
-        theta_hat=np.tile(PAPER_ROBOT.Theta, (n, 1)), rate=np.zeros((n, 8)),
-        alpha_phi=np.zeros(n), alpha_v=np.zeros(n), alpha_w=np.zeros(n), phi_e=np.zeros(n),
+        series={"theta_hat": np.tile(PAPER_ROBOT.Theta, (n, 1))},
     )  # fmt: skip
     return observer, state, tick, R_lo
 
@@ -118,8 +114,7 @@ def test_unrecorded_tick_gaps_from_the_sensing_pairs_are_team_gaps(n: int, R_hi:
     from formation_ctrl.sensing import neighbours
 
     observer, state, tick, R_lo = _observer_case(n, 0)
-    observer = Observer((PAPER_ROBOT,) * n, observer.offsets, R_lo, observer.gains,
-                        observer.dims, lyapunov=False, R_hi=np.full(n, R_hi))  # fmt: skip
+    observer = Observer((PAPER_ROBOT,) * n, observer.offsets, R_lo, None, R_hi=np.full(n, R_hi))
     in_range = neighbours(state.pose[:, :2], np.full(n, R_hi))
     series = observer.series(state, tick, Sinusoid().sample(0.0), 0, with_lyapunov=False,
                              gap_all=False, in_range=in_range)  # fmt: skip

@@ -267,5 +267,5 @@ def test_scenario_backend_param():
                                                                              p=None)))  # fmt: skip
     with pytest.raises(ScenarioError, match=r"controller\.params\.backend: found 'fortran'"):
         _resolved(_with_backend("fortran"))
-    with pytest.raises(ScenarioError, match="kernel"):  # the old key is gone
-        _resolved(lambda d: d.update(backend="numpy"))
+    with pytest.raises(ScenarioError, match="kernel: unknown key 'kernel'"):  # the old key
+        _resolved(lambda d: d.update({"kernel": "numpy"}))

@@ -96,7 +96,6 @@ def synthetic_ticks(t: np.ndarray, b: np.ndarray) -> list[TickSeries]:
             q_d=q_d[k],
             position_error=err[k],
             heading_error=heading_error[k],
-            theta_hat=theta_true * (1.0 + math.exp(-t[k])),
             theta_true=theta_true,
             distances=distances[k],
             min_gap=float(pair_gaps[k].min()),
@@ -107,9 +106,11 @@ def synthetic_ticks(t: np.ndarray, b: np.ndarray) -> list[TickSeries]:
             slip=slip[k],
             safety_violations=int(np.count_nonzero(pair_gaps[k] < 0.0)),
             contacts=int(np.count_nonzero(pair_gaps[k] < -0.02)),
-            alpha_phi=np.zeros(N),
-            alpha_v=np.full(N, U),
-            alpha_w=np.zeros(N),
+            controller={
+                "theta_hat": theta_true * (1.0 + math.exp(-t[k])),
+                "alpha": np.column_stack([np.zeros(N), np.full(N, U), np.zeros(N)]),
+            },
+            controller_columns={"alpha": ("alpha_phi", "alpha_v", "alpha_w")},
         )
         for k in range(K)
     ]
@@ -191,7 +192,7 @@ def test_series_round_trip(safe_data):
     np.testing.assert_allclose(d.tau[k], expected.tau, rtol=1e-12)
     np.testing.assert_allclose(d.tau_requested[k], expected.tau_requested, rtol=1e-12)
     np.testing.assert_allclose(d.vel[k], expected.vel, rtol=1e-12)
-    np.testing.assert_allclose(d.theta_hat[k], expected.theta_hat, rtol=1e-12)
+    np.testing.assert_allclose(d.theta_hat[k], expected.controller["theta_hat"], rtol=1e-12)
     np.testing.assert_allclose(d.distances[k], expected.distances, rtol=1e-12)
     np.testing.assert_allclose(d.slip[k], expected.slip, rtol=1e-12)
     np.testing.assert_allclose(d.alpha[k], np.column_stack([np.zeros(N), np.full(N, U),
@@ -297,7 +298,7 @@ def test_a_sample_of_close_pairs_records_the_full_distances():
         series[name] = TickSeries(
             pose=np.column_stack([q, z1]), vel=z2, tau=z2, tau_requested=z2,
             ref_q_od=np.zeros(2), ref_phi_od=0.0, q_d=q, position_error=z2, heading_error=z1,
-            theta_hat=np.zeros((n, 8)), distances=gaps.distances, min_gap=gaps.min_gap,
+            distances=gaps.distances, min_gap=gaps.min_gap,
             log10_gap_all=math.nan, negative_gaps=gaps.negative_gaps, lyapunov=math.nan,
             saturated=np.zeros(n, dtype=bool), slip=z1, safety_violations=0, contacts=0,
         )  # fmt: skip
@@ -305,7 +306,7 @@ def test_a_sample_of_close_pairs_records_the_full_distances():
     window = (0.0, (0.0, 2.0, 0.0), 0, 0, 0.0, 0.0, 0.0)
     rows = {}
     for name, s in series.items():
-        buffer = SampleBuffer(n, 1, with_alpha=False, focus=n - 1)
+        buffer = SampleBuffer(n, 1, controller=[], focus=n - 1)
         buffer.append(0.0, s, window)
         rows[name] = buffer.distances[0]
     np.testing.assert_array_equal(rows["close"], rows["dense"])
@@ -423,10 +424,11 @@ def test_logging_cost_per_tick_for_ten_robots(tmp_path):
             pose=np.column_stack([q, rng.standard_normal(n)]), vel=rng.standard_normal((n, 2)),
             tau=rng.standard_normal((n, 2)), tau_requested=rng.standard_normal((n, 2)),
             ref_q_od=q_od, ref_phi_od=0.1, q_d=q_od + offsets, position_error=q - q_od - offsets,
-            heading_error=rng.standard_normal(n), theta_hat=rng.standard_normal((n, 8)),
+            heading_error=rng.standard_normal(n),
             distances=gaps.distances, min_gap=gaps.min_gap, log10_gap_all=gaps.log10_gap_all,
             negative_gaps=gaps.negative_gaps, lyapunov=1.0, saturated=rng.random(n) > 0.5,
-            slip=rng.random(n), safety_violations=0, contacts=0)))
+            slip=rng.random(n), safety_violations=0, contacts=0,
+            controller={"theta_hat": rng.standard_normal((n, 8))})))
     path = tmp_path / "cost.rrd"
     rec = Recorder(path, scenario_name="cost", scenario_text="", version="0", plant="p",
                    names=[f"robot_{i:02d}" for i in range(n)], R_lo=r_lo, R_hi=np.full(n, 5.0),
@@ -489,7 +491,7 @@ def test_a_large_team_records_only_the_focus_robots_distances(tmp_path):
         rec.log_tick(t, TickSeries(
             pose=np.column_stack([q, z1]), vel=z2, tau=z2, tau_requested=z2,
             ref_q_od=np.zeros(2), ref_phi_od=0.0, q_d=offsets, position_error=q - offsets,
-            heading_error=z1, theta_hat=np.zeros((n, 8)), distances=gaps.distances,
+            heading_error=z1, distances=gaps.distances,
             min_gap=gaps.min_gap, log10_gap_all=gaps.log10_gap_all,
             negative_gaps=gaps.negative_gaps, lyapunov=math.nan, saturated=z1 > 0.0, slip=z1,
             safety_violations=0, contacts=0, min_gap_pair=gaps.min_gap_pair))  # fmt: skip

@@ -195,26 +195,24 @@ def test_smooth_bump_scenario_runs(tmp_path: Path) -> None:
     assert np.max(np.abs(s.tau[:, 0] - p.tau[:, 0])) > 1e-6
 
 
-@pytest.mark.parametrize("kernel", ["numpy", "compiled"])
-def test_a_collided_pair_poisons_only_its_own_outputs(kernel: str) -> None:
+@pytest.mark.parametrize("backend", ["numpy", "compiled"])
+def test_a_collided_pair_poisons_only_its_own_outputs(backend: str) -> None:
     """Robots 0 and 1 at 1 m (inside a_ij = 3.6 m: beta' = -inf, the law is undefined for
     them); robot 2 hears nobody, so its exchange-2 slot is padding. Padding carries zeros,
     never robot 0's non-finite values: robot 2's torques stay finite in both kernels."""
-    from formation_ctrl.runner.controllers import TeamSetup, VectorisedTeam
-    from formation_ctrl.runner.run import adaptation_options
+    import dataclasses
+
+    from formation_ctrl.runner.controllers import ControlledTeam, build_team, team_observation
     from formation_ctrl.sensing import Channel, neighbours
 
     sc = load_scenario(Path(__file__).resolve().parents[1] / "scenarios" / "smoke.yaml").resolve()
     pose = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [20.0, 0.0, 0.0]])
     vel = np.tile([1.0, 0.0], (3, 1))
-    setup = TeamSetup(
-        offsets=sc.offsets, dims=sc.dims, gains=sc.gains, theta_hat0=sc.theta_hat0,
-        torque_limit=None, adaptation=adaptation_options(sc), control_dt=0.002,
-        names=sc.names, kernel=kernel,
-    )  # fmt: skip
+    setup = dataclasses.replace(sc.controller, params={**sc.controller.params, "backend": backend})
     heard = Channel().transmit(0, neighbours(pose[:, :2], sc.R_hi), pose, vel, sc.offsets)
     assert list(heard.heard.count) == [1, 1, 0]
     with np.errstate(all="ignore"):
-        tick = VectorisedTeam(setup).tick(heard, pose, vel, sc.reference.sample(0.0))
+        obs = team_observation(0.0, heard, pose, vel, sc.reference.sample(0.0))
+        tick = ControlledTeam(setup, build_team(setup)).tick(obs)
     assert not np.isfinite(tick.tau_requested[:2]).all()
     assert np.isfinite(tick.tau_requested[2]).all()

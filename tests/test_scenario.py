@@ -217,9 +217,9 @@ def test_json_schema_exports_every_top_level_key():
     props = set(schema["properties"])
     assert {
         "name", "seed", "horizon", "team", "formation", "reference", "gains", "plant",
-        "control_dt", "torque_limit", "adaptation", "sensing", "faults", "record",
+        "control_dt", "torque_limit", "adaptation", "sensing", "faults", "record", "controller",
     } <= props  # fmt: skip
-    assert set(schema["required"]) == {"name", "horizon", "team", "formation", "reference", "gains"}
+    assert set(schema["required"]) == {"name", "horizon", "team", "formation", "reference"}
     assert schema["additionalProperties"] is False
     assert all(
         d.get("additionalProperties") is False

@@ -236,7 +236,7 @@ def _resolve(
     ref = _controller_ref(spec, sc.base_dir, src)
     paper = ref.kind == PAPER_KIND
     if paper and g is None:
-        raise ScenarioError(src, ("gains",), "missing", "the gains of the do2008 controller "
+        raise ScenarioError(src, ("gains",), "missing", "required for controller.kind do2008 "
                             "(k0, k, L, Gamma; eq. 22, 25, 38, 46)")  # fmt: skip
     if paper:
         _check_do2008_params(spec.controller.params, g.bump, src)

@@ -18,8 +18,10 @@ from formation_ctrl.errors import ConfigError, FormationCtrlError
 def _robots(snap, control_dt=None):
     n = snap.pose.shape[0]
     r, b = snap.dims.team(n)
-    return [RobotInfo(i, f"r{i}", snap.offsets[i], float(r[i]), float(b[i]), 1.0, 5.0, None,
-                      control_dt) for i in range(n)]  # fmt: skip
+    return [
+        RobotInfo(i, f"r{i}", snap.offsets[i], float(r[i]), float(b[i]), 1.0, 5.0, None, control_dt)
+        for i in range(n)
+    ]
 
 
 def _params(snap, backend=None):
@@ -64,9 +66,12 @@ def test_per_robot_equals_team(seed, backend):
         for name in (*LAW_OUTPUTS, "v_ie", "w_ie"):
             want = getattr(team, name)[i]
             np.testing.assert_allclose(
-                _law_output(c, name), want, rtol=1e-12,
-                atol=1e-12 * max(1.0, np.abs(want).max()), err_msg=name,
-            )  # fmt: skip
+                _law_output(c, name),
+                want,
+                rtol=1e-12,
+                atol=1e-12 * max(1.0, np.abs(want).max()),
+                err_msg=name,
+            )
         assert sent[i, 0] == team.alpha_v[i]
 
 
@@ -84,8 +89,15 @@ def test_team_face_equals_per_robot_face_bit_for_bit(backend):
         j = np.flatnonzero(nbr[i])
         index[i, : j.size] = j
     idx = np.where(index >= 0, index, 0)
-    obs = TeamObservation(0.0, snap.pose, snap.vel, snap.ref, TeamNeighbours(
-        index=index, pose=snap.pose[idx], vel=snap.vel[idx], offset=snap.offsets[idx]))  # fmt: skip
+    obs = TeamObservation(
+        0.0,
+        snap.pose,
+        snap.vel,
+        snap.ref,
+        TeamNeighbours(
+            index=index, pose=snap.pose[idx], vel=snap.vel[idx], offset=snap.offsets[idx]
+        ),
+    )
     ctrls, _, _ = _robot_outputs(snap, nbr, backend, control_dt=0.01)
     for tick in range(2):
         tau = exchange(team, obs)
@@ -95,7 +107,8 @@ def test_team_face_equals_per_robot_face_bit_for_bit(backend):
             for i, c in enumerate(ctrls):
                 o = _observation(snap, nbr, i)
                 np.testing.assert_array_equal(
-                    c.step(o, Messages(o.neighbours.index, sent[o.neighbours.index])), tau[i])
+                    c.step(o, Messages(o.neighbours.index, sent[o.neighbours.index])), tau[i]
+                )
         for i, c in enumerate(ctrls):
             for name, value in c.series().items():
                 np.testing.assert_array_equal(value, series[name][i], err_msg=name)
@@ -120,8 +133,9 @@ def test_sampled_control_moves_theta_hat_continuous_does_not():
     team = team_control(*snap.args())
     ctrls, _, _ = _robot_outputs(snap, team.neighbours, control_dt=1e-3)
     np.testing.assert_array_equal(ctrls[0].series()["theta_hat"], snap.theta_hat[0])
-    np.testing.assert_array_equal(ctrls[0].theta_hat,
-                                  snap.theta_hat[0] + 1e-3 * team.theta_hat_dot[0])  # fmt: skip
+    np.testing.assert_array_equal(
+        ctrls[0].theta_hat, snap.theta_hat[0] + 1e-3 * team.theta_hat_dot[0]
+    )
     ctrls, _, _ = _robot_outputs(snap, team.neighbours, control_dt=None)
     np.testing.assert_array_equal(ctrls[0].theta_hat, snap.theta_hat[0])
 

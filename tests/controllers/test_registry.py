@@ -33,8 +33,11 @@ def test_builtins_resolve_lazily():
 
 
 def _flow(kind: str = "python", entry: str | None = None, params: str = "{}") -> str:
-    return f"{{kind: {kind}, entry: '{entry}', params: {params}}}" if entry else \
-        f"{{kind: {kind}, params: {params}}}"  # fmt: skip
+    return (
+        f"{{kind: {kind}, entry: '{entry}', params: {params}}}"
+        if entry
+        else f"{{kind: {kind}, params: {params}}}"
+    )
 
 
 BAD = {
@@ -44,8 +47,10 @@ BAD = {
     "import error inside": (_flow(entry="ctl/broken.py:Follow"), "raised ZeroDivisionError"),
     "no such module": (_flow(entry="no_such_module_x:Follow"), "cannot import"),
     "no colon": (_flow(entry="ctl/follow.py"), "expected 'path/to/file.py:Class'"),
-    "params refused": (_flow(entry="ctl/follow.py:Follow", params="{gian: 1}"),
-                       r"controller\.params: Follow refused them: unknown params \['gian'\]"),
+    "params refused": (
+        _flow(entry="ctl/follow.py:Follow", params="{gian: 1}"),
+        r"controller\.params: Follow refused them: unknown params \['gian'\]",
+    ),
     "unknown kind": (_flow(kind="nope"), r"controller\.kind: unknown controller kind 'nope'"),
     "python without entry": (_flow(), r"controller\.entry: kind python needs an entry"),
 }
@@ -72,7 +77,7 @@ def test_gains_are_required_for_do2008_only(tmp_path, capsys):
     path = write(tmp_path, scenario(controller="{kind: do2008}"))
     assert main(["run", str(path), "--check"]) == 2
     err = capsys.readouterr().err
-    assert "plugin.yaml: gains: missing; the gains of the do2008 controller" in err
+    assert "plugin.yaml: gains: missing; required for controller.kind do2008" in err
     assert load_scenario(write(tmp_path, scenario(), "ok.yaml")).resolve().gains is None
 
 

@@ -29,8 +29,9 @@ def _run(tmp_path: Path, text: str, name: str, **kwargs):
 
 def _same(a, b) -> None:
     for name in ("pose", "vel", "tau", "tau_requested", "position_error"):
-        np.testing.assert_allclose(getattr(a, name), getattr(b, name), rtol=0, atol=1e-9,
-                                   err_msg=name)  # fmt: skip
+        np.testing.assert_allclose(
+            getattr(a, name), getattr(b, name), rtol=0, atol=1e-9, err_msg=name
+        )
     assert set(a.controller) == set(b.controller) == {"error", "ticks"}
     for name in a.controller:
         np.testing.assert_allclose(a.controller[name], b.controller[name], atol=1e-12)
@@ -54,9 +55,12 @@ def test_python_controller_in_process_per_robot_and_processes_agree(plant, tmp_p
 
 @pytest.mark.parametrize(
     ("fail", "what"),
-    [("raise", "step raised RuntimeError: boom"), ("nan", "non-finite torque"),
-     ("shape", "step returned shape (3,), not (2,) wheel torques")],
-)  # fmt: skip
+    [
+        ("raise", "step raised RuntimeError: boom"),
+        ("nan", "non-finite torque"),
+        ("shape", "step returned shape (3,), not (2,) wheel torques"),
+    ],
+)
 @pytest.mark.parametrize("processes", [False, True], ids=["in-process", "processes"])
 def test_misbehaving_controller_stops_the_run(fail, what, processes, tmp_path):
     params = f"{{fail: {fail}, at: 3}}"
@@ -64,8 +68,11 @@ def test_misbehaving_controller_stops_the_run(fail, what, processes, tmp_path):
     outcome, data = _run(tmp_path, text, fail, processes=processes, process_timeout=5.0)
     assert outcome.status == "stopped" and outcome.exit_code == 1
     assert what in outcome.reason and "python" in outcome.reason
-    assert ("robot_01" in outcome.reason) or ("(robot_01)" in outcome.reason) or \
-        (data.names[1] in outcome.reason)  # fmt: skip
+    assert (
+        ("robot_01" in outcome.reason)
+        or ("(robot_01)" in outcome.reason)
+        or (data.names[1] in outcome.reason)
+    )
     assert data.status == "stopped" and data.stop_reason == outcome.reason
     assert outcome.ticks == 2  # ticks 0, 1 ran; the third step failed
     assert data.time.size >= 2

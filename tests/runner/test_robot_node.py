@@ -1,0 +1,103 @@
+"""The wire format of a robot's controller in its own process: observations and messages
+as raw float64 vectors round-trip field by field, and a RobotNode fed those vectors gives
+exactly what its controller gives on the objects."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from control_snapshots import random_snapshot
+
+from formation_ctrl.controllers import RobotInfo
+from formation_ctrl.controllers.base import TeamMessages, TeamNeighbours, TeamObservation
+from formation_ctrl.controllers.do2008 import Do2008
+from formation_ctrl.controllers.exchange import robot_messages, robot_observation, route
+from formation_ctrl.controllers.registry import ControllerRef
+from formation_ctrl.runner.robot_node import (
+    RobotNode,
+    pack_messages,
+    pack_observations,
+    unpack_messages,
+    unpack_observation,
+)
+from formation_ctrl.sensing import gather, neighbours
+
+
+def _team(seed: int = 3, n: int = 5):
+    snap = random_snapshot(seed, n=n)
+    in_range = neighbours(snap.pose[:, :2], 6.0)
+    assert in_range.n_links > 0
+    nb = TeamNeighbours(
+        index=in_range.index,
+        pose=gather(in_range, snap.pose),
+        vel=gather(in_range, snap.vel),
+        offset=gather(in_range, snap.offsets),
+    )
+    return snap, TeamObservation(0.25, snap.pose, snap.vel, snap.ref, nb)
+
+
+def _same_observation(a, b) -> None:
+    assert a.t == b.t
+    for name in ("pose", "vel"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+    for name in ("q_od", "q_od_dot", "q_od_ddot", "phi_od", "u_od", "u_od_ddot"):
+        np.testing.assert_array_equal(getattr(a.ref, name), getattr(b.ref, name))
+    for name in ("index", "pose", "vel", "offset"):
+        np.testing.assert_array_equal(getattr(a.neighbours, name), getattr(b.neighbours, name))
+
+
+def test_observations_and_messages_round_trip():
+    _, obs = _team()
+    flat, bounds = pack_observations(obs)
+    assert flat.dtype == np.float64 and flat.ndim == 1
+    sent = np.random.default_rng(0).standard_normal((5, 3))
+    msgs = route(obs.neighbours.index, sent)
+    mflat, mbounds = pack_messages(msgs, 5)
+    for i in range(5):
+        _same_observation(
+            unpack_observation(flat[bounds[i] : bounds[i + 1]]), robot_observation(obs, i)
+        )
+        got, want = unpack_messages(mflat[mbounds[i] : mbounds[i + 1]]), robot_messages(msgs, i)
+        np.testing.assert_array_equal(got.index, want.index)
+        np.testing.assert_array_equal(got.data, want.data)
+    none, _ = pack_messages(None, 5)
+    assert unpack_messages(none[:1]) is None
+
+
+@pytest.mark.parametrize("backend", ["numpy", "compiled"])
+def test_robot_node_equals_its_controller_on_objects(backend):
+    snap, obs = _team()
+    n = 5
+    r, b = snap.dims.team(n)
+    robots = [
+        RobotInfo(i, f"r{i}", snap.offsets[i], float(r[i]), float(b[i]), 1.0, 6.0, 0.5, 0.002)
+        for i in range(n)
+    ]
+    params = {"gains": snap.gains, "theta_hat0": snap.theta_hat, "backend": backend}
+    nodes = [RobotNode(ControllerRef("do2008"), robot, params, robot.name) for robot in robots]
+    ctrls = [Do2008(robot, params) for robot in robots]
+    flat, bounds = pack_observations(obs)
+    replies = np.array(
+        [node.broadcast(flat[bounds[i] : bounds[i + 1]]) for i, node in enumerate(nodes)]
+    )
+    sent = np.array([c.broadcast(robot_observation(obs, i)) for i, c in enumerate(ctrls)])
+    assert np.all(replies[:, 0] == 1.0)
+    np.testing.assert_array_equal(replies[:, 1:], sent)
+    msgs = route(obs.neighbours.index, sent)
+    mflat, mbounds = pack_messages(msgs, n)
+    for i in range(n):
+        out = nodes[i].step(mflat[mbounds[i] : mbounds[i + 1]])
+        tau = ctrls[i].step(robot_observation(obs, i), robot_messages(msgs, i))
+        series = ctrls[i].series()
+        np.testing.assert_array_equal(out[:2], tau)
+        np.testing.assert_array_equal(out[2:10], series["theta_hat"])
+        np.testing.assert_array_equal(out[10:13], series["alpha"])
+        assert nodes[i].series_layout() == [("theta_hat", 8), ("alpha", 3)]
+        np.testing.assert_array_equal(nodes[i].controller.theta_hat, ctrls[i].theta_hat)
+
+
+def test_messages_of_padding_are_zeros_never_another_robots():
+    index = np.array([[1, -1], [-1, -1]])
+    msgs = route(index, np.array([[np.nan, np.inf], [2.0, 3.0]]))
+    np.testing.assert_array_equal(msgs.data, [[[2.0, 3.0], [0.0, 0.0]], [[0.0, 0.0], [0.0, 0.0]]])
+    assert isinstance(msgs, TeamMessages)
