@@ -20,6 +20,7 @@ from formation_ctrl.controllers.base import (
     Messages,
     NeighbourStates,
     Observation,
+    SensedObstacles,
     TeamController,
     TeamMessages,
     TeamObservation,
@@ -41,21 +42,40 @@ def exchange(team: TeamController, obs: TeamObservation) -> np.ndarray:
     return team.step(obs, messages)
 
 
-def robot_observation(obs: TeamObservation, i: int) -> Observation:
-    """Robot ``i``'s :class:`Observation` from the team's: its own state and the senders
+_NO_OBSTACLES = SensedObstacles()
+"""Every robot's obstacles until the world has some (immutable: one instance serves all)."""
+
+
+def robot_observations(obs: TeamObservation) -> list[Observation]:
+    """Every robot's :class:`Observation` from the team's: its own state and the senders
     it heard (their slots without the padding)."""
     nb = obs.neighbours
-    c = int(np.count_nonzero(nb.index[i] >= 0))
-    heard = NeighbourStates(
-        index=nb.index[i, :c], pose=nb.pose[i, :c], vel=nb.vel[i, :c], offset=nb.offset[i, :c]
-    )
-    return Observation(t=obs.t, pose=obs.pose[i], vel=obs.vel[i], ref=obs.ref, neighbours=heard)
+    counts = np.count_nonzero(nb.index >= 0, axis=1).tolist()
+    return [
+        Observation(
+            t=obs.t,
+            pose=obs.pose[i],
+            vel=obs.vel[i],
+            ref=obs.ref,
+            obstacles=_NO_OBSTACLES,
+            neighbours=NeighbourStates(
+                index=nb.index[i, :c],
+                pose=nb.pose[i, :c],
+                vel=nb.vel[i, :c],
+                offset=nb.offset[i, :c],
+            ),
+        )
+        for i, c in enumerate(counts)
+    ]
 
 
-def robot_messages(messages: TeamMessages, i: int) -> Messages:
-    """Robot ``i``'s :class:`Messages` from the team's (its real slots)."""
-    c = int(np.count_nonzero(messages.index[i] >= 0))
-    return Messages(index=messages.index[i, :c], data=messages.data[i, :c])
+def robot_messages(messages: TeamMessages) -> list[Messages]:
+    """Every robot's :class:`Messages` from the team's (its real slots)."""
+    counts = np.count_nonzero(messages.index >= 0, axis=1).tolist()
+    return [
+        Messages(index=messages.index[i, :c], data=messages.data[i, :c])
+        for i, c in enumerate(counts)
+    ]
 
 
 def checked_torque(tau: object, robot: str, kind: str) -> np.ndarray:
@@ -107,23 +127,25 @@ class PerRobotTeam(TeamController):
         self.controllers = list(controllers)
         self.names = tuple(names)
         self.kind = kind
+        self._obs: tuple[TeamObservation | None, list[Observation]] = (None, [])
 
     def broadcast(self, obs: TeamObservation) -> np.ndarray | None:
+        self._obs = (obs, robot_observations(obs))
         sent = [
-            call(c, "broadcast", name, self.kind, robot_observation(obs, i))
-            for i, (c, name) in enumerate(zip(self.controllers, self.names, strict=True))
+            call(c, "broadcast", name, self.kind, o)
+            for c, name, o in zip(self.controllers, self.names, self._obs[1], strict=True)
         ]
         if all(s is None for s in sent):
             return None
         return broadcasts(sent, self.names, self.kind)
 
     def step(self, obs: TeamObservation, messages: TeamMessages | None = None) -> np.ndarray:
+        mine = self._obs[1] if self._obs[0] is obs else robot_observations(obs)
+        heard = [None] * len(mine) if messages is None else robot_messages(messages)
         tau = np.empty((len(self.controllers), 2))
         for i, (c, name) in enumerate(zip(self.controllers, self.names, strict=True)):
-            heard = None if messages is None else robot_messages(messages, i)
-            tau[i] = checked_torque(
-                call(c, "step", name, self.kind, robot_observation(obs, i), heard), name, self.kind
-            )
+            step = call(c, "step", name, self.kind, mine[i], heard[i])
+            tau[i] = checked_torque(step, name, self.kind)
         return tau
 
     def series(self) -> dict[str, np.ndarray]:

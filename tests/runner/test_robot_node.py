@@ -11,7 +11,7 @@ from control_snapshots import random_snapshot
 from formation_ctrl.controllers import RobotInfo
 from formation_ctrl.controllers.base import TeamMessages, TeamNeighbours, TeamObservation
 from formation_ctrl.controllers.do2008 import Do2008
-from formation_ctrl.controllers.exchange import robot_messages, robot_observation, route
+from formation_ctrl.controllers.exchange import robot_messages, robot_observations, route
 from formation_ctrl.controllers.registry import ControllerRef
 from formation_ctrl.runner.robot_node import (
     RobotNode,
@@ -55,9 +55,9 @@ def test_observations_and_messages_round_trip():
     mflat, mbounds = pack_messages(msgs, 5)
     for i in range(5):
         _same_observation(
-            unpack_observation(flat[bounds[i] : bounds[i + 1]]), robot_observation(obs, i)
+            unpack_observation(flat[bounds[i] : bounds[i + 1]]), robot_observations(obs)[i]
         )
-        got, want = unpack_messages(mflat[mbounds[i] : mbounds[i + 1]]), robot_messages(msgs, i)
+        got, want = unpack_messages(mflat[mbounds[i] : mbounds[i + 1]]), robot_messages(msgs)[i]
         np.testing.assert_array_equal(got.index, want.index)
         np.testing.assert_array_equal(got.data, want.data)
     none, _ = pack_messages(None, 5)
@@ -80,14 +80,14 @@ def test_robot_node_equals_its_controller_on_objects(backend):
     replies = np.array(
         [node.broadcast(flat[bounds[i] : bounds[i + 1]]) for i, node in enumerate(nodes)]
     )
-    sent = np.array([c.broadcast(robot_observation(obs, i)) for i, c in enumerate(ctrls)])
+    sent = np.array([c.broadcast(robot_observations(obs)[i]) for i, c in enumerate(ctrls)])
     assert np.all(replies[:, 0] == 1.0)
     np.testing.assert_array_equal(replies[:, 1:], sent)
     msgs = route(obs.neighbours.index, sent)
     mflat, mbounds = pack_messages(msgs, n)
     for i in range(n):
         out = nodes[i].step(mflat[mbounds[i] : mbounds[i + 1]])
-        tau = ctrls[i].step(robot_observation(obs, i), robot_messages(msgs, i))
+        tau = ctrls[i].step(robot_observations(obs)[i], robot_messages(msgs)[i])
         series = ctrls[i].series()
         np.testing.assert_array_equal(out[:2], tau)
         np.testing.assert_array_equal(out[2:10], series["theta_hat"])

@@ -59,8 +59,10 @@ class Do2008Team(TeamController, ContinuousTime):
 
 
 class Do2008(Controller):
-    """Robot ``robot.index``'s controller of [Do2008], eq. (15)-(46), with the two
-    exchanges of equations.md §6 (``params``: :class:`.params.Do2008Params`)."""
+    """The paper's formation-tracking law, eq. (15)-(46) of [Do2008] (the default kind).
+
+    Robot ``robot.index``'s controller with the two exchanges of equations.md §6
+    (``params``: :class:`.params.Do2008Params`)."""
 
     kind = "do2008"
     team = Do2008Team
