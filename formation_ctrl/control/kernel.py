@@ -90,14 +90,6 @@ def ref_vector_of(
     return np.concatenate((*q_od_to_ddot, q_od_dddot, scalars))
 
 
-def _c(x) -> np.ndarray:
-    """``x`` as a writable C-ordered float array (one compiled signature for every caller)."""
-    x = np.asarray(x, dtype=float)
-    if x.flags.c_contiguous and x.flags.writeable:
-        return x
-    return np.array(x, dtype=float, order="C")
-
-
 @jit
 def _stage_one_rows(
     pose, vel, offset, mask, nq, nphi, nv, na, nb, refv, k0, psi_kind, p, K, binom,
@@ -184,36 +176,10 @@ def stage_one(
     """Stage I of [Do2008], eq. (15)-(30) and the first line of (42), compiled.
 
     Arguments and result as :func:`.stage_one.stage_one` (M robots, padded neighbours);
-    ``psi`` arctan or tanh, ``bump`` polynomial (:func:`supports`).
+    ``psi`` arctan or tanh, ``bump`` polynomial (:func:`supports`). Fresh arrays: a
+    :class:`Workspace` of its own.
     """
-    if not supports(psi, bump):
-        raise ConfigError(
-            f"compiled kernel: implements the polynomial bump and psi arctan/tanh, not "
-            f"{bump!r} with psi {psi.name!r}"
-        )
-    mask = np.ascontiguousarray(nb.mask, dtype=np.bool_)
-    M, Kn = mask.shape
-    pairs = PairTerms(
-        q_ij=np.empty((M, Kn, 2)), beta1=np.empty((M, Kn)), beta2=np.empty((M, Kn)),
-        beta3=np.empty((M, Kn)),
-    )  # fmt: skip
-    heading_j, vartheta_ij = np.empty((M, Kn, 2)), np.empty((M, Kn, 2))
-    vec = [np.empty((M, 2)) for _ in range(10)]
-    sca = [np.empty(M) for _ in range(6)]
-    _stage_one_rows(
-        _c(pose), _c(vel), _c(offset), mask, _c(nb.q), _c(nb.phi), _c(nb.v), _c(nb.a),
-        _c(nb.b), ref_vector(ref), float(k0), psi_code(psi),
-        bump.p, bump._K, bump._binom, False, pairs.q_ij, pairs.beta1, pairs.beta2, pairs.beta3,
-        heading_j, vartheta_ij, *vec, *sca,
-    )  # fmt: skip
-    Omega, Psi_, Psi1, Psi2, u, heading, Omega_dot, u_dot, g, c = vec
-    u_sq, alpha_phi, alpha_v, phi_ie, alpha_phi_dot, alpha_v_dot = sca
-    return StageOne(
-        pairs=pairs, Omega=Omega, Psi=Psi_, Psi1=Psi1, Psi2=Psi2, u=u, u_sq=u_sq,
-        alpha_phi=alpha_phi, alpha_v=alpha_v, phi_ie=phi_ie, heading=heading,
-        heading_j=heading_j, vartheta_ij=vartheta_ij, Omega_dot=Omega_dot, u_dot=u_dot,
-        alpha_phi_dot=alpha_phi_dot, alpha_v_dot=alpha_v_dot, g=g, c=c,
-    )  # fmt: skip
+    return Workspace(*np.shape(nb.mask)).stage_one(pose, vel, offset, nb, ref, k0, psi, bump)
 
 
 @jit
@@ -352,27 +318,146 @@ def stage_two(
 
     Arguments and result as :func:`.stage_two.stage_two`: ``s1`` this tick's Stage I (from
     either implementation), ``nb`` exchange 1 and ``heard`` exchange 2 in the padded layout.
+    Fresh arrays: a :class:`Workspace` of its own.
     """
-    mask = np.ascontiguousarray(nb.mask, dtype=np.bool_)
-    M = mask.shape[0]
-    n_theta = theta_hat.shape[1]
-    pairs = s1.pairs
-    sca = [np.empty(M) for _ in range(4)]
-    varpi_ie, Phi, sigma, tau = np.empty((M, 2)), np.empty((M, 2, n_theta)), np.empty((M, 2)), \
-        np.empty((M, 2))  # fmt: skip
-    theta_hat_dot = np.empty((M, n_theta))
-    _stage_two_rows(
-        _c(vel), mask, _c(nb.w), _c(heard.alpha_v), _c(heard.alpha_v_dot), _c(heard.c),
-        _c(theta_hat), ref_vector(ref), float(k0), _c(k), _c(L), _c(Gamma), _c(r), _c(b),
-        _c(pairs.q_ij), _c(pairs.beta1), _c(pairs.beta2), _c(pairs.beta3), _c(s1.heading_j),
-        _c(s1.vartheta_ij), _c(s1.Omega), _c(s1.Psi), _c(s1.Psi1), _c(s1.Psi2), _c(s1.u),
-        _c(s1.heading), _c(s1.Omega_dot), _c(s1.u_dot), _c(s1.c), _c(s1.u_sq),
-        _c(s1.alpha_phi), _c(s1.alpha_v), _c(s1.phi_ie), _c(s1.alpha_phi_dot),
-        _c(s1.alpha_v_dot), *sca, varpi_ie, Phi, sigma, tau, theta_hat_dot,
-    )  # fmt: skip
-    alpha_w, alpha_w_dot, phi_ie_dot, D_nu_alpha_phi = sca
-    return StageTwo(
-        alpha_w=alpha_w, alpha_w_dot=alpha_w_dot, phi_ie_dot=phi_ie_dot,
-        D_nu_alpha_phi=D_nu_alpha_phi, varpi_ie=varpi_ie, regressor=Phi, sigma=sigma, tau=tau,
-        theta_hat_dot=theta_hat_dot,
-    )  # fmt: skip
+    return Workspace(*np.shape(nb.mask)).stage_two(
+        s1, vel, nb, heard, theta_hat, ref, k0, k, L, Gamma, r, b
+    )
+
+
+class Workspace:
+    """The arrays of the compiled stages for M robots with K neighbour slots, allocated
+    once: a caller that evaluates the law every tick (the do2008 controller) keeps one per
+    K, so that a call copies its inputs into place and runs the loop, without the ~50
+    allocations and conversions per call of a fresh evaluation. :meth:`stage_one` and
+    :meth:`stage_two` take and return what :func:`stage_one` and :func:`stage_two` do; the
+    returned arrays are this workspace's, overwritten by its next call (copy what you
+    keep). The gains ``k, L, Gamma, r, b`` are copied in once while the same arrays are
+    passed, and Stage II reuses Stage I's reference vector for the same sample: change
+    neither in place between calls."""
+
+    def __init__(self, M: int, K: int) -> None:
+        self.M, self.K = M, K
+        e = np.empty
+        self.pose, self.vel, self.offset = e((M, 3)), e((M, 2)), e((M, 2))
+        self.mask = np.zeros((M, K), dtype=np.bool_)
+        self.nq, self.nphi, self.nv, self.nw = e((M, K, 2)), e((M, K)), e((M, K)), e((M, K))
+        self.na, self.nb = e((M, K)), e((M, K))
+        self.refv = e(14)
+        self.pairs = PairTerms(q_ij=e((M, K, 2)), beta1=e((M, K)), beta2=e((M, K)),
+                               beta3=e((M, K)))  # fmt: skip
+        self.heading_j, self.vartheta_ij = e((M, K, 2)), e((M, K, 2))
+        self.vec = [e((M, 2)) for _ in range(10)]
+        self.sca = [e(M) for _ in range(6)]
+        Omega, Psi_, Psi1, Psi2, u, heading, Omega_dot, u_dot, g, c = self.vec
+        u_sq, alpha_phi, alpha_v, phi_ie, alpha_phi_dot, alpha_v_dot = self.sca
+        self.one = StageOne(
+            pairs=self.pairs, Omega=Omega, Psi=Psi_, Psi1=Psi1, Psi2=Psi2, u=u, u_sq=u_sq,
+            alpha_phi=alpha_phi, alpha_v=alpha_v, phi_ie=phi_ie, heading=heading,
+            heading_j=self.heading_j, vartheta_ij=self.vartheta_ij, Omega_dot=Omega_dot,
+            u_dot=u_dot, alpha_phi_dot=alpha_phi_dot, alpha_v_dot=alpha_v_dot, g=g, c=c,
+        )  # fmt: skip
+        self.av_j, self.avd_j, self.c_j = e((M, K)), e((M, K)), e((M, K, 2))
+        self.two: StageTwo | None = None
+        self._law: tuple[np.ndarray, ...] = ()
+        self._law_of: tuple[object, ...] = ()  # the arrays self._law holds copies of
+        self._ref: ReferenceSample | None = None  # whose vector self.refv holds
+
+    def _stage_two_arrays(self, n_theta: int) -> StageTwo:
+        if self.two is None or self.two.theta_hat_dot.shape[1] != n_theta:
+            M, e = self.M, np.empty
+            self.theta_hat = e((M, n_theta))
+            self._law = (e(M), e((M, 2, 2)), e((M, n_theta, n_theta)), e(M), e(M))
+            self._law_of = ()
+            self.two = StageTwo(
+                alpha_w=e(M), alpha_w_dot=e(M), phi_ie_dot=e(M), D_nu_alpha_phi=e(M),
+                varpi_ie=e((M, 2)), regressor=e((M, 2, n_theta)), sigma=e((M, 2)),
+                tau=e((M, 2)), theta_hat_dot=e((M, n_theta)),
+            )  # fmt: skip
+        return self.two
+
+    def stage_one(
+        self,
+        pose: np.ndarray,
+        vel: np.ndarray,
+        offset: np.ndarray,
+        nb: Neighbours,
+        ref: ReferenceSample,
+        k0: float,
+        psi: Psi,
+        bump: PolynomialBump,
+    ) -> StageOne:
+        """As :func:`stage_one`, into this workspace."""
+        if not supports(psi, bump):
+            raise ConfigError(
+                f"compiled kernel: implements the polynomial bump and psi arctan/tanh, not "
+                f"{bump!r} with psi {psi.name!r}"
+            )
+        for dst, src in ((self.pose, pose), (self.vel, vel), (self.offset, offset),
+                         (self.mask, nb.mask), (self.nq, nb.q), (self.nphi, nb.phi),
+                         (self.nv, nb.v), (self.na, nb.a), (self.nb, nb.b)):  # fmt: skip
+            np.copyto(dst, src, casting="unsafe")
+        self.refv[:] = ref_vector(ref)
+        self._ref = ref  # Stage II of the same tick reuses its vector
+        p = self.pairs
+        _stage_one_rows(
+            self.pose, self.vel, self.offset, self.mask, self.nq, self.nphi, self.nv, self.na,
+            self.nb, self.refv, float(k0), psi_code(psi), bump.p, bump._K, bump._binom, False,
+            p.q_ij, p.beta1, p.beta2, p.beta3, self.heading_j, self.vartheta_ij, *self.vec,
+            *self.sca,
+        )  # fmt: skip
+        return self.one
+
+    def stage_two(
+        self,
+        s1: StageOne,
+        vel: np.ndarray,
+        nb: Neighbours,
+        heard: StageOneHeard,
+        theta_hat: np.ndarray,
+        ref: ReferenceSample,
+        k0: float,
+        k: np.ndarray,
+        L: np.ndarray,
+        Gamma: np.ndarray,
+        r: np.ndarray,
+        b: np.ndarray,
+    ) -> StageTwo:
+        """As :func:`stage_two`, into this workspace (``s1`` may be its own)."""
+        two = self._stage_two_arrays(np.shape(theta_hat)[1])
+        ins = [
+            (self.vel, vel), (self.mask, nb.mask), (self.nw, nb.w), (self.av_j, heard.alpha_v),
+            (self.avd_j, heard.alpha_v_dot), (self.c_j, heard.c), (self.theta_hat, theta_hat),
+        ]  # fmt: skip
+        law = (k, L, Gamma, r, b)
+        if any(x is not y for x, y in zip(law, self._law_of, strict=False)) or not self._law_of:
+            ins += list(zip(self._law, law, strict=True))  # the gains: once, while the same
+            self._law_of = law
+        if s1 is not self.one:  # another evaluation's Stage I: copy it in
+            ins += [
+                (self.pairs.q_ij, s1.pairs.q_ij), (self.pairs.beta1, s1.pairs.beta1),
+                (self.pairs.beta2, s1.pairs.beta2), (self.pairs.beta3, s1.pairs.beta3),
+                *((getattr(self.one, f), getattr(s1, f)) for f in _STAGE_ONE_ARRAYS),
+            ]  # fmt: skip
+        for dst, src in ins:
+            np.copyto(dst, src, casting="unsafe")
+        if ref is not self._ref:
+            self.refv[:] = ref_vector(ref)
+        o, p = self.one, self.pairs
+        _stage_two_rows(
+            self.vel, self.mask, self.nw, self.av_j, self.avd_j, self.c_j, self.theta_hat,
+            self.refv, float(k0), *self._law, p.q_ij, p.beta1, p.beta2, p.beta3,
+            o.heading_j, o.vartheta_ij, o.Omega, o.Psi, o.Psi1, o.Psi2, o.u, o.heading,
+            o.Omega_dot, o.u_dot, o.c, o.u_sq, o.alpha_phi, o.alpha_v, o.phi_ie,
+            o.alpha_phi_dot, o.alpha_v_dot, two.alpha_w, two.alpha_w_dot, two.phi_ie_dot,
+            two.D_nu_alpha_phi, two.varpi_ie, two.regressor, two.sigma, two.tau,
+            two.theta_hat_dot,
+        )  # fmt: skip
+        return two
+
+
+_STAGE_ONE_ARRAYS = (
+    "heading_j", "vartheta_ij", "Omega", "Psi", "Psi1", "Psi2", "u", "heading", "Omega_dot",
+    "u_dot", "c", "u_sq", "alpha_phi", "alpha_v", "phi_ie", "alpha_phi_dot", "alpha_v_dot",
+)  # fmt: skip
+"""The Stage-I arrays Stage II reads (besides the pair terms)."""

@@ -24,14 +24,19 @@ BACKENDS: tuple[str, ...] = get_args(Backend)
 
 @dataclass(frozen=True)
 class Stages:
-    """Stage I (eq. 15-30, 42 first line) and Stage II (eq. 38, 42, 43, 46) of [Do2008]."""
+    """Stage I (eq. 15-30, 42 first line) and Stage II (eq. 38, 42, 43, 46) of [Do2008],
+    the functions of one signature. ``workspace(M, K)``, where the backend has one
+    (compiled: :class:`formation_ctrl.control.kernel.Workspace`), gives an object with the
+    same two methods that keeps its arrays between calls (its results are overwritten by
+    its next call)."""
 
     stage_one: Callable
     stage_two: Callable
+    workspace: Callable | None = None
 
 
 STAGES: dict[str, Stages] = {
-    "compiled": Stages(kernel.stage_one, kernel.stage_two),
+    "compiled": Stages(kernel.stage_one, kernel.stage_two, kernel.Workspace),
     "numpy": Stages(stage_one.stage_one, stage_two.stage_two),
 }
 

@@ -20,7 +20,7 @@ from formation_ctrl.control.neighbours import Neighbours
 from formation_ctrl.control.stage_one import StageOne
 from formation_ctrl.control.stage_two import StageOneHeard, StageTwo
 from formation_ctrl.controllers.base import RobotInfo, TeamNeighbours
-from formation_ctrl.controllers.do2008.backend import STAGES, resolve_backend
+from formation_ctrl.controllers.do2008.backend import STAGES, Stages, resolve_backend
 from formation_ctrl.controllers.do2008.params import Do2008Params
 from formation_ctrl.errors import FormationCtrlError
 from formation_ctrl.physical import adaptation_rate, limit_torque
@@ -57,17 +57,19 @@ class LawRows:
         """The estimate the last step used (theta_hat moves on after it)."""
         self.rate = np.zeros_like(self.theta_hat)
         """The update actually applied at the last step (eq. 46 unless an option changed it)."""
+        self._unsaturated = np.zeros(M, dtype=bool)
+        self._workspaces: dict[tuple[int, int], object] = {}
+        self._shared_ab: dict[tuple[int, ...], tuple[np.ndarray, np.ndarray]] = {}
         self.s1: StageOne | None = None
         self.s2: StageTwo | None = None
-        self._tick: tuple[Neighbours, np.ndarray, ReferenceSample] | None = None
+        self._tick: tuple[object, Neighbours, np.ndarray, ReferenceSample] | None = None
 
     def broadcast(
         self, pose: np.ndarray, vel: np.ndarray, heard: TeamNeighbours, ref: ReferenceSample
     ) -> np.ndarray:
         """Stage I from exchange 1 (``heard``, M rows): the (M, 4) exchange-2 messages."""
         mask = heard.mask
-        index = np.where(mask, heard.index, 0)
-        a, b = self.gains.pair_ab(self.indices[:, None], index)
+        a, b = self._pair_ab(heard.index, mask)
         nb = Neighbours(
             mask=mask,
             q=heard.pose[..., :2],
@@ -78,9 +80,32 @@ class LawRows:
             b=b,
         )
         g = self.gains
-        s1 = self.stages.stage_one(pose, vel, self.offsets, nb, ref, self.k0, g.psi_fn, g.bump_fn)
-        self.s1, self._tick = s1, (nb, vel, ref)
-        return np.column_stack([s1.alpha_v, s1.alpha_v_dot, s1.c])
+        stages = self._stages_for(mask.shape)
+        s1 = stages.stage_one(pose, vel, self.offsets, nb, ref, self.k0, g.psi_fn, g.bump_fn)
+        self.s1, self._tick = s1, (stages, nb, vel, ref)
+        message = np.empty((s1.alpha_v.shape[0], MESSAGE_WIDTH))
+        message[:, 0], message[:, 1], message[:, 2:] = s1.alpha_v, s1.alpha_v_dot, s1.c
+        return message
+
+    def _stages_for(self, shape: tuple[int, int]) -> Stages:
+        """The stages for M robots and K slots: the backend's workspace for that K (kept),
+        or its functions."""
+        if self.stages.workspace is None:
+            return self.stages
+        ws = self._workspaces.get(shape)
+        if ws is None:
+            ws = self._workspaces[shape] = self.stages.workspace(*shape)
+        return ws
+
+    def _pair_ab(self, index: np.ndarray, mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``a_ij, b_ij`` (eq. 22) of each neighbour slot: one pair of constant arrays per
+        slot count when every pair shares them, else looked up (padding: the pair (i, 0))."""
+        if self.gains.a_ij.ndim or self.gains.b_ij.ndim:
+            return self.gains.pair_ab(self.indices[:, None], np.where(mask, index, 0))
+        shared = self._shared_ab.get(index.shape)
+        if shared is None:
+            shared = self._shared_ab[index.shape] = self.gains.pair_ab(index, index)
+        return shared
 
     def step(self, data: np.ndarray) -> np.ndarray:
         """Stage II from exchange 2, ``data`` (M, K, 4) the messages in the slots of this
@@ -89,9 +114,9 @@ class LawRows:
         Euler of eq. 46, the estimate of the next tick)."""
         if self._tick is None:
             raise FormationCtrlError("do2008: step called before broadcast")
-        nb, vel, ref = self._tick
+        stages, nb, vel, ref = self._tick
         heard = StageOneHeard(alpha_v=data[..., 0], alpha_v_dot=data[..., 1], c=data[..., 2:4])
-        s2 = self.stages.stage_two(
+        s2 = stages.stage_two(
             self.s1,
             vel,
             nb,
@@ -106,21 +131,28 @@ class LawRows:
             b=self.b,
         )
         self.s2, self._tick = s2, None
-        _, saturated = limit_torque(s2.tau, self.torque_limit)  # the runner applies the limit
-        self.rate = adaptation_rate(
-            s2.theta_hat_dot, self.theta_hat, saturated, self.adaptation, self.control_dt
+        saturated = (  # what the runner's limit will clip (the anti-windup freeze reads it)
+            limit_torque(s2.tau, self.torque_limit)[1]
+            if self.adaptation.freeze_while_saturated
+            else self._unsaturated
+        )
+        self.rate = np.array(  # a copy: a workspace's theta_hat_dot is overwritten
+            adaptation_rate(
+                s2.theta_hat_dot, self.theta_hat, saturated, self.adaptation, self.control_dt
+            )
         )
         self.used = self.theta_hat
         if self.control_dt is not None:  # continuous time: the integrator owns theta_hat
             self.theta_hat = self.theta_hat + self.control_dt * self.rate
-        return s2.tau
+        return s2.tau.copy()  # a workspace's tau is overwritten by the next tick
 
     def series(self) -> dict[str, np.ndarray]:
         """``theta_hat`` (M, 8) the estimate used; ``alpha`` (M, 3) alpha_phi, alpha_v
         (eq. 30), alpha_w (eq. 38) of the last step."""
         if self.s1 is None or self.s2 is None:
             return {}
-        alpha = np.column_stack([self.s1.alpha_phi, self.s1.alpha_v, self.s2.alpha_w])
+        alpha = np.empty((self.s1.alpha_phi.shape[0], 3))
+        alpha[:, 0], alpha[:, 1], alpha[:, 2] = self.s1.alpha_phi, self.s1.alpha_v, self.s2.alpha_w
         return {"theta_hat": self.used, "alpha": alpha}
 
 

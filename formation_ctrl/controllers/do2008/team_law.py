@@ -8,7 +8,7 @@ tick (:func:`formation_ctrl.controllers.exchange.exchange`).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -150,26 +150,38 @@ class TeamLaw:
         law = self.team.law
         law.offsets, law.theta_hat = offsets, theta_hat
         exchange(self.team, TeamObservation(t=0.0, pose=pose, vel=vel, ref=ref, neighbours=heard))
-        s1, s2 = law.s1, law.s2
-        return TeamOutput(
-            tau=s2.tau,
-            theta_hat_dot=s2.theta_hat_dot,
-            Omega=s1.Omega,
-            Psi=s1.Psi,
-            alpha_phi=s1.alpha_phi,
-            alpha_v=s1.alpha_v,
-            alpha_w=s2.alpha_w,
-            alpha_v_dot=s1.alpha_v_dot,
-            alpha_w_dot=s2.alpha_w_dot,
-            phi_e=s1.phi_ie,
-            v_ie=s2.varpi_ie[:, 0],
-            w_ie=s2.varpi_ie[:, 1],
-            alpha_phi_dot=s1.alpha_phi_dot,
-            D_nu_alpha_phi=s2.D_nu_alpha_phi,
-            sigma=s2.sigma,
-            regressor=s2.regressor,
-            neighbours=nbr,
+        s1, s2 = law.s1, law.s2  # a workspace's arrays: the output copies them
+        return _copied(
+            TeamOutput(
+                tau=s2.tau,
+                theta_hat_dot=s2.theta_hat_dot,
+                Omega=s1.Omega,
+                Psi=s1.Psi,
+                alpha_phi=s1.alpha_phi,
+                alpha_v=s1.alpha_v,
+                alpha_w=s2.alpha_w,
+                alpha_v_dot=s1.alpha_v_dot,
+                alpha_w_dot=s2.alpha_w_dot,
+                phi_e=s1.phi_ie,
+                v_ie=s2.varpi_ie[:, 0],
+                w_ie=s2.varpi_ie[:, 1],
+                alpha_phi_dot=s1.alpha_phi_dot,
+                D_nu_alpha_phi=s2.D_nu_alpha_phi,
+                sigma=s2.sigma,
+                regressor=s2.regressor,
+                neighbours=nbr,
+            )
         )
+
+
+def _copied(out: TeamOutput) -> TeamOutput:
+    """``out`` with every array its own (C-ordered copies)."""
+    return TeamOutput(
+        **{
+            f.name: None if getattr(out, f.name) is None else np.array(getattr(out, f.name))
+            for f in fields(out)
+        }
+    )
 
 
 def team_control(
