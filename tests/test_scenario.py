@@ -48,8 +48,10 @@ def test_every_scenario_loads_and_resolves(path):
     assert np.all(np.isfinite(run.pose0)) and np.all(np.isfinite(run.theta_hat0))
     assert run.u_od_bounds[0] > 0.0
     assert run.text == path.read_text()
-    # (26) holds with its margin
-    assert run.gains.k0 < 1.0 / (2.0 * run.gains.psi_fn.rho_1 * run.u_od_bounds[1])
+    if run.paper_law:  # (26) holds with its margin; other kinds have no gains
+        assert run.gains.k0 < 1.0 / (2.0 * run.gains.psi_fn.rho_1 * run.u_od_bounds[1])
+    else:
+        assert run.gains is None
     every = run.reference.sample(0.5 * run.horizon)
     assert every.u_od > 0.0
 
