@@ -15,7 +15,7 @@ from formation_ctrl.errors import ConfigError, FormationCtrlError
 def _run(args: argparse.Namespace) -> int:
     from formation_ctrl.recording.metrics import format_summary, summarize
     from formation_ctrl.recording.reader import read_recording
-    from formation_ctrl.runner import check_runnable, run_scenario
+    from formation_ctrl.runner import check_runnable, run_scenario, world_note
     from formation_ctrl.scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
@@ -49,6 +49,8 @@ def _run(args: argparse.Namespace) -> int:
         print(format_summary(summary))
         episodes = ", ".join(f"{key} {count}" for key, count in outcome.counts.items())
         print(f"fault episodes: {episodes or '-'}")
+        if (note := world_note(resolved)) is not None:
+            print(f"note: {note}")
         size = out.stat().st_size / 1e6
         print(f"recording: {out} ({size:.2f} MB); wall time {outcome.wall_s:.1f} s")
     if outcome.reason is not None:

@@ -37,11 +37,14 @@ class StepReport:
     """What happened while a plant advanced by one control period.
 
     ``contacts``: (K, 2) int array of robot index pairs (i < j) whose hulls touched at the
-    end of the period; ``warnings``: human-readable simulator warnings raised during it
-    (e.g. MuJoCo's ``mjWARN_BADQACC``), empty if none.
+    end of the period; ``obstacle_contacts``: (K, 2) int array of [robot, obstacle id]
+    pairs, sorted, whose hull touched an obstacle of the world then
+    (:mod:`formation_ctrl.world`); ``warnings``: human-readable simulator warnings raised
+    during it (e.g. MuJoCo's ``mjWARN_BADQACC``), empty if none.
     """
 
     contacts: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), dtype=int))
+    obstacle_contacts: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), dtype=int))
     warnings: tuple[str, ...] = ()
 
 

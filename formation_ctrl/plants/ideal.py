@@ -23,6 +23,8 @@ from scipy.integrate import solve_ivp
 from formation_ctrl.errors import ConfigError
 from formation_ctrl.params import DiffDriveParams
 from formation_ctrl.plants.base import StepReport, TeamState
+from formation_ctrl.world import StaticWorld
+from formation_ctrl.world.footprint import footprint_contacts
 
 STATE_DIM = 5
 """Per-robot state ``[x, y, phi, v, w]``."""
@@ -192,6 +194,13 @@ class IdealPlant:
 
     ``advance(dt)`` integrates with fixed-step RK4 in equal substeps of at most ``substep``
     seconds, the torques of the last :meth:`apply` held constant (zero-order hold).
+
+    ``world`` (a :class:`~formation_ctrl.world.StaticWorld`) and ``footprint`` ((k, 3) [x,
+    y, radius] discs of the hull in the chassis frame,
+    :func:`~formation_ctrl.world.footprint.hull_discs`): eq. (5) has no bodies, so a
+    robot-obstacle contact is detected geometrically at the end of each period — a
+    footprint disc touching an obstacle — and reported as MuJoCo's are; the motion is not
+    changed by it.
     """
 
     def __init__(
@@ -202,9 +211,14 @@ class IdealPlant:
         omega0: np.ndarray | None = None,
         t0: float = 0.0,
         substep: float = 1e-3,
+        world: StaticWorld | None = None,
+        footprint: np.ndarray | None = None,
     ) -> None:
         if not substep > 0.0:
             raise ConfigError(f"substep must be positive, got {substep}")
+        if (world is None) != (footprint is None):
+            raise ConfigError("IdealPlant: give both world and footprint, or neither")
+        self.world, self.footprint = world, footprint
         self._state = initial_state(params, pose0, vel0, omega0)
         self.dynamics = team_dynamics(params, self._state.shape[0])
         self._tau = np.zeros((self.n, 2))
@@ -252,7 +266,10 @@ class IdealPlant:
             s = rk4_step(s, self._tau, self.dynamics, h)
         self._state = s
         self._t += dt
-        return StepReport()
+        if self.world is None:
+            return StepReport()
+        return StepReport(obstacle_contacts=footprint_contacts(s[:, 0:3], self.footprint,
+                                                               self.world))
 
 
 Feedback = Callable[[float, np.ndarray, np.ndarray | None], tuple[np.ndarray, np.ndarray | None]]

@@ -31,6 +31,8 @@ from formation_ctrl.params import DiffDriveParams
 from formation_ctrl.plants.base import StepReport, TeamState
 from formation_ctrl.plants.compiled import contact_state, touching_pairs, unwrapped, yaw_arguments
 from formation_ctrl.plants.ideal import _as_n2, omega_from_varpi, team_pose0, varpi_from_omega
+from formation_ctrl.world import StaticWorld
+from formation_ctrl.world.mujoco import add_obstacles, geom_obstacles, obstacle_pairs
 
 MODEL_DIR = Path(__file__).resolve().parents[2] / "models" / "diffdrive"
 DEFAULT_MODEL = MODEL_DIR / "diffdrive.xml"
@@ -131,8 +133,11 @@ def attach_team(world: mujoco.MjSpec, robot: mujoco.MjSpec, n: int) -> None:
     world.attach(team, frame=world.worldbody.add_frame(), prefix="robot_")
 
 
-def build_world(n: int, model: RobotModel = DEFAULT_MODEL) -> mujoco.MjSpec:
-    """One world of ``n`` robots named ``robot_<i>/…`` on a floor (contype 0, conaffinity 1)."""
+def build_world(
+    n: int, model: RobotModel = DEFAULT_MODEL, obstacles: StaticWorld | None = None
+) -> mujoco.MjSpec:
+    """One world of ``n`` robots named ``robot_<i>/…`` on a floor (contype 0, conaffinity 1),
+    with the static geoms of ``obstacles`` (:func:`formation_ctrl.world.mujoco.add_obstacles`)."""
     robot = load_robot_spec(model)
     world = empty_world(robot, n)
     world.worldbody.add_geom(
@@ -140,8 +145,21 @@ def build_world(n: int, model: RobotModel = DEFAULT_MODEL) -> mujoco.MjSpec:
         contype=0, conaffinity=1, rgba=[0.25, 0.35, 0.45, 1.0],
     )  # fmt: skip
     world.worldbody.add_light(name="sun", pos=[0.0, 0.0, 20.0], dir=[0.0, 0.0, -1.0])
+    if obstacles is not None:
+        add_obstacles(world, obstacles)
     attach_team(world, robot, n)
     return world
+
+
+def set_floor_friction(model: mujoco.MjModel, geom_robot: np.ndarray, friction: float) -> None:
+    """Sliding friction ``friction`` of every wheel-floor contact: MuJoCo takes a contact's
+    friction from the geom of higher priority, the wheels (``priority 1``) in ``models/``,
+    so it is set on the robot geoms that touch the floor with friction (contype bit 1,
+    condim > 1), and on the floor."""
+    wheels = (geom_robot >= 0) & ((model.geom_contype & 1) > 0) & (model.geom_condim > 1)
+    floor = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "floor")
+    model.geom_friction[wheels, 0] = friction
+    model.geom_friction[floor, 0] = friction
 
 
 def robot_params(model: mujoco.MjModel, prefix: str = "") -> DiffDriveParams:
@@ -294,12 +312,25 @@ class WorldPlant:
         """(K, 2) robot index pairs (i < j) whose geoms touch now, each pair once."""
         return robot_pairs(self.index.geom_robot, self.data, self._n)
 
+    def obstacle_contacts(self) -> np.ndarray:
+        """(K, 2) [robot, obstacle id] pairs whose geoms touch now, sorted, each once."""
+        if self._geom_obstacle is None:
+            return np.zeros((0, 2), dtype=np.int64)
+        return obstacle_pairs(self.index.geom_robot, self._geom_obstacle, self.data)
+
+    def _report(self, warnings: list[str]) -> StepReport:
+        """What the period that just ended holds: contacts and ``warnings``."""
+        return StepReport(contacts=self.robot_contacts(),
+                          obstacle_contacts=self.obstacle_contacts(), warnings=tuple(warnings))
+
     def _ready(self) -> None:
         """What every tick uses, set once ``model``, ``data`` and ``index`` exist."""
         self._n = self.n
         self._opt = self.model.opt  # a view: follows a changed timestep
         self._nstep, self._steps_of = 0, (None, None)  # steps of (dt, timestep)
         self._watch = WarningsRaised(self.data)
+        obstacles = geom_obstacles(self.model)
+        self._geom_obstacle = obstacles if np.any(obstacles >= 0) else None
 
     def _steps(self, dt: float) -> int:
         """Physics steps in ``dt`` (:func:`whole_steps`), recomputed only when dt or the
@@ -313,6 +344,8 @@ class WorldPlant:
         """The warning watch of the current ``data`` (a new one if ``data`` was replaced)."""
         if self._watch.data is not self.data:
             self._watch = WarningsRaised(self.data)
+        obstacles = geom_obstacles(self.model)
+        self._geom_obstacle = obstacles if np.any(obstacles >= 0) else None
         return self._watch
 
 
@@ -324,7 +357,9 @@ class MujocoPlant(WorldPlant):
     ``pose0`` (N, 3) [x, y, phi] of P0; initial speeds as ``omega0`` (wheel speeds) or
     ``vel0`` ([v, w]), the chassis given the matching rolling velocity. Options override
     the model's ``timestep`` [s], ``integrator`` (one of :data:`INTEGRATORS`) and the
-    wheel ``torque_limit`` [N m] (``math.inf``: unlimited).
+    wheel ``torque_limit`` [N m] (``math.inf``: unlimited). ``world``: static obstacles
+    built into the world (their contacts with robot hulls in each step's report) and the
+    floor's friction (:func:`set_floor_friction`).
     """
 
     def __init__(
@@ -337,10 +372,11 @@ class MujocoPlant(WorldPlant):
         timestep: float | None = None,
         integrator: str | None = None,
         torque_limit: float | None = None,
+        world: StaticWorld | None = None,
     ) -> None:
         pose0 = team_pose0(pose0)
         n = pose0.shape[0]
-        self.spec = build_world(n, model_path)
+        self.spec = build_world(n, model_path, world)
         self.model = self.spec.compile()
         m = self.model
         if timestep is not None:
@@ -354,6 +390,8 @@ class MujocoPlant(WorldPlant):
                 )
             m.opt.integrator = INTEGRATORS[integrator.lower()]
         self.index = TeamIndex.of(m, n)
+        if world is not None and world.friction is not None:
+            set_floor_friction(m, self.index.geom_robot, world.friction)
         if torque_limit is not None:
             self.set_torque_limit(torque_limit)
         self.params = robot_params(m, robot_prefix(0, n))
@@ -423,5 +461,5 @@ class MujocoPlant(WorldPlant):
             mujoco.mj_step(m, d, nstep)
         yaw = np.arctan2(*yaw_arguments(d.qpos, self.index.qpos))
         self._phi = unwrapped(self._phi, yaw)
-        return StepReport(contacts=self.robot_contacts(), warnings=tuple(raised))
+        return self._report(raised)
 

@@ -62,6 +62,8 @@ from formation_ctrl.plants.mujoco import (
     set_ctrl_limit,
     team_ids,
 )
+from formation_ctrl.world import StaticWorld
+from formation_ctrl.world.mujoco import add_obstacles
 
 
 @dataclass(frozen=True)
@@ -114,9 +116,11 @@ def build_planar_world(
     lateral_damping: float = LATERAL_DAMPING,
     timestep: float = TIMESTEP,
     integrator: str = "implicitfast",
+    obstacles: StaticWorld | None = None,
 ) -> tuple[mujoco.MjSpec, DiffDriveParams]:
-    """A world of ``n`` planar robots named ``robot_<i>/…`` (no floor) and the paper's
-    parameters of the robot ``model`` they are built from."""
+    """A world of ``n`` planar robots named ``robot_<i>/…`` (no floor) with the static
+    geoms of ``obstacles``, and the paper's parameters of the robot ``model`` they are
+    built from."""
     robot = load_robot_spec(model)
     source = str(model) if not isinstance(model, mujoco.MjSpec) else f"spec '{model.modelname}'"
     compiled = compile_robot(robot, source)
@@ -125,6 +129,8 @@ def build_planar_world(
     except ModelError as err:
         raise ConfigError(f"{source}: {err}") from None
     world = empty_world(planar, n)
+    if obstacles is not None:
+        add_obstacles(world, obstacles)
     attach_team(world, planar, n)
     return world, robot_params(compiled)
 
@@ -138,6 +144,8 @@ class PlanarPlant(WorldPlant):
     [N s/m] (default 1e6), ``integrator`` (one of
     :data:`formation_ctrl.models.planar.INTEGRATORS`, default implicitfast) and the wheel
     ``torque_limit`` [N m] (``math.inf``: unlimited; default the model's actuator range).
+    ``world``: static obstacles built into the world (the model has no floor: a floor
+    friction does not apply).
     """
 
     def __init__(
@@ -151,6 +159,7 @@ class PlanarPlant(WorldPlant):
         lateral_damping: float | None = None,
         integrator: str | None = None,
         torque_limit: float | None = None,
+        world: StaticWorld | None = None,
     ) -> None:
         pose0 = team_pose0(pose0)
         n = pose0.shape[0]
@@ -160,7 +169,7 @@ class PlanarPlant(WorldPlant):
             n, model_path,
             LATERAL_DAMPING if lateral_damping is None else lateral_damping,
             TIMESTEP if timestep is None else timestep,
-            "implicitfast" if integrator is None else integrator.lower(),
+            "implicitfast" if integrator is None else integrator.lower(), world,
         )  # fmt: skip
         self.model = self.spec.compile()
         self.index = PlanarIndex.of(self.model, n)
@@ -230,5 +239,5 @@ class PlanarPlant(WorldPlant):
             for _ in range(nstep):
                 self.set_heading_coefficients(d)
                 mujoco.mj_step(m, d)
-        return StepReport(contacts=self.robot_contacts(), warnings=tuple(raised))
+        return self._report(raised)
 

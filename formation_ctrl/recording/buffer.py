@@ -16,8 +16,9 @@ from formation_ctrl.recording import layout
 from formation_ctrl.recording.gaps import ClosePairs, distance_matrix
 from formation_ctrl.recording.series import TickSeries
 
-# (min_gap, (i, j, t) of it, violations, contacts, peak |tau|, peak |tau_req|, max slip)
-Window = tuple[float, tuple[float, float, float], int, int, float, float, float]
+# (min_gap, (i, j, t) of it, violations, contacts, peak |tau|, peak |tau_req|, max slip,
+#  min obstacle clearance, obstacle contacts)
+Window = tuple[float, tuple[float, float, float], int, int, float, float, float, float, int]
 
 _TEAM_COLUMNS = tuple((s.name, s.width) for s in layout.TEAM_SERIES)
 
@@ -74,11 +75,13 @@ class SampleBuffer:
         else:
             self.distances[k] = s.distances[self._distance_rows]
         np.concatenate((s.pose, s.q_d), axis=1, out=self.world[k])
-        min_gap, (i, j, t_min), violations, contacts, peak_tau, peak_req, max_slip = window
+        (min_gap, (i, j, t_min), violations, contacts, peak_tau, peak_req, max_slip,
+         clearance, obstacle_contacts) = window
         q_od = s.ref_q_od
         self.team[k] = (min_gap, i, j, t_min, s.log10_gap_all, s.negative_gaps, s.lyapunov,
                         np.count_nonzero(s.saturated), contacts, violations, max_slip,
-                        peak_tau, peak_req, q_od[0], q_od[1], s.ref_phi_od)
+                        peak_tau, peak_req, clearance, obstacle_contacts, q_od[0], q_od[1],
+                        s.ref_phi_od)
         self.rows = k + 1
 
     def robot_blocks(self) -> list[tuple[str, np.ndarray]]:

@@ -28,6 +28,10 @@ REFERENCE_TRAIL = "/world/reference"
 TRAILS = "/world/trails"
 SAFETY_DISCS = "/world/discs/safety"
 SENSING_DISCS = "/world/discs/sensing"
+OBSTACLES = "/world/obstacles"  # static: boxes, cylinders and the arena outline
+OBSTACLE_BOXES = "/world/obstacles/boxes"
+OBSTACLE_CYLINDERS = "/world/obstacles/cylinders"
+OBSTACLE_ARENA = "/world/obstacles/arena"
 
 METRICS = "/metrics"
 TEAM = "/metrics/team"
@@ -115,6 +119,10 @@ CONTACTS = Series("contacts", ("contacts",))  # window sum of touching pairs per
 SAFETY_VIOLATIONS = Series("safety_violations", ("safety_violations",))  # window sum
 MAX_SLIP = Series("max_slip", ("max_slip",))  # window max over robots
 PEAK_TAU = Series("peak_tau", ("commanded", "requested"))  # window max |tau| over robots
+# window min over robots of the distance from a safety disc to the nearest obstacle (nan
+# without obstacles), and window sum of touching [robot, obstacle] pairs per tick
+MIN_OBSTACLE_CLEARANCE = Series("min_obstacle_clearance", ("min_obstacle_clearance",))
+OBSTACLE_CONTACTS = Series("obstacle_contacts", ("obstacle_contacts",))
 
 TEAM_SERIES = (
     MIN_GAP,
@@ -127,6 +135,8 @@ TEAM_SERIES = (
     SAFETY_VIOLATIONS,
     MAX_SLIP,
     PEAK_TAU,
+    MIN_OBSTACLE_CLEARANCE,
+    OBSTACLE_CONTACTS,
 )
 
 REFERENCE_SERIES = Series("reference", ("x_od", "y_od", "phi_od"))

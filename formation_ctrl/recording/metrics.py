@@ -33,11 +33,19 @@ SUMMARY_KEYS = (
     "saturated_fraction",
     "max_wheel_slip_mps",
     "lyapunov_max_increase",
+    "obstacle_contacts",
+    "min_obstacle_clearance_m",
 )
 
 
 def _finite_or_none(value: float) -> float | None:
     return float(value) if math.isfinite(value) else None
+
+
+def _min_or_none(values: np.ndarray) -> float | None:
+    """The smallest finite value, None if there is none."""
+    finite = values[np.isfinite(values)]
+    return float(finite.min()) if finite.size else None
 
 
 def _max_or_none(values: np.ndarray) -> float | None:
@@ -83,7 +91,10 @@ def summarize(data: RecordingData) -> dict:
     ``min_gap_time_s`` between ``min_gap_pair``; ``safety_violations`` and ``contacts``
     count (pair, control tick) events; ``peak_*`` and ``max_wheel_slip_mps`` are maxima
     over every control tick; ``saturated_fraction`` is the fraction of recorded
-    (robot, sample) pairs whose torque was limited.
+    (robot, sample) pairs whose torque was limited; ``obstacle_contacts`` counts
+    ([robot, obstacle], control tick) events and ``min_obstacle_clearance_m`` is the min
+    over every control tick and robot of the distance from its safety disc (R_lo about
+    P0) to the nearest obstacle (negative: overlapping; None without obstacles).
     """
     team = data.team
     min_gap = team[layout.MIN_GAP.name][:, 0]
@@ -116,6 +127,8 @@ def summarize(data: RecordingData) -> dict:
         saturated_fraction=float(np.mean(data.saturated)),
         max_wheel_slip_mps=_max_or_none(team[layout.MAX_SLIP.name][:, 0]),
         lyapunov_max_increase=lyapunov_max_increase(team[layout.LYAPUNOV.name][:, 0]),
+        obstacle_contacts=int(np.nansum(team[layout.OBSTACLE_CONTACTS.name])),
+        min_obstacle_clearance_m=_min_or_none(team[layout.MIN_OBSTACLE_CLEARANCE.name][:, 0]),
     )
     return {key: summary[key] for key in SUMMARY_KEYS}
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import json
 import warnings
 from collections import defaultdict
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +19,8 @@ from rerun.chunk import RrdReader
 
 from formation_ctrl.errors import ConfigError
 from formation_ctrl.recording import layout
+from formation_ctrl.recording.obstacles import world_from_info
+from formation_ctrl.world import StaticWorld
 
 _SCALARS = "Scalars:scalars"
 _POSITIONS = "Points3D:positions"
@@ -47,7 +49,7 @@ class RecordingData:
     phi = phi_od + heading_error (float64). Team series marked "window" in ``layout``
     cover every control tick since the previous sample. ``distances`` (T, N, N): row i is
     nan for a robot that records no distances (teams above ``layout.ALL_DISTANCES_MAX``
-    record the focus robot's only).
+    record the focus robot's only). ``world``: the run's static obstacles (empty if none).
     """
 
     path: Path
@@ -83,6 +85,7 @@ class RecordingData:
     saturated: np.ndarray
     alpha: np.ndarray | None
     team: dict[str, np.ndarray]
+    world: StaticWorld = field(default_factory=StaticWorld)
 
     @property
     def n(self) -> int:
@@ -267,4 +270,5 @@ def read_recording(path: str | Path) -> RecordingData:
         saturated=robot(layout.SATURATED.name, 1)[:, :, 0] > 0.5,
         alpha=robot(layout.ALPHA.name, 3) if has_alpha else None,
         team={s.name: series.get(f"{layout.TEAM}/{s.name}", s.width) for s in layout.TEAM_SERIES},
+        world=world_from_info(info.get("world")),
     )

@@ -40,7 +40,10 @@ class TickSeries:
     - ``slip`` (N,): |wheel-odometry speed - chassis speed| [m/s];
     - ``safety_violations``: pairs closer than R_lo_i + R_lo_j this tick;
     - ``contacts``: pairs whose hulls touch this tick;
-    - ``alpha_phi``, ``alpha_v``, ``alpha_w`` (N,): virtual controls (eqs. 14, 25), optional.
+    - ``alpha_phi``, ``alpha_v``, ``alpha_w`` (N,): virtual controls (eqs. 14, 25), optional;
+    - ``obstacle_clearance``: min over robots of the distance from its safety disc to the
+      nearest obstacle [m] (negative: overlapping), nan without obstacles;
+    - ``obstacle_contacts``: [robot, obstacle] pairs touching this tick.
     """
 
     pose: np.ndarray
@@ -67,6 +70,8 @@ class TickSeries:
     alpha_v: np.ndarray | None = None
     alpha_w: np.ndarray | None = None
     min_gap_pair: tuple[int, int] | None = None
+    obstacle_clearance: float = float("nan")
+    obstacle_contacts: int = 0
 
     @property
     def has_alpha(self) -> bool:

@@ -27,7 +27,9 @@ from formation_ctrl.errors import ConfigError
 from formation_ctrl.recording import layout
 from formation_ctrl.recording.blueprint import fig4_blueprint
 from formation_ctrl.recording.buffer import SampleBuffer
+from formation_ctrl.recording.obstacles import log_world, world_info
 from formation_ctrl.recording.series import TickSeries
+from formation_ctrl.world import StaticWorld
 
 STATUSES = ("completed", "stopped", "interrupted", "failed")
 # Buffer at most this many float64 values between flushes (≈ 128 MB), whatever the period.
@@ -96,7 +98,8 @@ class Recorder:
 
     ``names`` label the robots (in the viewer and in ``inspect``); entity paths use the
     index, ``robot_00`` … in the order of ``names``. ``focus_robot`` (default: the last,
-    robot N of the paper) is the one shown in Fig. 4 (b)-(d).
+    robot N of the paper) is the one shown in Fig. 4 (b)-(d). ``world``: the static
+    obstacles, drawn and stored once (:mod:`formation_ctrl.recording.obstacles`).
     """
 
     def __init__(
@@ -115,6 +118,7 @@ class Recorder:
         rate_hz: float = 100.0,
         flush_every_s: float = 10.0,
         extra_static: dict[str, str] | None = None,
+        world: StaticWorld | None = None,
     ) -> None:
         n = len(names)
         self._R_lo = np.asarray(R_lo, dtype=float)
@@ -179,6 +183,9 @@ class Recorder:
             "rate_hz": rate_hz,
             "extra": dict(extra_static or {}),
         }
+        if world is not None and world.n_obstacles:
+            info["world"] = world_info(world)
+            log_world(self._rec, world)
         self._log_static(names, info, scenario_text)
 
     # -- static part ---------------------------------------------------------------------
@@ -245,6 +252,8 @@ class Recorder:
         self._w_peak_tau = 0.0
         self._w_peak_req = 0.0
         self._w_max_slip = 0.0
+        self._w_clearance = math.inf
+        self._w_obstacle_contacts = 0
 
     def _window_argmin(self) -> tuple[float, float, float]:
         """(i, j, t) of the window's smallest gap: its tick's ``min_gap_pair``, else
@@ -292,6 +301,8 @@ class Recorder:
         self._w_peak_tau = max(self._w_peak_tau, float(np.abs(series.tau).max()))
         self._w_peak_req = max(self._w_peak_req, float(np.abs(series.tau_requested).max()))
         self._w_max_slip = max(self._w_max_slip, float(series.slip.max()))
+        self._w_clearance = min(self._w_clearance, series.obstacle_clearance)  # nan: none
+        self._w_obstacle_contacts += int(series.obstacle_contacts)
         if t >= self._next_t:
             self._record(t, series)
             k = math.floor((t - self._t0) / self._period + 1e-6) + 1
@@ -304,8 +315,10 @@ class Recorder:
         buffer = self._buffer
         # no finite gap in the window (a non-finite state): record nan, not +inf
         min_gap = self._w_min_gap if math.isfinite(self._w_min_gap) else math.nan
+        clearance = self._w_clearance if math.isfinite(self._w_clearance) else math.nan
         window = (min_gap, self._window_argmin(), self._w_violations, self._w_contacts,
-                  self._w_peak_tau, self._w_peak_req, self._w_max_slip)
+                  self._w_peak_tau, self._w_peak_req, self._w_max_slip, clearance,
+                  self._w_obstacle_contacts)
         buffer.append(t, series, window)
         self._reset_window()
         if self._samples % self._trail_every == 0:

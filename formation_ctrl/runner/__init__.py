@@ -3,6 +3,12 @@
 :func:`run_scenario` runs a resolved scenario to a recording and says how it ended.
 """
 
-from formation_ctrl.runner.run import EXIT_CODES, RunOutcome, check_runnable, run_scenario
+from formation_ctrl.runner.run import (
+    EXIT_CODES,
+    RunOutcome,
+    check_runnable,
+    run_scenario,
+    world_note,
+)
 
-__all__ = ["EXIT_CODES", "RunOutcome", "check_runnable", "run_scenario"]
+__all__ = ["EXIT_CODES", "RunOutcome", "check_runnable", "run_scenario", "world_note"]

@@ -27,6 +27,7 @@ from formation_ctrl.runner.controllers import TeamTick
 from formation_ctrl.runner.events import FaultMonitor, StopRunError
 from formation_ctrl.runner.observe import Observer
 from formation_ctrl.scenario.resolve import ResolvedScenario
+from formation_ctrl.world.footprint import footprint_contacts
 
 SEGMENT_S = 1.0
 """Length of one integration segment [s]."""
@@ -59,7 +60,8 @@ def run_continuous(
     r, b = sc.dims.team(n)
     options = adaptation_options(sc)
     observer = Observer(
-        sc.params, sc.offsets, sc.R_lo, sc.gains, sc.dims, lyapunov=True, kernel=sc.kernel
+        sc.params, sc.offsets, sc.R_lo, sc.gains, sc.dims, lyapunov=True, kernel=sc.kernel,
+        world=sc.world,
     )
 
     law = TeamLaw(sc.gains, sc.dims, n, sc.kernel)
@@ -87,10 +89,13 @@ def run_continuous(
                        body_vel=np.column_stack([vel[:, 0], np.zeros(n), vel[:, 1]]))  # fmt: skip
         monitor.state(ts.pose, vel, t, samples)
         due = rec.due(t)
+        hits = footprint_contacts(ts.pose, sc.hull, sc.world)
         series = observer.series(ts, tick, sc.reference.sample(t), 0, with_lyapunov=due,
-                                 gap_all=due)  # fmt: skip
+                                 gap_all=due, obstacle_contacts=len(hits))  # fmt: skip
         rec.log_tick(t, series)
         monitor.gaps(series.distances, sc.R_lo, series.min_gap, t, samples)
+        if sc.world.n_obstacles:
+            monitor.obstacle_contacts(hits, t, samples)
         monitor.torque(tick.tau, t, samples)
 
     vel0 = varpi_from_omega(sc.omega0, r, b)

@@ -11,7 +11,8 @@ Events and their policy key (``faults.<key>``, defaults in brackets): a non-fini
 or torque ``nan`` [stop only], a MuJoCo warning ``instability`` [stop; a warning on which
 MuJoCo resets its data, e.g. a non-finite acceleration, always stops], a safety-disc
 violation ``safety_violation`` [record], a robot–robot contact ``contact`` [record], a
-controller process that died or hung ``process_death`` [stop only], SIGINT / SIGTERM
+robot–obstacle contact ``obstacle_contact`` [record; counted only in a world with
+obstacles], a controller process that died or hung ``process_death`` [stop only], SIGINT / SIGTERM
 ``signal`` [stop only].
 """
 
@@ -58,11 +59,15 @@ class FaultMonitor:
     many distinct warnings were raised).
     """
 
-    def __init__(self, faults: Faults, rec: Recorder, names: Sequence[str]) -> None:
+    def __init__(self, faults: Faults, rec: Recorder, names: Sequence[str],
+                 obstacle_names: Sequence[str] = ()) -> None:  # fmt: skip
         self.faults = faults
         self.rec = rec
         self.names = tuple(names)
+        self.obstacle_names = tuple(obstacle_names)
         self.counts = {"safety_violation": 0, "contact": 0, "instability": 0}
+        if self.obstacle_names:
+            self.counts["obstacle_contact"] = 0
         self._active: dict[str, set] = {key: set() for key in self.counts}
 
     def _pair(self, pair: tuple[int, int]) -> str:
@@ -124,6 +129,14 @@ class FaultMonitor:
             return
         current = {(int(min(i, j)), int(max(i, j))) for i, j in np.asarray(pairs).reshape(-1, 2)}
         self._episodes("contact", current, t, tick, "robot-robot contact")
+
+    def obstacle_contacts(self, pairs: np.ndarray, t: float, tick: int) -> None:
+        """Robots whose bodies start to touch an obstacle ((K, 2) [robot, obstacle id])."""
+        if len(pairs) == 0 and not self._active["obstacle_contact"]:
+            return
+        current = {f"{self.names[i]} - {self.obstacle_names[k]}"
+                   for i, k in np.asarray(pairs).reshape(-1, 2).tolist()}  # fmt: skip
+        self._episodes("obstacle_contact", current, t, tick, "robot-obstacle contact")
 
     def warnings(self, warnings: Sequence[str], t: float, tick: int, reset: bool) -> None:
         """MuJoCo warnings raised in the period that ended at ``t``. ``reset``: MuJoCo

@@ -18,6 +18,7 @@ from formation_ctrl.recording.gaps import close_gaps, covered_gaps, pair_index
 from formation_ctrl.reference import ReferenceSample
 from formation_ctrl.runner.controllers import TeamTick
 from formation_ctrl.sensing import Neighbourhood
+from formation_ctrl.world import StaticWorld
 
 _DENSE_GAPS_MAX = 100
 """Teams up to this size take the min gap of unrecorded ticks from the (N, N) distances
@@ -42,8 +43,10 @@ class Observer:
         lyapunov: bool,
         kernel: str | None = None,
         R_hi: np.ndarray | None = None,
+        world: StaticWorld | None = None,
     ) -> None:
         self.offsets = offsets
+        self.world = world if world is not None and world.n_obstacles else None
         self.R_lo = R_lo
         self.gains = gains
         self.dims = dims
@@ -87,6 +90,7 @@ class Observer:
         with_lyapunov: bool,
         gap_all: bool = True,
         in_range: Neighbourhood | None = None,
+        obstacle_contacts: int = 0,
     ) -> TickSeries:
         """The tick's series; ``with_lyapunov`` evaluates (44) and ``gap_all`` Gap_all
         (Fig. 4e), otherwise nan: both are recorded at samples only, so a caller that knows
@@ -98,7 +102,10 @@ class Observer:
         KD-tree, O(N log N)). ``in_range``: the tick's sensing relation at these positions (an
         Observer built with ``R_hi``), whose pairs then serve as those close pairs when
         they hold the min gap (:func:`~formation_ctrl.recording.gaps.covered_gaps`), so
-        that no second search is made: the same numbers."""
+        that no second search is made: the same numbers. With a world of obstacles
+        every tick carries the team's smallest obstacle clearance (the distance from a
+        safety disc to the nearest obstacle, :meth:`StaticWorld.clearance`) and
+        ``obstacle_contacts``, the plant's touching [robot, obstacle] pairs."""
         q = state.pose[:, :2]
         q_d = ref.q_od + self.offsets
         small = q.shape[0] <= _DENSE_GAPS_MAX
@@ -113,6 +120,8 @@ class Observer:
             if gaps is None:
                 gaps = close_gaps(q, self.R_lo)
         slip = np.hypot(state.vel[:, 0] - state.body_vel[:, 0], state.body_vel[:, 1])
+        clearance = (float("nan") if self.world is None
+                     else float(np.min(self.world.clearance(q, self.R_lo))))  # fmt: skip
         lyap = (
             self.phi_II(state, tick.theta_hat, ref)
             if (self.lyapunov and with_lyapunov)
@@ -127,4 +136,5 @@ class Observer:
             saturated=tick.saturated, slip=slip, safety_violations=gaps.negative_gaps,
             contacts=contacts, theta_true=self.theta_true, alpha_phi=tick.alpha_phi,
             alpha_v=tick.alpha_v, alpha_w=tick.alpha_w, min_gap_pair=gaps.min_gap_pair,
+            obstacle_clearance=clearance, obstacle_contacts=obstacle_contacts,
         )  # fmt: skip

@@ -116,7 +116,18 @@ def _checked_plant(sc: ResolvedScenario, pose0: np.ndarray) -> Plant | None:
     return _make_plant(sc, pose0)
 
 
+def world_note(sc: ResolvedScenario) -> str | None:
+    """The line a run with obstacles prints and records: the paper's law does not sense
+    them (docs/worlds.md); None without obstacles."""
+    k = sc.world.n_obstacles
+    if k == 0:
+        return None
+    return (f"the world has {k} obstacle{'s' * (k != 1)}; the controller (the law of "
+            "[Do2008]) does not sense them: it avoids robots, not obstacles")
+
+
 def _make_plant(sc: ResolvedScenario, pose0: np.ndarray) -> Plant:
+    world = sc.world if (sc.world.n_obstacles or sc.world.friction is not None) else None
     if sc.plant in ("mujoco", "mujoco_planar"):
         if len(set(sc.model_paths)) != 1:
             raise ConfigError(f"{sc.source}: team.model: one model for the whole team on MuJoCo")
@@ -127,16 +138,18 @@ def _make_plant(sc: ResolvedScenario, pose0: np.ndarray) -> Plant:
                 pose0, omega0=sc.omega0, model_path=sc.model_paths[0],
                 timestep=sc.plant_settings.timestep,
                 lateral_damping=sc.plant_settings.lateral_damping, torque_limit=math.inf,
+                world=world,
             )  # fmt: skip
         from formation_ctrl.plants.mujoco import MujocoPlant
 
         return MujocoPlant(
             pose0, omega0=sc.omega0, model_path=sc.model_paths[0],
-            timestep=sc.plant_settings.timestep, torque_limit=math.inf,
+            timestep=sc.plant_settings.timestep, torque_limit=math.inf, world=world,
         )  # fmt: skip
     from formation_ctrl.plants.ideal import IdealPlant
 
-    return IdealPlant(_team_params(sc), pose0, omega0=sc.omega0, substep=sc.plant_settings.substep)
+    return IdealPlant(_team_params(sc), pose0, omega0=sc.omega0, substep=sc.plant_settings.substep,
+                      world=world, footprint=None if world is None else sc.hull)  # fmt: skip
 
 
 def _team_params(sc: ResolvedScenario):
@@ -154,6 +167,7 @@ def _recorder(sc: ResolvedScenario, tmp_path: Path) -> Recorder:
                       "control_dt": str(sc.control_dt), "torque_limit": str(sc.torque_limit),
                       "adaptation": sc.adaptation.model_dump_json(),
                       "sensing": sc.sensing.model_dump_json()},
+        world=sc.world,
     )  # fmt: skip
 
 
@@ -181,7 +195,10 @@ def run_scenario(
     where = _Progress()
     with _signals_to_flag() as flag:  # before the recording exists: no signal loses it
         rec = _recorder(sc, out)
-        monitor = FaultMonitor(sc.faults, rec, sc.names)
+        monitor = FaultMonitor(sc.faults, rec, sc.names, sc.world.names)
+        note = world_note(sc)
+        if note is not None:
+            rec.log_event(0.0, "note", note)
         try:
             if sc.control_dt is None:
                 from formation_ctrl.runner.continuous import run_continuous
@@ -239,7 +256,7 @@ def _run_sampled(
         delay_ticks=s.delay_ticks, loss_probability=s.loss_probability, seed=sc.seed,
     ))  # fmt: skip
     observer = Observer(sc.params, sc.offsets, sc.R_lo, sc.gains, sc.dims, lyapunov=True,
-                        kernel=sc.kernel, R_hi=sc.R_hi)  # fmt: skip
+                        kernel=sc.kernel, R_hi=sc.R_hi, world=sc.world)  # fmt: skip
     n_ticks = max(1, round(sc.horizon / dt))
     report = None  # of the period that ended at this tick
     try:
@@ -257,12 +274,15 @@ def _run_sampled(
             with np.errstate(all="ignore"):
                 ctl = team.tick(heard, state.pose, state.vel, ref)
             contacts = np.zeros((0, 2), dtype=int) if report is None else report.contacts
+            hits = np.zeros((0, 2), dtype=int) if report is None else report.obstacle_contacts
             due = rec.due(state.t) or tick == n_ticks  # this tick will be recorded
             series = observer.series(state, ctl, ref, int(contacts.shape[0]),
-                                     with_lyapunov=due, gap_all=due,
-                                     in_range=in_range)  # fmt: skip
+                                     with_lyapunov=due, gap_all=due, in_range=in_range,
+                                     obstacle_contacts=len(hits))  # fmt: skip
             rec.log_tick(state.t, series)
             monitor.contacts(contacts, state.t, tick)
+            if sc.world.n_obstacles:
+                monitor.obstacle_contacts(hits, state.t, tick)
             monitor.gaps(series.distances, sc.R_lo, series.min_gap, state.t, tick)
             monitor.torque(ctl.tau, state.t, tick)  # after: a violation makes (22) infinite
             if tick == n_ticks:

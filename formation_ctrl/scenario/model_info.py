@@ -57,11 +57,14 @@ def model_kind(path: Path) -> str:
 @dataclass(frozen=True)
 class ModelInfo:
     """``params``: true physical parameters; ``torque_limit``: the actuators' limit on the
-    wheel torque [N m] (None if the model sets none)."""
+    wheel torque [N m] (None if the model sets none); ``hull``: (k, 3) [x, y, radius]
+    discs covering the hull in the chassis frame [m]
+    (:func:`~formation_ctrl.world.footprint.hull_discs`)."""
 
     kind: str
     params: DiffDriveParams
     torque_limit: float | None
+    hull: np.ndarray
 
 
 def read_model(path: Path) -> ModelInfo:
@@ -75,12 +78,14 @@ def read_model(path: Path) -> ModelInfo:
     # the scenario module needs MuJoCo (and the importer) only for reading robot models
     from formation_ctrl.models.loader import compile_robot, read_robot_spec
     from formation_ctrl.models.mjcf_xml import params_from_model
+    from formation_ctrl.world.footprint import hull_discs
 
     kind = model_kind(path)
     source = f"'{path.name}'"
     model = compile_robot(read_robot_spec(path), source)
     params = params_from_model(model, source=source)
-    return ModelInfo(kind=kind, params=params, torque_limit=_torque_limit(model))
+    return ModelInfo(kind=kind, params=params, torque_limit=_torque_limit(model),
+                     hull=hull_discs(model))
 
 
 def _torque_limit(model) -> float | None:

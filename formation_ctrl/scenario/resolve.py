@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import get_args
 
@@ -30,6 +30,8 @@ from formation_ctrl.scenario.schema import (
     ScenarioSpec,
     Sensing,
 )
+from formation_ctrl.scenario.world import resolve_world
+from formation_ctrl.world import StaticWorld
 
 PLANT_KINDS: tuple[str, ...] = get_args(PlantKind)
 
@@ -47,6 +49,9 @@ class ResolvedScenario:
     runner sets them from the virtual controls at t0, :mod:`formation_ctrl.runner.start`).
     ``kernel`` the law's implementation, resolved (:func:`~formation_ctrl.control.kernel.
     resolve_kernel`): ``"compiled"``, or ``"numpy"`` if asked or for the smooth bump.
+    ``world`` the static obstacles (:mod:`formation_ctrl.scenario.world`; empty without a
+    ``world:`` section) and ``hull`` (k, 3) the discs covering the team's robot hull in its
+    chassis frame, for the ideal plant's geometric contacts.
     """
 
     name: str
@@ -81,6 +86,8 @@ class ResolvedScenario:
     faults: Faults
     record: Record
     kernel: Kernel
+    world: StaticWorld = field(default_factory=StaticWorld)
+    hull: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
 
 
 _REF_MESSAGE = re.compile(r"^\w+\.(\w+): (.*?)(?:, got .*)?$")
@@ -240,6 +247,7 @@ def _resolve(
         )  # fmt: skip
     checks.check_offsets(offsets, R_lo, b_ij, src, ("formation", "offsets"))
     checks.check_initial_gaps(q0, R_lo, a_ij, src, ("team", "positions"))
+    world = resolve_world(spec.world, q0, R_lo, names, src, sc.base_dir)
     curve, u_min, u_max = _reference(spec, horizon, src)
     checks.check_k0(g.k0, make_psi(g.psi).rho_1, u_max, g.psi, src)
     phi0 = expand.headings(spec, seed, src)
@@ -287,7 +295,8 @@ def _resolve(
         gains=gains, dims=dims, plant=plant_kind, plant_settings=settings, control_dt=control_dt,
         torque_limit=torque_limit, horizon=horizon, seed=seed, adaptation=spec.adaptation,
         sensing=spec.sensing, faults=spec.faults, record=spec.record,
-        kernel=resolve_kernel(spec.kernel, gains),
+        kernel=resolve_kernel(spec.kernel, gains), world=world,
+        hull=infos[model_paths[0]].hull,
     )  # fmt: skip
 
 

@@ -260,6 +260,66 @@ class Plant(Node):
     mujoco_planar: PlanarSettings = PlanarSettings()
 
 
+# --- world: obstacles, walls, arena, floor (docs/worlds.md) --------------------------------
+
+Size2 = Annotated[list[Length], Field(min_length=2, max_length=2)]
+
+
+class BoxObstacle(Node):
+    """A box standing on the floor: ``center`` [m], ``size`` full side lengths [m] along its
+    own axes, turned by ``yaw`` [rad] counter-clockwise."""
+
+    shape: Literal["box"]
+    center: Vec2
+    size: Size2
+    yaw: Angle = 0.0
+
+
+class CylinderObstacle(Node):
+    """An upright cylinder: ``center`` [m], ``radius`` [m]."""
+
+    shape: Literal["cylinder"]
+    center: Vec2
+    radius: Length
+
+
+class WallObstacle(Node):
+    """A wall along the polyline ``points`` [m] (one straight piece per pair of points),
+    ``thickness`` [m] across it."""
+
+    shape: Literal["wall"]
+    points: Annotated[list[Vec2], Field(min_length=2, max_length=100_000)]
+    thickness: Length
+
+
+Obstacle = Annotated[
+    BoxObstacle | CylinderObstacle | WallObstacle, Field(discriminator="shape")
+]
+
+
+class Arena(Node):
+    """The rectangle [min, max] [m] the team stays in: four walls just outside it."""
+
+    min: Vec2
+    max: Vec2
+
+
+class Floor(Node):
+    """The floor of the MuJoCo contact plant: its ``friction`` coefficient (sliding)."""
+
+    friction: Annotated[Num, Field(gt=0.0, le=1e3)]
+
+
+class World(Node):
+    """Static obstacles, an arena, the floor, and the user's own MJCF file of static
+    geometry (``include``, relative to the scenario file). Left out: an empty plane."""
+
+    obstacles: Annotated[list[Obstacle], Field(max_length=100_000)] = []
+    arena: Arena | None = None
+    floor: Floor | None = None
+    include: ModelPath | None = None
+
+
 class Projection(Node):
     """Bounds of a projection of theta_hat (element-wise, 8 numbers each)."""
 
@@ -305,7 +365,8 @@ class Faults(Node):
     died, hung or raised, in ``--processes`` mode) and ``signal`` (SIGINT / SIGTERM) can
     only ``stop``: there is no run to go on with. ``instability`` (a MuJoCo warning),
     ``safety_violation`` (two safety discs overlap: ||q_ij|| < R_lo_i + R_lo_j, eq. 7) and
-    ``contact`` (two robots' bodies touch in MuJoCo) may do either.
+    ``contact`` (two robots' bodies touch in MuJoCo) and ``obstacle_contact`` (a robot's
+    body touches an obstacle of ``world``) may do either.
     """
 
     nan: Literal["stop"] = "stop"
@@ -314,6 +375,7 @@ class Faults(Node):
     signal: Literal["stop"] = "stop"
     safety_violation: Policy = "record"
     contact: Policy = "record"
+    obstacle_contact: Policy = "record"
 
     @field_validator("nan", "process_death", "signal", mode="before")
     @classmethod
@@ -361,6 +423,7 @@ class ScenarioSpec(Node):
     reference: Reference
     gains: Gains
     plant: Plant = Plant()
+    world: World | None = None
     control_dt: Annotated[Num, Field(gt=0.0, le=10.0)] | None = None
     torque_limit: Annotated[Num, Field(gt=0.0, le=1e12)] | Literal["model"] | None = "model"
     adaptation: Adaptation = Adaptation()

@@ -1,0 +1,67 @@
+"""Signed distances in the plane from points to the two primitives every obstacle is made of.
+
+A world's obstacles (:mod:`formation_ctrl.world.obstacles`) are unions of yawed rectangles
+(a ``box``, each segment of a ``wall``, each of the four walls of an ``arena``) and discs
+(a ``cylinder``). For a point p and a primitive, :func:`box_distance` and
+:func:`disc_distance` give
+
+- the signed distance d(p) from p to the primitive's boundary [m]: positive outside,
+  zero on the boundary, negative inside (minus the distance to the nearest face);
+- the closest boundary point c(p) (2,) [m], so that |d(p)| = ||p - c(p)||;
+
+vectorised over points (axis 0) and primitives (axis 1). Where d is differentiable its
+gradient is the outward unit normal (p - c) / d outside and (c - p) / |d| inside, which
+is what a barrier on the distance needs (docs/worlds.md).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def rotation(yaw: np.ndarray) -> np.ndarray:
+    """(M, 2, 2) rotations by ``yaw`` (M,) [rad], counter-clockwise: columns are the
+    primitive's x and y axes in the world frame."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.stack([np.stack([c, -s], axis=-1), np.stack([s, c], axis=-1)], axis=-2)
+
+
+def box_distance(
+    points: np.ndarray, center: np.ndarray, half: np.ndarray, yaw: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Signed distance (N, M) [m] and closest boundary point (N, M, 2) [m] from ``points``
+    (N, 2) to M rectangles of ``center`` (M, 2), half side lengths ``half`` (M, 2) > 0
+    along their own axes, turned by ``yaw`` (M,) [rad] about their centre."""
+    R = rotation(yaw)  # (M, 2, 2)
+    rel = points[:, None, :] - center[None, :, :]  # (N, M, 2) world frame
+    local = np.einsum("mji,nmj->nmi", R, rel)  # R^T rel
+    excess = np.abs(local) - half  # per axis: > 0 outside that slab
+    outside = np.any(excess > 0.0, axis=-1)
+    clamped = np.clip(local, -half, half)
+    # inside: push the coordinate with the smallest depth out to its face
+    axis = np.argmax(excess, axis=-1)  # the least negative excess: the nearest face
+    face = np.take_along_axis(half[None].repeat(points.shape[0], 0), axis[..., None], -1)
+    sign = np.where(np.take_along_axis(local, axis[..., None], -1) >= 0.0, 1.0, -1.0)
+    pushed = local.copy()
+    np.put_along_axis(pushed, axis[..., None], sign * face, -1)
+    closest_local = np.where(outside[..., None], clamped, pushed)
+    dist = np.where(
+        outside,
+        np.linalg.norm(np.maximum(excess, 0.0), axis=-1),
+        np.max(excess, axis=-1),
+    )
+    closest = np.einsum("mij,nmj->nmi", R, closest_local) + center[None, :, :]
+    return dist, closest
+
+
+def disc_distance(
+    points: np.ndarray, center: np.ndarray, radius: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Signed distance (N, M) [m] and closest boundary point (N, M, 2) [m] from ``points``
+    (N, 2) to M discs of ``center`` (M, 2) and ``radius`` (M,) > 0. At the centre itself
+    (no direction) the closest point is taken along +x."""
+    rel = points[:, None, :] - center[None, :, :]
+    norm = np.linalg.norm(rel, axis=-1)
+    safe = np.where(norm > 0.0, norm, 1.0)
+    unit = np.where((norm > 0.0)[..., None], rel / safe[..., None], np.array([1.0, 0.0]))
+    return norm - radius[None, :], center[None, :, :] + radius[None, :, None] * unit
