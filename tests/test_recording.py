@@ -302,7 +302,7 @@ def test_a_sample_of_close_pairs_records_the_full_distances():
             saturated=np.zeros(n, dtype=bool), slip=z1, safety_violations=0, contacts=0,
         )  # fmt: skip
         series[name].check_shapes(n)
-    window = (0.0, (0.0, 2.0, 0.0), 0, 0, 0.0, 0.0, 0.0)
+    window = (0.0, (0.0, 2.0, 0.0), 0, 0, 0.0, 0.0, 0.0, math.nan, 0)
     rows = {}
     for name, s in series.items():
         buffer = SampleBuffer(n, 1, with_alpha=False, focus=n - 1)

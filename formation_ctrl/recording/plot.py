@@ -10,6 +10,8 @@ import numpy as np
 from formation_ctrl.errors import ConfigError
 from formation_ctrl.recording import layout
 from formation_ctrl.recording.reader import RecordingData, read_recording
+from formation_ctrl.world import StaticWorld
+from formation_ctrl.world.geometry import box_corners
 
 DEFAULT_T_MAX_S = 20.0
 
@@ -27,6 +29,19 @@ def _pyplot():
     return plt
 
 
+def _draw_world(ax, world: StaticWorld) -> None:
+    """The obstacles of ``world`` in the top view: rectangles and discs, filled."""
+    from matplotlib.patches import Circle, Polygon
+
+    style = {"facecolor": "#8c735a", "edgecolor": "#5a4a3a", "alpha": 0.6, "lw": 0.8}
+    b, d = world.boxes, world.discs
+    if len(b):
+        for corners in box_corners(b.center, b.half, b.yaw):
+            ax.add_patch(Polygon(corners, closed=True, **style))
+    for center, radius in zip(d.center, d.radius, strict=True):
+        ax.add_patch(Circle(center, radius, **style))
+
+
 def plot_fig4(
     data: RecordingData,
     out_png: str | Path,
@@ -35,7 +50,8 @@ def plot_fig4(
 ) -> Path:
     """Draw Fig. 4 of [Do2008] for ``robot`` (default: the recording's focus robot).
 
-    (a) top view of every trajectory (the robot drawn thick) with the reference q_od;
+    (a) top view of every trajectory (the robot drawn thick) with the reference q_od and
+    the world's obstacles;
     (b) its wheel torques tau_1, tau_2 [N m]; (c) x - x_d, y - y_d [m] and phi - phi_od
     [rad, wrapped to [-pi, pi) for display]; (d) its distances to the others with the
     line R_lo_i + R_lo_j; (e) log10 Gap_all, shaded where safety discs overlap (Gap_all
@@ -53,6 +69,7 @@ def plot_fig4(
     fig = plt.figure(figsize=(12, 13), layout="constrained")
     grid = fig.add_gridspec(3, 2, height_ratios=[1.6, 1, 1])
     ax_a = fig.add_subplot(grid[0, :])
+    _draw_world(ax_a, data.world)
     for i in range(data.n):
         width = 2.6 if i == focus else 0.9
         ax_a.plot(data.pose[:, i, 0], data.pose[:, i, 1], lw=width,

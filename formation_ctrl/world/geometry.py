@@ -65,3 +65,10 @@ def disc_distance(
     safe = np.where(norm > 0.0, norm, 1.0)
     unit = np.where((norm > 0.0)[..., None], rel / safe[..., None], np.array([1.0, 0.0]))
     return norm - radius[None, :], center[None, :, :] + radius[None, :, None] * unit
+
+
+def box_corners(center: np.ndarray, half: np.ndarray, yaw: np.ndarray) -> np.ndarray:
+    """(M, 4, 2) corners [m] of M rectangles (as in :func:`box_distance`), counter-clockwise."""
+    signs = np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])
+    local = signs[None, :, :] * half[:, None, :]  # (M, 4, 2)
+    return np.einsum("mij,mkj->mki", rotation(yaw), local) + center[:, None, :]
