@@ -1,0 +1,228 @@
+"""The barrier safety filter of one robot, from what it heard only (docs/safety.md).
+
+Decentralised safety barrier certificates (Wang, Ames & Egerstedt, IEEE T-RO 2017, as in the
+Robotarium): every robot solves its own small QP each control tick, from its own state,
+the robots it heard (their poses; level 2 also their velocities) and the obstacles in its
+disc, with the barriers of :mod:`formation_ctrl.safety.barriers` on the point ahead of the
+axle. Each robot takes half of every pair constraint (the other robot takes the other
+half), all of every obstacle constraint.
+
+- Level 1, :func:`filter_velocity` — for controllers that command [v, w]: the QP keeps
+  h_dot >= -gamma h, i.e. for robot i and heard robot j ``-2 e_ij^T T x <= gamma h_ij / 2``
+  and for obstacle k ``-n_k^T T x <= gamma h_ik``, the command x = [v, w] as close as
+  possible to the request in the point's velocity (cost ||T (x - x_ref)||^2).
+- Level 2, :func:`filter_torque` — for torque-level controllers (the paper's law): on the
+  nominal eq. (5) (:class:`~formation_ctrl.safety.params.NominalDynamics`) the point's
+  acceleration is affine in the torque, p_ddot = A tau + a; the QP keeps the exponential
+  barrier h_ddot + 2 gamma h_dot + gamma^2 h >= 0 (double pole at -gamma) with |tau_k| <=
+  torque_limit as box constraints, tau as close as possible to the request.
+
+If the barrier rows cannot all hold, the least-violating command is applied instead
+(:func:`~formation_ctrl.safety.qp.solve_filter_qp`: rows relaxed by penalised slacks, the
+box kept — so the torque is always one the motors can give) and :class:`FilterInfo` says
+``infeasible`` (the runner logs the event ``filter_infeasible``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from formation_ctrl.controllers.base import SensedObstacles
+from formation_ctrl.safety.barriers import (
+    obstacle_barriers,
+    pair_barriers,
+    point_ahead,
+    velocity_map,
+    velocity_map_rate,
+)
+from formation_ctrl.safety.params import BarrierParams, NominalDynamics
+from formation_ctrl.safety.qp import SOLVER, solve_filter_qp
+
+
+@dataclass(frozen=True)
+class FilterInfo:
+    """One robot's filter at one tick: the ``requested`` and ``filtered`` command (2,)
+    ([v, w] or torques), the number of ``active`` barrier rows at the solution, the
+    smallest barrier value ``min_barrier`` [m] (pairs ||p_i - p_j|| - D_ij, obstacles
+    h_ik; negative: violated; +inf with nothing heard) and ``infeasible`` (the
+    least-violating command was applied)."""
+
+    requested: np.ndarray
+    filtered: np.ndarray
+    active: int
+    min_barrier: float
+    infeasible: bool
+
+
+@dataclass(frozen=True)
+class FilterQP:
+    """One robot's QP: min 1/2 x^T P x + q^T x s.t. G x <= h, lb <= x <= ub (None: no
+    bound), one row of G per barrier; ``min_barrier`` as in :class:`FilterInfo`."""
+
+    P: np.ndarray
+    q: np.ndarray
+    G: np.ndarray
+    h: np.ndarray
+    lb: np.ndarray | None
+    ub: np.ndarray | None
+    min_barrier: float
+
+
+def _geometry(
+    pose: np.ndarray,
+    R_lo: float,
+    heard_pose: np.ndarray,
+    heard_R_lo: np.ndarray,
+    obstacles: SensedObstacles,
+    params: BarrierParams,
+):
+    l = params.projection_distance
+    p_i = point_ahead(pose, l)
+    D = R_lo + np.asarray(heard_R_lo, dtype=float) + params.margin + 2.0 * l
+    h_pair, e = pair_barriers(p_i, point_ahead(heard_pose.reshape(-1, 3), l), D)
+    h_obs, n = obstacle_barriers(
+        pose[:2], p_i, obstacles.point.reshape(-1, 2), obstacles.distance, R_lo + params.margin + l
+    )
+    values = np.concatenate([np.sqrt(np.maximum(h_pair + D * D, 0.0)) - D, h_obs])
+    return h_pair, e, h_obs, n, float(values.min()) if values.size else np.inf
+
+
+def velocity_qp(
+    pose: np.ndarray,
+    vel_request: np.ndarray,
+    R_lo: float,
+    heard_pose: np.ndarray,
+    heard_R_lo: np.ndarray,
+    obstacles: SensedObstacles,
+    params: BarrierParams,
+) -> FilterQP:
+    """Level 1's QP in x = [v, w] (the arguments as in :func:`filter_velocity`)."""
+    pose = np.asarray(pose, dtype=float)
+    x_ref = np.asarray(vel_request, dtype=float)
+    g = params.barrier_gain
+    h_pair, e, h_obs, n, value = _geometry(
+        pose, R_lo, np.asarray(heard_pose, dtype=float), heard_R_lo, obstacles, params
+    )
+    T = velocity_map(pose[2], params.projection_distance)
+    W = T.T @ T
+    bounds = np.array([params.v_max or np.inf, params.w_max or np.inf])
+    finite = bool(np.isfinite(bounds).any())
+    return FilterQP(
+        P=2.0 * W,
+        q=-2.0 * W @ x_ref,
+        G=-np.concatenate([2.0 * e, n]) @ T,
+        h=np.concatenate([0.5 * g * h_pair, g * h_obs]),
+        lb=-bounds if finite else None,
+        ub=bounds if finite else None,
+        min_barrier=value,
+    )
+
+
+def torque_qp(
+    pose: np.ndarray,
+    vel: np.ndarray,
+    tau_request: np.ndarray,
+    R_lo: float,
+    heard_pose: np.ndarray,
+    heard_vel: np.ndarray,
+    heard_R_lo: np.ndarray,
+    obstacles: SensedObstacles,
+    model: NominalDynamics,
+    torque_limit: float | None,
+    params: BarrierParams,
+) -> FilterQP:
+    """Level 2's QP in x = tau (the arguments as in :func:`filter_torque`)."""
+    pose, vel = np.asarray(pose, dtype=float), np.asarray(vel, dtype=float)
+    tau_ref = np.asarray(tau_request, dtype=float)
+    l, g = params.projection_distance, params.barrier_gain
+    heard_pose = np.asarray(heard_pose, dtype=float).reshape(-1, 3)
+    heard_vel = np.asarray(heard_vel, dtype=float).reshape(-1, 2)
+    h_pair, e, h_obs, n, value = _geometry(pose, R_lo, heard_pose, heard_R_lo, obstacles, params)
+    T = velocity_map(pose[2], l)
+    p_dot = T @ vel
+    A = T @ model.input_map  # p_ddot = A tau + a
+    a = T @ model.drift(vel) + velocity_map_rate(pose[2], vel[1], l) @ vel
+    heard_p_dot = np.array(
+        [velocity_map(q[2], l) @ v for q, v in zip(heard_pose, heard_vel, strict=True)]
+    ).reshape(-1, 2)
+    e_dot = p_dot[None, :] - heard_p_dot
+    h_dot_pair = 2.0 * np.einsum("ki,ki->k", e, e_dot)
+    rhs_pair = (
+        2.0 * e @ a + np.einsum("ki,ki->k", e_dot, e_dot) + g * h_dot_pair + 0.5 * g * g * h_pair
+    )
+    rhs_obs = n @ a + 2.0 * g * (n @ p_dot) + g * g * h_obs
+    bounds = None if torque_limit is None else np.full(2, float(torque_limit))
+    return FilterQP(
+        P=2.0 * np.eye(2),
+        q=-2.0 * tau_ref,
+        G=-np.concatenate([2.0 * e, n]) @ A,
+        h=np.concatenate([rhs_pair, rhs_obs]),
+        lb=None if bounds is None else -bounds,
+        ub=bounds,
+        min_barrier=value,
+    )
+
+
+def _solved(qp: FilterQP, requested: np.ndarray, params: BarrierParams, solver: str):
+    sol = solve_filter_qp(qp.P, qp.q, qp.G, qp.h, qp.lb, qp.ub, params.slack_weight, solver)
+    info = FilterInfo(
+        requested=np.asarray(requested, dtype=float),
+        filtered=sol.x,
+        active=sol.active,
+        min_barrier=qp.min_barrier,
+        infeasible=not sol.feasible,
+    )
+    return sol.x, info
+
+
+def filter_velocity(
+    pose: np.ndarray,
+    vel_request: np.ndarray,
+    R_lo: float,
+    heard_pose: np.ndarray,
+    heard_R_lo: np.ndarray,
+    obstacles: SensedObstacles,
+    params: BarrierParams,
+    solver: str = SOLVER,
+) -> tuple[np.ndarray, FilterInfo]:
+    """Level 1: the filtered [v, w] (2,) of a robot at ``pose`` (3,) with safety radius
+    ``R_lo`` [m] that asks ``vel_request`` (2,), given the poses (k, 3) and safety radii
+    (k,) of the robots it heard and the ``obstacles`` it sensed (module docstring)."""
+    qp = velocity_qp(pose, vel_request, R_lo, heard_pose, heard_R_lo, obstacles, params)
+    return _solved(qp, vel_request, params, solver)
+
+
+def filter_torque(
+    pose: np.ndarray,
+    vel: np.ndarray,
+    tau_request: np.ndarray,
+    R_lo: float,
+    heard_pose: np.ndarray,
+    heard_vel: np.ndarray,
+    heard_R_lo: np.ndarray,
+    obstacles: SensedObstacles,
+    model: NominalDynamics,
+    torque_limit: float | None,
+    params: BarrierParams,
+    solver: str = SOLVER,
+) -> tuple[np.ndarray, FilterInfo]:
+    """Level 2: the filtered wheel torques (2,) [N m] of a robot at ``pose`` (3,) moving at
+    ``vel`` (2,) [v, w] that asks ``tau_request`` (2,), given the poses (k, 3), velocities
+    (k, 2) and safety radii (k,) of the robots it heard, the ``obstacles`` it sensed, its
+    nominal ``model`` and its motors' ``torque_limit`` [N m] (None: unbounded)."""
+    qp = torque_qp(
+        pose,
+        vel,
+        tau_request,
+        R_lo,
+        heard_pose,
+        heard_vel,
+        heard_R_lo,
+        obstacles,
+        model,
+        torque_limit,
+        params,
+    )
+    return _solved(qp, tau_request, params, solver)
