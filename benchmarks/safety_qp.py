@@ -25,7 +25,7 @@ import numpy as np
 import qpsolvers
 
 from formation_ctrl.params import PAPER_ROBOT
-from formation_ctrl.safety import BarrierParams, NominalDynamics
+from formation_ctrl.safety import BarrierParams, NominalDynamics, Situation
 from formation_ctrl.safety.filter import torque_qp, velocity_qp
 from formation_ctrl.safety.qp import solve_filter_qp
 from formation_ctrl.sensing import neighbours
@@ -60,30 +60,13 @@ def sample_qps(count: int, seed: int, robots: int = 12) -> list:
             js = heard.of(i)
             if len(js) == 0 and len(sensed[i]) == 0:
                 continue
+            here = Situation.of(
+                pose[i], vel[i], R_LO, pose[js], vel[js], np.full(len(js), R_LO), sensed[i]
+            )
             if len(qps) % 2 == 0:
-                qp = velocity_qp(
-                    pose[i],
-                    [rng.uniform(0, 2.5), rng.uniform(-1, 1)],
-                    R_LO,
-                    pose[js],
-                    np.full(len(js), R_LO),
-                    sensed[i],
-                    params,
-                )
+                qp = velocity_qp(here, [rng.uniform(0, 2.5), rng.uniform(-1, 1)], params)
             else:
-                qp = torque_qp(
-                    pose[i],
-                    vel[i],
-                    rng.uniform(-400, 400, 2),
-                    R_LO,
-                    pose[js],
-                    vel[js],
-                    np.full(len(js), R_LO),
-                    sensed[i],
-                    model,
-                    LIMIT,
-                    params,
-                )
+                qp = torque_qp(here, rng.uniform(-400, 400, 2), model, LIMIT, params)
             qps.append(qp)
     return qps[:count]
 

@@ -14,7 +14,13 @@ from scipy.optimize import nnls
 from formation_ctrl.controllers.base import SensedObstacles
 from formation_ctrl.params import PAPER_ROBOT
 from formation_ctrl.plants.ideal import IdealPlant
-from formation_ctrl.safety import BarrierParams, NominalDynamics, filter_torque, filter_velocity
+from formation_ctrl.safety import (
+    BarrierParams,
+    NominalDynamics,
+    Situation,
+    filter_torque,
+    filter_velocity,
+)
 from formation_ctrl.safety.qp import solve_filter_qp
 from formation_ctrl.sensing import neighbours
 from formation_ctrl.world import Boxes, StaticWorld, obstacles_in_disc
@@ -56,15 +62,8 @@ def test_level1_head_on_never_breaks_the_margin(speed, lateral, gain):
         cmd = np.zeros((2, 2))
         for i in range(2):
             js = _heard(pose, i)
-            cmd[i], info = filter_velocity(
-                pose[i],
-                [speed, 0.0],
-                R_LO,
-                pose[js],
-                np.full(len(js), R_LO),
-                SensedObstacles(),
-                params,
-            )
+            here = Situation.of(pose[i], [0, 0], R_LO, pose[js], None, np.full(len(js), R_LO))
+            cmd[i], info = filter_velocity(here, [speed, 0.0], params)
             assert not info.infeasible
         pose = _unicycle_step(pose, cmd, dt)
         worst = min(worst, _gaps(pose))
@@ -87,19 +86,10 @@ def test_level2_head_on_on_eq5_never_breaks_the_margin(speed, lateral):
         tau = np.zeros((2, 2))
         for i in range(2):
             js = _heard(s.pose, i)
-            tau[i], info = filter_torque(
-                s.pose[i],
-                s.vel[i],
-                request,
-                R_LO,
-                s.pose[js],
-                s.vel[js],
-                np.full(len(js), R_LO),
-                SensedObstacles(),
-                MODEL,
-                300.0,
-                params,
+            here = Situation.of(
+                s.pose[i], s.vel[i], R_LO, s.pose[js], s.vel[js], np.full(len(js), R_LO)
             )
+            tau[i], info = filter_torque(here, request, MODEL, 300.0, params)
             infeasible += info.infeasible
             assert np.all(np.abs(tau[i]) <= 300.0 + 1e-9)
         plant.apply(tau)
@@ -126,28 +116,16 @@ def test_both_levels_stop_a_robot_driven_at_a_wall():
     pose = np.array([[0.0, 0.5, 0.2]])
     for _ in range(2000):
         sensed = obstacles_in_disc(pose[:, :2], np.array([5.0]), world)[0]
-        cmd, _ = filter_velocity(
-            pose[0], [1.5, 0.0], R_LO, np.zeros((0, 3)), np.zeros(0), sensed, params
-        )
+        here = Situation.of(pose[0], [0, 0], R_LO, obstacles=sensed)
+        cmd, _ = filter_velocity(here, [1.5, 0.0], params)
         pose = _unicycle_step(pose, cmd[None], 0.005)
         assert world.clearance(pose[:, :2], np.array([R_LO]))[0] >= 0.1 - 1e-3
     plant = IdealPlant(PAPER_ROBOT, np.array([[0.0, 0.5, 0.2]]), vel0=np.array([[1.5, 0.0]]))
     for _ in range(2000):
         s = plant.read()
         sensed = obstacles_in_disc(s.pose[:, :2], np.array([5.0]), world)[0]
-        tau, _ = filter_torque(
-            s.pose[0],
-            s.vel[0],
-            [100.0, 100.0],
-            R_LO,
-            np.zeros((0, 3)),
-            np.zeros((0, 2)),
-            np.zeros(0),
-            sensed,
-            MODEL,
-            300.0,
-            params,
-        )
+        here = Situation.of(s.pose[0], s.vel[0], R_LO, obstacles=sensed)
+        tau, _ = filter_torque(here, [100.0, 100.0], MODEL, 300.0, params)
         plant.apply(tau[None])
         plant.advance(0.002)
         assert world.clearance(plant.read().pose[:, :2], np.array([R_LO]))[0] >= 0.1 - 1e-3
@@ -200,19 +178,8 @@ def test_an_infeasible_qp_gives_the_least_violating_command_inside_the_box():
         distance=np.array([1.95, 1.95]),
     )
     params = BarrierParams(barrier_gain=2.0, margin=0.5)
-    tau, info = filter_torque(
-        pose,
-        vel,
-        [200.0, 200.0],
-        R_LO,
-        np.zeros((0, 3)),
-        np.zeros((0, 2)),
-        np.zeros(0),
-        sensed,
-        MODEL,
-        100.0,
-        params,
-    )
+    here = Situation.of(pose, vel, R_LO, obstacles=sensed)
+    tau, info = filter_torque(here, [200.0, 200.0], MODEL, 100.0, params)
     assert info.infeasible and info.min_barrier < 0
     assert np.all(np.abs(tau) <= 100.0 + 1e-9)
     assert np.array_equal(info.requested, [200.0, 200.0]) and np.array_equal(info.filtered, tau)
@@ -253,19 +220,8 @@ def test_a_robot_depends_only_on_what_it_heard():
 
     def robot0(p):
         js = _heard(p, 0)
-        return filter_torque(
-            p[0],
-            vel[0],
-            [250.0, 250.0],
-            R_LO,
-            p[js],
-            vel[js],
-            np.full(len(js), R_LO),
-            SensedObstacles(),
-            MODEL,
-            300.0,
-            params,
-        )
+        here = Situation.of(p[0], vel[0], R_LO, p[js], vel[js], np.full(len(js), R_LO))
+        return filter_torque(here, [250.0, 250.0], MODEL, 300.0, params)
 
     tau, info = robot0(pose)
     assert info.active >= 1  # robot 1, heard, binds
@@ -281,23 +237,10 @@ def test_a_robot_depends_only_on_what_it_heard():
 
 def test_with_nothing_heard_the_request_passes_unchanged():
     params = BarrierParams()
-    cmd, info = filter_velocity(
-        [0, 0, 0], [1.0, 0.3], R_LO, np.zeros((0, 3)), np.zeros(0), SensedObstacles(), params
-    )
+    cmd, info = filter_velocity(Situation.of([0, 0, 0], [0, 0], R_LO), [1.0, 0.3], params)
     assert np.allclose(cmd, [1.0, 0.3]) and info.active == 0 and info.min_barrier == np.inf
-    tau, info = filter_torque(
-        [0, 0, 0],
-        [1.0, 0.0],
-        [20.0, -5.0],
-        R_LO,
-        np.zeros((0, 3)),
-        np.zeros((0, 2)),
-        np.zeros(0),
-        SensedObstacles(),
-        MODEL,
-        300.0,
-        params,
-    )
+    here = Situation.of([0, 0, 0], [1.0, 0.0], R_LO)
+    tau, info = filter_torque(here, [20.0, -5.0], MODEL, 300.0, params)
     assert np.allclose(tau, [20.0, -5.0]) and not info.infeasible
 
 

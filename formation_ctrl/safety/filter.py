@@ -57,6 +57,47 @@ class FilterInfo:
 
 
 @dataclass(frozen=True)
+class Situation:
+    """What robot i knows when it filters its command: its own ``pose`` (3,) [x, y, phi]
+    and ``vel`` (2,) [v, w], its safety radius ``R_lo`` [m]; the robots it heard this tick,
+    ``heard_pose`` (k, 3), ``heard_vel`` (k, 2) (level 2 only) and their safety radii
+    ``heard_R_lo`` (k,) [m]; the ``obstacles`` it sensed. Build it with :meth:`of`."""
+
+    pose: np.ndarray
+    vel: np.ndarray
+    R_lo: float
+    heard_pose: np.ndarray
+    heard_vel: np.ndarray
+    heard_R_lo: np.ndarray
+    obstacles: SensedObstacles
+
+    @classmethod
+    def of(
+        cls,
+        pose,
+        vel,
+        R_lo: float,
+        heard_pose=None,
+        heard_vel=None,
+        heard_R_lo=None,
+        obstacles: SensedObstacles | None = None,
+    ) -> Situation:
+        """Arrays as float, nothing heard by default; ``heard_vel`` defaults to zeros."""
+        heard_pose = np.zeros((0, 3)) if heard_pose is None else heard_pose
+        heard_pose = np.asarray(heard_pose, dtype=float).reshape(-1, 3)
+        k = heard_pose.shape[0]
+        return cls(
+            pose=np.asarray(pose, dtype=float),
+            vel=np.asarray(vel, dtype=float),
+            R_lo=float(R_lo),
+            heard_pose=heard_pose,
+            heard_vel=np.zeros((k, 2)) if heard_vel is None else np.asarray(heard_vel, float),
+            heard_R_lo=np.zeros(k) if heard_R_lo is None else np.asarray(heard_R_lo, float),
+            obstacles=SensedObstacles() if obstacles is None else obstacles,
+        )
+
+
+@dataclass(frozen=True)
 class FilterQP:
     """One robot's QP: min 1/2 x^T P x + q^T x s.t. G x <= h, lb <= x <= ub (None: no
     bound), one row of G per barrier; ``min_barrier`` as in :class:`FilterInfo`."""
@@ -70,42 +111,25 @@ class FilterQP:
     min_barrier: float
 
 
-def _geometry(
-    pose: np.ndarray,
-    R_lo: float,
-    heard_pose: np.ndarray,
-    heard_R_lo: np.ndarray,
-    obstacles: SensedObstacles,
-    params: BarrierParams,
-):
+def _geometry(s: Situation, params: BarrierParams):
     l = params.projection_distance
-    p_i = point_ahead(pose, l)
-    D = R_lo + np.asarray(heard_R_lo, dtype=float) + params.margin + 2.0 * l
-    h_pair, e = pair_barriers(p_i, point_ahead(heard_pose.reshape(-1, 3), l), D)
+    p_i = point_ahead(s.pose, l)
+    D = s.R_lo + s.heard_R_lo + params.margin + 2.0 * l
+    h_pair, e = pair_barriers(p_i, point_ahead(s.heard_pose, l), D)
+    ob = s.obstacles
     h_obs, n = obstacle_barriers(
-        pose[:2], p_i, obstacles.point.reshape(-1, 2), obstacles.distance, R_lo + params.margin + l
+        s.pose[:2], p_i, ob.point.reshape(-1, 2), ob.distance, s.R_lo + params.margin + l
     )
     values = np.concatenate([np.sqrt(np.maximum(h_pair + D * D, 0.0)) - D, h_obs])
     return h_pair, e, h_obs, n, float(values.min()) if values.size else np.inf
 
 
-def velocity_qp(
-    pose: np.ndarray,
-    vel_request: np.ndarray,
-    R_lo: float,
-    heard_pose: np.ndarray,
-    heard_R_lo: np.ndarray,
-    obstacles: SensedObstacles,
-    params: BarrierParams,
-) -> FilterQP:
-    """Level 1's QP in x = [v, w] (the arguments as in :func:`filter_velocity`)."""
-    pose = np.asarray(pose, dtype=float)
+def velocity_qp(s: Situation, vel_request: np.ndarray, params: BarrierParams) -> FilterQP:
+    """Level 1's QP in x = [v, w] for a robot in situation ``s`` asking ``vel_request``."""
     x_ref = np.asarray(vel_request, dtype=float)
     g = params.barrier_gain
-    h_pair, e, h_obs, n, value = _geometry(
-        pose, R_lo, np.asarray(heard_pose, dtype=float), heard_R_lo, obstacles, params
-    )
-    T = velocity_map(pose[2], params.projection_distance)
+    h_pair, e, h_obs, n, value = _geometry(s, params)
+    T = velocity_map(s.pose[2], params.projection_distance)
     W = T.T @ T
     bounds = np.array([params.v_max or np.inf, params.w_max or np.inf])
     finite = bool(np.isfinite(bounds).any())
@@ -121,31 +145,24 @@ def velocity_qp(
 
 
 def torque_qp(
-    pose: np.ndarray,
-    vel: np.ndarray,
+    s: Situation,
     tau_request: np.ndarray,
-    R_lo: float,
-    heard_pose: np.ndarray,
-    heard_vel: np.ndarray,
-    heard_R_lo: np.ndarray,
-    obstacles: SensedObstacles,
     model: NominalDynamics,
     torque_limit: float | None,
     params: BarrierParams,
 ) -> FilterQP:
-    """Level 2's QP in x = tau (the arguments as in :func:`filter_torque`)."""
-    pose, vel = np.asarray(pose, dtype=float), np.asarray(vel, dtype=float)
+    """Level 2's QP in x = tau for a robot in situation ``s`` asking ``tau_request``, with
+    its nominal ``model`` and its motors' ``torque_limit`` [N m] (None: unbounded)."""
     tau_ref = np.asarray(tau_request, dtype=float)
     l, g = params.projection_distance, params.barrier_gain
-    heard_pose = np.asarray(heard_pose, dtype=float).reshape(-1, 3)
-    heard_vel = np.asarray(heard_vel, dtype=float).reshape(-1, 2)
-    h_pair, e, h_obs, n, value = _geometry(pose, R_lo, heard_pose, heard_R_lo, obstacles, params)
-    T = velocity_map(pose[2], l)
+    h_pair, e, h_obs, n, value = _geometry(s, params)
+    phi, vel = s.pose[2], s.vel
+    T = velocity_map(phi, l)
     p_dot = T @ vel
     A = T @ model.input_map  # p_ddot = A tau + a
-    a = T @ model.drift(vel) + velocity_map_rate(pose[2], vel[1], l) @ vel
+    a = T @ model.drift(vel) + velocity_map_rate(phi, vel[1], l) @ vel
     heard_p_dot = np.array(
-        [velocity_map(q[2], l) @ v for q, v in zip(heard_pose, heard_vel, strict=True)]
+        [velocity_map(q[2], l) @ v for q, v in zip(s.heard_pose, s.heard_vel, strict=True)]
     ).reshape(-1, 2)
     e_dot = p_dot[None, :] - heard_p_dot
     h_dot_pair = 2.0 * np.einsum("ki,ki->k", e, e_dot)
@@ -165,7 +182,11 @@ def torque_qp(
     )
 
 
-def _solved(qp: FilterQP, requested: np.ndarray, params: BarrierParams, solver: str):
+def solve(
+    qp: FilterQP, requested: np.ndarray, params: BarrierParams, solver: str = SOLVER
+) -> tuple[np.ndarray, FilterInfo]:
+    """The filtered command (2,) of ``qp`` and its :class:`FilterInfo` (``requested`` the
+    command asked for)."""
     sol = solve_filter_qp(qp.P, qp.q, qp.G, qp.h, qp.lb, qp.ub, params.slack_weight, solver)
     info = FilterInfo(
         requested=np.asarray(requested, dtype=float),
@@ -178,51 +199,22 @@ def _solved(qp: FilterQP, requested: np.ndarray, params: BarrierParams, solver: 
 
 
 def filter_velocity(
-    pose: np.ndarray,
-    vel_request: np.ndarray,
-    R_lo: float,
-    heard_pose: np.ndarray,
-    heard_R_lo: np.ndarray,
-    obstacles: SensedObstacles,
-    params: BarrierParams,
-    solver: str = SOLVER,
+    s: Situation, vel_request: np.ndarray, params: BarrierParams, solver: str = SOLVER
 ) -> tuple[np.ndarray, FilterInfo]:
-    """Level 1: the filtered [v, w] (2,) of a robot at ``pose`` (3,) with safety radius
-    ``R_lo`` [m] that asks ``vel_request`` (2,), given the poses (k, 3) and safety radii
-    (k,) of the robots it heard and the ``obstacles`` it sensed (module docstring)."""
-    qp = velocity_qp(pose, vel_request, R_lo, heard_pose, heard_R_lo, obstacles, params)
-    return _solved(qp, vel_request, params, solver)
+    """Level 1: the filtered [v, w] (2,) of a robot in situation ``s`` that asks
+    ``vel_request`` (2,) (module docstring)."""
+    return solve(velocity_qp(s, vel_request, params), vel_request, params, solver)
 
 
 def filter_torque(
-    pose: np.ndarray,
-    vel: np.ndarray,
+    s: Situation,
     tau_request: np.ndarray,
-    R_lo: float,
-    heard_pose: np.ndarray,
-    heard_vel: np.ndarray,
-    heard_R_lo: np.ndarray,
-    obstacles: SensedObstacles,
     model: NominalDynamics,
     torque_limit: float | None,
     params: BarrierParams,
     solver: str = SOLVER,
 ) -> tuple[np.ndarray, FilterInfo]:
-    """Level 2: the filtered wheel torques (2,) [N m] of a robot at ``pose`` (3,) moving at
-    ``vel`` (2,) [v, w] that asks ``tau_request`` (2,), given the poses (k, 3), velocities
-    (k, 2) and safety radii (k,) of the robots it heard, the ``obstacles`` it sensed, its
-    nominal ``model`` and its motors' ``torque_limit`` [N m] (None: unbounded)."""
-    qp = torque_qp(
-        pose,
-        vel,
-        tau_request,
-        R_lo,
-        heard_pose,
-        heard_vel,
-        heard_R_lo,
-        obstacles,
-        model,
-        torque_limit,
-        params,
-    )
-    return _solved(qp, tau_request, params, solver)
+    """Level 2: the filtered wheel torques (2,) [N m] of a robot in situation ``s`` that
+    asks ``tau_request`` (2,), on its nominal ``model`` within ``torque_limit`` [N m]."""
+    qp = torque_qp(s, tau_request, model, torque_limit, params)
+    return solve(qp, tau_request, params, solver)
