@@ -6,6 +6,10 @@
 # into them (robot-obstacle contacts; the physics holds them back) until the corridor
 # ends. With a safety filter (issue 12, later) the same start is the test that it keeps
 # every safety disc off the walls. Arena: a rectangle well around the course.
+# Measured (formation-ctrl run scenarios/corridor.yaml, MuJoCo, 60 s): completed, no
+# robot-robot contact, min gap 2.11 m; obstacle_contacts 9076 (pair, tick), 992 contact
+# episodes (a hull sliding along a wall touches and leaves it again and again),
+# min_obstacle_clearance_m -0.77, wheel slip up to 1.93 m/s while pushing on a wall.
 name: corridor
 description: >
   Four robots in a diamond 11.3 m across following a line at 1 m/s through a corridor of two

@@ -6,7 +6,12 @@
 # the whole band the team sweeps (|y| <= 24 m), inside an arena. The law does not sense
 # obstacles: which robots hit which cylinders is what the recording shows
 # (obstacle_contact events, min_obstacle_clearance_m); the filter of issue 12 is to be
-# measured on this start.
+# measured on this start. Measured (formation-ctrl run scenarios/obstacle_field.yaml,
+# MuJoCo, seed 0): stopped at t = 13.9 s, exit code 1 — cylinders knocked robots off their
+# paths (48 contact episodes, 1532 (pair, tick) contacts, clearance -0.66 m, slip up to
+# 6.2 m/s) into each other's barrier a_ij, where the law's torque became non-finite
+# (robot_00 - robot_02, one safety violation). Without the cylinders the same start
+# completes (paper_fig4_physical.yaml).
 name: obstacle_field
 description: >
   Fig. 4 team of [Do2008] through a field of 27 cylinders on MuJoCo, 300 N m per wheel, 2 ms
