@@ -176,3 +176,38 @@ def test_obstacle_noise_moves_the_points_and_keeps_distances_consistent():
         assert np.array_equal(n.point, a.point)  # the rng decides, nothing else
         assert np.array_equal(s.index, n.index) and not np.array_equal(s.point, n.point)
         assert np.allclose(n.distance, np.linalg.norm(n.point - q[i], axis=1))
+
+
+@settings(max_examples=100)
+@given(st.integers(0, 2**32 - 1))
+def test_each_obstacle_is_its_nearest_primitive_whatever_the_order(seed):
+    """Random worlds whose obstacles own several boxes and discs, listed in any order:
+    the distance and closest point are those of the obstacle's nearest primitive."""
+    rng = np.random.default_rng(seed)
+    k = int(rng.integers(1, 5))
+    owners = rng.permutation(np.r_[np.arange(k), rng.integers(0, k, int(rng.integers(0, 8)))])
+    nb = int(rng.integers(0, len(owners) + 1))  # the first nb primitives are boxes
+    world = StaticWorld(
+        names=tuple(f"o{i}" for i in range(k)),
+        boxes=Boxes(
+            center=rng.uniform(-5, 5, (nb, 2)),
+            half=rng.uniform(0.2, 2, (nb, 2)),
+            yaw=rng.uniform(-3, 3, nb),
+            owner=owners[:nb],
+        ),
+        discs=Discs(
+            center=rng.uniform(-5, 5, (len(owners) - nb, 2)),
+            radius=rng.uniform(0.2, 2, len(owners) - nb),
+            owner=owners[nb:],
+        ),
+    )
+    points = rng.uniform(-8, 8, (6, 2))
+    dist, closest = world.distances(points)
+    bd, bc = box_distance(points, world.boxes.center, world.boxes.half, world.boxes.yaw)
+    dd, dc = disc_distance(points, world.discs.center, world.discs.radius)
+    all_d, all_c = np.concatenate([bd, dd], axis=1), np.concatenate([bc, dc], axis=1)
+    for o in range(k):
+        mine = np.flatnonzero(owners == o)
+        best = mine[np.argmin(all_d[:, mine], axis=1)]
+        assert np.array_equal(dist[:, o], all_d[np.arange(6), best])
+        assert np.array_equal(closest[:, o], all_c[np.arange(6), best])

@@ -94,15 +94,19 @@ class StaticWorld:
         dist = np.concatenate([p[0] for p in parts], axis=1)  # (N, P)
         closest = np.concatenate([p[1] for p in parts], axis=1)  # (N, P, 2)
         owner = np.concatenate([p[2] for p in parts])
-        if owner.shape[0] == k and np.array_equal(np.sort(owner), np.arange(k)):
-            order = np.argsort(owner)  # one primitive per obstacle: a permutation
-            return dist[:, order], closest[:, order]
-        masked = np.where(
-            owner[None, None, :] == np.arange(k)[None, :, None], dist[:, None, :], np.inf
-        )
-        best = np.argmin(masked, axis=2)  # (N, K)
-        rows = np.arange(n)[:, None]
-        return dist[rows, best], closest[rows, best]
+        order = np.argsort(owner, kind="stable")  # each obstacle's primitives side by side
+        dist, closest, owner = dist[:, order], closest[:, order], owner[order]
+        if owner.shape[0] == k:  # one primitive per obstacle
+            return dist, closest
+        starts = np.flatnonzero(np.r_[True, owner[1:] != owner[:-1]])
+        best = np.minimum.reduceat(dist, starts, axis=1)  # (N, K)
+        counts = np.diff(np.r_[starts, owner.shape[0]])
+        # the first primitive of each obstacle that attains its minimum
+        rank = np.arange(owner.shape[0], 0, -1)
+        hit = np.where(dist == np.repeat(best, counts, axis=1), rank, 0)
+        first = owner.shape[0] - np.maximum.reduceat(hit, starts, axis=1)
+        first = np.minimum(first, owner.shape[0] - 1)  # a nan distance matches nothing
+        return best, closest[np.arange(n)[:, None], first]
 
     def clearance(self, points: np.ndarray, R_lo: np.ndarray) -> np.ndarray:
         """(N,) distance [m] from each robot's safety disc (radius ``R_lo`` (N,) about
