@@ -255,3 +255,14 @@ def test_bad_parameters_are_refused():
     ):
         with pytest.raises(ConfigError):
             BarrierParams(**bad)
+
+
+def test_a_pair_first_heard_while_closing_too_fast_is_not_certified():
+    """At 5 m (first heard) closing at 4 m/s with gamma = 1: h_dot + gamma h < 0, so the
+    second-order certificate no longer guarantees h >= 0, though the QP is feasible."""
+    params = BarrierParams(barrier_gain=1.0, margin=0.1)
+    here = Situation.of([0, 0, 0], [2.0, 0.0], R_LO, [[4.9, 0, np.pi]], [[2.0, 0.0]], [R_LO])
+    _, info = filter_torque(here, [0.0, 0.0], MODEL, 300.0, params)
+    assert not info.infeasible and info.min_barrier > 0 and not info.certified
+    slow = Situation.of([0, 0, 0], [0.2, 0.0], R_LO, [[4.9, 0, np.pi]], [[0.2, 0.0]], [R_LO])
+    assert filter_torque(slow, [0.0, 0.0], MODEL, 300.0, params)[1].certified

@@ -46,14 +46,19 @@ class FilterInfo:
     """One robot's filter at one tick: the ``requested`` and ``filtered`` command (2,)
     ([v, w] or torques), the number of ``active`` barrier rows at the solution, the
     smallest barrier value ``min_barrier`` [m] (pairs ||p_i - p_j|| - D_ij, obstacles
-    h_ik; negative: violated; +inf with nothing heard) and ``infeasible`` (the
-    least-violating command was applied)."""
+    h_ik; negative: violated; +inf with nothing heard), ``infeasible`` (the
+    least-violating command was applied) and ``certified``: every barrier is where the
+    certificate guarantees it stays non-negative — h >= 0, and for level 2 also
+    h_dot + gamma h >= 0 (a pair first heard while closing too fast is not, however
+    feasible its QP). Sufficient, not necessary: an uncertified robot may still brake in
+    time."""
 
     requested: np.ndarray
     filtered: np.ndarray
     active: int
     min_barrier: float
     infeasible: bool
+    certified: bool
 
 
 @dataclass(frozen=True)
@@ -100,7 +105,8 @@ class Situation:
 @dataclass(frozen=True)
 class FilterQP:
     """One robot's QP: min 1/2 x^T P x + q^T x s.t. G x <= h, lb <= x <= ub (None: no
-    bound), one row of G per barrier; ``min_barrier`` as in :class:`FilterInfo`."""
+    bound), one row of G per barrier; ``min_barrier`` and ``certified`` as in
+    :class:`FilterInfo`."""
 
     P: np.ndarray
     q: np.ndarray
@@ -109,6 +115,7 @@ class FilterQP:
     lb: np.ndarray | None
     ub: np.ndarray | None
     min_barrier: float
+    certified: bool
 
 
 def _geometry(s: Situation, params: BarrierParams):
@@ -141,6 +148,7 @@ def velocity_qp(s: Situation, vel_request: np.ndarray, params: BarrierParams) ->
         lb=-bounds if finite else None,
         ub=bounds if finite else None,
         min_barrier=value,
+        certified=bool(np.all(h_pair >= 0.0) and np.all(h_obs >= 0.0)),
     )
 
 
@@ -179,6 +187,12 @@ def torque_qp(
         lb=None if bounds is None else -bounds,
         ub=bounds,
         min_barrier=value,
+        certified=bool(
+            np.all(h_pair >= 0.0)
+            and np.all(h_obs >= 0.0)
+            and np.all(h_dot_pair + g * h_pair >= 0.0)
+            and np.all(n @ p_dot + g * h_obs >= 0.0)
+        ),
     )
 
 
@@ -194,6 +208,7 @@ def solve(
         active=sol.active,
         min_barrier=qp.min_barrier,
         infeasible=not sol.feasible,
+        certified=qp.certified,
     )
     return sol.x, info
 
