@@ -35,11 +35,11 @@ WORLD = {
 
 
 def _scenario(world: dict | None, horizon: float = 3.0, faults: dict | None = None,
-              plant: str = "ideal") -> str:  # fmt: skip
+              plant: str = "ideal", mode: str = "sampled") -> str:  # fmt: skip
     data = copy.deepcopy(yaml.safe_load(SMOKE.read_text()))
     data["horizon"] = horizon
-    data["plant"] = {"kind": plant, "ideal": {"mode": "sampled"}}
-    data["control_dt"] = 0.01
+    data["plant"] = {"kind": plant, "ideal": {"mode": mode}}
+    data["control_dt"] = None if mode == "continuous" else 0.01
     if world is not None:
         data["world"] = world
     if faults is not None:
@@ -65,6 +65,15 @@ def test_an_obstacle_contact_is_an_event_and_counted(world_run):
     assert len(events) == outcome.counts["obstacle_contact"] == 1
     assert "robot_00 - world.obstacles[0] (box)" in events[0].message
     assert 1.5 < events[0].t < 2.5
+
+
+@pytest.mark.parametrize(("plant", "mode"), [("ideal", "continuous"), ("mujoco_planar", "-")])
+def test_every_plant_and_mode_reports_the_contact_the_same_way(plant, mode, tmp_path: Path):
+    text = _scenario(WORLD, horizon=2.5, plant=plant, mode="sampled" if mode == "-" else mode)
+    outcome, data = _run(text, tmp_path)
+    (event,) = [e for e in data.events if "robot-obstacle contact" in e.message]
+    assert "robot_00 - world.obstacles[0] (box)" in event.message and 1.5 < event.t < 2.5
+    assert summarize(data)["obstacle_contacts"] > 0 and outcome.counts["obstacle_contact"] == 1
 
 
 def test_inspect_reports_obstacle_contacts_and_clearance(world_run):
