@@ -8,7 +8,9 @@ physics step, 5 s. Printed per (gamma, speed): the smallest gap ||q_ij|| - (R_lo
 R_lo_j) (the margin is 0.1 m), robot-ticks whose QP was infeasible or whose certificate
 did not hold (FilterInfo.certified), hull-contact ticks and the largest wheel slip.
 
-    python benchmarks/safety_headon.py [--gains 1,2,4] [--speeds 1,2,3]
+    python benchmarks/safety_headon.py [--gains 1,2,4] [--speeds 1,2,3] [--wheel-force F]
+
+``--wheel-force F`` [N] adds the filter's traction bound (BarrierParams.wheel_force_limit).
 """
 
 from __future__ import annotations
@@ -25,9 +27,10 @@ from formation_ctrl.sensing import neighbours
 R_LO, R_HI, LIMIT, DT, STEPS = 1.8, 5.0, 300.0, 0.002, 2500
 
 
-def head_on(gain: float, speed: float) -> dict:
+def head_on(gain: float, speed: float, wheel_force: float | None = None) -> dict:
     """One run; the numbers of the module docstring."""
-    model, params = NominalDynamics.of(PAPER_ROBOT), BarrierParams(barrier_gain=gain, margin=0.1)
+    model = NominalDynamics.of(PAPER_ROBOT)
+    params = BarrierParams(barrier_gain=gain, margin=0.1, wheel_force_limit=wheel_force)
     plant = MujocoPlant(
         np.array([[0.0, 0.0, 0.0], [14.0, 0.3, np.pi]]),
         vel0=np.full((2, 2), [speed, 0.0]),
@@ -61,6 +64,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--gains", default="1,2,4")
     parser.add_argument("--speeds", default="1,2,3")
+    parser.add_argument("--wheel-force", type=float, default=None)
     args = parser.parse_args(argv)
     print(
         f"{'gamma':>5} {'speed':>5} {'min gap m':>9} {'infeasible':>10} {'uncertified':>11} "
@@ -68,7 +72,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     for gain in (float(g) for g in args.gains.split(",")):
         for speed in (float(v) for v in args.speeds.split(",")):
-            r = head_on(gain, speed)
+            r = head_on(gain, speed, args.wheel_force)
             print(
                 f"{gain:>5g} {speed:>5g} {r['min_gap']:>9.3f} {r['infeasible']:>10d} "
                 f"{r['uncertified']:>11d} {r['contacts']:>8d} {r['slip']:>8.2f}"

@@ -266,3 +266,19 @@ def test_a_pair_first_heard_while_closing_too_fast_is_not_certified():
     assert not info.infeasible and info.min_barrier > 0 and not info.certified
     slow = Situation.of([0, 0, 0], [0.2, 0.0], R_LO, [[4.9, 0, np.pi]], [[0.2, 0.0]], [R_LO])
     assert filter_torque(slow, [0.0, 0.0], MODEL, 300.0, params)[1].certified
+
+
+def test_the_traction_bound_is_a_box_about_the_wheels_damping_torque():
+    from formation_ctrl.safety.filter import torque_box
+
+    lo, hi = torque_box(np.array([0.0, 0.0]), MODEL, 300.0, 80.0)
+    assert np.allclose(lo, -12.0) and np.allclose(hi, 12.0)  # r F = 0.15 x 80
+    lo, hi = torque_box(np.array([1.5, 0.0]), MODEL, 300.0, 80.0)  # omega = 10 rad/s
+    assert np.allclose(lo, 100.0 - 12.0) and np.allclose(hi, 100.0 + 12.0)
+    lo, hi = torque_box(np.array([45.0, 0.0]), MODEL, 300.0, 80.0)  # beyond the motor
+    assert np.allclose(lo, 300.0) and np.allclose(hi, 300.0)
+    assert torque_box(np.zeros(2), MODEL, None, None) == (None, None)
+    here = Situation.of([0, 0, 0], [1.5, 0.0], R_LO)
+    params = BarrierParams(wheel_force_limit=80.0)
+    tau, _ = filter_torque(here, [300.0, -300.0], MODEL, 300.0, params)
+    assert np.allclose(tau, [112.0, 88.0])  # the request clipped to what traction carries

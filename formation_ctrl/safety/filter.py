@@ -15,7 +15,8 @@ half), all of every obstacle constraint.
   nominal eq. (5) (:class:`~formation_ctrl.safety.params.NominalDynamics`) the point's
   acceleration is affine in the torque, p_ddot = A tau + a; the QP keeps the exponential
   barrier h_ddot + 2 gamma h_dot + gamma^2 h >= 0 (double pole at -gamma) with |tau_k| <=
-  torque_limit as box constraints, tau as close as possible to the request.
+  torque_limit (and, optionally, the traction bound of :func:`torque_box`) as box
+  constraints, tau as close as possible to the request.
 
 If the barrier rows cannot all hold, the least-violating command is applied instead
 (:func:`~formation_ctrl.safety.qp.solve_filter_qp`: rows relaxed by penalised slacks, the
@@ -178,14 +179,14 @@ def torque_qp(
         2.0 * e @ a + np.einsum("ki,ki->k", e_dot, e_dot) + g * h_dot_pair + 0.5 * g * g * h_pair
     )
     rhs_obs = n @ a + 2.0 * g * (n @ p_dot) + g * g * h_obs
-    bounds = None if torque_limit is None else np.full(2, float(torque_limit))
+    lb, ub = torque_box(s.vel, model, torque_limit, params.wheel_force_limit)
     return FilterQP(
         P=2.0 * np.eye(2),
         q=-2.0 * tau_ref,
         G=-np.concatenate([2.0 * e, n]) @ A,
         h=np.concatenate([rhs_pair, rhs_obs]),
-        lb=None if bounds is None else -bounds,
-        ub=bounds,
+        lb=lb,
+        ub=ub,
         min_barrier=value,
         certified=bool(
             np.all(h_pair >= 0.0)
@@ -194,6 +195,28 @@ def torque_qp(
             and np.all(n @ p_dot + g * h_obs >= 0.0)
         ),
     )
+
+
+def torque_box(
+    vel: np.ndarray,
+    model: NominalDynamics,
+    torque_limit: float | None,
+    wheel_force_limit: float | None,
+) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """(lb, ub) (2,) of level 2's torques: |tau_k| <= torque_limit and, with a traction
+    bound, |tau_k - d_kk omega_k| <= r F (omega of eq. 4 at ``vel``); None: unbounded.
+    Where the two do not meet (a wheel spun beyond what its motor holds), the torque box
+    wins: the traction interval is moved inside it."""
+    limit = np.inf if torque_limit is None else float(torque_limit)
+    lo, hi = np.full(2, -limit), np.full(2, limit)
+    if wheel_force_limit is not None:
+        held = model.wheel_damping * model.wheel_speeds(vel)
+        grip = model.r * float(wheel_force_limit)
+        lo = np.minimum(np.maximum(lo, held - grip), hi)
+        hi = np.maximum(np.minimum(hi, held + grip), lo)
+    if not np.all(np.isfinite(np.concatenate([lo, hi]))):
+        return None, None
+    return lo, hi
 
 
 def solve(
