@@ -48,6 +48,16 @@ def test_the_hull_footprint_of_the_paper_robot():
     assert np.allclose(_hull(), [[0.3, 0.0, 1.0206207261596576]])
 
 
+def test_a_box_hull_is_covered_by_its_circumscribed_disc():
+    spec = mujoco.MjSpec()
+    body = spec.worldbody.add_body(name="chassis")
+    body.add_freejoint()
+    body.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.3, 0.4, 0.1], pos=[0.1, 0.0, 0.2],
+                  contype=2, conaffinity=2, mass=1.0)  # fmt: skip
+    body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.05], contype=1, conaffinity=0)
+    assert np.allclose(hull_discs(spec.compile()), [[0.1, 0.0, 0.5]])
+
+
 @pytest.mark.parametrize("kind", ["mujoco", "mujoco_planar", "ideal"])
 def test_a_robot_driven_into_a_wall_is_reported_in_contact_with_it(kind: str):
     plant = _plant(kind, _world())

@@ -3,8 +3,9 @@
 The ideal plant (eq. 5 of [Do2008]) has no bodies; it reports a robot-obstacle contact when
 one of these discs, carried with the robot's pose, touches an obstacle — the same hull
 MuJoCo collides with obstacles (docs/worlds.md). A disc per hull geom (``contype`` bit 2,
-as in every robot of ``models/``): an upright cylinder or a sphere exactly, any other
-geom by its bounding sphere (``geom_rbound``), conservative.
+as in every robot of ``models/``): an upright cylinder or a sphere exactly, an upright box
+by its circumscribed disc, any other geom by its bounding sphere (``geom_rbound``): all
+conservative.
 """
 
 from __future__ import annotations
@@ -27,11 +28,12 @@ def hull_discs(model) -> np.ndarray:
     for g in np.flatnonzero(model.geom_contype & HULL_BIT):
         size, kind = model.geom_size[g], int(model.geom_type[g])
         upright = abs(abs(data.geom_xmat[g][8]) - 1.0) < 1e-9
-        radius = (
-            float(size[0])
-            if kind == int(G.mjGEOM_SPHERE) or (kind == int(G.mjGEOM_CYLINDER) and upright)
-            else float(model.geom_rbound[g])
-        )
+        if kind == int(G.mjGEOM_SPHERE) or (kind == int(G.mjGEOM_CYLINDER) and upright):
+            radius = float(size[0])
+        elif kind == int(G.mjGEOM_BOX) and upright:
+            radius = float(np.hypot(size[0], size[1]))  # the rectangle's circumscribed disc
+        else:
+            radius = float(model.geom_rbound[g])
         rows.append([*data.geom_xpos[g][:2], radius])
     return np.array(rows, dtype=float).reshape(-1, 3)
 
