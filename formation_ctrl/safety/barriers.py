@@ -22,7 +22,16 @@ import numpy as np
 
 def point_ahead(pose: np.ndarray, l: float) -> np.ndarray:
     """p (..., 2) [m]: the point ``l`` ahead of P0 of ``pose`` (..., 3) [x, y, phi]."""
-    return pose[..., :2] + l * np.stack([np.cos(pose[..., 2]), np.sin(pose[..., 2])], axis=-1)
+    heading = np.empty((*pose.shape[:-1], 2))
+    heading[..., 0], heading[..., 1] = np.cos(pose[..., 2]), np.sin(pose[..., 2])
+    return pose[..., :2] + l * heading
+
+
+def point_velocity(pose: np.ndarray, vel: np.ndarray, l: float) -> np.ndarray:
+    """p_dot (k, 2) = T(phi) varpi of ``pose`` (k, 3) moving at ``vel`` (k, 2) [v, w]."""
+    c, s = np.cos(pose[:, 2]), np.sin(pose[:, 2])
+    v, lw = vel[:, 0], l * vel[:, 1]
+    return np.column_stack([c * v - s * lw, s * v + c * lw])
 
 
 def velocity_map(phi: float, l: float) -> np.ndarray:

@@ -35,6 +35,7 @@ from formation_ctrl.safety.barriers import (
     obstacle_barriers,
     pair_barriers,
     point_ahead,
+    point_velocity,
     velocity_map,
     velocity_map_rate,
 )
@@ -170,10 +171,7 @@ def torque_qp(
     p_dot = T @ vel
     A = T @ model.input_map  # p_ddot = A tau + a
     a = T @ model.drift(vel) + velocity_map_rate(phi, vel[1], l) @ vel
-    heard_p_dot = np.array(
-        [velocity_map(q[2], l) @ v for q, v in zip(s.heard_pose, s.heard_vel, strict=True)]
-    ).reshape(-1, 2)
-    e_dot = p_dot[None, :] - heard_p_dot
+    e_dot = p_dot[None, :] - point_velocity(s.heard_pose, s.heard_vel, l)
     h_dot_pair = 2.0 * np.einsum("ki,ki->k", e, e_dot)
     rhs_pair = (
         2.0 * e @ a + np.einsum("ki,ki->k", e_dot, e_dot) + g * h_dot_pair + 0.5 * g * g * h_pair
