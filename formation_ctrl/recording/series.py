@@ -42,6 +42,9 @@ class TickSeries:
     - ``slip`` (N,): |wheel-odometry speed - chassis speed| [m/s];
     - ``safety_violations``: pairs closer than R_lo_i + R_lo_j this tick;
     - ``contacts``: pairs whose hulls touch this tick;
+    - ``obstacle_clearance``: min over robots of the distance from its safety disc to the
+      nearest obstacle [m] (negative: overlapping), nan without obstacles;
+    - ``obstacle_contacts``: [robot, obstacle] pairs touching this tick.
     """
 
     pose: np.ndarray
@@ -66,6 +69,8 @@ class TickSeries:
     min_gap_pair: tuple[int, int] | None = None
     controller: dict[str, np.ndarray] = field(default_factory=dict)
     controller_columns: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    obstacle_clearance: float = float("nan")
+    obstacle_contacts: int = 0
 
     def controller_layout(self) -> list[Series]:
         """The recorded form of ``controller``: one :class:`Series` per name."""

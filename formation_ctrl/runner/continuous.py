@@ -28,6 +28,7 @@ from formation_ctrl.recording import Recorder
 from formation_ctrl.runner.controllers import ControlledTeam, TeamTick, exact_observation
 from formation_ctrl.runner.events import FaultMonitor, StopRunError
 from formation_ctrl.scenario.resolve import ResolvedScenario
+from formation_ctrl.world.footprint import footprint_contacts
 
 SEGMENT_S = 1.0
 """Length of one integration segment [s]."""
@@ -84,10 +85,13 @@ def run_continuous(
                        body_vel=np.column_stack([vel[:, 0], np.zeros(n), vel[:, 1]]))  # fmt: skip
         monitor.state(ts.pose, vel, t, samples)
         due = rec.due(t)
+        hits = footprint_contacts(ts.pose, sc.hull, sc.world)
         series = obs.series(ts, tick, sc.reference.sample(t), 0, with_lyapunov=due,
-                                 gap_all=due)  # fmt: skip
+                            gap_all=due, obstacle_contacts=len(hits))  # fmt: skip
         rec.log_tick(t, series)
         monitor.gaps(series.distances, sc.R_lo, series.min_gap, t, samples)
+        if sc.world.n_obstacles:
+            monitor.obstacle_contacts(hits, t, samples)
         monitor.torque(tick.tau, t, samples, team.kind)
 
     vel0 = varpi_from_omega(sc.omega0, r, b)

@@ -97,7 +97,8 @@ def observer(sc: ResolvedScenario, **kwargs: object) -> Observer:
     if sc.paper_law:
         law = TeamLaw(sc.gains, sc.dims, sc.n, sc.controller.params.get("backend"))
     columns = sc.controller.ref.load().series_columns
-    return Observer(sc.params, sc.offsets, sc.R_lo, law, columns=columns, **kwargs)
+    return Observer(sc.params, sc.offsets, sc.R_lo, law, columns=columns, world=sc.world,
+                    **kwargs)
 
 
 def check_runnable(sc: ResolvedScenario) -> None:
@@ -122,7 +123,18 @@ def _checked_plant(sc: ResolvedScenario, pose0: np.ndarray) -> Plant | None:
     return _make_plant(sc, pose0)
 
 
+def world_note(sc: ResolvedScenario) -> str | None:
+    """The line a run with obstacles prints and records: the paper's law does not sense
+    them (docs/worlds.md); None without obstacles."""
+    k = sc.world.n_obstacles
+    if k == 0:
+        return None
+    return (f"the world has {k} obstacle{'s' * (k != 1)}; the controller (the law of "
+            "[Do2008]) does not sense them: it avoids robots, not obstacles")
+
+
 def _make_plant(sc: ResolvedScenario, pose0: np.ndarray) -> Plant:
+    world = sc.world if (sc.world.n_obstacles or sc.world.friction is not None) else None
     if sc.plant in ("mujoco", "mujoco_planar"):
         if len(set(sc.model_paths)) != 1:
             raise ConfigError(f"{sc.source}: team.model: one model for the whole team on MuJoCo")
@@ -133,16 +145,18 @@ def _make_plant(sc: ResolvedScenario, pose0: np.ndarray) -> Plant:
                 pose0, omega0=sc.omega0, model_path=sc.model_paths[0],
                 timestep=sc.plant_settings.timestep,
                 lateral_damping=sc.plant_settings.lateral_damping, torque_limit=math.inf,
+                world=world,
             )  # fmt: skip
         from formation_ctrl.plants.mujoco import MujocoPlant
 
         return MujocoPlant(
             pose0, omega0=sc.omega0, model_path=sc.model_paths[0],
-            timestep=sc.plant_settings.timestep, torque_limit=math.inf,
+            timestep=sc.plant_settings.timestep, torque_limit=math.inf, world=world,
         )  # fmt: skip
     from formation_ctrl.plants.ideal import IdealPlant
 
-    return IdealPlant(_team_params(sc), pose0, omega0=sc.omega0, substep=sc.plant_settings.substep)
+    return IdealPlant(_team_params(sc), pose0, omega0=sc.omega0, substep=sc.plant_settings.substep,
+                      world=world, footprint=None if world is None else sc.hull)  # fmt: skip
 
 
 def _team_params(sc: ResolvedScenario):
@@ -160,6 +174,7 @@ def _recorder(sc: ResolvedScenario, tmp_path: Path) -> Recorder:
                       "control_dt": str(sc.control_dt), "torque_limit": str(sc.torque_limit),
                       "adaptation": sc.adaptation.model_dump_json(),
                       "sensing": sc.sensing.model_dump_json()},
+        world=sc.world,
     )  # fmt: skip
 
 
@@ -187,7 +202,10 @@ def run_scenario(
     where = _Progress()
     with _signals_to_flag() as flag:  # before the recording exists: no signal loses it
         rec = _recorder(sc, out)
-        monitor = FaultMonitor(sc.faults, rec, sc.names)
+        monitor = FaultMonitor(sc.faults, rec, sc.names, sc.world.names)
+        note = world_note(sc)
+        if note is not None:
+            rec.log_event(0.0, "note", note)
         try:
             if sc.control_dt is None:
                 from formation_ctrl.runner.continuous import run_continuous
@@ -255,12 +273,15 @@ def _run_sampled(
             with np.errstate(all="ignore"):
                 ctl = team.tick(team_observation(state.t, heard, state.pose, state.vel, ref))
             contacts = np.zeros((0, 2), dtype=int) if report is None else report.contacts
+            hits = np.zeros((0, 2), dtype=int) if report is None else report.obstacle_contacts
             due = rec.due(state.t) or tick == n_ticks  # this tick will be recorded
             series = obs.series(state, ctl, ref, int(contacts.shape[0]),
-                                     with_lyapunov=due, gap_all=due,
-                                     in_range=in_range)  # fmt: skip
+                                with_lyapunov=due, gap_all=due, in_range=in_range,
+                                obstacle_contacts=len(hits))  # fmt: skip
             rec.log_tick(state.t, series)
             monitor.contacts(contacts, state.t, tick)
+            if sc.world.n_obstacles:
+                monitor.obstacle_contacts(hits, state.t, tick)
             monitor.gaps(series.distances, sc.R_lo, series.min_gap, state.t, tick)
             monitor.torque(ctl.tau, state.t, tick, team.kind)  # after: (22) can be infinite
             if tick == n_ticks:

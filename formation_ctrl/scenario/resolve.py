@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import get_args
 
@@ -32,6 +32,8 @@ from formation_ctrl.scenario.schema import (
     ScenarioSpec,
     Sensing,
 )
+from formation_ctrl.scenario.world import resolve_world
+from formation_ctrl.world import StaticWorld
 
 PLANT_KINDS: tuple[str, ...] = get_args(PlantKind)
 
@@ -50,6 +52,9 @@ class ResolvedScenario:
     ``controller`` what the robots' controllers are built from (their class, params and
     :class:`~formation_ctrl.controllers.RobotInfo`); ``gains`` the paper's law's, None for
     another controller kind (whose gain conditions are not the paper's).
+    ``world`` the static obstacles (:mod:`formation_ctrl.scenario.world`; empty without a
+    ``world:`` section) and ``hull`` (k, 3) the discs covering the team's robot hull in its
+    chassis frame, for the ideal plant's geometric contacts.
     """
 
     name: str
@@ -84,6 +89,8 @@ class ResolvedScenario:
     faults: Faults
     record: Record
     controller: ControllerSetup
+    world: StaticWorld = field(default_factory=StaticWorld)
+    hull: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
 
     @property
     def paper_law(self) -> bool:
@@ -256,6 +263,7 @@ def _resolve(
         p_order = checks.check_bump(g.bump, g.p, src)
         checks.check_offsets(offsets, R_lo, b_ij, src, ("formation", "offsets"))
     checks.check_initial_gaps(q0, R_lo, a_ij, src, ("team", "positions"))
+    world = resolve_world(spec.world, q0, R_lo, names, src, sc.base_dir)
     curve, u_min, u_max = _reference(spec, horizon, src)
     if paper:  # condition (26)
         checks.check_k0(g.k0, make_psi(g.psi).rho_1, u_max, g.psi, src)
@@ -321,6 +329,7 @@ def _resolve(
         gains=gains, dims=dims, plant=plant_kind, plant_settings=settings, control_dt=control_dt,
         torque_limit=torque_limit, horizon=horizon, seed=seed, adaptation=spec.adaptation,
         sensing=spec.sensing, faults=spec.faults, record=spec.record, controller=setup,
+        world=world, hull=infos[model_paths[0]].hull,
     )  # fmt: skip
 
 
