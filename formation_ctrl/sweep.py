@@ -38,10 +38,7 @@ import yaml
 
 from formation_ctrl.errors import ConfigError
 from formation_ctrl.recording.metrics import SUMMARY_KEYS, summarize
-from formation_ctrl.recording.reader import read_recording
-from formation_ctrl.runner.run import run_scenario
 from formation_ctrl.scenario import load_scenario_text
-from formation_ctrl.scenario.resolve import PLANT_KINDS
 from formation_ctrl.scenario.yaml_io import read_text
 
 _ONE_THREAD = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
@@ -170,6 +167,9 @@ def plan(
 
 def run_job(job: Job) -> dict:
     """Run one job and return its row: run, seed, the overrides, wall_s, the summary."""
+    from formation_ctrl.recording.reader import read_recording
+    from formation_ctrl.runner.run import run_scenario
+
     sc = load_scenario_text(job.text, job.source, job.base_dir).resolve(
         seed=job.seed, plant=job.plant, horizon=job.horizon)  # fmt: skip
     row: dict[str, Any] = {"run": job.run, "seed": job.seed, **dict(job.overrides)}
@@ -323,6 +323,7 @@ def add_sweep_command(subparsers: argparse._SubParsersAction) -> argparse.Argume
     p.add_argument("-o", "--output", help="CSV file of the results (default: stdout)")
     p.add_argument("--record", metavar="DIR", help="keep every run's recording in DIR")
     p.add_argument("--horizon", type=float, help="override the horizon [s]")
-    p.add_argument("--plant", choices=PLANT_KINDS, help="override the plant")
+    p.add_argument("--plant", metavar="KIND",
+                   help="override the plant (checked like the file's plant.kind)")
     p.set_defaults(handler=_sweep)
     return p

@@ -10,8 +10,6 @@ import warnings
 from pathlib import Path
 
 from formation_ctrl.errors import ConfigError
-from formation_ctrl.models.folder_writer import write_model_folder
-from formation_ctrl.models.urdf_import import DcMotor, UrdfImportWarning, import_diffdrive_urdf
 
 RPM = 2.0 * math.pi / 60.0
 """rad/s per rev/min."""
@@ -64,6 +62,10 @@ def _command_line(args: argparse.Namespace) -> str:
 
 def run_import_urdf(args: argparse.Namespace) -> int:
     """Import ``args.urdf``, write ``args.output``, print the derived parameters."""
+    # here, not at the top: argument parsing must not import yourdfpy/trimesh (start-up)
+    from formation_ctrl.models.folder_writer import write_model_folder
+    from formation_ctrl.models.urdf_import import DcMotor, UrdfImportWarning, import_diffdrive_urdf
+
     motor = None
     if (args.stall_torque is None) != (args.no_load_rpm is None):
         raise ConfigError("import-urdf: --stall-torque and --no-load-rpm go together")

@@ -1,22 +1,39 @@
 """Everything that touches Rerun: writing a run, its Fig.-4 blueprint, reading it back.
 
 ``Recorder`` writes a run tick by tick, ``read_recording`` reads it back into numpy
-arrays, ``summarize`` gives the numbers ``formation-ctrl inspect`` prints, and
-``formation_ctrl.recording.plot`` draws Fig. 4 of [Do2008] with matplotlib.
+arrays, ``summarize`` gives the numbers ``formation-ctrl inspect`` prints,
+``compare`` sets several runs side by side, and ``formation_ctrl.recording.plot`` draws
+Fig. 4 of [Do2008] with matplotlib. The recording format: docs/recording.md.
+
+The names below are imported on first use (PEP 562), so that importing one light
+submodule (``layout``, or the CLI's argument parsing) does not import Rerun or numba.
 """
 
-from formation_ctrl.recording.blueprint import fig4_blueprint
-from formation_ctrl.recording.gaps import TeamGaps, team_gaps
-from formation_ctrl.recording.metrics import (
-    SUMMARY_KEYS,
-    add_inspect_command,
-    format_summary,
-    summarize,
-)
-from formation_ctrl.recording.plot import add_plot_command, plot_fig4
-from formation_ctrl.recording.reader import Event, RecordingData, RecordingError, read_recording
-from formation_ctrl.recording.series import TickSeries
-from formation_ctrl.recording.writer import STATUSES, Recorder
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING
+
+_WHERE = {
+    "STATUSES": "writer",
+    "Recorder": "writer",
+    "SUMMARY_KEYS": "metrics",
+    "add_inspect_command": "metrics",
+    "format_summary": "metrics",
+    "summarize": "metrics",
+    "add_compare_command": "compare",
+    "compare": "compare",
+    "fig4_blueprint": "blueprint",
+    "TeamGaps": "gaps",
+    "team_gaps": "gaps",
+    "add_plot_command": "plot",
+    "plot_fig4": "plot",
+    "Event": "reader",
+    "RecordingData": "reader",
+    "RecordingError": "reader",
+    "read_recording": "reader",
+    "TickSeries": "series",
+}
 
 __all__ = [
     "STATUSES",
@@ -27,8 +44,10 @@ __all__ = [
     "RecordingError",
     "TeamGaps",
     "TickSeries",
+    "add_compare_command",
     "add_inspect_command",
     "add_plot_command",
+    "compare",
     "fig4_blueprint",
     "format_summary",
     "plot_fig4",
@@ -36,3 +55,34 @@ __all__ = [
     "summarize",
     "team_gaps",
 ]
+
+
+def __getattr__(name: str) -> object:
+    if name not in _WHERE:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    return getattr(importlib.import_module(f"{__name__}.{_WHERE[name]}"), name)
+
+
+def __dir__() -> list[str]:
+    return [*globals(), *__all__]
+
+
+if TYPE_CHECKING:
+    from formation_ctrl.recording.blueprint import fig4_blueprint
+    from formation_ctrl.recording.compare import add_compare_command, compare
+    from formation_ctrl.recording.gaps import TeamGaps, team_gaps
+    from formation_ctrl.recording.metrics import (
+        SUMMARY_KEYS,
+        add_inspect_command,
+        format_summary,
+        summarize,
+    )
+    from formation_ctrl.recording.plot import add_plot_command, plot_fig4
+    from formation_ctrl.recording.reader import (
+        Event,
+        RecordingData,
+        RecordingError,
+        read_recording,
+    )
+    from formation_ctrl.recording.series import TickSeries
+    from formation_ctrl.recording.writer import STATUSES, Recorder

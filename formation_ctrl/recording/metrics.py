@@ -5,11 +5,14 @@ from __future__ import annotations
 import argparse
 import json
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from formation_ctrl.recording import layout
-from formation_ctrl.recording.reader import RecordingData, read_recording
+
+if TYPE_CHECKING:
+    from formation_ctrl.recording.reader import RecordingData
 
 SETTLE_RADIUS_M = 0.1
 
@@ -137,6 +140,8 @@ def format_summary(summary: dict) -> str:
 
 
 def _inspect(args: argparse.Namespace) -> int:
+    from formation_ctrl.recording.reader import read_recording
+
     summary = summarize(read_recording(args.recording))
     print(json.dumps(summary, indent=2) if args.json else format_summary(summary))
     return 0

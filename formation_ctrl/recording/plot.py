@@ -4,12 +4,15 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from formation_ctrl.errors import ConfigError
 from formation_ctrl.recording import layout
-from formation_ctrl.recording.reader import RecordingData, read_recording
+
+if TYPE_CHECKING:
+    from formation_ctrl.recording.reader import RecordingData
 
 DEFAULT_T_MAX_S = 20.0
 
@@ -108,6 +111,8 @@ def plot_fig4(
 
 
 def _plot(args: argparse.Namespace) -> int:
+    from formation_ctrl.recording.reader import read_recording
+
     t_max = None if args.all else args.t_max
     out = plot_fig4(read_recording(args.recording), args.output, robot=args.robot, t_max=t_max)
     print(out)
