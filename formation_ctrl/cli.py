@@ -10,11 +10,10 @@ from pathlib import Path
 
 from formation_ctrl import __version__
 from formation_ctrl.errors import ConfigError, FormationCtrlError
+from formation_ctrl.recording.live import DEFAULT_URL
 
 
 def _run(args: argparse.Namespace) -> int:
-    from formation_ctrl.recording.metrics import format_summary, summarize
-    from formation_ctrl.recording.reader import read_recording
     from formation_ctrl.runner import check_runnable, run_scenario
     from formation_ctrl.scenario import load_scenario
 
@@ -32,13 +31,44 @@ def _run(args: argparse.Namespace) -> int:
         raise ConfigError(f"{out}: exists; pass --force to overwrite it")
     if not out.parent.resolve().is_dir():
         raise ConfigError(f"{out}: directory {out.parent} does not exist")
-    progress = _progress_bar(resolved.horizon) if sys.stderr.isatty() else None
+    session = _live_session(args)
+    if session is not None:
+        session.open()  # a ConfigError (nothing to stream to) before anything is written
+    serve_on = False  # a web viewer serves the run after it ended, until Ctrl-C
     try:
-        outcome = run_scenario(resolved, out, processes=args.processes,
-                               progress=progress.update if progress else None)  # fmt: skip
+        progress = _progress_bar(resolved.horizon) if sys.stderr.isatty() else None
+        try:
+            outcome = run_scenario(resolved, out, processes=args.processes,
+                                   progress=progress.update if progress else None,
+                                   live_url=None if session is None else session.url)  # fmt: skip
+        finally:
+            if progress is not None:
+                progress.close()
+        serve_on = outcome.status != "interrupted"
+        return _report(args, out, outcome)
     finally:
-        if progress is not None:
-            progress.close()
+        if session is not None:
+            session.finish(wait=serve_on)
+
+
+def _live_session(args: argparse.Namespace):
+    """The live viewer ``run --spawn | --connect [ADDR] | --serve-web`` asks for, or None."""
+    from formation_ctrl.recording.live import LiveSession, LiveView, connect_url
+
+    if args.connect is not None:
+        return LiveSession(LiveView("connect", url=connect_url(args.connect)))
+    mode = "spawn" if args.spawn else "serve_web" if args.serve_web else None
+    if mode is None:
+        return None
+    return LiveSession(LiveView(mode, bind=args.bind, grpc_port=args.grpc_port,
+                                web_port=args.web_port))  # fmt: skip
+
+
+def _report(args: argparse.Namespace, out: Path, outcome) -> int:
+    """Print how the run ended (its summary, from the recording) and give its exit code."""
+    from formation_ctrl.recording.metrics import format_summary, summarize
+    from formation_ctrl.recording.reader import read_recording
+
     if outcome.ticks == 0 and outcome.status != "completed":  # ended before its first tick
         print(f"formation-ctrl: run {outcome.status}: {outcome.reason}", file=sys.stderr)
         return outcome.exit_code
@@ -105,6 +135,24 @@ def _add_run_command(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--check", action="store_true",
                    help="validate the scenario (and the options) and exit 0 without running")
+    live = p.add_argument_group(
+        "watching it live (as Rerun's own --spawn/--connect/--serve; the .rrd is written too)")
+    view = live.add_mutually_exclusive_group()
+    view.add_argument("--spawn", action="store_true",
+                      help="show the run in a new native Rerun viewer (or the one already "
+                      "listening on --grpc-port), left open after the run")
+    view.add_argument("--connect", nargs="?", const=DEFAULT_URL, metavar="ADDR",
+                      help="stream the run to a Rerun viewer or server already listening at "
+                      f"ADDR: a rerun+http://HOST:PORT/proxy URL or a port ({DEFAULT_URL})")
+    view.add_argument("--serve-web", action="store_true",
+                      help="serve the run to Rerun's web viewer: prints the URL to open, and "
+                      "keeps serving after the run until Ctrl-C")
+    live.add_argument("--bind", default="127.0.0.1", metavar="ADDR",
+                      help="the address --spawn and --serve-web listen on (127.0.0.1)")
+    live.add_argument("--grpc-port", type=int, default=9876,
+                      help="gRPC port of the viewer --spawn and --serve-web start (9876)")
+    live.add_argument("--web-port", type=int, default=9090,
+                      help="HTTP port of --serve-web's web viewer (9090)")
     p.set_defaults(handler=_run)
 
 

@@ -16,6 +16,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import warnings
 from pathlib import Path
 from types import TracebackType
 
@@ -27,6 +28,7 @@ from formation_ctrl.errors import ConfigError
 from formation_ctrl.recording import layout
 from formation_ctrl.recording.blueprint import fig4_blueprint
 from formation_ctrl.recording.buffer import SampleBuffer
+from formation_ctrl.recording.compact import compact_rrd
 from formation_ctrl.recording.series import TickSeries
 
 STATUSES = ("completed", "stopped", "interrupted", "failed")
@@ -36,6 +38,11 @@ STATUSES = ("completed", "stopped", "interrupted", "failed")
 # the recording stage 6x cheaper (7.6 -> 1.25 s per simulated second, A/B in one process),
 # each flush costing per chunk, not per value.
 _MAX_BUFFERED_VALUES = 16_000_000
+FLUSH_EVERY_S = 10.0
+"""Default flush period [simulated s] of a recording written to its file only."""
+LIVE_FLUSH_EVERY_S = 1.0
+"""Default flush period of a recording also streamed to a viewer (``live_url``): the viewer
+follows every simulated second; the many chunks are merged when the file is closed."""
 _EVENT_LEVELS = {"stop": rr.TextLogLevel.ERROR, "failure": rr.TextLogLevel.ERROR,
                  "warning": rr.TextLogLevel.WARN, "status": rr.TextLogLevel.INFO}
 _TRAIL_HZ = 10.0
@@ -96,7 +103,8 @@ class Recorder:
 
     ``names`` label the robots (in the viewer and in ``inspect``); entity paths use the
     index, ``robot_00`` … in the order of ``names``. ``focus_robot`` (default: the last,
-    robot N of the paper) is the one shown in Fig. 4 (b)-(d).
+    robot N of the paper) is the one shown in Fig. 4 (b)-(d). ``live_url``: a Rerun gRPC
+    URL the same stream also goes to (a second sink; see ``formation_ctrl.recording.live``).
     """
 
     def __init__(
@@ -113,8 +121,9 @@ class Recorder:
         offsets: np.ndarray,
         focus_robot: int | None = None,
         rate_hz: float = 100.0,
-        flush_every_s: float = 10.0,
+        flush_every_s: float | None = None,
         extra_static: dict[str, str] | None = None,
+        live_url: str | None = None,
     ) -> None:
         n = len(names)
         self._R_lo = np.asarray(R_lo, dtype=float)
@@ -127,6 +136,8 @@ class Recorder:
                 f"recording: R_lo, R_hi must be ({n},) and offsets ({n}, 2), got "
                 f"{self._R_lo.shape}, {self._R_hi.shape}, {self._offsets.shape}"
             )
+        if flush_every_s is None:
+            flush_every_s = LIVE_FLUSH_EVERY_S if live_url else FLUSH_EVERY_S
         focus = n - 1 if focus_robot is None else int(focus_robot)
         if not 0 <= focus < n:
             raise ConfigError(f"recording: focus_robot {focus} is not in 0..{n - 1}")
@@ -160,10 +171,14 @@ class Recorder:
         self._samples = 0
         self._theta_true_logged = False
         self._closed = False
+        self._flushes = 0
         self._reset_window()
 
         self._rec = rr.RecordingStream("formation_ctrl")
-        self._rec.save(self._tmp, default_blueprint=fig4_blueprint(
+        # one stream, two sinks when watched live (formation_ctrl.recording.live)
+        sinks = [rr.FileSink(self._tmp), *([rr.GrpcSink(live_url)] if live_url else [])]
+        self._live = live_url is not None
+        self._rec.set_sinks(*sinks, default_blueprint=fig4_blueprint(
             focus, self._offsets, float(np.max(self._R_hi))))
         info = {
             "format": layout.FORMAT_NAME,
@@ -380,6 +395,7 @@ class Recorder:
         ref = np.column_stack([ref, np.zeros(len(ref))])
         rec.log(layout.REFERENCE_TRAIL, rr.LineStrips3D([ref], colors=[[40, 40, 40]]))
         buffer.clear()
+        self._flushes += 1
 
     # -- the end -------------------------------------------------------------------------
 
@@ -400,8 +416,15 @@ class Recorder:
                  "samples": self._samples}
         self._rec.log(layout.META_STATUS, rr.TextDocument(json.dumps(final)), static=True)
         self._closed = True
-        self._rec.flush()
+        try:
+            self._rec.flush()
+        except RuntimeError as error:  # a live viewer that went away: the file is unharmed
+            if not self._live:
+                raise
+            warnings.warn(f"live viewer: {error}", RuntimeWarning, stacklevel=2)
         self._rec.disconnect()
+        if self._flushes > 1:  # one flush is one chunk per entity already
+            compact_rrd(self._tmp)
         os.replace(self._tmp, self._path)
 
     @property

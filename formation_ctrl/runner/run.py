@@ -145,11 +145,11 @@ def _team_params(sc: ResolvedScenario):
     raise ConfigError(f"{sc.source}: team.model: the ideal plant needs one model for the team")
 
 
-def _recorder(sc: ResolvedScenario, tmp_path: Path) -> Recorder:
+def _recorder(sc: ResolvedScenario, tmp_path: Path, live_url: str | None) -> Recorder:
     return Recorder(
         tmp_path, scenario_name=sc.name, scenario_text=sc.text, version=__version__,
         plant=sc.plant, names=list(sc.names), R_lo=sc.R_lo, R_hi=sc.R_hi, offsets=sc.offsets,
-        rate_hz=sc.record.rate,
+        rate_hz=sc.record.rate, live_url=live_url,
         extra_static={"seed": str(sc.seed), "horizon": str(sc.horizon),
                       "control_dt": str(sc.control_dt), "torque_limit": str(sc.torque_limit),
                       "adaptation": sc.adaptation.model_dump_json(),
@@ -165,6 +165,7 @@ def run_scenario(
     per_robot: bool = False,
     progress: Callable[[float], None] | None = None,
     process_timeout: float = 5.0,
+    live_url: str | None = None,
 ) -> RunOutcome:
     """Run ``sc`` and record it to ``out`` (.rrd). Never raises for a run that went wrong
     once started: the outcome says how it ended and the recording holds it. Raises
@@ -173,14 +174,15 @@ def run_scenario(
 
     ``processes``: one OS process per robot; ``per_robot``: per-robot controller objects
     in this process (the same path as ``processes`` without the transport; for tests).
-    ``progress(t)`` is called now and then with the simulated time.
+    ``progress(t)`` is called now and then with the simulated time. ``live_url``: also
+    stream the recording to the Rerun viewer there (formation_ctrl.recording.live).
     """
     start = time.perf_counter()
     sc, pose0 = with_initial_state(sc)
     plant = _checked_plant(sc, pose0)  # it may refuse the scenario: before anything is written
     where = _Progress()
     with _signals_to_flag() as flag:  # before the recording exists: no signal loses it
-        rec = _recorder(sc, out)
+        rec = _recorder(sc, out, live_url)
         monitor = FaultMonitor(sc.faults, rec, sc.names)
         try:
             if sc.control_dt is None:
