@@ -65,7 +65,9 @@ def test_urls() -> None:
             connect_url(bad)
     view = LiveView("serve_web", grpc_port=9001, web_port=9002)
     assert view.grpc_url == "rerun+http://127.0.0.1:9001/proxy"
-    assert view.web_url == "http://127.0.0.1:9002/?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A9001%2Fproxy"
+    assert (
+        view.web_url == "http://127.0.0.1:9002/?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A9001%2Fproxy"
+    )
 
 
 def test_connect_to_nothing_is_bad_input(tmp_path: Path, capsys) -> None:

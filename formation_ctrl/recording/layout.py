@@ -45,6 +45,10 @@ FORMAT_VERSION = 1
 
 THETA_SIZE = 8
 
+THETA_SYMBOLS = ("b c", "d̄11", "d̄12", "m̄11", "c/b", "d̄21", "d̄22", "m̄22")
+"""The paper's names of Θ's entries, in order: Θ = [b c, d̄11, d̄12, m̄11, c/b, d̄21, d̄22,
+m̄22] (eq. 46 of [Do2008]; units in docs/recording.md)."""
+
 
 def robot_name(i: int) -> str:
     """The entity name of robot ``i``: ``robot_00``, ``robot_01``, …"""
@@ -54,6 +58,18 @@ def robot_name(i: int) -> str:
 def robot_metrics(i: int) -> str:
     """The metrics root of robot ``i``."""
     return f"{METRICS}/{robot_name(i)}"
+
+
+def theta_hat_path(i: int) -> str:
+    """The entity of robot ``i``'s estimates Θ̂_i (the one place that says where they are:
+    the writer, the reader and the blueprint all ask here)."""
+    return f"{robot_metrics(i)}/{THETA_HAT.name}"
+
+
+def theta_true_path(i: int) -> str:
+    """The entity of robot ``i``'s true Θ over time (recorded for the focus robot only, to
+    draw beside Θ̂; the numbers of every robot are in ``/meta/theta_true``)."""
+    return f"{robot_metrics(i)}/{THETA_TRUE.name}"
 
 
 @dataclass(frozen=True)
@@ -76,6 +92,7 @@ TAU = Series("tau", ("tau_1", "tau_2"))
 TAU_REQUESTED = Series("tau_requested", ("tau_1", "tau_2"))
 VARPI = Series("varpi", ("v", "w"))
 THETA_HAT = Series("theta_hat", tuple(f"theta_hat_{k}" for k in range(THETA_SIZE)))
+THETA_TRUE = Series("theta_true", tuple(f"theta_{k}" for k in range(THETA_SIZE)))
 SLIP = Series("slip", ("slip",))
 SATURATED = Series("saturated", ("saturated",))
 ALPHA = Series("alpha", ("alpha_phi", "alpha_v", "alpha_w"))

@@ -39,6 +39,12 @@ SUMMARY_KEYS = (
 )
 
 
+def seconds(t: float) -> float:
+    """A recorded time [s] rounded to the nanosecond it was recorded at (so that a time
+    prints as tick x dt, ``60.0``, not ``60.00000000000001``)."""
+    return round(float(t), 9)
+
+
 def _finite_or_none(value: float) -> float | None:
     return float(value) if math.isfinite(value) else None
 
@@ -62,9 +68,9 @@ def settle_time(time: np.ndarray, position_error: np.ndarray, radius: float) -> 
     worst = np.max(np.linalg.norm(position_error, axis=2), axis=1)
     outside = np.flatnonzero(~(worst < radius))
     if outside.size == 0:
-        return float(time[0])
+        return seconds(time[0])
     last = int(outside[-1])
-    return float(time[last + 1]) if last + 1 < time.size else None
+    return seconds(time[last + 1]) if last + 1 < time.size else None
 
 
 def lyapunov_max_increase(phi_II: np.ndarray) -> float | None:
@@ -96,7 +102,7 @@ def summarize(data: RecordingData) -> dict:
         "plant": data.plant,
         "status": data.status,
         "stop_reason": data.stop_reason,
-        "duration_s": float(data.time[-1] - data.time[0]) if data.time.size else 0.0,
+        "duration_s": seconds(data.time[-1] - data.time[0]) if data.time.size else 0.0,
         "min_gap_m": None,
         "min_gap_pair": None,
         "min_gap_time_s": None,
@@ -106,7 +112,7 @@ def summarize(data: RecordingData) -> dict:
         i, j, t = team[layout.MIN_GAP_ARGMIN.name][k]
         summary["min_gap_m"] = float(min_gap[k])
         summary["min_gap_pair"] = [data.names[int(i)], data.names[int(j)]]
-        summary["min_gap_time_s"] = float(t)
+        summary["min_gap_time_s"] = seconds(t)
     final_error = np.linalg.norm(data.position_error[-1], axis=1)
     summary.update(
         safety_violations=int(np.nansum(team[layout.SAFETY_VIOLATIONS.name])),

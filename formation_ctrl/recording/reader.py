@@ -44,10 +44,11 @@ class RecordingData:
     """A run read back: time on axis 0, robot on axis 1 (T samples, N robots).
 
     ``pose`` x, y come from ``/world/robots`` (float32 in Rerun, ≈ 1e-5 m at 100 m) and
-    phi = phi_od + heading_error (float64). Team series marked "window" in ``layout``
-    cover every control tick since the previous sample. ``distances`` (T, N, N): row i is
-    nan for a robot that records no distances (teams above ``layout.ALL_DISTANCES_MAX``
-    record the focus robot's only).
+    phi = phi_od + heading_error (float64). ``theta_hat`` (T, N, 8) is None for a
+    controller that records no estimates; ``theta_true`` (N, 8) None when unknown. Team
+    series marked "window" in ``layout`` cover every control tick since the previous
+    sample. ``distances`` (T, N, N): row i is nan for a robot that records no distances
+    (teams above ``layout.ALL_DISTANCES_MAX`` record the focus robot's only).
     """
 
     path: Path
@@ -77,7 +78,7 @@ class RecordingData:
     q_d: np.ndarray
     position_error: np.ndarray
     heading_error: np.ndarray
-    theta_hat: np.ndarray
+    theta_hat: np.ndarray | None
     distances: np.ndarray
     slip: np.ndarray
     saturated: np.ndarray
@@ -135,7 +136,9 @@ def _load(path: Path) -> tuple[dict[str, str], dict[str, _Column], list[Event]]:
             continue
         if layout.TIMELINE not in names:
             continue
-        times = batch.column(layout.TIMELINE).cast(pa.int64()).to_numpy() * 1e-9
+        # whole nanoseconds / 1e9 is the double nearest the decimal time: 60 s reads 60.0
+        # (times 1e-9 read 60.00000000000001)
+        times = batch.column(layout.TIMELINE).cast(pa.int64()).to_numpy() / 1e9
         if entity == layout.EVENTS and _TEXT_LOG in names:
             for t, text in zip(times, batch.column(_TEXT_LOG).to_pylist(), strict=True):
                 kind, _, message = text[0].partition(": ")
@@ -230,6 +233,10 @@ def read_recording(path: str | Path) -> RecordingData:
         if i in layout.distance_robots(n, focus):
             distances[:, i, [j for j in range(n) if j != i]] = series.get(entity, n - 1)
             distances[:, i, i] = 0.0
+    theta_hat = None
+    if series.has(layout.theta_hat_path(0)):
+        theta_hat = np.stack([series.get(layout.theta_hat_path(i), layout.THETA_SIZE)
+                              for i in range(n)], axis=1)  # fmt: skip
     has_alpha = series.has(f"{layout.robot_metrics(0)}/{layout.ALPHA.name}")
     theta_true = (np.asarray(json.loads(texts[layout.META_THETA_TRUE]))
                   if layout.META_THETA_TRUE in texts else None)
@@ -261,7 +268,7 @@ def read_recording(path: str | Path) -> RecordingData:
         q_d=series.get(layout.DESIRED, 3 * n).reshape(T, n, 3)[:, :, :2],
         position_error=robot(layout.POSITION_ERROR.name, 2),
         heading_error=heading_error,
-        theta_hat=robot(layout.THETA_HAT.name, layout.THETA_SIZE),
+        theta_hat=theta_hat,
         distances=distances,
         slip=robot(layout.SLIP.name, 1)[:, :, 0],
         saturated=robot(layout.SATURATED.name, 1)[:, :, 0] > 0.5,

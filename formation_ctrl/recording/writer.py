@@ -26,10 +26,16 @@ import rerun as rr
 
 from formation_ctrl.errors import ConfigError
 from formation_ctrl.recording import layout
-from formation_ctrl.recording.blueprint import fig4_blueprint
+from formation_ctrl.recording.blueprint import Contents, fig4_blueprint
 from formation_ctrl.recording.buffer import SampleBuffer
 from formation_ctrl.recording.compact import compact_rrd
 from formation_ctrl.recording.series import TickSeries
+from formation_ctrl.recording.style import (
+    display_names,
+    distance_colors,
+    series_colors,
+    series_lines,
+)
 
 STATUSES = ("completed", "stopped", "interrupted", "failed")
 # Buffer at most this many float64 values between flushes (≈ 128 MB), whatever the period.
@@ -80,6 +86,12 @@ class _Column:
         return self._array
 
 
+def _time_column(t: np.ndarray) -> rr.TimeColumn:
+    """Times ``t`` [s] as the ``sim_time`` column, in whole nanoseconds."""
+    return rr.TimeColumn(layout.TIMELINE, duration=np.round(t * 1e9).astype(np.int64)
+                         .astype("timedelta64[ns]"))  # fmt: skip
+
+
 def _batches(archetype: rr.AsComponents) -> list:
     """``archetype``'s component batches, to log it many times without rebuilding them
     (``rec.log(path, batches)`` logs the same components as ``rec.log(path, archetype)``)."""
@@ -105,6 +117,8 @@ class Recorder:
     index, ``robot_00`` … in the order of ``names``. ``focus_robot`` (default: the last,
     robot N of the paper) is the one shown in Fig. 4 (b)-(d). ``live_url``: a Rerun gRPC
     URL the same stream also goes to (a second sink; see ``formation_ctrl.recording.live``).
+    ``world``: the (min, max) corners [m] of where the run goes (the reference's path and
+    the formation about it), for the viewer's whole-world top view.
     """
 
     def __init__(
@@ -124,6 +138,7 @@ class Recorder:
         flush_every_s: float | None = None,
         extra_static: dict[str, str] | None = None,
         live_url: str | None = None,
+        world: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> None:
         n = len(names)
         self._R_lo = np.asarray(R_lo, dtype=float)
@@ -169,7 +184,7 @@ class Recorder:
         self._last_t: float | None = None
         self._ticks = 0
         self._samples = 0
-        self._theta_true_logged = False
+        self._theta_true: np.ndarray | None = None
         self._closed = False
         self._flushes = 0
         self._reset_window()
@@ -178,8 +193,8 @@ class Recorder:
         # one stream, two sinks when watched live (formation_ctrl.recording.live)
         sinks = [rr.FileSink(self._tmp), *([rr.GrpcSink(live_url)] if live_url else [])]
         self._live = live_url is not None
-        self._rec.set_sinks(*sinks, default_blueprint=fig4_blueprint(
-            focus, self._offsets, float(np.max(self._R_hi))))
+        self._rec.set_sinks(*sinks)  # the blueprint follows with the first tick's contents
+        self._world = world
         info = {
             "format": layout.FORMAT_NAME,
             "format_version": layout.FORMAT_VERSION,
@@ -229,8 +244,7 @@ class Recorder:
         distance_robots = set(layout.distance_robots(self._n, self._focus))
         # the same column names for every robot: each series' component batches built once
         # and logged N times (building them is most of a static log; N = 1000 logs ~9000)
-        lines = {s.name: _batches(rr.SeriesLines(names=list(s.columns)))
-                 for s in layout.ROBOT_SERIES}  # fmt: skip
+        lines = {s.name: _batches(series_lines(s)) for s in layout.ROBOT_SERIES}
         trails = {}  # one LineStrips3D per colour
         for i in range(self._n):
             root = layout.robot_metrics(i)
@@ -238,17 +252,15 @@ class Recorder:
                 rec.log(f"{root}/{name}", batches, static=True)
             if i in distance_robots:
                 series = layout.distance_series(i, self._n)
-                rec.log(f"{root}/{series.name}", rr.SeriesLines(names=list(series.columns)),
-                        static=True)
+                rec.log(f"{root}/{series.name}", rr.SeriesLines(
+                    names=list(series.columns), colors=distance_colors(i, self._n)), static=True)
             color = colors[i].tobytes()
             if color not in trails:
                 trails[color] = _batches(rr.LineStrips3D.from_fields(colors=colors[i:i + 1]))
             rec.log(f"{layout.TRAILS}/{layout.robot_name(i)}", trails[color], static=True)
         for series in layout.TEAM_SERIES:
-            rec.log(f"{layout.TEAM}/{series.name}", rr.SeriesLines(names=list(series.columns)),
-                    static=True)
-        rec.log(layout.REFERENCE, rr.SeriesLines(names=list(layout.REFERENCE_SERIES.columns)),
-                static=True)
+            rec.log(f"{layout.TEAM}/{series.name}", series_lines(series), static=True)
+        rec.log(layout.REFERENCE, series_lines(layout.REFERENCE_SERIES), static=True)
 
     # -- per tick ------------------------------------------------------------------------
 
@@ -287,16 +299,7 @@ class Recorder:
             self._buffer = SampleBuffer(self._n, self._capacity, with_alpha=series.has_alpha,
                                         focus=self._focus)
             self._t0 = t
-            if series.has_alpha:
-                alpha = _batches(rr.SeriesLines(names=list(layout.ALPHA.columns)))
-                for i in range(self._n):
-                    self._rec.log(f"{layout.robot_metrics(i)}/{layout.ALPHA.name}", alpha,
-                                  static=True)
-        if not self._theta_true_logged and series.theta_true is not None:
-            self._rec.log(layout.META_THETA_TRUE,
-                          rr.TextDocument(json.dumps(np.asarray(series.theta_true).tolist())),
-                          static=True)
-            self._theta_true_logged = True
+            self._first_tick(series)
         self._ticks += 1
         self._last_t = t
         if series.min_gap < self._w_min_gap:
@@ -314,6 +317,28 @@ class Recorder:
             self._last = None
         else:
             self._last = (t, series)
+
+    def _first_tick(self, series: TickSeries) -> None:
+        """What the first tick tells: alpha and Θ's true value if the run has them, and so
+        the views the blueprint has."""
+        rec = self._rec
+        if series.has_alpha:
+            alpha = _batches(series_lines(layout.ALPHA))
+            for i in range(self._n):
+                rec.log(f"{layout.robot_metrics(i)}/{layout.ALPHA.name}", alpha, static=True)
+        if series.theta_true is not None:
+            rec.log(layout.META_THETA_TRUE,
+                    rr.TextDocument(json.dumps(np.asarray(series.theta_true).tolist())),
+                    static=True)  # fmt: skip
+            self._theta_true = np.array(series.theta_true[self._focus], dtype=float)
+            rec.log(layout.theta_true_path(self._focus), rr.SeriesPoints(
+                names=display_names(layout.THETA_TRUE), colors=series_colors(layout.THETA_SIZE),
+                marker_sizes=1.5), static=True)  # fmt: skip
+        contents = Contents(theta_hat=series.theta_hat is not None,
+                            theta_true=series.theta_true is not None,
+                            lyapunov=not math.isnan(series.lyapunov))  # fmt: skip
+        rec.send_blueprint(fig4_blueprint(self._focus, self._offsets, float(np.max(self._R_hi)),
+                                          world=self._world, contents=contents))  # fmt: skip
 
     def _record(self, t: float, series: TickSeries) -> None:
         buffer = self._buffer
@@ -352,8 +377,7 @@ class Recorder:
             return
         k, n, rec = buffer.rows, self._n, self._rec
         t = buffer.t[:k]
-        times = rr.TimeColumn(layout.TIMELINE, duration=np.round(t * 1e9).astype(np.int64)
-                              .astype("timedelta64[ns]"))
+        times = _time_column(t)
         # one list array per series for the whole team, robot i's chunk a slice of it
         blocks = [(name, _lists(block.reshape(n * k, -1))) for name, block in
                   buffer.robot_blocks()]  # fmt: skip
@@ -367,6 +391,10 @@ class Recorder:
         for name, values in buffer.team_columns():
             self._send(f"{layout.TEAM}/{name}", times, _lists(values))
         self._send(layout.REFERENCE, times, _lists(np.array(buffer.reference, order="C")))
+        if self._theta_true is not None:  # Θ beside Θ̂, once per simulated second
+            every = max(1, round(1.0 / self._period))
+            rows = np.tile(self._theta_true, (len(t[::every]), 1))
+            self._send(layout.theta_true_path(self._focus), _time_column(t[::every]), _lists(rows))
 
         per_row = np.full(k, n)
         xyz = np.zeros((k * n, 3))  # a fresh array: Rerun encodes it later (see _lists)

@@ -145,11 +145,22 @@ def _team_params(sc: ResolvedScenario):
     raise ConfigError(f"{sc.source}: team.model: the ideal plant needs one model for the team")
 
 
+def world_bounds(sc: ResolvedScenario, samples: int = 400) -> tuple[np.ndarray, np.ndarray]:
+    """The (min, max) corners [m] of where the team of ``sc`` is meant to go: the
+    reference's path over the horizon plus the formation's offsets (eq. 8: q_id = q_od +
+    l_i), for the viewer's whole-world top view."""
+    path = np.array([sc.reference.sample(t).q_od
+                     for t in np.linspace(0.0, sc.horizon, samples)])  # fmt: skip
+    low = path.min(axis=0) + sc.offsets.min(axis=0)
+    high = path.max(axis=0) + sc.offsets.max(axis=0)
+    return low, high
+
+
 def _recorder(sc: ResolvedScenario, tmp_path: Path, live_url: str | None) -> Recorder:
     return Recorder(
         tmp_path, scenario_name=sc.name, scenario_text=sc.text, version=__version__,
         plant=sc.plant, names=list(sc.names), R_lo=sc.R_lo, R_hi=sc.R_hi, offsets=sc.offsets,
-        rate_hz=sc.record.rate, live_url=live_url,
+        rate_hz=sc.record.rate, live_url=live_url, world=world_bounds(sc),
         extra_static={"seed": str(sc.seed), "horizon": str(sc.horizon),
                       "control_dt": str(sc.control_dt), "torque_limit": str(sc.torque_limit),
                       "adaptation": sc.adaptation.model_dump_json(),
