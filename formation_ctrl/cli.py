@@ -1,4 +1,4 @@
-"""The ``formation-ctrl`` command: run, inspect, plot, schema, import-urdf."""
+"""The ``formation-ctrl`` command: run, inspect, compare, plot, schema, import-urdf, sweep."""
 
 from __future__ import annotations
 
@@ -158,6 +158,7 @@ def _add_run_command(subparsers: argparse._SubParsersAction) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     from formation_ctrl.models.command import add_import_urdf_command
+    from formation_ctrl.recording.compare import add_compare_command
     from formation_ctrl.recording.metrics import add_inspect_command
     from formation_ctrl.recording.plot import add_plot_command
     from formation_ctrl.scenario import add_schema_command
@@ -171,6 +172,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     _add_run_command(sub)
     add_inspect_command(sub)
+    add_compare_command(sub)
     add_plot_command(sub)
     add_schema_command(sub)
     add_import_urdf_command(sub)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
 from pathlib import Path
 
 import pytest
@@ -18,5 +20,6 @@ def smoke_recordings(tmp_path_factory) -> tuple[Path, Path]:
     folder = tmp_path_factory.mktemp("smoke_recordings")
     paths = (folder / "short.rrd", folder / "long.rrd")
     for path, horizon in zip(paths, ("0.3", "0.6"), strict=True):
-        assert main(["run", str(SMOKE), "-o", str(path), "--horizon", horizon]) == 0
+        with contextlib.redirect_stdout(io.StringIO()):  # not into a test's capsys
+            assert main(["run", str(SMOKE), "-o", str(path), "--horizon", horizon]) == 0
     return paths

@@ -129,7 +129,8 @@ def summarize(data: RecordingData) -> dict:
     return {key: summary[key] for key in SUMMARY_KEYS}
 
 
-def _show(value: object) -> str:
+def show_value(value: object) -> str:
+    """A summary value as a table shows it: ``-`` for None, 6 significant digits."""
     if value is None:
         return "-"
     if isinstance(value, float):
@@ -142,7 +143,7 @@ def _show(value: object) -> str:
 def format_summary(summary: dict) -> str:
     """The summary as a two-column text table."""
     width = max(len(key) for key in summary)
-    return "\n".join(f"{key:<{width}}  {_show(value)}" for key, value in summary.items())
+    return "\n".join(f"{key:<{width}}  {show_value(value)}" for key, value in summary.items())
 
 
 def _inspect(args: argparse.Namespace) -> int:
