@@ -7,10 +7,14 @@ import json
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from formation_ctrl import __version__
 from formation_ctrl.errors import ConfigError, FormationCtrlError
 from formation_ctrl.recording.live import DEFAULT_URL
+
+if TYPE_CHECKING:
+    from formation_ctrl.progress import RunProgress
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -36,14 +40,10 @@ def _run(args: argparse.Namespace) -> int:
         session.open()  # a ConfigError (nothing to stream to) before anything is written
     serve_on = False  # a web viewer serves the run after it ended, until Ctrl-C
     try:
-        progress = _progress_bar(resolved.horizon) if sys.stderr.isatty() else None
-        try:
-            outcome = run_scenario(resolved, out, processes=args.processes,
-                                   progress=progress.update if progress else None,
-                                   live_url=None if session is None else session.url)  # fmt: skip
-        finally:
-            if progress is not None:
-                progress.close()
+        progress = _progress(resolved)
+        outcome = run_scenario(resolved, out, processes=args.processes, progress=progress.update,
+                               live_url=None if session is None else session.url)  # fmt: skip
+        progress.finish(outcome.t_end)
         serve_on = outcome.status != "interrupted"
         return _report(args, out, outcome)
     finally:
@@ -86,22 +86,14 @@ def _report(args: argparse.Namespace, out: Path, outcome) -> int:
     return outcome.exit_code
 
 
-class _progress_bar:  # noqa: N801 - used like a function
-    """A one-line progress bar on stderr (only on a terminal)."""
+def _progress(resolved) -> RunProgress:
+    """The run's progress report on stderr, saying so first if numba has not compiled the
+    law on this machine yet (formation_ctrl.jit.uncached)."""
+    from formation_ctrl.jit import uncached
+    from formation_ctrl.progress import RunProgress
 
-    def __init__(self, horizon: float) -> None:
-        from tqdm import tqdm
-
-        self._bar = tqdm(total=round(horizon, 3), unit="s", desc="simulated", file=sys.stderr,
-                         bar_format="{desc} {n:.1f}/{total:.1f} s {bar} {elapsed}<{remaining}")
-        self._t = 0.0
-
-    def update(self, t: float) -> None:
-        self._bar.update(round(t - self._t, 3))
-        self._t = t
-
-    def close(self) -> None:
-        self._bar.close()
+    return RunProgress(resolved.horizon,
+                       compiling=resolved.kernel == "compiled" and bool(uncached()))  # fmt: skip
 
 
 RUN_EPILOG = """\

@@ -9,7 +9,37 @@ files of the callers' modules (or all of them), or the callers keep the old code
 
 from __future__ import annotations
 
+import importlib
+from pathlib import Path
+
 import numba
+from numba.core.dispatcher import Dispatcher
 
 jit = numba.njit(cache=True, error_model="numpy")
 """The decorator of every compiled function here."""
+
+LAW_MODULES = (
+    "formation_ctrl.control.kernel",
+    "formation_ctrl.control.kernel_math",
+    "formation_ctrl.control.kernel_team",
+)
+"""The modules of the compiled law of a team run (``kernel: compiled``)."""
+
+
+def uncached(modules: tuple[str, ...] = LAW_MODULES) -> list[str]:
+    """Those of ``modules`` of which numba's on-disk cache holds nothing on this machine:
+    numba compiles them on their first call (≈ 30 s for the law's, docs/performance.md).
+    Imports them."""
+    from numba.core.caching import FunctionCache
+
+    missing = []
+    for name in modules:
+        module = importlib.import_module(name)
+        compiled = [f for f in vars(module).values()
+                    if isinstance(f, Dispatcher) and f.py_func.__module__ == name]  # fmt: skip
+        if not compiled:
+            continue
+        folder = Path(FunctionCache(compiled[0].py_func).cache_path)
+        if not any(folder.glob(f"{name.rsplit('.', 1)[-1]}.*.nbi")):
+            missing.append(name)
+    return missing

@@ -185,7 +185,7 @@ def run_scenario(
 
     ``processes``: one OS process per robot; ``per_robot``: per-robot controller objects
     in this process (the same path as ``processes`` without the transport; for tests).
-    ``progress(t)`` is called now and then with the simulated time. ``live_url``: also
+    ``progress(t)`` is called after every control tick with the simulated time. ``live_url``: also
     stream the recording to the Rerun viewer there (formation_ctrl.recording.live).
     """
     start = time.perf_counter()
@@ -283,7 +283,7 @@ def _run_sampled(
             plant.apply(ctl.tau)
             report = plant.advance(dt)
             team.advance(dt)
-            if progress is not None and tick % 250 == 0:
+            if progress is not None:  # every tick: the caller decides what to show
                 progress(plant.t)
     except ControllerProcessError as err:  # from team.tick / advance: stop at this tick
         raise _process_stop(err, where.t, where.ticks) from None
