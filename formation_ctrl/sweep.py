@@ -25,6 +25,7 @@ import csv
 import itertools
 import math
 import os
+import re
 import sys
 import tempfile
 from collections.abc import Callable, Iterable, Iterator
@@ -159,10 +160,31 @@ def plan(
             raise ConfigError(f"sweep: {_label(overrides)}: {err}") from None
         for seed in seeds:
             run = len(jobs)
-            path = None if record is None else str(record / f"run_{run:05d}_seed{seed}.rrd")
+            path = None if record is None else str(record / recording_name(run, overrides, seed))
             jobs.append(Job(run, overrides, seed, text, str(scenario), str(scenario.parent),
                             horizon, plant, path))  # fmt: skip
     return jobs
+
+
+def recording_name(run: int, overrides: tuple[tuple[str, Any], ...], seed: int) -> str:
+    """The file name of a run's recording, with its parameter values and seed:
+    ``run_00002_gains.k=2.0_seed1.rrd`` (characters other than letters, digits and ``.=-``
+    become ``_``)."""
+    parts = [f"run_{run:05d}", *(f"{path}={value}" for path, value in overrides), f"seed{seed}"]
+    return re.sub(r"[^A-Za-z0-9.=-]+", "_", "_".join(parts)) + ".rrd"
+
+
+def seeds_matter(scenario: Path, seeds: list[int], horizon: float | None = None,
+                 plant: str | None = None) -> bool:  # fmt: skip
+    """Whether two of ``seeds`` give different runs of ``scenario``: the seed draws the
+    initial headings (unless the file gives them) and the sensing noise and losses."""
+    if len(seeds) < 2:
+        return True
+    sc = load_scenario_text(read_text(scenario), str(scenario), scenario.parent)
+    a, b = (sc.resolve(seed=seed, plant=plant, horizon=horizon) for seed in seeds[:2])
+    s = a.sensing
+    noisy = s.position_sigma > 0 or s.heading_sigma > 0 or s.loss_probability > 0
+    return noisy or not np.array_equal(a.pose0, b.pose0)
 
 
 def run_job(job: Job) -> dict:
@@ -268,12 +290,15 @@ def summary(rows: list[dict]) -> dict:
 
 
 def format_summary(s: dict) -> str:
+    """The summary as two lines; the settle-time quantiles ``-`` when no run settled."""
     q = s["settle_time_s"]
+    settle = "-" if math.isnan(q["median"]) else (
+        f"median {q['median']:.3g}, quartiles {q['p25']:.3g}-{q['p75']:.3g}, "
+        f"5-95% {q['p05']:.3g}-{q['p95']:.3g}")  # fmt: skip
     return (f"{s['runs']} runs: completed {s['completed']:.0%}, collision-free "
             f"{s['collision_free']:.0%} (no contact), safe {s['safe']:.0%} (no contact, no "
             f"safety-disc violation), settled {s['settled']:.0%}\n"
-            f"settle time [s] (settled runs): median {q['median']:.3g}, quartiles "
-            f"{q['p25']:.3g}-{q['p75']:.3g}, 5-95% {q['p05']:.3g}-{q['p95']:.3g}")  # fmt: skip
+            f"settle time [s] (settled runs): {settle}")  # fmt: skip
 
 
 def _sweep(args: argparse.Namespace) -> int:
@@ -284,8 +309,14 @@ def _sweep(args: argparse.Namespace) -> int:
     if args.record is not None:
         record = Path(args.record)
         record.mkdir(parents=True, exist_ok=True)
-    jobs = plan(Path(args.scenario), settings, range(args.seed_start, args.seed_start + args.seeds),
-                horizon=args.horizon, plant=args.plant, record=record)  # fmt: skip
+    seeds = list(range(args.seed_start, args.seed_start + args.seeds))
+    jobs = plan(Path(args.scenario), settings, seeds, horizon=args.horizon, plant=args.plant,
+                record=record)  # fmt: skip
+    if not seeds_matter(Path(args.scenario), seeds, args.horizon, args.plant):
+        print(f"formation-ctrl: warning: the seeds change nothing in {args.scenario} (its "
+              "headings are given and its sensing has no noise or loss): the "
+              f"{len(seeds)} seeds of each combination give identical runs",
+              file=sys.stderr)  # fmt: skip
     bar = None
     if sys.stderr.isatty():
         from tqdm import tqdm

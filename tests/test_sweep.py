@@ -15,9 +15,12 @@ from formation_ctrl.errors import ConfigError
 from formation_ctrl.recording.metrics import SUMMARY_KEYS
 from formation_ctrl.sweep import (
     apply_override,
+    format_summary,
     parse_setting,
     plan,
+    recording_name,
     run_sweep,
+    seeds_matter,
     summary,
 )
 
@@ -91,3 +94,34 @@ def test_settings_and_paths() -> None:
     assert data == {"a": {"b": [1, 5], "c": 7}}
     with pytest.raises(ConfigError, match=r"a\.b\.x is not in the scenario"):
         apply_override(data, "a.b.x", 1)
+
+
+PAPER = SMOKE.with_name("paper_fig4.yaml")
+
+
+def test_recordings_are_named_with_their_values(tmp_path: Path) -> None:
+    jobs = plan(SMOKE, [parse_setting("gains.k=1.0,2.0")], range(2), horizon=0.2,
+                record=tmp_path)  # fmt: skip
+    assert [Path(j.record).name for j in jobs] == [
+        "run_00000_gains.k=1.0_seed0.rrd", "run_00001_gains.k=1.0_seed1.rrd",
+        "run_00002_gains.k=2.0_seed0.rrd", "run_00003_gains.k=2.0_seed1.rrd"]  # fmt: skip
+    assert recording_name(0, (("team.headings.values", [0, 1]),), 3) == \
+        "run_00000_team.headings.values=_0_1_seed3.rrd"  # fmt: skip
+
+
+def test_seeds_that_change_nothing_are_found() -> None:
+    assert not seeds_matter(SMOKE, [0, 1])  # explicit headings, no sensing noise
+    assert seeds_matter(PAPER, [0, 1])  # headings drawn from the seed
+    assert seeds_matter(SMOKE, [0])
+
+
+def test_no_settled_run_prints_a_dash_not_nan(pool_rows: list[dict]) -> None:
+    text = format_summary(summary(pool_rows))
+    assert "nan" not in text
+    assert text.endswith("settle time [s] (settled runs): -")
+
+
+def test_cli_warns_when_the_seeds_change_nothing(tmp_path: Path, capsys) -> None:
+    assert main(["sweep", str(SMOKE), "--seeds", "2", "--horizon", "0.1", "--workers", "1",
+                 "-o", str(tmp_path / "r.csv")]) == 0  # fmt: skip
+    assert "warning: the seeds change nothing in" in capsys.readouterr().err
