@@ -127,8 +127,21 @@ def touching_pairs(geom_robot: np.ndarray, geom: np.ndarray, n: int) -> np.ndarr
         if a >= 0 and b >= 0 and a != b:
             codes[k] = min(a, b) * n + max(a, b)
             k += 1
-    codes = np.unique(codes[:k])
-    out = np.empty((codes.shape[0], 2), dtype=np.int64)
-    for m in range(codes.shape[0]):
+    # sorted and each once, as np.unique gives them: an insertion sort of the few touching
+    # pairs compiles in well under a second, np.unique's sort took ≈ 10 s on a first run
+    u = 0
+    for m in range(k):
+        c = codes[m]
+        at = u
+        while at > 0 and codes[at - 1] > c:
+            at -= 1
+        if at > 0 and codes[at - 1] == c:
+            continue
+        for s in range(u, at, -1):
+            codes[s] = codes[s - 1]
+        codes[at] = c
+        u += 1
+    out = np.empty((u, 2), dtype=np.int64)
+    for m in range(u):
         out[m, 0], out[m, 1] = codes[m] // n, codes[m] % n
     return out
