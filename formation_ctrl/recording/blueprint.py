@@ -127,7 +127,7 @@ def fig4_blueprint(
     if contents.theta_hat:
         truth = ", true Θ (dots)" if contents.theta_true else ""
         theta = rrb.Grid(*theta_views(focus_robot, contents.theta_true), grid_columns=4,
-                         name=f"(f) estimates Θ̂ of {name} (lines){truth}")  # fmt: skip
+                         name=f"(f) estimates of Θ, {name} (lines){truth}")  # fmt: skip
         documents.insert(0, theta)
     return rrb.Blueprint(
         rrb.Horizontal(
