@@ -113,12 +113,18 @@ def fig4_blueprint(
                           f"{focus}/{layout.POSITION_ERROR.name}",
                           f"{focus}/{layout.HEADING_ERROR.name}")]  # fmt: skip
     if contents.lyapunov:
-        errors.append(series_view("Lyapunov function phi_II, eq. (44)",
-                                  f"{layout.TEAM}/{layout.LYAPUNOV.name}", legend=False))
+        errors.append(
+            series_view(
+                "Lyapunov function phi_II, eq. (44)",
+                f"{layout.TEAM}/{layout.LYAPUNOV.name}",
+                legend=False,
+            )
+        )
     distances = series_view(f"(d) distances of {name} to the others [m]",
                             f"{focus}/{layout.DISTANCE}")  # fmt: skip
-    gap_all = series_view("(e) log10 Gap_all", f"{layout.TEAM}/{layout.LOG10_GAP_ALL.name}",
-                          legend=False)
+    gap_all = series_view(
+        "(e) log10 Gap_all", f"{layout.TEAM}/{layout.LOG10_GAP_ALL.name}", legend=False
+    )
     documents = [
         rrb.TextDocumentView(name="scenario", origin=layout.SCENARIO_DOC),
         rrb.TextLogView(name="events", origin=layout.EVENTS),
@@ -132,8 +138,9 @@ def fig4_blueprint(
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Vertical(rrb.Tabs(*top_views), rrb.Tabs(*documents), row_shares=[3, 2]),
-            rrb.Vertical(torques, rrb.Tabs(*errors), distances, gap_all,
-                         row_shares=[1, 1, 1.9, 0.8]),  # (d): a legend line per robot
+            rrb.Vertical(
+                torques, rrb.Tabs(*errors), distances, gap_all, row_shares=[1, 1, 1.9, 0.8]
+            ),  # (d): a legend line per robot
             column_shares=[1, 1],
         ),
         collapse_panels=True,
