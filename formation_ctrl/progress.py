@@ -4,7 +4,8 @@ of the horizon otherwise (a log, a pipe, CI).
 The time left is estimated from the wall time per simulated second measured after the
 first simulated second (the first second holds start-up, the law's first compilation and
 the paper's start transient; a rate that counted them promised 12 hours on a 3 s run).
-The last report is at the time the run reached: the horizon when it completed.
+The last report of a completed run is at the horizon; a run that ended early reports no
+more than its tenths (the command's own line says how and where it ended).
 """
 
 from __future__ import annotations
@@ -89,8 +90,9 @@ class RunProgress:
         if self._tty:
             self._draw(t_end, now)
             self._stream.write("\n")
-        elif t_end > self._printed:  # ended early, or between two tenths: say where
+        elif self._printed < t_end >= self._horizon - 1e-9:  # at the horizon, once
             self._line(t_end, now)
+        # a run that ended early says so (and where) in its own line: no second one here
         self._stream.flush()
 
     def _eta(self, t: float, now: float) -> float | None:

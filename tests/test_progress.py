@@ -1,5 +1,5 @@
 """formation_ctrl.progress: off a terminal one line per 10 % of the horizon, the last at the
-time reached; the time left from the rate after the first simulated second (none before);
+horizon; the time left from the rate after the first simulated second (none before);
 on a terminal the bar ends at the horizon; the first compilation is announced and timed."""
 
 from __future__ import annotations
@@ -46,15 +46,13 @@ def test_a_line_every_tenth_and_the_time_left_after_the_first_second() -> None:
     assert lines[-1].endswith("(100 %), elapsed 2:30, left 0:00")
 
 
-def test_no_estimate_before_the_first_second_and_an_early_end_says_where() -> None:
+def test_no_estimate_before_the_first_second_and_nothing_more_for_an_early_end() -> None:
     out, clock = io.StringIO(), Clock()
     progress = RunProgress(3.0, stream=out, tty=False, clock=clock)
     _run(progress, clock, 0.35, 0.01, wall_per_s=1.0)
-    progress.finish(0.35)
+    progress.finish(0.35)  # stopped: the command's "run stopped: …" line says where
     lines = out.getvalue().splitlines()
-    assert all(line.endswith("left ?") for line in lines)
-    assert lines[-1].startswith("formation-ctrl: simulated 0.3/3.0 s ( 12 %)")  # 0.35
-    assert len(lines) == 2  # 10 %, then where it stopped
+    assert lines == ["formation-ctrl: simulated 0.3/3.0 s ( 10 %), elapsed 0:00, left ?"]
 
 
 def test_the_bar_ends_at_the_horizon() -> None:

@@ -299,7 +299,8 @@ def test_a_stop_in_processes_mode_closes_every_worker(tmp_path: Path) -> None:
                       progress=lambda t: seen.extend(p.pid for p in _workers()))  # fmt: skip
     _assert_stopped_at(proc, data, "safety-disc violation robot_00 - robot_01")
     assert (proc.reason, proc.t_end, proc.ticks) == (vec.reason, vec.t_end, vec.ticks)
-    assert len(seen) == 2 and _workers() == [] and not [p for p in seen if _alive(p)]
+    # progress is called after every tick: the same two workers, seen at each
+    assert len(set(seen)) == 2 and _workers() == [] and not [p for p in seen if _alive(p)]
 
 
 # --- SIGTERM to the command ----------------------------------------------------------------
