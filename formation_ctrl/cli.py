@@ -1,4 +1,4 @@
-"""The ``formation-ctrl`` command: run, inspect, plot, schema, import-urdf, sweep,
+"""The ``formation-ctrl`` command: run, inspect, compare, plot, schema, import-urdf, sweep,
 controllers."""
 
 from __future__ import annotations
@@ -8,14 +8,17 @@ import json
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from formation_ctrl import __version__
 from formation_ctrl.errors import ConfigError, FormationCtrlError
+from formation_ctrl.recording.live import DEFAULT_URL
+
+if TYPE_CHECKING:
+    from formation_ctrl.progress import RunProgress
 
 
 def _run(args: argparse.Namespace) -> int:
-    from formation_ctrl.recording.metrics import format_summary, summarize
-    from formation_ctrl.recording.reader import read_recording
     from formation_ctrl.runner import check_runnable, run_scenario, world_note
     from formation_ctrl.scenario import load_scenario
 
@@ -33,13 +36,41 @@ def _run(args: argparse.Namespace) -> int:
         raise ConfigError(f"{out}: exists; pass --force to overwrite it")
     if not out.parent.resolve().is_dir():
         raise ConfigError(f"{out}: directory {out.parent} does not exist")
-    progress = _progress_bar(resolved.horizon) if sys.stderr.isatty() else None
+    session = _live_session(args)
+    if session is not None:
+        session.open()  # a ConfigError (nothing to stream to) before anything is written
+    serve_on = False  # a web viewer serves the run after it ended, until Ctrl-C
     try:
-        outcome = run_scenario(resolved, out, processes=args.processes,
-                               progress=progress.update if progress else None)  # fmt: skip
+        progress = _progress(resolved)
+        outcome = run_scenario(resolved, out, processes=args.processes, progress=progress.update,
+                               live_url=None if session is None else session.url)  # fmt: skip
+        progress.finish(outcome.t_end)
+        serve_on = outcome.status != "interrupted"
+        return _report(args, out, outcome, world_note(resolved))
     finally:
-        if progress is not None:
-            progress.close()
+        if session is not None:
+            session.finish(wait=serve_on)
+
+
+def _live_session(args: argparse.Namespace):
+    """The live viewer ``run --spawn | --connect [ADDR] | --serve-web`` asks for, or None."""
+    from formation_ctrl.recording.live import LiveSession, LiveView, connect_url
+
+    if args.connect is not None:
+        return LiveSession(LiveView("connect", url=connect_url(args.connect)))
+    mode = "spawn" if args.spawn else "serve_web" if args.serve_web else None
+    if mode is None:
+        return None
+    return LiveSession(LiveView(mode, bind=args.bind, grpc_port=args.grpc_port,
+                                web_port=args.web_port))  # fmt: skip
+
+
+def _report(args: argparse.Namespace, out: Path, outcome, note: str | None) -> int:
+    """Print how the run ended (its summary, from the recording, and the world's ``note``)
+    and give its exit code."""
+    from formation_ctrl.recording.metrics import format_summary, summarize
+    from formation_ctrl.recording.reader import read_recording
+
     if outcome.ticks == 0 and outcome.status != "completed":  # ended before its first tick
         print(f"formation-ctrl: run {outcome.status}: {outcome.reason}", file=sys.stderr)
         return outcome.exit_code
@@ -50,7 +81,7 @@ def _run(args: argparse.Namespace) -> int:
         print(format_summary(summary))
         episodes = ", ".join(f"{key} {count}" for key, count in outcome.counts.items())
         print(f"fault episodes: {episodes or '-'}")
-        if (note := world_note(resolved)) is not None:
+        if note is not None:
             print(f"note: {note}")
         size = out.stat().st_size / 1e6
         print(f"recording: {out} ({size:.2f} MB); wall time {outcome.wall_s:.1f} s")
@@ -59,22 +90,16 @@ def _run(args: argparse.Namespace) -> int:
     return outcome.exit_code
 
 
-class _progress_bar:  # noqa: N801 - used like a function
-    """A one-line progress bar on stderr (only on a terminal)."""
+def _progress(resolved) -> RunProgress:
+    """The run's progress report on stderr, saying so first if numba has not compiled the
+    law on this machine yet (formation_ctrl.jit.uncached)."""
+    from formation_ctrl.controllers.do2008.backend import resolve_backend
+    from formation_ctrl.jit import uncached
+    from formation_ctrl.progress import RunProgress
 
-    def __init__(self, horizon: float) -> None:
-        from tqdm import tqdm
-
-        self._bar = tqdm(total=round(horizon, 3), unit="s", desc="simulated", file=sys.stderr,
-                         bar_format="{desc} {n:.1f}/{total:.1f} s {bar} {elapsed}<{remaining}")
-        self._t = 0.0
-
-    def update(self, t: float) -> None:
-        self._bar.update(round(t - self._t, 3))
-        self._t = t
-
-    def close(self) -> None:
-        self._bar.close()
+    compiled = resolved.paper_law and resolve_backend(
+        resolved.controller.params.get("backend"), resolved.gains) == "compiled"
+    return RunProgress(resolved.horizon, compiling=compiled and bool(uncached()))
 
 
 RUN_EPILOG = """\
@@ -108,12 +133,31 @@ def _add_run_command(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--check", action="store_true",
                    help="validate the scenario (and the options) and exit 0 without running")
+    live = p.add_argument_group(
+        "watching it live (as Rerun's own --spawn/--connect/--serve; the .rrd is written too)")
+    view = live.add_mutually_exclusive_group()
+    view.add_argument("--spawn", action="store_true",
+                      help="show the run in a new native Rerun viewer (or the one already "
+                      "listening on --grpc-port), left open after the run")
+    view.add_argument("--connect", nargs="?", const=DEFAULT_URL, metavar="ADDR",
+                      help="stream the run to a Rerun viewer or server already listening at "
+                      f"ADDR: a rerun+http://HOST:PORT/proxy URL or a port ({DEFAULT_URL})")
+    view.add_argument("--serve-web", action="store_true",
+                      help="serve the run to Rerun's web viewer: prints the URL to open, and "
+                      "keeps serving after the run until Ctrl-C")
+    live.add_argument("--bind", default="127.0.0.1", metavar="ADDR",
+                      help="the address --spawn and --serve-web listen on (127.0.0.1)")
+    live.add_argument("--grpc-port", type=int, default=9876,
+                      help="gRPC port of the viewer --spawn and --serve-web start (9876)")
+    live.add_argument("--web-port", type=int, default=9090,
+                      help="HTTP port of --serve-web's web viewer (9090)")
     p.set_defaults(handler=_run)
 
 
 def build_parser() -> argparse.ArgumentParser:
     from formation_ctrl.controllers.command import add_controllers_command
     from formation_ctrl.models.command import add_import_urdf_command
+    from formation_ctrl.recording.compare import add_compare_command
     from formation_ctrl.recording.metrics import add_inspect_command
     from formation_ctrl.recording.plot import add_plot_command
     from formation_ctrl.scenario import add_schema_command
@@ -127,6 +171,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     _add_run_command(sub)
     add_inspect_command(sub)
+    add_compare_command(sub)
     add_plot_command(sub)
     add_schema_command(sub)
     add_import_urdf_command(sub)

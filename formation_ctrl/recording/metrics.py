@@ -5,11 +5,14 @@ from __future__ import annotations
 import argparse
 import json
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from formation_ctrl.recording import layout
-from formation_ctrl.recording.reader import RecordingData, read_recording
+
+if TYPE_CHECKING:
+    from formation_ctrl.recording.reader import RecordingData
 
 SETTLE_RADIUS_M = 0.1
 
@@ -36,6 +39,12 @@ SUMMARY_KEYS = (
     "obstacle_contacts",
     "min_obstacle_clearance_m",
 )
+
+
+def seconds(t: float) -> float:
+    """A recorded time [s] rounded to the nanosecond it was recorded at (so that a time
+    prints as tick x dt, ``60.0``, not ``60.00000000000001``)."""
+    return round(float(t), 9)
 
 
 def _finite_or_none(value: float) -> float | None:
@@ -67,9 +76,9 @@ def settle_time(time: np.ndarray, position_error: np.ndarray, radius: float) -> 
     worst = np.max(np.linalg.norm(position_error, axis=2), axis=1)
     outside = np.flatnonzero(~(worst < radius))
     if outside.size == 0:
-        return float(time[0])
+        return seconds(time[0])
     last = int(outside[-1])
-    return float(time[last + 1]) if last + 1 < time.size else None
+    return seconds(time[last + 1]) if last + 1 < time.size else None
 
 
 def lyapunov_max_increase(phi_II: np.ndarray) -> float | None:
@@ -104,7 +113,7 @@ def summarize(data: RecordingData) -> dict:
         "plant": data.plant,
         "status": data.status,
         "stop_reason": data.stop_reason,
-        "duration_s": float(data.time[-1] - data.time[0]) if data.time.size else 0.0,
+        "duration_s": seconds(data.time[-1] - data.time[0]) if data.time.size else 0.0,
         "min_gap_m": None,
         "min_gap_pair": None,
         "min_gap_time_s": None,
@@ -114,7 +123,7 @@ def summarize(data: RecordingData) -> dict:
         i, j, t = team[layout.MIN_GAP_ARGMIN.name][k]
         summary["min_gap_m"] = float(min_gap[k])
         summary["min_gap_pair"] = [data.names[int(i)], data.names[int(j)]]
-        summary["min_gap_time_s"] = float(t)
+        summary["min_gap_time_s"] = seconds(t)
     final_error = np.linalg.norm(data.position_error[-1], axis=1)
     summary.update(
         safety_violations=int(np.nansum(team[layout.SAFETY_VIOLATIONS.name])),
@@ -133,7 +142,8 @@ def summarize(data: RecordingData) -> dict:
     return {key: summary[key] for key in SUMMARY_KEYS}
 
 
-def _show(value: object) -> str:
+def show_value(value: object) -> str:
+    """A summary value as a table shows it: ``-`` for None, 6 significant digits."""
     if value is None:
         return "-"
     if isinstance(value, float):
@@ -146,10 +156,12 @@ def _show(value: object) -> str:
 def format_summary(summary: dict) -> str:
     """The summary as a two-column text table."""
     width = max(len(key) for key in summary)
-    return "\n".join(f"{key:<{width}}  {_show(value)}" for key, value in summary.items())
+    return "\n".join(f"{key:<{width}}  {show_value(value)}" for key, value in summary.items())
 
 
 def _inspect(args: argparse.Namespace) -> int:
+    from formation_ctrl.recording.reader import read_recording
+
     summary = summarize(read_recording(args.recording))
     print(json.dumps(summary, indent=2) if args.json else format_summary(summary))
     return 0

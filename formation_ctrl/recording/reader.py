@@ -50,6 +50,8 @@ class RecordingData:
     cover every control tick since the previous sample. ``distances`` (T, N, N): row i is
     nan for a robot that records no distances (teams above ``layout.ALL_DISTANCES_MAX``
     record the focus robot's only). ``world``: the run's static obstacles (empty if none).
+    ``theta_hat`` (T, N, 8) is None for a controller that records no estimates;
+    ``theta_true`` (N, 8) None when unknown.
     """
 
     path: Path
@@ -148,7 +150,9 @@ def _load(path: Path) -> tuple[dict[str, str], dict[str, _Column], list[Event]]:
             continue
         if layout.TIMELINE not in names:
             continue
-        times = batch.column(layout.TIMELINE).cast(pa.int64()).to_numpy() * 1e-9
+        # whole nanoseconds / 1e9 is the double nearest the decimal time: 60 s reads 60.0
+        # (times 1e-9 read 60.00000000000001)
+        times = batch.column(layout.TIMELINE).cast(pa.int64()).to_numpy() / 1e9
         if entity == layout.EVENTS and _TEXT_LOG in names:
             for t, text in zip(times, batch.column(_TEXT_LOG).to_pylist(), strict=True):
                 kind, _, message = text[0].partition(": ")

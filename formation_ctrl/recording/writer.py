@@ -16,6 +16,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import warnings
 from pathlib import Path
 from types import TracebackType
 
@@ -25,10 +26,17 @@ import rerun as rr
 
 from formation_ctrl.errors import ConfigError
 from formation_ctrl.recording import layout
-from formation_ctrl.recording.blueprint import fig4_blueprint
+from formation_ctrl.recording.blueprint import Contents, fig4_blueprint
 from formation_ctrl.recording.buffer import SampleBuffer
+from formation_ctrl.recording.compact import compact_rrd
 from formation_ctrl.recording.obstacles import log_world, world_info
 from formation_ctrl.recording.series import TickSeries
+from formation_ctrl.recording.style import (
+    display_names,
+    distance_colors,
+    series_colors,
+    series_lines,
+)
 from formation_ctrl.world import StaticWorld
 
 STATUSES = ("completed", "stopped", "interrupted", "failed")
@@ -38,6 +46,11 @@ STATUSES = ("completed", "stopped", "interrupted", "failed")
 # the recording stage 6x cheaper (7.6 -> 1.25 s per simulated second, A/B in one process),
 # each flush costing per chunk, not per value.
 _MAX_BUFFERED_VALUES = 16_000_000
+FLUSH_EVERY_S = 10.0
+"""Default flush period [simulated s] of a recording written to its file only."""
+LIVE_FLUSH_EVERY_S = 1.0
+"""Default flush period of a recording also streamed to a viewer (``live_url``): the viewer
+follows every simulated second; the many chunks are merged when the file is closed."""
 _EVENT_LEVELS = {"stop": rr.TextLogLevel.ERROR, "failure": rr.TextLogLevel.ERROR,
                  "warning": rr.TextLogLevel.WARN, "status": rr.TextLogLevel.INFO}
 _TRAIL_HZ = 10.0
@@ -75,6 +88,12 @@ class _Column:
         return self._array
 
 
+def _time_column(t: np.ndarray) -> rr.TimeColumn:
+    """Times ``t`` [s] as the ``sim_time`` column, in whole nanoseconds."""
+    return rr.TimeColumn(layout.TIMELINE, duration=np.round(t * 1e9).astype(np.int64)
+                         .astype("timedelta64[ns]"))  # fmt: skip
+
+
 def _batches(archetype: rr.AsComponents) -> list:
     """``archetype``'s component batches, to log it many times without rebuilding them
     (``rec.log(path, batches)`` logs the same components as ``rec.log(path, archetype)``)."""
@@ -100,6 +119,10 @@ class Recorder:
     index, ``robot_00`` … in the order of ``names``. ``focus_robot`` (default: the last,
     robot N of the paper) is the one shown in Fig. 4 (b)-(d). ``world``: the static
     obstacles, drawn and stored once (:mod:`formation_ctrl.recording.obstacles`).
+    ``live_url``: a Rerun gRPC URL the same stream also goes to (a second sink; see
+    ``formation_ctrl.recording.live``). ``extent``: the (min, max) corners [m] of where the
+    run goes (the reference's path and the formation about it), for the viewer's
+    whole-world top view.
     """
 
     def __init__(
@@ -116,9 +139,11 @@ class Recorder:
         offsets: np.ndarray,
         focus_robot: int | None = None,
         rate_hz: float = 100.0,
-        flush_every_s: float = 10.0,
+        flush_every_s: float | None = None,
         extra_static: dict[str, str] | None = None,
         world: StaticWorld | None = None,
+        live_url: str | None = None,
+        extent: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> None:
         n = len(names)
         self._R_lo = np.asarray(R_lo, dtype=float)
@@ -131,6 +156,8 @@ class Recorder:
                 f"recording: R_lo, R_hi must be ({n},) and offsets ({n}, 2), got "
                 f"{self._R_lo.shape}, {self._R_hi.shape}, {self._offsets.shape}"
             )
+        if flush_every_s is None:
+            flush_every_s = LIVE_FLUSH_EVERY_S if live_url else FLUSH_EVERY_S
         focus = n - 1 if focus_robot is None else int(focus_robot)
         if not 0 <= focus < n:
             raise ConfigError(f"recording: focus_robot {focus} is not in 0..{n - 1}")
@@ -162,13 +189,17 @@ class Recorder:
         self._last_t: float | None = None
         self._ticks = 0
         self._samples = 0
-        self._theta_true_logged = False
+        self._theta_true: np.ndarray | None = None
         self._closed = False
+        self._flushes = 0
         self._reset_window()
 
         self._rec = rr.RecordingStream("formation_ctrl")
-        self._rec.save(self._tmp, default_blueprint=fig4_blueprint(
-            focus, self._offsets, float(np.max(self._R_hi))))
+        # one stream, two sinks when watched live (formation_ctrl.recording.live)
+        sinks = [rr.FileSink(self._tmp), *([rr.GrpcSink(live_url)] if live_url else [])]
+        self._live = live_url is not None
+        self._rec.set_sinks(*sinks)  # the blueprint follows with the first tick's contents
+        self._extent = extent
         info = {
             "format": layout.FORMAT_NAME,
             "format_version": layout.FORMAT_VERSION,
@@ -221,8 +252,7 @@ class Recorder:
         distance_robots = set(layout.distance_robots(self._n, self._focus))
         # the same column names for every robot: each series' component batches built once
         # and logged N times (building them is most of a static log; N = 1000 logs ~9000)
-        lines = {s.name: _batches(rr.SeriesLines(names=list(s.columns)))
-                 for s in layout.ROBOT_SERIES}  # fmt: skip
+        lines = {s.name: _batches(series_lines(s)) for s in layout.ROBOT_SERIES}
         trails = {}  # one LineStrips3D per colour
         for i in range(self._n):
             root = layout.robot_metrics(i)
@@ -230,17 +260,15 @@ class Recorder:
                 rec.log(f"{root}/{name}", batches, static=True)
             if i in distance_robots:
                 series = layout.distance_series(i, self._n)
-                rec.log(f"{root}/{series.name}", rr.SeriesLines(names=list(series.columns)),
-                        static=True)
+                rec.log(f"{root}/{series.name}", rr.SeriesLines(
+                    names=list(series.columns), colors=distance_colors(i, self._n)), static=True)
             color = colors[i].tobytes()
             if color not in trails:
                 trails[color] = _batches(rr.LineStrips3D.from_fields(colors=colors[i:i + 1]))
             rec.log(f"{layout.TRAILS}/{layout.robot_name(i)}", trails[color], static=True)
         for series in layout.TEAM_SERIES:
-            rec.log(f"{layout.TEAM}/{series.name}", rr.SeriesLines(names=list(series.columns)),
-                    static=True)
-        rec.log(layout.REFERENCE, rr.SeriesLines(names=list(layout.REFERENCE_SERIES.columns)),
-                static=True)
+            rec.log(f"{layout.TEAM}/{series.name}", series_lines(series), static=True)
+        rec.log(layout.REFERENCE, series_lines(layout.REFERENCE_SERIES), static=True)
 
     # -- per tick ------------------------------------------------------------------------
 
@@ -286,11 +314,7 @@ class Recorder:
                 lines = _batches(rr.SeriesLines(names=list(s.columns)))
                 for i in range(self._n):
                     self._rec.log(f"{layout.robot_metrics(i)}/{s.name}", lines, static=True)
-        if not self._theta_true_logged and series.theta_true is not None:
-            self._rec.log(layout.META_THETA_TRUE,
-                          rr.TextDocument(json.dumps(np.asarray(series.theta_true).tolist())),
-                          static=True)
-            self._theta_true_logged = True
+            self._first_tick(series)
         self._ticks += 1
         self._last_t = t
         if series.min_gap < self._w_min_gap:
@@ -310,6 +334,25 @@ class Recorder:
             self._last = None
         else:
             self._last = (t, series)
+
+    def _first_tick(self, series: TickSeries) -> None:
+        """What the first tick tells: Θ's true value if the run has it, and so the views
+        the blueprint has (Θ̂ and the Lyapunov function only for a controller that gives
+        them)."""
+        rec = self._rec
+        if series.theta_true is not None:
+            rec.log(layout.META_THETA_TRUE,
+                    rr.TextDocument(json.dumps(np.asarray(series.theta_true).tolist())),
+                    static=True)  # fmt: skip
+            self._theta_true = np.array(series.theta_true[self._focus], dtype=float)
+            rec.log(layout.theta_true_path(self._focus), rr.SeriesPoints(
+                names=display_names(layout.THETA_TRUE), colors=series_colors(layout.THETA_SIZE),
+                marker_sizes=1.5), static=True)  # fmt: skip
+        contents = Contents(theta_hat=layout.THETA_HAT.name in series.controller,
+                            theta_true=series.theta_true is not None,
+                            lyapunov=not math.isnan(series.lyapunov))  # fmt: skip
+        rec.send_blueprint(fig4_blueprint(self._focus, self._offsets, float(np.max(self._R_hi)),
+                                          bounds=self._extent, contents=contents))  # fmt: skip
 
     def _record(self, t: float, series: TickSeries) -> None:
         buffer = self._buffer
@@ -350,8 +393,7 @@ class Recorder:
             return
         k, n, rec = buffer.rows, self._n, self._rec
         t = buffer.t[:k]
-        times = rr.TimeColumn(layout.TIMELINE, duration=np.round(t * 1e9).astype(np.int64)
-                              .astype("timedelta64[ns]"))
+        times = _time_column(t)
         # one list array per series for the whole team, robot i's chunk a slice of it
         blocks = [(name, _lists(block.reshape(n * k, -1))) for name, block in
                   buffer.robot_blocks()]  # fmt: skip
@@ -365,6 +407,10 @@ class Recorder:
         for name, values in buffer.team_columns():
             self._send(f"{layout.TEAM}/{name}", times, _lists(values))
         self._send(layout.REFERENCE, times, _lists(np.array(buffer.reference, order="C")))
+        if self._theta_true is not None:  # Θ beside Θ̂, once per simulated second
+            every = max(1, round(1.0 / self._period))
+            rows = np.tile(self._theta_true, (len(t[::every]), 1))
+            self._send(layout.theta_true_path(self._focus), _time_column(t[::every]), _lists(rows))
 
         per_row = np.full(k, n)
         xyz = np.zeros((k * n, 3))  # a fresh array: Rerun encodes it later (see _lists)
@@ -393,6 +439,7 @@ class Recorder:
         ref = np.column_stack([ref, np.zeros(len(ref))])
         rec.log(layout.REFERENCE_TRAIL, rr.LineStrips3D([ref], colors=[[40, 40, 40]]))
         buffer.clear()
+        self._flushes += 1
 
     # -- the end -------------------------------------------------------------------------
 
@@ -413,8 +460,15 @@ class Recorder:
                  "samples": self._samples}
         self._rec.log(layout.META_STATUS, rr.TextDocument(json.dumps(final)), static=True)
         self._closed = True
-        self._rec.flush()
+        try:
+            self._rec.flush()
+        except RuntimeError as error:  # a live viewer that went away: the file is unharmed
+            if not self._live:
+                raise
+            warnings.warn(f"live viewer: {error}", RuntimeWarning, stacklevel=2)
         self._rec.disconnect()
+        if self._flushes > 1:  # one flush is one chunk per entity already
+            compact_rrd(self._tmp)
         os.replace(self._tmp, self._path)
 
     @property
