@@ -31,7 +31,7 @@ def _names(blueprint: rrb.Blueprint) -> list[str]:
 
 
 def test_theta_views_name_the_paper_symbols_and_show_estimate_and_truth() -> None:
-    views = {str(v.name): v for v in _views(fig4_blueprint(3, OFFSETS, 5.0, world=WORLD))}
+    views = {str(v.name): v for v in _views(fig4_blueprint(3, OFFSETS, 5.0, bounds=WORLD))}
     theta = [views[f"Θ{k + 1} = {s}"] for k, s in enumerate(layout.THETA_SYMBOLS)]
     assert [str(v.name) for v in theta][:5] == ["Θ1 = b c", "Θ2 = d̄11", "Θ3 = d̄12",
                                                 "Θ4 = m̄11", "Θ5 = c/b"]  # fmt: skip

@@ -77,6 +77,25 @@ def test_connect_to_nothing_is_bad_input(tmp_path: Path, capsys) -> None:
     assert "nothing listens there" in capsys.readouterr().err
 
 
+def _saved_once_complete(saved: Path, copy: Path, timeout: float = 120.0):
+    """What the server has saved, read back once it holds the run's final status (the server
+    writes what it received on its own schedule: on a loaded machine the last chunks arrive
+    after the run has returned). Its copy gets a footer (the server writes none)."""
+    deadline = time.monotonic() + timeout
+    while True:
+        if saved.is_file():
+            copy.write_bytes(saved.read_bytes())
+            try:
+                if compact_rrd(copy) and (data := read_recording(copy)).status == "completed":
+                    return data
+            except Exception:
+                if time.monotonic() > deadline:
+                    raise
+        if time.monotonic() > deadline:
+            raise AssertionError(f"{saved}: the server never saved the completed run")
+        time.sleep(0.5)
+
+
 def test_connect_streams_the_recording(tmp_path: Path) -> None:
     port, received, out = _free_port(), tmp_path / "received.rrd", tmp_path / "run.rrd"
     server = subprocess.Popen(
@@ -89,11 +108,11 @@ def test_connect_streams_the_recording(tmp_path: Path) -> None:
         _wait_listening(port)
         assert main(["run", SMOKE, "-o", str(out), "--horizon", "0.5", "--connect",
                      f"rerun+http://127.0.0.1:{port}/proxy"]) == 0  # fmt: skip
+        streamed = _saved_once_complete(received, tmp_path / "copy.rrd")
     finally:
         os.killpg(server.pid, signal.SIGTERM)
         server.wait(timeout=30)
-    assert compact_rrd(received)  # what the server saved has no footer: give it one
-    streamed, written = read_recording(received), read_recording(out)
+    written = read_recording(out)
     assert summarize(streamed) == summarize(written)
     assert streamed.status == "completed" and streamed.time.size == written.time.size > 10
 
