@@ -73,8 +73,8 @@ class _TimedPlant:
 @contextmanager
 def _patched(timings: Timings):
     saved = {k: getattr(run_module, k) for k in
-             ("_make_plant", "neighbours", "Channel", "VectorisedTeam", "HostedTeam",
-              "Observer", "_recorder")}  # fmt: skip
+             ("_make_plant", "neighbours", "Channel", "build_team", "ControlledTeam",
+              "observer", "_recorder")}  # fmt: skip
 
     def make_plant(*args: Any, **kwargs: Any) -> Any:
         t0 = time.perf_counter()
@@ -98,11 +98,9 @@ def _patched(timings: Timings):
     run_module._make_plant = make_plant
     run_module.neighbours = timings.timed("sensing", saved["neighbours"])
     run_module.Channel = wrap_methods(saved["Channel"], {"transmit": "exchange"})
-    run_module.VectorisedTeam = wrap_methods(saved["VectorisedTeam"],
-                                             {"tick": "control", "advance": "control"}, setup=True)
-    run_module.HostedTeam = wrap_methods(saved["HostedTeam"],
-                                         {"tick": "control", "advance": "control"}, setup=True)
-    run_module.Observer = wrap_methods(saved["Observer"], {"series": "observe"})
+    run_module.build_team = wrap_methods(saved["build_team"], {}, setup=True)
+    run_module.ControlledTeam = wrap_methods(saved["ControlledTeam"], {"tick": "control"})
+    run_module.observer = wrap_methods(saved["observer"], {"series": "observe"})
     run_module._recorder = wrap_methods(saved["_recorder"], {"log_tick": "recording"})
     try:
         yield
