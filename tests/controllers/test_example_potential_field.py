@@ -94,3 +94,23 @@ def test_smoke_team_reaches_its_places_on_the_ideal_plant():
     q_od = run.reference.sample(trace.t[-1]).q_od
     final = np.linalg.norm(trace.pose[-1, :, :2] - q_od - run.offsets, axis=1)
     assert final.max() < 0.01
+
+
+
+def test_the_example_runs_through_the_cli_in_process_and_processes(tmp_path):
+    """The README's example as a user runs it: ``formation-ctrl run`` on its scenario
+    (``kind: python``, the entry a file beside the scenario), in this process and with one
+    OS process per robot, to the same recording."""
+    from formation_ctrl.cli import main
+    from formation_ctrl.recording.reader import read_recording
+
+    runs = {}
+    for mode in ("in-process", "processes"):
+        out = tmp_path / f"{mode}.rrd"
+        args = ["run", str(EXAMPLE / "potential_field.yaml"), "-o", str(out), "--horizon", "2"]
+        assert main(args + (["--processes"] if mode == "processes" else [])) == 0
+        runs[mode] = read_recording(out)
+        assert runs[mode].status == "completed"
+        assert runs[mode].time[-1] == pytest.approx(2.0)
+    np.testing.assert_allclose(runs["processes"].pose, runs["in-process"].pose, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(runs["processes"].tau, runs["in-process"].tau, rtol=0, atol=1e-9)
