@@ -1,19 +1,22 @@
 # A corridor narrower than the formation: four of the paper's robots in a diamond 11.3 m
 # across (offsets 5.66 m from the centre, every pair 8 m apart, outside b_ij = 5 m) follow
-# a straight reference along x at 1 m/s, into a corridor of two walls 9 m apart (inner
-# faces at y = +-4.35 m) from x = 15 m to x = 45 m. The robots at y = +-5.66 m cannot keep
-# their places inside it: the paper's law [Do2008] knows nothing of walls, so they run
-# into them (robot-obstacle contacts; the physics holds them back) until the corridor
-# ends. With a safety filter (issue 12, later) the same start is the test that it keeps
-# every safety disc off the walls. Arena: a rectangle well around the course.
+# a straight reference along x at 1 m/s. Two walls funnel the whole arena into a corridor
+# 9 m wide (inner faces at y = +-4.35 m) from x = 20 m to x = 45 m: each wall runs from the
+# arena's edge (y = +-19.5 m at x = 10 m) down to the corridor and along it, so the team
+# can only go through it, and its flank robots (at y = +-5.66 m) cannot keep their
+# places there. The paper's law [Do2008] knows nothing of walls: they run into the
+# funnel. With a safety filter (issue 12, later) the same start is the test that it keeps
+# every safety disc off the walls.
 # Measured (formation-ctrl run scenarios/corridor.yaml, MuJoCo, 60 s): completed, no
-# robot-robot contact, min gap 2.11 m; obstacle_contacts 9076 (pair, tick), 992 contact
-# episodes (a hull sliding along a wall touches and leaves it again and again),
-# min_obstacle_clearance_m -0.77, wheel slip up to 1.93 m/s while pushing on a wall.
+# robot-robot contact (min gap 1.81 m); the front and rear robots pass, the flank robots
+# are held at the funnel (final position error 43 m): obstacle_contacts 23917 (pair,
+# tick), 1419 contact episodes (a hull pushed along a wall touches and leaves it again and
+# again), min_obstacle_clearance_m -0.54, wheel slip up to 3.9 m/s, requested torque up
+# to 2.8e5 N m (clipped at 300).
 name: corridor
 description: >
-  Four robots in a diamond 11.3 m across following a line at 1 m/s through a corridor of two
-  walls 9 m apart (x = 15 .. 45 m): the formation does not fit; the paper's law ignores walls.
+  Four robots in a diamond 11.3 m across following a line at 1 m/s, funnelled into a corridor
+  9 m wide (x = 20 .. 45 m): the formation does not fit; the paper's law ignores walls.
 seed: 0
 horizon: 60.0                # s
 
@@ -52,8 +55,8 @@ gains:
 
 world:
   obstacles:
-    - {shape: wall, points: [[15.0, 4.5], [45.0, 4.5]], thickness: 0.3}
-    - {shape: wall, points: [[15.0, -4.5], [45.0, -4.5]], thickness: 0.3}
+    - {shape: wall, points: [[10.0, 19.5], [20.0, 4.5], [45.0, 4.5]], thickness: 0.3}
+    - {shape: wall, points: [[10.0, -19.5], [20.0, -4.5], [45.0, -4.5]], thickness: 0.3}
   arena: {min: [-15.0, -20.0], max: [90.0, 20.0]}
   floor: {friction: 1.0}
 
