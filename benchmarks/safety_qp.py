@@ -29,7 +29,8 @@ from formation_ctrl.safety import BarrierParams, NominalDynamics, Situation
 from formation_ctrl.safety.filter import torque_qp, velocity_qp
 from formation_ctrl.safety.qp import solve_filter_qp
 from formation_ctrl.sensing import neighbours
-from formation_ctrl.world import Discs, StaticWorld, obstacles_in_disc
+from formation_ctrl.world import Discs, StaticWorld
+from formation_ctrl.world.sensing import obstacles_in_disc
 
 BACKENDS = ("daqp", "quadprog", "osqp", "clarabel")
 R_LO, R_HI, LIMIT = 1.8, 5.0, 300.0

@@ -23,7 +23,8 @@ from formation_ctrl.safety import (
 )
 from formation_ctrl.safety.qp import solve_filter_qp
 from formation_ctrl.sensing import neighbours
-from formation_ctrl.world import Boxes, StaticWorld, obstacles_in_disc
+from formation_ctrl.world import Boxes, StaticWorld
+from formation_ctrl.world.sensing import obstacles_in_disc
 
 R_LO = 1.8
 MODEL = NominalDynamics.of(PAPER_ROBOT)

@@ -8,10 +8,10 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from formation_ctrl.world import Boxes, Discs, StaticWorld, obstacles_in_disc
+from formation_ctrl.world import Boxes, Discs, StaticWorld
 from formation_ctrl.world.geometry import box_corners, box_distance, disc_distance
 from formation_ctrl.world.obstacles import arena_walls, rectangle_of_segment
-from formation_ctrl.world.sensing import noisy_obstacles
+from formation_ctrl.world.sensing import noisy_obstacles, obstacles_in_disc
 
 coord = st.floats(-20.0, 20.0)
 size = st.floats(0.1, 5.0)

@@ -5,6 +5,9 @@ geometrically with the hull's footprint."""
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import mujoco
 import numpy as np
 import pytest
@@ -129,3 +132,14 @@ def test_footprint_contacts_follow_the_heading():
     # turned away, the same axle position is clear: the hull lies behind P0
     turned = np.array([[WALL_X - 0.2 - 1.3, 0.0, np.pi]])
     assert len(footprint_contacts(turned, hull, world)) == 0
+
+
+def test_the_plants_with_their_worlds_never_import_the_controller_interface():
+    code = (
+        "import sys, formation_ctrl.plants.mujoco, formation_ctrl.plants.planar, "
+        "formation_ctrl.plants.ideal; "
+        "print(sorted(m for m in sys.modules if m.startswith('formation_ctrl.controllers')))"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "[]"
