@@ -3,38 +3,45 @@
 from __future__ import annotations
 
 import argparse
+import importlib
+import io
 import json
+import os
+import signal
 import sys
-from collections.abc import Sequence
+import threading
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
+from typing import TextIO
 
 from formation_ctrl import __version__
 from formation_ctrl.errors import ConfigError, FormationCtrlError
+from formation_ctrl.signals import STOP_SIGNALS
 
 
 def _run(args: argparse.Namespace) -> int:
     from formation_ctrl.recording.metrics import format_summary, summarize
     from formation_ctrl.recording.reader import read_recording
     from formation_ctrl.runner import check_runnable, run_scenario
+    from formation_ctrl.safe_write import check_output
     from formation_ctrl.scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
     out = Path(args.output) if args.output else Path(Path(args.scenario).stem + ".rrd")
     if out.suffix != ".rrd":
         raise ConfigError(f"{out}: -o: expected a path ending in .rrd")
+    if not args.check:  # before anything expensive: the run's output can be written
+        check_output(out, force=args.force)
     resolved = scenario.resolve(seed=args.seed, plant=args.plant, horizon=args.horizon)
     if args.check:
         check_runnable(resolved)
         print(f"{args.scenario}: valid ({resolved.n} robots, {resolved.plant} plant, "
               f"horizon {resolved.horizon:g} s)")  # fmt: skip
         return 0
-    if out.exists() and not args.force:
-        raise ConfigError(f"{out}: exists; pass --force to overwrite it")
-    if not out.parent.resolve().is_dir():
-        raise ConfigError(f"{out}: directory {out.parent} does not exist")
     progress = _progress_bar(resolved.horizon) if sys.stderr.isatty() else None
     try:
-        outcome = run_scenario(resolved, out, processes=args.processes,
+        outcome = run_scenario(resolved, out, processes=args.processes, force=args.force,
                                progress=progress.update if progress else None)  # fmt: skip
     finally:
         if progress is not None:
@@ -134,23 +141,137 @@ INTERNAL_ERROR_EXIT = 3
 """Exit code of an unexpected exception (a bug), reported as one line."""
 
 
+class _Stdout(io.TextIOBase):
+    """``sys.stdout`` for the length of a command: text the terminal's encoding cannot
+    show is escaped (``\\x1b``, ``\\udcff``), and a failed write (a closed pipe, a full
+    disk) is kept in ``error`` instead of raised: the command's own outcome decides the
+    exit code (see :func:`main`)."""
+
+    def __init__(self, stream: TextIO) -> None:
+        self._stream = stream
+        self.error: OSError | None = None
+
+    def writable(self) -> bool:
+        return True
+
+    def write(self, text: str) -> int:
+        if self.error is None:
+            encoding = getattr(self._stream, "encoding", None) or "utf-8"
+            safe = text.encode(encoding, "backslashreplace").decode(encoding)
+            try:
+                self._stream.write(safe)
+                self._stream.flush()
+            except OSError as error:
+                self._lost(error)
+        return len(text)
+
+    def flush(self) -> None:
+        if self.error is None:
+            try:
+                self._stream.flush()
+            except OSError as error:
+                self._lost(error)
+
+    def _lost(self, error: OSError) -> None:
+        self.error = error
+        try:  # what is still buffered would fail again when Python exits
+            os.dup2(os.open(os.devnull, os.O_WRONLY), self._stream.fileno())
+        except (OSError, ValueError, io.UnsupportedOperation):
+            pass
+
+
+def _environment_error(error: OSError) -> str:
+    """One line for an error of the environment (file system, permissions, limits)."""
+    where = error.filename if error.filename is not None else ""
+    what = error.strerror or type(error).__name__
+    return f"{os.fsdecode(where)}: {what}" if where else what
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    if args.command is None:
-        parser.print_help()
-        return 0
+    """The command line. Every way a command can end is mapped here, once: a refused
+    input or output (exit 2), a run's status (0, 1, 130), an error of the environment (an
+    OSError: exit 2, one line), an internal error (3). A closed stdout (``| head``) keeps
+    the command's exit code; a full one is a one-line error (exit 2, or the run's
+    non-zero status)."""
+    with _interrupts() as received:
+        try:
+            parser = build_parser()  # imports the commands' modules: signals are seen here
+        except KeyboardInterrupt:
+            _error("interrupted")
+            return 130
+        args = parser.parse_args(argv)
+        if args.command is None:
+            parser.print_help()
+            return 0
+        stdout, sys.stdout = sys.stdout, _Stdout(sys.stdout)
+        try:
+            code = _handle(args, received)
+            sys.stdout.flush()
+            lost = sys.stdout.error
+        finally:
+            sys.stdout = stdout
+    if received and code == 0:  # a signal that something swallowed: never a success
+        _error("interrupted")
+        return 130
+    if lost is not None and not isinstance(lost, BrokenPipeError):
+        _error(f"cannot write to stdout ({_environment_error(lost)})")
+        return code or 2
+    return code
+
+
+_SWALLOWING_IMPORTS = {"run": "yourdfpy", "sweep": "yourdfpy", "import-urdf": "yourdfpy"}
+"""Modules a command needs whose import catches BaseException (trimesh, imported by
+yourdfpy, wraps its optional imports so): imported first, where a signal they swallow
+is still seen."""
+
+
+@contextmanager
+def _interrupts() -> Iterator[list[str]]:
+    """SIGINT, SIGTERM and SIGHUP raise KeyboardInterrupt (exit 130) from the start of a
+    command, and are noted in the list it yields; a run puts its own handlers in place
+    while it runs (:mod:`formation_ctrl.runner.run`)."""
+    received: list[str] = []
+    if threading.current_thread() is not threading.main_thread():
+        yield received
+        return
+
+    def handler(signum: int, _frame: object) -> None:
+        received.append(signal.Signals(signum).name)
+        raise KeyboardInterrupt
+
+    previous = {s: signal.signal(s, handler) for s in STOP_SIGNALS}
     try:
+        yield received
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
+
+
+def _error(text: str) -> None:
+    try:
+        print(f"formation-ctrl: {' '.join(text.split())}", file=sys.stderr)
+    except (OSError, ValueError):
+        pass
+
+
+def _handle(args: argparse.Namespace, received: list[str]) -> int:
+    try:
+        if args.command in _SWALLOWING_IMPORTS:
+            importlib.import_module(_SWALLOWING_IMPORTS[args.command])
+        if received:
+            raise KeyboardInterrupt
         return int(args.handler(args))
     except FormationCtrlError as error:
-        print(f"formation-ctrl: {error}", file=sys.stderr)
+        _error(str(error))
         return error.exit_code
     except KeyboardInterrupt:
-        print("formation-ctrl: interrupted", file=sys.stderr)
+        _error("interrupted")
         return 130
+    except OSError as error:
+        _error(_environment_error(error))
+        return 2
     except Exception as error:
-        text = " ".join(f"{type(error).__name__}: {error}".split())
-        print(f"formation-ctrl: internal error (please report): {text}", file=sys.stderr)
+        _error(f"internal error (please report): {type(error).__name__}: {error}")
         return INTERNAL_ERROR_EXIT
 
 

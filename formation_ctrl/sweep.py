@@ -16,19 +16,29 @@ back and summarised by :func:`formation_ctrl.recording.metrics.summarize` (the `
 metrics); recordings are kept in ``--record DIR`` or written to a temporary directory and
 deleted. The table has one row per run (CSV with ``-o``), and a summary is printed:
 completed and collision-free fractions, and the settle-time distribution.
+
+Outputs are checked before any run (``-o`` and every ``--record`` file: folder, name,
+an existing file needs ``--force``) and written by :mod:`formation_ctrl.safe_write`. A
+run that raises in its worker is a row with status ``failed`` and the reason; SIGINT
+ends the sweep with the rows finished so far (exit 130), the CSV written.
 """
 
 from __future__ import annotations
 
 import argparse
+import copy
 import csv
+import io
 import itertools
 import math
 import os
+import pickle
+import signal
 import sys
 import tempfile
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -36,13 +46,14 @@ from typing import Any
 import numpy as np
 import yaml
 
-from formation_ctrl.errors import ConfigError
+from formation_ctrl.errors import ConfigError, FormationCtrlError
 from formation_ctrl.recording.metrics import SUMMARY_KEYS, summarize
 from formation_ctrl.recording.reader import read_recording
 from formation_ctrl.runner.run import run_scenario
+from formation_ctrl.safe_write import check_output, write_bytes
 from formation_ctrl.scenario import load_scenario_text
 from formation_ctrl.scenario.resolve import PLANT_KINDS
-from formation_ctrl.scenario.yaml_io import read_text
+from formation_ctrl.scenario.yaml_io import parse_value, parse_yaml, read_text
 
 _ONE_THREAD = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 """Workers run with one BLAS/OpenMP thread unless the user chose otherwise: the workers
@@ -70,6 +81,7 @@ class Job:
     horizon: float | None
     plant: str | None
     record: str | None
+    force: bool = False
 
 
 def _split_top_level(raw: str) -> list[str]:
@@ -89,11 +101,7 @@ def parse_setting(arg: str) -> Setting:
     path = path.strip()
     if not sep or not path or not raw.strip() or any(not p for p in path.split(".")):
         raise ConfigError(f"--set {arg!r}: expected PATH=VALUE[,VALUE...], e.g. gains.k0=0.05,0.1")
-    try:
-        values = tuple(yaml.safe_load(v) for v in _split_top_level(raw))
-    except yaml.YAMLError as err:
-        raise ConfigError(f"--set {arg!r}: a value is not YAML ({str(err).splitlines()[0]})") \
-            from None
+    values = tuple(parse_value(v, f"--set {path}") for v in _split_top_level(raw))
     return Setting(path, values)
 
 
@@ -132,7 +140,7 @@ def _label(overrides: tuple[tuple[str, Any], ...]) -> str:
 
 def scenario_text(base: dict, overrides: tuple[tuple[str, Any], ...]) -> str:
     """The scenario file with ``overrides`` applied, as YAML text (a comment names them)."""
-    data = yaml.safe_load(yaml.safe_dump(base))  # a deep copy of plain YAML data
+    data = copy.deepcopy(base)
     for path, value in overrides:
         apply_override(data, path, value)
     return f"# formation-ctrl sweep: {_label(overrides)}\n" + yaml.safe_dump(data, sort_keys=False)
@@ -145,12 +153,12 @@ def plan(
     horizon: float | None = None,
     plant: str | None = None,
     record: Path | None = None,
+    force: bool = False,
 ) -> list[Job]:
     """The jobs of a sweep, every combination validated (scenario loader and resolve) first:
-    a bad one raises ConfigError naming it."""
-    base = yaml.safe_load(read_text(scenario))
-    if not isinstance(base, dict):
-        raise ConfigError(f"{scenario}: not a scenario mapping")
+    a bad one raises ConfigError naming it; so does a recording in ``record`` that exists
+    (unless ``force``)."""
+    base = parse_yaml(read_text(scenario), str(scenario))
     seeds = list(seeds)
     jobs: list[Job] = []
     for overrides in combinations(settings):
@@ -162,9 +170,12 @@ def plan(
             raise ConfigError(f"sweep: {_label(overrides)}: {err}") from None
         for seed in seeds:
             run = len(jobs)
-            path = None if record is None else str(record / f"run_{run:05d}_seed{seed}.rrd")
+            path = None
+            if record is not None:
+                path = str(check_output(record / f"run_{run:05d}_seed{seed}.rrd", force=force,
+                                        option="--record"))  # fmt: skip
             jobs.append(Job(run, overrides, seed, text, str(scenario), str(scenario.parent),
-                            horizon, plant, path))  # fmt: skip
+                            horizon, plant, path, force))  # fmt: skip
     return jobs
 
 
@@ -175,7 +186,7 @@ def run_job(job: Job) -> dict:
     row: dict[str, Any] = {"run": job.run, "seed": job.seed, **dict(job.overrides)}
     with tempfile.TemporaryDirectory(prefix="formation_ctrl_sweep_") as tmp:
         path = Path(job.record) if job.record is not None else Path(tmp) / "run.rrd"
-        outcome = run_scenario(sc, path)
+        outcome = run_scenario(sc, path, force=job.force)
         summary = summarize(read_recording(path))
     row["wall_s"] = round(outcome.wall_s, 3)
     pair = summary.get("min_gap_pair")
@@ -184,19 +195,45 @@ def run_job(job: Job) -> dict:
     return row
 
 
+def failed_row(job: Job, reason: str) -> dict:
+    """The row of a run that raised instead of ending with a recording."""
+    row: dict[str, Any] = {"run": job.run, "seed": job.seed, **dict(job.overrides)}
+    row.update(dict.fromkeys(SUMMARY_KEYS))
+    row.update(status="failed", stop_reason=" ".join(reason.split()))
+    return row
+
+
+def _ignore_sigint() -> None:
+    """Pool workers leave SIGINT to the run they execute (it ends it as ``interrupted``,
+    :mod:`formation_ctrl.runner.run`) instead of dying between runs."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def _pool(jobs: list[Job], workers: int) -> Iterator[dict]:
     for key, value in _ONE_THREAD.items():
         os.environ.setdefault(key, value)  # inherited by the workers (spawned below)
     import multiprocessing
 
-    with ProcessPoolExecutor(max_workers=workers,
-                             mp_context=multiprocessing.get_context("spawn")) as pool:
-        futures = [pool.submit(run_job, job) for job in jobs]
+    pool = ProcessPoolExecutor(max_workers=workers, initializer=_ignore_sigint,
+                               mp_context=multiprocessing.get_context("spawn"))  # fmt: skip
+    try:
+        futures = {pool.submit(run_job, job): job for job in jobs}
         for future in as_completed(futures):
-            yield future.result()
+            try:
+                yield future.result()
+            except (FormationCtrlError, BrokenProcessPool, pickle.PickleError) as err:
+                yield failed_row(futures[future], f"{type(err).__name__}: {err}")
+    finally:  # also on KeyboardInterrupt: runs not started are cancelled
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+_LOOPBACK = ("127.0.0.1", "::1", "localhost")
 
 
 def _ray(jobs: list[Job], address: str, workers: int) -> Iterator[dict]:
+    if address == "local":  # read when ray is imported: nodes listen on 127.0.0.1 only
+        os.environ["RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"] = "0"
+        os.environ.setdefault("RAY_AUTH_MODE", "token")
     try:
         import ray
     except ImportError:
@@ -210,11 +247,20 @@ def _ray(jobs: list[Job], address: str, workers: int) -> Iterator[dict]:
         else:
             ray.init(address=address, runtime_env=env, log_to_driver=False)
     try:
+        if address == "local" and ray.util.get_node_ip_address() not in _LOOPBACK:
+            raise ConfigError(f"--ray local: the Ray instance listens on "
+                              f"{ray.util.get_node_ip_address()}, not on the loopback "
+                              "interface only; refused (was ray imported before?)")  # fmt: skip
         remote = ray.remote(num_cpus=1)(run_job)
-        pending = [remote.remote(job) for job in jobs]
+        pending = {remote.remote(job): job for job in jobs}
         while pending:
-            done, pending = ray.wait(pending, num_returns=1)
-            yield from ray.get(done)
+            done, _ = ray.wait(list(pending), num_returns=1)
+            job = pending.pop(done[0])
+            try:
+                yield ray.get(done[0])
+            except ray.exceptions.RayError as err:
+                cause = getattr(err, "cause", None) or err
+                yield failed_row(job, f"{type(cause).__name__}: {cause}")
     finally:
         if started:
             ray.shutdown()
@@ -226,14 +272,27 @@ def run_sweep(
     ray_address: str | None = None,
     on_row: Callable[[dict], None] | None = None,
 ) -> list[dict]:
-    """Run ``jobs`` (pool of ``workers`` processes, or Ray); rows in job order."""
+    """Run ``jobs`` (pool of ``workers`` processes, or Ray); rows in job order. A
+    KeyboardInterrupt is raised as :class:`SweepInterrupted` carrying the rows finished."""
     rows = _ray(jobs, ray_address, workers) if ray_address else _pool(jobs, workers)
-    out = []
-    for row in rows:
-        out.append(row)
-        if on_row is not None:
-            on_row(row)
+    out: list[dict] = []
+    try:
+        for row in rows:
+            out.append(row)
+            if on_row is not None:
+                on_row(row)
+    except KeyboardInterrupt:
+        rows.close()  # the pool's shutdown: runs not started are cancelled
+        raise SweepInterrupted(sorted(out, key=lambda r: r["run"])) from None
     return sorted(out, key=lambda r: r["run"])
+
+
+class SweepInterrupted(KeyboardInterrupt):
+    """SIGINT during a sweep; ``rows``: those of the runs finished before it."""
+
+    def __init__(self, rows: list[dict]) -> None:
+        super().__init__(f"{len(rows)} runs finished")
+        self.rows = rows
 
 
 def columns(settings: list[Setting]) -> list[str]:
@@ -241,12 +300,19 @@ def columns(settings: list[Setting]) -> list[str]:
     return ["run", "seed", *[s.path for s in settings], "wall_s", *SUMMARY_KEYS]
 
 
-def write_csv(rows: list[dict], path: Path, header: list[str]) -> None:
-    with open(path, "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=header, extrasaction="ignore")
-        writer.writeheader()
-        for row in rows:
-            writer.writerow({k: ("" if row.get(k) is None else row.get(k)) for k in header})
+def csv_text(rows: list[dict], header: list[str]) -> str:
+    """The table as CSV text (empty cells for None)."""
+    text = io.StringIO(newline="")
+    writer = csv.DictWriter(text, fieldnames=header, extrasaction="ignore")
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: ("" if row.get(k) is None else row.get(k)) for k in header})
+    return text.getvalue()
+
+
+def write_csv(rows: list[dict], path: Path, header: list[str], force: bool = False) -> None:
+    """The table to ``path`` through :mod:`formation_ctrl.safe_write`."""
+    write_bytes(path, csv_text(rows, header).encode("utf-8"), force=force)
 
 
 def summary(rows: list[dict]) -> dict:
@@ -280,31 +346,42 @@ def _sweep(args: argparse.Namespace) -> int:
     settings = [parse_setting(s) for s in args.set]
     if args.seeds < 1 or args.workers < 1:
         raise ConfigError("--seeds and --workers must be at least 1")
+    if args.output is not None:  # before any run: all results would be lost
+        check_output(args.output, force=args.force)
     record = None
     if args.record is not None:
         record = Path(args.record)
+        if record.exists() and not record.is_dir():
+            raise ConfigError(f"{args.record}: --record: not a directory")
         record.mkdir(parents=True, exist_ok=True)
     jobs = plan(Path(args.scenario), settings, range(args.seed_start, args.seed_start + args.seeds),
-                horizon=args.horizon, plant=args.plant, record=record)  # fmt: skip
+                horizon=args.horizon, plant=args.plant, record=record,
+                force=args.force)  # fmt: skip
     bar = None
     if sys.stderr.isatty():
         from tqdm import tqdm
 
         bar = tqdm(total=len(jobs), unit="run", desc="sweep", file=sys.stderr)
+    code = 0
     try:
         rows = run_sweep(jobs, args.workers, args.ray,
                          on_row=None if bar is None else (lambda _row: bar.update(1)))  # fmt: skip
+    except SweepInterrupted as stop:
+        rows, code = stop.rows, 130
     finally:
         if bar is not None:
             bar.close()
     if args.output is not None:
-        write_csv(rows, Path(args.output), columns(settings))
+        write_csv(rows, Path(args.output), columns(settings), force=args.force)
     else:
-        writer = csv.DictWriter(sys.stdout, fieldnames=columns(settings), extrasaction="ignore")
-        writer.writeheader()
-        writer.writerows(rows)
-    print(format_summary(summary(rows)), file=sys.stderr if args.output is None else sys.stdout)
-    return 0
+        sys.stdout.write(csv_text(rows, columns(settings)))
+    out = sys.stderr if args.output is None else sys.stdout
+    if rows:
+        print(format_summary(summary(rows)), file=out)
+    if code:
+        print(f"formation-ctrl: sweep interrupted: {len(rows)} of {len(jobs)} runs finished",
+              file=sys.stderr)  # fmt: skip
+    return code
 
 
 def add_sweep_command(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -324,5 +401,7 @@ def add_sweep_command(subparsers: argparse._SubParsersAction) -> argparse.Argume
     p.add_argument("--record", metavar="DIR", help="keep every run's recording in DIR")
     p.add_argument("--horizon", type=float, help="override the horizon [s]")
     p.add_argument("--plant", choices=PLANT_KINDS, help="override the plant")
+    p.add_argument("--force", action="store_true",
+                   help="overwrite an existing -o file and --record recordings")
     p.set_defaults(handler=_sweep)
     return p

@@ -212,6 +212,7 @@ def serve(
     controller from ``spec``, then answer requests on ``sock`` until told to close;
     ``progress[index]`` is this worker's progress counter (module docstring)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGHUP, signal.SIG_IGN)  # the host ends the run (runner.run)
     _exit_with_parent()
     wire = Wire(sock)
     try:

@@ -5,17 +5,17 @@ samples, updates a few window extrema); the buffers go to Rerun with ``send_colu
 every ``flush_every_s`` simulated seconds, one chunk per entity. A chunk costs ≈ 50-200 µs
 whatever its length (measured), so with ≈ 10 entities per robot the flush period sets the
 cost per tick: N = 10 at 100 Hz, 1 s ≈ 240, 5 s ≈ 100, 10 s ≈ 75 µs of CPU per tick on a
-loaded 2-core machine. Flushing often buys nothing else: the file is written under a
-temporary name in the same directory and renamed to its final name by ``close``, after
-Rerun has written the footer, so a file under the final name is always complete and a
-crashed run leaves only the temporary file.
+loaded 2-core machine. Flushing often buys nothing else: the file is written through
+:class:`~formation_ctrl.safe_write.AtomicFile` (a temporary file created exclusively in the
+same directory) and published under its final name by ``close``, after Rerun has written
+the footer, so a file under the final name is always complete, an existing file is
+replaced only with ``force``, and a crashed run leaves only the temporary file.
 """
 
 from __future__ import annotations
 
 import json
 import math
-import os
 from pathlib import Path
 from types import TracebackType
 
@@ -28,6 +28,7 @@ from formation_ctrl.recording import layout
 from formation_ctrl.recording.blueprint import fig4_blueprint
 from formation_ctrl.recording.buffer import SampleBuffer
 from formation_ctrl.recording.series import TickSeries
+from formation_ctrl.safe_write import AtomicFile, WriteError
 
 STATUSES = ("completed", "stopped", "interrupted", "failed")
 # Buffer at most this many float64 values between flushes (≈ 128 MB), whatever the period.
@@ -39,6 +40,9 @@ _MAX_BUFFERED_VALUES = 16_000_000
 _EVENT_LEVELS = {"stop": rr.TextLogLevel.ERROR, "failure": rr.TextLogLevel.ERROR,
                  "warning": rr.TextLogLevel.WARN, "status": rr.TextLogLevel.INFO}
 _TRAIL_HZ = 10.0
+# How long ``close`` waits for Rerun to write what it holds: its file sink can block
+# forever once a write failed (a full disk), so a failed write ends as a WriteError.
+FLUSH_TIMEOUT_S = 120.0
 _SCALARS = rr.Scalars.descriptor_scalars()
 _STRIPS = rr.LineStrips3D.descriptor_strips()
 
@@ -96,7 +100,9 @@ class Recorder:
 
     ``names`` label the robots (in the viewer and in ``inspect``); entity paths use the
     index, ``robot_00`` … in the order of ``names``. ``focus_robot`` (default: the last,
-    robot N of the paper) is the one shown in Fig. 4 (b)-(d).
+    robot N of the paper) is the one shown in Fig. 4 (b)-(d). ``force``: replace an
+    existing file at ``path`` when closing (else the close refuses, see
+    :mod:`formation_ctrl.safe_write`).
     """
 
     def __init__(
@@ -115,6 +121,7 @@ class Recorder:
         rate_hz: float = 100.0,
         flush_every_s: float = 10.0,
         extra_static: dict[str, str] | None = None,
+        force: bool = False,
     ) -> None:
         n = len(names)
         self._R_lo = np.asarray(R_lo, dtype=float)
@@ -135,7 +142,7 @@ class Recorder:
         self._path = Path(path)
         if not self._path.parent.is_dir():
             raise ConfigError(f"{self._path}: directory {self._path.parent} does not exist")
-        self._tmp = self._path.with_name(f".{self._path.name}.{os.getpid()}.partial")
+        self._file = AtomicFile(self._path, force=force)
         self._n = n
         self._focus = focus
         self._period = 1.0 / rate_hz
@@ -163,7 +170,7 @@ class Recorder:
         self._reset_window()
 
         self._rec = rr.RecordingStream("formation_ctrl")
-        self._rec.save(self._tmp, default_blueprint=fig4_blueprint(
+        self._rec.save(self._file.writer_path, default_blueprint=fig4_blueprint(
             focus, self._offsets, float(np.max(self._R_hi))))
         info = {
             "format": layout.FORMAT_NAME,
@@ -400,9 +407,14 @@ class Recorder:
                  "samples": self._samples}
         self._rec.log(layout.META_STATUS, rr.TextDocument(json.dumps(final)), static=True)
         self._closed = True
-        self._rec.flush()
+        try:
+            self._rec.flush(timeout_sec=FLUSH_TIMEOUT_S)
+        except RuntimeError as err:  # Rerun's file sink failed (a full disk ...)
+            self._file.discard()
+            raise WriteError(f"{self._path}: the recording could not be written "
+                             f"({' '.join(str(err).split())}); nothing was replaced") from None
         self._rec.disconnect()
-        os.replace(self._tmp, self._path)
+        self._file.commit()
 
     @property
     def path(self) -> Path:

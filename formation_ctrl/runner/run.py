@@ -5,7 +5,7 @@ A run ends ``completed`` (horizon reached), ``stopped`` (a fault whose policy is
 non-finite state or torque, a MuJoCo instability warning or a reset of MuJoCo's data, a
 controller process that died or hung, a safety violation or contact when asked to stop
 on them), ``interrupted``
-(SIGINT / SIGTERM) or ``failed`` (an unexpected error inside the run). In every case the
+(SIGINT / SIGTERM / SIGHUP) or ``failed`` (an unexpected error inside the run). In every case the
 recording is closed — complete and valid up to the last tick — with the reason logged as
 an event, and only then renamed to its final name. The events of a run and what the
 scenario's ``faults`` policy does on each: :mod:`formation_ctrl.runner.events`.
@@ -36,6 +36,7 @@ from formation_ctrl.runner.observe import Observer
 from formation_ctrl.runner.start import with_initial_state
 from formation_ctrl.scenario.resolve import ResolvedScenario
 from formation_ctrl.sensing import Channel, SensingOptions, neighbours
+from formation_ctrl.signals import STOP_SIGNALS
 
 EXIT_CODES = {"completed": 0, "stopped": 1, "failed": 1, "interrupted": 130}
 """Process exit code of ``formation-ctrl run`` for each way a run ends."""
@@ -72,7 +73,7 @@ class _Progress:
 
 @contextmanager
 def _signals_to_flag() -> Iterator[list[str]]:
-    """SIGINT and SIGTERM set a flag the loop checks every tick (main thread only)."""
+    """The :data:`STOP_SIGNALS` set a flag the loop checks every tick (main thread only)."""
     flag: list[str] = []
     if threading.current_thread() is not threading.main_thread():
         yield flag
@@ -81,7 +82,7 @@ def _signals_to_flag() -> Iterator[list[str]]:
     def handler(signum: int, _frame: object) -> None:
         flag.append(signal.Signals(signum).name)
 
-    previous = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    previous = {s: signal.signal(s, handler) for s in STOP_SIGNALS}
     try:
         yield flag
     finally:
@@ -145,9 +146,9 @@ def _team_params(sc: ResolvedScenario):
     raise ConfigError(f"{sc.source}: team.model: the ideal plant needs one model for the team")
 
 
-def _recorder(sc: ResolvedScenario, tmp_path: Path) -> Recorder:
+def _recorder(sc: ResolvedScenario, path: Path, force: bool) -> Recorder:
     return Recorder(
-        tmp_path, scenario_name=sc.name, scenario_text=sc.text, version=__version__,
+        path, force=force, scenario_name=sc.name, scenario_text=sc.text, version=__version__,
         plant=sc.plant, names=list(sc.names), R_lo=sc.R_lo, R_hi=sc.R_hi, offsets=sc.offsets,
         rate_hz=sc.record.rate,
         extra_static={"seed": str(sc.seed), "horizon": str(sc.horizon),
@@ -165,6 +166,7 @@ def run_scenario(
     per_robot: bool = False,
     progress: Callable[[float], None] | None = None,
     process_timeout: float = 5.0,
+    force: bool = False,
 ) -> RunOutcome:
     """Run ``sc`` and record it to ``out`` (.rrd). Never raises for a run that went wrong
     once started: the outcome says how it ended and the recording holds it. Raises
@@ -173,14 +175,16 @@ def run_scenario(
 
     ``processes``: one OS process per robot; ``per_robot``: per-robot controller objects
     in this process (the same path as ``processes`` without the transport; for tests).
-    ``progress(t)`` is called now and then with the simulated time.
+    ``progress(t)`` is called now and then with the simulated time. ``force``: replace an
+    existing file at ``out`` (else the recording is refused when it is published,
+    :mod:`formation_ctrl.safe_write`).
     """
     start = time.perf_counter()
     sc, pose0 = with_initial_state(sc)
     plant = _checked_plant(sc, pose0)  # it may refuse the scenario: before anything is written
     where = _Progress()
     with _signals_to_flag() as flag:  # before the recording exists: no signal loses it
-        rec = _recorder(sc, out)
+        rec = _recorder(sc, out, force)
         monitor = FaultMonitor(sc.faults, rec, sc.names)
         try:
             if sc.control_dt is None:

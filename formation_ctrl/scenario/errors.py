@@ -66,6 +66,10 @@ class ScenarioError(ConfigError):
         self.allowed = _one_line(allowed)
         super().__init__(f"{self.source}: {format_path(self.loc)}: {self.found}; {self.allowed}")
 
+    def __reduce__(self) -> tuple[type[ScenarioError], tuple[str, Loc, str, str]]:
+        """Rebuilt from its four parts: it crosses to and from sweep workers (pickle)."""
+        return (type(self), (self.source, self.loc, self.found, self.allowed))
+
 
 def closest_key(key: str, allowed: Iterable[str]) -> str | None:
     """The allowed key a misspelt ``key`` most likely meant (difflib), or None."""

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import os
 import re
+import stat
 from pathlib import Path
 from typing import Any
 
@@ -13,24 +15,54 @@ from formation_ctrl.scenario.errors import ScenarioError
 MAX_FILE_BYTES = 10_000_000
 """A scenario is a config, not a data set; larger files are refused."""
 
-_FLOAT_1_2 = re.compile(
-    r"""^(?:[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?(?:[eE][-+]?[0-9]+)?
-    |[-+]?\.[0-9_]+(?:[eE][-+]?[0-9]+)?
-    |[-+]?\.(?:inf|Inf|INF)
-    |\.(?:nan|NaN|NAN))$""",
-    re.X,
-)
+# The implicit types of YAML 1.2's core schema (yaml.org/spec/1.2.2, 10.3.2), nothing else:
+# ``010`` is ten (not octal eight), ``0o17`` octal, ``0x1F`` hexadecimal; ``0b11``,
+# ``1_000``, ``1:30``, ``off``/``yes``, dates are strings (the schema then refuses them
+# where it wants a number or a boolean); no ``<<`` merge key.
+_IMPLICIT = (
+    ("tag:yaml.org,2002:bool", r"^(?:true|True|TRUE|false|False|FALSE)$", "tTfF"),
+    ("tag:yaml.org,2002:int", r"^(?:[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+)$", "-+0123456789"),
+    ("tag:yaml.org,2002:float",
+     r"^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?"
+     r"|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$", "-+0123456789."),
+    ("tag:yaml.org,2002:null", r"^(?:~|null|Null|NULL|)$", ["~", "n", "N", ""]),
+)  # fmt: skip
 
 
 class _Loader(yaml.SafeLoader):
-    """SafeLoader that reads ``1e-8`` as a float (YAML 1.2) and refuses duplicate keys."""
+    """SafeLoader reading YAML 1.2 core-schema scalars, refusing duplicate keys and every
+    explicit tag (``!!float``, ``!!python/...``, ``!local``)."""
+
+    def compose_node(self, parent: yaml.Node | None, index: object) -> yaml.Node | None:
+        event = self.peek_event()
+        tag = getattr(event, "tag", None)
+        if tag is not None:
+            raise _TagError(tag, event.start_mark.line + 1)
+        return super().compose_node(parent, index)
 
 
-_Loader.yaml_implicit_resolvers = {
-    key: [(tag, rx) for tag, rx in resolvers if tag != "tag:yaml.org,2002:float"]
-    for key, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
-}
-_Loader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_1_2, list("-+0123456789."))
+_Loader.yaml_implicit_resolvers = {}
+for _tag, _pattern, _first in _IMPLICIT:
+    _Loader.add_implicit_resolver(_tag, re.compile(_pattern), list(_first))
+
+
+def _construct_int(loader: _Loader, node: yaml.ScalarNode) -> int:
+    """A YAML 1.2 integer: decimal (leading zeros allowed), ``0o`` octal, ``0x`` hex."""
+    text = loader.construct_scalar(node)
+    if text.startswith("0o"):
+        return int(text[2:], 8)
+    if text.startswith("0x"):
+        return int(text[2:], 16)
+    return int(text, 10)
+
+
+_Loader.add_constructor("tag:yaml.org,2002:int", _construct_int)
+
+
+class _TagError(yaml.YAMLError):
+    def __init__(self, tag: str, line: int) -> None:
+        super().__init__(f"a tag {tag!r} on line {line}")
+        self.tag, self.line = tag, line
 
 
 class _DuplicateKeyError(yaml.YAMLError):
@@ -64,6 +96,10 @@ def parse_yaml(text: str, source: str) -> dict[str, Any]:
     except _DuplicateKeyError as err:
         raise ScenarioError(
             source, (), f"duplicate key {err.key!r} on line {err.line}", "each key once"
+        ) from None
+    except _TagError as err:
+        raise ScenarioError(
+            source, (), f"a YAML tag {err.tag!r} on line {err.line}", "plain YAML values, no tags"
         ) from None
     except yaml.YAMLError as err:
         mark = getattr(err, "problem_mark", None)
@@ -120,18 +156,43 @@ def _check_keys(node: Any, loc: tuple[str | int, ...], source: str) -> None:
             stack.extend((value, (*loc, i), False) for i, value in enumerate(node))
 
 
-def read_text(path: Path) -> str:
-    """The text of a scenario file; missing, unreadable or not UTF-8 -> ScenarioError."""
-    source = str(path)
+def parse_value(text: str, source: str) -> Any:
+    """One YAML value (a ``--set`` value) read as scenario files are; ScenarioError if not."""
     try:
-        if path.stat().st_size > MAX_FILE_BYTES:
-            raise ScenarioError(source, (), "a file over 10 MB", "a scenario file under 10 MB")
-        return path.read_text(encoding="utf-8")
+        return yaml.load(text, Loader=_Loader)
+    except (yaml.YAMLError, RecursionError, ValueError, TypeError) as err:
+        problem = getattr(err, "problem", None) or str(err) or type(err).__name__
+        raise ScenarioError(source, (), f"{text!r} is not a YAML value ({problem})",
+                            "a plain YAML value (number, string, list, mapping)") from None
+
+
+def read_text(path: Path) -> str:
+    """The text of a scenario file; missing, not a regular file (a FIFO, a device, a
+    directory), over :data:`MAX_FILE_BYTES`, unreadable or not UTF-8 -> ScenarioError.
+    Opened without blocking and read to at most ``MAX_FILE_BYTES + 1`` bytes whatever the
+    file claims its size is."""
+    source = os.fsdecode(path)
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | os.O_NOCTTY)
     except FileNotFoundError:
         raise ScenarioError(source, (), "no such file", "a path to a scenario YAML") from None
     except IsADirectoryError:
         raise ScenarioError(source, (), "a directory", "a path to a scenario YAML") from None
-    except UnicodeDecodeError:
-        raise ScenarioError(source, (), "not UTF-8 text", "a UTF-8 YAML file") from None
     except OSError as err:
         raise ScenarioError(source, (), f"unreadable ({err.strerror})", "a readable file") from None
+    with os.fdopen(fd, "rb") as handle:
+        mode = os.fstat(fd).st_mode
+        if not stat.S_ISREG(mode):
+            what = "a directory" if stat.S_ISDIR(mode) else "a pipe, socket or device"
+            raise ScenarioError(source, (), f"{what}, not a regular file", "a scenario YAML file")
+        try:
+            data = handle.read(MAX_FILE_BYTES + 1)
+        except OSError as err:
+            raise ScenarioError(source, (), f"unreadable ({err.strerror})",
+                                "a readable file") from None  # fmt: skip
+    if len(data) > MAX_FILE_BYTES:
+        raise ScenarioError(source, (), "a file over 10 MB", "a scenario file under 10 MB")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError:
+        raise ScenarioError(source, (), "not UTF-8 text", "a UTF-8 YAML file") from None
