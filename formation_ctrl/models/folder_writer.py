@@ -8,7 +8,6 @@ every number came from and the numbered steps), ``CHANGELOG.md``, the source URD
 from __future__ import annotations
 
 import re
-import shutil
 import xml.etree.ElementTree as ET
 from datetime import UTC, datetime
 from pathlib import Path
@@ -17,10 +16,13 @@ import mujoco
 import numpy as np
 
 from formation_ctrl import __version__
+from formation_ctrl.errors import ConfigError, ModelError
 from formation_ctrl.models import urdf_import
+from formation_ctrl.models.loader import compile_robot
 from formation_ctrl.models.mjcf_builder import CONTACT, TIMESTEP, build_mjcf
 from formation_ctrl.models.mjcf_xml import to_xml
 from formation_ctrl.models.urdf_import import AXLE_TOLERANCE_RAD, ImportedRobot, WheelImport
+from formation_ctrl.safe_write import check_output, write_bytes
 
 MIN_MUJOCO = "4.0.1"
 
@@ -52,22 +54,27 @@ _SCENE = """<mujoco model="{name} scene">
 """
 
 
-def _robot_xml(robot: ImportedRobot, spec: mujoco.MjSpec, name: str, assets: Path) -> str:
-    """Full-precision MJCF with mesh files moved to ``assets/`` (copied there)."""
-    root = ET.fromstring(to_xml(spec))
+def _robot_xml(robot: ImportedRobot, spec: mujoco.MjSpec, name: str) -> tuple[str, dict]:
+    """Full-precision MJCF with mesh files moved to ``assets/``, and those files (their
+    name in ``assets/`` -> the source mesh)."""
+    try:
+        root = ET.fromstring(to_xml(spec))
+    except ValueError as error:
+        raise ModelError(f"{robot.source}: MuJoCo refuses the model built from it: "
+                         f"{str(error).splitlines()[0]}") from None  # fmt: skip
     meshes = root.findall("./asset/mesh")
     if meshes:
-        assets.mkdir(exist_ok=True)
         root.find("compiler").set("meshdir", "assets")
+    copies = {}
     for mesh in meshes:
         source = Path(mesh.get("file"))
         target = f"{mesh.get('name')}{source.suffix}"
-        shutil.copyfile(source, assets / target)
+        copies[target] = source
         mesh.set("file", target)
     ET.indent(root, space="  ")
     header = (f"<!-- {name}: generated from {robot.source.name} by formation-ctrl "
               f"{__version__} import-urdf; provenance and derivation: README.md. -->\n")
-    return header + ET.tostring(root, encoding="unicode") + "\n"
+    return header + ET.tostring(root, encoding="unicode") + "\n", copies
 
 
 def _source(wheel: WheelImport, field: str) -> str:
@@ -161,6 +168,16 @@ Minimum MuJoCo version: {MIN_MUJOCO}. Files: `{name}.xml` (the robot), `scene.xm
 {notes}"""
 
 
+def model_name(name: str) -> str:
+    """``name`` if it can name a model (a file name: no folder, no control character);
+    ConfigError otherwise."""
+    if (not name or name in (".", "..") or "/" in name or "\\" in name
+            or not name.isprintable() or len(name.encode()) > 200):
+        raise ConfigError(f"import-urdf: --name {name!r}: a file name (no '/', no control "
+                          "characters, at most 200 bytes)")  # fmt: skip
+    return name
+
+
 def write_model_folder(
     robot: ImportedRobot,
     out_dir: str | Path,
@@ -168,32 +185,53 @@ def write_model_folder(
     name: str | None = None,
     command: str = "",
     notes: str = "",
+    force: bool = False,
 ) -> Path:
     """Write the model folder of ``robot`` into ``out_dir``; returns the robot XML path.
 
     ``command``: the command line that regenerates it; ``notes``: Markdown appended to the
-    README (what the URDF does not say: datasheets, known weak points).
+    README (what the URDF does not say: datasheets, known weak points). Every file is
+    built and MuJoCo compiles the robot before anything is written; a file that exists
+    is refused unless ``force`` (then replaced, the CHANGELOG extended); each is written
+    by :mod:`formation_ctrl.safe_write`.
     """
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    name = name or out.resolve().name
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"{out}: -o: exists and is not a folder")
+    name = model_name(name or out.resolve().name)
     spec = build_mjcf(robot, model_name=name)
-    xml_path = out / f"{name}.xml"
-    xml_path.write_text(_robot_xml(robot, spec, name, out / "assets"))
+    compile_robot(spec, f"the model built from {robot.source}")
+    xml, copies = _robot_xml(robot, spec, name)
     p = robot.params
-    (out / "scene.xml").write_text(_SCENE.format(name=name, cx=round(p.a, 6),
-                                                 cz=round(2 * p.r, 6), extent=round(8 * p.b, 6)))
     section = f"\n## Notes\n\n{notes.strip()}\n" if notes.strip() else ""
-    (out / "README.md").write_text(_readme(robot, name, command, section))
+    files: dict[Path, bytes | Path] = {
+        out / f"{name}.xml": xml.encode(),
+        out / "scene.xml": _SCENE.format(name=name, cx=round(p.a, 6), cz=round(2 * p.r, 6),
+                                         extent=round(8 * p.b, 6)).encode(),
+        out / "README.md": _readme(robot, name, command, section).encode(),
+    }
     changelog = out / "CHANGELOG.md"
-    if not changelog.exists():
-        changelog.write_text(f"# Changelog of {name}\n\n")
+    old = changelog.read_text(encoding="utf-8") if force and changelog.is_file() else ""
     stamp = datetime.now(UTC).strftime("%Y-%m-%d")
     entry = (f"- {stamp}: generated from `{robot.source.name}` by formation_ctrl "
              f"{__version__} import-urdf.\n")
-    if entry not in changelog.read_text():
-        with changelog.open("a") as handle:
-            handle.write(entry)
+    text = old or f"# Changelog of {name}\n\n"
+    files[changelog] = (text if entry in text else text + entry).encode()
     if robot.source.resolve() != (out / robot.source.name).resolve():
-        shutil.copyfile(robot.source, out / robot.source.name)
-    return xml_path
+        files[out / robot.source.name] = robot.source
+    files.update({out / "assets" / target: source for target, source in copies.items()})
+    folders = [out, out / "assets"] if copies else [out]
+    created = [folder for folder in folders if not folder.exists()]
+    for folder in folders:
+        folder.mkdir(parents=True, exist_ok=True)
+    try:
+        for path in files:
+            check_output(path, force=force)
+    except ConfigError:
+        for folder in reversed(created):  # nothing was written in them
+            folder.rmdir()
+        raise
+    for path, content in files.items():
+        data = content if isinstance(content, bytes) else content.read_bytes()
+        write_bytes(path, data, force=force)
+    return out / f"{name}.xml"

@@ -2,7 +2,8 @@
 
 A URDF's collision primitives (box, cylinder, sphere) become MJCF geoms; meshes are
 looked up on disk (``package://pkg/rest`` is searched for as ``rest`` next to the URDF
-and up to three folders above it) and those not found are reported by name.
+and up to three folders above it, within what :mod:`formation_ctrl.models.access`
+allows) and those not found are reported by name.
 """
 
 from __future__ import annotations
@@ -13,6 +14,8 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from formation_ctrl.errors import ModelError
+from formation_ctrl.models.access import allowed_roots, check_file
 from formation_ctrl.models.urdf_tree import UrdfTree
 
 
@@ -98,17 +101,26 @@ def collision_shapes(
 
 
 def resolve_mesh(urdf_path: Path, filename: str) -> Path | None:
-    """The file a URDF mesh reference points to (absolute), or None if it is not on disk."""
+    """The file a URDF mesh reference points to (absolute), or None if it is not on disk
+    or may not be opened (outside the model's folder and models/, not a regular file:
+    :mod:`formation_ctrl.models.access`)."""
     urdf_path = urdf_path.resolve()
+    roots = allowed_roots(urdf_path)
     if filename.startswith("file://"):
-        candidate = Path(filename[len("file://"):])
-        return candidate if candidate.is_file() else None
-    if filename.startswith("package://"):
+        candidates = [Path(filename[len("file://"):])]
+    elif filename.startswith("package://"):
         rest = Path(*Path(filename[len("package://"):]).parts[1:])
-        folders = [urdf_path.parent, *list(urdf_path.parent.parents)[:3]]
-        return next((f / rest for f in folders if (f / rest).is_file()), None)
-    candidate = urdf_path.parent / filename
-    return candidate if candidate.is_file() else None
+        candidates = [f / rest for f in [urdf_path.parent, *list(urdf_path.parent.parents)[:3]]]
+    else:
+        candidates = [urdf_path.parent / filename]
+    for candidate in candidates:
+        try:
+            found = check_file(candidate, roots, str(urdf_path), "mesh")
+        except ModelError:
+            continue
+        if found is not None:
+            return found
+    return None
 
 
 def _color(tree: UrdfTree, material) -> np.ndarray | None:

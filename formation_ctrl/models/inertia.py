@@ -73,7 +73,10 @@ def moment_about_line(body: MassProperties, point: np.ndarray, axis: np.ndarray)
 
 def is_physical(inertia: np.ndarray, rtol: float = 1e-9) -> bool:
     """True if a symmetric inertia tensor has positive principal moments obeying the
-    triangle inequality (each moment <= the sum of the other two, to ``rtol``)."""
+    triangle inequality (each moment <= the sum of the other two, to ``rtol``); False
+    for a tensor that is not finite."""
+    if not np.all(np.isfinite(inertia)):
+        return False
     if not np.allclose(inertia, inertia.T, rtol=0.0, atol=rtol * float(np.abs(inertia).max())):
         return False
     moments = np.linalg.eigvalsh(0.5 * (inertia + inertia.T))

@@ -7,6 +7,7 @@ from pathlib import Path
 import mujoco
 
 from formation_ctrl.errors import ModelError
+from formation_ctrl.models.access import check_mjcf_references
 from formation_ctrl.models.mjcf_builder import build_mjcf
 from formation_ctrl.models.mjcf_xml import params_from_model
 from formation_ctrl.models.urdf_import import import_diffdrive_urdf
@@ -18,7 +19,8 @@ MJCF_SUFFIXES = (".xml", ".mjcf")
 def read_robot_spec(path: str | Path, **import_options) -> mujoco.MjSpec:
     """The robot's MjSpec: ``.urdf`` imported by :func:`import_diffdrive_urdf`
     (``import_options`` are its keyword options) and built by :func:`build_mjcf`;
-    ``.xml``/``.mjcf`` read with ``MjSpec.from_file``."""
+    ``.xml``/``.mjcf`` read with ``MjSpec.from_file`` once every file it names is allowed
+    (:mod:`formation_ctrl.models.access`)."""
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix == ".urdf":
@@ -29,6 +31,7 @@ def read_robot_spec(path: str | Path, **import_options) -> mujoco.MjSpec:
         raise ModelError(f"{path}: a robot model is a .xml/.mjcf (MJCF) or .urdf file")
     if not path.is_file():
         raise ModelError(f"{path}: no such file")
+    check_mjcf_references(path)  # before MuJoCo opens what it names
     try:
         return mujoco.MjSpec.from_file(str(path))
     except ValueError as error:

@@ -215,6 +215,8 @@ def _link_mass(tree: UrdfTree, links: list[str], notes: list[str]) -> list[MassP
             notes.append(f"link '{name}': its inertia tensor is not physical "
                          f"(principal moments {np.linalg.eigvalsh(inertial.inertia)})")
         origin = np.eye(4) if inertial.origin is None else inertial.origin
+        if not np.all(np.isfinite(origin)):
+            raise tree.fail(f"link '{name}': its <inertial> <origin> is not finite numbers")
         parts.append(in_frame(inertial.mass, tree.link_pose[name] @ origin, inertial.inertia))
     return parts
 

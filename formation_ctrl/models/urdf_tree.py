@@ -8,6 +8,7 @@ Link poses are the forward kinematics at the zero configuration, in the root lin
 
 from __future__ import annotations
 
+import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -70,12 +71,7 @@ def _check_raw(path: Path) -> None:
         mass = inertial.find("mass")
         if mass is None or mass.get("value") is None:
             raise UrdfImportError(f"{path}: link '{name}': <inertial> has no <mass value=...>")
-        try:
-            value = float(mass.get("value"))
-        except ValueError:
-            raise UrdfImportError(
-                f"{path}: link '{name}': mass '{mass.get('value')}' is not a number"
-            ) from None
+        value = _number(path, name, "mass", mass.get("value"))
         if not value > 0.0:
             raise UrdfImportError(f"{path}: link '{name}': mass {value} kg is not positive")
         inertia = inertial.find("inertia")
@@ -84,6 +80,27 @@ def _check_raw(path: Path) -> None:
             raise UrdfImportError(
                 f"{path}: link '{name}': <inertial> lacks <inertia> {', '.join(missing)}"
             )
+        for key in _INERTIA_KEYS:
+            if inertia.get(key) is not None:
+                _number(path, name, f"inertia {key}", inertia.get(key))
+        for key in ("ixx", "iyy", "izz"):
+            if _number(path, name, f"inertia {key}", inertia.get(key)) < 0.0:
+                raise UrdfImportError(f"{path}: link '{name}': inertia {key} = "
+                                      f"{inertia.get(key)} kg m^2 is negative")  # fmt: skip
+
+
+_INERTIA_KEYS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+
+
+def _number(path: Path, link: str, what: str, text: str) -> float:
+    """A finite number written in the URDF; UrdfImportError naming the link otherwise."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise UrdfImportError(f"{path}: link '{link}': {what} '{text}' is not a number") from None
+    if not math.isfinite(value):
+        raise UrdfImportError(f"{path}: link '{link}': {what} is {text}, not a finite number")
+    return value
 
 
 def _origin(joint: yourdfpy.Joint) -> np.ndarray:
@@ -94,7 +111,8 @@ def load_urdf_tree(path: str | Path) -> UrdfTree:
     """Parse ``path`` and place every link at the zero configuration.
 
     Raises :class:`UrdfImportError` for: a missing file, not XML, not ``<robot>``, an
-    ``<inertial>`` without mass or diagonal inertia, a non-positive mass, joints naming
+    ``<inertial>`` without mass or diagonal inertia, a mass or an inertia that is not a
+    finite number, a non-positive mass, a negative diagonal inertia, joints naming
     unknown links, a link with two parents, or not exactly one root link.
     """
     path = Path(path)
@@ -124,6 +142,9 @@ def load_urdf_tree(path: str | Path) -> UrdfTree:
     while stack:
         link = stack.pop()
         for joint in tree.children(link):
+            if not np.all(np.isfinite(_origin(joint))):
+                raise UrdfImportError(f"{path}: joint '{joint.name}': its <origin> is not "
+                                      "finite numbers")  # fmt: skip
             tree.link_pose[joint.child] = tree.link_pose[link] @ _origin(joint)
             stack.append(joint.child)
     return tree

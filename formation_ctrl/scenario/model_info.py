@@ -13,19 +13,12 @@ from pathlib import Path
 
 import numpy as np
 
-import formation_ctrl
 from formation_ctrl.errors import ModelError
+from formation_ctrl.models.access import models_dirs
 from formation_ctrl.params import DiffDriveParams
 
 MODEL_SUFFIXES = {".xml": "mjcf", ".mjcf": "mjcf", ".urdf": "urdf"}
 ROOT_TAGS = {"mjcf": "mujoco", "urdf": "robot"}
-
-
-def models_dirs() -> list[Path]:
-    """Where bare model names are looked up: the package's ``models/`` (next to the package
-    in a source checkout, or inside it when installed)."""
-    pkg = Path(formation_ctrl.__file__).resolve().parent
-    return [pkg / "models", pkg.parent / "models"]
 
 
 def resolve_model_path(name: str, base_dir: Path) -> Path:
