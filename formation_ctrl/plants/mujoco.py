@@ -31,6 +31,7 @@ from formation_ctrl.params import DiffDriveParams
 from formation_ctrl.plants.base import StepReport, TeamState
 from formation_ctrl.plants.compiled import contact_state, touching_pairs, unwrapped, yaw_arguments
 from formation_ctrl.plants.ideal import _as_n2, omega_from_varpi, team_pose0, varpi_from_omega
+from formation_ctrl.plants.memory import compile_world, new_data
 
 MODEL_DIR = Path(__file__).resolve().parents[2] / "models" / "diffdrive"
 DEFAULT_MODEL = MODEL_DIR / "diffdrive.xml"
@@ -341,7 +342,8 @@ class MujocoPlant(WorldPlant):
         pose0 = team_pose0(pose0)
         n = pose0.shape[0]
         self.spec = build_world(n, model_path)
-        self.model = self.spec.compile()
+        self.model = compile_world(self.spec, n, lambda k: build_world(k, model_path),
+                                   f"MuJoCo world of {n} robots")  # fmt: skip
         m = self.model
         if timestep is not None:
             if not timestep > 0.0:
@@ -388,7 +390,7 @@ class MujocoPlant(WorldPlant):
         """A fresh MjData at the initial poses and speeds, rolling without slip (e.g. to
         replay torques with bare ``mj_step`` for timing)."""
         m, ix = self.model, self.index
-        d = mujoco.MjData(m)
+        d = new_data(m, f"MuJoCo world of {self.n} robots")
         d.time = self._t0
         varpi = varpi_from_omega(self._omega0, self._r, self._b)
         d.qvel[ix.qvel] = varpi[:, 0] * np.cos(self._phi0)

@@ -49,6 +49,7 @@ from formation_ctrl.params import DiffDriveParams
 from formation_ctrl.plants.base import StepReport, TeamState
 from formation_ctrl.plants.compiled import planar_rates, write_heading_coefficients
 from formation_ctrl.plants.ideal import initial_varpi, team_pose0
+from formation_ctrl.plants.memory import compile_world, new_data
 from formation_ctrl.plants.mujoco import (
     CHASSIS,
     DEFAULT_MODEL,
@@ -156,13 +157,12 @@ class PlanarPlant(WorldPlant):
         n = pose0.shape[0]
         if timestep is not None and not timestep > 0.0:
             raise ConfigError(f"timestep must be positive, got {timestep}")
-        self.spec, self.params = build_planar_world(
-            n, model_path,
-            LATERAL_DAMPING if lateral_damping is None else lateral_damping,
-            TIMESTEP if timestep is None else timestep,
-            "implicitfast" if integrator is None else integrator.lower(),
-        )  # fmt: skip
-        self.model = self.spec.compile()
+        options = (model_path, LATERAL_DAMPING if lateral_damping is None else lateral_damping,
+                   TIMESTEP if timestep is None else timestep,
+                   "implicitfast" if integrator is None else integrator.lower())  # fmt: skip
+        self.spec, self.params = build_planar_world(n, *options)
+        self.model = compile_world(self.spec, n, lambda k: build_planar_world(k, *options)[0],
+                                   f"planar MuJoCo world of {n} robots")  # fmt: skip
         self.index = PlanarIndex.of(self.model, n)
         if torque_limit is not None:
             set_ctrl_limit(self.model, self.index.ctrl, torque_limit)
@@ -184,7 +184,7 @@ class PlanarPlant(WorldPlant):
         model keeps qpos0 = 0 and qpos is the pose itself. (A reset of MuJoCo's data after
         an instability puts every robot at the origin; the runner stops on it.)"""
         m, ix = self.model, self.index
-        d = mujoco.MjData(m)
+        d = new_data(m, f"planar MuJoCo world of {self.n} robots")
         d.time = self._t0
         d.qpos[ix.qpos] = self._pose0
         phi = self._pose0[:, 2]

@@ -9,7 +9,7 @@ import math
 import numpy as np
 
 from formation_ctrl.recording import layout
-from formation_ctrl.recording.reader import RecordingData, read_recording
+from formation_ctrl.recording.reader import RecordingData, escaped, read_recording
 
 SETTLE_RADIUS_M = 0.1
 
@@ -126,12 +126,13 @@ def _show(value: object) -> str:
     if isinstance(value, float):
         return f"{value:.6g}"
     if isinstance(value, list):
-        return " - ".join(str(v) for v in value)
-    return str(value)
+        return " - ".join(escaped(str(v)) for v in value)
+    return escaped(str(value))
 
 
 def format_summary(summary: dict) -> str:
-    """The summary as a two-column text table."""
+    """The summary as a two-column text table; texts from the recording escaped
+    (:func:`escaped`)."""
     width = max(len(key) for key in summary)
     return "\n".join(f"{key:<{width}}  {_show(value)}" for key, value in summary.items())
 

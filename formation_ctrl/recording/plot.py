@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import io
+import math
 from pathlib import Path
 
 import numpy as np
@@ -10,6 +12,7 @@ import numpy as np
 from formation_ctrl.errors import ConfigError
 from formation_ctrl.recording import layout
 from formation_ctrl.recording.reader import RecordingData, read_recording
+from formation_ctrl.safe_write import check_output, write_bytes
 
 DEFAULT_T_MAX_S = 20.0
 
@@ -32,6 +35,7 @@ def plot_fig4(
     out_png: str | Path,
     robot: int | None = None,
     t_max: float | None = DEFAULT_T_MAX_S,
+    force: bool = False,
 ) -> Path:
     """Draw Fig. 4 of [Do2008] for ``robot`` (default: the recording's focus robot).
 
@@ -39,8 +43,13 @@ def plot_fig4(
     (b) its wheel torques tau_1, tau_2 [N m]; (c) x - x_d, y - y_d [m] and phi - phi_od
     [rad, wrapped to [-pi, pi) for display]; (d) its distances to the others with the
     line R_lo_i + R_lo_j; (e) log10 Gap_all, shaded where safety discs overlap (Gap_all
-    undefined). (b)-(e) show t <= ``t_max`` (None: all).
+    undefined). (b)-(e) show t <= ``t_max`` (None: all; else a finite number > 0). Names
+    from the recording are drawn as text, never as mathtext. The PNG is written by
+    :mod:`formation_ctrl.safe_write` (an existing file is replaced only with ``force``).
     """
+    if t_max is not None and not (math.isfinite(t_max) and t_max > 0.0):
+        raise ConfigError(f"plot: --t-max {t_max!r}: a finite number of seconds > 0")
+    out = check_output(out_png, force=force, suffix=".png")
     plt = _pyplot()
     focus = data.focus_robot if robot is None else int(robot)
     if not 0 <= focus < data.n:
@@ -48,7 +57,7 @@ def plot_fig4(
     t = data.time
     window = t <= t_max if t_max is not None else np.ones(t.size, dtype=bool)
     tw = t[window]
-    name = data.names[focus]
+    name = _text(data.names[focus])
 
     fig = plt.figure(figsize=(12, 13), layout="constrained")
     grid = fig.add_gridspec(3, 2, height_ratios=[1.6, 1, 1])
@@ -81,7 +90,7 @@ def plot_fig4(
     ax_d = fig.add_subplot(grid[2, 0])
     others = [j for j in range(data.n) if j != focus]
     for j in others:
-        ax_d.plot(tw, data.distances[window, focus, j], lw=0.9, label=data.names[j])
+        ax_d.plot(tw, data.distances[window, focus, j], lw=0.9, label=_text(data.names[j]))
     for limit in sorted({float(data.R_lo[focus] + data.R_lo[j]) for j in others}):
         ax_d.axhline(limit, color="r", ls="--", lw=1.0)
         ax_d.annotate(rf"$\underline{{R}}_i + \underline{{R}}_j$ = {limit:g} m",
@@ -100,16 +109,24 @@ def plot_fig4(
         ax_e.legend()
     ax_e.set(title=r"(e) $\log_{10}$ Gap$_{all}$ (pairs $i < j$)", xlabel="t [s]")
 
-    fig.suptitle(f"{data.scenario} — {data.plant} plant, {data.n} robots ({data.status})")
-    out = Path(out_png)
-    fig.savefig(out, dpi=110)
+    fig.suptitle(_text(f"{data.scenario} — {data.plant} plant, {data.n} robots "
+                       f"({data.status})"))  # fmt: skip
+    image = io.BytesIO()
+    fig.savefig(image, format="png", dpi=110)
     plt.close(fig)
-    return out
+    return write_bytes(out, image.getvalue(), force=force)
+
+
+def _text(text: str) -> str:
+    """A name from a recording as literal text for matplotlib (``$`` starts mathtext)."""
+    return str(text).replace("$", r"\$")
 
 
 def _plot(args: argparse.Namespace) -> int:
     t_max = None if args.all else args.t_max
-    out = plot_fig4(read_recording(args.recording), args.output, robot=args.robot, t_max=t_max)
+    check_output(args.output, force=args.force, suffix=".png")  # before reading the recording
+    out = plot_fig4(read_recording(args.recording), args.output, robot=args.robot, t_max=t_max,
+                    force=args.force)  # fmt: skip
     print(out)
     return 0
 
@@ -119,6 +136,7 @@ def add_plot_command(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser("plot", help="draw Fig. 4 (a)-(e) of a recorded run")
     parser.add_argument("recording", help="a .rrd file written by `formation-ctrl run`")
     parser.add_argument("-o", "--output", required=True, help="the PNG to write")
+    parser.add_argument("--force", action="store_true", help="overwrite an existing PNG")
     parser.add_argument("--robot", type=int, default=None,
                         help="robot index for (b)-(d) (default: the recording's focus robot)")
     span = parser.add_mutually_exclusive_group()

@@ -89,6 +89,15 @@ class RecordingData:
         return len(self.names)
 
 
+def escaped(text: str) -> str:
+    """``text`` safe to print on a terminal: every character that is not printable (ESC,
+    BEL, newline, NUL …, which a recording made elsewhere may hold) as its Python escape,
+    ``\\x1b``."""
+    if text.isprintable():
+        return text
+    return "".join(ch if ch.isprintable() else repr(ch)[1:-1] for ch in text)
+
+
 def _one_line(error: BaseException) -> str:
     text = " ".join(str(error).split())
     return text if len(text) <= 200 else text[:197] + "..."
@@ -149,11 +158,17 @@ def _load(path: Path) -> tuple[dict[str, str], dict[str, _Column], list[Event]]:
 
 
 def _json(texts: dict[str, str], entity: str, path: Path) -> dict:
+    """The JSON object logged at ``entity``; RecordingError if missing, not JSON, nested
+    too deep, or not an object."""
     try:
-        return json.loads(texts[entity])
-    except (KeyError, json.JSONDecodeError) as error:
+        value = json.loads(texts[entity])
+    except (KeyError, ValueError, RecursionError) as error:
         message = f"{path}: not a formation_ctrl recording (no valid {entity})"
         raise RecordingError(message) from error
+    if not isinstance(value, dict):
+        raise RecordingError(f"{path}: not a formation_ctrl recording ({entity} is a JSON "
+                             f"{type(value).__name__}, not an object)")  # fmt: skip
+    return value
 
 
 class _Series:
@@ -203,7 +218,21 @@ def read_recording(path: str | Path) -> RecordingData:
     info = _json(texts, layout.META_INFO, path)
     if info.get("format") != layout.FORMAT_NAME:
         raise RecordingError(f"{path}: not a formation_ctrl recording")
-    status = json.loads(texts[layout.META_STATUS]) if layout.META_STATUS in texts else {}
+    if info.get("format_version") != layout.FORMAT_VERSION:
+        raise RecordingError(f"{path}: recording format version "
+                             f"{escaped(repr(info.get('format_version')))[:40]}; this "
+                             f"formation_ctrl reads version {layout.FORMAT_VERSION}")  # fmt: skip
+    status = _json(texts, layout.META_STATUS, path) if layout.META_STATUS in texts else {}
+    try:
+        return _data(path, texts, columns, events, info, status)
+    except (KeyError, TypeError, ValueError, IndexError, RecursionError) as error:
+        raise RecordingError(f"{path}: not a formation_ctrl recording (malformed: "
+                             f"{type(error).__name__}: {_one_line(error)})") from None
+
+
+def _data(path: Path, texts: dict[str, str], columns: dict[str, _Column], events: list[Event],
+          info: dict, status: dict) -> RecordingData:  # fmt: skip
+    """The recording's arrays from what :func:`_load` read and its checked JSON."""
     names = tuple(info["names"])
     n = len(names)
     master = f"{layout.TEAM}/{layout.MIN_GAP.name}"

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections import deque
 from pathlib import Path
 from types import TracebackType
 
@@ -102,7 +103,8 @@ class Recorder:
     index, ``robot_00`` … in the order of ``names``. ``focus_robot`` (default: the last,
     robot N of the paper) is the one shown in Fig. 4 (b)-(d). ``force``: replace an
     existing file at ``path`` when closing (else the close refuses, see
-    :mod:`formation_ctrl.safe_write`).
+    :mod:`formation_ctrl.safe_write`). ``trail_length_s``: the trails drawn behind the
+    robots and the reference in the viewer cover that many seconds (None: the whole run).
     """
 
     def __init__(
@@ -122,6 +124,7 @@ class Recorder:
         flush_every_s: float = 10.0,
         extra_static: dict[str, str] | None = None,
         force: bool = False,
+        trail_length_s: float | None = None,
     ) -> None:
         n = len(names)
         self._R_lo = np.asarray(R_lo, dtype=float)
@@ -157,8 +160,10 @@ class Recorder:
         self._capacity = max(1, min(math.ceil(flush_every_s * rate_hz),
                                     _MAX_BUFFERED_VALUES // values_per_sample))
         self._trail_every = max(1, round(rate_hz / _TRAIL_HZ))
-        self._trail: list[np.ndarray] = []
-        self._trail_ref: list[np.ndarray] = []
+        points = None if trail_length_s is None else (
+            1 + math.ceil(trail_length_s * rate_hz / self._trail_every))
+        self._trail: deque[np.ndarray] = deque(maxlen=points)
+        self._trail_ref: deque[np.ndarray] = deque(maxlen=points)
         self._t0: float | None = None
         self._next_t = -math.inf
         self._last: tuple[float, TickSeries] | None = None

@@ -150,7 +150,7 @@ def _recorder(sc: ResolvedScenario, path: Path, force: bool) -> Recorder:
     return Recorder(
         path, force=force, scenario_name=sc.name, scenario_text=sc.text, version=__version__,
         plant=sc.plant, names=list(sc.names), R_lo=sc.R_lo, R_hi=sc.R_hi, offsets=sc.offsets,
-        rate_hz=sc.record.rate,
+        rate_hz=sc.record.rate, trail_length_s=sc.record.trail_length,
         extra_static={"seed": str(sc.seed), "horizon": str(sc.horizon),
                       "control_dt": str(sc.control_dt), "torque_limit": str(sc.torque_limit),
                       "adaptation": sc.adaptation.model_dump_json(),

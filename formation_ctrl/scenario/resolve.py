@@ -136,9 +136,11 @@ def _model_paths(spec: ScenarioSpec, base_dir: Path, source: str) -> tuple[Path,
 
 
 def _timing(
-    spec: ScenarioSpec, plant: PlantKind, source: str
+    spec: ScenarioSpec, plant: PlantKind, horizon: float, source: str
 ) -> tuple[MujocoSettings | IdealSettings | PlanarSettings, float | None]:
-    """The plant's settings and the control period [s] (None: continuous-time control)."""
+    """The plant's settings and the control period [s] (None: continuous-time control).
+    A sampled run ends exactly at the horizon: it must be a whole number (>= 1) of
+    control periods."""
     settings = getattr(spec.plant, plant)
     step = (spec.plant.mujoco_planar if plant == "mujoco_planar" else spec.plant.mujoco).timestep
     if plant == "ideal" and spec.plant.ideal.mode == "continuous":
@@ -160,6 +162,12 @@ def _timing(
                 f"found {dt:g} s",
                 f"a whole multiple of plant.{plant}.timestep = {step:g} s",
             )
+    ticks = horizon / dt
+    if round(ticks) < 1 or abs(ticks - round(ticks)) > 1e-9 * max(1.0, ticks):
+        raise ScenarioError(
+            source, ("horizon",), f"{horizon:g} s is {ticks:.6g} control periods of {dt:g} s",
+            "a whole number (at least 1) of control periods: the run ends at the horizon",
+        )  # fmt: skip
     return settings, dt
 
 
@@ -252,7 +260,7 @@ def _resolve(
     k = expand.per_robot(g.k, n, src, ("gains", "k"))
     L = expand.spd_matrix(g.L, 2, src, ("gains", "L"))
     Gamma = expand.spd_matrix(g.Gamma, 8, src, ("gains", "Gamma"))
-    settings, control_dt = _timing(spec, plant_kind, src)
+    settings, control_dt = _timing(spec, plant_kind, horizon, src)
     if spec.adaptation.projection is not None:
         pr = spec.adaptation.projection
         checks.check_projection(pr.lower, pr.upper, src)

@@ -11,7 +11,15 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, Strict, ValidationInfo, field_validator
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    ConfigDict,
+    Field,
+    Strict,
+    ValidationInfo,
+    field_validator,
+)
 
 from formation_ctrl.control.kernel import Kernel
 
@@ -20,6 +28,15 @@ MAX_HORIZON = 1e6  # s
 MAX_LENGTH = 1e6  # m; any coordinate, radius or offset
 MAX_GAIN = 1e12
 
+def _printable(text: str) -> str:
+    """A name is shown in terminals, the viewer and plots: no control characters."""
+    if not text.isprintable():
+        raise ValueError("must not hold control characters (ESC, BEL, newline, tab, NUL ...)")
+    return text
+
+
+Name = Annotated[str, Field(min_length=1, max_length=200), AfterValidator(_printable)]
+"""A scenario's or a robot's name: 1-200 printable characters."""
 Num = Annotated[float, Strict(), Field(allow_inf_nan=False)]
 """A finite number (an int is accepted, a string or a bool is not)."""
 Coord = Annotated[Num, Field(ge=-MAX_LENGTH, le=MAX_LENGTH)]
@@ -112,14 +129,8 @@ class Team(Node):
     ``omega0: virtual`` starts every robot's wheels at its virtual controls
     (v, w) = (alpha_v_i, alpha_w_i) at t0 (computed by the runner from the initial pose)."""
 
-    count: Count
-    names: (
-        Annotated[
-            list[Annotated[str, Field(min_length=1, max_length=200)]],
-            Field(min_length=1, max_length=MAX_ROBOTS),
-        ]
-        | None
-    ) = None
+    count: Annotated[int, Strict(), Field(ge=2, le=MAX_ROBOTS)]
+    names: Annotated[list[Name], Field(min_length=1, max_length=MAX_ROBOTS)] | None = None
     model: ModelPath | Annotated[list[ModelPath], Field(min_length=1, max_length=MAX_ROBOTS)] = (
         "diffdrive/diffdrive.xml"
     )
@@ -323,36 +334,19 @@ class Faults(Node):
         return value
 
 
-Series = Literal[
-    "pose",
-    "velocity",
-    "wheel_speed",
-    "errors",
-    "torque",
-    "theta_hat",
-    "gaps",
-    "lyapunov",
-    "saturation",
-    "slip",
-    "neighbours",
-    "reference",
-]
-ALL_SERIES: tuple[str, ...] = Series.__args__  # type: ignore[attr-defined]
-
-
 class Record(Node):
-    """What goes into the recording: ``rate`` [Hz] of logged samples, which ``series``,
-    and ``trail_length`` [s] of path shown behind each robot."""
+    """What goes into the recording: ``rate`` [Hz] of logged samples and ``trail_length``
+    [s] of path shown behind each robot (and the reference) in the viewer. Every series
+    is always recorded (``inspect``, ``plot`` and the viewer's layout read them all)."""
 
     rate: Annotated[Num, Field(gt=0.0, le=1e6)] = 50.0
-    series: Annotated[list[Series], Field(max_length=len(ALL_SERIES))] = list(ALL_SERIES)
     trail_length: Annotated[Num, Field(ge=0.0, le=MAX_HORIZON)] = 10.0
 
 
 class ScenarioSpec(Node):
     """A whole scenario file."""
 
-    name: Annotated[str, Field(min_length=1, max_length=200)]
+    name: Name
     description: Annotated[str, Field(max_length=10_000)] = ""
     seed: Annotated[int, Strict(), Field(ge=0, le=2**63 - 1)] = 0
     horizon: Annotated[Num, Field(gt=0.0, le=MAX_HORIZON)]
