@@ -100,11 +100,11 @@ def check_output(path: str | Path, *, force: bool, suffix: str | None = None,
     """``path`` if it can be written as a file, else OutputError (one line naming it and
     ``option``). ``suffix``: the ending it must have (e.g. ``.rrd``). Also removes stale
     temporaries of ``path`` (see the module docstring)."""
+    text = os.fsdecode(path)  # before Path(), which drops a trailing slash
     path = Path(path)
-    text = os.fsdecode(path)
     if suffix is not None and path.suffix.lower() != suffix:
         raise OutputError(f"{text}: {option}: expected a path ending in {suffix}")
-    if text.endswith(os.sep) or path.is_dir():
+    if text.endswith(os.sep) or os.path.isdir(path):
         raise OutputError(f"{text}: {option}: is a directory; expected a file name")
     folder = path.parent
     if not folder.is_dir():

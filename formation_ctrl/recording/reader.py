@@ -119,12 +119,28 @@ def _list_values(column: pa.Array, width: int | None) -> np.ndarray:
     return values.reshape(rows, -1 if width is None else width)
 
 
-def _load(path: Path) -> tuple[dict[str, str], dict[str, _Column], list[Event]]:
-    """Static texts by entity path, temporal numeric columns by entity path, events."""
+def _reader(path: Path) -> tuple[RrdReader, bool]:
+    """Rerun's reader of ``path`` and whether the file ends with its footer (reads the
+    footer only: ≈ 0.5 ms whatever the size)."""
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         reader = RrdReader(path)
-    if any("no footer" in str(w.message) for w in caught):
+    return reader, not any("no footer" in str(w.message) for w in caught)
+
+
+def is_complete(path: Path) -> bool:
+    """Whether ``path`` is a whole Rerun recording (its footer written): what the
+    recorder checks before it publishes a file (a full disk can cut the footer off)."""
+    try:
+        return _reader(path)[1]
+    except Exception:  # the Rerun bindings raise RuntimeError, OSError, ValueError …
+        return False
+
+
+def _load(path: Path) -> tuple[dict[str, str], dict[str, _Column], list[Event]]:
+    """Static texts by entity path, temporal numeric columns by entity path, events."""
+    reader, complete = _reader(path)
+    if not complete:
         raise RecordingError(f"{path}: incomplete recording (no footer: truncated, or a run "
                              "still being written)")
     recordings = reader.recordings()

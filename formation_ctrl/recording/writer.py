@@ -28,6 +28,7 @@ from formation_ctrl.errors import ConfigError
 from formation_ctrl.recording import layout
 from formation_ctrl.recording.blueprint import fig4_blueprint
 from formation_ctrl.recording.buffer import SampleBuffer
+from formation_ctrl.recording.reader import is_complete
 from formation_ctrl.recording.series import TickSeries
 from formation_ctrl.safe_write import AtomicFile, WriteError
 
@@ -419,6 +420,10 @@ class Recorder:
             raise WriteError(f"{self._path}: the recording could not be written "
                              f"({' '.join(str(err).split())}); nothing was replaced") from None
         self._rec.disconnect()
+        if not is_complete(self._file.writer_path):  # the footer's write failed
+            self._file.discard()
+            raise WriteError(f"{self._path}: the recording could not be written completely "
+                             "(a full disk?); nothing was replaced")  # fmt: skip
         self._file.commit()
 
     @property

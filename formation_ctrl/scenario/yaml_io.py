@@ -180,11 +180,14 @@ def read_text(path: Path) -> str:
         raise ScenarioError(source, (), "a directory", "a path to a scenario YAML") from None
     except OSError as err:
         raise ScenarioError(source, (), f"unreadable ({err.strerror})", "a readable file") from None
+    mode = os.fstat(fd).st_mode
+    if not stat.S_ISREG(mode):
+        os.close(fd)
+        if stat.S_ISDIR(mode):
+            raise ScenarioError(source, (), "a directory", "a path to a scenario YAML")
+        raise ScenarioError(source, (), "a pipe, socket or device, not a regular file",
+                            "a scenario YAML file")  # fmt: skip
     with os.fdopen(fd, "rb") as handle:
-        mode = os.fstat(fd).st_mode
-        if not stat.S_ISREG(mode):
-            what = "a directory" if stat.S_ISDIR(mode) else "a pipe, socket or device"
-            raise ScenarioError(source, (), f"{what}, not a regular file", "a scenario YAML file")
         try:
             data = handle.read(MAX_FILE_BYTES + 1)
         except OSError as err:
