@@ -8,8 +8,11 @@ Everything comes from the recording itself (no side file): the static JSON at
 from __future__ import annotations
 
 import json
+import os
 import warnings
 from collections import defaultdict
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -119,27 +122,47 @@ def _list_values(column: pa.Array, width: int | None) -> np.ndarray:
     return values.reshape(rows, -1 if width is None else width)
 
 
-def _reader(path: Path) -> tuple[RrdReader, bool]:
+@contextmanager
+def _reader(path: Path) -> Iterator[tuple[RrdReader, bool]]:
     """Rerun's reader of ``path`` and whether the file ends with its footer (reads the
-    footer only: ≈ 0.5 ms whatever the size)."""
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        reader = RrdReader(path)
-    return reader, not any("no footer" in str(w.message) for w in caught)
+    footer only: ≈ 0.5 ms whatever the size). Rerun takes UTF-8 paths only: a path that
+    is not (a non-UTF-8 file name) is opened here and given as ``/proc/self/fd/N``."""
+    fd = None
+    name = os.fspath(path)
+    try:
+        name.encode("utf-8")
+    except UnicodeEncodeError:
+        fd = os.open(path, os.O_RDONLY)
+        name = f"/proc/self/fd/{fd}"
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            reader = RrdReader(name)
+        yield reader, not any("no footer" in str(w.message) for w in caught)
+    finally:
+        if fd is not None:
+            os.close(fd)
 
 
 def is_complete(path: Path) -> bool:
     """Whether ``path`` is a whole Rerun recording (its footer written): what the
     recorder checks before it publishes a file (a full disk can cut the footer off)."""
     try:
-        return _reader(path)[1]
+        with _reader(path) as (_, complete):
+            return complete
     except Exception:  # the Rerun bindings raise RuntimeError, OSError, ValueError …
         return False
 
 
 def _load(path: Path) -> tuple[dict[str, str], dict[str, _Column], list[Event]]:
     """Static texts by entity path, temporal numeric columns by entity path, events."""
-    reader, complete = _reader(path)
+    with _reader(path) as (reader, complete):
+        return _contents(path, reader, complete)
+
+
+def _contents(
+    path: Path, reader: RrdReader, complete: bool
+) -> tuple[dict[str, str], dict[str, _Column], list[Event]]:
     if not complete:
         raise RecordingError(f"{path}: incomplete recording (no footer: truncated, or a run "
                              "still being written)")
