@@ -190,3 +190,35 @@ def test_plot_writes_fig4_png(safe, tmp_path, capsys):
     assert (tmp_path / "all.png").stat().st_size > 50_000
     with pytest.raises(ConfigError, match=r"robot 7 is not in 0..3"):
         plot_fig4(data, tmp_path / "x.png", robot=7)
+
+
+PLOT_REFUSED = {
+    "--t-max -1": (["--t-max", "-1"], "fig.png", "a finite number of seconds > 0"),
+    "--t-max 0": (["--t-max", "0"], "fig.png", "a finite number of seconds > 0"),
+    "--t-max nan": (["--t-max", "nan"], "fig.png", "a finite number of seconds > 0"),
+    "-o x.txt": ([], "x.txt", "expected a path ending in .png"),
+    "missing folder": ([], "gone/fig.png", "does not exist"),
+    "existing PNG": ([], "old.png", "exists; pass --force"),
+}
+
+
+@pytest.mark.parametrize("case", list(PLOT_REFUSED))
+def test_plot_refuses_bad_options_and_outputs(case, safe, tmp_path, capsys):
+    from conftest import one_line_error, run_cli
+
+    run, _ = safe
+    extra, name, needle = PLOT_REFUSED[case]
+    (tmp_path / "old.png").write_bytes(b"keep")
+    code, _, err = run_cli(["plot", run.path, "-o", tmp_path / name, *extra], capsys)
+    assert needle in one_line_error(code, err)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["old.png"]
+    assert (tmp_path / "old.png").read_bytes() == b"keep"
+
+
+def test_plot_draws_names_that_look_like_mathtext(tmp_path):
+    """``$\\frac{$`` is a name, drawn as text (matplotlib would parse it as maths)."""
+    run = write_run(tmp_path / "math.rrd", b=B_SAFE)
+    data = dataclasses.replace(read_recording(run.path),
+                               names=("$\\frac{$", "$x", "a$b$c", "r3"))  # fmt: skip
+    for robot in range(4):
+        assert plot_fig4(data, tmp_path / f"m{robot}.png", robot=robot).stat().st_size > 50_000

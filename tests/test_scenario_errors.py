@@ -536,3 +536,44 @@ def test_shared_aliases_are_walked_once_and_accepted():
     levels = "".join(f"l{k}: &l{k} [*l{k - 1}, *l{k - 1}]\n" for k in range(1, 40))
     err = _error(_text(lambda d: None) + "l0: &l0 [1]\n" + levels)
     assert err.loc == ("l0",)
+
+
+TIMING_REFUSED = {
+    "control_dt > horizon": ({"control_dt": 0.6, "horizon": 0.1}, "0.166667 control periods"),
+    "not whole ticks": ({"control_dt": 0.01, "horizon": 0.105}, "10.5 control periods"),
+    "physics steps": ({"horizon": 0.2001}, "100.05 control periods"),
+    "one robot": ({"team.count": 1}, "must be >= 2"),
+    "record.series": ({"record.series": ["pose"]}, "unknown key 'series'"),
+}
+
+
+@pytest.mark.parametrize("case", list(TIMING_REFUSED))
+def test_accepted_but_wrong_settings_are_refused_by_check_and_run(case, tmp_path, capsys):
+    """What ``--check`` accepts, ``run`` runs, and the run ends where it says: a horizon
+    of whole control periods (it ended early or late, saying "horizon reached"), at
+    least two robots (``--check`` passed one, ``run`` refused it), no ``record.series``
+    (validated, never used: every series is recorded)."""
+    from conftest import one_line_error, run_cli
+
+    edits, needle = TIMING_REFUSED[case]
+    data = yaml.safe_load((REPO / "scenarios" / "smoke.yaml").read_text())
+    for path, value in edits.items():
+        node = data
+        *parents, key = path.split(".")
+        for parent in parents:
+            node = node[parent]
+        node[key] = value
+    scenario = tmp_path / "s.yaml"
+    scenario.write_text(yaml.safe_dump(data))
+    for argv in (["run", scenario, "--check"], ["run", scenario, "-o", tmp_path / "s.rrd"]):
+        code, _, err = run_cli(argv, capsys)
+        assert needle in one_line_error(code, err)
+    assert not (tmp_path / "s.rrd").exists()
+
+
+def test_the_horizon_override_is_checked_against_the_control_period(tmp_path, capsys):
+    from conftest import one_line_error, run_cli
+
+    smoke = REPO / "scenarios" / "smoke.yaml"
+    code, _, err = run_cli(["run", smoke, "--check", "--horizon", "0.0031"], capsys)
+    assert "1.55 control periods" in one_line_error(code, err)

@@ -91,3 +91,63 @@ def test_settings_and_paths() -> None:
     assert data == {"a": {"b": [1, 5], "c": 7}}
     with pytest.raises(ConfigError, match=r"a\.b\.x is not in the scenario"):
         apply_override(data, "a.b.x", 1)
+
+
+# --- outputs checked first, failed and interrupted runs keep the finished rows ---------------
+
+
+def test_outputs_are_checked_before_any_run(tmp_path: Path, capsys) -> None:
+    """A CSV or recording in the way needs --force, a missing folder is found at once:
+    nothing is run (the run's recordings would appear in --record)."""
+    from conftest import one_line_error, run_cli
+
+    base = ["sweep", SMOKE, "--seeds", "2", "--horizon", "0.2", "--workers", "1"]
+    (tmp_path / "old.csv").write_text("keep")
+    code, _, err = run_cli([*base, "-o", tmp_path / "old.csv"], capsys)
+    assert "--force" in one_line_error(code, err) and (tmp_path / "old.csv").read_text() == "keep"
+    code, _, err = run_cli([*base, "-o", tmp_path / "gone" / "r.csv"], capsys)
+    assert "does not exist" in one_line_error(code, err)
+    record = tmp_path / "rrd"
+    record.mkdir()
+    (record / "run_00001_seed1.rrd").write_text("keep")
+    code, _, err = run_cli([*base, "--record", record], capsys)
+    assert "run_00001_seed1.rrd: exists" in one_line_error(code, err)
+    assert sorted(p.name for p in record.iterdir()) == ["run_00001_seed1.rrd"]
+
+
+def test_a_run_that_raises_in_its_worker_is_a_failed_row(tmp_path: Path) -> None:
+    """A ScenarioError raised in a worker comes back (it pickles) as that run's row,
+    status failed with the reason; the other rows are kept and the pool is not broken."""
+    from dataclasses import replace
+
+    good = _jobs()[:2]
+    bad = replace(good[1], run=2, text=good[1].text.replace("count: 3", "count: 4"))
+    rows = run_sweep([*good, bad], workers=2)
+    assert [r["status"] for r in rows] == ["completed", "completed", "failed"]
+    assert rows[2]["stop_reason"].startswith("ScenarioError: ")
+    assert "smoke.yaml: team.positions: 3 points" in rows[2]["stop_reason"]
+    assert summary(rows)["completed"] == pytest.approx(2 / 3)
+
+
+def test_sigint_during_a_sweep_writes_the_finished_rows(tmp_path: Path) -> None:
+    import signal
+    import subprocess
+    import time
+
+    from conftest import EXE
+
+    out, record = tmp_path / "rows.csv", tmp_path / "rrd"
+    proc = subprocess.Popen([*EXE, "sweep", str(SMOKE), "--seeds", "40", "--horizon", "0.2",
+                             "--workers", "1", "-o", str(out), "--record", str(record)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 300.0
+    while len(list(record.glob("*.rrd"))) < 3 and time.monotonic() < deadline:
+        time.sleep(0.1)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=300)
+    assert proc.returncode == 130 and "Traceback" not in err, err
+    rows = list(csv.DictReader(out.open()))
+    assert 1 <= len(rows) < 40 and {r["status"] for r in rows} == {"completed"}
+    for row in rows:  # each row is a run that finished: its recording is there
+        assert (record / f"run_{int(row['run']):05d}_seed{row['seed']}.rrd").is_file()
+    assert f"sweep interrupted: {len(rows)} of 40 runs finished" in err

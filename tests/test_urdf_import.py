@@ -561,3 +561,74 @@ def test_moment_about_line_equals_point_masses(part, point, axis):
     perp = x - np.outer(x @ un, un)
     expected = float(np.sum(m * np.sum(perp * perp, axis=1)))
     assert moment_about_line(body, np.array(point), u) == pytest.approx(expected, rel=1e-10)
+
+
+IMPORT_REFUSED = {
+    "--name with a path": (["--name", "../../escaped"], "a file name"),
+    "--name with a control character": (["--name", "a\x1bb"], "a file name"),
+    "--rotor-inertia -5": (["--rotor-inertia", "-5"], "--rotor-inertia: found -5.0"),
+    "--stall-torque nan": (["--stall-torque", "nan", "--no-load-rpm", "60"],
+                           "--stall-torque: found nan"),
+    "--damping inf": (["--damping", "inf"], "--damping: found inf"),
+    "--wheel-radius 0": (["--wheel-radius", "0"], "--wheel-radius: found 0.0"),
+    "binary --notes": (["--notes", "BINARY"], "not UTF-8 text"),
+    "--notes a FIFO": (["--notes", "FIFO"], "not a regular file"),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("case", list(IMPORT_REFUSED))
+def test_import_urdf_refuses_bad_options_before_writing(case, tmp_path, capsys):
+    import os
+
+    from conftest import one_line_error, run_cli
+
+    extra, needle = IMPORT_REFUSED[case]
+    (tmp_path / "bin.md").write_bytes(b"\x7fELF\x02\x01\x01\x00\xd0\xff")
+    os.mkfifo(tmp_path / "pipe.md")
+    extra = [{"BINARY": tmp_path / "bin.md", "FIFO": tmp_path / "pipe.md"}.get(a, a)
+             for a in extra]  # fmt: skip
+    code, _, err = run_cli(["import-urdf", PAPER_URDF, "-o", tmp_path / "m", *extra], capsys)
+    assert needle in one_line_error(code, err)
+    assert not (tmp_path / "m").exists() and not (tmp_path.parent / "escaped.xml").exists()
+
+
+def test_import_urdf_keeps_an_existing_folder_without_force(tmp_path, capsys):
+    from conftest import one_line_error, run_cli
+
+    out = tmp_path / "m"
+    out.mkdir()
+    (out / "README.md").write_text("hand-written")
+    code, _, err = run_cli(["import-urdf", PAPER_URDF, "-o", out], capsys)
+    assert "README.md: exists; pass --force" in one_line_error(code, err)
+    assert sorted(p.name for p in out.iterdir()) == ["README.md"]
+    assert run_cli(["import-urdf", PAPER_URDF, "-o", out, "--force"], capsys)[0] == 0
+    assert (out / "README.md").read_text().startswith("# m\n")
+    assert (out / "CHANGELOG.md").read_text().count("import-urdf") == 1
+
+
+URDF_REFUSED = {
+    "nan inertia": ('ixx="', 'ixx="nan" x="', "inertia ixx is nan"),
+    "inf mass": ('<mass value="30', '<mass value="inf" x="', "mass is inf"),
+    "negative inertia": ('izz="', 'izz="-1" x="', "inertia izz = -1 kg m^2 is negative"),
+    "nan joint origin": ('<origin xyz="0 -0.5', '<origin xyz="nan -0.5', "not finite numbers"),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("command", ["import-urdf", "run --check"])
+@pytest.mark.parametrize("case", list(URDF_REFUSED))
+def test_non_finite_or_negative_urdf_numbers_are_one_line(case, command, tmp_path, capsys):
+    from conftest import one_line_error, run_cli, short_scenario
+
+    old, new, needle = URDF_REFUSED[case]
+    text = PAPER_URDF.read_text()
+    assert old in text, old
+    urdf = tmp_path / "bad.urdf"
+    urdf.write_text(text.replace(old, new, 1))
+    if command == "import-urdf":
+        argv = ["import-urdf", urdf, "-o", tmp_path / "m"]
+    else:
+        scenario = short_scenario(tmp_path, **{
+            f"model: {ROOT / 'models' / 'diffdrive' / 'diffdrive.xml'}": f"model: {urdf}"})
+        argv = ["run", scenario, "--check"]
+    code, _, err = run_cli(argv, capsys)
+    assert needle in one_line_error(code, err)
