@@ -540,3 +540,29 @@ def test_team_gaps_pair_by_pair_equal_the_dense_ones(q):
     c = pairs.distances
     np.testing.assert_array_equal(c.distances, dense.distances[c.i, c.j])
     assert len(c.i) == q.shape[0] * (q.shape[0] - 1) // 2
+
+
+@pytest.mark.parametrize("trail_length_s", [0.0, 0.5, None])
+def test_trail_length_sets_the_trail_drawn(trail_length_s, tmp_path):
+    """``record.trail_length``: the trail behind each robot covers that many seconds
+    (at 10 points per second; None: the whole run)."""
+    from rerun.chunk import RrdReader
+
+    from formation_ctrl.recording import layout
+
+    path = tmp_path / "trail.rrd"
+    rec = Recorder(path, scenario_name="s", scenario_text="", version="0", plant="p",
+                   names=NAMES, R_lo=R_LO, R_hi=R_HI, offsets=OFFSETS, rate_hz=100.0,
+                   flush_every_s=0.5, trail_length_s=trail_length_s)  # fmt: skip
+    t = np.arange(301) / 100.0
+    for t_k, series in zip(t, synthetic_ticks(t, B_SAFE), strict=True):
+        rec.log_tick(float(t_k), series)
+    rec.close(status="completed", reason=None)
+    reader = RrdReader(path)
+    points = []
+    for chunk in reader.store(store=reader.recordings()[0]).stream():
+        if chunk.entity_path == f"{layout.TRAILS}/{layout.robot_name(0)}" and not chunk.is_static:
+            batch = chunk.to_record_batch()
+            points.append(len(batch.column("LineStrips3D:strips")[-1][0]))
+    expected = 32 if trail_length_s is None else 2 + round(10 * trail_length_s)  # + the last
+    assert points[-1] == expected
