@@ -69,7 +69,10 @@ def _schema_command(args: argparse.Namespace) -> int:
     if args.output is None:
         sys.stdout.write(text)
     else:
-        Path(args.output).write_text(text, encoding="utf-8")
+        from formation_ctrl.safe_write import check_output, write_bytes
+
+        write_bytes(check_output(args.output, force=args.force), text.encode("utf-8"),
+                    force=args.force)  # fmt: skip
     return 0
 
 
@@ -81,5 +84,6 @@ def add_schema_command(subparsers: argparse._SubParsersAction) -> argparse.Argum
         description=scenario_json_schema.__doc__,
     )
     parser.add_argument("-o", "--output", metavar="FILE", help="write to FILE instead of stdout")
+    parser.add_argument("--force", action="store_true", help="overwrite an existing FILE")
     parser.set_defaults(handler=_schema_command)
     return parser
