@@ -7,17 +7,14 @@ import importlib
 import io
 import json
 import os
-import signal
 import sys
-import threading
-from collections.abc import Iterator, Sequence
-from contextlib import contextmanager
+from collections.abc import Sequence
 from pathlib import Path
 from typing import TextIO
 
 from formation_ctrl import __version__
 from formation_ctrl.errors import ConfigError, FormationCtrlError
-from formation_ctrl.signals import STOP_SIGNALS
+from formation_ctrl.signals import noted
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -193,7 +190,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     OSError: exit 2, one line), an internal error (3). A closed stdout (``| head``) keeps
     the command's exit code; a full one is a one-line error (exit 2, or the run's
     non-zero status)."""
-    with _interrupts() as received:
+    with noted(interrupt=True) as received:  # SIGINT, SIGTERM, SIGHUP: exit 130
         try:
             parser = build_parser()  # imports the commands' modules: signals are seen here
         except KeyboardInterrupt:
@@ -223,28 +220,6 @@ _SWALLOWING_IMPORTS = {"run": "yourdfpy", "sweep": "yourdfpy", "import-urdf": "y
 """Modules a command needs whose import catches BaseException (trimesh, imported by
 yourdfpy, wraps its optional imports so): imported first, where a signal they swallow
 is still seen."""
-
-
-@contextmanager
-def _interrupts() -> Iterator[list[str]]:
-    """SIGINT, SIGTERM and SIGHUP raise KeyboardInterrupt (exit 130) from the start of a
-    command, and are noted in the list it yields; a run puts its own handlers in place
-    while it runs (:mod:`formation_ctrl.runner.run`)."""
-    received: list[str] = []
-    if threading.current_thread() is not threading.main_thread():
-        yield received
-        return
-
-    def handler(signum: int, _frame: object) -> None:
-        received.append(signal.Signals(signum).name)
-        raise KeyboardInterrupt
-
-    previous = {s: signal.signal(s, handler) for s in STOP_SIGNALS}
-    try:
-        yield received
-    finally:
-        for s, h in previous.items():
-            signal.signal(s, h)
 
 
 def _error(text: str) -> None:

@@ -65,8 +65,10 @@ def short_scenario(folder: Path, horizon: float = 0.2, **replace: str) -> Path:
     ``folder``; ``replace`` maps text to put in place of other text."""
     text = (SCENARIOS / "smoke.yaml").read_text()
     text = text.replace("horizon: 3.0 ", f"horizon: {horizon} ")
-    text = text.replace("model: diffdrive/diffdrive.xml",
-                        f"model: {ROOT / 'models' / 'diffdrive' / 'diffdrive.xml'}")
+    text = text.replace(
+        "model: diffdrive/diffdrive.xml",
+        f"model: {ROOT / 'models' / 'diffdrive' / 'diffdrive.xml'}",
+    )
     for old, new in replace.items():
         assert old in text, old
         text = text.replace(old, new)

@@ -60,8 +60,7 @@ def test_a_terminal_that_cannot_show_a_name_gets_it_escaped(tmp_path: Path) -> N
 
 
 BAD_OUTPUTS = {
-    "an existing directory": (lambda d: (d / "dir.rrd").mkdir() or d / "dir.rrd",
-                              "is a directory"),
+    "an existing directory": (lambda d: (d / "dir.rrd").mkdir() or d / "dir.rrd", "is a directory"),
     "a missing folder": (lambda d: d / "gone" / "x.rrd", "does not exist"),
     "a name too long": (lambda d: d / ("x" * 300 + ".rrd"), "too long"),
 }
@@ -103,8 +102,12 @@ def test_a_signal_at_any_moment_is_exit_130(sig: int, delay_s: float, tmp_path: 
     ``except BaseException``), while loading, or in the run — a stop signal ends the
     command with 130, no traceback, never 0; a recording, if there is one, says so."""
     out = tmp_path / "long.rrd"
-    proc = subprocess.Popen([*EXE, "run", str(_long(tmp_path)), "-o", str(out)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [*EXE, "run", str(_long(tmp_path)), "-o", str(out)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     time.sleep(delay_s)
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=300)
@@ -127,8 +130,12 @@ def _ended(out: Path) -> str:
 def test_sighup_mid_run_keeps_the_recording(tmp_path: Path) -> None:
     """A closed terminal (SIGHUP) ends the run like SIGINT: recorded, marked interrupted."""
     out = tmp_path / "long.rrd"
-    proc = subprocess.Popen([*EXE, "run", str(_long(tmp_path)), "-o", str(out)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [*EXE, "run", str(_long(tmp_path)), "-o", str(out)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     deadline = time.monotonic() + 120.0
     while not list(tmp_path.glob(".long.rrd.*.partial")) and time.monotonic() < deadline:
         time.sleep(0.05)
@@ -137,4 +144,3 @@ def test_sighup_mid_run_keeps_the_recording(tmp_path: Path) -> None:
     _, err = proc.communicate(timeout=300)
     assert proc.returncode == 130, err
     assert _ended(out) == "interrupted: received SIGHUP"
-

@@ -65,8 +65,11 @@ def test_every_command_reads_yaml_the_same_way(case, command, tmp_path, capsys) 
     answer; ``horizon: 010`` is 10 s (0.2 s in the control periods of smoke), not 8."""
     old, new, needle = REFUSED[case]
     path = short_scenario(tmp_path, **{old: new})
-    argv = (["run", path, "--check"] if command == "run"
-            else ["sweep", path, "--seeds", "1", "--workers", "1", "-o", tmp_path / "r.csv"])
+    argv = (
+        ["run", path, "--check"]
+        if command == "run"
+        else ["sweep", path, "--seeds", "1", "--workers", "1", "-o", tmp_path / "r.csv"]
+    )
     if needle is None:
         assert load_scenario(path).spec.horizon == 10.0
         return
@@ -93,8 +96,9 @@ def test_a_scenario_that_is_no_regular_file_is_refused_at_once(source, tmp_path,
     elif source == "directory":
         path = tmp_path
     done: list[tuple[int, str, str]] = []
-    worker = threading.Thread(target=lambda: done.append(run_cli(["run", path, "--check"],
-                                                                 capsys)), daemon=True)
+    worker = threading.Thread(
+        target=lambda: done.append(run_cli(["run", path, "--check"], capsys)), daemon=True
+    )
     worker.start()
     worker.join(60.0)
     assert done, "formation-ctrl blocked on the file"
@@ -156,8 +160,17 @@ def test_inspect_escapes_what_a_foreign_recording_holds(tmp_path: Path, capsys) 
     escapes: inspect prints them escaped, never raw."""
     path = tmp_path / "evil.rrd"
     names = ["\x1b]0;owned\x07", "b\x1b[2J", "c\nd", "e\x00"]
-    rec = Recorder(path, scenario_name="\x1b[31mred", scenario_text="", version="0",
-                   plant="p", names=names, R_lo=R_LO, R_hi=R_HI, offsets=OFFSETS)
+    rec = Recorder(
+        path,
+        scenario_name="\x1b[31mred",
+        scenario_text="",
+        version="0",
+        plant="p",
+        names=names,
+        R_lo=R_LO,
+        R_hi=R_HI,
+        offsets=OFFSETS,
+    )
     t = np.arange(20) / 100.0
     for t_k, series in zip(t, synthetic_ticks(t, B_SAFE), strict=True):
         rec.log_tick(float(t_k), series)
@@ -202,8 +215,9 @@ def test_a_model_reads_only_inside_its_folder(case: str, tmp_path: Path) -> None
 
 def test_a_scenario_model_with_a_bad_reference_is_one_line(tmp_path: Path, capsys) -> None:
     model = _model(tmp_path / "model", '<include file="../../../etc/passwd"/>')
-    scenario = short_scenario(tmp_path, **{
-        f"model: {ROOT / 'models' / 'diffdrive' / 'diffdrive.xml'}": f"model: {model}"})
+    scenario = short_scenario(
+        tmp_path, **{f"model: {ROOT / 'models' / 'diffdrive' / 'diffdrive.xml'}": f"model: {model}"}
+    )
     code, _, err = run_cli(["run", scenario, "--check"], capsys)
     assert "climbs out" in one_line_error(code, err)
 
@@ -215,6 +229,9 @@ def test_urdf_meshes_outside_the_folder_are_not_opened(tmp_path: Path) -> None:
     (tmp_path / "secret.stl").write_text("solid")
     (urdf.parent / "inside.stl").write_text("solid")
     assert resolve_mesh(urdf, "inside.stl") == (urdf.parent / "inside.stl").resolve()
-    for reference in ("../../secret.stl", f"file://{tmp_path / 'secret.stl'}",
-                      "package://pkg/../../secret.stl"):
+    for reference in (
+        "../../secret.stl",
+        f"file://{tmp_path / 'secret.stl'}",
+        "package://pkg/../../secret.stl",
+    ):
         assert resolve_mesh(urdf, reference) is None, reference

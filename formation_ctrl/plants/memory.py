@@ -49,9 +49,11 @@ def _reserved(model: mujoco.MjModel) -> int:
 def _check(need: float, what: str) -> None:
     have = available_bytes()
     if have is not None and need > have:
-        raise ConfigError(f"{what}: MuJoCo would reserve {need / 1e9:.1f} GB for its data "
-                          f"(it grows as the square of the team size); {have / 1e9:.1f} GB "
-                          "of memory is available: use fewer robots or the ideal plant")
+        raise ConfigError(
+            f"{what}: MuJoCo would reserve {need / 1e9:.1f} GB for its data "
+            f"(it grows as the square of the team size); {have / 1e9:.1f} GB "
+            "of memory is available: use fewer robots or the ideal plant"
+        )
 
 
 def compile_world(spec: mujoco.MjSpec, n: int, build: Callable[[int], mujoco.MjSpec],

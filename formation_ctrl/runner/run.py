@@ -14,8 +14,6 @@ scenario's ``faults`` policy does on each: :mod:`formation_ctrl.runner.events`.
 from __future__ import annotations
 
 import math
-import signal
-import threading
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -36,7 +34,7 @@ from formation_ctrl.runner.observe import Observer
 from formation_ctrl.runner.start import with_initial_state
 from formation_ctrl.scenario.resolve import ResolvedScenario
 from formation_ctrl.sensing import Channel, SensingOptions, neighbours
-from formation_ctrl.signals import STOP_SIGNALS
+from formation_ctrl.signals import noted
 
 EXIT_CODES = {"completed": 0, "stopped": 1, "failed": 1, "interrupted": 130}
 """Process exit code of ``formation-ctrl run`` for each way a run ends."""
@@ -69,25 +67,6 @@ class _Progress:
 
     t: float = 0.0
     ticks: int = 0
-
-
-@contextmanager
-def _signals_to_flag() -> Iterator[list[str]]:
-    """The :data:`STOP_SIGNALS` set a flag the loop checks every tick (main thread only)."""
-    flag: list[str] = []
-    if threading.current_thread() is not threading.main_thread():
-        yield flag
-        return
-
-    def handler(signum: int, _frame: object) -> None:
-        flag.append(signal.Signals(signum).name)
-
-    previous = {s: signal.signal(s, handler) for s in STOP_SIGNALS}
-    try:
-        yield flag
-    finally:
-        for s, h in previous.items():
-            signal.signal(s, h)
 
 
 def adaptation_options(sc: ResolvedScenario) -> AdaptationOptions:
@@ -183,7 +162,7 @@ def run_scenario(
     sc, pose0 = with_initial_state(sc)
     plant = _checked_plant(sc, pose0)  # it may refuse the scenario: before anything is written
     where = _Progress()
-    with _signals_to_flag() as flag:  # before the recording exists: no signal loses it
+    with noted(interrupt=False) as flag:  # before the recording exists: no signal loses it
         rec = _recorder(sc, out, force)
         monitor = FaultMonitor(sc.faults, rec, sc.names)
         try:
