@@ -245,6 +245,9 @@ def _handle(args: argparse.Namespace, received: list[str]) -> int:
     except OSError as error:
         _error(_environment_error(error))
         return 2
+    except UnicodeError as error:  # a name or a text the environment cannot encode
+        _error(f"cannot encode or decode a text ({error})")
+        return 2
     except Exception as error:
         _error(f"internal error (please report): {type(error).__name__}: {error}")
         return INTERNAL_ERROR_EXIT

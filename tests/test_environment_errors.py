@@ -144,3 +144,26 @@ def test_sighup_mid_run_keeps_the_recording(tmp_path: Path) -> None:
     _, err = proc.communicate(timeout=300)
     assert proc.returncode == 130, err
     assert _ended(out) == "interrupted: received SIGHUP"
+
+
+def test_the_output_folder_removed_during_the_run(tmp_path: Path) -> None:
+    """The folder of ``-o`` deleted while the run goes on: one line, exit 1, nothing
+    left anywhere (the recording cannot be published)."""
+    import shutil
+
+    folder = tmp_path / "out"
+    folder.mkdir()
+    proc = subprocess.Popen(
+        [*EXE, "run", str(_long(tmp_path)), "-o", str(folder / "x.rrd")],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    deadline = time.monotonic() + 120.0
+    while not list(folder.glob(".x.rrd.*.partial")) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    shutil.rmtree(folder)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=300)
+    assert "nothing was replaced" in one_line_error(proc.returncode, err, expected_code=1)
+    assert not folder.exists()
