@@ -611,6 +611,10 @@ URDF_REFUSED = {
     "inf mass": ('<mass value="30', '<mass value="inf" x="', "mass is inf"),
     "negative inertia": ('izz="', 'izz="-1" x="', "inertia izz = -1 kg m^2 is negative"),
     "nan joint origin": ('<origin xyz="0 -0.5', '<origin xyz="nan -0.5', "not finite numbers"),
+    "nan box": ('<cylinder radius="1.0206207261596576" length="0.2"/>', '<box size="nan 1 1"/>',
+                "collision box of size (nan, 0.5, 0.5) or its <origin> is not finite"),
+    "zero sphere": ('<sphere radius="0.05"/>', '<sphere radius="0"/>',
+                    "collision sphere of size (0.0,)"),
 }  # fmt: skip
 
 

@@ -95,6 +95,11 @@ def collision_shapes(
                 skipped.append(f"{name}: collision {mesh.filename if mesh else '?'}")
                 continue
             kind, size = primitive
+            if not all(np.isfinite(v) and v > 0.0 for v in size) or not np.all(
+                np.isfinite(pose)
+            ):
+                raise tree.fail(f"link '{name}': collision {kind} of size {size} or its "
+                                "<origin> is not finite and positive")  # fmt: skip
             shapes.append(Shape(name, kind, size, pose[:3, 3].copy(), _quat(pose[:3, :3]),
                                 _lowest(kind, size, pose, ground_z)))
     return tuple(shapes), tuple(skipped)
