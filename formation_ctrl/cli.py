@@ -194,8 +194,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         try:
             parser = build_parser()  # imports the commands' modules: signals are seen here
         except KeyboardInterrupt:
-            _error("interrupted")
-            return 130
+            return _interrupted()
+        except Exception:
+            if received:
+                return _interrupted()
+            raise
         args = parser.parse_args(argv)
         if args.command is None:
             parser.print_help()
@@ -208,8 +211,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         finally:
             sys.stdout = stdout
     if received and code == 0:  # a signal that something swallowed: never a success
-        _error("interrupted")
-        return 130
+        return _interrupted()
     if lost is not None and not isinstance(lost, BrokenPipeError):
         _error(f"cannot write to stdout ({_environment_error(lost)})")
         return code or 2
@@ -236,21 +238,33 @@ def _handle(args: argparse.Namespace, received: list[str]) -> int:
         if received:
             raise KeyboardInterrupt
         return int(args.handler(args))
-    except FormationCtrlError as error:
-        _error(str(error))
-        return error.exit_code
     except KeyboardInterrupt:
         _error("interrupted")
         return 130
-    except OSError as error:
+    except Exception as error:
+        return _interrupted() if received else _failed(error)
+
+
+def _interrupted() -> int:
+    """A signal arrived, and whatever it raised (a C extension's import turns the
+    KeyboardInterrupt into an ImportError) ended the command: exit 130."""
+    _error("interrupted")
+    return 130
+
+
+def _failed(error: Exception) -> int:
+    """One line for the exception that ended a command; its exit code."""
+    if isinstance(error, FormationCtrlError):
+        _error(str(error))
+        return error.exit_code
+    if isinstance(error, OSError):
         _error(_environment_error(error))
         return 2
-    except UnicodeError as error:  # a name or a text the environment cannot encode
+    if isinstance(error, UnicodeError):  # a name or a text the environment cannot encode
         _error(f"cannot encode or decode a text ({error})")
         return 2
-    except Exception as error:
-        _error(f"internal error (please report): {type(error).__name__}: {error}")
-        return INTERNAL_ERROR_EXIT
+    _error(f"internal error (please report): {type(error).__name__}: {error}")
+    return INTERNAL_ERROR_EXIT
 
 
 if __name__ == "__main__":

@@ -94,13 +94,30 @@ def _long(tmp_path: Path) -> Path:
     return short_scenario(tmp_path, horizon=600.0)
 
 
+def _loaded(pid: int, library: str) -> bool:
+    """Whether process ``pid`` has mapped a shared library whose name contains ``library``
+    (how far its imports are)."""
+    try:
+        return library in Path(f"/proc/{pid}/maps").read_text()
+    except OSError:
+        return False
+
+
+MOMENTS = {
+    "numpy being imported": lambda proc, folder: _loaded(proc.pid, "_multiarray_umath"),
+    "mujoco being imported": lambda proc, folder: _loaded(proc.pid, "libmujoco"),
+    "the run started": lambda proc, folder: bool(list(folder.glob(".long.rrd.*.partial"))),
+}
+
+
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP],
                          ids=lambda s: signal.Signals(s).name)  # fmt: skip
-@pytest.mark.parametrize("delay_s", [0.3, 1.0, 2.5])
-def test_a_signal_at_any_moment_is_exit_130(sig: int, delay_s: float, tmp_path: Path) -> None:
-    """Whenever it lands — during the imports (which trimesh, through yourdfpy, wraps in
-    ``except BaseException``), while loading, or in the run — a stop signal ends the
-    command with 130, no traceback, never 0; a recording, if there is one, says so."""
+@pytest.mark.parametrize("moment", list(MOMENTS))
+def test_a_signal_at_any_moment_is_exit_130(sig: int, moment: str, tmp_path: Path) -> None:
+    """Whenever it lands once ``main`` runs — during the imports (which trimesh, through
+    yourdfpy, wraps in ``except BaseException``; a C extension turns it into an
+    ImportError), while loading, or in the run — a stop signal ends the command with
+    130 and one line, no traceback, never 0; a recording, if there is one, says so."""
     out = tmp_path / "long.rrd"
     proc = subprocess.Popen(
         [*EXE, "run", str(_long(tmp_path)), "-o", str(out)],
@@ -108,7 +125,9 @@ def test_a_signal_at_any_moment_is_exit_130(sig: int, delay_s: float, tmp_path: 
         stderr=subprocess.PIPE,
         text=True,
     )
-    time.sleep(delay_s)
+    deadline = time.monotonic() + 120.0
+    while not MOMENTS[moment](proc, tmp_path) and time.monotonic() < deadline:
+        time.sleep(0.002)
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=300)
     assert proc.returncode == 130, err
