@@ -110,6 +110,20 @@ MOMENTS = {
 }
 
 
+def _start_long_run(tmp_path: Path, out: Path, until) -> subprocess.Popen:
+    """``run`` of a 600 s scenario to ``out``, returned once ``until(proc)`` holds."""
+    proc = subprocess.Popen(
+        [*EXE, "run", str(_long(tmp_path)), "-o", str(out)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    deadline = time.monotonic() + 120.0
+    while not until(proc) and time.monotonic() < deadline:
+        time.sleep(0.002)
+    return proc
+
+
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP],
                          ids=lambda s: signal.Signals(s).name)  # fmt: skip
 @pytest.mark.parametrize("moment", list(MOMENTS))
@@ -119,15 +133,7 @@ def test_a_signal_at_any_moment_is_exit_130(sig: int, moment: str, tmp_path: Pat
     ImportError), while loading, or in the run — a stop signal ends the command with
     130 and one line, no traceback, never 0; a recording, if there is one, says so."""
     out = tmp_path / "long.rrd"
-    proc = subprocess.Popen(
-        [*EXE, "run", str(_long(tmp_path)), "-o", str(out)],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    deadline = time.monotonic() + 120.0
-    while not MOMENTS[moment](proc, tmp_path) and time.monotonic() < deadline:
-        time.sleep(0.002)
+    proc = _start_long_run(tmp_path, out, lambda p: MOMENTS[moment](p, tmp_path))
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=300)
     assert proc.returncode == 130, err
@@ -149,15 +155,7 @@ def _ended(out: Path) -> str:
 def test_sighup_mid_run_keeps_the_recording(tmp_path: Path) -> None:
     """A closed terminal (SIGHUP) ends the run like SIGINT: recorded, marked interrupted."""
     out = tmp_path / "long.rrd"
-    proc = subprocess.Popen(
-        [*EXE, "run", str(_long(tmp_path)), "-o", str(out)],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    deadline = time.monotonic() + 120.0
-    while not list(tmp_path.glob(".long.rrd.*.partial")) and time.monotonic() < deadline:
-        time.sleep(0.05)
+    proc = _start_long_run(tmp_path, out, lambda p: bool(list(tmp_path.glob(".long.*.partial"))))
     time.sleep(3.0)
     proc.send_signal(signal.SIGHUP)
     _, err = proc.communicate(timeout=300)
@@ -172,15 +170,7 @@ def test_the_output_folder_removed_during_the_run(tmp_path: Path) -> None:
 
     folder = tmp_path / "out"
     folder.mkdir()
-    proc = subprocess.Popen(
-        [*EXE, "run", str(_long(tmp_path)), "-o", str(folder / "x.rrd")],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    deadline = time.monotonic() + 120.0
-    while not list(folder.glob(".x.rrd.*.partial")) and time.monotonic() < deadline:
-        time.sleep(0.05)
+    proc = _start_long_run(tmp_path, folder / "x.rrd", lambda p: bool(list(folder.glob(".x.*"))))
     shutil.rmtree(folder)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=300)
