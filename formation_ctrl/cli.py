@@ -29,7 +29,7 @@ def _run(args: argparse.Namespace) -> int:
     if out.suffix != ".rrd":
         raise ConfigError(f"{out}: -o: expected a path ending in .rrd")
     if not args.check:  # before anything expensive: the run's output can be written
-        check_output(out, force=args.force)
+        check_output(args.output or out, force=args.force)  # as typed: "x.rrd/" is a folder
     resolved = scenario.resolve(seed=args.seed, plant=args.plant, horizon=args.horizon)
     if args.check:
         check_runnable(resolved)

@@ -62,6 +62,7 @@ def test_a_terminal_that_cannot_show_a_name_gets_it_escaped(tmp_path: Path) -> N
 BAD_OUTPUTS = {
     "an existing directory": (lambda d: (d / "dir.rrd").mkdir() or d / "dir.rrd", "is a directory"),
     "a missing folder": (lambda d: d / "gone" / "x.rrd", "does not exist"),
+    "a folder name (trailing slash)": (lambda d: f"{d / 'new.rrd'}/", "is a directory"),
     "a name too long": (lambda d: d / ("x" * 300 + ".rrd"), "too long"),
 }
 
