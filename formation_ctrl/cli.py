@@ -12,7 +12,6 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TextIO
 
-from formation_ctrl import __version__
 from formation_ctrl.errors import ConfigError, FormationCtrlError
 from formation_ctrl.signals import noted
 
@@ -113,6 +112,7 @@ def _add_run_command(subparsers: argparse._SubParsersAction) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from formation_ctrl import __version__
     from formation_ctrl.models.command import add_import_urdf_command
     from formation_ctrl.recording.metrics import add_inspect_command
     from formation_ctrl.recording.plot import add_plot_command
