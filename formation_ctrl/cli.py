@@ -4,15 +4,18 @@ controllers."""
 from __future__ import annotations
 
 import argparse
+import importlib
+import io
 import json
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, TextIO
 
-from formation_ctrl import __version__
 from formation_ctrl.errors import ConfigError, FormationCtrlError
 from formation_ctrl.recording.live import DEFAULT_URL
+from formation_ctrl.signals import noted
 
 if TYPE_CHECKING:
     from formation_ctrl.progress import RunProgress
@@ -20,29 +23,29 @@ if TYPE_CHECKING:
 
 def _run(args: argparse.Namespace) -> int:
     from formation_ctrl.runner import check_runnable, run_scenario, world_note
+    from formation_ctrl.safe_write import check_output
     from formation_ctrl.scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
     out = Path(args.output) if args.output else Path(Path(args.scenario).stem + ".rrd")
     if out.suffix != ".rrd":
         raise ConfigError(f"{out}: -o: expected a path ending in .rrd")
+    if not args.check:  # before anything expensive: the run's output can be written
+        check_output(args.output or out, force=args.force)  # as typed: "x.rrd/" is a folder
     resolved = scenario.resolve(seed=args.seed, plant=args.plant, horizon=args.horizon)
     if args.check:
         check_runnable(resolved)
         print(f"{args.scenario}: valid ({resolved.n} robots, {resolved.plant} plant, "
               f"horizon {resolved.horizon:g} s)")  # fmt: skip
         return 0
-    if out.exists() and not args.force:
-        raise ConfigError(f"{out}: exists; pass --force to overwrite it")
-    if not out.parent.resolve().is_dir():
-        raise ConfigError(f"{out}: directory {out.parent} does not exist")
     session = _live_session(args)
     if session is not None:
         session.open()  # a ConfigError (nothing to stream to) before anything is written
     serve_on = False  # a web viewer serves the run after it ended, until Ctrl-C
     try:
         progress = _progress(resolved)
-        outcome = run_scenario(resolved, out, processes=args.processes, progress=progress.update,
+        outcome = run_scenario(resolved, out, processes=args.processes, force=args.force,
+                               progress=progress.update,
                                live_url=None if session is None else session.url)  # fmt: skip
         progress.finish(outcome.t_end)
         serve_on = outcome.status != "interrupted"
@@ -155,6 +158,7 @@ def _add_run_command(subparsers: argparse._SubParsersAction) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from formation_ctrl import __version__
     from formation_ctrl.controllers.command import add_controllers_command
     from formation_ctrl.models.command import add_import_urdf_command
     from formation_ctrl.recording.compare import add_compare_command
@@ -184,24 +188,133 @@ INTERNAL_ERROR_EXIT = 3
 """Exit code of an unexpected exception (a bug), reported as one line."""
 
 
+class _Stdout(io.TextIOBase):
+    """``sys.stdout`` for the length of a command: text the terminal's encoding cannot
+    show is escaped (``\\x1b``, ``\\udcff``), and a failed write (a closed pipe, a full
+    disk) is kept in ``error`` instead of raised: the command's own outcome decides the
+    exit code (see :func:`main`)."""
+
+    def __init__(self, stream: TextIO) -> None:
+        self._stream = stream
+        self.error: OSError | None = None
+
+    def writable(self) -> bool:
+        return True
+
+    def write(self, text: str) -> int:
+        if self.error is None:
+            encoding = getattr(self._stream, "encoding", None) or "utf-8"
+            safe = text.encode(encoding, "backslashreplace").decode(encoding)
+            try:
+                self._stream.write(safe)
+                self._stream.flush()
+            except OSError as error:
+                self._lost(error)
+        return len(text)
+
+    def flush(self) -> None:
+        if self.error is None:
+            try:
+                self._stream.flush()
+            except OSError as error:
+                self._lost(error)
+
+    def _lost(self, error: OSError) -> None:
+        self.error = error
+        try:  # what is still buffered would fail again when Python exits
+            os.dup2(os.open(os.devnull, os.O_WRONLY), self._stream.fileno())
+        except (OSError, ValueError, io.UnsupportedOperation):
+            pass
+
+
+def _environment_error(error: OSError) -> str:
+    """One line for an error of the environment (file system, permissions, limits)."""
+    where = error.filename if error.filename is not None else ""
+    what = error.strerror or type(error).__name__
+    return f"{os.fsdecode(where)}: {what}" if where else what
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    if args.command is None:
-        parser.print_help()
-        return 0
+    """The command line. Every way a command can end is mapped here, once: a refused
+    input or output (exit 2), a run's status (0, 1, 130), an error of the environment (an
+    OSError: exit 2, one line), an internal error (3). A closed stdout (``| head``) keeps
+    the command's exit code; a full one is a one-line error (exit 2, or the run's
+    non-zero status)."""
+    with noted(interrupt=True) as received:  # SIGINT, SIGTERM, SIGHUP: exit 130
+        try:
+            parser = build_parser()  # imports the commands' modules: signals are seen here
+        except KeyboardInterrupt:
+            return _interrupted()
+        except Exception:
+            if received:
+                return _interrupted()
+            raise
+        args = parser.parse_args(argv)
+        if args.command is None:
+            parser.print_help()
+            return 0
+        stdout, sys.stdout = sys.stdout, _Stdout(sys.stdout)
+        try:
+            code = _handle(args, received)
+            sys.stdout.flush()
+            lost = sys.stdout.error
+        finally:
+            sys.stdout = stdout
+    if received and code == 0:  # a signal that something swallowed: never a success
+        return _interrupted()
+    if lost is not None and not isinstance(lost, BrokenPipeError):
+        _error(f"cannot write to stdout ({_environment_error(lost)})")
+        return code or 2
+    return code
+
+
+_SWALLOWING_IMPORTS = {"run": "yourdfpy", "sweep": "yourdfpy", "import-urdf": "yourdfpy"}
+"""Modules a command needs whose import catches BaseException (trimesh, imported by
+yourdfpy, wraps its optional imports so): imported first, where a signal they swallow
+is still seen."""
+
+
+def _error(text: str) -> None:
     try:
+        print(f"formation-ctrl: {' '.join(text.split())}", file=sys.stderr)
+    except (OSError, ValueError):
+        pass
+
+
+def _handle(args: argparse.Namespace, received: list[str]) -> int:
+    try:
+        if args.command in _SWALLOWING_IMPORTS:
+            importlib.import_module(_SWALLOWING_IMPORTS[args.command])
+        if received:
+            raise KeyboardInterrupt
         return int(args.handler(args))
-    except FormationCtrlError as error:
-        print(f"formation-ctrl: {error}", file=sys.stderr)
-        return error.exit_code
     except KeyboardInterrupt:
-        print("formation-ctrl: interrupted", file=sys.stderr)
+        _error("interrupted")
         return 130
     except Exception as error:
-        text = " ".join(f"{type(error).__name__}: {error}".split())
-        print(f"formation-ctrl: internal error (please report): {text}", file=sys.stderr)
-        return INTERNAL_ERROR_EXIT
+        return _interrupted() if received else _failed(error)
+
+
+def _interrupted() -> int:
+    """A signal arrived, and whatever it raised (a C extension's import turns the
+    KeyboardInterrupt into an ImportError) ended the command: exit 130."""
+    _error("interrupted")
+    return 130
+
+
+def _failed(error: Exception) -> int:
+    """One line for the exception that ended a command; its exit code."""
+    if isinstance(error, FormationCtrlError):
+        _error(str(error))
+        return error.exit_code
+    if isinstance(error, OSError):
+        _error(_environment_error(error))
+        return 2
+    if isinstance(error, UnicodeError):  # a name or a text the environment cannot encode
+        _error(f"cannot encode or decode a text ({error})")
+        return 2
+    _error(f"internal error (please report): {type(error).__name__}: {error}")
+    return INTERNAL_ERROR_EXIT
 
 
 if __name__ == "__main__":

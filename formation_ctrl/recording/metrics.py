@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from formation_ctrl.recording import layout
+from formation_ctrl.recording.text import escaped
 
 if TYPE_CHECKING:
     from formation_ctrl.recording.reader import RecordingData
@@ -149,12 +150,13 @@ def show_value(value: object) -> str:
     if isinstance(value, float):
         return f"{value:.6g}"
     if isinstance(value, list):
-        return " - ".join(str(v) for v in value)
-    return str(value)
+        return " - ".join(escaped(str(v)) for v in value)
+    return escaped(str(value))
 
 
 def format_summary(summary: dict) -> str:
-    """The summary as a two-column text table."""
+    """The summary as a two-column text table; texts from the recording escaped
+    (:func:`escaped`)."""
     width = max(len(key) for key in summary)
     return "\n".join(f"{key:<{width}}  {show_value(value)}" for key, value in summary.items())
 

@@ -4,6 +4,8 @@ matplotlib from one recording or overlaid from several (``pip install .[plot]``)
 from __future__ import annotations
 
 import argparse
+import io
+import math
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -12,6 +14,7 @@ import numpy as np
 from formation_ctrl.errors import ConfigError
 from formation_ctrl.recording import layout
 from formation_ctrl.recording.compare import run_labels
+from formation_ctrl.safe_write import check_output, write_bytes
 from formation_ctrl.world.geometry import box_corners
 
 if TYPE_CHECKING:
@@ -52,14 +55,25 @@ def plot_fig4(
     out_png: str | Path,
     robot: int | None = None,
     t_max: float | None = DEFAULT_T_MAX_S,
+    force: bool = False,
 ) -> Path:
-    """Write ``fig4_figure(data, robot, t_max)`` to the PNG ``out_png``."""
+    """Write ``fig4_figure(data, robot, t_max)`` to the PNG ``out_png`` through
+    :mod:`formation_ctrl.safe_write` (an existing file is replaced only with ``force``).
+    ``t_max``: None (all) or a finite number of seconds > 0."""
+    if t_max is not None and not (math.isfinite(t_max) and t_max > 0.0):
+        raise ConfigError(f"plot: --t-max {t_max!r}: a finite number of seconds > 0")
+    out = check_output(out_png, force=force, suffix=".png")
     plt = _pyplot()
     fig = fig4_figure(data, robot, t_max)
-    out = Path(out_png)
-    fig.savefig(out, dpi=110)
+    image = io.BytesIO()
+    fig.savefig(image, format="png", dpi=110)
     plt.close(fig)
-    return out
+    return write_bytes(out, image.getvalue(), force=force)
+
+
+def _text(text: str) -> str:
+    """A name from a recording as literal text for matplotlib (``$`` starts mathtext)."""
+    return str(text).replace("$", r"\$")
 
 
 def fig4_figure(
@@ -79,6 +93,7 @@ def fig4_figure(
 
     Several recordings are overlaid: one colour per run, labelled by scenario, controller
     and seed (``compare.run_labels``); within a run, line styles tell the series apart.
+    Names from the recordings are drawn as text, never as mathtext.
     """
     runs = data if isinstance(data, list) else [data]
     plt = _pyplot()
@@ -88,7 +103,7 @@ def fig4_figure(
         if not 0 <= k < run.n:
             raise ConfigError(f"plot: robot {k} is not in 0..{run.n - 1} ({run.path})")
         focus.append(k)
-    labels = run_labels(runs) if len(runs) > 1 else [None]
+    labels = [_text(label) for label in run_labels(runs)] if len(runs) > 1 else [None]
     with_theta = any(run.theta_hat is not None for run in runs)
 
     fig = plt.figure(figsize=(12, 17 if with_theta else 13), layout="constrained")
@@ -109,7 +124,7 @@ def fig4_figure(
         window = run.time <= t_max if t_max is not None else np.ones(run.time.size, dtype=bool)
         _draw_run(run, i, window, label, colour, (ax_a, ax_b, ax_c, ax_d, ax_e), theta_axes)
 
-    names = sorted({run.names[i] for run, i in zip(runs, focus, strict=True)})
+    names = sorted({_text(run.names[i]) for run, i in zip(runs, focus, strict=True)})
     who = names[0] if len(names) == 1 else "the focus robots"
     ax_a.set(title="(a) trajectories", xlabel="x [m]", ylabel="y [m]")
     ax_a.set_aspect("equal", adjustable="datalim")
@@ -129,7 +144,7 @@ def fig4_figure(
         theta_axes[0].legend(fontsize=6)
     if len(runs) == 1:
         run = runs[0]
-        fig.suptitle(f"{run.scenario} — {run.plant} plant, {run.n} robots ({run.status})")
+        fig.suptitle(_text(f"{run.scenario} — {run.plant} plant, {run.n} robots ({run.status})"))
     else:
         fig.suptitle(f"{len(runs)} runs overlaid")
     return fig
@@ -140,7 +155,7 @@ def _draw_run(run: RecordingData, i: int, window: np.ndarray, label: str | None,
     """One run's lines in every panel; ``colour`` None: one colour per series."""
     ax_a, ax_b, ax_c, ax_d, ax_e = axes
     tw = run.time[window]
-    name = run.names[i]
+    name = _text(run.names[i])
     tag = "" if label is None else f"{label}: "
     for j in range(run.n):
         ax_a.plot(run.pose[:, j, 0], run.pose[:, j, 1], lw=2.6 if j == i else 0.9,
@@ -167,7 +182,7 @@ def _draw_run(run: RecordingData, i: int, window: np.ndarray, label: str | None,
             run.distances[window, i, j],
             lw=0.9,
             color=colour,
-            label=(run.names[j] if colour is None else (label if k == 0 else None)),
+            label=(_text(run.names[j]) if colour is None else (label if k == 0 else None)),
         )
     for limit in sorted({float(run.R_lo[i] + run.R_lo[j]) for j in others}):
         ax_d.axhline(limit, color="r", ls="--", lw=1.0)
@@ -198,8 +213,9 @@ def _plot(args: argparse.Namespace) -> int:
     from formation_ctrl.recording.reader import read_recording
 
     t_max = None if args.all else args.t_max
+    check_output(args.output, force=args.force, suffix=".png")  # before reading the recordings
     runs = [read_recording(path) for path in args.recordings]
-    out = plot_fig4(runs, args.output, robot=args.robot, t_max=t_max)
+    out = plot_fig4(runs, args.output, robot=args.robot, t_max=t_max, force=args.force)
     print(out)
     return 0
 
@@ -217,6 +233,7 @@ def add_plot_command(subparsers: argparse._SubParsersAction) -> None:
         "(several are overlaid, one colour per run)",
     )
     parser.add_argument("-o", "--output", required=True, help="the PNG to write")
+    parser.add_argument("--force", action="store_true", help="overwrite an existing PNG")
     parser.add_argument(
         "--robot",
         type=int,

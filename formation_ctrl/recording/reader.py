@@ -8,8 +8,11 @@ Everything comes from the recording itself (no side file): the static JSON at
 from __future__ import annotations
 
 import json
+import os
 import warnings
 from collections import defaultdict
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -20,6 +23,7 @@ from rerun.chunk import RrdReader
 from formation_ctrl.errors import ConfigError
 from formation_ctrl.recording import layout
 from formation_ctrl.recording.obstacles import world_from_info
+from formation_ctrl.recording.text import escaped
 from formation_ctrl.world import StaticWorld
 
 _SCALARS = "Scalars:scalars"
@@ -125,12 +129,48 @@ def _list_values(column: pa.Array, width: int | None) -> np.ndarray:
     return values.reshape(rows, -1 if width is None else width)
 
 
+@contextmanager
+def _reader(path: Path) -> Iterator[tuple[RrdReader, bool]]:
+    """Rerun's reader of ``path`` and whether the file ends with its footer (reads the
+    footer only: ≈ 0.5 ms whatever the size). Rerun takes UTF-8 paths only: a path that
+    is not (a non-UTF-8 file name) is opened here and given as ``/proc/self/fd/N``."""
+    fd = None
+    name = os.fspath(path)
+    try:
+        name.encode("utf-8")
+    except UnicodeEncodeError:
+        fd = os.open(path, os.O_RDONLY)
+        name = f"/proc/self/fd/{fd}"
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            reader = RrdReader(name)
+        yield reader, not any("no footer" in str(w.message) for w in caught)
+    finally:
+        if fd is not None:
+            os.close(fd)
+
+
+def is_complete(path: Path) -> bool:
+    """Whether ``path`` is a whole Rerun recording (its footer written): what the
+    recorder checks before it publishes a file (a full disk can cut the footer off)."""
+    try:
+        with _reader(path) as (_, complete):
+            return complete
+    except Exception:  # the Rerun bindings raise RuntimeError, OSError, ValueError …
+        return False
+
+
 def _load(path: Path) -> tuple[dict[str, str], dict[str, _Column], list[Event]]:
     """Static texts by entity path, temporal numeric columns by entity path, events."""
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        reader = RrdReader(path)
-    if any("no footer" in str(w.message) for w in caught):
+    with _reader(path) as (reader, complete):
+        return _contents(path, reader, complete)
+
+
+def _contents(
+    path: Path, reader: RrdReader, complete: bool
+) -> tuple[dict[str, str], dict[str, _Column], list[Event]]:
+    if not complete:
         raise RecordingError(f"{path}: incomplete recording (no footer: truncated, or a run "
                              "still being written)")
     recordings = reader.recordings()
@@ -166,11 +206,17 @@ def _load(path: Path) -> tuple[dict[str, str], dict[str, _Column], list[Event]]:
 
 
 def _json(texts: dict[str, str], entity: str, path: Path) -> dict:
+    """The JSON object logged at ``entity``; RecordingError if missing, not JSON, nested
+    too deep, or not an object."""
     try:
-        return json.loads(texts[entity])
-    except (KeyError, json.JSONDecodeError) as error:
+        value = json.loads(texts[entity])
+    except (KeyError, ValueError, RecursionError) as error:
         message = f"{path}: not a formation_ctrl recording (no valid {entity})"
         raise RecordingError(message) from error
+    if not isinstance(value, dict):
+        raise RecordingError(f"{path}: not a formation_ctrl recording ({entity} is a JSON "
+                             f"{type(value).__name__}, not an object)")  # fmt: skip
+    return value
 
 
 class _Series:
@@ -221,7 +267,21 @@ def read_recording(path: str | Path) -> RecordingData:
     info = _json(texts, layout.META_INFO, path)
     if info.get("format") != layout.FORMAT_NAME:
         raise RecordingError(f"{path}: not a formation_ctrl recording")
-    status = json.loads(texts[layout.META_STATUS]) if layout.META_STATUS in texts else {}
+    if info.get("format_version") != layout.FORMAT_VERSION:
+        raise RecordingError(f"{path}: recording format version "
+                             f"{escaped(repr(info.get('format_version')))[:40]}; this "
+                             f"formation_ctrl reads version {layout.FORMAT_VERSION}")  # fmt: skip
+    status = _json(texts, layout.META_STATUS, path) if layout.META_STATUS in texts else {}
+    try:
+        return _data(path, texts, columns, events, info, status)
+    except (KeyError, TypeError, ValueError, IndexError, RecursionError) as error:
+        raise RecordingError(f"{path}: not a formation_ctrl recording (malformed: "
+                             f"{type(error).__name__}: {_one_line(error)})") from None
+
+
+def _data(path: Path, texts: dict[str, str], columns: dict[str, _Column], events: list[Event],
+          info: dict, status: dict) -> RecordingData:  # fmt: skip
+    """The recording's arrays from what :func:`_load` read and its checked JSON."""
     names = tuple(info["names"])
     n = len(names)
     master = f"{layout.TEAM}/{layout.MIN_GAP.name}"

@@ -5,18 +5,19 @@ samples, updates a few window extrema); the buffers go to Rerun with ``send_colu
 every ``flush_every_s`` simulated seconds, one chunk per entity. A chunk costs ≈ 50-200 µs
 whatever its length (measured), so with ≈ 10 entities per robot the flush period sets the
 cost per tick: N = 10 at 100 Hz, 1 s ≈ 240, 5 s ≈ 100, 10 s ≈ 75 µs of CPU per tick on a
-loaded 2-core machine. Flushing often buys nothing else: the file is written under a
-temporary name in the same directory and renamed to its final name by ``close``, after
-Rerun has written the footer, so a file under the final name is always complete and a
-crashed run leaves only the temporary file.
+loaded 2-core machine. Flushing often buys nothing else: the file is written through
+:class:`~formation_ctrl.safe_write.AtomicFile` (a temporary file created exclusively in the
+same directory) and published under its final name by ``close``, after Rerun has written
+the footer, so a file under the final name is always complete, an existing file is
+replaced only with ``force``, and a crashed run leaves only the temporary file.
 """
 
 from __future__ import annotations
 
 import json
 import math
-import os
 import warnings
+from collections import deque
 from pathlib import Path
 from types import TracebackType
 
@@ -28,8 +29,9 @@ from formation_ctrl.errors import ConfigError
 from formation_ctrl.recording import layout
 from formation_ctrl.recording.blueprint import Contents, fig4_blueprint
 from formation_ctrl.recording.buffer import SampleBuffer
-from formation_ctrl.recording.compact import compact_rrd
+from formation_ctrl.recording.compact import compacted
 from formation_ctrl.recording.obstacles import log_world, world_info
+from formation_ctrl.recording.reader import is_complete
 from formation_ctrl.recording.series import TickSeries
 from formation_ctrl.recording.style import (
     display_names,
@@ -37,6 +39,7 @@ from formation_ctrl.recording.style import (
     series_colors,
     series_lines,
 )
+from formation_ctrl.safe_write import AtomicFile, WriteError
 from formation_ctrl.world import StaticWorld
 
 STATUSES = ("completed", "stopped", "interrupted", "failed")
@@ -54,6 +57,9 @@ follows every simulated second; the many chunks are merged when the file is clos
 _EVENT_LEVELS = {"stop": rr.TextLogLevel.ERROR, "failure": rr.TextLogLevel.ERROR,
                  "warning": rr.TextLogLevel.WARN, "status": rr.TextLogLevel.INFO}
 _TRAIL_HZ = 10.0
+# How long ``close`` waits for Rerun to write what it holds: its file sink can block
+# forever once a write failed (a full disk), so a failed write ends as a WriteError.
+FLUSH_TIMEOUT_S = 120.0
 _SCALARS = rr.Scalars.descriptor_scalars()
 _STRIPS = rr.LineStrips3D.descriptor_strips()
 
@@ -122,7 +128,10 @@ class Recorder:
     ``live_url``: a Rerun gRPC URL the same stream also goes to (a second sink; see
     ``formation_ctrl.recording.live``). ``extent``: the (min, max) corners [m] of where the
     run goes (the reference's path and the formation about it), for the viewer's
-    whole-world top view.
+    whole-world top view. ``force``: replace an existing file at ``path`` when closing
+    (else the close refuses, see :mod:`formation_ctrl.safe_write`). ``trail_length_s``: the
+    trails drawn behind the robots and the reference in the viewer cover that many seconds
+    (None: the whole run).
     """
 
     def __init__(
@@ -144,6 +153,8 @@ class Recorder:
         world: StaticWorld | None = None,
         live_url: str | None = None,
         extent: tuple[np.ndarray, np.ndarray] | None = None,
+        force: bool = False,
+        trail_length_s: float | None = None,
     ) -> None:
         n = len(names)
         self._R_lo = np.asarray(R_lo, dtype=float)
@@ -166,7 +177,7 @@ class Recorder:
         self._path = Path(path)
         if not self._path.parent.is_dir():
             raise ConfigError(f"{self._path}: directory {self._path.parent} does not exist")
-        self._tmp = self._path.with_name(f".{self._path.name}.{os.getpid()}.partial")
+        self._file = AtomicFile(self._path, force=force)
         self._n = n
         self._focus = focus
         self._period = 1.0 / rate_hz
@@ -181,8 +192,10 @@ class Recorder:
         self._capacity = max(1, min(math.ceil(flush_every_s * rate_hz),
                                     _MAX_BUFFERED_VALUES // values_per_sample))
         self._trail_every = max(1, round(rate_hz / _TRAIL_HZ))
-        self._trail: list[np.ndarray] = []
-        self._trail_ref: list[np.ndarray] = []
+        points = None if trail_length_s is None else (
+            1 + math.ceil(trail_length_s * rate_hz / self._trail_every))
+        self._trail: deque[np.ndarray] = deque(maxlen=points)
+        self._trail_ref: deque[np.ndarray] = deque(maxlen=points)
         self._t0: float | None = None
         self._next_t = -math.inf
         self._last: tuple[float, TickSeries] | None = None
@@ -195,8 +208,10 @@ class Recorder:
         self._reset_window()
 
         self._rec = rr.RecordingStream("formation_ctrl")
-        # one stream, two sinks when watched live (formation_ctrl.recording.live)
-        sinks = [rr.FileSink(self._tmp), *([rr.GrpcSink(live_url)] if live_url else [])]
+        # one stream, two sinks when watched live (formation_ctrl.recording.live); the file
+        # is the safe-write temporary file, opened by its descriptor
+        sinks = [rr.FileSink(self._file.writer_path),
+                 *([rr.GrpcSink(live_url)] if live_url else [])]  # fmt: skip
         self._live = live_url is not None
         self._rec.set_sinks(*sinks)  # the blueprint follows with the first tick's contents
         self._extent = extent
@@ -461,15 +476,21 @@ class Recorder:
         self._rec.log(layout.META_STATUS, rr.TextDocument(json.dumps(final)), static=True)
         self._closed = True
         try:
-            self._rec.flush()
-        except RuntimeError as error:  # a live viewer that went away: the file is unharmed
+            self._rec.flush(timeout_sec=FLUSH_TIMEOUT_S)
+        except RuntimeError as err:  # the file sink failed (a full disk …) or a live viewer left
             if not self._live:
-                raise
-            warnings.warn(f"live viewer: {error}", RuntimeWarning, stacklevel=2)
+                self._file.discard()
+                raise WriteError(f"{self._path}: the recording could not be written "
+                                 f"({' '.join(str(err).split())}); nothing was replaced") from None
+            warnings.warn(f"live viewer: {err}", RuntimeWarning, stacklevel=2)
         self._rec.disconnect()
+        if not is_complete(self._file.writer_path):  # the footer's write failed
+            self._file.discard()
+            raise WriteError(f"{self._path}: the recording could not be written completely "
+                             "(a full disk?); nothing was replaced")  # fmt: skip
         if self._flushes > 1:  # one flush is one chunk per entity already
-            compact_rrd(self._tmp)
-        os.replace(self._tmp, self._path)
+            self._file = compacted(self._file)
+        self._file.commit()
 
     @property
     def path(self) -> Path:

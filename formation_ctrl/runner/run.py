@@ -5,7 +5,7 @@ A run ends ``completed`` (horizon reached), ``stopped`` (a fault whose policy is
 non-finite state or torque, a MuJoCo instability warning or a reset of MuJoCo's data, a
 controller process that died or hung, a safety violation or contact when asked to stop
 on them), ``interrupted``
-(SIGINT / SIGTERM) or ``failed`` (an unexpected error inside the run). In every case the
+(SIGINT / SIGTERM / SIGHUP) or ``failed`` (an unexpected error inside the run). In every case the
 recording is closed — complete and valid up to the last tick — with the reason logged as
 an event, and only then renamed to its final name. The events of a run and what the
 scenario's ``faults`` policy does on each: :mod:`formation_ctrl.runner.events`.
@@ -14,8 +14,6 @@ scenario's ``faults`` policy does on each: :mod:`formation_ctrl.runner.events`.
 from __future__ import annotations
 
 import math
-import signal
-import threading
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -37,6 +35,7 @@ from formation_ctrl.runner.observe import Observer
 from formation_ctrl.runner.start import with_initial_state
 from formation_ctrl.scenario.resolve import ResolvedScenario
 from formation_ctrl.sensing import Channel, SensingOptions, neighbours
+from formation_ctrl.signals import noted
 
 EXIT_CODES = {"completed": 0, "stopped": 1, "failed": 1, "interrupted": 130}
 """Process exit code of ``formation-ctrl run`` for each way a run ends."""
@@ -69,25 +68,6 @@ class _Progress:
 
     t: float = 0.0
     ticks: int = 0
-
-
-@contextmanager
-def _signals_to_flag() -> Iterator[list[str]]:
-    """SIGINT and SIGTERM set a flag the loop checks every tick (main thread only)."""
-    flag: list[str] = []
-    if threading.current_thread() is not threading.main_thread():
-        yield flag
-        return
-
-    def handler(signum: int, _frame: object) -> None:
-        flag.append(signal.Signals(signum).name)
-
-    previous = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        yield flag
-    finally:
-        for s, h in previous.items():
-            signal.signal(s, h)
 
 
 def observer(sc: ResolvedScenario, **kwargs: object) -> Observer:
@@ -176,11 +156,12 @@ def world_bounds(sc: ResolvedScenario, samples: int = 400) -> tuple[np.ndarray, 
     return low, high
 
 
-def _recorder(sc: ResolvedScenario, tmp_path: Path, live_url: str | None) -> Recorder:
+def _recorder(sc: ResolvedScenario, path: Path, force: bool, live_url: str | None) -> Recorder:
     return Recorder(
-        tmp_path, scenario_name=sc.name, scenario_text=sc.text, version=__version__,
+        path, force=force, scenario_name=sc.name, scenario_text=sc.text, version=__version__,
         plant=sc.plant, names=list(sc.names), R_lo=sc.R_lo, R_hi=sc.R_hi, offsets=sc.offsets,
-        rate_hz=sc.record.rate, live_url=live_url, extent=world_bounds(sc),
+        rate_hz=sc.record.rate, trail_length_s=sc.record.trail_length, live_url=live_url,
+        extent=world_bounds(sc),
         extra_static={"seed": str(sc.seed), "horizon": str(sc.horizon),
                       "control_dt": str(sc.control_dt), "torque_limit": str(sc.torque_limit),
                       "adaptation": sc.adaptation.model_dump_json(),
@@ -198,6 +179,7 @@ def run_scenario(
     progress: Callable[[float], None] | None = None,
     process_timeout: float = 5.0,
     live_url: str | None = None,
+    force: bool = False,
 ) -> RunOutcome:
     """Run ``sc`` and record it to ``out`` (.rrd). Never raises for a run that went wrong
     once started: the outcome says how it ended and the recording holds it. Raises
@@ -206,15 +188,17 @@ def run_scenario(
 
     ``processes``: one OS process per robot; ``per_robot``: per-robot controller objects
     in this process (the same path as ``processes`` without the transport; for tests).
-    ``progress(t)`` is called after every control tick with the simulated time. ``live_url``: also
-    stream the recording to the Rerun viewer there (formation_ctrl.recording.live).
+    ``progress(t)`` is called after every control tick with the simulated time. ``live_url``:
+    also stream the recording to the Rerun viewer there (formation_ctrl.recording.live).
+    ``force``: replace an existing file at ``out`` (else the recording is refused when it is
+    published, :mod:`formation_ctrl.safe_write`).
     """
     start = time.perf_counter()
     sc, pose0 = with_initial_state(sc)
     plant = _checked_plant(sc, pose0)  # it may refuse the scenario: before anything is written
     where = _Progress()
-    with _signals_to_flag() as flag:  # before the recording exists: no signal loses it
-        rec = _recorder(sc, out, live_url)
+    with noted(interrupt=False) as flag:  # before the recording exists: no signal loses it
+        rec = _recorder(sc, out, force, live_url)
         monitor = FaultMonitor(sc.faults, rec, sc.names, sc.world.names)
         note = world_note(sc)
         if note is not None:
