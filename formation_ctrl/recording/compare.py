@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING
 
 from formation_ctrl.errors import ConfigError
 from formation_ctrl.recording.metrics import SUMMARY_KEYS, show_value, summarize
+from formation_ctrl.recording.text import escaped
 
 if TYPE_CHECKING:
     from formation_ctrl.recording.reader import RecordingData
@@ -67,8 +68,8 @@ class Comparison:
     def markdown(self) -> str:
         """A markdown table: a row per metric; a column per run, numbered (1), (2), …, and
         one per later run with its difference to the first, ``(k) - (1)`` (``-`` where
-        undefined)."""
-        runs = [f"({k}) {label}" for k, label in enumerate(self.labels, start=1)]
+        undefined); the runs' labels, from recordings made elsewhere, escaped (``escaped``)."""
+        runs = [f"({k}) {escaped(label)}" for k, label in enumerate(self.labels, start=1)]
         header = ["metric", *runs, *[f"({k}) - (1)" for k in range(2, len(runs) + 1)]]
         rows = []
         for key in SUMMARY_KEYS:
