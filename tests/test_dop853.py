@@ -1,0 +1,74 @@
+"""The compiled DOP853 port (formation_ctrl/plants/dop853.py) against scipy's
+``solve_ivp(method="DOP853")``: the same accepted steps, the same dense output, the same
+evaluation count, the same failure on a right-hand side that turns non-finite."""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from formation_ctrl.errors import ConfigError
+from formation_ctrl.plants.dop853 import STATUS_FAILED, STATUS_FINISHED, dop853
+
+
+@numba.njit(cache=True)
+def van_der_pol(t, y, args):
+    """Van der Pol's oscillator, stiff-ish for mu = 5; NaN from ``t_bad`` on."""
+    mu, t_bad = args
+    if t >= t_bad:
+        return np.full(2, np.nan)
+    return np.array([y[1], mu * (1.0 - y[0] ** 2) * y[1] - y[0]])
+
+
+def _scipy(args, t_span, **kw):
+    return solve_ivp(
+        lambda t, y: van_der_pol(t, y, args), t_span, [2.0, 0.0], method="DOP853",
+        rtol=1e-10, atol=1e-10, **kw,
+    )  # fmt: skip
+
+
+@pytest.mark.parametrize("max_step", [np.inf, 0.05])
+def test_steps_equal_scipy(max_step: float) -> None:
+    args = (5.0, np.inf)
+    ours = dop853(van_der_pol, (0.0, 20.0), np.array([2.0, 0.0]), args, max_step=max_step)
+    ref = _scipy(args, (0.0, 20.0), max_step=max_step)
+    assert ours.status == STATUS_FINISHED and ref.status == 0
+    assert ours.t.shape == ref.t.shape and ours.nfev == ref.nfev
+    np.testing.assert_allclose(ours.t, ref.t, rtol=1e-13, atol=0)
+    np.testing.assert_allclose(ours.y, ref.y.T, rtol=1e-12, atol=1e-13)
+    assert ours.t_nonfinite is None
+
+
+def test_dense_output_equals_scipy() -> None:
+    args = (5.0, np.inf)
+    ref = _scipy(args, (0.0, 10.0), dense_output=True)
+    # the grid holds two step ends exactly: those are the steps' own values, not dense ones
+    grid = np.sort(np.concatenate([np.linspace(0.0, 10.0, 101), ref.t[[5, 40]]]))
+    ours = dop853(van_der_pol, (0.0, 10.0), np.array([2.0, 0.0]), args, t_dense=grid)
+    inside = ~np.isin(grid, ours.t)
+    np.testing.assert_array_equal(ours.dense_index, np.flatnonzero(inside))
+    np.testing.assert_allclose(ours.y_dense, ref.sol(grid[inside]).T, rtol=1e-12, atol=1e-13)
+    # three extra evaluations for each step that holds a requested time, none for the rest
+    holding = np.unique(np.searchsorted(ours.t, grid[inside]))
+    assert ours.nfev == _scipy(args, (0.0, 10.0)).nfev + 3 * holding.size
+
+
+def test_non_finite_rhs_fails_where_scipy_fails() -> None:
+    args = (5.0, 1.5)
+    ours = dop853(van_der_pol, (0.0, 5.0), np.array([2.0, 0.0]), args)
+    with np.errstate(all="ignore"):
+        ref = _scipy(args, (0.0, 5.0))
+    assert ours.status == STATUS_FAILED and ref.status == -1
+    np.testing.assert_allclose(ours.t, ref.t, rtol=1e-13, atol=0)
+    assert ours.t[-1] < 1.5 <= ours.t_nonfinite < ours.t[-1] + 1.0
+    assert "step size" in ours.message
+
+
+def test_bad_span_and_options_are_config_errors() -> None:
+    y0 = np.array([2.0, 0.0])
+    with pytest.raises(ConfigError, match="t_span"):
+        dop853(van_der_pol, (1.0, 0.0), y0, (5.0, np.inf))
+    with pytest.raises(ConfigError, match="max_step"):
+        dop853(van_der_pol, (0.0, 1.0), y0, (5.0, np.inf), max_step=0.0)
