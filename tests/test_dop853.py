@@ -10,7 +10,17 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from formation_ctrl.errors import ConfigError
-from formation_ctrl.plants.dop853 import STATUS_FAILED, STATUS_FINISHED, dop853
+from formation_ctrl.plants.dop853 import (
+    STATUS_FAILED,
+    STATUS_FINISHED,
+    dop853,
+    give,
+    outcome,
+    request_point,
+    request_time,
+    start,
+    wants,
+)
 
 
 @numba.njit(cache=True)
@@ -20,6 +30,15 @@ def van_der_pol(t, y, args):
     if t >= t_bad:
         return np.full(2, np.nan)
     return np.array([y[1], mu * (1.0 - y[0] ** 2) * y[1] - y[0]])
+
+
+@numba.njit(cache=True)
+def solve_van_der_pol(t0, t1, y0, rtol, atol, max_step, t_dense, args):
+    """The driver of :func:`van_der_pol`, as the module's docstring writes it."""
+    run = start(t0, t1, y0, rtol, atol, max_step, t_dense)
+    while wants(run):
+        run = give(run, van_der_pol(request_time(run), request_point(run), args))
+    return outcome(run)
 
 
 def _scipy(args, t_span, **kw):
@@ -32,7 +51,7 @@ def _scipy(args, t_span, **kw):
 @pytest.mark.parametrize("max_step", [np.inf, 0.05])
 def test_steps_equal_scipy(max_step: float) -> None:
     args = (5.0, np.inf)
-    ours = dop853(van_der_pol, (0.0, 20.0), np.array([2.0, 0.0]), args, max_step=max_step)
+    ours = dop853(solve_van_der_pol, (0.0, 20.0), np.array([2.0, 0.0]), args, max_step=max_step)
     ref = _scipy(args, (0.0, 20.0), max_step=max_step)
     assert ours.status == STATUS_FINISHED and ref.status == 0
     assert ours.t.shape == ref.t.shape and ours.nfev == ref.nfev
@@ -46,7 +65,7 @@ def test_dense_output_equals_scipy() -> None:
     ref = _scipy(args, (0.0, 10.0), dense_output=True)
     # the grid holds two step ends exactly: those are the steps' own values, not dense ones
     grid = np.sort(np.concatenate([np.linspace(0.0, 10.0, 101), ref.t[[5, 40]]]))
-    ours = dop853(van_der_pol, (0.0, 10.0), np.array([2.0, 0.0]), args, t_dense=grid)
+    ours = dop853(solve_van_der_pol, (0.0, 10.0), np.array([2.0, 0.0]), args, t_dense=grid)
     inside = ~np.isin(grid, ours.t)
     np.testing.assert_array_equal(ours.dense_index, np.flatnonzero(inside))
     np.testing.assert_allclose(ours.y_dense, ref.sol(grid[inside]).T, rtol=1e-12, atol=1e-13)
@@ -57,7 +76,7 @@ def test_dense_output_equals_scipy() -> None:
 
 def test_non_finite_rhs_fails_where_scipy_fails() -> None:
     args = (5.0, 1.5)
-    ours = dop853(van_der_pol, (0.0, 5.0), np.array([2.0, 0.0]), args)
+    ours = dop853(solve_van_der_pol, (0.0, 5.0), np.array([2.0, 0.0]), args)
     with np.errstate(all="ignore"):
         ref = _scipy(args, (0.0, 5.0))
     assert ours.status == STATUS_FAILED and ref.status == -1
@@ -69,6 +88,6 @@ def test_non_finite_rhs_fails_where_scipy_fails() -> None:
 def test_bad_span_and_options_are_config_errors() -> None:
     y0 = np.array([2.0, 0.0])
     with pytest.raises(ConfigError, match="t_span"):
-        dop853(van_der_pol, (1.0, 0.0), y0, (5.0, np.inf))
+        dop853(solve_van_der_pol, (1.0, 0.0), y0, (5.0, np.inf))
     with pytest.raises(ConfigError, match="max_step"):
-        dop853(van_der_pol, (0.0, 1.0), y0, (5.0, np.inf), max_step=0.0)
+        dop853(solve_van_der_pol, (0.0, 1.0), y0, (5.0, np.inf), max_step=0.0)

@@ -12,17 +12,18 @@ operations in the same order, the dot products through BLAS as numpy's are (numb
 scipy's ``solve_ivp`` stays the reference and the path for Python right-hand sides.
 
 The right-hand side is a compiled function ``rhs(t, y, args) -> y_dot`` (a new (n,) array;
-``args`` any tuple numba can pass), given to :func:`integrate` as an argument. A
+``args`` any tuple numba can pass). The integrator never calls it: a run (:func:`start`)
+asks for one evaluation at a time and a few-line compiled driver beside ``rhs`` answers
+(:func:`give`), so that the driver names ``rhs`` as a global and numba caches it on disk. A
 non-finite ``y_dot`` makes the step's error norm NaN, so the step is rejected and shrunk,
 as in scipy; the first time it happened is reported. Dense output is computed only for
 the steps that hold a requested time (``t_dense``), so a step without one costs 12
 evaluations, not 15. Scalar ``rtol``, ``atol``; forward in time.
 
-Compilation: numba compiles :func:`integrate` once per ``rhs`` and process and cannot keep
-it in its on-disk cache (a compiled function passed as a value is lowered as a dynamic
-address, which numba refuses to cache; a closure over it hashes the function's per-process
-identity). Measured under load on the 2-core machine: 12-20 s per process for a 2-state
-test system, which docs/performance.md records with the way out.
+Why not ``integrate(rhs, ...)``: numba lowers a compiled function passed as a value to a
+dynamic address and then refuses to cache the caller (and a closure over it hashes the
+function's per-process identity), so every process would recompile the integrator —
+12-20 s measured on the loaded 2-core machine, more than the run it serves.
 """
 
 from __future__ import annotations
@@ -181,99 +182,243 @@ def _grown(a: np.ndarray, rows: int) -> np.ndarray:
     return out
 
 
+# The run of an integration, a tuple of arrays (numba passes it between compiled calls):
+# (fs, iz, y, f, y_new, K, y_req, scale, ts, ys, dense, dense_index, t_dense) with the
+# scalars in fs (float) and iz (int) at these indices.
+_T, _T_BOUND, _RTOL, _ATOL, _MAX_STEP, _H_ABS, _H, _T_NEW, _T_REQ, _MIN_STEP = range(10)
+_H0, _D1, _T_BAD = 10, 11, 12
+_PHASE, _STAGE, _REJECTED, _STEPS, _G, _N_DENSE, _NFEV, _STATUS, _FIRST, _INNER = range(10)
+_F0, _F1, _STAGES, _F_NEW, _EXTRA, _DONE = range(6)
+"""Phases: what the requested evaluation is for (initial slope, the initial step's trial
+slope, stages 1-11, the slope at the step's end, the dense output's stages 13-15)."""
+
+
 @jit
-def integrate(rhs, args, t0, t_bound, y0, rtol, atol, max_step, t_dense):
-    """:func:`dop853` compiled: the loop of ``solve_ivp`` around ``RungeKutta.step``."""
+def start(t0, t_bound, y0, rtol, atol, max_step, t_dense):
+    """A run of DOP853 from ``(t0, y0)`` to ``t_bound``; it first asks for ``rhs(t0, y0)``.
+
+    The driver of a compiled right-hand side ``rhs`` (a module-level compiled function, so
+    that numba caches the driver on disk)::
+
+        run = start(t0, t_bound, y0, rtol, atol, max_step, t_dense)
+        while wants(run):
+            run = give(run, rhs(request_time(run), request_point(run), args))
+        return outcome(run)
+    """
     n = y0.shape[0]
-    ts, ys = np.empty((64, 1)), np.empty((64, n))
-    dense, dense_index = (
-        np.empty((max(t_dense.shape[0], 1), n)),
-        np.empty(t_dense.shape[0], np.int64),
-    )
-    ts[0, 0], ys[0] = t0, y0
-    steps, g, n_dense, nfev = 0, 0, 0, 1
+    fs = np.zeros(13)
+    fs[_T], fs[_T_BOUND], fs[_RTOL], fs[_ATOL], fs[_MAX_STEP] = t0, t_bound, rtol, atol, max_step
+    fs[_T_REQ], fs[_T_BAD] = t0, np.nan
+    iz = np.zeros(10, np.int64)
+    iz[_PHASE], iz[_STATUS] = _F0, 1
+    g = 0
     while g < t_dense.shape[0] and t_dense[g] <= t0:
         g += 1
-    t_nonfinite = np.nan
-    y = y0.copy()
-    f = rhs(t0, y, args)
-    if not _finite(f):
-        t_nonfinite = t0
-    K = np.empty((N_STAGES + 4, n))
-    Kr = K[: N_STAGES + 1]
-    t, status, h_abs = t0, 1, 0.0
-    if t == t_bound:
-        status = STATUS_FINISHED
+    iz[_G] = g
+    ts, ys = np.empty((64, 1)), np.empty((64, n))
+    ts[0, 0], ys[0] = t0, y0
+    dense = np.empty((max(t_dense.shape[0], 1), n))
+    return (fs, iz, y0.copy(), np.empty(n), np.empty(n), np.empty((N_STAGES + 4, n)),
+            y0.copy(), np.empty(n), ts, ys, dense, np.empty(t_dense.shape[0], np.int64),
+            t_dense)  # fmt: skip
+
+
+@jit
+def wants(run) -> bool:
+    """Whether the run asks for an evaluation (False: finished or failed)."""
+    return run[1][_PHASE] != _DONE
+
+
+@jit
+def request_time(run) -> float:
+    """The time of the evaluation asked for."""
+    return run[0][_T_REQ]
+
+
+@jit
+def request_point(run) -> np.ndarray:
+    """The state of the evaluation asked for (n,): read it before the next :func:`give`."""
+    return run[6]
+
+
+@jit
+def _ask(run, t, y) -> None:
+    run[0][_T_REQ] = t
+    run[6][:] = y
+
+
+@jit
+def _new_step(run) -> None:
+    """``_step_impl``'s start: the minimum step and the clamped trial step."""
+    fs, iz = run[0], run[1]
+    t = fs[_T]
+    min_step = 10 * abs(np.nextafter(t, np.inf) - t)
+    h_abs, max_step = fs[_H_ABS], fs[_MAX_STEP]
+    fs[_H_ABS] = max_step if h_abs > max_step else min_step if h_abs < min_step else h_abs
+    fs[_MIN_STEP] = min_step
+    iz[_REJECTED] = 0
+
+
+@jit
+def _attempt(run) -> None:
+    """One trial of ``_step_impl``'s loop: fail below the minimum step, else ask for stage 1."""
+    fs, iz, y, f, K = run[0], run[1], run[2], run[3], run[5]
+    if fs[_H_ABS] < fs[_MIN_STEP]:
+        iz[_STATUS], iz[_PHASE] = STATUS_FAILED, _DONE
+        return
+    t = fs[_T]
+    t_new = t + fs[_H_ABS]
+    if t_new - fs[_T_BOUND] > 0:
+        t_new = fs[_T_BOUND]
+    h = t_new - t
+    fs[_T_NEW], fs[_H], fs[_H_ABS] = t_new, h, abs(h)
+    K[0] = f
+    iz[_STAGE], iz[_PHASE] = 1, _STAGES
+    _ask(run, t + C[1] * h, _combine(y, K, A[1], 1, h))
+
+
+@jit
+def _finish(run):
+    """The accepted step becomes the current point; the next step starts (or the run ends)."""
+    fs, iz, y, f, y_new, K = run[0], run[1], run[2], run[3], run[4], run[5]
+    fs[_T] = fs[_T_NEW]
+    y[:] = y_new
+    f[:] = K[N_STAGES]
+    steps = iz[_STEPS] + 1
+    iz[_STEPS] = steps
+    ts, ys = _grown(run[8], steps), _grown(run[9], steps)
+    ts[steps, 0], ys[steps] = fs[_T], y
+    run = (run[0], run[1], run[2], run[3], run[4], run[5], run[6], run[7], ts, ys, run[10],
+           run[11], run[12])  # fmt: skip
+    if fs[_T] - fs[_T_BOUND] >= 0:
+        iz[_STATUS], iz[_PHASE] = STATUS_FINISHED, _DONE
     else:
-        h0, d1, scale = _first_guess(t0, y, f, t_bound, rtol, atol)
-        f1 = rhs(t0 + h0, y + h0 * f, args)
-        nfev += 1
-        if not _finite(f1) and np.isnan(t_nonfinite):
-            t_nonfinite = t0 + h0
-        h_abs = _initial_step(h0, d1, scale, f, f1, t_bound - t0, max_step)
-    while status == 1:
-        min_step = 10 * abs(np.nextafter(t, np.inf) - t)
-        h_abs = max_step if h_abs > max_step else min_step if h_abs < min_step else h_abs
-        rejected = False
-        while True:
-            if h_abs < min_step:
-                status = STATUS_FAILED
-                break
-            t_new = t + h_abs
-            if t_new - t_bound > 0:
-                t_new = t_bound
-            h = t_new - t
-            h_abs = abs(h)
-            K[0] = f
-            for s in range(1, N_STAGES):
-                K[s] = rhs(t + C[s] * h, _combine(y, K, A[s], s, h), args)
-            y_new = y + h * np.dot(K[:N_STAGES].T, B)
-            f_new = rhs(t + h, y_new, args)
-            nfev += N_STAGES
-            K[N_STAGES] = f_new
-            for s in range(N_STAGES + 1):
-                if not _finite(K[s]) and np.isnan(t_nonfinite):
-                    t_nonfinite = t + (C[s] * h if s < N_STAGES else h)
-            scale = atol + np.maximum(np.abs(y), np.abs(y_new)) * rtol
-            err = _error_norm(Kr, h, scale)
-            if err < 1:
-                factor = MAX_FACTOR if err == 0 else _min(MAX_FACTOR, SAFETY * err**ERROR_EXPONENT)
-                if rejected:
-                    factor = _min(1.0, factor)
-                h_abs *= factor
-                break
-            h_abs *= _max(MIN_FACTOR, SAFETY * err**ERROR_EXPONENT)
-            rejected = True
-        if status == STATUS_FAILED:
-            break
-        first = g
-        while g < t_dense.shape[0] and t_dense[g] <= t_new:
-            g += 1
-        inner = first
-        while inner < g and t_dense[inner] < t_new:
-            inner += 1
-        if inner > first:
-            for e in range(A_EXTRA.shape[0]):
-                s = N_STAGES + 1 + e
-                K[s] = rhs(t + C_EXTRA[e] * h, _combine(y, K, A_EXTRA[e], s, h), args)
-            nfev += A_EXTRA.shape[0]
-            F = _dense_coefficients(K, y, y_new, f_new, h)
-            for m in range(first, inner):
-                dense[n_dense] = _dense_value(F, y, (t_dense[m] - t) / h)
-                dense_index[n_dense] = m
-                n_dense += 1
-        t, y, f = t_new, y_new, f_new
-        steps += 1
-        ts, ys = _grown(ts, steps), _grown(ys, steps)
-        ts[steps, 0], ys[steps] = t, y
-        if t - t_bound >= 0:
-            status = STATUS_FINISHED
-    return (ts[: steps + 1, 0].copy(), ys[: steps + 1].copy(), dense[:n_dense].copy(),
-            dense_index[:n_dense].copy(), status, nfev, t_nonfinite)  # fmt: skip
+        _new_step(run)
+        _attempt(run)
+    return run
+
+
+@jit
+def _judge(run):
+    """``_step_impl`` after the step's end slope: accept (then the dense stages if a
+    requested time lies inside the step) or reject and shrink."""
+    fs, iz, y, y_new, K, t_dense = run[0], run[1], run[2], run[4], run[5], run[12]
+    h = fs[_H]
+    scale = fs[_ATOL] + np.maximum(np.abs(y), np.abs(y_new)) * fs[_RTOL]
+    err = _error_norm(K[: N_STAGES + 1], h, scale)
+    if err >= 1 or not err < 1:  # a NaN error rejects, as in scipy
+        fs[_H_ABS] *= _max(MIN_FACTOR, SAFETY * err**ERROR_EXPONENT)
+        iz[_REJECTED] = 1
+        _attempt(run)
+        return run
+    factor = MAX_FACTOR if err == 0 else _min(MAX_FACTOR, SAFETY * err**ERROR_EXPONENT)
+    if iz[_REJECTED]:
+        factor = _min(1.0, factor)
+    fs[_H_ABS] *= factor
+    g, first = iz[_G], iz[_G]
+    while g < t_dense.shape[0] and t_dense[g] <= fs[_T_NEW]:
+        g += 1
+    inner = first
+    while inner < g and t_dense[inner] < fs[_T_NEW]:
+        inner += 1
+    iz[_G], iz[_FIRST], iz[_INNER] = g, first, inner
+    if inner == first:
+        return _finish(run)
+    s = N_STAGES + 1
+    iz[_STAGE], iz[_PHASE] = s, _EXTRA
+    _ask(run, fs[_T] + C_EXTRA[0] * h, _combine(y, K, A_EXTRA[0], s, h))
+    return run
+
+
+@jit
+def _interpolate(run) -> None:
+    """The dense output at the requested times strictly inside the accepted step."""
+    fs, iz, y, y_new, K = run[0], run[1], run[2], run[4], run[5]
+    dense, dense_index, t_dense = run[10], run[11], run[12]
+    t, h = fs[_T], fs[_H]
+    F = _dense_coefficients(K, y, y_new, K[N_STAGES], h)
+    k = iz[_N_DENSE]
+    for m in range(iz[_FIRST], iz[_INNER]):
+        dense[k] = _dense_value(F, y, (t_dense[m] - t) / h)
+        dense_index[k] = m
+        k += 1
+    iz[_N_DENSE] = k
+
+
+@jit
+def give(run, f: np.ndarray):
+    """Hand the run ``rhs(request_time(run), request_point(run))``; returns the run, which
+    then asks for its next evaluation or has ended."""
+    fs, iz, y, fcur, y_new, K = run[0], run[1], run[2], run[3], run[4], run[5]
+    iz[_NFEV] += 1
+    if not _finite(f) and np.isnan(fs[_T_BAD]):
+        fs[_T_BAD] = fs[_T_REQ]
+    phase, t, h = iz[_PHASE], fs[_T], fs[_H]
+    if phase == _F0:
+        fcur[:] = f
+        if t == fs[_T_BOUND]:
+            iz[_STATUS], iz[_PHASE] = STATUS_FINISHED, _DONE
+            return run
+        h0, d1, scale = _first_guess(t, y, fcur, fs[_T_BOUND], fs[_RTOL], fs[_ATOL])
+        fs[_H0], fs[_D1] = h0, d1
+        run[7][:] = scale
+        iz[_PHASE] = _F1
+        _ask(run, t + h0, y + h0 * fcur)
+    elif phase == _F1:
+        fs[_H_ABS] = _initial_step(
+            fs[_H0], fs[_D1], run[7], fcur, f, fs[_T_BOUND] - t, fs[_MAX_STEP]
+        )
+        _new_step(run)
+        _attempt(run)
+    elif phase == _STAGES:
+        s = iz[_STAGE]
+        K[s] = f
+        s += 1
+        iz[_STAGE] = s
+        if s < N_STAGES:
+            _ask(run, t + C[s] * h, _combine(y, K, A[s], s, h))
+        else:
+            y_new[:] = y + h * np.dot(K[:N_STAGES].T, B)
+            iz[_PHASE] = _F_NEW
+            _ask(run, t + h, y_new)
+    elif phase == _F_NEW:
+        K[N_STAGES] = f
+        return _judge(run)
+    elif phase == _EXTRA:
+        s = iz[_STAGE]
+        K[s] = f
+        s += 1
+        iz[_STAGE] = s
+        e = s - N_STAGES - 1
+        if e < A_EXTRA.shape[0]:
+            _ask(run, t + C_EXTRA[e] * h, _combine(y, K, A_EXTRA[e], s, h))
+        else:
+            _interpolate(run)
+            return _finish(run)
+    return run
+
+
+@jit
+def outcome(run):
+    """``(t, y, y_dense, dense_index, status, nfev, t_nonfinite)`` of an ended run (the
+    fields of :class:`Dop853Result`; ``t_nonfinite`` NaN for none)."""
+    fs, iz = run[0], run[1]
+    steps, k = iz[_STEPS], iz[_N_DENSE]
+    return (run[8][: steps + 1, 0].copy(), run[9][: steps + 1].copy(), run[10][:k].copy(),
+            run[11][:k].copy(), iz[_STATUS], iz[_NFEV], fs[_T_BAD])  # fmt: skip
+
+
+def result(raw: tuple) -> Dop853Result:
+    """:class:`Dop853Result` of a compiled driver's ``outcome(run)``."""
+    t, y, y_dense, index, status, nfev, t_bad = raw
+    return Dop853Result(
+        t=t, y=y, y_dense=y_dense, dense_index=index, status=int(status), nfev=int(nfev),
+        t_nonfinite=None if math.isnan(t_bad) else float(t_bad),
+    )  # fmt: skip
 
 
 def dop853(
-    rhs: Callable,
+    driver: Callable,
     t_span: tuple[float, float],
     y0: np.ndarray,
     args: tuple = (),
@@ -284,9 +429,11 @@ def dop853(
 ) -> Dop853Result:
     """Integrate ``y' = rhs(t, y, args)`` over ``t_span`` as ``solve_ivp(method="DOP853")``.
 
-    ``rhs`` a numba-compiled function returning a new (n,) array; ``y0`` (n,); ``t_dense``
+    ``driver(t0, t1, y0, rtol, atol, max_step, t_dense, args)``: the compiled loop of
+    :func:`start` around one ``rhs`` (returning ``outcome(run)``); ``y0`` (n,); ``t_dense``
     sorted times whose dense-output values are wanted (see :class:`Dop853Result`).
-    ConfigError for a backward span, a non-positive ``max_step`` or a negative ``atol``.
+    ``rtol`` below scipy's floor is raised to it. ConfigError for a backward or
+    non-finite span, a non-positive ``max_step`` or a negative tolerance.
     """
     t0, t1 = float(t_span[0]), float(t_span[1])
     if not (math.isfinite(t0) and math.isfinite(t1) and t1 >= t0):
@@ -297,10 +444,5 @@ def dop853(
         )
     y0 = np.array(y0, dtype=float).ravel()
     grid = np.empty(0) if t_dense is None else np.ascontiguousarray(t_dense, dtype=float)
-    t, y, y_dense, index, status, nfev, t_bad = integrate(
-        rhs, args, t0, t1, y0, max(float(rtol), RTOL_MIN), float(atol), float(max_step), grid
-    )
-    return Dop853Result(
-        t=t, y=y, y_dense=y_dense, dense_index=index, status=int(status), nfev=int(nfev),
-        t_nonfinite=None if math.isnan(t_bad) else float(t_bad),
-    )  # fmt: skip
+    rtol = max(float(rtol), RTOL_MIN)
+    return result(driver(t0, t1, y0, rtol, float(atol), float(max_step), grid, args))
