@@ -13,7 +13,9 @@
 4. scaling: generated grid teams (each robot hears its 4 grid neighbours), a line
    reference, benign gains; each N in its own process (so peak memory is per N); the
    exponent of loop wall time vs N by least squares on log-log;
-5. with ``--versus PATH=VALUE``: the paper's team over ``--processes-horizon`` as written
+5. the ideal run (scenarios/paper_fig4_ideal.yaml: the ideal plant under continuous-time
+   control, DOP853 at 1e-10): wall and CPU time, and the metrics issue 14 holds it to;
+6. with ``--versus PATH=VALUE``: the paper's team over ``--processes-horizon`` as written
    and with that one setting changed, alternated ``--rounds`` times in this process, and
    the ratio of their loop times (an A/B of one option measured in one run).
 
@@ -46,12 +48,19 @@ import reference
 from timings import STAGES, replay_physics, timed_run
 
 from formation_ctrl.errors import ConfigError
+from formation_ctrl.recording.metrics import summarize
+from formation_ctrl.recording.reader import read_recording
+from formation_ctrl.runner.run import run_scenario
 from formation_ctrl.scenario import load_scenario_text
 from formation_ctrl.scenario.yaml_io import parse_yaml, read_text
 from formation_ctrl.sweep import apply_override, parse_setting
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "scenarios" / "paper_fig4_physical.yaml"
+IDEAL = ROOT / "scenarios" / "paper_fig4_ideal.yaml"
+IDEAL_METRICS = {"min_gap_m": 0.3965, "settle_time_s": 35.24,
+                 "final_position_error_m": 0.030, "final_heading_error_rad": 0.0040}
+"""The ideal run's figures of issue 14 (as ``formation-ctrl inspect`` rounds them)."""
 GRID_SPACING = 4.5  # m: 4 neighbours inside R_hi = 6 m (diagonals at 6.36 m)
 
 
@@ -141,6 +150,21 @@ def measure(sc, out: Path, processes: bool = False, repeats: int = 3) -> dict:
     }  # fmt: skip
 
 
+def ideal_run(sc, out: Path) -> dict:
+    """One timed run of the ideal scenario: wall and this process's CPU time, the summary
+    of its recording, and whether the metrics round to issue 14's figures."""
+    cpu0, wall0 = time.process_time(), time.perf_counter()
+    outcome = run_scenario(sc, out)
+    wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
+    summary = summarize(read_recording(out))
+    same = {k: summary[k] is not None
+            and round(summary[k], 4 if k != "final_position_error_m" else 3) == v
+            for k, v in IDEAL_METRICS.items()}  # fmt: skip
+    return {"status": outcome.status, "horizon_s": outcome.t_end, "wall_s": wall, "cpu_s": cpu,
+            "rtf": outcome.t_end / wall, "metrics": {k: summary[k] for k in IDEAL_METRICS},
+            "metrics_as_issue_14": same}  # fmt: skip
+
+
 def check_regression(tmp: Path) -> dict[str, float]:
     worst = {}
     for name in reference.REFERENCE_RUNS:
@@ -207,7 +231,9 @@ def main(argv: list[str] | None = None) -> int:
                    help="paper run in --processes mode and its in-process twin [s] (10)")
     p.add_argument("--scaling-horizon", type=float, default=10.0, help="[s] (10)")
     p.add_argument("--sizes", default="10,30,100,300,1000", help="team sizes, comma-separated")
-    p.add_argument("--skip", default="", help="parts to skip: regression,paper,processes,scaling")
+    p.add_argument("--ideal-horizon", type=float, default=60.0, help="ideal run [s] (60)")
+    p.add_argument("--skip", default="",
+                   help="parts to skip: regression,paper,processes,scaling,ideal")
     p.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
                    help="change every scenario run, e.g. plant.kind=ideal (repeatable)")
     p.add_argument("--versus", metavar="PATH=VALUE",
@@ -259,6 +285,14 @@ def main(argv: list[str] | None = None) -> int:
             result["scaling"] = rows
             result["exponent"] = exponent(rows)
             print(f"  exponent of loop wall vs N: {result['exponent']:.2f}")
+        if "ideal" not in skip:
+            ideal = with_settings(read_text(IDEAL), IDEAL.name, settings)
+            r = result["ideal"] = ideal_run(ideal.resolve(horizon=args.ideal_horizon),
+                                            tmp / "ideal.rrd")  # fmt: skip
+            print(f"ideal (continuous, DOP853): {r['horizon_s']:g} s simulated, {r['status']}, "
+                  f"wall {r['wall_s']:.1f} s, CPU {r['cpu_s']:.1f} s")
+            print("  " + ", ".join(f"{k} {v}" + ("" if r["metrics_as_issue_14"][k] else " (!)")
+                                   for k, v in r["metrics"].items()))  # fmt: skip
         if other is not None:
             ab = versus(paper_text, settings, other, args.processes_horizon, args.rounds, tmp)
             result["versus"] = ab

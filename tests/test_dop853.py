@@ -1,6 +1,7 @@
 """The compiled DOP853 port (formation_ctrl/plants/dop853.py) against scipy's
 ``solve_ivp(method="DOP853")``: the same accepted steps, the same dense output, the same
-evaluation count, the same failure on a right-hand side that turns non-finite."""
+evaluation count, the same failure on a right-hand side that turns non-finite — on a test
+oscillator and on the ideal plant (eq. 5) in closed loop under a compiled feedback."""
 
 from __future__ import annotations
 
@@ -10,6 +11,9 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from formation_ctrl.errors import ConfigError
+from formation_ctrl.formations import paper_rings
+from formation_ctrl.params import PAPER_ROBOT
+from formation_ctrl.plants.compiled import team_vector_field
 from formation_ctrl.plants.dop853 import (
     STATUS_FAILED,
     STATUS_FINISHED,
@@ -21,6 +25,7 @@ from formation_ctrl.plants.dop853 import (
     start,
     wants,
 )
+from formation_ctrl.plants.ideal import TeamDynamics, integrate_closed_loop
 
 
 @numba.njit(cache=True)
@@ -39,6 +44,55 @@ def solve_van_der_pol(t0, t1, y0, rtol, atol, max_step, t_dense, args):
     while wants(run):
         run = give(run, van_der_pol(request_time(run), request_point(run), args))
     return outcome(run)
+
+
+@numba.njit(cache=True)
+def steered_team(t, y, args):
+    """Eq. (5) under a feedback that steers each robot to a speed and a turn rate of its
+    own: ``tau = K (varpi_d(t) - varpi)`` in wheel terms (an illustration, not the law)."""
+    r, b, c, m11bar, m22bar, D_bar, gain = args
+    state = y.reshape(-1, 5)
+    n = state.shape[0]
+    tau = np.empty((n, 2))
+    for i in range(n):
+        v_d, w_d = 1.0 + 0.1 * i, 0.5 * np.sin(0.7 * t + i)
+        ev, ew = v_d - state[i, 3], w_d - state[i, 4]
+        tau[i, 0], tau[i, 1] = gain * (ev + b[i] * ew), gain * (ev - b[i] * ew)
+    return team_vector_field(state, tau, r, b, c, m11bar, m22bar, D_bar).ravel()
+
+
+@numba.njit(cache=True)
+def solve_steered_team(t0, t1, y0, rtol, atol, max_step, t_dense, args):
+    run = start(t0, t1, y0, rtol, atol, max_step, t_dense)
+    while wants(run):
+        run = give(run, steered_team(request_time(run), request_point(run), args))
+    return outcome(run)
+
+
+def test_ideal_plant_in_closed_loop_equals_integrate_closed_loop() -> None:
+    """The port on eq. (5) in closed loop against the plant's scipy path
+    (plants.ideal.integrate_closed_loop, numpy's vector field): the same steps, to rounding
+    (libm's and numpy's cos and sin may differ in the last bit, which the step-size
+    control may then carry a little further)."""
+    n = 4
+    dyn = TeamDynamics.from_params(PAPER_ROBOT, n)
+    args = (dyn.r, dyn.b, dyn.c, dyn.m11bar, dyn.m22bar, dyn.D_bar, 50.0)
+    state0 = np.column_stack([paper_rings(10)[:n], np.linspace(0.0, 3.0, n), np.zeros((n, 2))])
+
+    def feedback(t, state, aux):
+        tau = np.empty((n, 2))
+        for i in range(n):
+            v_d, w_d = 1.0 + 0.1 * i, 0.5 * np.sin(0.7 * t + i)
+            ev, ew = v_d - state[i, 3], w_d - state[i, 4]
+            tau[i] = 50.0 * (ev + dyn.b[i] * ew), 50.0 * (ev - dyn.b[i] * ew)
+        return tau, None
+
+    ref = integrate_closed_loop(dyn, state0, feedback, (0.0, 3.0))
+    ours = dop853(solve_steered_team, (0.0, 3.0), state0.ravel(), args)
+    assert ours.status == STATUS_FINISHED and ref.status == 0
+    assert ours.t.shape == ref.t.shape and ours.nfev == ref.nfev
+    np.testing.assert_allclose(ours.t, ref.t, rtol=1e-11, atol=0)
+    np.testing.assert_allclose(ours.y, ref.state.reshape(ref.t.size, -1), rtol=0, atol=1e-10)
 
 
 def _scipy(args, t_span, **kw):

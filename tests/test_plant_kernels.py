@@ -9,15 +9,18 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
+from formation_ctrl.params import PAPER_ROBOT, DiffDriveParams
 from formation_ctrl.physical import AdaptationOptions, adaptation_rate, limit_torque
 from formation_ctrl.plants.compiled import (
     contact_state,
     planar_rates,
+    team_vector_field,
     touching_pairs,
     unwrapped,
     write_heading_coefficients,
     yaw_arguments,
 )
+from formation_ctrl.plants.ideal import TeamDynamics, vector_field
 
 R, B = 0.1, 0.26  # wheel radius, half axle [m]; any positive values
 FINITE = st.floats(-1e3, 1e3, allow_nan=False, allow_infinity=False)
@@ -207,3 +210,20 @@ def test_projection_stops_the_estimate_at_the_bound() -> None:
         np.full((2, 8), 100.0), theta_hat, np.array([False, True]), options, 0.01
     )
     np.testing.assert_allclose(theta_hat + 0.01 * rate, [[1.0] * 8, [0.9] * 8], rtol=1e-15)
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(1, 6), st.integers(0, 2**31 - 1))
+def test_team_vector_field_is_eq5_of_the_numpy_plant(n: int, seed: int) -> None:
+    """Eq. (5): the same products and sums in the same order as plants.ideal.vector_field
+    (exact but for cos and sin, which libm and numpy may round differently)."""
+    rng = np.random.default_rng(seed)
+    other = DiffDriveParams(r=0.1, b=0.3, a=0.05, m_c=10.0, I_c=0.4, d11=8.0, d22=12.0)
+    params = [PAPER_ROBOT, other][: 1 + n % 2]
+    dyn = TeamDynamics.from_params([params[i % len(params)] for i in range(n)], n)
+    state = rng.normal(0.0, 3.0, (n, 5))
+    tau = rng.normal(0.0, 200.0, (n, 2))
+    ours = team_vector_field(state, tau, dyn.r, dyn.b, dyn.c, dyn.m11bar, dyn.m22bar, dyn.D_bar)
+    ref = vector_field(state, tau, dyn)
+    assert same(ours[:, 2:], ref[:, 2:])
+    np.testing.assert_allclose(ours[:, :2], ref[:, :2], rtol=4e-16, atol=0)

@@ -132,3 +132,36 @@ def touching_pairs(geom_robot: np.ndarray, geom: np.ndarray, n: int) -> np.ndarr
     for m in range(codes.shape[0]):
         out[m, 0], out[m, 1] = codes[m] // n, codes[m] % n
     return out
+
+
+@jit
+def team_vector_field(
+    state: np.ndarray,
+    tau: np.ndarray,
+    r: np.ndarray,
+    b: np.ndarray,
+    c: np.ndarray,
+    m11bar: np.ndarray,
+    m22bar: np.ndarray,
+    D_bar: np.ndarray,
+) -> np.ndarray:
+    """Eq. (5)-(6) of [Do2008] compiled: :func:`formation_ctrl.plants.ideal.vector_field`
+    of the team state (N, 5) under the torques (N, 2), the coefficients as
+    :class:`formation_ctrl.plants.ideal.TeamDynamics` holds them, with the same products
+    and sums in the same order (the cos, sin are libm's, numpy's may differ in the last
+    bit). Returns a new (N, 5) array, the right-hand side of a compiled integrator."""
+    n = state.shape[0]
+    out = np.empty((n, 5))
+    for i in range(n):
+        phi, v, w = state[i, 2], state[i, 3], state[i, 4]
+        h0, h1 = 0.5 * r[i] * tau[i, 0], 0.5 * r[i] * tau[i, 1]  # Bbar tau, eq. (6)
+        out[i, 0] = v * np.cos(phi)
+        out[i, 1] = v * np.sin(phi)
+        out[i, 2] = w
+        out[i, 3] = (
+            b[i] * c[i] * w * w - D_bar[i, 0, 0] * v - D_bar[i, 0, 1] * w + h0 + h1
+        ) / m11bar[i]
+        out[i, 4] = (
+            -(c[i] / b[i]) * w * v - D_bar[i, 1, 0] * v - D_bar[i, 1, 1] * w + (h0 - h1) / b[i]
+        ) / m22bar[i]
+    return out
