@@ -71,6 +71,11 @@ def run_continuous(
 
     def feedback(t: float, state: np.ndarray, aux: np.ndarray):
         monitor.signal(flag, t, samples)
+        if not (np.isfinite(state).all() and np.isfinite(aux).all()):
+            # a trial stage after a non-finite one: non-finite feedback, so that the solver
+            # rejects the step and shrinks it (integrate_closed_loop), as it did before the
+            # sensing of the observation refused non-finite positions
+            return np.full((n, 2), np.nan), np.full(aux.shape, np.nan)
         tick = control(t, state, aux.reshape(n, width))
         return tick.tau, face.state_rate().ravel()
 
