@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,6 +14,9 @@ from formation_ctrl.control import RobotDims, phi_II, phi_II_rate
 from formation_ctrl.controllers.do2008 import team_control
 from formation_ctrl.params import PAPER_ROBOT
 from formation_ctrl.plants.ideal import vector_field
+from formation_ctrl.recording.reader import read_recording
+from formation_ctrl.runner.run import run_scenario
+from formation_ctrl.scenario import load_scenario
 
 SEED = 0
 H = 1e-6  # [s]: along f the state moves by |f| H; |v_dot| reaches 1e4 here
@@ -166,3 +170,17 @@ def test_transient_is_reported_not_hidden(paper_run):
     assert peak[r.t > 45.0].max() < 1e3
     d22_hat = r.theta_hat[-1, :, 6]
     assert np.max(np.abs(d22_hat - PAPER_ROBOT.Theta[6])) > 10.0
+
+
+def test_the_runner_rejects_steps_through_non_finite_trial_states(tmp_path: Path) -> None:
+    """The runner's continuous run of Fig. 4 (scenarios/paper_fig4_ideal.yaml) over its
+    first 3 s: in the segment from t = 2 s DOP853 evaluates trial stages after a
+    non-finite one; their feedback is non-finite, so the step is rejected and shrunk, and
+    the run goes on (it stopped as failed there when the observation's sensing refused the
+    non-finite positions)."""
+    scenario = Path(__file__).resolve().parents[1] / "scenarios" / "paper_fig4_ideal.yaml"
+    out = run_scenario(load_scenario(scenario).resolve(horizon=3.0), tmp_path / "ideal.rrd")
+    assert out.status == "completed", out.reason
+    data = read_recording(out.path)
+    assert data.status == "completed" and data.time[-1] == pytest.approx(3.0)
+    assert np.isfinite(data.tau).all()

@@ -23,7 +23,8 @@ evaluations, not 15. Scalar ``rtol``, ``atol``; forward in time.
 Why not ``integrate(rhs, ...)``: numba lowers a compiled function passed as a value to a
 dynamic address and then refuses to cache the caller (and a closure over it hashes the
 function's per-process identity), so every process would recompile the integrator —
-12-20 s measured on the loaded 2-core machine, more than the run it serves.
+12-20 s measured on the loaded 2-core machine, more than the run it serves
+(docs/performance.md, the ideal run of Fig. 4).
 """
 
 from __future__ import annotations
@@ -46,7 +47,7 @@ ERROR_EXPONENT = -1.0 / (DOP853.error_estimator_order + 1)
 SAFETY, MIN_FACTOR, MAX_FACTOR = 0.9, 0.2, 10.0
 """The step-size control constants of ``scipy.integrate._ivp.rk``."""
 RTOL_MIN = 100 * np.finfo(float).eps
-"""scipy raises a smaller ``rtol`` to this (with a warning); so does :func:`dop853`."""
+"""scipy raises a smaller ``rtol`` to this (with a warning); :func:`dop853` too (silently)."""
 
 STATUS_FINISHED, STATUS_FAILED = 0, -1
 """``Dop853Result.status``: reached ``t_span[1]``; the step fell below ``10 ulp(t)``."""
