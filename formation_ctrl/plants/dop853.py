@@ -307,7 +307,7 @@ def _judge(run):
     h = fs[_H]
     scale = fs[_ATOL] + np.maximum(np.abs(y), np.abs(y_new)) * fs[_RTOL]
     err = _error_norm(K[: N_STAGES + 1], h, scale)
-    if err >= 1 or not err < 1:  # a NaN error rejects, as in scipy
+    if not err < 1:  # so that a NaN error rejects the step, as in scipy
         fs[_H_ABS] *= _max(MIN_FACTOR, SAFETY * err**ERROR_EXPONENT)
         iz[_REJECTED] = 1
         _attempt(run)
