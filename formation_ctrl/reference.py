@@ -17,12 +17,14 @@ from __future__ import annotations
 import inspect
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
-from scipy.interpolate import BSpline, PPoly, make_interp_spline
 
 from formation_ctrl.errors import ConfigError
+
+if TYPE_CHECKING:
+    from scipy.interpolate import BSpline
 
 
 @dataclass(frozen=True)
@@ -352,6 +354,8 @@ class WaypointSpline:
         else:
             natural = [(3, [0.0, 0.0]), (4, [0.0, 0.0])]
             bc = (natural, natural)
+        from scipy.interpolate import make_interp_spline  # not for argument parsing (--help)
+
         self._spline: BSpline = make_interp_spline(self.knot_times, P, k=5, bc_type=bc)
         self._dq = [self._spline.derivative(n) for n in (1, 2, 3)]
         self._build_tables()
@@ -364,6 +368,8 @@ class WaypointSpline:
 
     def _pieces(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Breakpoints and local power-basis coefficients of ``q_od_dot`` (x and y)."""
+        from scipy.interpolate import BSpline, PPoly
+
         spl = self._spline
         pp = [PPoly.from_spline(BSpline(spl.t, spl.c[:, i], spl.k)).derivative() for i in range(2)]
         x = pp[0].x

@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import argparse
 
-from formation_ctrl.controllers.registry import PYTHON, ControllerRef, kinds
 from formation_ctrl.errors import ConfigError
 
 
 def describe(kind: str, where: str) -> str:
     """``kind  where  summary``: the first line of its class's docstring, or why the
     class cannot be had."""
+    from formation_ctrl.controllers.registry import PYTHON, ControllerRef  # not for --help
+
     if kind == PYTHON:
         return f"{kind:<12} {where}: your own Controller subclass (docs/controllers.md)"
     try:
@@ -22,6 +23,8 @@ def describe(kind: str, where: str) -> str:
 
 
 def _controllers(args: argparse.Namespace) -> int:
+    from formation_ctrl.controllers.registry import kinds
+
     for kind, where in sorted(kinds().items()):
         print(describe(kind, where))
     return 0

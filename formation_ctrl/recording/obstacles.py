@@ -10,18 +10,24 @@ that :func:`world_from_info` gives ``read_recording`` the same
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-import rerun as rr
 
 from formation_ctrl.recording import layout
 from formation_ctrl.world import Boxes, Discs, StaticWorld
 from formation_ctrl.world.obstacles import OBSTACLE_HEIGHT
+
+if TYPE_CHECKING:
+    import rerun as rr
 
 _COLOR = [140, 115, 90, 255]
 
 
 def log_world(rec: rr.RecordingStream, world: StaticWorld) -> None:
     """Log ``world``'s obstacles, static, under ``/world/obstacles``."""
+    import rerun as rr  # not for read_recording (inspect, docs/performance.md)
+
     z = 0.5 * OBSTACLE_HEIGHT
     b, d = world.boxes, world.discs
     if len(b):

@@ -12,7 +12,6 @@ import numpy as np
 from formation_ctrl.errors import ConfigError
 from formation_ctrl.recording import layout
 from formation_ctrl.recording.compare import run_labels
-from formation_ctrl.world.geometry import box_corners
 
 if TYPE_CHECKING:
     from formation_ctrl.recording.reader import RecordingData
@@ -37,6 +36,8 @@ def _pyplot():
 def _draw_world(ax, world: StaticWorld) -> None:
     """The obstacles of ``world`` in the top view: rectangles and discs, filled."""
     from matplotlib.patches import Circle, Polygon
+
+    from formation_ctrl.world.geometry import box_corners  # not for argument parsing
 
     style = {"facecolor": "#8c735a", "edgecolor": "#5a4a3a", "alpha": 0.6, "lw": 0.8}
     b, d = world.boxes, world.discs

@@ -1,4 +1,10 @@
-"""Read a run's ``.rrd`` file back into numpy arrays, with ``rerun.chunk.RrdReader``.
+"""Read a run's ``.rrd`` file back into numpy arrays, with Rerun's RRD reader.
+
+The reader is ``rerun_bindings.RrdReaderInternal``, the native object that
+``rerun.chunk.RrdReader`` (and its store, stream and chunk) wrap one to one: importing
+``rerun.chunk`` imports all of ``rerun`` (its blueprint and archetype classes, ≈ 0.4 s
+CPU, half of ``formation-ctrl inspect``, docs/performance.md), the native module alone
+≈ 0.01 s. Rerun is pinned to one minor version in pyproject.toml, where that API holds.
 
 Everything comes from the recording itself (no side file): the static JSON at
 ``/meta/info`` and ``/meta/status``, the scenario text, and the time series under
@@ -15,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
-from rerun.chunk import RrdReader
+from rerun_bindings import RrdReaderInternal
 
 from formation_ctrl.errors import ConfigError
 from formation_ctrl.recording import layout
@@ -129,11 +135,11 @@ def _load(path: Path) -> tuple[dict[str, str], dict[str, _Column], list[Event]]:
     """Static texts by entity path, temporal numeric columns by entity path, events."""
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        reader = RrdReader(path)
+        reader = RrdReaderInternal(str(path))
     if any("no footer" in str(w.message) for w in caught):
         raise RecordingError(f"{path}: incomplete recording (no footer: truncated, or a run "
                              "still being written)")
-    recordings = reader.recordings()
+    recordings = [entry for entry in reader.store_entries() if entry.kind == "recording"]
     if not recordings:
         raise RecordingError(f"{path}: the file holds no recording")
     store = reader.store(store=recordings[0])
