@@ -1,5 +1,7 @@
-"""Start-up times of the ``formation-ctrl`` command, as a user meets them (wall clock, each
-in a fresh process; targets of issue 13, results in docs/performance.md):
+"""Start-up times of the ``formation-ctrl`` command, as a user meets them (wall clock and
+CPU time, user + system, each in a fresh process; targets of issue 13, results in
+docs/performance.md; on the shared machine the CPU time is the figure an idle machine's
+wall time comes close to):
 
 - ``formation-ctrl --help``                      (target <= 0.5 s)
 - ``formation-ctrl inspect FIG4.rrd``            (target <= 1.5 s; ``--fig4``, else skipped)
@@ -12,7 +14,7 @@ in a fresh process; targets of issue 13, results in docs/performance.md):
 
 Make FIG4.rrd with ``formation-ctrl run scenarios/paper_fig4_physical.yaml -o FIG4.rrd``.
 The best of ``--rounds`` is reported for the quick commands (the machine is shared); the
-cold run is run once (it is the slow one).
+cold run is run once (it is the slow one). Each figure ``X_s`` (wall) has its ``X_cpu_s``.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import shutil
 import subprocess
 import sys
@@ -33,10 +36,11 @@ EXE = [str(Path(sys.executable).with_name("formation-ctrl"))]
 _COMPILE_TIMES = """
 import io, json, sys, time, contextlib
 from numba.core import dispatcher
-compile_for_args, seconds, depth = dispatcher.Dispatcher._compile_for_args, {}, [0]
+compile_for_args, depth = dispatcher.Dispatcher._compile_for_args, [0]
+seconds, cpu_seconds = {}, {}
 def timed(self, *args, **kwargs):
     depth[0] += 1
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     try:
         return compile_for_args(self, *args, **kwargs)
     finally:
@@ -44,23 +48,32 @@ def timed(self, *args, **kwargs):
         if depth[0] == 0:  # the top-level call: its callees' compilation included
             name = f"{self.py_func.__module__}.{self.py_func.__qualname__}"
             seconds[name] = seconds.get(name, 0.0) + time.perf_counter() - start
+            cpu_seconds[name] = cpu_seconds.get(name, 0.0) + time.process_time() - cpu
 dispatcher.Dispatcher._compile_for_args = timed
 from formation_ctrl.cli import main
 with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
     code = main(["run", sys.argv[1], "-o", sys.argv[2], "--force"])
-print(json.dumps({"exit_code": code, "compile_s": seconds}))
+print(json.dumps({"exit_code": code, "compile_s": seconds, "compile_cpu_s": cpu_seconds}))
 """
 
 
-def _wall(command: list[str], env: dict[str, str] | None = None) -> float:
-    start = time.perf_counter()
-    subprocess.run(command, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                   env=env, cwd=ROOT)  # fmt: skip
-    return time.perf_counter() - start
+def _children_cpu() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)  # of the children waited for
+    return usage.ru_utime + usage.ru_stime
 
 
-def _best(command: list[str], rounds: int) -> float:
-    return min(_wall(command) for _ in range(rounds))
+def _timed(command: list[str], env: dict[str, str] | None = None, **kwargs):
+    """``(wall s, CPU s, completed process)`` of ``command`` run to its end."""
+    cpu, start = _children_cpu(), time.perf_counter()
+    done = subprocess.run(command, check=True, env=env, cwd=ROOT, **kwargs)
+    return time.perf_counter() - start, _children_cpu() - cpu, done
+
+
+def _best(command: list[str], rounds: int, env: dict[str, str] | None = None):
+    """The least wall and the least CPU time of ``rounds`` runs of ``command``."""
+    runs = [_timed(command, env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            for _ in range(rounds)]  # fmt: skip
+    return min(r[0] for r in runs), min(r[1] for r in runs)
 
 
 def main() -> int:
@@ -70,26 +83,29 @@ def main() -> int:
     parser.add_argument("--json", type=Path, help="also write the figures to this file")
     args = parser.parse_args()
     smoke = str(ROOT / "scenarios" / "smoke.yaml")
-    out: dict = {"help_s": _best([*EXE, "--help"], args.rounds)}
+    out: dict = {}
+    out["help_s"], out["help_cpu_s"] = _best([*EXE, "--help"], args.rounds)
     if args.fig4 is not None:
-        out["inspect_fig4_s"] = _best([*EXE, "inspect", str(args.fig4)], args.rounds)
+        inspect = [*EXE, "inspect", str(args.fig4)]
+        out["inspect_fig4_s"], out["inspect_fig4_cpu_s"] = _best(inspect, args.rounds)
     with tempfile.TemporaryDirectory(prefix="startup_") as tmp:
         env = {**os.environ, "NUMBA_CACHE_DIR": str(Path(tmp) / "numba")}
         rrd = str(Path(tmp) / "smoke.rrd")
-        start = time.perf_counter()
-        done = subprocess.run([sys.executable, "-c", _COMPILE_TIMES, smoke, rrd], env=env,
-                              cwd=ROOT, capture_output=True, text=True, check=True)  # fmt: skip
-        out["smoke_cold_s"] = time.perf_counter() - start
+        cold = [sys.executable, "-c", _COMPILE_TIMES, smoke, rrd]
+        wall, cpu, done = _timed(cold, env, capture_output=True, text=True)
+        out["smoke_cold_s"], out["smoke_cold_cpu_s"] = wall, cpu
         found = json.loads(done.stdout.strip().splitlines()[-1])
-        out["smoke_cold_compile_s"] = dict(sorted(found["compile_s"].items(),
-                                                  key=lambda kv: -kv[1]))  # fmt: skip
-        out["smoke_warm_s"] = min(_wall([*EXE, "run", smoke, "-o", rrd, "--force"], env)
-                                  for _ in range(args.rounds))  # fmt: skip
+        for key in ("compile_s", "compile_cpu_s"):
+            out[f"smoke_cold_{key}"] = dict(sorted(found[key].items(), key=lambda kv: -kv[1]))
+        warm = [*EXE, "run", smoke, "-o", rrd, "--force"]
+        out["smoke_warm_s"], out["smoke_warm_cpu_s"] = _best(warm, args.rounds, env)
         if args.fig4 is not None:
             copy = Path(tmp) / "fig4.rrd"
             shutil.copy(args.fig4, copy)
-            out["compact_fig4_s"] = _wall([sys.executable, "-m", "rerun_cli", "rrd", "optimize",
-                                           str(copy), "-o", str(copy) + ".out"])  # fmt: skip
+            optimize = [sys.executable, "-m", "rerun_cli", "rrd", "optimize", str(copy), "-o",
+                        str(copy) + ".out"]  # fmt: skip
+            out["compact_fig4_s"], out["compact_fig4_cpu_s"] = _best(optimize, 1)
+    out["load_average_1min"] = os.getloadavg()[0]
     for key, value in out.items():
         if isinstance(value, dict):
             print(f"{key}:")

@@ -18,6 +18,14 @@ from numba.core.dispatcher import Dispatcher
 jit = numba.njit(cache=True, error_model="numpy")
 """The decorator of every compiled function here."""
 
+
+def jit_typed(signature: str):
+    """:data:`jit` for exactly one ``signature``, compiled when the module is imported (or
+    loaded from the cache): for a function that numba would otherwise compile once per way
+    its callers' arguments are typed (``_ipow(x, 3)`` and ``_ipow(x, n)``: a ``Literal[int]``
+    and an ``int64``, the same code compiled twice on a first run, docs/performance.md)."""
+    return numba.njit(signature, cache=True, error_model="numpy")
+
 LAW_MODULES = (
     "formation_ctrl.control.kernel",
     "formation_ctrl.control.kernel_math",

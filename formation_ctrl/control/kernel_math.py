@@ -30,7 +30,7 @@ import numpy as np
 
 from formation_ctrl.control.psi import PSI_NAMES
 from formation_ctrl.control.trig import _COEFFS, SERIES_BELOW
-from formation_ctrl.jit import jit
+from formation_ctrl.jit import jit, jit_typed
 
 PSI_ARCTAN = PSI_NAMES.index("arctan")
 """Code of psi = arctan for :func:`psi_derivs`."""
@@ -40,7 +40,7 @@ PSI_TANH = PSI_NAMES.index("tanh")
 _TRIG = np.ascontiguousarray(_COEFFS[:, :, 0])  # (4, n_terms): trig's own coefficients
 
 
-@jit
+@jit_typed("float64(float64, int64)")
 def _ipow(x: float, n: int) -> float:
     """``x^n`` for an integer ``n >= 0`` as numpy's ``x**n`` computes it: the C library's
     ``pow`` (numpy's shortcuts for n = 0, 1, 2 give the same numbers: pow is exact there)."""
