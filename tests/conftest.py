@@ -57,10 +57,16 @@ def small_tmpfs(tmp_path: Path) -> Iterator[Callable[[str], contextlib.AbstractC
     yield lambda options: _mounted(tmp_path, options)
 
 
+PROGRESS = ("formation-ctrl: simulated ", "formation-ctrl: compiling the control law",
+            "formation-ctrl: compiled: ")
+"""How the lines of a run's progress report on stderr begin (formation_ctrl.progress)."""
+
+
 def one_line_error(code: int, err: str, expected_code: int = 2) -> str:
-    """The single stderr line of a refused command (asserted: exit code, one line, no
+    """The single stderr line of a refused command, or of a run that went wrong after its
+    progress report (asserted: exit code, one line besides the progress lines, no
     traceback)."""
-    lines = [line for line in err.splitlines() if line.strip()]
+    lines = [line for line in err.splitlines() if line.strip() and not line.startswith(PROGRESS)]
     assert code == expected_code, err
     assert "Traceback" not in err and len(lines) == 1, err
     assert lines[0].startswith("formation-ctrl: "), lines[0]

@@ -1,4 +1,10 @@
-"""Read a run's ``.rrd`` file back into numpy arrays, with ``rerun.chunk.RrdReader``.
+"""Read a run's ``.rrd`` file back into numpy arrays, with Rerun's RRD reader.
+
+The reader is ``rerun_bindings.RrdReaderInternal``, the native object that
+``rerun.chunk.RrdReader`` (and its store, stream and chunk) wrap one to one: importing
+``rerun.chunk`` imports all of ``rerun`` (its blueprint and archetype classes, ≈ 0.4 s
+CPU, half of ``formation-ctrl inspect``, docs/performance.md), the native module alone
+≈ 0.01 s. Rerun is pinned to one minor version in pyproject.toml, where that API holds.
 
 Everything comes from the recording itself (no side file): the static JSON at
 ``/meta/info`` and ``/meta/status``, the scenario text, and the time series under
@@ -18,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
-from rerun.chunk import RrdReader
+from rerun_bindings import RrdReaderInternal
 
 from formation_ctrl.errors import ConfigError
 from formation_ctrl.recording import layout
@@ -130,7 +136,7 @@ def _list_values(column: pa.Array, width: int | None) -> np.ndarray:
 
 
 @contextmanager
-def _reader(path: Path) -> Iterator[tuple[RrdReader, bool]]:
+def _reader(path: Path) -> Iterator[tuple[RrdReaderInternal, bool]]:
     """Rerun's reader of ``path`` and whether the file ends with its footer (reads the
     footer only: ≈ 0.5 ms whatever the size). Rerun takes UTF-8 paths only: a path that
     is not (a non-UTF-8 file name) is opened here and given as ``/proc/self/fd/N``."""
@@ -144,7 +150,7 @@ def _reader(path: Path) -> Iterator[tuple[RrdReader, bool]]:
     try:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            reader = RrdReader(name)
+            reader = RrdReaderInternal(name)
         yield reader, not any("no footer" in str(w.message) for w in caught)
     finally:
         if fd is not None:
@@ -168,12 +174,12 @@ def _load(path: Path) -> tuple[dict[str, str], dict[str, _Column], list[Event]]:
 
 
 def _contents(
-    path: Path, reader: RrdReader, complete: bool
+    path: Path, reader: RrdReaderInternal, complete: bool
 ) -> tuple[dict[str, str], dict[str, _Column], list[Event]]:
     if not complete:
         raise RecordingError(f"{path}: incomplete recording (no footer: truncated, or a run "
                              "still being written)")
-    recordings = reader.recordings()
+    recordings = [entry for entry in reader.store_entries() if entry.kind == "recording"]
     if not recordings:
         raise RecordingError(f"{path}: the file holds no recording")
     store = reader.store(store=recordings[0])
