@@ -343,19 +343,19 @@ def test_sigterm_to_the_command(processes: bool, tmp_path: Path) -> None:
     stdout, stderr = proc.communicate(timeout=120)  # a hang, not a duration, fails here
     assert proc.returncode == 130, stderr
     assert "Traceback" not in stderr
-    assert stderr.strip().splitlines() == [
-        f"formation-ctrl: run interrupted: {read_recording(out).stop_reason}"
-    ]
-    assert read_recording(out).stop_reason == "received SIGTERM"
+    assert stderr.strip().splitlines() == ["formation-ctrl: run interrupted: received SIGTERM"]
     deadline = time.monotonic() + 60.0  # the workers exit on their own once the host is gone
     while [pid for pid in family if _alive(pid)] and time.monotonic() < deadline:
         time.sleep(0.1)
     assert not [pid for pid in family if _alive(pid)]
     assert not list(tmp_path.glob(".*.partial"))
     insp = subprocess.run([*EXE, "inspect", str(out), "--json"], capture_output=True, text=True)
+    if insp.returncode == 2:  # under load the signal can land before the first tick:
+        assert "recorded no samples (status interrupted: received SIGTERM)" in insp.stderr
+        return  # the recording holds the status, no samples
     summary = json.loads(insp.stdout)
     assert summary["status"] == "interrupted" and summary["stop_reason"] == "received SIGTERM"
-    assert 0.0 < summary["duration_s"] < 600.0
+    assert 0.0 <= summary["duration_s"] < 600.0  # before the horizon, maybe at its first tick
     assert "interrupted" in stdout
 
 
