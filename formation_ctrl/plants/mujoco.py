@@ -344,8 +344,6 @@ class WorldPlant:
         """The warning watch of the current ``data`` (a new one if ``data`` was replaced)."""
         if self._watch.data is not self.data:
             self._watch = WarningsRaised(self.data)
-        obstacles = geom_obstacles(self.model)
-        self._geom_obstacle = obstacles if np.any(obstacles >= 0) else None
         return self._watch
 
 
