@@ -332,9 +332,11 @@ class Workspace:
     allocations and conversions per call of a fresh evaluation. :meth:`stage_one` and
     :meth:`stage_two` take and return what :func:`stage_one` and :func:`stage_two` do; the
     returned arrays are this workspace's, overwritten by its next call (copy what you
-    keep). The gains ``k, L, Gamma, r, b`` are copied in once while the same arrays are
-    passed, and Stage II reuses Stage I's reference vector for the same sample: change
-    neither in place between calls."""
+    keep). The gains ``k, L, Gamma, r, b``, the offsets and the pair constants ``nb.a, nb.b``
+    are copied in once while the same arrays are passed; Stage II reuses Stage I's
+    reference vector for the same sample, and its ``vel`` and ``nb.mask`` for the same
+    ``vel`` and ``nb`` after this workspace's own Stage I: change none of them in place
+    between calls."""
 
     def __init__(self, M: int, K: int) -> None:
         self.M, self.K = M, K
@@ -362,6 +364,8 @@ class Workspace:
         self._law: tuple[np.ndarray, ...] = ()
         self._law_of: tuple[object, ...] = ()  # the arrays self._law holds copies of
         self._ref: ReferenceSample | None = None  # whose vector self.refv holds
+        self._constants_of: tuple[object, ...] = ()  # the offset, a, b self holds copies of
+        self._one_of: tuple[object, ...] = (None, None)  # vel, nb of the last Stage I
 
     def _stage_two_arrays(self, n_theta: int) -> StageTwo:
         if self.two is None or self.two.theta_hat_dot.shape[1] != n_theta:
@@ -393,10 +397,17 @@ class Workspace:
                 f"compiled kernel: implements the polynomial bump and psi arctan/tanh, not "
                 f"{bump!r} with psi {psi.name!r}"
             )
-        for dst, src in ((self.pose, pose), (self.vel, vel), (self.offset, offset),
-                         (self.mask, nb.mask), (self.nq, nb.q), (self.nphi, nb.phi),
-                         (self.nv, nb.v), (self.na, nb.a), (self.nb, nb.b)):  # fmt: skip
+        ins = [(self.pose, pose), (self.vel, vel), (self.mask, nb.mask), (self.nq, nb.q),
+               (self.nphi, nb.phi), (self.nv, nb.v)]  # fmt: skip
+        constants = (offset, nb.a, nb.b)
+        if any(x is not y for x, y in zip(constants, self._constants_of, strict=False)) or (
+            not self._constants_of
+        ):  # the offsets and a_ij, b_ij: once, while the same arrays are passed
+            ins += [(self.offset, offset), (self.na, nb.a), (self.nb, nb.b)]
+            self._constants_of = constants
+        for dst, src in ins:
             np.copyto(dst, src, casting="unsafe")
+        self._one_of = (vel, nb)  # Stage II of the same tick finds them in place
         self.refv[:] = ref_vector(ref)
         self._ref = ref  # Stage II of the same tick reuses its vector
         p = self.pairs
@@ -426,9 +437,11 @@ class Workspace:
         """As :func:`stage_two`, into this workspace (``s1`` may be its own)."""
         two = self._stage_two_arrays(np.shape(theta_hat)[1])
         ins = [
-            (self.vel, vel), (self.mask, nb.mask), (self.nw, nb.w), (self.av_j, heard.alpha_v),
-            (self.avd_j, heard.alpha_v_dot), (self.c_j, heard.c), (self.theta_hat, theta_hat),
+            (self.nw, nb.w), (self.av_j, heard.alpha_v), (self.avd_j, heard.alpha_v_dot),
+            (self.c_j, heard.c), (self.theta_hat, theta_hat),
         ]  # fmt: skip
+        if s1 is not self.one or self._one_of[0] is not vel or self._one_of[1] is not nb:
+            ins += [(self.vel, vel), (self.mask, nb.mask)]
         law = (k, L, Gamma, r, b)
         if any(x is not y for x, y in zip(law, self._law_of, strict=False)) or not self._law_of:
             ins += list(zip(self._law, law, strict=True))  # the gains: once, while the same

@@ -25,14 +25,36 @@ from formation_ctrl.controllers.base import (
     TeamMessages,
     TeamObservation,
 )
+from formation_ctrl.jit import jit
 
 
 def route(index: np.ndarray, sent: np.ndarray) -> TeamMessages:
     """Exchange 2: slot ``(i, k)`` gets robot ``index[i, k]``'s broadcast ``sent`` (N, m);
-    padded slots (-1) get zeros, never another robot's values."""
-    mask = index >= 0
-    data = np.where(mask[..., None], sent[np.where(mask, index, 0)], 0.0)
+    padded slots (-1) get zeros, never another robot's values. IndexError for a sender
+    that ``sent`` has no row of. One compiled pass over the slots (the runner calls it
+    every tick, docs/performance.md)."""
+    index = np.ascontiguousarray(index)
+    sent = np.ascontiguousarray(sent, dtype=float)
+    if sent.ndim != 2:
+        raise ValueError(f"route: broadcasts must have shape (N, m), got {sent.shape}")
+    data = np.empty((*index.shape, sent.shape[1]))
+    _route_into(index, sent, data)
     return TeamMessages(index=index, data=data)
+
+
+@jit
+def _route_into(index, sent, data):  # fmt: skip
+    """``data[i, k] = sent[index[i, k]]`` on real slots, zeros on padding (index < 0)."""
+    n = sent.shape[0]
+    for i in range(index.shape[0]):
+        for k in range(index.shape[1]):
+            j = index[i, k]
+            if j < 0:
+                data[i, k, :] = 0.0
+            elif j >= n:
+                raise IndexError("route: a slot names a sender without a broadcast")
+            else:
+                data[i, k, :] = sent[j, :]
 
 
 def exchange(team: TeamController, obs: TeamObservation) -> np.ndarray:
