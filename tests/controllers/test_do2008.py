@@ -102,6 +102,10 @@ def test_team_face_equals_per_robot_face_bit_for_bit(backend):
     for tick in range(2):
         tau = exchange(team, obs)
         series = team.series()
+        # phi_e is phi_ie of eq. (15): the heading less alpha_phi, never wrapped
+        np.testing.assert_array_equal(
+            series["phi_e"][:, 0], snap.pose[:, 2] - series["alpha"][:, 0]
+        )
         if tick:
             sent = np.array([c.broadcast(_observation(snap, nbr, i)) for i, c in enumerate(ctrls)])
             for i, c in enumerate(ctrls):
@@ -112,7 +116,7 @@ def test_team_face_equals_per_robot_face_bit_for_bit(backend):
         for i, c in enumerate(ctrls):
             for name, value in c.series().items():
                 np.testing.assert_array_equal(value, series[name][i], err_msg=name)
-    assert set(series) == {"theta_hat", "alpha"}
+    assert set(series) == {"theta_hat", "alpha", "phi_e"}
 
 
 def test_robot_hearing_more_robots_than_its_band_changes_nothing():
