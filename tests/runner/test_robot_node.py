@@ -102,3 +102,16 @@ def test_messages_of_padding_are_zeros_never_another_robots():
     msgs = route(index, np.array([[np.nan, np.inf], [2.0, 3.0]]))
     np.testing.assert_array_equal(msgs.data, [[[2.0, 3.0], [0.0, 0.0]], [[0.0, 0.0], [0.0, 0.0]]])
     assert isinstance(msgs, TeamMessages)
+
+
+def test_route_gives_each_slot_its_senders_broadcast_and_refuses_unknown_senders():
+    """The compiled exchange 2 equals the gather it replaced, and a slot naming a robot
+    without a broadcast is an IndexError (never a read past the array)."""
+    rng = np.random.default_rng(3)
+    sent = rng.normal(size=(5, 4))
+    index = np.array([[1, 2, -1], [0, -1, -1], [4, 3, 2], [-1, -1, -1], [0, 1, 2]])
+    mask = index >= 0
+    expected = np.where(mask[..., None], sent[np.where(mask, index, 0)], 0.0)
+    np.testing.assert_array_equal(route(index, sent).data, expected)
+    with pytest.raises(IndexError, match="sender without a broadcast"):
+        route(np.array([[5, -1]]), sent)
