@@ -24,6 +24,7 @@ from typing import Literal
 from urllib.parse import quote, urlsplit
 
 from formation_ctrl.errors import ConfigError
+from formation_ctrl.signals import noted
 
 DEFAULT_URL = "rerun+http://127.0.0.1:9876/proxy"
 """Where Rerun's SDKs connect by default (``rr.GrpcSink()``, ``rr.connect_grpc()``)."""
@@ -158,7 +159,10 @@ class LiveSession:
             if wait:
                 print(f"formation-ctrl: the run is done; still serving it at {self.view.web_url}"
                       " - Ctrl-C to stop", file=sys.stderr, flush=True)  # fmt: skip
-                self._server.wait()
+                # a stop signal here ends the serving the user waits for, not the command:
+                # it is noted here, not by the command's handler (the run's status stands)
+                with noted(interrupt=True):
+                    self._server.wait()
         except KeyboardInterrupt:
             pass
         finally:
