@@ -82,7 +82,7 @@ CONFIGS: dict[str, dict] = {
     "gentle_1ms_true_frozen": GENTLE | MS1 | TRUE_FROZEN,
     "gentle_2ms_true_frozen": GENTLE | TRUE_FROZEN,
     "gentle_2ms_antiwindup_proj": GENTLE | ANTI_WINDUP | PROJECTION,
-    # the paper's free gains varied (a named choice, equations.md §8) on the ring start
+    # the paper's free gains varied (a named choice, derivation.md §8) on the ring start
     "gentle_2ms_antiwindup_proj_k0_0.05": GENTLE | ANTI_WINDUP | PROJECTION | {"gains.k0": 0.05},
     "gentle_2ms_antiwindup_proj_k_1": GENTLE | ANTI_WINDUP | PROJECTION | {"gains.k": 1.0},
     "gentle_2ms_antiwindup_proj_L_1": GENTLE | ANTI_WINDUP | PROJECTION | {"gains.L": 1.0},

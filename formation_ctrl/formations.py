@@ -39,5 +39,5 @@ def random_headings(n: int, seed: int) -> np.ndarray:
 
 
 def headings_near(phi: np.ndarray, centre: np.ndarray) -> np.ndarray:
-    """Represent each heading within (centre - pi, centre + pi] (equations.md §3 [choice])."""
+    """Represent each heading within (centre - pi, centre + pi] (derivation.md §3 [choice])."""
     return centre - np.remainder(centre - phi + np.pi, 2.0 * np.pi) + np.pi

@@ -78,7 +78,7 @@ class DiffDriveParams:
 
     @property
     def Theta(self) -> np.ndarray:
-        """The true parameter vector of equations.md §5 (8 terms).
+        """The true parameter vector of derivation.md §5 (8 terms).
 
         [b c, d11bar, d12bar, m11bar, c/b, d21bar, d22bar, m22bar].
         """

@@ -22,10 +22,10 @@ from formation_ctrl.jit import jit
 
 @dataclass(frozen=True)
 class AdaptationOptions:
-    """How the estimate theta_hat is updated (equations.md §8 lists why these exist).
+    """How the estimate theta_hat is updated (derivation.md §8 lists why these exist).
 
     ``enabled=False`` freezes theta_hat at its initial value (with theta_hat(0) = Theta:
-    the control experiment of equations.md §8). ``freeze_while_saturated`` pauses (46) for
+    the control experiment of derivation.md §8). ``freeze_while_saturated`` pauses (46) for
     a robot whose torque was limited this tick (anti-windup). ``lower``/``upper`` (8,):
     bounds of a projection: the rate is cut so that theta_hat never leaves the box.
     """

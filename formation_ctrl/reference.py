@@ -1,7 +1,7 @@
 """Common reference trajectories q_od(t) of [Do2008], eq. (8)-(9), with exact derivatives.
 
 The law needs ``q_od`` and its time derivatives up to the third, and ``phi_od``, ``u_od``
-with their first two time derivatives (equations.md §0):
+with their first two time derivatives (derivation.md §0):
 ``q_od_dot = u_od e_par``, ``q_od_ddot = u_od_dot e_par + u_od phi_od_dot e_perp``,
 ``e_par = [cos phi_od, sin phi_od]``, ``e_perp = [-sin phi_od, cos phi_od]``.
 Every curve here gives them exactly: closed form, or the exact derivatives of a
@@ -60,7 +60,7 @@ class ReferenceSample:
 
     @cached_property
     def q_od_dddot(self) -> np.ndarray:
-        """Third time derivative of eq. (8)'s q_od [m/s^3] (equations.md §0).
+        """Third time derivative of eq. (8)'s q_od [m/s^3] (derivation.md §0).
 
         ``(u_od_ddot - u_od phi_od_dot^2) e_par
         + (2 u_od_dot phi_od_dot + u_od phi_od_ddot) e_perp``.
@@ -81,7 +81,7 @@ def q_od_dddot_of(
     u_od_dot: float,
     u_od_ddot: float,
 ) -> np.ndarray:
-    """Third time derivative of eq. (8)'s q_od [m/s^3] (equations.md §0) from the heading's
+    """Third time derivative of eq. (8)'s q_od [m/s^3] (derivation.md §0) from the heading's
     cosine and sine and the reference's scalar rates:
     ``(u_od_ddot - u_od phi_od_dot^2) e_par + (2 u_od_dot phi_od_dot + u_od phi_od_ddot)
     e_perp``, ``e_par = [cos, sin]``, ``e_perp = [-sin, cos]``."""

@@ -2,7 +2,7 @@
 # integrated with an adaptive solver under continuous-time control and unlimited torque,
 # i.e. the setting in which Theorem 1 holds. Identical to paper_fig4.yaml except for the
 # plant; `formation-ctrl run scenarios/paper_fig4.yaml --plant ideal` gives the same run.
-# Expect torque peaks of order 1e8 N m in the first milliseconds (equations.md §8).
+# Expect torque peaks of order 1e8 N m in the first milliseconds (derivation.md §8).
 name: paper_fig4_ideal
 description: >
   Section V of [Do2008] on the ideal plant (eq. 5), continuous-time control, unlimited torque.

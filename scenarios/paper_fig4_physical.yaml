@@ -9,7 +9,7 @@
 #     7.4 m apart, outside the sensing band b_ij = 5 m), instead of the paper's two rings
 #     of 9 m and 5 m, from which the inner robots must cross the team. Headings drawn
 #     from the seed as in the paper and represented within pi of alpha_phi_i(t0)
-#     (headings.mode: near_alpha_phi, equations.md §3). On MuJoCo no option below makes
+#     (headings.mode: near_alpha_phi, derivation.md §3). On MuJoCo no option below makes
 #     the ring start work (docs/paper_on_physics.md: every ring variant collides with the
 #     barrier a_ij within 2.4 s, whatever the adaptation setting, period or gains).
 #  2. ACTUATOR (torque_limit): 300 N m per wheel, the model's actuator range (about 1.5 x

@@ -13,7 +13,7 @@ import numpy as np
 
 
 def beta_scalar(s: float, A: float, B: float, p: int) -> tuple[float, float, float, float]:
-    """equations.md §1-§2 for the polynomial bump: (beta, beta', beta'', beta''')."""
+    """derivation.md §1-§2 for the polynomial bump: (beta, beta', beta'', beta''')."""
     if s >= B:
         return 0.0, 0.0, 0.0, 0.0
     assert s > A, "collision in a reference snapshot"
@@ -44,7 +44,7 @@ def psi_scalar(name: str, x: float) -> tuple[float, float, float]:
 
 
 def trig_scalar(x: float) -> tuple[float, float, float, float]:
-    """s, c, s', c' of equations.md §3 (series below 1e-2, closed forms above)."""
+    """s, c, s', c' of derivation.md §3 (series below 1e-2, closed forms above)."""
     if abs(x) < 1e-2:
         x2 = x * x
         return (

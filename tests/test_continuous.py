@@ -149,7 +149,7 @@ def test_lyapunov_never_increases_over_the_first_20_s(paper_run):
     V = r.phi_II[first]
     assert np.all(np.diff(V) <= 1e-6 * V[0])
     # it falls, but stays high: the estimate-error term Theta_tilde^T Gamma^-1 Theta_tilde / 2
-    # keeps most of it once theta_hat has been thrown off Theta (equations.md §8)
+    # keeps most of it once theta_hat has been thrown off Theta (derivation.md §8)
     assert V[-1] < 0.9 * V[0]
 
 
@@ -163,7 +163,7 @@ def test_lyapunov_rate_matches_eq_48_along_the_run(paper_run):
 
 
 def test_transient_is_reported_not_hidden(paper_run):
-    """equations.md §8: torque peaks ~1e8 N m in the first ms, theta_hat thrown off Theta."""
+    """derivation.md §8: torque peaks ~1e8 N m in the first ms, theta_hat thrown off Theta."""
     r = paper_run
     peak = np.abs(r.tau).max(axis=(1, 2))
     assert peak.max() > 1e7 and r.t[np.argmax(peak)] < 0.005

@@ -29,7 +29,7 @@ def fd5(f, x, e):
 @settings(max_examples=50, deadline=None)
 @given(a=a_vals, w=widths, extra=st.floats(0.0, 1e6), angle=st.floats(-4.0, 4.0))
 def test_property_3_zero_at_and_beyond_b(bump, a, w, extra, angle):
-    """3) beta = beta' = beta'' = beta''' = 0 if |q_ij| >= b_ij (equations.md §2)."""
+    """3) beta = beta' = beta'' = beta''' = 0 if |q_ij| >= b_ij (derivation.md §2)."""
     b = a + w
     r = b + extra
     q = r * np.array([np.cos(angle), np.sin(angle)])
@@ -145,7 +145,7 @@ def test_derivatives_match_finite_differences_in_s(bump, a, w, frac):
 
 
 def _exact_beta(s: Fraction, A: float, B: float, p: int) -> list[Fraction]:
-    """Eq. (22) and the derivative formulas of equations.md §2 in exact rational arithmetic."""
+    """Eq. (22) and the derivative formulas of derivation.md §2 in exact rational arithmetic."""
     s, A, B = Fraction(s), Fraction(A), Fraction(B)
     L = B - A
     t = (s - A) / L
@@ -185,7 +185,7 @@ def test_exact_values_near_the_barrier(p, gap):
 
 @pytest.mark.parametrize("bump", BUMPS, ids=IDS)
 def test_ratio_form_equals_paper_form(bump):
-    """The once-dividing forms equal (22) and the formulas of equations.md §2 as written
+    """The once-dividing forms equal (22) and the formulas of derivation.md §2 as written
     (with the directly evaluated 1 - h)."""
     A, B = 0.5 * 3.6**2, 0.5 * 5.0**2
     s = np.linspace(A + 0.01, B - 1e-3, 200)

@@ -1,4 +1,4 @@
-"""Common reference curves, eq. (8)-(9) of [Do2008] and equations.md §0."""
+"""Common reference curves, eq. (8)-(9) of [Do2008] and derivation.md §0."""
 
 from __future__ import annotations
 

@@ -110,7 +110,7 @@ def test_same_seed_same_run(tmp_path: Path) -> None:
 
 
 def test_literal_paper_run_on_mujoco_stops_cleanly_and_says_why(tmp_path: Path) -> None:
-    """equations.md §8: the law taken literally on physics fails; the run stops at the
+    """derivation.md §8: the law taken literally on physics fails; the run stops at the
     first non-finite torque or state with a valid recording that names the reason."""
     sc = load_scenario(SCENARIOS / "paper_fig4.yaml").resolve(horizon=4.0)
     out = tmp_path / "literal.rrd"

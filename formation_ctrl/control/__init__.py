@@ -3,7 +3,7 @@
 :mod:`.stage_one` and :mod:`.stage_two` are the law's two stages in numpy (the readable
 reference), :mod:`.kernel` the same stages compiled (numba); :mod:`.lyapunov` holds eq.
 (44), (48). The controller that runs them, orchestrating the two exchanges of
-equations.md §6 once, is the ``do2008`` plug-in (:mod:`formation_ctrl.controllers.do2008`).
+derivation.md §6 once, is the ``do2008`` plug-in (:mod:`formation_ctrl.controllers.do2008`).
 This package never imports a simulator, a recorder or the CLI.
 """
 

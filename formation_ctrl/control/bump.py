@@ -13,7 +13,7 @@ Two choices of ``f`` (eq. 14):
 
 Both return ``h`` *and* ``1 - h`` evaluated directly (never one from the other by a
 subtraction that cancels): near ``a`` the collision potential (22) divides by ``1 - h``,
-which is then ~ t^(p+1) and would lose all its digits (equations.md §1).
+which is then ~ t^(p+1) and would lose all its digits (derivation.md §1).
 
 Every function is elementwise over numpy arrays; ``x``, ``a``, ``b`` broadcast together.
 """
@@ -44,7 +44,7 @@ def _broadcast(x, a, b) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 class PolynomialBump:
     """Lemma 1 of [Do2008] with ``f(y) = y^p`` (eq. 14): a p times differentiable bump.
 
-    Closed form (equations.md §1), ``t = clip((x - a)/(b - a), 0, 1)``, ``L = b - a``,
+    Closed form (derivation.md §1), ``t = clip((x - a)/(b - a), 0, 1)``, ``L = b - a``,
     ``K = (2p+1)!/(p!)^2``, ``P(t) = t^p (1-t)^p``:
 
     * ``1 - h = I_t(p+1, p+1) = sum_{j=p+1}^{2p+1} C(2p+1, j) t^j (1-t)^(2p+1-j)`` and

@@ -18,7 +18,7 @@ from formation_ctrl.control.psi import make_psi
 from formation_ctrl.errors import ConfigError, FormationCtrlError
 
 N_THETA = 8
-"""Length of Theta_i (equations.md §5)."""
+"""Length of Theta_i (derivation.md §5)."""
 
 
 def _finite(name: str, value: Any) -> np.ndarray:

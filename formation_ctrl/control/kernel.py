@@ -136,7 +136,7 @@ def _stage_one_rows(
             qz = dx * zx + dy * zy
             D0 += b2 * qz * dx + b1 * zx
             D1 += b2 * qz * dy + b1 * zy
-        for d in range(2):  # eq. (24), psi (25), D_vartheta Omega and u (equations.md §4)
+        for d in range(2):  # eq. (24), psi (25), D_vartheta Omega and u (derivation.md §4)
             q_id = refv[_Q_OD + d] + offset[i, d]
             Om = (qx if d == 0 else qy) - q_id + (S0 if d == 0 else S1)
             Omega[i, d] = Om
@@ -225,7 +225,7 @@ def _stage_two_rows(
             xq = b2 * (xx * qx + xy * qy)
             X0 += b1 * xx + xq * qx
             X1 += b1 * xy + xq * qy
-        W[0] = nux - refv[_Q_OD_DOT] + S0  # W = D_nu Omega_i (equations.md §4)
+        W[0] = nux - refv[_Q_OD_DOT] + S0  # W = D_nu Omega_i (derivation.md §4)
         W[1] = nuy - refv[_Q_OD_DOT + 1] + S1
         W_dot[0] = ndx - refv[_Q_OD_DDOT] + T0
         W_dot[1] = ndy - refv[_Q_OD_DDOT + 1] + T1

@@ -18,7 +18,7 @@ import numpy as np
 
 @dataclass(frozen=True)
 class Neighbours:
-    """The neighbours' exchange-1 data (equations.md §6) in the padded layout.
+    """The neighbours' exchange-1 data (derivation.md §6) in the padded layout.
 
     ``mask`` (M, K) bool; ``q`` (M, K, 2) positions of P0 [m]; ``phi`` (M, K) headings
     [rad]; ``v``, ``w`` (M, K) [m/s, rad/s]; ``a``, ``b`` (M, K): ``a_ij, b_ij`` of eq. (22)

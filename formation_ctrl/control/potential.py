@@ -2,7 +2,7 @@
 
 ``beta_ij = h / (1 - h)``, ``h = h(s, A, B)`` (eq. 22) with ``s = |q_ij|^2/2``,
 ``A = a_ij^2/2``, ``B = b_ij^2/2``; primes are derivatives with respect to s
-(equations.md §2, property 3 of (21) as corrected there).
+(derivation.md §2, property 3 of (21) as corrected there).
 
 With the ratios ``r_k = h^(k) / (1 - h)`` the derivatives read
 

@@ -3,7 +3,7 @@
 ``u_i = -k0 u_od^2 Psi(Omega_i) + q_od_dot`` (eq. 25) applies psi elementwise. psi must be
 odd, bounded by ``rho_1``, increasing, with ``psi(0) = 0`` and ``psi'(0) = 1``, and at least
 three times differentiable; the paper names ``arctan`` and ``tanh``. The law needs psi,
-psi' and psi'' (equations.md §4).
+psi' and psi'' (derivation.md §4).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Stage I of [Do2008] (eq. 15-42, equations.md §3-§4): virtual controls and their rates.
+"""Stage I of [Do2008] (eq. 15-42, derivation.md §3-§4): virtual controls and their rates.
 
 Robot quantities have the robot on axis 0 (M robots), neighbour quantities the padded
 (M, K) layout of :mod:`formation_ctrl.control.neighbours`. Everything here is what robot i
@@ -50,7 +50,7 @@ def pair_terms(q: np.ndarray, nb: Neighbours, bump: object) -> PairTerms:
 def D_Omega(
     z_i: np.ndarray, z_ij: np.ndarray, pairs: PairTerms, q_od_dot: np.ndarray
 ) -> np.ndarray:
-    """Rate of eq. (24) along a velocity field z (equations.md §4) [m/s], (M, 2).
+    """Rate of eq. (24) along a velocity field z (derivation.md §4) [m/s], (M, 2).
 
     ``D_z Omega_i = (z_i - q_od_dot) + sum_j [beta''_ij (q_ij . z_ij) q_ij + beta'_ij z_ij]``.
     """
@@ -62,7 +62,7 @@ def D_Omega(
 def D_u(
     DOmega: np.ndarray, Psi: np.ndarray, Psi1: np.ndarray, ref: ReferenceSample, k0: float
 ) -> np.ndarray:
-    """Rate of eq. (25) along a velocity field (equations.md §4) [m/s^2], (M, 2).
+    """Rate of eq. (25) along a velocity field (derivation.md §4) [m/s^2], (M, 2).
 
     ``D_z u_i = -k0 [2 u_od u_od_dot Psi + u_od^2 Psi'(Omega_i) . D_z Omega_i] + q_od_ddot``.
     """
@@ -80,7 +80,7 @@ class StageOne:
     and ``heading_j`` (M, K, 2) the neighbours'; ``vartheta_ij`` (M, K, 2) differences of
     the actual velocities; ``Omega_dot, u_dot`` (M, 2), ``alpha_phi_dot, alpha_v_dot`` (M,):
     rates along the actual motion (eq. 42); ``g`` (M, 2) = d alpha_phi_i / d Omega_i;
-    ``c`` (M, 2) = ``phi_ie g_i``, the third value of exchange 2 (equations.md §6).
+    ``c`` (M, 2) = ``phi_ie g_i``, the third value of exchange 2 (derivation.md §6).
     """
 
     pairs: PairTerms
@@ -110,7 +110,7 @@ def Omega_i(q: np.ndarray, q_id: np.ndarray, pairs: PairTerms) -> np.ndarray:
 
 
 def virtual_controls(u: np.ndarray, ref: ReferenceSample) -> tuple[np.ndarray, np.ndarray]:
-    """Eq. (30) of [Do2008] (with the errata of equations.md §3): ``(alpha_phi, alpha_v)``.
+    """Eq. (30) of [Do2008] (with the errata of derivation.md §3): ``(alpha_phi, alpha_v)``.
 
     ``alpha_phi = phi_od + atan2(e_perp . u, e_par . u)`` (within pi/2 of phi_od under
     condition (26)) [rad], ``alpha_v = |u|`` [m/s].
@@ -136,7 +136,7 @@ def stage_one(
     ``pose`` (M, 3) [x, y, phi], ``vel`` (M, 2) [v, w], ``offset`` (M, 2) l_i (eq. 8),
     ``nb`` the heard neighbours; returns :class:`StageOne`. ``alpha_v_dot`` is
     ``D_vartheta alpha_v_i = u_i . D_vartheta u_i / |u_i|``, ``vartheta_k = [cos phi_k,
-    sin phi_k] v_k`` the actual velocity of robot k (equations.md §4).
+    sin phi_k] v_k`` the actual velocity of robot k (derivation.md §4).
     """
     q, phi, v = pose[:, :2], pose[:, 2], vel[:, 0]
     pairs = pair_terms(q, nb, bump)

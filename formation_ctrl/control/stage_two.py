@@ -1,4 +1,4 @@
-"""Step I.2 and Stage II of [Do2008] (eq. 34-46, equations.md §4-§5).
+"""Step I.2 and Stage II of [Do2008] (eq. 34-46, derivation.md §4-§5).
 
 What robot i computes after exchange 2 (its neighbours' ``alpha_v_j``, ``alpha_v_dot_j``
 and ``c_j = phi_je g_j``): the virtual control ``alpha_w_i`` (38) and its total rate
@@ -26,7 +26,7 @@ from formation_ctrl.reference import ReferenceSample
 
 @dataclass(frozen=True)
 class StageOneHeard:
-    """Exchange 2 (equations.md §6) in the padded layout: the neighbours' ``alpha_v`` (M, K)
+    """Exchange 2 (derivation.md §6) in the padded layout: the neighbours' ``alpha_v`` (M, K)
     [m/s], ``alpha_v_dot`` (M, K) [m/s^2] and ``c = phi_je g_j`` (M, K, 2) [rad/m]."""
 
     alpha_v: np.ndarray
@@ -35,7 +35,7 @@ class StageOneHeard:
 
 
 def gather_stage_one(s1: StageOne, idx: np.ndarray, mask: np.ndarray) -> StageOneHeard:
-    """Exchange 2 (equations.md §6) of a team evaluated together: slot ``(i, k)`` holds
+    """Exchange 2 (derivation.md §6) of a team evaluated together: slot ``(i, k)`` holds
     robot ``idx[i, k]``'s ``alpha_v``, ``alpha_v_dot`` and ``c`` from this tick's Stage I
     ``s1`` (all N robots); padded slots (``mask`` False) hold 0, never another robot's
     values (a collided robot's non-finite ones would reach the slot sums as 0 * NaN)."""
@@ -76,7 +76,7 @@ def W_and_rate(
     nu_ij_dot: np.ndarray,
     ref: ReferenceSample,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """``W = D_nu Omega_i`` and its total rate ``W_dot`` (equations.md §4), each (M, 2).
+    """``W = D_nu Omega_i`` and its total rate ``W_dot`` (derivation.md §4), each (M, 2).
 
     ``W_dot = nu_i_dot - q_od_ddot + sum_j [beta''' (q.vartheta)(q.nu) q + beta'' ((vartheta.nu
     + q.nu_dot) q + (q.nu) vartheta + (q.vartheta) nu) + beta' nu_dot]`` (pair differences).
@@ -103,7 +103,7 @@ def regressor(
     alpha_v_dot: np.ndarray,
     alpha_w_dot: np.ndarray,
 ) -> np.ndarray:
-    """Eq. (43) of [Do2008] as derived from (41) (equations.md §5): Phi_i (M, 2, 8).
+    """Eq. (43) of [Do2008] as derived from (41) (derivation.md §5): Phi_i (M, 2, 8).
 
     ``Phi_i = [[w^2, -alpha_v, -alpha_w, -alpha_v_dot, 0, 0, 0, 0],
     [0, 0, 0, 0, -v w, -alpha_v, -alpha_w, -alpha_w_dot]]``, so that
@@ -122,7 +122,7 @@ def regressor(
 
 
 def sigma_row(s1: StageOne, c_j: np.ndarray) -> np.ndarray:
-    """The bracket of eq. (46) of [Do2008] (equations.md §5), (M, 2):
+    """The bracket of eq. (46) of [Do2008] (derivation.md §5), (M, 2):
 
     ``sigma_i = Omega_i - phi_ie g_i - sum_j (phi_ie g_i - phi_je g_j) M_ij``,
     ``M_ij = beta'_ij I + beta''_ij q_ij q_ij^T`` (symmetric, so ``M_ji = M_ij``).
@@ -147,7 +147,7 @@ def stage_two(
     r: np.ndarray,
     b: np.ndarray,
 ) -> StageTwo:
-    """Eq. (38), (42), (43) and (46) of [Do2008] for M robots (equations.md §4-§5).
+    """Eq. (38), (42), (43) and (46) of [Do2008] for M robots (derivation.md §4-§5).
 
     ``vel`` (M, 2) [v, w]; ``nb`` exchange 1 and ``heard`` exchange 2 in the padded
     layout; ``theta_hat`` (M, 8); ``k`` (M,), ``L`` (M, 2, 2), ``Gamma`` (M, 8, 8); ``r, b``
@@ -175,7 +175,7 @@ def stage_two(
     Om_a, Om_ap = dot2(s1.Omega, e_a), dot2(s1.Omega, e_ap)
     F = alpha_v * (c * Om_a + s * Om_ap)
     alpha_w = -k * phi_ie - F + A_nu  # eq. (38)
-    # total rate of alpha_w (eq. 42, second line; equations.md §4)
+    # total rate of alpha_w (eq. 42, second line; derivation.md §4)
     phi_ie_dot = w - s1.alpha_phi_dot
     u_od, u_od_dot, u_od_ddot = ref.u_od, ref.u_od_dot, ref.u_od_ddot
     Od = s1.Omega_dot

@@ -1,4 +1,4 @@
-"""The smooth heading-error functions of eq. (37)-(38) of [Do2008] (equations.md §3).
+"""The smooth heading-error functions of eq. (37)-(38) of [Do2008] (derivation.md §3).
 
 ``Omega_i^T Delta_1i / phi_ie`` is well defined because ``sin(x)/x`` and ``(cos(x) - 1)/x``
 are smooth on the whole real line; ``alpha_w_dot`` also needs their derivatives. Here
@@ -40,7 +40,7 @@ _COEFFS = np.array(
 def heading_trig(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Eq. (37)-(38) of [Do2008]: ``(s, c, s', c')`` at ``x`` (any shape).
 
-    ``s = sin x / x``, ``c = (cos x - 1)/x``, ``s' = ds/dx``, ``c' = dc/dx`` (equations.md §3),
+    ``s = sin x / x``, ``c = (cos x - 1)/x``, ``s' = ds/dx``, ``c' = dc/dx`` (derivation.md §3),
     all finite and smooth for every real ``x`` [rad], including 0 (s = 1, c = 0, s' = 0,
     c' = -1/2). Each entry is the series or the closed form by its own ``|x|`` only.
     """

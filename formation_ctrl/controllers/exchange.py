@@ -2,7 +2,7 @@
 
 Every tick, for every controller kind and every way of running it (architecture.md):
 every robot's ``broadcast`` first, then each broadcast routed to the robots that heard its
-sender this tick (exchange 2 of equations.md §6), then every robot's ``step``.
+sender this tick (exchange 2 of derivation.md §6), then every robot's ``step``.
 :func:`exchange` does this for a :class:`~formation_ctrl.controllers.base.TeamController`:
 a kind's own team face, :class:`PerRobotTeam` (its per-robot objects in this process), or
 the runner's host of one OS process per robot.

@@ -1,7 +1,7 @@
 """Where a run's data lives in a recording: timeline, entity paths, series names.
 
 The writer and the reader both use these names, so a recording written by one is read
-by the other without any side file. Conventions (see design/conventions.md):
+by the other without any side file. Conventions (see docs/conventions.md):
 
 - one timeline, ``sim_time`` (a duration, seconds);
 - spatial data under ``/world`` (robots, heading arrows, desired positions, the common

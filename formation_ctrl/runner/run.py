@@ -1,5 +1,5 @@
 """One run of a scenario: plant, sensing, controllers, recording — the control tick of
-../shared/design/architecture.md, and how a run ends.
+docs/architecture.md, and how a run ends.
 
 A run ends ``completed`` (horizon reached), ``stopped`` (a fault whose policy is ``stop``:
 non-finite state or torque, a MuJoCo instability warning or a reset of MuJoCo's data, a

@@ -1,4 +1,4 @@
-"""The initial state of a run, as the scenario asks for it (equations.md §3, §8)."""
+"""The initial state of a run, as the scenario asks for it (derivation.md §3, §8)."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ from formation_ctrl.scenario.resolve import ResolvedScenario
 def _stage_one_at_t0(sc: ResolvedScenario, pose: np.ndarray):
     """The law at t0. Its virtual controls alpha_phi, alpha_v, alpha_w (eq. 30, 38) depend on
     positions, headings and the reference only, never on the robots' velocities
-    (equations.md §4), so the velocity passed here is irrelevant to them. Only the paper's
+    (derivation.md §4), so the velocity passed here is irrelevant to them. Only the paper's
     law has them: another controller kind is a ConfigError."""
     if not sc.paper_law:
         raise ConfigError(
@@ -43,7 +43,7 @@ def initial_omega(sc: ResolvedScenario, pose0: np.ndarray) -> np.ndarray:
     """Initial wheel speeds (N, 2) [rad/s]: the scenario's numbers, or for
     ``team.omega0: virtual`` the wheel speeds of eq. (4) that put each robot at its virtual
     controls, v_i = alpha_v_i(t0) (eq. 30) and w_i = alpha_w_i(t0) (eq. 38), so that
-    varpi_ie(t0) = 0 (equations.md §8: this removes the first milliseconds' torque peak)."""
+    varpi_ie(t0) = 0 (derivation.md §8: this removes the first milliseconds' torque peak)."""
     if sc.omega0 is not None:
         return np.array(sc.omega0, dtype=float)
     out = _stage_one_at_t0(sc, np.asarray(pose0, dtype=float))

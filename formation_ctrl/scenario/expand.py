@@ -87,7 +87,7 @@ def names(spec: ScenarioSpec, source: str) -> tuple[str, ...]:
 
 
 def headings(spec: ScenarioSpec, seed: int, source: str) -> np.ndarray:
-    """phi_i(t0) [rad] as drawn from ``seed`` (Section V) or given (equations.md §3)."""
+    """phi_i(t0) [rad] as drawn from ``seed`` (Section V) or given (derivation.md §3)."""
     h, n = spec.team.headings, spec.team.count
     loc = ("team", "headings")
     if h.mode == "explicit":

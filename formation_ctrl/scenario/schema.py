@@ -99,7 +99,7 @@ Layout = Generator | Annotated[list[Vec2], Field(min_length=1, max_length=MAX_RO
 
 
 class Headings(Node):
-    """Initial headings phi_i(t0) [rad] (equations.md §3).
+    """Initial headings phi_i(t0) [rad] (derivation.md §3).
 
     ``drawn``: uniform in [0, 2 pi) from the scenario's seed, used as drawn (Section V);
     ``near_alpha_phi``: drawn the same way, then represented within pi of alpha_phi_i(t0);
@@ -338,7 +338,7 @@ class Projection(Node):
 
 class Adaptation(Node):
     """The update law (eq. 46): ``enabled: false`` freezes theta_hat at theta_hat0 (with
-    ``team.theta_hat0.fraction: 1`` the control experiment of equations.md §8).
+    ``team.theta_hat0.fraction: 1`` the control experiment of derivation.md §8).
     ``freeze_while_saturated`` and ``projection`` are robustness options, off by default."""
 
     enabled: Annotated[bool, Strict()] = True

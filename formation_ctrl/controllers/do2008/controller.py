@@ -61,7 +61,7 @@ class Do2008Team(TeamController, ContinuousTime):
 class Do2008(Controller):
     """The paper's formation-tracking law, eq. (15)-(46) of [Do2008] (the default kind).
 
-    Robot ``robot.index``'s controller with the two exchanges of equations.md §6
+    Robot ``robot.index``'s controller with the two exchanges of derivation.md §6
     (``params``: :class:`.params.Do2008Params`)."""
 
     kind = "do2008"

@@ -4,7 +4,7 @@ step (eq. 15-46), on the padded layout — what both faces of the ``do2008`` con
 :class:`LawRows` holds robots ``indices``' constants (their gains, dimensions, offsets)
 and estimates theta_hat; :meth:`LawRows.broadcast` runs Stage I (eq. 15-30 and the first
 line of 42) and returns each robot's exchange-2 message ``[alpha_v, alpha_v_dot, c_x, c_y]``
-(``c = phi_ie g_i``, eq. 46; equations.md §6), :meth:`LawRows.step` runs Stage II (eq. 38,
+(``c = phi_ie g_i``, eq. 46; derivation.md §6), :meth:`LawRows.step` runs Stage II (eq. 38,
 42, 43, 46) on the messages heard. The per-robot face has M = 1, the team face M = N: the
 same stage functions (:mod:`.backend`) on the same numbers. The exchange between the two
 is the runner's (:func:`formation_ctrl.controllers.exchange.exchange`).

@@ -200,11 +200,11 @@ def team_control(
     """Eq. (15)-(46) of [Do2008] for a team: torques and update laws of all N robots.
 
     ``pose`` (N, 3) [x, y, phi] (phi continuous, never wrapped); ``vel`` (N, 2) [v, w];
-    ``theta_hat`` (N, 8) in the order of Theta (equations.md §5); ``offsets`` (N, 2) l_i
+    ``theta_hat`` (N, 8) in the order of Theta (derivation.md §5); ``offsets`` (N, 2) l_i
     [m]; ``ref`` the common reference at this time; ``neighbours`` (N, N) bool "i hears j"
     (default: ``|q_ij| < b_ij``, i != j), or ``padded = (idx, mask)`` the same in the
     padded layout (see :meth:`TeamLaw.__call__`). Two exchanges per call are exact
-    (equations.md §6). ``backend`` as for :class:`TeamLaw`.
+    (derivation.md §6). ``backend`` as for :class:`TeamLaw`.
 
     The law is defined only where the paper defines it: with a pair at or inside
     ``a_ij`` (a collision, beta' = -inf) the outputs are not finite, and condition (26)
