@@ -20,6 +20,7 @@ from formation_ctrl.controllers.base import (
     TeamMessages,
     TeamNeighbours,
     TeamObservation,
+    TeamObstacles,
 )
 
 __all__ = [
@@ -35,4 +36,5 @@ __all__ = [
     "TeamMessages",
     "TeamNeighbours",
     "TeamObservation",
+    "TeamObstacles",
 ]

@@ -177,15 +177,46 @@ class TeamNeighbours:
 
 
 @dataclass(frozen=True)
+class TeamObstacles:
+    """Every robot's :class:`SensedObstacles` at once, in the padded layout: ``index``
+    (N, K) int the obstacle ids robot i sensed, ascending, -1 on padding; ``point``
+    (N, K, 2), ``distance`` (N, K) (zeros on padding)."""
+
+    index: np.ndarray
+    point: np.ndarray
+    distance: np.ndarray
+
+    @classmethod
+    def padded(cls, sensed: Sequence[SensedObstacles]) -> TeamObstacles:
+        """The padded layout of per-robot ``sensed`` (K = the most any robot sensed)."""
+        n, k = len(sensed), max((len(s) for s in sensed), default=0)
+        index = np.full((n, k), -1, dtype=int)
+        point, distance = np.zeros((n, k, 2)), np.zeros((n, k))
+        for i, s in enumerate(sensed):
+            c = len(s)
+            index[i, :c], point[i, :c], distance[i, :c] = s.index, s.point, s.distance
+        return cls(index=index, point=point, distance=distance)
+
+    def robot(self, i: int) -> SensedObstacles:
+        """Robot ``i``'s :class:`SensedObstacles` (its slots without the padding)."""
+        c = int(np.count_nonzero(self.index[i] >= 0))
+        return SensedObstacles(
+            index=self.index[i, :c], point=self.point[i, :c], distance=self.distance[i, :c]
+        )
+
+
+@dataclass(frozen=True)
 class TeamObservation:
     """Every robot's :class:`Observation` at once, robot on axis 0: ``t`` [s], ``pose``
-    (N, 3), ``vel`` (N, 2), the common ``ref`` and the ``neighbours`` each heard."""
+    (N, 3), ``vel`` (N, 2), the common ``ref``, the ``neighbours`` each heard and the
+    ``obstacles`` each sensed (None: the world has none)."""
 
     t: float
     pose: np.ndarray
     vel: np.ndarray
     ref: ReferenceSample
     neighbours: TeamNeighbours
+    obstacles: TeamObstacles | None = None
 
 
 @dataclass(frozen=True)

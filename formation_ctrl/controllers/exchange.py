@@ -48,8 +48,8 @@ _NO_OBSTACLES = SensedObstacles()
 
 def robot_observations(obs: TeamObservation) -> list[Observation]:
     """Every robot's :class:`Observation` from the team's: its own state and the senders
-    it heard (their slots without the padding)."""
-    nb = obs.neighbours
+    it heard and the obstacles it sensed (their slots without the padding)."""
+    nb, ob = obs.neighbours, obs.obstacles
     counts = np.count_nonzero(nb.index >= 0, axis=1).tolist()
     return [
         Observation(
@@ -57,7 +57,7 @@ def robot_observations(obs: TeamObservation) -> list[Observation]:
             pose=obs.pose[i],
             vel=obs.vel[i],
             ref=obs.ref,
-            obstacles=_NO_OBSTACLES,
+            obstacles=_NO_OBSTACLES if ob is None else ob.robot(i),
             neighbours=NeighbourStates(
                 index=nb.index[i, :c],
                 pose=nb.pose[i, :c],

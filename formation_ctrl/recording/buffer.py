@@ -39,7 +39,8 @@ class SampleBuffer:
                  focus: int) -> None:  # fmt: skip
         self.capacity = capacity
         self.rows = 0
-        self._controller = [s.name.rpartition("/")[2] for s in controller]
+        # (TickSeries field, name): controller/NAME and safety/NAME
+        self._controller = [s.name.split("/", 1) for s in controller]
         series = [*layout.ROBOT_SERIES, *controller]
         self._robot = _slices([(s.name, s.width) for s in series])
         width = max(c.stop for c in self._robot.values())
@@ -64,7 +65,7 @@ class SampleBuffer:
         self.t[k] = t
         parts = [s.position_error, s.heading_error[:, None], s.tau, s.tau_requested, s.vel,
                  s.slip[:, None], s.saturated[:, None]]
-        parts += [s.controller[name] for name in self._controller]
+        parts += [getattr(s, group)[name] for group, name in self._controller]
         np.concatenate(parts, axis=1, out=self.robot[k])
         if isinstance(s.distances, ClosePairs):
             rows = None if self._all_distances else self._distance_rows

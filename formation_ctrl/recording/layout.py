@@ -119,6 +119,16 @@ def controller_series(name: str, width: int, columns: tuple[str, ...] | None = N
     return Series(f"{CONTROLLER}/{name}", tuple(columns))
 
 
+SAFETY = "safety"
+
+
+def safety_series(name: str, width: int) -> Series:
+    """The safety filter's series ``name`` of ``width`` values, at ``safety/NAME`` below a
+    robot's metrics root; its columns ``NAME`` (one value) or ``NAME_k``."""
+    return Series(f"{SAFETY}/{name}", (name,) if width == 1 else tuple(f"{name}_{k}"
+                                                                     for k in range(width)))
+
+
 def robot_controller(i: int, name: str) -> str:
     """The entity path of robot ``i``'s controller series ``name``:
     ``/metrics/robot_NN/controller/NAME``."""

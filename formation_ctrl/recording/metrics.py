@@ -38,6 +38,8 @@ SUMMARY_KEYS = (
     "lyapunov_max_increase",
     "obstacle_contacts",
     "min_obstacle_clearance_m",
+    "safety_filter",
+    "filter_infeasible",
 )
 
 
@@ -92,6 +94,11 @@ def lyapunov_max_increase(phi_II: np.ndarray) -> float | None:
     return float(rise.max()) if rise.size else None
 
 
+def _filter_kind(meta: str | None) -> str | None:
+    """The ``kind`` of the recorded ``safety_filter`` meta (JSON), None if unfiltered."""
+    return None if not meta else str(json.loads(meta)["kind"])
+
+
 def summarize(data: RecordingData) -> dict:
     """The stable summary of a run (``SUMMARY_KEYS``); JSON-ready, None where undefined.
 
@@ -103,7 +110,10 @@ def summarize(data: RecordingData) -> dict:
     (robot, sample) pairs whose torque was limited; ``obstacle_contacts`` counts
     ([robot, obstacle], control tick) events and ``min_obstacle_clearance_m`` is the min
     over every control tick and robot of the distance from its safety disc (R_lo about
-    P0) to the nearest obstacle (negative: overlapping; None without obstacles).
+    P0) to the nearest obstacle (negative: overlapping; None without obstacles);
+    ``safety_filter`` the filter's kind (None: the run was not filtered) and
+    ``filter_infeasible`` its ``filter_infeasible`` events (robot episodes; None without a
+    filter).
     """
     team = data.team
     min_gap = team[layout.MIN_GAP.name][:, 0]
@@ -138,7 +148,10 @@ def summarize(data: RecordingData) -> dict:
         lyapunov_max_increase=lyapunov_max_increase(team[layout.LYAPUNOV.name][:, 0]),
         obstacle_contacts=int(np.nansum(team[layout.OBSTACLE_CONTACTS.name])),
         min_obstacle_clearance_m=_min_or_none(team[layout.MIN_OBSTACLE_CLEARANCE.name][:, 0]),
+        safety_filter=_filter_kind(data.extra.get("safety_filter")),
     )
+    infeasible = sum(e.kind == "filter_infeasible" for e in data.events)
+    summary["filter_infeasible"] = None if summary["safety_filter"] is None else infeasible
     return {key: summary[key] for key in SUMMARY_KEYS}
 
 

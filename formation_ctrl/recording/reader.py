@@ -51,7 +51,8 @@ class RecordingData:
     nan for a robot that records no distances (teams above ``layout.ALL_DISTANCES_MAX``
     record the focus robot's only). ``world``: the run's static obstacles (empty if none).
     ``theta_hat`` (T, N, 8) is None for a controller that records no estimates;
-    ``theta_true`` (N, 8) None when unknown.
+    ``theta_true`` (N, 8) None when unknown. ``controller`` and ``safety`` name ->
+    (T, N, w): the controller's series and the safety filter's (empty without one).
     """
 
     path: Path
@@ -86,6 +87,7 @@ class RecordingData:
     saturated: np.ndarray
     team: dict[str, np.ndarray]
     controller: dict[str, np.ndarray]
+    safety: dict[str, np.ndarray]
 
     @property
     def theta_hat(self) -> np.ndarray | None:
@@ -248,8 +250,11 @@ def read_recording(path: str | Path) -> RecordingData:
         if i in layout.distance_robots(n, focus):
             distances[:, i, [j for j in range(n) if j != i]] = series.get(entity, n - 1)
             distances[:, i, i] = 0.0
-    prefix = layout.robot_controller(0, "")
-    controller_names = sorted(e[len(prefix):] for e in columns if e.startswith(prefix))
+    def group(name: str) -> dict[str, np.ndarray]:  # controller/NAME or safety/NAME
+        prefix = f"{layout.robot_metrics(0)}/{name}/"
+        found = sorted(e[len(prefix):] for e in columns if e.startswith(prefix))
+        return {k: robot(f"{name}/{k}", series.width(prefix + k)) for k in found}
+
     theta_true = (np.asarray(json.loads(texts[layout.META_THETA_TRUE]))
                   if layout.META_THETA_TRUE in texts else None)
     return RecordingData(
@@ -284,7 +289,7 @@ def read_recording(path: str | Path) -> RecordingData:
         slip=robot(layout.SLIP.name, 1)[:, :, 0],
         saturated=robot(layout.SATURATED.name, 1)[:, :, 0] > 0.5,
         team={s.name: series.get(f"{layout.TEAM}/{s.name}", s.width) for s in layout.TEAM_SERIES},
-        controller={name: robot(f"{layout.CONTROLLER}/{name}", series.width(
-            layout.robot_controller(0, name))) for name in controller_names},
+        controller=group(layout.CONTROLLER),
+        safety=group(layout.SAFETY),
         world=world_from_info(info.get("world")),
     )

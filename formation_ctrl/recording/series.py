@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from formation_ctrl.recording.gaps import ClosePairs
-from formation_ctrl.recording.layout import THETA_SIZE, Series, controller_series
+from formation_ctrl.recording.layout import THETA_SIZE, Series, controller_series, safety_series
 
 
 @dataclass(frozen=True)
@@ -44,7 +44,9 @@ class TickSeries:
     - ``contacts``: pairs whose hulls touch this tick;
     - ``obstacle_clearance``: min over robots of the distance from its safety disc to the
       nearest obstacle [m] (negative: overlapping), nan without obstacles;
-    - ``obstacle_contacts``: [robot, obstacle] pairs touching this tick.
+    - ``obstacle_contacts``: [robot, obstacle] pairs touching this tick;
+    - ``safety`` name -> (N, w): the safety filter's series (empty without a filter;
+      :class:`~formation_ctrl.runner.safety.FilteredTick`).
     """
 
     pose: np.ndarray
@@ -71,11 +73,17 @@ class TickSeries:
     controller_columns: dict[str, tuple[str, ...]] = field(default_factory=dict)
     obstacle_clearance: float = float("nan")
     obstacle_contacts: int = 0
+    safety: dict[str, np.ndarray] = field(default_factory=dict)
 
     def controller_layout(self) -> list[Series]:
         """The recorded form of ``controller``: one :class:`Series` per name."""
         return [controller_series(name, value.shape[1], self.controller_columns.get(name))
                 for name, value in self.controller.items()]  # fmt: skip
+
+    def safety_layout(self) -> list[Series]:
+        """The recorded form of ``safety`` (the filter's series): one :class:`Series` per
+        name, at ``safety/NAME`` below a robot's metrics root."""
+        return [safety_series(name, value.shape[1]) for name, value in self.safety.items()]
 
     def check_shapes(self, n: int) -> None:
         """Raise ``ValueError`` naming the first field whose shape does not fit a team of ``n``."""
@@ -95,7 +103,7 @@ class TickSeries:
             expected["distances"] = (n, n)
         if self.theta_true is not None:
             expected["theta_true"] = (n, THETA_SIZE)
-        for name, value in self.controller.items():
+        for name, value in (*self.controller.items(), *self.safety.items()):
             if not isinstance(value, np.ndarray) or value.ndim != 2 or value.shape[0] != n:
                 raise ValueError(f"TickSeries.controller[{name!r}]: expected ({n}, w), got "
                                  f"{getattr(value, 'shape', type(value).__name__)}")

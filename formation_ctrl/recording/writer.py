@@ -306,7 +306,7 @@ class Recorder:
             raise RuntimeError("Recorder.log_tick after close")
         if self._buffer is None:
             series.check_shapes(self._n)
-            controller = series.controller_layout()
+            controller = series.controller_layout() + series.safety_layout()
             self._buffer = SampleBuffer(self._n, self._capacity, controller=controller,
                                         focus=self._focus)
             self._t0 = t

@@ -24,6 +24,7 @@ from formation_ctrl.controllers.base import (
     TeamMessages,
     TeamNeighbours,
     TeamObservation,
+    TeamObstacles,
 )
 from formation_ctrl.controllers.exchange import PerRobotTeam, exchange
 from formation_ctrl.controllers.registry import ControllerSetup
@@ -69,13 +70,19 @@ def build_team(
 
 
 def team_observation(
-    t: float, heard: HeardStates, pose: np.ndarray, vel: np.ndarray, ref: ReferenceSample
+    t: float,
+    heard: HeardStates,
+    pose: np.ndarray,
+    vel: np.ndarray,
+    ref: ReferenceSample,
+    obstacles: TeamObstacles | None = None,
 ) -> TeamObservation:
-    """The team's observation of a tick from what the channel delivered."""
+    """The team's observation of a tick from what the channel delivered (and the
+    obstacles each robot sensed, :mod:`formation_ctrl.runner.obstacles`)."""
     nb = TeamNeighbours(
         index=heard.heard.index, pose=heard.pose, vel=heard.vel, offset=heard.offset
     )
-    return TeamObservation(t=t, pose=pose, vel=vel, ref=ref, neighbours=nb)
+    return TeamObservation(t=t, pose=pose, vel=vel, ref=ref, neighbours=nb, obstacles=obstacles)
 
 
 def exact_observation(

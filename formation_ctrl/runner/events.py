@@ -13,7 +13,8 @@ MuJoCo resets its data, e.g. a non-finite acceleration, always stops], a safety-
 violation ``safety_violation`` [record], a robot–robot contact ``contact`` [record], a
 robot–obstacle contact ``obstacle_contact`` [record; counted only in a world with
 obstacles], a controller process that died or hung ``process_death`` [stop only], SIGINT / SIGTERM
-``signal`` [stop only].
+``signal`` [stop only]; with a ``safety_filter``, a robot whose filter QP became
+infeasible ``filter_infeasible`` [record only; counted only with a filter].
 """
 
 from __future__ import annotations
@@ -60,7 +61,7 @@ class FaultMonitor:
     """
 
     def __init__(self, faults: Faults, rec: Recorder, names: Sequence[str],
-                 obstacle_names: Sequence[str] = ()) -> None:  # fmt: skip
+                 obstacle_names: Sequence[str] = (), filtered: bool = False) -> None:  # fmt: skip
         self.faults = faults
         self.rec = rec
         self.names = tuple(names)
@@ -68,6 +69,8 @@ class FaultMonitor:
         self.counts = {"safety_violation": 0, "contact": 0, "instability": 0}
         if self.obstacle_names:
             self.counts["obstacle_contact"] = 0
+        if filtered:
+            self.counts["filter_infeasible"] = 0
         self._active: dict[str, set] = {key: set() for key in self.counts}
 
     def _pair(self, pair: tuple[int, int]) -> str:
@@ -137,6 +140,22 @@ class FaultMonitor:
         current = {f"{self.names[i]} - {self.obstacle_names[k]}"
                    for i, k in np.asarray(pairs).reshape(-1, 2).tolist()}  # fmt: skip
         self._episodes("obstacle_contact", current, t, tick, "robot-obstacle contact")
+
+    def filter_infeasible(self, infeasible: np.ndarray, t: float, tick: int) -> None:
+        """Robots whose safety-filter QP starts to be infeasible ((N,) bool): the event
+        ``filter_infeasible`` names them; they applied the least-violating torque (the
+        barrier rows relaxed by penalised slacks, the torque box kept; docs/safety.md).
+        Recorded, never a stop: the run goes on with that torque."""
+        current = set(np.flatnonzero(infeasible).tolist())
+        started = sorted(current - self._active["filter_infeasible"])
+        self._active["filter_infeasible"] = current
+        if not started:
+            return
+        self.counts["filter_infeasible"] += len(started)
+        shown = ", ".join(self.names[i] for i in started[:5])
+        more = f" and {len(started) - 5} more" if len(started) > 5 else ""
+        self.rec.log_event(t, "filter_infeasible", f"{shown}{more} at t = {t:.6g} s: applied "
+                           "the least-violating torque inside the torque box")  # fmt: skip
 
     def warnings(self, warnings: Sequence[str], t: float, tick: int, reset: bool) -> None:
         """MuJoCo warnings raised in the period that ended at ``t``. ``reset``: MuJoCo

@@ -95,6 +95,7 @@ class Observer:
         gap_all: bool = True,
         in_range: Neighbourhood | None = None,
         obstacle_contacts: int = 0,
+        safety: dict[str, np.ndarray] | None = None,
     ) -> TickSeries:
         """The tick's series; ``with_lyapunov`` evaluates (44) and ``gap_all`` Gap_all
         (Fig. 4e), otherwise nan: both are recorded at samples only, so a caller that knows
@@ -109,7 +110,8 @@ class Observer:
         that no second search is made: the same numbers. With a world of obstacles
         every tick carries the team's smallest obstacle clearance (the distance from a
         safety disc to the nearest obstacle, :meth:`StaticWorld.clearance`) and
-        ``obstacle_contacts``, the plant's touching [robot, obstacle] pairs."""
+        ``obstacle_contacts``, the plant's touching [robot, obstacle] pairs. ``safety``:
+        the safety filter's series of the tick (:mod:`formation_ctrl.runner.safety`)."""
         q = state.pose[:, :2]
         q_d = ref.q_od + self.offsets
         small = q.shape[0] <= _DENSE_GAPS_MAX
@@ -141,4 +143,5 @@ class Observer:
             contacts=contacts, theta_true=self.theta_true, min_gap_pair=gaps.min_gap_pair,
             controller=tick.series, controller_columns=self.columns,
             obstacle_clearance=clearance, obstacle_contacts=obstacle_contacts,
+            safety=dict(safety or {}),
         )  # fmt: skip

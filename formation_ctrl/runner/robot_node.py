@@ -8,7 +8,8 @@ are flat float64 vectors, sent between processes as raw bytes (never unpickled:
 :mod:`formation_ctrl.nodes.worker`); indices travel as floats (exact below 2**53):
 
 - an observation: ``OBS = [t, REF (12), pose (3), vel (2), k, k rows of
-  [sender, x, y, phi, v, w, l_x, l_y]]`` (what the channel delivered);
+  [sender, x, y, phi, v, w, l_x, l_y], o, o rows of [obstacle id, point x, point y,
+  distance]]`` (what the channel delivered, and the obstacles the robot sensed);
 - a reference sample: ``REF = [q_od (2), q_od_dot (2), q_od_ddot (2), phi_od, phi_od_dot,
   phi_od_ddot, u_od, u_od_dot, u_od_ddot]``;
 - the broadcast reply: ``[1, data (m)]``, or ``[0]`` for None;
@@ -28,6 +29,7 @@ from formation_ctrl.controllers.base import (
     NeighbourStates,
     Observation,
     RobotInfo,
+    SensedObstacles,
     TeamMessages,
     TeamObservation,
 )
@@ -37,6 +39,7 @@ from formation_ctrl.reference import ReferenceSample
 
 REF_WIDTH = 12
 STATE_WIDTH = 8
+OBSTACLE_WIDTH = 4
 _HEAD = 1 + REF_WIDTH + 5  # t, REF, pose, vel
 
 
@@ -69,23 +72,32 @@ def unpack_reference(a: np.ndarray) -> ReferenceSample:
 
 def pack_observations(obs: TeamObservation) -> tuple[np.ndarray, np.ndarray]:
     """Every robot's ``OBS`` back to back and the bounds of each in the flat buffer."""
-    nb = obs.neighbours
+    nb, ob = obs.neighbours, obs.obstacles
     head = np.concatenate([[obs.t], pack_reference(obs.ref)])
     parts, lengths = [], []
     for i in range(obs.pose.shape[0]):
         c = int(np.count_nonzero(nb.index[i] >= 0))
         rows = np.column_stack([nb.index[i, :c], nb.pose[i, :c], nb.vel[i, :c], nb.offset[i, :c]])
-        parts += [head, obs.pose[i], obs.vel[i], [c], rows.ravel()]
-        lengths.append(_HEAD + 1 + STATE_WIDTH * c)
+        o = 0 if ob is None else int(np.count_nonzero(ob.index[i] >= 0))
+        sensed = np.zeros((0, OBSTACLE_WIDTH))
+        if ob is not None:
+            sensed = np.column_stack([ob.index[i, :o], ob.point[i, :o], ob.distance[i, :o]])
+        parts += [head, obs.pose[i], obs.vel[i], [c], rows.ravel(), [o], sensed.ravel()]
+        lengths.append(_HEAD + 2 + STATE_WIDTH * c + OBSTACLE_WIDTH * o)
     return np.concatenate(parts).astype(float), _bounds(lengths)
 
 
 def unpack_observation(a: np.ndarray) -> Observation:
     """The :class:`Observation` of an ``OBS`` vector (its arrays are views of ``a``)."""
     c = int(a[_HEAD])
-    rows = a[_HEAD + 1 :].reshape(c, STATE_WIDTH)
+    end = _HEAD + 1 + STATE_WIDTH * c
+    rows = a[_HEAD + 1 : end].reshape(c, STATE_WIDTH)
     heard = NeighbourStates(
         index=rows[:, 0].astype(np.intp), pose=rows[:, 1:4], vel=rows[:, 4:6], offset=rows[:, 6:8]
+    )
+    sensed = a[end + 1 :].reshape(int(a[end]), OBSTACLE_WIDTH)
+    obstacles = SensedObstacles(
+        index=sensed[:, 0].astype(np.intp), point=sensed[:, 1:3], distance=sensed[:, 3]
     )
     return Observation(
         t=float(a[0]),
@@ -93,6 +105,7 @@ def unpack_observation(a: np.ndarray) -> Observation:
         vel=a[4 + REF_WIDTH : _HEAD],
         ref=unpack_reference(a[1 : 1 + REF_WIDTH]),
         neighbours=heard,
+        obstacles=obstacles,
     )
 
 

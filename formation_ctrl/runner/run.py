@@ -34,6 +34,8 @@ from formation_ctrl.recording import Recorder
 from formation_ctrl.runner.controllers import ControlledTeam, build_team, team_observation
 from formation_ctrl.runner.events import FaultMonitor, StopRunError
 from formation_ctrl.runner.observe import Observer
+from formation_ctrl.runner.obstacles import ObstacleSensing
+from formation_ctrl.runner.safety import TeamSafetyFilter, filtered_team_tick
 from formation_ctrl.runner.start import with_initial_state
 from formation_ctrl.scenario.resolve import ResolvedScenario
 from formation_ctrl.sensing import Channel, SensingOptions, neighbours
@@ -129,8 +131,11 @@ def world_note(sc: ResolvedScenario) -> str | None:
     k = sc.world.n_obstacles
     if k == 0:
         return None
-    return (f"the world has {k} obstacle{'s' * (k != 1)}; the controller (the law of "
+    note = (f"the world has {k} obstacle{'s' * (k != 1)}; the controller (the law of "
             "[Do2008]) does not sense them: it avoids robots, not obstacles")
+    if sc.safety_filter is not None:
+        note += "; the safety filter keeps each safety disc off the obstacles its robot senses"
+    return note
 
 
 def _make_plant(sc: ResolvedScenario, pose0: np.ndarray) -> Plant:
@@ -184,7 +189,9 @@ def _recorder(sc: ResolvedScenario, tmp_path: Path, live_url: str | None) -> Rec
         extra_static={"seed": str(sc.seed), "horizon": str(sc.horizon),
                       "control_dt": str(sc.control_dt), "torque_limit": str(sc.torque_limit),
                       "adaptation": sc.adaptation.model_dump_json(),
-                      "sensing": sc.sensing.model_dump_json()},
+                      "sensing": sc.sensing.model_dump_json(),
+                      "safety_filter": ("" if sc.safety_filter is None
+                                        else sc.safety_filter.model_dump_json())},
         world=sc.world,
     )  # fmt: skip
 
@@ -215,7 +222,8 @@ def run_scenario(
     where = _Progress()
     with _signals_to_flag() as flag:  # before the recording exists: no signal loses it
         rec = _recorder(sc, out, live_url)
-        monitor = FaultMonitor(sc.faults, rec, sc.names, sc.world.names)
+        monitor = FaultMonitor(sc.faults, rec, sc.names, sc.world.names,
+                               filtered=sc.safety_filter is not None)  # fmt: skip
         note = world_note(sc)
         if note is not None:
             rec.log_event(0.0, "note", note)
@@ -269,6 +277,10 @@ def _run_sampled(
         delay_ticks=s.delay_ticks, loss_probability=s.loss_probability, seed=sc.seed,
     ))  # fmt: skip
     obs = observer(sc, R_hi=sc.R_hi)
+    sensing = ObstacleSensing(sc.world, sc.R_hi, s.position_sigma, sc.seed)
+    safety = None
+    if sc.safety_filter is not None:
+        safety = TeamSafetyFilter(sc.safety_filter, sc.controller.robots, sc.torque_limit)
     n_ticks = max(1, round(sc.horizon / dt))
     report = None  # of the period that ended at this tick
     try:
@@ -283,14 +295,23 @@ def _run_sampled(
             ref = sc.reference.sample(state.t)
             in_range = neighbours(state.pose[:, :2], sc.R_hi)
             heard = channel.transmit(tick, in_range, state.pose, state.vel, sc.offsets)
+            sensed = sensing.sense(tick, state.pose[:, :2])
+            seen = team_observation(state.t, heard, state.pose, state.vel, ref, sensed)
             with np.errstate(all="ignore"):
-                ctl = team.tick(team_observation(state.t, heard, state.pose, state.vel, ref))
+                ctl = team.tick(seen)
+            filtered = None
+            if safety is not None:
+                filtered = safety.filter(seen, ctl.tau_requested)
+                ctl = filtered_team_tick(ctl, filtered, sc.torque_limit)
+                monitor.filter_infeasible(filtered.infeasible, state.t, tick)
             contacts = np.zeros((0, 2), dtype=int) if report is None else report.contacts
             hits = np.zeros((0, 2), dtype=int) if report is None else report.obstacle_contacts
             due = rec.due(state.t) or tick == n_ticks  # this tick will be recorded
             series = obs.series(state, ctl, ref, int(contacts.shape[0]),
                                 with_lyapunov=due, gap_all=due, in_range=in_range,
-                                obstacle_contacts=len(hits))  # fmt: skip
+                                obstacle_contacts=len(hits),
+                                safety=None if filtered is None
+                                else filtered.series(ctl.tau_requested))  # fmt: skip
             rec.log_tick(state.t, series)
             monitor.contacts(contacts, state.t, tick)
             if sc.world.n_obstacles:

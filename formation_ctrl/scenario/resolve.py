@@ -29,6 +29,7 @@ from formation_ctrl.scenario.schema import (
     PlanarSettings,
     PlantKind,
     Record,
+    SafetyFilter,
     ScenarioSpec,
     Sensing,
 )
@@ -52,6 +53,8 @@ class ResolvedScenario:
     ``controller`` what the robots' controllers are built from (their class, params and
     :class:`~formation_ctrl.controllers.RobotInfo`); ``gains`` the paper's law's, None for
     another controller kind (whose gain conditions are not the paper's).
+    ``safety_filter`` the barrier filter wrapped around the controller (None: none;
+    docs/safety.md).
     ``world`` the static obstacles (:mod:`formation_ctrl.scenario.world`; empty without a
     ``world:`` section) and ``hull`` (k, 3) the discs covering the team's robot hull in its
     chassis frame, for the ideal plant's geometric contacts.
@@ -90,6 +93,7 @@ class ResolvedScenario:
     record: Record
     controller: ControllerSetup
     world: StaticWorld = field(default_factory=StaticWorld)
+    safety_filter: SafetyFilter | None = None
     hull: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
 
     @property
@@ -279,6 +283,10 @@ def _resolve(
         L = expand.spd_matrix(g.L, 2, src, ("gains", "L"))
         Gamma = expand.spd_matrix(g.Gamma, 8, src, ("gains", "Gamma"))
     settings, control_dt = _timing(spec, plant_kind, src)
+    if spec.safety_filter is not None and control_dt is None:
+        raise ScenarioError(src, ("safety_filter",), "found with continuous-time control",
+                            "a sampled run (control_dt set, or plant.ideal.mode: sampled): "
+                            "the filter solves one QP per robot per control tick")  # fmt: skip
     if spec.adaptation.projection is not None:
         pr = spec.adaptation.projection
         checks.check_projection(pr.lower, pr.upper, src)
@@ -329,7 +337,7 @@ def _resolve(
         gains=gains, dims=dims, plant=plant_kind, plant_settings=settings, control_dt=control_dt,
         torque_limit=torque_limit, horizon=horizon, seed=seed, adaptation=spec.adaptation,
         sensing=spec.sensing, faults=spec.faults, record=spec.record, controller=setup,
-        world=world, hull=infos[model_paths[0]].hull,
+        world=world, safety_filter=spec.safety_filter, hull=infos[model_paths[0]].hull,
     )  # fmt: skip
 
 

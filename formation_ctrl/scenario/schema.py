@@ -421,6 +421,40 @@ class Controller(Node):
     params: dict[str, Any] = {}
 
 
+class NominalModel(Node):
+    """The robot model the torque-level safety filter assumes (eq. 3-6 of [Do2008]), as
+    nominal values stated by the scenario (e.g. a datasheet's): masses [kg], inertias
+    [kg m^2], ``a`` [m] and the wheels' damping [N m s/rad]. r and b are the robot's known
+    dimensions. Each defaults to the paper's Section V robot (docs/safety.md), never to
+    the plant's model."""
+
+    a: Annotated[Num, Field(ge=0.0, le=MAX_LENGTH)] = 0.3
+    m_c: Annotated[Num, Field(gt=0.0, le=1e9)] = 30.0
+    m_w: Annotated[Num, Field(ge=0.0, le=1e9)] = 1.0
+    I_c: Annotated[Num, Field(gt=0.0, le=1e9)] = 15.625
+    I_w: Annotated[Num, Field(ge=0.0, le=1e9)] = 0.005
+    I_m: Annotated[Num, Field(ge=0.0, le=1e9)] = 0.0025
+    d11: Annotated[Num, Field(ge=0.0, le=1e9)] = 10.0
+    d22: Annotated[Num, Field(ge=0.0, le=1e9)] = 10.0
+
+
+class SafetyFilter(Node):
+    """The barrier safety filter wrapped around the run's controller (docs/safety.md):
+    ``gamma`` [1/s] the class-K gain (``BarrierParams.barrier_gain``), ``margin`` [m] added
+    to the safety radii, ``level`` ``torque`` (level 2, on the wheel torques every
+    controller returns) or ``auto`` (the same: every controller returns torques),
+    ``projection_distance`` [m] of the point ahead, ``wheel_force_limit`` [N] the optional
+    traction bound, ``nominal`` the model level 2 assumes."""
+
+    kind: Literal["barrier"]
+    gamma: Gain = 1.0
+    margin: Annotated[Num, Field(ge=0.0, le=MAX_LENGTH)] = 0.1
+    level: Literal["torque", "auto"] = "auto"
+    projection_distance: Length = 0.1
+    wheel_force_limit: Gain | None = None
+    nominal: NominalModel = NominalModel()
+
+
 class ScenarioSpec(Node):
     """A whole scenario file."""
 
@@ -435,6 +469,7 @@ class ScenarioSpec(Node):
     controller: Controller = Controller()
     plant: Plant = Plant()
     world: World | None = None
+    safety_filter: SafetyFilter | None = None
     control_dt: Annotated[Num, Field(gt=0.0, le=10.0)] | None = None
     torque_limit: Annotated[Num, Field(gt=0.0, le=1e12)] | Literal["model"] | None = "model"
     adaptation: Adaptation = Adaptation()
