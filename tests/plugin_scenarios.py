@@ -62,6 +62,21 @@ class Follow(Controller):
         return {"error": self.e.copy(), "ticks": float(self.ticks)}
 
 
+class Sees(Follow):
+    """Follow, recording what it sensed of the world: how many obstacles, and the
+    distance and closest point of the nearest (-1 without any)."""
+
+    def step(self, obs, messages=None):
+        self.seen = obs.obstacles
+        return super().step(obs, messages)
+
+    def series(self):
+        ob = self.seen
+        k = int(np.argmin(ob.distance)) if len(ob) else None
+        nearest = [-1.0, -1.0, -1.0] if k is None else [ob.distance[k], *ob.point[k]]
+        return {"obstacles": float(len(ob)), "nearest": np.array(nearest)}
+
+
 class NotAController:
     pass
 '''

@@ -221,17 +221,24 @@ def solve(
     qp: FilterQP, requested: np.ndarray, params: BarrierParams, solver: str = SOLVER
 ) -> tuple[np.ndarray, FilterInfo]:
     """The filtered command (2,) of ``qp`` and its :class:`FilterInfo` (``requested`` the
-    command asked for)."""
-    sol = solve_filter_qp(qp.P, qp.q, qp.G, qp.h, qp.lb, qp.ub, params.slack_weight, solver)
+    command asked for). With no barrier row (nothing heard or sensed) and the request
+    inside the box, the request is the QP's solution: returned as it is, unsolved."""
+    requested = np.asarray(requested, dtype=float)
+    inside = qp.lb is None or bool(np.all((qp.lb <= requested) & (requested <= qp.ub)))
+    if qp.G.shape[0] == 0 and inside:
+        x, active, feasible = requested.copy(), 0, True
+    else:
+        sol = solve_filter_qp(qp.P, qp.q, qp.G, qp.h, qp.lb, qp.ub, params.slack_weight, solver)
+        x, active, feasible = sol.x, sol.active, sol.feasible
     info = FilterInfo(
-        requested=np.asarray(requested, dtype=float),
-        filtered=sol.x,
-        active=sol.active,
+        requested=requested,
+        filtered=x,
+        active=active,
         min_barrier=qp.min_barrier,
-        infeasible=not sol.feasible,
+        infeasible=not feasible,
         certified=qp.certified,
     )
-    return sol.x, info
+    return x, info
 
 
 def filter_velocity(
