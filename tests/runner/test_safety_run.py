@@ -166,8 +166,8 @@ def test_the_corridor_has_contacts_unless_filtered(filtered, tmp_path):
 )
 def test_a_bad_safety_filter_is_a_one_line_error_exit_2(section, what, tmp_path):
     path = write(tmp_path, scenario(extra=f"safety_filter: {section}\n"), "bad.yaml")
-    proc = subprocess.run([sys.executable, "-m", "formation_ctrl.cli", "run", str(path),
-                           "-o", str(tmp_path / "x.rrd")], capture_output=True, text=True)  # fmt: skip
+    command = [sys.executable, "-m", "formation_ctrl.cli", "run", str(path)]
+    proc = subprocess.run([*command, "-o", str(tmp_path / "x.rrd")], capture_output=True, text=True)
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and what in lines[0] and "bad.yaml" in lines[0]
