@@ -84,11 +84,17 @@ class TeamSafetyFilter:
         self.torque_limit = torque_limit
 
     def filter(self, obs: TeamObservation, tau_requested: np.ndarray) -> FilteredTick:
-        """Every robot's filtered torque from its own observation and request (N, 2)."""
+        """Every robot's filtered torque from its own observation and request (N, 2). A
+        non-finite request or velocity passes unfiltered (the run stops on it)."""
         n = tau_requested.shape[0]
         tau, active, value = np.empty((n, 2)), np.zeros(n, dtype=int), np.empty(n)
         infeasible, certified = np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
         for i, o in enumerate(robot_observations(obs)):
+            if not (np.all(np.isfinite(tau_requested[i])) and np.all(np.isfinite(o.vel))):
+                # nothing to filter: the fault monitor stops the run on it (non-finite
+                # torque), or the plant's state check one tick later
+                tau[i], value[i] = tau_requested[i], np.nan
+                continue
             nb = o.neighbours
             s = Situation.of(o.pose, o.vel, self.R_lo[i], nb.pose, nb.vel,
                              self.R_lo[nb.index], o.obstacles)  # fmt: skip

@@ -180,3 +180,11 @@ def test_a_filter_needs_a_sampled_run(tmp_path):
     path = write(tmp_path, text, "cont.yaml")
     with pytest.raises(Exception, match=r"safety_filter: found with continuous-time control"):
         load_scenario(path).resolve()
+
+
+def test_a_non_finite_request_stops_the_filtered_run_as_an_unfiltered_one(tmp_path):
+    nan = "{kind: python, entry: 'ctl/follow.py:Follow', params: {fail: nan, at: 3}}"
+    sc = load_scenario(write(tmp_path, scenario(controller=nan, extra=WORLD + FILTER))).resolve()
+    outcome = run_scenario(sc, tmp_path / "nan.rrd")
+    assert outcome.status == "stopped" and "non-finite torque" in outcome.reason
+    assert "robot_01" in outcome.reason
