@@ -5,8 +5,10 @@
 # arena's edge (y = +-19.5 m at x = 10 m) down to the corridor and along it, so the team
 # can only go through it, and its flank robots (at y = +-5.66 m) cannot keep their
 # places there. The paper's law [Do2008] knows nothing of walls: they run into the
-# funnel. With a safety filter (issue 12, later) the same start is the test that it keeps
-# every safety disc off the walls.
+# funnel. With a safety filter (`--set safety_filter.kind=barrier`, docs/safety.md) every
+# safety disc stays off the walls: measured over 25 s, no contact, min obstacle clearance
+# 0.28 m (unfiltered: -0.54 m); tests/runner/test_safety_run.py runs a 6 s start nearer
+# the funnel both ways.
 # Measured (formation-ctrl run scenarios/corridor.yaml, MuJoCo, 60 s): completed, no
 # robot-robot contact (min gap 1.81 m); the front and rear robots pass, the flank robots
 # are held at the funnel (final position error 43 m): obstacle_contacts 23917 (pair,
