@@ -301,7 +301,11 @@ def _run_sampled(
                 ctl = team.tick(seen)
             filtered = None
             if safety is not None:
-                filtered = safety.filter(seen, ctl.tau_requested)
+                try:
+                    filtered = safety.filter(seen, ctl.tau_requested)
+                except ValueError as err:  # the solver failed on the fallback QP too
+                    raise StopRunError("stopped", f"safety filter: {err}", state.t,
+                                       tick) from None  # fmt: skip
                 ctl = filtered_team_tick(ctl, filtered, sc.torque_limit)
                 monitor.filter_infeasible(filtered.infeasible, state.t, tick)
             contacts = np.zeros((0, 2), dtype=int) if report is None else report.contacts

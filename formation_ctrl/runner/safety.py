@@ -85,7 +85,11 @@ class TeamSafetyFilter:
 
     def filter(self, obs: TeamObservation, tau_requested: np.ndarray) -> FilteredTick:
         """Every robot's filtered torque from its own observation and request (N, 2). A
-        non-finite request or velocity passes unfiltered (the run stops on it)."""
+        non-finite request or velocity passes unfiltered (the run stops on it). The QP's
+        request is the controller's torque after the motors' limit (what an unfiltered run
+        applies): the filtered torque is the safe one closest to that, and a diverging
+        law's request (1e14 N m) does not ill-condition the QP."""
+        tau_requested, _ = limit_torque(tau_requested, self.torque_limit)
         n = tau_requested.shape[0]
         tau, active, value = np.empty((n, 2)), np.zeros(n, dtype=int), np.empty(n)
         infeasible, certified = np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
