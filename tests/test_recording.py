@@ -568,3 +568,34 @@ def test_trail_length_sets_the_trail_drawn(trail_length_s, tmp_path):
             points.append(len(batch.column("LineStrips3D:strips")[-1][0]))
     expected = 32 if trail_length_s is None else 2 + round(10 * trail_length_s)  # + the last
     assert points[-1] == expected
+
+
+def test_a_recording_flushed_several_times_is_compacted_on_close(tmp_path):
+    """A 25 s smoke run flushes three times (every 10 s simulated); the published file is
+    Rerun's compacted form of it (compacting it again changes nothing) and no warning says
+    the compaction failed. The compactor works on private copies: nothing but the
+    recording is left in the output folder."""
+    import subprocess
+    import sys
+    import warnings
+
+    from formation_ctrl.cli import main
+
+    out = tmp_path / "run.rrd"
+    scenario = Path(__file__).resolve().parents[1] / "scenarios" / "smoke.yaml"
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        assert main(["run", str(scenario), "-o", str(out), "--horizon", "25"]) == 0
+    assert not [w for w in caught if "not compacted" in str(w.message)]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.rrd"]
+
+    def chunks(path: Path) -> int:
+        stats = subprocess.run([sys.executable, "-m", "rerun_cli", "rrd", "stats", str(path)],
+                               capture_output=True, text=True, check=True).stdout  # fmt: skip
+        return int(next(line for line in stats.splitlines()
+                        if line.startswith("num_chunks =")).split("=")[1].replace(" ", ""))  # fmt: skip
+
+    again = tmp_path / "again.rrd"
+    subprocess.run([sys.executable, "-m", "rerun_cli", "rrd", "optimize", str(out), "-o",
+                    str(again)], capture_output=True, check=True)  # fmt: skip
+    assert chunks(out) == chunks(again)

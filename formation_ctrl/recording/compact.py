@@ -12,6 +12,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import tempfile
 import warnings
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -22,14 +23,13 @@ if TYPE_CHECKING:
 _TIMEOUT_S = 600.0
 
 
-def _optimize(source: str, out: str, pass_fds: tuple[int, ...] = ()) -> str | None:
+def _optimize(source: str, out: str) -> str | None:
     """Run ``rerun rrd optimize source -o out``; None if it succeeded, else why not."""
     command = [sys.executable, "-m", "rerun_cli", "rrd", "optimize", source, "-o", out]
     env = {**os.environ, "RERUN_APP_ONLY": "true"}
     try:
         done = subprocess.run(command, stdin=subprocess.DEVNULL, capture_output=True, text=True,
-                              timeout=_TIMEOUT_S, env=env, check=False,
-                              pass_fds=pass_fds)  # fmt: skip
+                              timeout=_TIMEOUT_S, env=env, check=False)  # fmt: skip
     except (OSError, subprocess.TimeoutExpired) as error:
         return f"{type(error).__name__}: {error}"
     if done.returncode != 0:
@@ -56,21 +56,46 @@ def compact_rrd(path: Path) -> bool:
     return False
 
 
+def _copy(src_fd: int, dst_fd: int) -> None:
+    """All of the file open as ``src_fd`` (from its start) to the end of ``dst_fd``."""
+    size, offset = os.fstat(src_fd).st_size, 0
+    while offset < size:
+        sent = os.sendfile(dst_fd, src_fd, offset, size - offset)
+        if sent == 0:
+            raise OSError(f"sendfile stopped at byte {offset} of {size}")
+        offset += sent
+
+
 def compacted(file: AtomicFile) -> AtomicFile:
     """The compacted copy of the closed recording in ``file`` as a new unpublished
     :class:`~formation_ctrl.safe_write.AtomicFile` for the same path (``file`` discarded),
     or ``file`` itself, with a warning, if Rerun's compactor failed or wrote an incomplete
-    file. Both files are handed to the compactor as open descriptors (``/proc/self/fd``),
-    never by a name someone else could replace in the output folder."""
+    file. Rerun's compactor reads and writes by name, so it works on copies in a private
+    temporary folder (mode 0700, never in the output folder, where someone else could
+    replace a name); the files in the output folder are only ever written through their
+    open descriptors."""
     from formation_ctrl.recording.reader import is_complete
     from formation_ctrl.safe_write import AtomicFile
 
-    out = AtomicFile(file.path, force=file.force)
-    fds = tuple(fd for fd in (file.fd, out.fd) if fd is not None)
-    reason = _optimize(str(file.writer_path), str(out.writer_path), pass_fds=fds)
-    if reason is None and is_complete(out.writer_path):
-        file.discard()
-        return out
-    out.discard()
-    _not_compacted(file.path, reason or "wrote an incomplete file")
+    try:
+        with tempfile.TemporaryDirectory(prefix="formation_ctrl-compact-") as private:
+            source, target = Path(private) / "run.rrd", Path(private) / "compact.rrd"
+            with open(source, "wb") as copy:
+                _copy(file.fd, copy.fileno())
+            reason = _optimize(str(source), str(target))
+            if reason is None and not is_complete(target):
+                reason = "wrote an incomplete file"
+            if reason is None:
+                out = AtomicFile(file.path, force=file.force)
+                try:
+                    with open(target, "rb") as compact:
+                        _copy(compact.fileno(), out.fd)
+                except BaseException:
+                    out.discard()
+                    raise
+                file.discard()
+                return out
+    except OSError as error:
+        reason = f"{type(error).__name__}: {error}"
+    _not_compacted(file.path, reason)
     return file
