@@ -592,8 +592,8 @@ def test_a_recording_flushed_several_times_is_compacted_on_close(tmp_path):
     def chunks(path: Path) -> int:
         stats = subprocess.run([sys.executable, "-m", "rerun_cli", "rrd", "stats", str(path)],
                                capture_output=True, text=True, check=True).stdout  # fmt: skip
-        return int(next(line for line in stats.splitlines()
-                        if line.startswith("num_chunks =")).split("=")[1].replace(" ", ""))  # fmt: skip
+        line = next(line for line in stats.splitlines() if line.startswith("num_chunks ="))
+        return int(line.split("=")[1].replace(" ", ""))
 
     again = tmp_path / "again.rrd"
     subprocess.run([sys.executable, "-m", "rerun_cli", "rrd", "optimize", str(out), "-o",
