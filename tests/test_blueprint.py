@@ -68,3 +68,25 @@ def test_the_written_recording_holds_the_new_layout(smoke_recordings) -> None:
                          if v)  # fmt: skip
     expected = {"Θ1 = b c", "Θ8 = m̄22", "(a) whole world", "Lyapunov function phi_II, eq. (44)"}
     assert expected <= names
+
+
+def test_the_laws_estimates_are_named_and_coloured_like_their_truth(smoke_recordings) -> None:
+    """The do2008 controller's Θ̂ series (``/metrics/robot_NN/controller/theta_hat``) carry
+    the paper's symbols and the same fixed colours as the true Θ drawn beside them."""
+    from formation_ctrl.recording import layout
+
+    reader = RrdReader(smoke_recordings[0])
+    (recording,) = reader.recordings()
+    found: dict[str, dict[str, list]] = {}
+    for chunk in reader.stream(store=recording).filter(content="/metrics/**"):
+        if not chunk.is_static:
+            continue
+        batch = chunk.to_record_batch()
+        style = {k: batch.column(k).to_pylist()[0] for k in batch.schema.names
+                 if k.startswith("SeriesLines:") or k.startswith("SeriesPoints:")}  # fmt: skip
+        found[chunk.entity_path] = style
+    focus = 2  # smoke.yaml: three robots, the last is the focus robot
+    hat = found[layout.theta_hat_path(focus)]
+    true = found[layout.theta_true_path(focus)]
+    assert hat["SeriesLines:names"][0] == "Θ̂1 = b c"
+    assert hat["SeriesLines:colors"] == true["SeriesPoints:colors"]

@@ -325,8 +325,9 @@ class Recorder:
             self._buffer = SampleBuffer(self._n, self._capacity, controller=controller,
                                         focus=self._focus)
             self._t0 = t
-            for s in controller:
-                lines = _batches(rr.SeriesLines(names=list(s.columns)))
+            for s in controller:  # fixed colours; the paper's law's Θ̂ named with its symbols
+                own = layout.Series(s.name.removeprefix(f"{layout.CONTROLLER}/"), s.columns)
+                lines = _batches(series_lines(own))
                 for i in range(self._n):
                     self._rec.log(f"{layout.robot_metrics(i)}/{s.name}", lines, static=True)
             self._first_tick(series)
