@@ -107,8 +107,21 @@ def _loaded(pid: int, library: str) -> bool:
 MOMENTS = {
     "numpy being imported": lambda proc, folder: _loaded(proc.pid, "_multiarray_umath"),
     "mujoco being imported": lambda proc, folder: _loaded(proc.pid, "libmujoco"),
-    "the run started": lambda proc, folder: bool(list(folder.glob(".long.rrd.*.partial"))),
+    "the run started": lambda proc, folder: _recording_started(folder, "long.rrd"),
 }
+
+
+def _recording_started(folder: Path, name: str) -> bool:
+    """Whether the recorder's temporary file for ``name`` in ``folder`` has bytes: the run
+    has begun (the output check before it makes and removes an empty probe of the same
+    name pattern, so the name alone can be seen before the run starts)."""
+    for candidate in folder.glob(f".{name}.*.partial"):
+        try:
+            if candidate.stat().st_size > 0:
+                return True
+        except FileNotFoundError:  # the probe, removed meanwhile
+            continue
+    return False
 
 
 def _start_long_run(tmp_path: Path, out: Path, until) -> subprocess.Popen:
@@ -156,7 +169,7 @@ def _ended(out: Path) -> str:
 def test_sighup_mid_run_keeps_the_recording(tmp_path: Path) -> None:
     """A closed terminal (SIGHUP) ends the run like SIGINT: recorded, marked interrupted."""
     out = tmp_path / "long.rrd"
-    proc = _start_long_run(tmp_path, out, lambda p: bool(list(tmp_path.glob(".long.*.partial"))))
+    proc = _start_long_run(tmp_path, out, lambda p: _recording_started(tmp_path, "long.rrd"))
     time.sleep(3.0)
     proc.send_signal(signal.SIGHUP)
     _, err = proc.communicate(timeout=300)
@@ -171,7 +184,8 @@ def test_the_output_folder_removed_during_the_run(tmp_path: Path) -> None:
 
     folder = tmp_path / "out"
     folder.mkdir()
-    proc = _start_long_run(tmp_path, folder / "x.rrd", lambda p: bool(list(folder.glob(".x.*"))))
+    out = folder / "x.rrd"
+    proc = _start_long_run(tmp_path, out, lambda p: _recording_started(folder, out.name))
     shutil.rmtree(folder)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=300)
