@@ -19,7 +19,6 @@ import pytest
 from formation_ctrl.cli import main
 from formation_ctrl.errors import ConfigError
 from formation_ctrl.recording import read_recording, summarize
-from formation_ctrl.recording.compact import compact_rrd
 from formation_ctrl.recording.live import DEFAULT_URL, LiveView, connect_url, host_port
 
 SMOKE = str(Path(__file__).resolve().parents[1] / "scenarios" / "smoke.yaml")
@@ -82,11 +81,16 @@ def _saved_once_complete(saved: Path, copy: Path, timeout: float = 120.0):
     writes what it received on its own schedule: on a loaded machine the last chunks arrive
     after the run has returned). Its copy gets a footer (the server writes none)."""
     deadline = time.monotonic() + timeout
+    snapshot = copy.with_name(copy.name + ".saved")
     while True:
         if saved.is_file():
-            copy.write_bytes(saved.read_bytes())
+            snapshot.write_bytes(saved.read_bytes())
+            rewrite = [sys.executable, "-m", "rerun_cli", "rrd", "optimize", str(snapshot),
+                       "-o", str(copy)]  # fmt: skip
             try:
-                if compact_rrd(copy) and (data := read_recording(copy)).status == "completed":
+                subprocess.run(rewrite, capture_output=True, check=True,
+                               env={**os.environ, "RERUN_APP_ONLY": "true"})  # fmt: skip
+                if (data := read_recording(copy)).status == "completed":
                     return data
             except Exception:
                 if time.monotonic() > deadline:

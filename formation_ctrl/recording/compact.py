@@ -43,19 +43,6 @@ def _not_compacted(path: object, reason: str) -> None:
                   stacklevel=3)  # fmt: skip
 
 
-def compact_rrd(path: Path) -> bool:
-    """Replace the ``.rrd`` at ``path`` by its compacted copy; False (and a warning) if
-    Rerun's compactor failed, leaving the file as it was (valid, only less compact)."""
-    out = path.with_name(path.name + ".compact")
-    reason = _optimize(str(path), str(out))
-    if reason is None and out.is_file():
-        os.replace(out, path)
-        return True
-    out.unlink(missing_ok=True)
-    _not_compacted(path, reason or "wrote nothing")
-    return False
-
-
 def _copy(src_fd: int, dst_fd: int) -> None:
     """All of the file open as ``src_fd`` (from its start) to the end of ``dst_fd``."""
     size, offset = os.fstat(src_fd).st_size, 0
