@@ -40,7 +40,7 @@
 # - torque_limit: model = the XL430's 1.4 N m stall torque (the actuators' ctrlrange).
 # - plant.mujoco.timestep = 0.2 ms: the law's held torque steps every 10 ms and MuJoCo's
 #   implicit wheel damping lags a torque step by e_BE(h, Mbar/d) (tests/
-#   test_plant_agreement.py): 11 % / 15 % (v / w) at the default 2 ms, 1.5 % / 2.0 % at
+#   tests/plants/test_agreement.py): 11 % / 15 % (v / w) at the default 2 ms, 1.5 % / 2.0 % at
 #   0.2 ms, within that test's 2.1 % bound. Smooth in-traction torques (sines of 1.0 and
 #   0.8 N m) agree with eq. (5) to 0.07 % of peak v, 0.33 mm and 0.36 mrad over 10 s
 #   already at 2 ms. The ideal plant (--plant ideal) is sampled at the same step (RK4).

@@ -1,4 +1,17 @@
-"""Helpers and fixtures shared by the tests."""
+"""Helpers and fixtures shared by the tests.
+
+The test tree mirrors the package (tests/control/ for formation_ctrl/control/, ...). Shared
+here: the repository's paths, :func:`fd5` (the one finite-difference check of the
+analytic derivatives), :func:`run_text` (a scenario text run to a recording and read
+back), :func:`locality_scenario`, the command-line helpers and the tmpfs fixture. Shared
+data live beside this file: ``control_snapshots.py`` (random states of the law),
+``control_reference_impl.py`` (the independent plain-loop law), ``synthetic_run.py`` (a
+recording whose numbers are known in closed form), ``bad_scenarios.py`` and
+``plugin_scenarios.py``.
+
+Marker ``slow``: the long closed-loop runs (minutes on two cores). The README's test
+command runs them; ``pytest -m "not slow"`` is the quick loop while editing.
+"""
 
 from __future__ import annotations
 
@@ -7,6 +20,7 @@ import io
 import os
 import subprocess
 import sys
+import textwrap
 import uuid
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -28,6 +42,8 @@ def smoke_recordings(tmp_path_factory) -> tuple[Path, Path]:
         with contextlib.redirect_stdout(io.StringIO()):  # not into a test's capsys
             assert main(["run", str(SMOKE), "-o", str(path), "--horizon", horizon]) == 0
     return paths
+
+
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "scenarios"
 EXE = [sys.executable, "-m", "formation_ctrl.cli"]
@@ -57,8 +73,11 @@ def small_tmpfs(tmp_path: Path) -> Iterator[Callable[[str], contextlib.AbstractC
     yield lambda options: _mounted(tmp_path, options)
 
 
-PROGRESS = ("formation-ctrl: simulated ", "formation-ctrl: compiling the control law",
-            "formation-ctrl: compiled: ")
+PROGRESS = (
+    "formation-ctrl: simulated ",
+    "formation-ctrl: compiling the control law",
+    "formation-ctrl: compiled: ",
+)
 """How the lines of a run's progress report on stderr begin (formation_ctrl.progress)."""
 
 
@@ -97,3 +116,67 @@ def short_scenario(folder: Path, horizon: float = 0.2, **replace: str) -> Path:
     path = folder / "short.yaml"
     path.write_text(text)
     return path
+
+
+def fd5(f: Callable, x, e: float):
+    """Five-point central difference of ``f`` at ``x`` with step ``e`` (error O(e^4)):
+    the numerical derivative every analytic rate of the law is checked against."""
+    return (f(x - 2 * e) - 8 * f(x - e) + 8 * f(x + e) - f(x + 2 * e)) / (12 * e)
+
+
+def run_text(text: str, tmp_path: Path, name: str = "run", *, base: Path = SCENARIOS,
+             seed: int | None = None, horizon: float | None = None, completed: bool = False,
+             **kwargs):  # fmt: skip
+    """Run scenario ``text`` (its relative paths taken from ``base``) to
+    ``tmp_path/NAME.rrd``, with ``tmp_path`` as the working folder (MuJoCo writes
+    MUJOCO_LOG.TXT there on a warning); ``kwargs`` go to ``run_scenario``. Returns
+    (outcome, recording). Asserted: no temporary recording is left behind, and with
+    ``completed`` that the run completed."""
+    from formation_ctrl.recording.reader import read_recording
+    from formation_ctrl.runner import run_scenario
+    from formation_ctrl.scenario import load_scenario_text
+
+    sc = load_scenario_text(text, f"{name}.yaml", base).resolve(seed=seed, horizon=horizon)
+    out = tmp_path / f"{name}.rrd"
+    with contextlib.chdir(tmp_path):
+        outcome = run_scenario(sc, out, **kwargs)
+    assert not list(tmp_path.glob(".*.partial")), "the temporary recording was left behind"
+    if completed:
+        assert outcome.status == "completed", outcome.reason
+    return outcome, read_recording(out)
+
+
+def locality_scenario(positions: list[list[float]], *, plant: str = "ideal", horizon: float = 0.4,
+                      extra: str = "") -> str:  # fmt: skip
+    """Robots 0 and 1 hear each other; the others are far from everybody. Each robot's
+    desired place at t0 is near its start: the law's Omega-weighted heading term grows with
+    the position error (eq. 38), and tens of metres of error ask for spins no sampled
+    controller follows."""
+    n = len(positions)
+    offsets = [[0.0, 0.0], [0.0, 6.0], *positions[2:]][:n]
+    return (
+        textwrap.dedent(f"""\
+        name: locality
+        horizon: {horizon}
+        team:
+          count: {n}
+          model: diffdrive/diffdrive.xml
+          R_lo: 1.8
+          R_hi: 5.0
+          positions: {positions}
+          headings: {{mode: explicit, values: {[0.05 * i for i in range(n)]}}}
+          omega0: [6.6, 6.7]
+          theta_hat0: {{fraction: 0.5}}
+        formation:
+          offsets: {offsets}
+        reference: {{kind: line, start: [0.0, 0.0], heading: 0.0, speed: 1.0}}
+        gains: {{k0: 0.1, k: 2.0, L: 4.0, Gamma: 0.2}}
+        plant:
+          kind: {plant}
+          ideal: {{mode: sampled, substep: 0.001}}
+        control_dt: 0.002
+        torque_limit: null
+        record: {{rate: 500.0}}
+        """)
+        + extra
+    )

@@ -6,6 +6,8 @@ from __future__ import annotations
 import textwrap
 from pathlib import Path
 
+from conftest import run_text
+
 CONTROLLER = '''\
 import time
 
@@ -126,3 +128,10 @@ def write(tmp_path: Path, text: str, name: str = "plugin.yaml") -> Path:
     path = tmp_path / name
     path.write_text(text)
     return path
+
+
+def run_plugin(tmp_path: Path, text: str, name: str, **kwargs):
+    """Run ``text`` written by :func:`write` (so that its controller file is beside it):
+    (outcome, recording), as :func:`conftest.run_text`."""
+    write(tmp_path, text, f"{name}.yaml")
+    return run_text(text, tmp_path, name, base=tmp_path, **kwargs)

@@ -6,6 +6,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from conftest import fd5
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -43,10 +44,6 @@ def _domain(ref) -> tuple[float, float]:
     if isinstance(ref, WaypointSpline) and not ref.closed:
         return 0.01, ref.duration - 0.01
     return -50.0, 300.0
-
-
-def fd5(f, t, e):
-    return (f(t - 2 * e) - 8 * f(t - e) + 8 * f(t + e) - f(t + 2 * e)) / (12 * e)
 
 
 def _close(an, num, lower):

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 import rerun as rr
 from conftest import ROOT, one_line_error, run_cli, short_scenario
-from test_recording import B_SAFE, OFFSETS, R_HI, R_LO, synthetic_ticks
+from synthetic_run import B_SAFE, OFFSETS, R_HI, R_LO, synthetic_ticks
 
 from formation_ctrl.errors import ConfigError, FormationCtrlError, ModelError
 from formation_ctrl.models.access import check_mjcf_references

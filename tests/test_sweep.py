@@ -59,6 +59,7 @@ def test_pool_sweep(pool_rows: list[dict]) -> None:
     assert s["settled"] == 0.0 and math.isnan(s["settle_time_s"]["median"])  # 0.2 s: not yet
 
 
+@pytest.mark.slow
 def test_ray_local_sweep(pool_rows: list[dict]) -> None:
     rows = run_sweep(_jobs(), workers=2, ray_address="local")
     _check_rows(rows)

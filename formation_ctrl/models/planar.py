@@ -35,7 +35,7 @@ the offset centre of mass gives M(q) and C(qdot) of eq. (1)-(3) restricted to S,
 the tendon armature adds I_w to m11 (eq. 3); the terms of the armature that depend on
 phi are proportional to the lateral velocity and vanish with it.
 
-Derivation, step by step (checked in tests/test_planar_plant.py):
+Derivation, step by step (checked in tests/plants/test_planar.py):
 
 1. Generalised coordinates q = (x, y, phi) of P0; the no-slip constraint of the wheels is
    -sin phi xdot + cos phi ydot = 0 (P0 moves along the heading), so qdot = G omega with

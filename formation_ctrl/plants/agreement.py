@@ -9,8 +9,8 @@ errors of v, w (and the peaks they are relative to), of the position and heading
 the traction the profile asks for relative to what friction can give (a property of the
 profile and the contact robot, the same for both plants), the slip, and the cost of one
 physics step for teams of 1, 10 and 100 robots (``--sizes``). The model README and
-:mod:`formation_ctrl.models.planar` quote these tables; tests/test_plant_agreement.py and
-tests/test_planar_plant.py assert on them.
+:mod:`formation_ctrl.models.planar` quote these tables; tests/plants/test_agreement.py and
+tests/plants/test_planar.py assert on them.
 """
 
 from __future__ import annotations

@@ -8,7 +8,7 @@ right after a rejection, the minimum step ``10 ulp(t)``), the initial step selec
 (Hairer, Norsett & Wanner, Sec. II.4) and the 7th-degree dense output. The accepted steps
 equal scipy's to rounding — bit for bit on the machine it was written on: the same
 operations in the same order, the dot products through BLAS as numpy's are (numba's
-``np.dot``). ``tests/test_dop853.py`` checks it step by step and on the dense output;
+``np.dot``). ``tests/plants/test_dop853.py`` checks it step by step and on the dense output;
 scipy's ``solve_ivp`` stays the reference and the path for Python right-hand sides.
 
 The right-hand side is a compiled function ``rhs(t, y, args) -> y_dot`` (a new (n,) array;

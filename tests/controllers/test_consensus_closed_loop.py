@@ -7,12 +7,12 @@ that gives docs/controllers.md its numbers."""
 from __future__ import annotations
 
 import importlib.util
-from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import ROOT
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = ROOT
 _spec = importlib.util.spec_from_file_location(
     "consensus_study", REPO / "docs" / "consensus_study.py"
 )
@@ -48,6 +48,7 @@ def test_smoke_team_converges_within_30_s(plant_kind):
     assert np.abs(trace.tau).max() <= 300.0
 
 
+@pytest.mark.slow
 def test_fig4_team_from_the_physical_start_completes_on_mujoco_without_contact():
     trace, run = study.consensus_loop("consensus_fig4_physical", "mujoco")
     assert trace.t[-1] == pytest.approx(60.0 - 0.01)

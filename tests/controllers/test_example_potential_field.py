@@ -5,11 +5,11 @@ local, it rejects unknown params, and it brings the smoke team to its places."""
 from __future__ import annotations
 
 import importlib.util
-from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
+from conftest import ROOT
 
 from formation_ctrl.controllers import Controller
 from formation_ctrl.controllers.testing import (
@@ -25,7 +25,7 @@ from formation_ctrl.plants.ideal import IdealPlant
 from formation_ctrl.reference import Sinusoid
 from formation_ctrl.scenario import load_scenario
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = ROOT
 EXAMPLE = REPO / "examples" / "controllers"
 SCENARIO = yaml.safe_load((EXAMPLE / "potential_field.yaml").read_text())
 

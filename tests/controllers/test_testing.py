@@ -3,11 +3,11 @@ checks fail when they should (a wrong team face, a controller that peeks)."""
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import ClassVar
 
 import numpy as np
 import pytest
+from conftest import ROOT
 
 from formation_ctrl.controllers import Controller
 from formation_ctrl.controllers.testing import (
@@ -175,7 +175,7 @@ def test_the_guide_s_testing_example_runs():
         def step(self, obs, messages=None):
             return np.full(2, 50.0 * self.params["gain"])
 
-    guide = (Path(__file__).resolve().parents[2] / "docs" / "controllers.md").read_text()
+    guide = (ROOT / "docs" / "controllers.md").read_text()
     block = guide.split("## Testing your own controller")[1].split("```python\n")[1]
     namespace = {"MyController": MyController}
     exec(compile(block.split("```")[0], "docs/controllers.md", "exec"), namespace)

@@ -6,25 +6,13 @@ the continuous ideal plant needs a continuous-time face."""
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
-from plugin_scenarios import scenario, write
+from plugin_scenarios import run_plugin, scenario, write
 
 from formation_ctrl.errors import ConfigError
-from formation_ctrl.recording.reader import read_recording
 from formation_ctrl.runner import run_scenario
 from formation_ctrl.scenario import load_scenario
-
-ROOT = Path(__file__).resolve().parents[2]
-
-
-def _run(tmp_path: Path, text: str, name: str, **kwargs):
-    sc = load_scenario(write(tmp_path, text, f"{name}.yaml")).resolve()
-    out = tmp_path / f"{name}.rrd"
-    outcome = run_scenario(sc, out, **kwargs)
-    return outcome, read_recording(out)
 
 
 def _same(a, b) -> None:
@@ -40,15 +28,15 @@ def _same(a, b) -> None:
 @pytest.mark.parametrize("plant", ["ideal", "mujoco", "mujoco_planar"])
 def test_python_controller_in_process_per_robot_and_processes_agree(plant, tmp_path):
     text = scenario(plant=plant)
-    a, rec_a = _run(tmp_path, text, "inproc")
+    a, rec_a = run_plugin(tmp_path, text, "inproc")
     assert a.status == "completed", a.reason
     assert rec_a.theta_hat is None and rec_a.alpha is None
     assert np.all(np.isnan(rec_a.team["lyapunov"]))
     assert rec_a.controller["error"].shape == (rec_a.time.size, 3, 2)
     assert rec_a.controller["ticks"][-1, 0, 0] == a.ticks + 1
-    _same(rec_a, _run(tmp_path, text, "per", per_robot=True)[1])
+    _same(rec_a, run_plugin(tmp_path, text, "per", per_robot=True)[1])
     if plant == "ideal":
-        b, rec_b = _run(tmp_path, text, "proc", processes=True)
+        b, rec_b = run_plugin(tmp_path, text, "proc", processes=True)
         assert b.status == "completed", b.reason
         _same(rec_a, rec_b)
 
@@ -65,7 +53,7 @@ def test_python_controller_in_process_per_robot_and_processes_agree(plant, tmp_p
 def test_misbehaving_controller_stops_the_run(fail, what, processes, tmp_path):
     params = f"{{fail: {fail}, at: 3}}"
     text = scenario(controller=f"{{kind: python, entry: 'ctl/follow.py:Follow', params: {params}}}")
-    outcome, data = _run(tmp_path, text, fail, processes=processes, process_timeout=5.0)
+    outcome, data = run_plugin(tmp_path, text, fail, processes=processes, process_timeout=5.0)
     assert outcome.status == "stopped" and outcome.exit_code == 1
     assert what in outcome.reason and "python" in outcome.reason
     assert (
@@ -82,7 +70,7 @@ def test_misbehaving_controller_stops_the_run(fail, what, processes, tmp_path):
 def test_a_worker_that_hangs_or_dies_stops_the_run(fail, what, tmp_path):
     params = f"{{fail: {fail}, at: 3}}"
     text = scenario(controller=f"{{kind: python, entry: 'ctl/follow.py:Follow', params: {params}}}")
-    outcome, data = _run(tmp_path, text, fail, processes=True, process_timeout=1.0)
+    outcome, data = run_plugin(tmp_path, text, fail, processes=True, process_timeout=1.0)
     assert outcome.status == "stopped" and outcome.exit_code == 1
     assert what in outcome.reason and data.names[1] in outcome.reason
     assert data.status == "stopped"
@@ -101,8 +89,8 @@ def test_moving_a_robot_outside_the_discs_leaves_the_others_torques(kind, tmp_pa
     place = "offsets: [[0.0, 0.0], [3.0, 0.0], "  # robot 2's place stays: only it moved
     far = far.replace(place + "[80.0, 0.0]]", place + "[40.0, 0.0]]")
     assert place + "[40.0, 0.0]]" in far
-    a = _run(tmp_path, near, "near")[1]
-    b = _run(tmp_path, far, "far")[1]
+    a = run_plugin(tmp_path, near, "near")[1]
+    b = run_plugin(tmp_path, far, "far")[1]
     np.testing.assert_array_equal(a.tau[:, :2], b.tau[:, :2])
     assert not np.array_equal(a.pose[:, 2], b.pose[:, 2])
 

@@ -9,12 +9,13 @@ from __future__ import annotations
 import copy
 import subprocess
 import sys
-from pathlib import Path
+from functools import partial
 
 import numpy as np
 import pytest
 import yaml
-from plugin_scenarios import scenario, write
+from conftest import ROOT
+from plugin_scenarios import run_plugin, scenario, write
 
 from formation_ctrl.recording.metrics import summarize
 from formation_ctrl.recording.reader import read_recording
@@ -23,7 +24,6 @@ from formation_ctrl.runner.obstacles import ObstacleSensing
 from formation_ctrl.scenario import load_scenario, load_scenario_text
 from formation_ctrl.world import StaticWorld
 
-ROOT = Path(__file__).resolve().parents[2]
 SEES = "{kind: python, entry: 'ctl/follow.py:Sees', params: {gain: 40.0}}"
 # a cylinder 2.5 m ahead of robot 0 (within its R_hi = 5 m), none near robot 2 (x = 40)
 WORLD = """\
@@ -35,17 +35,12 @@ sensing: {position_sigma: 0.05}
 """
 FILTER = "safety_filter: {kind: barrier, gamma: 2.0, margin: 0.1}\n"
 
-
-def _run(tmp_path: Path, text: str, name: str, **kwargs):
-    sc = load_scenario(write(tmp_path, text, f"{name}.yaml")).resolve()
-    out = tmp_path / f"{name}.rrd"
-    outcome = run_scenario(sc, out, **kwargs)
-    assert outcome.status == "completed", outcome.reason
-    return outcome, read_recording(out)
+completed_run = partial(run_plugin, completed=True)
+"""A run of a plugin scenario that must complete: (outcome, recording)."""
 
 
 def test_a_robot_senses_the_obstacles_inside_its_disc_only(tmp_path):
-    _, rec = _run(tmp_path, scenario(controller=SEES, extra=WORLD), "sees")
+    _, rec = completed_run(tmp_path, scenario(controller=SEES, extra=WORLD), "sees")
     count = rec.controller["obstacles"][..., 0]
     assert np.all(count[:, 0] == 1) and np.all(count[:, 2] == 0)
     nearest = rec.controller["nearest"]
@@ -57,9 +52,9 @@ def test_a_robot_senses_the_obstacles_inside_its_disc_only(tmp_path):
 
 def test_obstacles_reach_the_controller_the_same_in_every_mode(tmp_path):
     text = scenario(controller=SEES, extra=WORLD)
-    _, a = _run(tmp_path, text, "inproc")
+    _, a = completed_run(tmp_path, text, "inproc")
     for name, kwargs in (("per", {"per_robot": True}), ("proc", {"processes": True})):
-        _, b = _run(tmp_path, text, name, **kwargs)
+        _, b = completed_run(tmp_path, text, name, **kwargs)
         for key in ("obstacles", "nearest"):
             np.testing.assert_array_equal(a.controller[key], b.controller[key], err_msg=name)
         np.testing.assert_array_equal(a.tau, b.tau, err_msg=name)
@@ -81,7 +76,7 @@ def test_obstacle_noise_is_its_own_stream_per_seed_and_tick(tmp_path):
 
 def test_the_filter_is_recorded_named_and_the_same_in_every_mode(tmp_path):
     text = scenario(controller=SEES, extra=WORLD + FILTER, horizon=1.0)
-    outcome, a = _run(tmp_path, text, "f_inproc")
+    outcome, a = completed_run(tmp_path, text, "f_inproc")
     assert set(a.safety) == {"requested", "filtered", "active", "min_barrier", "infeasible"}
     np.testing.assert_array_equal(a.safety["requested"], a.tau_requested)
     assert a.safety["filtered"].shape == (a.time.size, 3, 2)
@@ -94,14 +89,14 @@ def test_the_filter_is_recorded_named_and_the_same_in_every_mode(tmp_path):
     assert summary["safety_filter"] == "barrier" and summary["filter_infeasible"] == 0
     assert outcome.counts["filter_infeasible"] == 0
     assert '"gamma":2.0' in a.extra["safety_filter"]
-    _, b = _run(tmp_path, text, "f_proc", processes=True)
+    _, b = completed_run(tmp_path, text, "f_proc", processes=True)
     for key in a.safety:
         np.testing.assert_array_equal(a.safety[key], b.safety[key], err_msg=key)
     np.testing.assert_array_equal(a.tau, b.tau)
 
 
 def test_an_unfiltered_run_says_so(tmp_path):
-    _, rec = _run(tmp_path, scenario(controller=SEES, extra=WORLD), "plain")
+    _, rec = completed_run(tmp_path, scenario(controller=SEES, extra=WORLD), "plain")
     assert rec.safety == {}
     summary = summarize(rec)
     assert summary["safety_filter"] is None and summary["filter_infeasible"] is None
@@ -115,7 +110,7 @@ def test_an_infeasible_filter_is_an_event_counted_in_inspect(tmp_path):
     world = ("world:\n  obstacles:\n    - {shape: box, center: [1.55, 0.5], size: [0.4, 2.0]}\n"
              "torque_limit: 0.5\n")  # fmt: skip
     text = scenario(controller=SEES, extra=world + FILTER, horizon=1.5)
-    outcome, rec = _run(tmp_path, text, "infeasible")
+    outcome, rec = completed_run(tmp_path, text, "infeasible")
     events = [e for e in rec.events if e.kind == "filter_infeasible"]
     assert events and outcome.counts["filter_infeasible"] == len(events)
     assert events[0].message.startswith("robot_01 at t = 0 s") and events[0].t == 0.0
@@ -137,6 +132,7 @@ def _corridor(filtered: bool) -> str:
     return yaml.safe_dump(data, sort_keys=False)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("filtered", [False, True])
 def test_the_corridor_has_contacts_unless_filtered(filtered, tmp_path):
     sc = load_scenario_text(_corridor(filtered), "corridor.yaml", ROOT / "scenarios").resolve()

@@ -1,7 +1,7 @@
 """Bad input through the command: every malformed scenario, model or recording is refused
 before anything runs, with one line on stderr, exit code 2, no traceback, no file written.
 
-The loader-level messages are tested in test_scenario_errors.py; here every one of those
+The loader-level messages are tested in tests/scenario/test_errors.py; here every one of those
 cases goes through ``formation-ctrl run`` (in-process, and a few as real subprocesses),
 and a property test mutates valid scenarios and asserts the command's contract.
 """
@@ -18,17 +18,17 @@ from pathlib import Path
 import pytest
 import rerun as rr
 import yaml
+from bad_scenarios import CASES, mutated
+from conftest import ROOT
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from test_scenario_errors import CASES, mutated
 
 from formation_ctrl.cli import main
 from formation_ctrl.recording.reader import read_recording
 
-ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "scenarios"
 MODEL = ROOT / "models" / "diffdrive" / "diffdrive.xml"
-DATA = Path(__file__).resolve().parent / "data"
+DATA = ROOT / "tests" / "data"
 EXE = [sys.executable, "-m", "formation_ctrl.cli"]
 
 
@@ -58,7 +58,7 @@ def _scenario_file(folder: Path, text: str, name: str = "bad.yaml") -> Path:
 
 @pytest.mark.parametrize("case", list(CASES), ids=list(CASES))
 def test_every_bad_scenario_is_refused_by_run(case: str, tmp_path: Path, capsys) -> None:
-    """Each loader case of test_scenario_errors.py, through ``formation-ctrl run``: the
+    """Each loader case of tests/scenario/test_errors.py, through ``formation-ctrl run``: the
     same one-line message (file: yaml.path: found; allowed), exit 2, no recording."""
     text, loc, _, _ = CASES[case]
     path = _scenario_file(tmp_path, text)

@@ -6,6 +6,7 @@ from math import comb, factorial
 
 import numpy as np
 import pytest
+from conftest import fd5
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy import integrate, special
@@ -19,11 +20,6 @@ IDS = [repr(b) for b in BUMPS]
 lengths = st.floats(0.05, 20.0)
 starts = st.floats(0.0, 20.0)
 fractions = st.floats(0.0, 1.0)
-
-
-def fd5(f, x, e):
-    """Five-point central difference of f at x with step e (error O(e^4))."""
-    return (f(x - 2 * e) - 8 * f(x - e) + 8 * f(x + e) - f(x + 2 * e)) / (12 * e)
 
 
 @pytest.mark.parametrize("bump", BUMPS, ids=IDS)

@@ -5,7 +5,6 @@ child process left behind."""
 
 from __future__ import annotations
 
-import contextlib
 import json
 import multiprocessing
 import os
@@ -19,14 +18,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import ROOT, run_text
 
 from formation_ctrl.recording.gaps import close_gaps
-from formation_ctrl.recording.reader import read_recording
-from formation_ctrl.runner import run_scenario
 from formation_ctrl.runner.events import FaultMonitor, StopRunError, violating_pairs
 from formation_ctrl.scenario import ScenarioError, load_scenario, load_scenario_text
 
-ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "scenarios"
 EXE = [sys.executable, "-m", "formation_ctrl.cli"]
 
@@ -64,15 +61,6 @@ def _head_on(*, R_lo: float, gap: float, omega: float, torque_limit: object, hor
         """)
 
 
-def _run(text: str, tmp_path: Path, name: str, **kwargs):
-    sc = load_scenario_text(text, f"{name}.yaml", SCENARIOS).resolve()
-    out = tmp_path / f"{name}.rrd"
-    with contextlib.chdir(tmp_path):  # MuJoCo writes MUJOCO_LOG.TXT here on a warning
-        outcome = run_scenario(sc, out, **kwargs)
-    assert not list(tmp_path.glob(".*.partial")), "the temporary recording was left behind"
-    return outcome, read_recording(out)
-
-
 def _warnings(data, what: str) -> list:
     return [e for e in data.events if e.kind == "warning" and what in e.message]
 
@@ -97,7 +85,7 @@ def test_non_finite_torque_of_the_literal_paper_run_stops_at_its_tick(tmp_path: 
     a safety disc is entered, eq. (22) becomes infinite and the torque non-finite at that
     same tick; the violation is logged, then the stop."""
     text = (SCENARIOS / "paper_fig4.yaml").read_text() + "faults: {instability: record}\n"
-    outcome, data = _run(text, tmp_path, "literal")
+    outcome, data = run_text(text, tmp_path, "literal")
     _assert_stopped_at(outcome, data, "non-finite torque")
     assert 0.5 < outcome.t_end < 4.0
     (violation,) = _warnings(data, "safety-disc violation")
@@ -135,7 +123,7 @@ def test_mujoco_instability_follows_its_policy(policy: str, tmp_path: Path) -> N
     text = _head_on(R_lo=1.0, gap=6.0, omega=0.0, torque_limit="null", horizon=0.2,
                     fraction=1e6, faults=f"{{instability: {policy}}}",
                     side_by_side=True)  # fmt: skip
-    outcome, data = _run(text, tmp_path, f"unstable_{policy}")
+    outcome, data = run_text(text, tmp_path, f"unstable_{policy}")
     events = _warnings(data, "MuJoCo")
     assert events[0].message == "MuJoCo warning mjWARN_BADCTRL at t = 0.004 s"
     if policy == "stop":
@@ -157,11 +145,12 @@ def test_safety_violation_default_logs_once_and_stop_policy_stops(tmp_path: Path
     there, so the non-finite torque stops the run at the same tick. ``stop``: the
     violation itself is the reason."""
     common = dict(R_lo=1.8, gap=3.9, omega=20.0, torque_limit=0.001, horizon=1.0)
-    outcome, data = _run(_head_on(**common), tmp_path, "violation")
+    outcome, data = run_text(_head_on(**common), tmp_path, "violation")
     _assert_stopped_at(outcome, data, "non-finite torque")
     (event,) = _warnings(data, "safety-disc violation robot_00 - robot_01")
     assert event.t == pytest.approx(outcome.t_end) and 0.03 < event.t < 0.1
-    stop, data_s = _run(_head_on(**common, faults="{safety_violation: stop}"), tmp_path, "vstop")
+    stopping = _head_on(**common, faults="{safety_violation: stop}")
+    stop, data_s = run_text(stopping, tmp_path, "vstop")
     _assert_stopped_at(stop, data_s, "safety-disc violation robot_00 - robot_01")
     assert stop.t_end == pytest.approx(outcome.t_end)
     assert data_s.team["min_gap"][-1, 0] < 0.0
@@ -173,7 +162,7 @@ def test_a_recorded_violation_goes_on_while_the_law_still_has_a_torque(tmp_path:
     ~0.054 s and the run goes on, one episode, until the delayed positions cross the
     barrier too (non-finite torque, ~0.05 s later)."""
     text = _head_on(R_lo=1.8, gap=3.9, omega=20.0, torque_limit=0.001, horizon=1.0)
-    outcome, data = _run(text + "sensing: {delay_ticks: 50}\n", tmp_path, "delayed")
+    outcome, data = run_text(text + "sensing: {delay_ticks: 50}\n", tmp_path, "delayed")
     (event,) = _warnings(data, "safety-disc violation robot_00 - robot_01")
     assert 0.03 < event.t < 0.1
     _assert_stopped_at(outcome, data, "non-finite torque")
@@ -190,14 +179,14 @@ def test_contact_is_logged_when_it_starts_and_counted(tmp_path: Path) -> None:
     the episode (``counts``), while the recording counts every (pair, tick) in contact;
     ``stop``: the contact is the reason, at its tick."""
     common = dict(R_lo=0.3, gap=3.0, omega=20.0, torque_limit=0.001, horizon=0.5)
-    outcome, data = _run(_head_on(**common), tmp_path, "contact")
+    outcome, data = run_text(_head_on(**common), tmp_path, "contact")
     assert outcome.status == "completed" and outcome.exit_code == 0
     events = _warnings(data, "robot-robot contact robot_00 - robot_01")
     assert len(events) == outcome.counts["contact"] >= 1
     contact_ticks = int(np.nansum(data.team["contacts"]))
     assert contact_ticks > 10 * len(events)
     assert any(e.kind == "counts" and f"contact {len(events)}" in e.message for e in data.events)
-    stop, data_s = _run(_head_on(**common, faults="{contact: stop}"), tmp_path, "cstop")
+    stop, data_s = run_text(_head_on(**common, faults="{contact: stop}"), tmp_path, "cstop")
     _assert_stopped_at(stop, data_s, "robot-robot contact robot_00 - robot_01")
     assert stop.t_end == pytest.approx(events[0].t)
 
@@ -275,7 +264,7 @@ def test_a_controller_process_that_dies_or_hangs_stops_the_run(sig, needle, limi
     The run stops within a second of the death (of the 1 s host timeout + 1 s for a
     hang), says which robot and why, and leaves no worker behind."""
     thread, seen = _hit_a_worker_later(sig, 0.5)
-    outcome, data = _run(_long_run(), tmp_path, "victim", processes=True, process_timeout=1.0,
+    outcome, data = run_text(_long_run(), tmp_path, "victim", processes=True, process_timeout=1.0,
                          progress=seen["progress"])  # fmt: skip
     took = time.monotonic() - seen["at"]
     thread.join(1.0)
@@ -293,9 +282,9 @@ def test_a_stop_in_processes_mode_closes_every_worker(tmp_path: Path) -> None:
     stop at the same tick as in-process, and no worker left."""
     text = _head_on(R_lo=1.8, gap=3.9, omega=20.0, torque_limit=0.001, horizon=1.0,
                     faults="{safety_violation: stop}")  # fmt: skip
-    vec, _ = _run(text, tmp_path, "vec")
+    vec, _ = run_text(text, tmp_path, "vec")
     seen: list[int] = []
-    proc, data = _run(text, tmp_path, "proc", processes=True,
+    proc, data = run_text(text, tmp_path, "proc", processes=True,
                       progress=lambda t: seen.extend(p.pid for p in _workers()))  # fmt: skip
     _assert_stopped_at(proc, data, "safety-disc violation robot_00 - robot_01")
     assert (proc.reason, proc.t_end, proc.ticks) == (vec.reason, vec.t_end, vec.ticks)

@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import dataclasses
-from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
+from conftest import ROOT
 from control_snapshots import LAW_OUTPUTS, random_snapshot
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -237,7 +237,7 @@ def test_backend_choice_is_visible_and_the_smooth_bump_stays_on_numpy():
         ), snap.ref, 0.1, smooth.psi_fn, smooth.bump_fn)  # fmt: skip
 
 
-PAPER = Path(__file__).resolve().parents[1] / "scenarios" / "paper_fig4.yaml"
+PAPER = ROOT / "scenarios" / "paper_fig4.yaml"
 
 
 def _resolved(edit=None):

@@ -7,6 +7,7 @@ from math import comb, factorial
 
 import numpy as np
 import pytest
+from conftest import fd5
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -19,10 +20,6 @@ PAPER = {"a": 3.6, "b": 5.0}  # a_ij = 2 R_lo, b_ij = R_hi (Section V)
 
 a_vals = st.floats(0.5, 4.0)
 widths = st.floats(0.3, 3.0)
-
-
-def fd5(f, x, e):
-    return (f(x - 2 * e) - 8 * f(x - e) + 8 * f(x + e) - f(x + 2 * e)) / (12 * e)
 
 
 @pytest.mark.parametrize("bump", BUMPS, ids=IDS)

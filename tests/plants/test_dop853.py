@@ -69,6 +69,7 @@ def solve_steered_team(t0, t1, y0, rtol, atol, max_step, t_dense, args):
     return outcome(run)
 
 
+@pytest.mark.slow
 def test_ideal_plant_in_closed_loop_equals_integrate_closed_loop() -> None:
     """The port on eq. (5) in closed loop against the plant's scipy path
     (plants.ideal.integrate_closed_loop, numpy's vector field): the same steps, to rounding

@@ -6,11 +6,11 @@ from __future__ import annotations
 import math
 import subprocess
 import sys
-from pathlib import Path
 
 import mujoco
 import numpy as np
 import pytest
+from conftest import ROOT
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -27,7 +27,6 @@ from formation_ctrl.runner import run_scenario
 from formation_ctrl.scenario import load_scenario_text
 
 P = PAPER_ROBOT
-ROOT = Path(__file__).resolve().parents[1]
 TEST_PROFILES = PROFILES  # within and beyond traction: the planar model never slips
 MEASURED_CLOSED_LOOP_GAP = 3.8e-4  # m: smoke.yaml, 1 s, planar vs eq. (5) sampled
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import fd5
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -44,10 +45,8 @@ def test_values_at_zero_and_far(psi):
 def test_derivatives_match_finite_differences(psi, x):
     e = 1e-3 * max(1.0, abs(x))
 
-    def fd5(f):
-        return (f(x - 2 * e) - 8 * f(x - e) + 8 * f(x + e) - f(x + 2 * e)) / (12 * e)
-
-    for an, num, scale in ((psi.d1(x), fd5(psi.value), 1.0), (psi.d2(x), fd5(psi.d1), psi.d1(x))):
+    checks = ((psi.d1(x), fd5(psi.value, x, e), 1.0), (psi.d2(x), fd5(psi.d1, x, e), psi.d1(x)))
+    for an, num, scale in checks:
         assert abs(num - an) <= 1e-6 * abs(an) + 1e-10 * scale, (an, num)
 
 

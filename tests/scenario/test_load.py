@@ -5,11 +5,11 @@ from __future__ import annotations
 import argparse
 import json
 import shutil
-from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
+from conftest import ROOT
 
 from formation_ctrl.params import PAPER_ROBOT
 from formation_ctrl.scenario import (
@@ -21,11 +21,11 @@ from formation_ctrl.scenario import (
 )
 from formation_ctrl.scenario.model_info import read_model
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = ROOT
 SCENARIOS = sorted((REPO / "scenarios").glob("*.yaml"))
 PAPER = REPO / "scenarios" / "paper_fig4.yaml"
 TURTLEBOT = REPO / "models" / "turtlebot3_burger" / "turtlebot3_burger.urdf"
-"""The upstream TurtleBot3 URDF, kept unmodified in the repo (tests/test_urdf_import.py)."""
+"""The upstream TurtleBot3 URDF, kept unmodified in the repo (tests/models/test_urdf_import.py)."""
 
 
 def test_the_scenarios_directory_holds_the_named_files():

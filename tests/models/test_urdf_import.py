@@ -11,6 +11,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
+from conftest import ROOT
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -34,7 +35,6 @@ from formation_ctrl.models.urdf_tree import UrdfImportError
 from formation_ctrl.params import PAPER_ROBOT
 from formation_ctrl.plants.mujoco import DEFAULT_MODEL, MujocoPlant
 
-ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "tests" / "data"
 PAPER_URDF = ROOT / "models" / "diffdrive" / "diffdrive.urdf"
 PAPER_XML = ROOT / "models" / "diffdrive" / "diffdrive.xml"

@@ -12,10 +12,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from conftest import ROOT
 
 from formation_ctrl.scenario import ScenarioError, load_scenario_text
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = ROOT
 SMOKE = REPO / "scenarios" / "smoke.yaml"
 BASE = yaml.safe_load(SMOKE.read_text())  # robots at (-0.8, 5.4), (4.6, -3.6), (-5.8, -2.4)
 GOOD = {

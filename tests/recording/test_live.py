@@ -15,13 +15,14 @@ import urllib.request
 from pathlib import Path
 
 import pytest
+from conftest import ROOT
 
 from formation_ctrl.cli import main
 from formation_ctrl.errors import ConfigError
 from formation_ctrl.recording import read_recording, summarize
 from formation_ctrl.recording.live import DEFAULT_URL, LiveView, connect_url, host_port
 
-SMOKE = str(Path(__file__).resolve().parents[1] / "scenarios" / "smoke.yaml")
+SMOKE = str(ROOT / "scenarios" / "smoke.yaml")
 FORMATION_CTRL = Path(sys.executable).with_name("formation-ctrl")
 
 

@@ -7,59 +7,18 @@ import os
 import signal
 import subprocess
 import sys
-import textwrap
 import threading
 from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import ROOT, locality_scenario, run_text
 
 from formation_ctrl.recording.reader import read_recording
 from formation_ctrl.runner import run_scenario
 from formation_ctrl.scenario import load_scenario, load_scenario_text
 
-ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "scenarios"
-
-
-def _scenario(positions: list[list[float]], *, plant: str = "ideal", horizon: float = 0.4,
-              extra: str = "") -> str:  # fmt: skip
-    """Robots 0 and 1 hear each other; the others are far from everybody. Each robot's
-    desired place at t0 is near its start: the law's Omega-weighted heading term grows with
-    the position error (eq. 38), and tens of metres of error ask for spins no sampled
-    controller follows."""
-    n = len(positions)
-    offsets = [[0.0, 0.0], [0.0, 6.0], *positions[2:]][:n]
-    return textwrap.dedent(f"""\
-        name: locality
-        horizon: {horizon}
-        team:
-          count: {n}
-          model: diffdrive/diffdrive.xml
-          R_lo: 1.8
-          R_hi: 5.0
-          positions: {positions}
-          headings: {{mode: explicit, values: {[0.05 * i for i in range(n)]}}}
-          omega0: [6.6, 6.7]
-          theta_hat0: {{fraction: 0.5}}
-        formation:
-          offsets: {offsets}
-        reference: {{kind: line, start: [0.0, 0.0], heading: 0.0, speed: 1.0}}
-        gains: {{k0: 0.1, k: 2.0, L: 4.0, Gamma: 0.2}}
-        plant:
-          kind: {plant}
-          ideal: {{mode: sampled, substep: 0.001}}
-        control_dt: 0.002
-        torque_limit: null
-        record: {{rate: 500.0}}
-        """) + extra
-
-
-def _run(text: str, tmp_path: Path, name: str, **kwargs):
-    sc = load_scenario_text(text, f"{name}.yaml", ROOT / "scenarios").resolve()
-    out = tmp_path / f"{name}.rrd"
-    outcome = run_scenario(sc, out, **kwargs)
-    return outcome, read_recording(out)
 
 
 def test_robot_outside_every_disc_changes_nothing(tmp_path: Path) -> None:
@@ -67,8 +26,8 @@ def test_robot_outside_every_disc_changes_nothing(tmp_path: Path) -> None:
     and 2 and of their neighbours, leaves their recorded torques and paths unchanged."""
     base = [[0.0, 0.0], [0.5, 4.7], [0.0, 40.0], [60.0, -30.0]]
     moved = [[0.0, 0.0], [0.5, 4.7], [0.0, 40.0], [-70.0, 90.0]]
-    _, a = _run(_scenario(base), tmp_path, "base")
-    _, b = _run(_scenario(moved), tmp_path, "moved")
+    _, a = run_text(locality_scenario(base), tmp_path, "base")
+    _, b = run_text(locality_scenario(moved), tmp_path, "moved")
     assert a.time.size == b.time.size > 100
     # robots 0 and 1 interact (they hear each other), so this is not trivially true
     assert np.max(a.distances[:, 0, 1]) < 5.0
@@ -80,8 +39,8 @@ def test_robot_outside_every_disc_changes_nothing(tmp_path: Path) -> None:
 def test_neighbour_inside_the_disc_does_change_the_torque(tmp_path: Path) -> None:
     """The converse, so the locality test can fail: moving robot 1 (inside robot 0's
     disc) changes robot 0's torque."""
-    _, a = _run(_scenario([[0.0, 0.0], [0.5, 4.7]]), tmp_path, "near")
-    _, b = _run(_scenario([[0.0, 0.0], [-0.5, 4.7]]), tmp_path, "near2")
+    _, a = run_text(locality_scenario([[0.0, 0.0], [0.5, 4.7]]), tmp_path, "near")
+    _, b = run_text(locality_scenario([[0.0, 0.0], [-0.5, 4.7]]), tmp_path, "near2")
     assert np.max(np.abs(a.tau[:, 0] - b.tau[:, 0])) > 1e-3
 
 
@@ -89,10 +48,10 @@ def test_neighbour_inside_the_disc_does_change_the_torque(tmp_path: Path) -> Non
 def test_controller_modes_record_identical_runs(tmp_path: Path, plant: str) -> None:
     """Vectorised (default), per-robot objects, and one OS process per robot: the same
     recorded series to 1e-12 (architecture.md: one implementation, two faces)."""
-    text = _scenario([[0.0, 0.0], [0.5, 4.7], [0.0, 40.0]], plant=plant, horizon=0.3)
-    _, vec = _run(text, tmp_path, "vec")
-    _, per = _run(text, tmp_path, "per", per_robot=True)
-    _, proc = _run(text, tmp_path, "proc", processes=True)
+    text = locality_scenario([[0.0, 0.0], [0.5, 4.7], [0.0, 40.0]], plant=plant, horizon=0.3)
+    _, vec = run_text(text, tmp_path, "vec")
+    _, per = run_text(text, tmp_path, "per", per_robot=True)
+    _, proc = run_text(text, tmp_path, "proc", processes=True)
     for other in (per, proc):
         assert other.time.size == vec.time.size
         for series in ("tau", "position_error", "heading_error", "theta_hat", "vel"):
@@ -102,9 +61,9 @@ def test_controller_modes_record_identical_runs(tmp_path: Path, plant: str) -> N
 
 def test_same_seed_same_run(tmp_path: Path) -> None:
     """Determinism: the same scenario and seed give identical recorded series."""
-    text = _scenario([[0.0, 0.0], [0.5, 4.7]], plant="mujoco", horizon=0.2)
-    _, a = _run(text, tmp_path, "a")
-    _, b = _run(text, tmp_path, "b")
+    text = locality_scenario([[0.0, 0.0], [0.5, 4.7]], plant="mujoco", horizon=0.2)
+    _, a = run_text(text, tmp_path, "a")
+    _, b = run_text(text, tmp_path, "b")
     for series in ("tau", "position_error", "heading_error", "theta_hat", "slip"):
         np.testing.assert_array_equal(getattr(a, series), getattr(b, series))
 
@@ -127,7 +86,7 @@ def test_literal_paper_run_on_mujoco_stops_cleanly_and_says_why(tmp_path: Path) 
 
 def test_interrupt_ends_the_run_with_a_valid_recording(tmp_path: Path) -> None:
     """SIGINT mid-run: status interrupted, exit code 130, recording complete up to it."""
-    text = _scenario([[0.0, 0.0], [0.5, 4.7]], plant="mujoco", horizon=600.0)
+    text = locality_scenario([[0.0, 0.0], [0.5, 4.7]], plant="mujoco", horizon=600.0)
     sc = load_scenario_text(text, "long.yaml", SCENARIOS).resolve()
     out = tmp_path / "interrupted.rrd"
     timer = threading.Timer(1.5, os.kill, (os.getpid(), signal.SIGINT))
@@ -170,10 +129,10 @@ def test_cli_run_then_inspect(tmp_path: Path) -> None:
 def test_continuous_ideal_run_is_the_law_s_own_setting(tmp_path: Path) -> None:
     """Ideal plant, continuous-time law inside the adaptive integrator: completes, the
     recording holds every sample, and the Lyapunov function (44) never rises (eq. 48)."""
-    text = _scenario([[0.0, 0.0], [0.5, 4.7], [0.0, 40.0]], horizon=0.5).replace(
+    text = locality_scenario([[0.0, 0.0], [0.5, 4.7], [0.0, 40.0]], horizon=0.5).replace(
         "ideal: {mode: sampled, substep: 0.001}", "ideal: {mode: continuous}"
     ).replace("control_dt: 0.002\n", "")
-    outcome, data = _run(text, tmp_path, "continuous")
+    outcome, data = run_text(text, tmp_path, "continuous")
     assert outcome.status == "completed" and outcome.exit_code == 0
     assert data.time[-1] == pytest.approx(0.5)
     lyap = data.team["lyapunov"]
@@ -185,11 +144,11 @@ def test_continuous_ideal_run_is_the_law_s_own_setting(tmp_path: Path) -> None:
 def test_smooth_bump_scenario_runs(tmp_path: Path) -> None:
     """bump: smooth (f = exp(-1/y), Lemma 1) is a working choice end to end, and differs
     from the polynomial bump where a pair is inside its band."""
-    poly = _scenario([[0.0, 0.0], [0.5, 4.7]], horizon=0.1)
+    poly = locality_scenario([[0.0, 0.0], [0.5, 4.7]], horizon=0.1)
     smooth = poly.replace("gains: {k0: 0.1,", "gains: {bump: smooth, k0: 0.1,")
     assert smooth != poly
-    out_s, s = _run(smooth, tmp_path, "smooth")
-    _, p = _run(poly, tmp_path, "poly")
+    out_s, s = run_text(smooth, tmp_path, "smooth")
+    _, p = run_text(poly, tmp_path, "poly")
     assert out_s.status == "completed"
     assert np.all(np.isfinite(s.tau))
     assert np.max(np.abs(s.tau[:, 0] - p.tau[:, 0])) > 1e-6
@@ -205,7 +164,7 @@ def test_a_collided_pair_poisons_only_its_own_outputs(backend: str) -> None:
     from formation_ctrl.runner.controllers import ControlledTeam, build_team, team_observation
     from formation_ctrl.sensing import Channel, neighbours
 
-    sc = load_scenario(Path(__file__).resolve().parents[1] / "scenarios" / "smoke.yaml").resolve()
+    sc = load_scenario(ROOT / "scenarios" / "smoke.yaml").resolve()
     pose = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [20.0, 0.0, 0.0]])
     vel = np.tile([1.0, 0.0], (3, 1))
     setup = dataclasses.replace(sc.controller, params={**sc.controller.params, "backend": backend})

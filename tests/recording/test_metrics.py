@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
-from test_recording import (
+from synthetic_run import (
     B_COLLIDE,
     B_SAFE,
     CONTROL_HZ,
@@ -215,6 +215,7 @@ def test_plot_refuses_bad_options_and_outputs(case, safe, tmp_path, capsys):
     assert (tmp_path / "old.png").read_bytes() == b"keep"
 
 
+@pytest.mark.slow
 def test_plot_draws_names_that_look_like_mathtext(tmp_path):
     """``$\\frac{$`` is a name, drawn as text (matplotlib would parse it as maths)."""
     run = write_run(tmp_path / "math.rrd", b=B_SAFE)

@@ -4,10 +4,9 @@ and control period stays healthy over its first seconds (docs/paper_on_physics.m
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import yaml
+from conftest import ROOT
 
 from formation_ctrl.controllers.do2008 import team_control
 from formation_ctrl.plants.ideal import varpi_from_omega
@@ -17,7 +16,6 @@ from formation_ctrl.runner import run_scenario
 from formation_ctrl.runner.start import with_initial_state
 from formation_ctrl.scenario import load_scenario, load_scenario_text
 
-ROOT = Path(__file__).resolve().parents[1]
 PHYSICAL = ROOT / "scenarios" / "paper_fig4_physical.yaml"
 PAPER = ROOT / "scenarios" / "paper_fig4.yaml"
 

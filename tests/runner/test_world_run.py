@@ -13,15 +13,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from conftest import ROOT, run_text
 from rerun.chunk import RrdReader
 
 from formation_ctrl.recording import layout, plot_fig4
 from formation_ctrl.recording.metrics import summarize
-from formation_ctrl.recording.reader import read_recording
-from formation_ctrl.runner import run_scenario
-from formation_ctrl.scenario import load_scenario_text
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = ROOT
 SMOKE = REPO / "scenarios" / "smoke.yaml"
 # robot 0 starts at (-0.8, 5.4) heading +x at 1 m/s: the box's face at x = 2.5 meets its
 # hull after ~2 s; robot 2 rolls past the cylinder 4 m to its side (clearance 1.7 m at t0)
@@ -47,15 +45,9 @@ def _scenario(world: dict | None, horizon: float = 3.0, faults: dict | None = No
     return yaml.safe_dump(data, sort_keys=False)
 
 
-def _run(text: str, tmp_path: Path, name: str = "w"):
-    sc = load_scenario_text(text, f"{name}.yaml", SMOKE.parent).resolve()
-    out = tmp_path / f"{name}.rrd"
-    return run_scenario(sc, out), read_recording(out)
-
-
 @pytest.fixture(scope="module")
 def world_run(tmp_path_factory):
-    return _run(_scenario(WORLD), tmp_path_factory.mktemp("world"))
+    return run_text(_scenario(WORLD), tmp_path_factory.mktemp("world"))
 
 
 def test_an_obstacle_contact_is_an_event_and_counted(world_run):
@@ -70,7 +62,7 @@ def test_an_obstacle_contact_is_an_event_and_counted(world_run):
 @pytest.mark.parametrize(("plant", "mode"), [("ideal", "continuous"), ("mujoco_planar", "-")])
 def test_every_plant_and_mode_reports_the_contact_the_same_way(plant, mode, tmp_path: Path):
     text = _scenario(WORLD, horizon=2.5, plant=plant, mode="sampled" if mode == "-" else mode)
-    outcome, data = _run(text, tmp_path)
+    outcome, data = run_text(text, tmp_path)
     (event,) = [e for e in data.events if "robot-obstacle contact" in e.message]
     assert "robot_00 - world.obstacles[0] (box)" in event.message and 1.5 < event.t < 2.5
     assert summarize(data)["obstacle_contacts"] > 0 and outcome.counts["obstacle_contact"] == 1
@@ -88,14 +80,14 @@ def test_inspect_reports_obstacle_contacts_and_clearance(world_run):
 
 def test_clearance_is_the_safety_disc_to_the_nearest_obstacle(tmp_path: Path):
     beside = {"obstacles": [{"shape": "cylinder", "center": [-5.8, -6.4], "radius": 0.5}]}
-    outcome, data = _run(_scenario(beside, horizon=0.2), tmp_path)
+    outcome, data = run_text(_scenario(beside, horizon=0.2), tmp_path)
     summary = summarize(data)
     assert summary["obstacle_contacts"] == 0 and outcome.counts["obstacle_contact"] == 0
     assert summary["min_obstacle_clearance_m"] == pytest.approx(4.0 - 0.5 - 1.8, abs=0.02)
 
 
 def test_without_a_world_the_obstacle_fields_are_null(tmp_path: Path):
-    outcome, data = _run(_scenario(None, horizon=0.1), tmp_path)
+    outcome, data = run_text(_scenario(None, horizon=0.1), tmp_path)
     summary = summarize(data)
     assert summary["obstacle_contacts"] == 0 and summary["min_obstacle_clearance_m"] is None
     assert "obstacle_contact" not in outcome.counts and data.world.n_obstacles == 0
@@ -103,7 +95,7 @@ def test_without_a_world_the_obstacle_fields_are_null(tmp_path: Path):
 
 
 def test_obstacle_contact_policy_stop_ends_the_run(tmp_path: Path):
-    outcome, data = _run(_scenario(WORLD, faults={"obstacle_contact": "stop"}), tmp_path)
+    outcome, data = run_text(_scenario(WORLD, faults={"obstacle_contact": "stop"}), tmp_path)
     assert outcome.status == "stopped" and outcome.exit_code == 1
     assert "robot-obstacle contact robot_00 - world.obstacles[0] (box)" in outcome.reason
     assert data.status == "stopped" and data.time[-1] < 2.5

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import ROOT
 from control_snapshots import random_snapshot
 
 from formation_ctrl.continuous import paper_setup, simulate_continuous
@@ -178,7 +179,7 @@ def test_the_runner_rejects_steps_through_non_finite_trial_states(tmp_path: Path
     non-finite one; their feedback is non-finite, so the step is rejected and shrunk, and
     the run goes on (it stopped as failed there when the observation's sensing refused the
     non-finite positions)."""
-    scenario = Path(__file__).resolve().parents[1] / "scenarios" / "paper_fig4_ideal.yaml"
+    scenario = ROOT / "scenarios" / "paper_fig4_ideal.yaml"
     out = run_scenario(load_scenario(scenario).resolve(horizon=3.0), tmp_path / "ideal.rrd")
     assert out.status == "completed", out.reason
     data = read_recording(out.path)

@@ -11,6 +11,7 @@ import mujoco
 import numpy as np
 import pytest
 import yaml
+from conftest import ROOT
 
 from formation_ctrl.models.loader import load_robot_model
 from formation_ctrl.models.urdf_import import UrdfImportWarning
@@ -20,7 +21,6 @@ from formation_ctrl.runner import run_scenario
 from formation_ctrl.scenario import load_scenario, load_scenario_text
 from formation_ctrl.scenario.model_info import read_model
 
-ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "scenarios"
 PAPER_XML = ROOT / "models" / "diffdrive" / "diffdrive.xml"
 PAPER_URDF = ROOT / "models" / "diffdrive" / "diffdrive.urdf"
@@ -134,7 +134,7 @@ def test_turtlebot3_hexagon_numbers_follow_from_the_robot():
     h = sc.plant_settings.timestep
     lag = max(max((1.0 + h / tc) ** -k - math.exp(-k * h / tc) for k in range(1, 2000))
               for tc in (p.M_bar[0, 0] / p.d11, p.M_bar[1, 1] / p.d22))
-    assert lag < 0.021  # the bound of tests/test_plant_agreement.py
+    assert lag < 0.021  # the bound of tests/plants/test_agreement.py
 
 
 def test_turtlebot3_hexagon_short_run_is_healthy(tmp_path):

@@ -10,28 +10,19 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from test_runner import _scenario
+from conftest import ROOT, locality_scenario, run_text
 
 from formation_ctrl.recording.reader import read_recording
 from formation_ctrl.runner import run_scenario
 from formation_ctrl.scenario import load_scenario, load_scenario_text
 
-ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "scenarios"
 SERIES = ("tau", "tau_requested", "position_error", "heading_error", "theta_hat", "vel",
           "pose", "distances", "slip")  # fmt: skip
 NOISY = ("sensing: {position_sigma: 0.05, heading_sigma: 0.02, delay_ticks: 3, "
          "loss_probability: 0.3}\n")  # fmt: skip
-# robots 0 and 1 hear each other, robot 2 is alone (test_runner._scenario)
+# robots 0 and 1 hear each other, robot 2 is alone (conftest.locality_scenario)
 POSITIONS = [[0.0, 0.0], [0.5, 4.7], [0.0, 40.0]]
-
-
-def _run(text: str, tmp_path: Path, name: str, seed: int | None = None, **kwargs):
-    sc = load_scenario_text(text, f"{name}.yaml", SCENARIOS).resolve(seed=seed)
-    out = tmp_path / f"{name}.rrd"
-    outcome = run_scenario(sc, out, **kwargs)
-    assert outcome.status == "completed", outcome.reason
-    return read_recording(out)
 
 
 def _same(a, b) -> None:
@@ -47,12 +38,12 @@ def test_noise_loss_and_delay_on_same_seed_same_run_in_every_mode(tmp_path: Path
     """Position and heading noise, 3-tick delay and 30 % loss, on MuJoCo: two vectorised
     runs, per-robot objects and one process per robot record bit-identical series; the
     same scenario with another seed does not."""
-    text = _scenario(POSITIONS, plant="mujoco", horizon=0.2, extra=NOISY)
-    a = _run(text, tmp_path, "a")
-    _same(a, _run(text, tmp_path, "b"))
-    _same(a, _run(text, tmp_path, "per", per_robot=True))
-    _same(a, _run(text, tmp_path, "proc", processes=True))
-    other = _run(text, tmp_path, "seed1", seed=1)
+    text = locality_scenario(POSITIONS, plant="mujoco", horizon=0.2, extra=NOISY)
+    a = completed_recording(text, tmp_path, "a")
+    _same(a, completed_recording(text, tmp_path, "b"))
+    _same(a, completed_recording(text, tmp_path, "per", per_robot=True))
+    _same(a, completed_recording(text, tmp_path, "proc", processes=True))
+    other = completed_recording(text, tmp_path, "seed1", seed=1)
     assert not np.array_equal(other.tau[:, 0], a.tau[:, 0])
 
 
@@ -72,10 +63,10 @@ def test_each_sensing_option_changes_the_run_is_recorded_and_modes_agree(
     """Robot 0 hears robot 1: each imperfection of that message changes robot 0's
     torque, robot 2 (who hears nobody) is untouched, the setting is in the recording
     (scenario text and the ``sensing`` static), and per-robot controllers agree."""
-    exact = _run(_scenario(POSITIONS, horizon=0.2), tmp_path, "exact")
-    text = _scenario(POSITIONS, horizon=0.2, extra=option + "\n")
-    vec = _run(text, tmp_path, "vec")
-    per = _run(text, tmp_path, "per", per_robot=True)
+    exact = completed_recording(locality_scenario(POSITIONS, horizon=0.2), tmp_path, "exact")
+    text = locality_scenario(POSITIONS, horizon=0.2, extra=option + "\n")
+    vec = completed_recording(text, tmp_path, "vec")
+    per = completed_recording(text, tmp_path, "per", per_robot=True)
     _same(vec, per)
     assert np.max(np.abs(vec.tau[:, 0] - exact.tau[:, 0])) > 1e-6
     np.testing.assert_array_equal(vec.tau[:, 2], exact.tau[:, 2])
@@ -87,15 +78,16 @@ def test_each_sensing_option_changes_the_run_is_recorded_and_modes_agree(
 def test_torque_limit_and_control_period_are_honoured_and_recorded(tmp_path: Path) -> None:
     """A 2 N m torque limit clips every applied torque in both modes (and is recorded);
     a 10 ms control period gives 5x fewer ticks than 2 ms and is recorded."""
-    base = _scenario(POSITIONS, plant="mujoco", horizon=0.2)
+    base = locality_scenario(POSITIONS, plant="mujoco", horizon=0.2)
     limited = base.replace("torque_limit: null", "torque_limit: 2.0")
-    vec = _run(limited, tmp_path, "lim")
-    _same(vec, _run(limited, tmp_path, "lim_per", per_robot=True))
+    vec = completed_recording(limited, tmp_path, "lim")
+    _same(vec, completed_recording(limited, tmp_path, "lim_per", per_robot=True))
     assert np.max(np.abs(vec.tau)) == pytest.approx(2.0)
     assert np.max(np.abs(vec.tau_requested)) > 2.0 and np.mean(vec.saturated) > 0.1
     assert vec.extra["torque_limit"] == "2.0"
-    fast = _run(base, tmp_path, "fast")
-    slow = _run(base.replace("control_dt: 0.002", "control_dt: 0.01"), tmp_path, "slow")
+    fast = completed_recording(base, tmp_path, "fast")
+    coarse = base.replace("control_dt: 0.002", "control_dt: 0.01")
+    slow = completed_recording(coarse, tmp_path, "slow")
     assert (fast.ticks, slow.ticks) == (101, 21)
     assert (fast.extra["control_dt"], slow.extra["control_dt"]) == ("0.002", "0.01")
     assert not np.allclose(fast.tau[-1], slow.tau[-1])
@@ -127,3 +119,8 @@ def test_paper_physical_scenario_runs_healthily_with_noise_and_delay(tmp_path: P
     assert json.loads(noisy.extra["sensing"])["delay_ticks"] == 2
     assert run_scenario(exact, tmp_path / "exact.rrd").status == "completed"
     _same(noisy, read_recording(tmp_path / "exact.rrd"))
+
+
+def completed_recording(text: str, tmp_path: Path, name: str, seed: int | None = None, **kwargs):
+    """The recording of a run of ``text`` that completed."""
+    return run_text(text, tmp_path, name, seed=seed, completed=True, **kwargs)[1]
