@@ -3,7 +3,8 @@
 The per-robot interface (:class:`Controller`, :class:`RobotInfo`, :class:`Observation`,
 :class:`NeighbourStates`, :class:`Messages`, :class:`SensedObstacles`), the optional team
 face (:class:`TeamController` over :class:`TeamObservation` / :class:`TeamMessages`) and
-continuous-time face (:class:`ContinuousTime`), and :class:`ControllerError`; kinds by
+continuous-time face (:class:`ContinuousTime`), the velocity face (:class:`VelocityCommand`),
+and :class:`ControllerError`; kinds by
 name in :mod:`.registry`; the paper's law in :mod:`.do2008`.
 """
 
@@ -21,6 +22,7 @@ from formation_ctrl.controllers.base import (
     TeamNeighbours,
     TeamObservation,
     TeamObstacles,
+    VelocityCommand,
 )
 
 __all__ = [
@@ -37,4 +39,5 @@ __all__ = [
     "TeamNeighbours",
     "TeamObservation",
     "TeamObstacles",
+    "VelocityCommand",
 ]

@@ -144,6 +144,24 @@ class Controller(ABC):
         return {}
 
 
+class VelocityCommand(ABC):
+    """The optional velocity face of a :class:`Controller` that computes a velocity
+    command [v, w] and turns it into wheel torques by an inner loop of its own (the
+    consensus baseline). Its :meth:`Controller.step` must equal
+    ``track(obs, velocity_command(obs, messages))``. A run with a level-1 safety filter
+    (``safety_filter.level: velocity``, docs/safety.md) calls the two halves instead of
+    ``step``, filtering the command between them; ``series`` is read after ``track``."""
+
+    @abstractmethod
+    def velocity_command(self, obs: Observation, messages: Messages | None = None) -> np.ndarray:
+        """(2,) the command [v, w] [m/s, rad/s] the controller asks for at this tick."""
+
+    @abstractmethod
+    def track(self, obs: Observation, vel_cmd: np.ndarray) -> np.ndarray:
+        """(2,) wheel torques [N m] (wheel 1 = right) of the inner loop that follows
+        ``vel_cmd`` (2,) [v, w] for the next control period, from the same ``obs``."""
+
+
 class ControllerError(FormationCtrlError):
     """A controller misbehaved during a run: it raised, or returned something that is not
     (2,) finite wheel torques. ``robot`` its robot's name, ``kind`` its kind; the message
@@ -253,6 +271,23 @@ class TeamController(ABC):
         """As :meth:`Controller.series`, every value with the robot on axis 0 ((N,) or
         (N, w))."""
         return {}
+
+
+class TeamVelocityCommand(ABC):
+    """The team form of :class:`VelocityCommand`, robot on axis 0: what the runner calls
+    for a level-1 safety filter (docs/safety.md) instead of :meth:`TeamController.step`,
+    after :meth:`TeamController.broadcast` as ever."""
+
+    @abstractmethod
+    def velocity_command(
+        self, obs: TeamObservation, messages: TeamMessages | None = None
+    ) -> np.ndarray:
+        """(N, 2) every robot's command [v, w] [m/s, rad/s]."""
+
+    @abstractmethod
+    def track(self, obs: TeamObservation, vel_cmd: np.ndarray) -> np.ndarray:
+        """(N, 2) wheel torques [N m] of every robot's inner loop following ``vel_cmd``
+        (N, 2)."""
 
 
 class ContinuousTime(ABC):

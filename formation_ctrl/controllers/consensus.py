@@ -40,7 +40,13 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from formation_ctrl.controllers.base import Controller, Messages, Observation, RobotInfo
+from formation_ctrl.controllers.base import (
+    Controller,
+    Messages,
+    Observation,
+    RobotInfo,
+    VelocityCommand,
+)
 from formation_ctrl.errors import ConfigError
 from formation_ctrl.reference import ReferenceSample
 
@@ -151,7 +157,7 @@ def wheel_torque(
     return np.minimum(np.maximum(tau, -limit), limit), grown
 
 
-class Consensus(Controller):
+class Consensus(Controller, VelocityCommand):
     """The consensus baseline (module docstring; equations in docs/controllers.md)."""
 
     kind = "consensus"
@@ -166,9 +172,13 @@ class Consensus(Controller):
 
     def step(self, obs: Observation, messages: Messages | None = None) -> np.ndarray:
         """Wheel torques (2,) [N m] from the robot's own state, the reference and the poses
-        and offsets of the robots it heard."""
-        p, robot = self.p, self.robot
-        heard = obs.neighbours
+        and offsets of the robots it heard: the inner loop on the velocity command."""
+        return self.track(obs, self.velocity_command(obs, messages))
+
+    def velocity_command(self, obs: Observation, messages: Messages | None = None) -> np.ndarray:
+        """[v, w] (2,) [m/s, rad/s]: the consensus law on the point ahead, clipped to
+        ``v_max``, ``w_max`` (the velocity face, :class:`VelocityCommand`)."""
+        p, heard = self.p, obs.neighbours
         e_i = formation_error(obs.pose, self._offset, obs.ref, p.ell)
         e_heard = formation_error(heard.pose, heard.offset, obs.ref, p.ell)
         h_cmd = point_velocity_command(
@@ -176,21 +186,31 @@ class Consensus(Controller):
         )
         v, w = unicycle_from_point(h_cmd, float(obs.pose[2]), p.ell)
         v, w = min(max(v, -p.v_max), p.v_max), min(max(w, -p.w_max), p.w_max)
-        dt = 0.0 if self._t_last is None else obs.t - self._t_last
-        self._t_last = obs.t
-        omega = wheel_speeds(float(obs.vel[0]), float(obs.vel[1]), robot.r, robot.b)
-        tau, self._integral = wheel_torque(
-            wheel_speeds(v, w, robot.r, robot.b), omega, self._integral, dt, p, robot.torque_limit
-        )
         self._last = {
             "v_cmd": v,
             "w_cmd": w,
             "formation_error": float(np.hypot(e_i[0], e_i[1])),
             "heard": float(len(heard)),
         }
+        return np.array([v, w])
+
+    def track(self, obs: Observation, vel_cmd: np.ndarray) -> np.ndarray:
+        """Wheel torques (2,) [N m]: the inner wheel-speed loop (:func:`wheel_torque`) on
+        the wheel speeds of eq. (4) at ``vel_cmd`` [v, w]."""
+        robot = self.robot
+        dt = 0.0 if self._t_last is None else obs.t - self._t_last
+        self._t_last = obs.t
+        omega = wheel_speeds(float(obs.vel[0]), float(obs.vel[1]), robot.r, robot.b)
+        v, w = float(vel_cmd[0]), float(vel_cmd[1])
+        tau, self._integral = wheel_torque(
+            wheel_speeds(v, w, robot.r, robot.b), omega, self._integral, dt, self.p,
+            robot.torque_limit,
+        )  # fmt: skip
         return tau
 
     def series(self) -> dict[str, float | np.ndarray]:
-        """``v_cmd`` [m/s], ``w_cmd`` [rad/s] after clipping, ``formation_error`` |e_i| [m]
-        (the point ahead's), ``heard`` the number of robots heard, at the last step."""
+        """``v_cmd`` [m/s], ``w_cmd`` [rad/s] the velocity command after clipping (before
+        a safety filter: docs/safety.md records the filtered one), ``formation_error``
+        |e_i| [m] (the point ahead's), ``heard`` the number of robots heard, at the last
+        step."""
         return dict(self._last)

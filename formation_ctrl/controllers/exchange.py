@@ -24,6 +24,7 @@ from formation_ctrl.controllers.base import (
     TeamController,
     TeamMessages,
     TeamObservation,
+    TeamVelocityCommand,
 )
 from formation_ctrl.jit import jit
 
@@ -59,9 +60,20 @@ def _route_into(index, sent, data):  # fmt: skip
 
 def exchange(team: TeamController, obs: TeamObservation) -> np.ndarray:
     """One tick of ``team``: broadcast, route, step; the (N, 2) torques it returns."""
+    return team.step(obs, broadcast_messages(team, obs))
+
+
+def exchange_velocity(team: TeamVelocityCommand, obs: TeamObservation) -> np.ndarray:
+    """One tick's first half for a team with the velocity face: broadcast, route, the
+    (N, 2) velocity commands [v, w] (the runner's filter then calls ``team.track``)."""
+    return team.velocity_command(obs, broadcast_messages(team, obs))
+
+
+def broadcast_messages(team: TeamController, obs: TeamObservation) -> TeamMessages | None:
+    """Exchange 2 of a tick: every robot's broadcast routed to the robots that heard it
+    (None: nobody broadcasts)."""
     sent = team.broadcast(obs)
-    messages = None if sent is None else route(obs.neighbours.index, np.asarray(sent, float))
-    return team.step(obs, messages)
+    return None if sent is None else route(obs.neighbours.index, np.asarray(sent, float))
 
 
 _NO_OBSTACLES = SensedObstacles()
@@ -100,19 +112,20 @@ def robot_messages(messages: TeamMessages) -> list[Messages]:
     ]
 
 
-def checked_torque(tau: object, robot: str, kind: str) -> np.ndarray:
-    """``tau`` as (2,) float64, or :class:`ControllerError` naming ``robot`` and ``kind``
-    (finiteness is the fault monitor's, which stops the run on it too)."""
+def checked_torque(
+    tau: object, robot: str, kind: str, method: str = "step", what: str = "wheel torques"
+) -> np.ndarray:
+    """``tau`` as (2,) float64, or :class:`ControllerError` naming ``robot``, ``kind`` and
+    the ``method`` that returned it (finiteness is the fault monitor's, which stops the
+    run on it too); ``what`` the pair it should be (a velocity command [v, w])."""
     try:
         out = np.asarray(tau, dtype=float)
     except (TypeError, ValueError):
         raise ControllerError(
-            robot, kind, f"step returned {type(tau).__name__}, not (2,) wheel torques"
+            robot, kind, f"{method} returned {type(tau).__name__}, not (2,) {what}"
         ) from None
     if out.shape != (2,):
-        raise ControllerError(
-            robot, kind, f"step returned shape {out.shape}, not (2,) wheel torques"
-        )
+        raise ControllerError(robot, kind, f"{method} returned shape {out.shape}, not (2,) {what}")
     return out
 
 
@@ -140,9 +153,11 @@ def stack_series(rows: Sequence[dict[str, object]]) -> dict[str, np.ndarray]:
     }
 
 
-class PerRobotTeam(TeamController):
+class PerRobotTeam(TeamController, TeamVelocityCommand):
     """N per-robot :class:`Controller` objects in this process, one after the other, as a
-    team: what runs a kind without a team face. ``kind`` names them in errors."""
+    team: what runs a kind without a team face. ``kind`` names them in errors. Its
+    velocity face (:class:`TeamVelocityCommand`) calls the controllers' own
+    (:class:`~formation_ctrl.controllers.base.VelocityCommand`), for a kind that has it."""
 
     def __init__(self, controllers: Sequence[Controller], names: Sequence[str], kind: str) -> None:
         super().__init__([c.robot for c in controllers], {})
@@ -162,13 +177,29 @@ class PerRobotTeam(TeamController):
         return broadcasts(sent, self.names, self.kind)
 
     def step(self, obs: TeamObservation, messages: TeamMessages | None = None) -> np.ndarray:
+        return self._each("step", obs, self._heard(obs, messages), "wheel torques")
+
+    def velocity_command(
+        self, obs: TeamObservation, messages: TeamMessages | None = None
+    ) -> np.ndarray:
+        heard = self._heard(obs, messages)
+        return self._each("velocity_command", obs, heard, "velocity command [v, w]")
+
+    def track(self, obs: TeamObservation, vel_cmd: np.ndarray) -> np.ndarray:
+        return self._each("track", obs, list(np.asarray(vel_cmd, dtype=float)), "wheel torques")
+
+    def _heard(self, obs: TeamObservation, messages: TeamMessages | None) -> list:
+        n = len(self.controllers)
+        return [None] * n if messages is None else robot_messages(messages)
+
+    def _each(self, method: str, obs: TeamObservation, args: list, what: str) -> np.ndarray:
+        """(N, 2): ``controller_i.method(observation_i, args[i])``, each checked."""
         mine = self._obs[1] if self._obs[0] is obs else robot_observations(obs)
-        heard = [None] * len(mine) if messages is None else robot_messages(messages)
-        tau = np.empty((len(self.controllers), 2))
+        out = np.empty((len(self.controllers), 2))
         for i, (c, name) in enumerate(zip(self.controllers, self.names, strict=True)):
-            step = call(c, "step", name, self.kind, mine[i], heard[i])
-            tau[i] = checked_torque(step, name, self.kind)
-        return tau
+            value = call(c, method, name, self.kind, mine[i], args[i])
+            out[i] = checked_torque(value, name, self.kind, method, what)
+        return out
 
     def series(self) -> dict[str, np.ndarray]:
         return stack_series(

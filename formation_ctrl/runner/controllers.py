@@ -14,7 +14,9 @@ motor torque limit (:func:`formation_ctrl.physical.limit_torque`) for every kind
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -25,13 +27,19 @@ from formation_ctrl.controllers.base import (
     TeamNeighbours,
     TeamObservation,
     TeamObstacles,
+    TeamVelocityCommand,
 )
-from formation_ctrl.controllers.exchange import PerRobotTeam, exchange
+from formation_ctrl.controllers.exchange import PerRobotTeam, exchange, exchange_velocity
 from formation_ctrl.controllers.registry import ControllerSetup
 from formation_ctrl.nodes import ControllerProcessError, ControllerSpec, InProcessHost, ProcessHost
 from formation_ctrl.physical import limit_torque
 from formation_ctrl.reference import ReferenceSample
-from formation_ctrl.runner.robot_node import RobotNode, pack_messages, pack_observations
+from formation_ctrl.runner.robot_node import (
+    RobotNode,
+    pack_messages,
+    pack_observations,
+    pack_rows,
+)
 from formation_ctrl.sensing import HeardStates, gather, neighbours
 
 
@@ -58,12 +66,15 @@ def build_team(
     processes: bool = False,
     per_robot: bool = False,
     timeout: float = 5.0,
+    velocity: bool = False,
 ) -> TeamController:
-    """The run's team of controllers: see the module docstring."""
+    """The run's team of controllers: see the module docstring. ``velocity``: the team
+    must have the velocity face (a level-1 safety filter): a kind's team face without it
+    gives way to its per-robot objects."""
     if processes or per_robot:
         return HostedTeam(setup, processes=processes, timeout=timeout)
     cls = setup.ref.load()
-    if cls.team is not None:
+    if cls.team is not None and not (velocity and not issubclass(cls.team, TeamVelocityCommand)):
         return cls.team(setup.robots, setup.params)
     controllers = [cls(robot, setup.params) for robot in setup.robots]
     return PerRobotTeam(controllers, setup.names, setup.ref.label)
@@ -108,18 +119,21 @@ class ControlledTeam:
         self.setup, self.team = setup, team
         self.kind = setup.ref.label
 
-    def tick(self, obs: TeamObservation) -> TeamTick:
+    def tick(
+        self,
+        obs: TeamObservation,
+        velocity_filter: Callable[[np.ndarray], np.ndarray] | None = None,
+    ) -> TeamTick:
+        """The tick's torques; with ``velocity_filter`` (a level-1 safety filter: (N, 2)
+        commands [v, w] -> the filtered ones) the team's velocity face is called instead
+        of ``step``: velocity commands, the filter, then the controllers' inner loops."""
         n = len(self.setup.robots)
-        try:
-            tau_requested = exchange(self.team, obs)
-            series = self.team.series()
-        except (ControllerError, ControllerProcessError):
-            raise
-        except Exception as exc:  # the team face of a kind: no single robot to name
-            first = str(exc).splitlines()[0] if str(exc) else ""
-            raise ControllerError(
-                "the team", self.kind, f"raised {type(exc).__name__}: {first}"
-            ) from exc
+        if velocity_filter is None:
+            tau_requested = self._guarded(exchange, self.team, obs)
+        else:
+            vel = self._guarded(exchange_velocity, self.team, obs)
+            tau_requested = self._guarded(self.team.track, obs, velocity_filter(vel))
+        series = self._guarded(self.team.series)
         tau_requested = np.asarray(tau_requested, dtype=float)
         if tau_requested.shape != (n, 2):
             raise ControllerError(
@@ -128,16 +142,29 @@ class ControlledTeam:
         tau, saturated = limit_torque(tau_requested, self.setup.torque_limit)
         return TeamTick(tau=tau, tau_requested=tau_requested, saturated=saturated, series=series)
 
+    def _guarded(self, fn: Callable[..., Any], *args: Any) -> Any:
+        """``fn(*args)``; what the team face of a kind raises (no single robot to name)
+        becomes a one-line :class:`ControllerError`."""
+        try:
+            return fn(*args)
+        except (ControllerError, ControllerProcessError):
+            raise
+        except Exception as exc:
+            first = str(exc).splitlines()[0] if str(exc) else ""
+            raise ControllerError(
+                "the team", self.kind, f"raised {type(exc).__name__}: {first}"
+            ) from exc
+
     def close(self) -> None:
         close = getattr(self.team, "close", None)
         if close is not None:
             close()
 
 
-class HostedTeam(TeamController):
+class HostedTeam(TeamController, TeamVelocityCommand):
     """One :class:`RobotNode` per robot on a lock-step host: in this process
     (``processes=False``, the per-robot path without the transport) or one OS process per
-    robot."""
+    robot. Its velocity face serves a kind whose controllers have theirs."""
 
     def __init__(self, setup: ControllerSetup, processes: bool, timeout: float = 5.0) -> None:
         super().__init__(setup.robots, setup.params)
@@ -164,7 +191,20 @@ class HostedTeam(TeamController):
 
     def step(self, obs: TeamObservation, messages: TeamMessages | None = None) -> np.ndarray:
         flat, bounds = pack_messages(messages, self.n)
-        self._last = self.host.call_vectors("step", flat, bounds)
+        return self._torques("step", flat, bounds)
+
+    def velocity_command(
+        self, obs: TeamObservation, messages: TeamMessages | None = None
+    ) -> np.ndarray:
+        flat, bounds = pack_messages(messages, self.n)
+        return self.host.call_vectors("velocity_command", flat, bounds)
+
+    def track(self, obs: TeamObservation, vel_cmd: np.ndarray) -> np.ndarray:
+        flat, bounds = pack_rows(vel_cmd)
+        return self._torques("track", flat, bounds)
+
+    def _torques(self, method: str, flat: np.ndarray, bounds: np.ndarray) -> np.ndarray:
+        self._last = self.host.call_vectors(method, flat, bounds)
         self.host.ticks += 1  # the lock-step tick count errors are reported at
         return self._last[:, :2]
 

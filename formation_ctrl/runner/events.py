@@ -141,11 +141,17 @@ class FaultMonitor:
                    for i, k in np.asarray(pairs).reshape(-1, 2).tolist()}  # fmt: skip
         self._episodes("obstacle_contact", current, t, tick, "robot-obstacle contact")
 
-    def filter_infeasible(self, infeasible: np.ndarray, t: float, tick: int) -> None:
+    def filter_infeasible(
+        self,
+        infeasible: np.ndarray,
+        t: float,
+        tick: int,
+        applied: str = "the least-violating torque inside the torque box",
+    ) -> None:
         """Robots whose safety-filter QP starts to be infeasible ((N,) bool): the event
-        ``filter_infeasible`` names them; they applied the least-violating torque (the
-        barrier rows relaxed by penalised slacks, the torque box kept; docs/safety.md).
-        Recorded, never a stop: the run goes on with that torque."""
+        ``filter_infeasible`` names them and what they ``applied`` instead: the
+        least-violating command (the barrier rows relaxed by penalised slacks, the torque
+        box kept; docs/safety.md). Recorded, never a stop: the run goes on with it."""
         current = set(np.flatnonzero(infeasible).tolist())
         started = sorted(current - self._active["filter_infeasible"])
         self._active["filter_infeasible"] = current
@@ -154,8 +160,8 @@ class FaultMonitor:
         self.counts["filter_infeasible"] += len(started)
         shown = ", ".join(self.names[i] for i in started[:5])
         more = f" and {len(started) - 5} more" if len(started) > 5 else ""
-        self.rec.log_event(t, "filter_infeasible", f"{shown}{more} at t = {t:.6g} s: applied "
-                           "the least-violating torque inside the torque box")  # fmt: skip
+        self.rec.log_event(t, "filter_infeasible",
+                           f"{shown}{more} at t = {t:.6g} s: applied {applied}")  # fmt: skip
 
     def warnings(self, warnings: Sequence[str], t: float, tick: int, reset: bool) -> None:
         """MuJoCo warnings raised in the period that ended at ``t``. ``reset``: MuJoCo

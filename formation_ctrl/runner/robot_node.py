@@ -14,7 +14,10 @@ are flat float64 vectors, sent between processes as raw bytes (never unpickled:
   phi_od_ddot, u_od, u_od_dot, u_od_ddot]``;
 - the broadcast reply: ``[1, data (m)]``, or ``[0]`` for None;
 - messages heard: ``MSG = [k, m, k rows of [sender, data (m)]]``, or ``[-1]`` for None;
-- the step reply: ``[tau (2), the series flattened in the order of series_layout()]``.
+- the step reply: ``[tau (2), the series flattened in the order of series_layout()]``;
+- with the velocity face (a level-1 safety filter, docs/safety.md), ``velocity_command``
+  answers ``MSG`` with ``[v, w]`` and ``track`` answers ``[v, w]`` (the filtered command)
+  with the step reply.
 """
 
 from __future__ import annotations
@@ -132,6 +135,13 @@ def unpack_messages(a: np.ndarray) -> Messages | None:
     return Messages(index=rows[:, 0].astype(np.intp), data=rows[:, 1:])
 
 
+def pack_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Every robot's row of ``rows`` (N, m) back to back (e.g. the velocity commands
+    ``track`` gets) and their bounds."""
+    rows = np.ascontiguousarray(rows, dtype=float)
+    return rows.ravel().copy(), _bounds([rows.shape[1]] * rows.shape[0])
+
+
 def _bounds(lengths: Sequence[int]) -> np.ndarray:
     """Where each robot's vector starts in one flat buffer, and where the last ends."""
     bounds = np.zeros(len(lengths) + 1, dtype=np.intp)
@@ -163,7 +173,20 @@ class RobotNode:
         tau = call(
             self.controller, "step", self.name, self.kind, self._obs, unpack_messages(packed)
         )
-        tau = checked_torque(tau, self.name, self.kind)
+        return self._reply(checked_torque(tau, self.name, self.kind))
+
+    def velocity_command(self, packed: np.ndarray) -> np.ndarray:
+        """``MSG`` -> ``[v, w]`` (the controller's velocity face)."""
+        messages = unpack_messages(packed)
+        vel = call(self.controller, "velocity_command", self.name, self.kind, self._obs, messages)
+        return checked_torque(vel, self.name, self.kind, "velocity_command", "velocity command")
+
+    def track(self, packed: np.ndarray) -> np.ndarray:
+        """``[v, w]`` -> ``[tau (2), series]``."""
+        tau = call(self.controller, "track", self.name, self.kind, self._obs, packed.copy())
+        return self._reply(checked_torque(tau, self.name, self.kind, "track"))
+
+    def _reply(self, tau: np.ndarray) -> np.ndarray:
         series = call(self.controller, "series", self.name, self.kind)
         values = [np.atleast_1d(np.asarray(series[name], dtype=float)).ravel() for name in series]
         if self._layout is None:

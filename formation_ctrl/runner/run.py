@@ -33,7 +33,7 @@ from formation_ctrl.runner.controllers import ControlledTeam, build_team, team_o
 from formation_ctrl.runner.events import FaultMonitor, StopRunError
 from formation_ctrl.runner.observe import Observer
 from formation_ctrl.runner.obstacles import ObstacleSensing
-from formation_ctrl.runner.safety import TeamSafetyFilter, filtered_team_tick
+from formation_ctrl.runner.safety import TeamSafetyFilter, filtered_tick
 from formation_ctrl.runner.start import with_initial_state
 from formation_ctrl.scenario.resolve import ResolvedScenario
 from formation_ctrl.sensing import Channel, SensingOptions, neighbours
@@ -252,8 +252,9 @@ def _run_sampled(
     :class:`FaultMonitor` at the tick its event happens; ``where`` follows the run."""
     dt = float(sc.control_dt)
     with _process_faults(0.0, 0):
+        velocity = sc.safety_filter is not None and sc.safety_filter.level == "velocity"
         built = build_team(sc.controller, processes=processes, per_robot=per_robot,
-                           timeout=process_timeout)  # fmt: skip
+                           timeout=process_timeout, velocity=velocity)  # fmt: skip
         team = ControlledTeam(sc.controller, built)
     s = sc.sensing
     channel = Channel(SensingOptions(
@@ -281,17 +282,18 @@ def _run_sampled(
             heard = channel.transmit(tick, in_range, state.pose, state.vel, sc.offsets)
             sensed = sensing.sense(tick, state.pose[:, :2])
             seen = team_observation(state.t, heard, state.pose, state.vel, ref, sensed)
-            with np.errstate(all="ignore"):
-                ctl = team.tick(seen)
             filtered = None
-            if safety is not None:
+            if safety is None:
+                with np.errstate(all="ignore"):
+                    ctl = team.tick(seen)
+            else:
                 try:
-                    filtered = safety.filter(seen, ctl.tau_requested)
+                    with np.errstate(all="ignore"):
+                        ctl, filtered = filtered_tick(team, safety, seen)
                 except ValueError as err:  # the solver failed on the fallback QP too
                     raise StopRunError("stopped", f"safety filter: {err}", state.t,
                                        tick) from None  # fmt: skip
-                ctl = filtered_team_tick(ctl, filtered, sc.torque_limit)
-                monitor.filter_infeasible(filtered.infeasible, state.t, tick)
+                monitor.filter_infeasible(filtered.infeasible, state.t, tick, safety.fallback)
             contacts = np.zeros((0, 2), dtype=int) if report is None else report.contacts
             hits = np.zeros((0, 2), dtype=int) if report is None else report.obstacle_contacts
             due = rec.due(state.t) or tick == n_ticks  # this tick will be recorded
@@ -299,7 +301,7 @@ def _run_sampled(
                                 with_lyapunov=due, gap_all=due, in_range=in_range,
                                 obstacle_contacts=len(hits),
                                 safety=None if filtered is None
-                                else filtered.series(ctl.tau_requested))  # fmt: skip
+                                else filtered.series())  # fmt: skip
             rec.log_tick(state.t, series)
             monitor.contacts(contacts, state.t, tick)
             if sc.world.n_obstacles:

@@ -11,7 +11,7 @@ import numpy as np
 
 from formation_ctrl.control.gains import Gains, RobotDims
 from formation_ctrl.control.psi import make_psi
-from formation_ctrl.controllers.base import RobotInfo
+from formation_ctrl.controllers.base import RobotInfo, VelocityCommand
 from formation_ctrl.controllers.registry import PYTHON, ControllerRef, ControllerSetup
 from formation_ctrl.errors import ConfigError
 from formation_ctrl.params import DiffDriveParams
@@ -295,6 +295,7 @@ def _resolve(
         raise ScenarioError(src, ("safety_filter",), "found with continuous-time control",
                             "a sampled run (control_dt set, or plant.ideal.mode: sampled): "
                             "the filter solves one QP per robot per control tick")  # fmt: skip
+    safety_filter = _filter_level(spec.safety_filter, ref, src)
     if spec.adaptation.projection is not None:
         pr = spec.adaptation.projection
         checks.check_projection(pr.lower, pr.upper, src)
@@ -345,7 +346,7 @@ def _resolve(
         gains=gains, dims=dims, plant=plant_kind, plant_settings=settings, control_dt=control_dt,
         torque_limit=torque_limit, horizon=horizon, seed=seed, adaptation=spec.adaptation,
         sensing=spec.sensing, faults=spec.faults, record=spec.record, controller=setup,
-        world=world, safety_filter=spec.safety_filter, hull=infos[model_paths[0]].hull,
+        world=world, safety_filter=safety_filter, hull=infos[model_paths[0]].hull,
     )  # fmt: skip
 
 
@@ -359,6 +360,24 @@ def adaptation_options(a: Adaptation) -> AdaptationOptions:
         lower=None if pr is None else np.array(pr.lower, dtype=float),
         upper=None if pr is None else np.array(pr.upper, dtype=float),
     )
+
+
+def _filter_level(spec: SafetyFilter | None, ref: ControllerRef, src: str) -> SafetyFilter | None:
+    """The section with its ``level`` resolved: ``auto`` is ``velocity`` for a controller
+    with the velocity face (:class:`~formation_ctrl.controllers.base.VelocityCommand`),
+    else ``torque``; ``velocity`` without that face is a one-line ScenarioError."""
+    if spec is None:
+        return None
+    has_face = issubclass(ref.load(), VelocityCommand)
+    if spec.level == "velocity" and not has_face:
+        raise ScenarioError(src, ("safety_filter", "level"),
+                            f"found 'velocity' with controller {ref.label}, which has no "
+                            "velocity command (no VelocityCommand face)",
+                            "torque or auto for it; velocity for a controller with that face, "
+                            "e.g. kind: consensus (docs/safety.md)")  # fmt: skip
+    if spec.level != "auto":
+        return spec
+    return spec.model_copy(update={"level": "velocity" if has_face else "torque"})
 
 
 def _controller_ref(spec: ScenarioSpec, base_dir: Path, src: str) -> ControllerRef:

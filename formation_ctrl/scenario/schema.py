@@ -436,14 +436,16 @@ class SafetyFilter(Node):
     """The barrier safety filter wrapped around the run's controller (docs/safety.md):
     ``gamma`` [1/s] the class-K gain (``BarrierParams.barrier_gain``), ``margin`` [m] added
     to the safety radii, ``level`` ``torque`` (level 2, on the wheel torques every
-    controller returns) or ``auto`` (the same: every controller returns torques),
+    controller returns), ``velocity`` (level 1, on the command [v, w] of a controller with
+    the velocity face, ``controllers.base.VelocityCommand``) or ``auto`` (velocity where
+    the controller has that face, else torque; resolved on load),
     ``projection_distance`` [m] of the point ahead, ``wheel_force_limit`` [N] the optional
     traction bound, ``nominal`` the model level 2 assumes."""
 
     kind: Literal["barrier"]
     gamma: Gain = 1.0
     margin: Annotated[Num, Field(ge=0.0, le=MAX_LENGTH)] = 0.1
-    level: Literal["torque", "auto"] = "auto"
+    level: Literal["torque", "velocity", "auto"] = "auto"
     projection_distance: Length = 0.1
     wheel_force_limit: Gain | None = None
     nominal: NominalModel = NominalModel()

@@ -9,6 +9,7 @@ from __future__ import annotations
 import copy
 import subprocess
 import sys
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -16,6 +17,7 @@ import pytest
 import yaml
 from plugin_scenarios import scenario, write
 
+from formation_ctrl.errors import ConfigError
 from formation_ctrl.recording.metrics import summarize
 from formation_ctrl.recording.reader import read_recording
 from formation_ctrl.runner import run_scenario
@@ -188,3 +190,70 @@ def test_a_non_finite_request_stops_the_filtered_run_as_an_unfiltered_one(tmp_pa
     outcome = run_scenario(sc, tmp_path / "nan.rrd")
     assert outcome.status == "stopped" and "non-finite torque" in outcome.reason
     assert "robot_01" in outcome.reason
+
+
+def _head_on(safety_filter: str = "", horizon: float = 8.0) -> str:
+    """Two consensus robots (MuJoCo, 300 N m, 2 ms) whose places are each other's start,
+    12 m apart, 0.4 m off the line: the baseline drives them through each other."""
+    return textwrap.dedent(f"""\
+        name: head_on
+        horizon: {horizon}
+        team:
+          count: 2
+          model: diffdrive/diffdrive.xml
+          R_lo: 1.8
+          R_hi: 5.0
+          positions: [[-6.0, 0.2], [6.0, -0.2]]
+          headings: {{mode: explicit, values: [0.0, 3.141592653589793]}}
+          omega0: [0.0, 0.0]
+        formation:
+          offsets: [[6.0, 0.0], [-6.0, 0.0]]
+        reference: {{kind: line, start: [0.0, 0.0], heading: 0.0, speed: 0.1}}
+        controller: {{kind: consensus, params: {{k_c: 0.0, v_max: 2.0}}}}
+        plant: {{kind: mujoco, mujoco: {{timestep: 0.002}}}}
+        control_dt: 0.002
+        torque_limit: 300.0
+        record: {{rate: 50.0}}
+        """) + safety_filter
+
+
+LEVEL1 = "safety_filter: {kind: barrier, gamma: 1.0, margin: 0.1}\n"
+
+
+@pytest.mark.parametrize("filtered", [False, True])
+def test_a_head_on_consensus_pair_collides_unless_filtered_at_level_1(filtered, tmp_path):
+    outcome, rec = _run(tmp_path, _head_on(LEVEL1 if filtered else ""), "head_on")
+    summary = summarize(rec)
+    if not filtered:
+        assert summary["contacts"] > 0 and summary["min_gap_m"] < -0.5
+        return
+    assert '"level":"velocity"' in rec.extra["safety_filter"]  # auto: the consensus face
+    assert summary["contacts"] == 0 and summary["min_gap_m"] > 0.0
+    assert outcome.counts["filter_infeasible"] == 0
+    # level 1 records the velocity commands: what the controller asked for, then [v, w]
+    # after the filter (the inner loop's input)
+    np.testing.assert_array_equal(rec.safety["requested"][..., 0], rec.controller["v_cmd"][..., 0])
+    assert np.max(np.abs(rec.safety["filtered"][..., 0])) <= 2.0 + 1e-9
+    assert not np.array_equal(rec.safety["filtered"], rec.safety["requested"])
+
+
+def test_level_1_is_the_same_in_process_per_robot_and_with_processes(tmp_path):
+    text = _head_on(LEVEL1, horizon=5.0)
+    _, a = _run(tmp_path, text, "l1_inproc")
+    assert np.any(a.safety["active"] > 0)  # the filter acted within the horizon
+    for name, kwargs in (("l1_per", {"per_robot": True}), ("l1_proc", {"processes": True})):
+        _, b = _run(tmp_path, text, name, **kwargs)
+        for key in a.safety:
+            np.testing.assert_array_equal(a.safety[key], b.safety[key], err_msg=f"{name} {key}")
+        np.testing.assert_array_equal(a.tau, b.tau, err_msg=name)
+        np.testing.assert_array_equal(a.pose, b.pose, err_msg=name)
+
+
+def test_level_velocity_on_a_controller_without_the_face_names_file_field_allowed(tmp_path):
+    path = write(tmp_path, scenario(extra="safety_filter: {kind: barrier, level: velocity}\n"),
+                 "torque_only.yaml")  # fmt: skip
+    with pytest.raises(ConfigError) as err:
+        load_scenario(path).resolve()
+    line = str(err.value)
+    assert "\n" not in line and "torque_only.yaml" in line and "safety_filter.level" in line
+    assert "no velocity command" in line and "torque or auto" in line
