@@ -21,6 +21,7 @@ from formation_ctrl.safety import (
     filter_torque,
     filter_velocity,
 )
+from formation_ctrl.safety.filter import torque_qp
 from formation_ctrl.safety.qp import solve_filter_qp
 from formation_ctrl.sensing import neighbours
 from formation_ctrl.world import Boxes, StaticWorld
@@ -69,6 +70,40 @@ def test_level1_head_on_never_breaks_the_margin(speed, lateral, gain):
         pose = _unicycle_step(pose, cmd, dt)
         worst = min(worst, _gaps(pose))
     assert worst >= 0.1 - 1e-3  # margin, to the sampling of the command
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    st.tuples(*[st.floats(-3.0, 3.0)] * 2, st.floats(-np.pi, np.pi)),
+    st.floats(-np.pi, np.pi),
+    st.tuples(st.floats(-2.0, 2.0), st.floats(-2.0, 2.0)),
+    st.floats(0.1, 5.0),
+    st.floats(0.0, 0.5),
+)
+def test_level1_with_one_robot_heard_projects_the_point_velocity_on_the_half_plane(
+    other, phi, request, gain, margin
+):
+    # closed form (Wang, Ames & Egerstedt 2017): in the point's velocity u = T x the QP
+    # is the projection of u_ref onto the half-plane -2 e . u <= gamma h / 2
+    l, R_i, R_j = 0.1, 0.6, 0.9
+    params = BarrierParams(barrier_gain=gain, margin=margin, projection_distance=l)
+    pose_j = np.array([other[0] + 4.0, other[1], other[2]])
+    here = Situation.of([0.0, 0.0, phi], [0.0, 0.0], R_i, pose_j[None], None, [R_j])
+    x, info = filter_velocity(here, request, params)
+    T = np.array([[np.cos(phi), -l * np.sin(phi)], [np.sin(phi), l * np.cos(phi)]])
+    e = l * np.array([np.cos(phi), np.sin(phi)]) - (
+        pose_j[:2] + l * np.array([np.cos(pose_j[2]), np.sin(pose_j[2])])
+    )
+    D = R_i + R_j + margin + 2.0 * l
+    h = e @ e - D * D
+    u_ref = T @ np.asarray(request)
+    excess = -2.0 * e @ u_ref - 0.5 * gain * h
+    u = u_ref + max(excess, 0.0) / (4.0 * e @ e) * 2.0 * e
+    np.testing.assert_allclose(T @ x, u, rtol=1e-6, atol=1e-6)
+    assert not info.infeasible
+    if abs(excess) > 1e-5 * (1.0 + abs(h)):  # clearly binding or clearly slack
+        assert info.active == int(excess > 0.0)
+    assert info.min_barrier == pytest.approx(np.sqrt(e @ e) - D, abs=1e-12)
 
 
 @pytest.mark.parametrize(("speed", "lateral"), [(1.5, 0.0), (1.0, 0.4), (2.0, -0.3)])
@@ -192,24 +227,13 @@ def test_an_infeasible_qp_gives_the_least_violating_command_inside_the_box():
 
 
 def _violation(pose, vel, sensed, params):
-    """sum of squared row violations of the level-2 obstacle barriers at tau."""
-    from formation_ctrl.safety.barriers import (
-        obstacle_barriers,
-        point_ahead,
-        velocity_map,
-        velocity_map_rate,
-    )
-
-    l, g = params.projection_distance, params.barrier_gain
-    p = point_ahead(pose, l)
-    h, n = obstacle_barriers(pose[:2], p, sensed.point, sensed.distance, R_LO + params.margin + l)
-    T = velocity_map(pose[2], l)
-    a = T @ MODEL.drift(vel) + velocity_map_rate(pose[2], vel[1], l) @ vel
-    A = T @ MODEL.input_map
+    """sum of squared row violations of the level-2 obstacle barriers at tau (the rows
+    are tested against their numpy form in tests/safety/test_rows.py)."""
+    here = Situation.of(pose, vel, R_LO, obstacles=sensed)
+    qp = torque_qp(here, np.zeros(2), MODEL, 100.0, params)
 
     def f(tau):
-        rows = -(n @ (A @ tau + a) + 2 * g * (n @ (T @ vel)) + g * g * h)
-        return float(np.sum(np.maximum(rows, 0.0) ** 2))
+        return float(np.sum(np.maximum(qp.G @ tau - qp.h, 0.0) ** 2))
 
     return f
 

@@ -3,7 +3,7 @@
 Decentralised safety barrier certificates (Wang, Ames & Egerstedt, IEEE T-RO 2017, as in the
 Robotarium): every robot solves its own small QP each control tick, from its own state,
 the robots it heard (their poses; level 2 also their velocities) and the obstacles in its
-disc, with the barriers of :mod:`formation_ctrl.safety.barriers` on the point ahead of the
+disc, with the barriers of :mod:`formation_ctrl.safety.rows` on the point ahead of the
 axle. Each robot takes half of every pair constraint (the other robot takes the other
 half), all of every obstacle constraint.
 
@@ -31,16 +31,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from formation_ctrl.controllers.base import SensedObstacles
-from formation_ctrl.safety.barriers import (
-    obstacle_barriers,
-    pair_barriers,
-    point_ahead,
-    point_velocity,
-    velocity_map,
-    velocity_map_rate,
-)
 from formation_ctrl.safety.params import BarrierParams, NominalDynamics
 from formation_ctrl.safety.qp import SOLVER, solve_filter_qp
+from formation_ctrl.safety.rows import torque_rows, velocity_rows
 
 
 @dataclass(frozen=True)
@@ -120,37 +113,36 @@ class FilterQP:
     certified: bool
 
 
-def _geometry(s: Situation, params: BarrierParams):
-    l = params.projection_distance
-    p_i = point_ahead(s.pose, l)
-    D = s.R_lo + s.heard_R_lo + params.margin + 2.0 * l
-    h_pair, e = pair_barriers(p_i, point_ahead(s.heard_pose, l), D)
+def _obstacle_arrays(s: Situation) -> tuple[np.ndarray, np.ndarray]:
     ob = s.obstacles
-    h_obs, n = obstacle_barriers(
-        s.pose[:2], p_i, ob.point.reshape(-1, 2), ob.distance, s.R_lo + params.margin + l
-    )
-    values = np.concatenate([np.sqrt(np.maximum(h_pair + D * D, 0.0)) - D, h_obs])
-    return h_pair, e, h_obs, n, float(values.min()) if values.size else np.inf
+    point = np.ascontiguousarray(ob.point, dtype=float).reshape(-1, 2)
+    return point, np.ascontiguousarray(ob.distance, dtype=float).reshape(-1)
 
 
 def velocity_qp(s: Situation, vel_request: np.ndarray, params: BarrierParams) -> FilterQP:
-    """Level 1's QP in x = [v, w] for a robot in situation ``s`` asking ``vel_request``."""
+    """Level 1's QP in x = [v, w] for a robot in situation ``s`` asking ``vel_request``:
+    the rows of :func:`~formation_ctrl.safety.rows.velocity_rows`, the cost
+    ||T (x - x_ref)||^2."""
     x_ref = np.asarray(vel_request, dtype=float)
-    g = params.barrier_gain
-    h_pair, e, h_obs, n, value = _geometry(s, params)
-    T = velocity_map(s.pose[2], params.projection_distance)
+    l = params.projection_distance
+    point, distance = _obstacle_arrays(s)
+    G, h, value, certified = velocity_rows(s.pose, s.R_lo, s.heard_pose, s.heard_R_lo, point,
+                                           distance, params.margin, l,
+                                           params.barrier_gain)  # fmt: skip
+    c, si = np.cos(s.pose[2]), np.sin(s.pose[2])
+    T = np.array([[c, -l * si], [si, l * c]])
     W = T.T @ T
     bounds = np.array([params.v_max or np.inf, params.w_max or np.inf])
     finite = bool(np.isfinite(bounds).any())
     return FilterQP(
         P=2.0 * W,
         q=-2.0 * W @ x_ref,
-        G=-np.concatenate([2.0 * e, n]) @ T,
-        h=np.concatenate([0.5 * g * h_pair, g * h_obs]),
+        G=G,
+        h=h,
         lb=-bounds if finite else None,
         ub=bounds if finite else None,
-        min_barrier=value,
-        certified=bool(np.all(h_pair >= 0.0) and np.all(h_obs >= 0.0)),
+        min_barrier=float(value),
+        certified=bool(certified),
     )
 
 
@@ -162,36 +154,25 @@ def torque_qp(
     params: BarrierParams,
 ) -> FilterQP:
     """Level 2's QP in x = tau for a robot in situation ``s`` asking ``tau_request``, with
-    its nominal ``model`` and its motors' ``torque_limit`` [N m] (None: unbounded)."""
+    its nominal ``model`` and its motors' ``torque_limit`` [N m] (None: unbounded): the rows
+    of :func:`~formation_ctrl.safety.rows.torque_rows`, the cost ||tau - tau_ref||^2."""
     tau_ref = np.asarray(tau_request, dtype=float)
-    l, g = params.projection_distance, params.barrier_gain
-    h_pair, e, h_obs, n, value = _geometry(s, params)
-    phi, vel = s.pose[2], s.vel
-    T = velocity_map(phi, l)
-    p_dot = T @ vel
-    A = T @ model.input_map  # p_ddot = A tau + a
-    a = T @ model.drift(vel) + velocity_map_rate(phi, vel[1], l) @ vel
-    e_dot = p_dot[None, :] - point_velocity(s.heard_pose, s.heard_vel, l)
-    h_dot_pair = 2.0 * np.einsum("ki,ki->k", e, e_dot)
-    rhs_pair = (
-        2.0 * e @ a + np.einsum("ki,ki->k", e_dot, e_dot) + g * h_dot_pair + 0.5 * g * g * h_pair
-    )
-    rhs_obs = n @ a + 2.0 * g * (n @ p_dot) + g * g * h_obs
+    point, distance = _obstacle_arrays(s)
+    G, h, value, certified = torque_rows(
+        s.pose, s.vel, s.R_lo, s.heard_pose, s.heard_vel, s.heard_R_lo, point, distance,
+        params.margin, params.projection_distance, params.barrier_gain, model.r, model.b,
+        model.c, model.m11bar, model.m22bar, model.D_bar,
+    )  # fmt: skip
     lb, ub = torque_box(s.vel, model, torque_limit, params.wheel_force_limit)
     return FilterQP(
         P=2.0 * np.eye(2),
         q=-2.0 * tau_ref,
-        G=-np.concatenate([2.0 * e, n]) @ A,
-        h=np.concatenate([rhs_pair, rhs_obs]),
+        G=G,
+        h=h,
         lb=lb,
         ub=ub,
-        min_barrier=value,
-        certified=bool(
-            np.all(h_pair >= 0.0)
-            and np.all(h_obs >= 0.0)
-            and np.all(h_dot_pair + g * h_pair >= 0.0)
-            and np.all(n @ p_dot + g * h_obs >= 0.0)
-        ),
+        min_barrier=float(value),
+        certified=bool(certified),
     )
 
 
