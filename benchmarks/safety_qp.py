@@ -7,7 +7,8 @@ robots and obstacles inside R_hi = 5 m; level 2 requests random torques in [-400
 under a 300 N m limit (so that some QPs are infeasible, as on the paper's start). Each QP
 is solved by ``solve_filter_qp`` (the least-violating fallback included) with every backend;
 reported per backend: the median and 95th-percentile time per QP [us], how many QPs it
-failed, and the largest difference of its solution from the median of all backends.
+failed, and the largest difference of its solution from the median of all backends; and
+the time to build a QP (its barrier rows, cost and box) per level, before any solving.
 
     python benchmarks/safety_qp.py [--qps 2000] [--seed 0] [--json OUT.json]
 
@@ -34,13 +35,14 @@ from formation_ctrl.world.sensing import obstacles_in_disc
 
 BACKENDS = ("daqp", "quadprog", "osqp", "clarabel")
 R_LO, R_HI, LIMIT = 1.8, 5.0, 300.0
+PARAMS = BarrierParams(barrier_gain=1.0, margin=0.1, projection_distance=0.1)
+MODEL = NominalDynamics.of(PAPER_ROBOT)
 
 
-def sample_qps(count: int, seed: int, robots: int = 12) -> list:
-    """``count`` filter QPs (half level 1, half level 2) from random team states."""
+def sample_cases(count: int, seed: int, robots: int = 12) -> list:
+    """``count`` (level, situation, request) of the filter (half level 1, half level 2)
+    from random team states."""
     rng = np.random.default_rng(seed)
-    params = BarrierParams(barrier_gain=1.0, margin=0.1, projection_distance=0.1)
-    model = NominalDynamics.of(PAPER_ROBOT)
     world = StaticWorld(
         names=("c0", "c1", "c2"),
         discs=Discs(
@@ -49,8 +51,8 @@ def sample_qps(count: int, seed: int, robots: int = 12) -> list:
             owner=np.arange(3),
         ),
     )
-    qps = []
-    while len(qps) < count:
+    cases = []
+    while len(cases) < count:
         pose = np.column_stack(
             [rng.uniform(0, 16, (robots, 2)), rng.uniform(-np.pi, np.pi, robots)]
         )
@@ -64,12 +66,39 @@ def sample_qps(count: int, seed: int, robots: int = 12) -> list:
             here = Situation.of(
                 pose[i], vel[i], R_LO, pose[js], vel[js], np.full(len(js), R_LO), sensed[i]
             )
-            if len(qps) % 2 == 0:
-                qp = velocity_qp(here, [rng.uniform(0, 2.5), rng.uniform(-1, 1)], params)
+            if len(cases) % 2 == 0:
+                cases.append((1, here, np.array([rng.uniform(0, 2.5), rng.uniform(-1, 1)])))
             else:
-                qp = torque_qp(here, rng.uniform(-400, 400, 2), model, LIMIT, params)
-            qps.append(qp)
-    return qps[:count]
+                cases.append((2, here, rng.uniform(-400, 400, 2)))
+    return cases[:count]
+
+
+def build(case: tuple) -> object:
+    """The filter's QP of one case (``velocity_qp`` or ``torque_qp``)."""
+    level, here, request = case
+    if level == 1:
+        return velocity_qp(here, request, PARAMS)
+    return torque_qp(here, request, MODEL, LIMIT, PARAMS)
+
+
+def measure_build(cases: list) -> dict:
+    """Median and p95 time [us] to build a QP (rows, cost, box), per level; the first
+    pass compiles (not timed)."""
+    for case in cases[:2]:
+        build(case)
+    out = {}
+    for level in (1, 2):
+        times = []
+        for case in (c for c in cases if c[0] == level):
+            start = time.perf_counter()
+            build(case)
+            times.append(time.perf_counter() - start)
+        t = np.array(times) * 1e6
+        out[f"level{level}"] = {
+            "median_us": float(np.median(t)),
+            "p95_us": float(np.percentile(t, 95)),
+        }
+    return out
 
 
 def measure(qps: list, backends: tuple[str, ...]) -> dict:
@@ -105,12 +134,16 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     warnings.simplefilter("ignore")  # the sparse backends' conversion and status warnings
     backends = tuple(b for b in BACKENDS if b in qpsolvers.available_solvers)
-    qps = sample_qps(args.qps, args.seed)
+    cases = sample_cases(args.qps, args.seed)
+    built = measure_build(cases)
+    qps = [build(case) for case in cases]
     rows = [len(qp.h) for qp in qps]
     results = measure(qps, backends)
     reference = np.nanmedian(np.stack([r["x"] for r in results.values()]), axis=0)
     scale = 1.0 + np.abs(reference)
     print(f"{len(qps)} QPs, barrier rows per QP: median {int(np.median(rows))}, max {max(rows)}")
+    for level, b in built.items():
+        print(f"building a {level} QP: median {b['median_us']:.1f} us, p95 {b['p95_us']:.1f} us")
     print(
         f"{'backend':<10} {'median us':>10} {'p95 us':>8} {'failed':>7} {'infeasible':>10} "
         f"{'max rel diff':>13}"
@@ -132,7 +165,8 @@ def main(argv: list[str] | None = None) -> int:
         )
     if args.json:
         with open(args.json, "w", encoding="utf-8") as fh:
-            json.dump({"qps": len(qps), "seed": args.seed, "backends": summary}, fh, indent=2)
+            json.dump({"qps": len(qps), "seed": args.seed, "build": built, "backends": summary},
+                      fh, indent=2)  # fmt: skip
     return 0
 
 
