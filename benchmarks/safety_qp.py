@@ -8,7 +8,8 @@ under a 300 N m limit (so that some QPs are infeasible, as on the paper's start)
 is solved by ``solve_filter_qp`` (the least-violating fallback included) with every backend;
 reported per backend: the median and 95th-percentile time per QP [us], how many QPs it
 failed, and the largest difference of its solution from the median of all backends; and
-the time to build a QP (its barrier rows, cost and box) per level, before any solving.
+the time to build a QP (its barrier rows, cost and box) per level, before any solving, and
+one robot's whole filter per level, built and solved by daqp.
 
     python benchmarks/safety_qp.py [--qps 2000] [--seed 0] [--json OUT.json]
 
@@ -26,7 +27,13 @@ import numpy as np
 import qpsolvers
 
 from formation_ctrl.params import PAPER_ROBOT
-from formation_ctrl.safety import BarrierParams, NominalDynamics, Situation
+from formation_ctrl.safety import (
+    BarrierParams,
+    NominalDynamics,
+    Situation,
+    filter_torque,
+    filter_velocity,
+)
 from formation_ctrl.safety.filter import torque_qp, velocity_qp
 from formation_ctrl.safety.qp import solve_filter_qp
 from formation_ctrl.sensing import neighbours
@@ -101,6 +108,34 @@ def measure_build(cases: list) -> dict:
     return out
 
 
+def measure_filter(cases: list) -> dict:
+    """Median and p95 time [us] of one robot's whole filter per level, built and solved
+    (``filter_velocity`` / ``filter_torque``, daqp)."""
+
+    def run(case: tuple) -> None:
+        level, here, request = case
+        if level == 1:
+            filter_velocity(here, request, PARAMS)
+        else:
+            filter_torque(here, request, MODEL, LIMIT, PARAMS)
+
+    for case in cases[:2]:
+        run(case)
+    out = {}
+    for level in (1, 2):
+        times = []
+        for case in (c for c in cases if c[0] == level):
+            start = time.perf_counter()
+            run(case)
+            times.append(time.perf_counter() - start)
+        t = np.array(times) * 1e6
+        out[f"level{level}"] = {
+            "median_us": float(np.median(t)),
+            "p95_us": float(np.percentile(t, 95)),
+        }
+    return out
+
+
 def measure(qps: list, backends: tuple[str, ...]) -> dict:
     """Per backend: times [us], failures, infeasible count, solutions."""
     out = {}
@@ -136,6 +171,7 @@ def main(argv: list[str] | None = None) -> int:
     backends = tuple(b for b in BACKENDS if b in qpsolvers.available_solvers)
     cases = sample_cases(args.qps, args.seed)
     built = measure_build(cases)
+    whole = measure_filter(cases)
     qps = [build(case) for case in cases]
     rows = [len(qp.h) for qp in qps]
     results = measure(qps, backends)
@@ -144,6 +180,9 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{len(qps)} QPs, barrier rows per QP: median {int(np.median(rows))}, max {max(rows)}")
     for level, b in built.items():
         print(f"building a {level} QP: median {b['median_us']:.1f} us, p95 {b['p95_us']:.1f} us")
+    for level, b in whole.items():
+        print(f"filter, {level}, built and solved: median {b['median_us']:.1f} us, "
+              f"p95 {b['p95_us']:.1f} us")  # fmt: skip
     print(
         f"{'backend':<10} {'median us':>10} {'p95 us':>8} {'failed':>7} {'infeasible':>10} "
         f"{'max rel diff':>13}"
@@ -165,7 +204,8 @@ def main(argv: list[str] | None = None) -> int:
         )
     if args.json:
         with open(args.json, "w", encoding="utf-8") as fh:
-            json.dump({"qps": len(qps), "seed": args.seed, "build": built, "backends": summary},
+            json.dump({"qps": len(qps), "seed": args.seed, "build": built, "filter": whole,
+                       "backends": summary},
                       fh, indent=2)  # fmt: skip
     return 0
 
