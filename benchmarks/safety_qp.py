@@ -88,45 +88,27 @@ def build(case: tuple) -> object:
     return torque_qp(here, request, MODEL, LIMIT, PARAMS)
 
 
-def measure_build(cases: list) -> dict:
-    """Median and p95 time [us] to build a QP (rows, cost, box), per level; the first
-    pass compiles (not timed)."""
+def run_filter(case: tuple) -> None:
+    """One robot's whole filter of one case, built and solved (``filter_velocity`` /
+    ``filter_torque``, daqp)."""
+    level, here, request = case
+    if level == 1:
+        filter_velocity(here, request, PARAMS)
+    else:
+        filter_torque(here, request, MODEL, LIMIT, PARAMS)
+
+
+def measure_per_level(cases: list, fn) -> dict:
+    """Median and p95 time [us] of ``fn(case)`` per level; the first calls compile (not
+    timed)."""
     for case in cases[:2]:
-        build(case)
+        fn(case)
     out = {}
     for level in (1, 2):
         times = []
         for case in (c for c in cases if c[0] == level):
             start = time.perf_counter()
-            build(case)
-            times.append(time.perf_counter() - start)
-        t = np.array(times) * 1e6
-        out[f"level{level}"] = {
-            "median_us": float(np.median(t)),
-            "p95_us": float(np.percentile(t, 95)),
-        }
-    return out
-
-
-def measure_filter(cases: list) -> dict:
-    """Median and p95 time [us] of one robot's whole filter per level, built and solved
-    (``filter_velocity`` / ``filter_torque``, daqp)."""
-
-    def run(case: tuple) -> None:
-        level, here, request = case
-        if level == 1:
-            filter_velocity(here, request, PARAMS)
-        else:
-            filter_torque(here, request, MODEL, LIMIT, PARAMS)
-
-    for case in cases[:2]:
-        run(case)
-    out = {}
-    for level in (1, 2):
-        times = []
-        for case in (c for c in cases if c[0] == level):
-            start = time.perf_counter()
-            run(case)
+            fn(case)
             times.append(time.perf_counter() - start)
         t = np.array(times) * 1e6
         out[f"level{level}"] = {
@@ -170,8 +152,8 @@ def main(argv: list[str] | None = None) -> int:
     warnings.simplefilter("ignore")  # the sparse backends' conversion and status warnings
     backends = tuple(b for b in BACKENDS if b in qpsolvers.available_solvers)
     cases = sample_cases(args.qps, args.seed)
-    built = measure_build(cases)
-    whole = measure_filter(cases)
+    built = measure_per_level(cases, build)
+    whole = measure_per_level(cases, run_filter)
     qps = [build(case) for case in cases]
     rows = [len(qp.h) for qp in qps]
     results = measure(qps, backends)
