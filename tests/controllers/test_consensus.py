@@ -211,3 +211,21 @@ def test_defaults_are_the_documented_ones():
         "ell": 0.5, "k_p": 1.0, "k_c": 0.5, "v_max": 4.0, "w_max": 3.0,
         "damping": 10.0, "k_omega": 5.0, "k_i": 20.0,
     }  # fmt: skip
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_the_velocity_face_is_step_split_in_two(seed):
+    """step == track(velocity_command) bit for bit over a run of ticks (what a level-1
+    safety filter relies on: unfiltered, the two halves are the law), and the command
+    is the recorded v_cmd, w_cmd."""
+    ticks = random_ticks(seed)
+    info = robot_infos(offsets_of(6, seed), torque_limit=150.0)[0]
+    whole, halves = Consensus(info, {}), Consensus(info, {})
+    for tk in ticks:
+        heard = neighbours(tk.pose[:, :2], 5.0).of(0)
+        states = NeighbourStates(heard, tk.pose[heard], tk.vel[heard], np.zeros((len(heard), 2)))
+        obs = Observation(tk.t, tk.pose[0], tk.vel[0], tk.ref, states)
+        cmd = halves.velocity_command(obs)
+        np.testing.assert_array_equal(halves.track(obs, cmd), whole.step(obs))
+        s = halves.series()
+        np.testing.assert_array_equal(cmd, [s["v_cmd"], s["w_cmd"]])
