@@ -1,4 +1,7 @@
-"""The continuous-time law on the ideal plant: Lyapunov (44)/(48) and Theorem 1 of [Do2008]."""
+"""The continuous-time law on the ideal plant: Lyapunov (44)/(48) and Theorem 1 of [Do2008].
+
+The closed-loop runs are the runner's (``formation-ctrl run``) on
+scenarios/paper_fig4_ideal.yaml, read back from their recordings."""
 
 from __future__ import annotations
 
@@ -7,18 +10,18 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 from control_snapshots import random_snapshot
 
-from formation_ctrl.continuous import paper_setup, simulate_continuous
 from formation_ctrl.control import RobotDims, phi_II, phi_II_rate
 from formation_ctrl.controllers.do2008 import team_control
 from formation_ctrl.params import PAPER_ROBOT
 from formation_ctrl.plants.ideal import vector_field
 from formation_ctrl.recording.reader import read_recording
 from formation_ctrl.runner.run import run_scenario
-from formation_ctrl.scenario import load_scenario
+from formation_ctrl.scenario import load_scenario, load_scenario_text
 
-SEED = 0
+SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "paper_fig4_ideal.yaml"
 H = 1e-6  # [s]: along f the state moves by |f| H; |v_dot| reaches 1e4 here
 
 
@@ -91,84 +94,107 @@ def test_phi_II_rate_check_is_sharp():
     assert numeric != pytest.approx(wrong, rel=1e-5)
 
 
-def _gentle_setup():
-    """Section V's team started 0.3 m off its formation slots, at speed, theta_hat = Theta."""
-    setup = paper_setup(SEED)
-    ref = setup["reference"].sample(0.0)
-    n = setup["offsets"].shape[0]
-    setup["pose0"] = np.column_stack(
-        [ref.q_od + setup["offsets"] + 0.3, np.full(n, ref.phi_od + 0.2)]
-    )
-    setup["vel0"] = np.column_stack([np.full(n, ref.u_od), np.zeros(n)])
-    setup["theta_hat0"] = np.tile(PAPER_ROBOT.Theta, (n, 1))
-    return setup
+def _fig4_variant(tmp_path: Path, horizon: float, **changes) -> Path:
+    """paper_fig4_ideal.yaml with top-level ``changes`` (``team`` merged key by key) and
+    ``horizon`` [s], run by the runner; the recording's path."""
+    spec = yaml.safe_load(SCENARIO.read_text())
+    team = changes.pop("team", {})
+    spec["team"].update(team)
+    spec.update(changes, horizon=horizon)
+    sc = load_scenario_text(yaml.safe_dump(spec), str(SCENARIO), SCENARIO.parent)
+    out = run_scenario(sc.resolve(), tmp_path / "run.rrd")
+    assert out.status == "completed", out.reason
+    return out.path
+
+
+def _gentle(tmp_path: Path, adapt: bool) -> Path:
+    """Section V's team started 0.3 m off its formation slots, heading phi_od + 0.2, at the
+    reference's speed u_od on both wheels, theta_hat = Theta; 2 s on the runner."""
+    sc = load_scenario(SCENARIO).resolve()
+    ref = sc.reference.sample(0.0)
+    q0 = ref.q_od + sc.offsets + 0.3
+    wheel = float(ref.u_od / sc.params[0].r)  # v = u_od, w = 0 (eq. 4)
+    team = {
+        "positions": q0.tolist(),
+        "headings": {"mode": "explicit", "values": [float(ref.phi_od + 0.2)] * sc.n},
+        "omega0": [wheel, wheel],
+        "theta_hat0": {"fraction": 1.0},
+    }
+    return _fig4_variant(tmp_path, 2.0, team=team, adaptation={"enabled": adapt},
+                         record={"rate": 200.0, "trail_length": 20.0})  # fmt: skip
+
+
+def _lyapunov(data) -> np.ndarray:
+    return data.team["lyapunov"][:, 0]
 
 
 @pytest.mark.parametrize("adapt", [True, False])
-def test_runner_integrates_eq_48_alongside(adapt):
-    """On a gentle start phi_II - phi_II(0) equals the integral of (48) to 1e-9; with
-    adaptation frozen theta_hat never moves; with it on it does."""
-    r = simulate_continuous(**_gentle_setup(), t_end=2.0, t_eval=np.linspace(0, 2, 41), adapt=adapt)
-    assert r.status == 0
-    np.testing.assert_allclose(r.phi_II - r.phi_II[0], r.phi_II_rate_integral, rtol=0, atol=1e-9)
-    assert np.all(np.diff(r.phi_II) < 0.0)
-    moved = np.abs(r.theta_hat - r.theta_hat[0]).max()
+def test_runner_lyapunov_falls_on_a_gentle_start(tmp_path: Path, adapt: bool) -> None:
+    """On a gentle start the recorded phi_II (44) falls at every sample; with adaptation
+    frozen theta_hat never moves, with it on it does."""
+    data = read_recording(_gentle(tmp_path, adapt))
+    V = _lyapunov(data)
+    assert data.time[-1] == pytest.approx(2.0)
+    assert np.isfinite(V).all() and np.all(np.diff(V) < 0.0)
+    moved = np.abs(data.theta_hat - data.theta_hat[0]).max()
     assert (moved > 1e-3) if adapt else (moved == 0.0)
 
 
 @pytest.fixture(scope="module")
-def paper_run():
-    """Section V on the ideal plant, continuous-time, 60 s (seed 0): run once per session."""
-    t_eval = np.unique(np.concatenate([np.linspace(0.0, 0.01, 201), np.linspace(0.01, 60.0, 3000)]))
-    return simulate_continuous(**paper_setup(SEED), t_end=60.0, t_eval=t_eval)
+def paper_run(tmp_path_factory):
+    """Section V on the ideal plant, continuous-time, 60 s (seed 0), by the runner on
+    scenarios/paper_fig4_ideal.yaml: run once per session, read back from its recording."""
+    out = run_scenario(load_scenario(SCENARIO).resolve(),
+                       tmp_path_factory.mktemp("fig4_ideal") / "ideal.rrd")  # fmt: skip
+    return out, read_recording(out.path)
 
 
 def test_paper_run_reaches_the_end(paper_run):
-    assert paper_run.status == 0, paper_run.message
-    assert paper_run.t[-1] == 60.0
+    out, data = paper_run
+    assert out.status == "completed", out.reason
+    assert data.status == "completed" and data.time[-1] == pytest.approx(60.0)
 
 
 def test_theorem_1_no_collision(paper_run):
-    """Eq. (11): no pair closer than R_lo_i + R_lo_j = 3.6 m; Gap_all > 0 (Fig. 4e)."""
-    assert paper_run.min_distance.min() > 3.6
-    assert paper_run.gap_all.min() > 0.0
+    """Eq. (11): no pair closer than R_lo_i + R_lo_j = 3.6 m at any accepted step (the
+    recorded min gap is the window minimum over every step); Gap_all > 0 (Fig. 4e)."""
+    _, data = paper_run
+    assert np.nanmin(data.distances) > 3.6
+    assert data.team["min_gap"].min() > 0.0
 
 
 def test_theorem_1_convergence(paper_run):
     """Every position error below 0.1 m from some time before 45 s on; headings converge."""
-    worst = paper_run.position_error.max(axis=1)
+    _, data = paper_run
+    worst = data.position_error.max(axis=1)
     above = np.flatnonzero(worst >= 0.1)
-    settle = paper_run.t[above[-1] + 1] if above.size else 0.0
+    settle = data.time[above[-1] + 1] if above.size else 0.0
     assert settle < 45.0
-    assert np.all(np.abs(paper_run.heading_error[-1]) < 0.02)
+    heading = np.angle(np.exp(1j * data.heading_error[-1]))
+    assert np.all(np.abs(heading) < 0.02)
 
 
 def test_lyapunov_never_increases_over_the_first_20_s(paper_run):
-    r = paper_run
-    first = r.t <= 20.0
-    V = r.phi_II[first]
+    """(48) <= 0: the recorded phi_II (44) never rises over the first 20 s."""
+    _, data = paper_run
+    first = data.time <= 20.0
+    V = _lyapunov(data)[first]
+    assert np.isfinite(V).all()
     assert np.all(np.diff(V) <= 1e-6 * V[0])
     # it falls, but stays high: the estimate-error term Theta_tilde^T Gamma^-1 Theta_tilde / 2
     # keeps most of it once theta_hat has been thrown off Theta (derivation.md §8)
     assert V[-1] < 0.9 * V[0]
 
 
-def test_lyapunov_rate_matches_eq_48_along_the_run(paper_run):
-    """phi_II(t) - phi_II(0) equals the integral of (48), integrated alongside the state."""
-    r = paper_run
-    first = r.t <= 20.0
-    drift = r.phi_II[first] - r.phi_II[0] - r.phi_II_rate_integral[first]
-    assert np.abs(drift).max() <= 1e-9 * r.phi_II[0]  # measured 1.9e-5 of 5.3e5 (seed 0)
-    assert np.all(r.phi_II_rate <= 0.0)
-
-
 def test_transient_is_reported_not_hidden(paper_run):
-    """derivation.md §8: torque peaks ~1e8 N m in the first ms, theta_hat thrown off Theta."""
-    r = paper_run
-    peak = np.abs(r.tau).max(axis=(1, 2))
-    assert peak.max() > 1e7 and r.t[np.argmax(peak)] < 0.005
-    assert peak[r.t > 45.0].max() < 1e3
-    d22_hat = r.theta_hat[-1, :, 6]
+    """derivation.md §8: torque peaks ~1e8 N m in the first ms (the recorded window peak
+    of the first sample period), theta_hat thrown off Theta."""
+    _, data = paper_run
+    peak = data.team["peak_tau"][:, 0]
+    period = 1.0 / data.rate_hz
+    assert peak.max() > 1e7 and data.time[np.argmax(peak)] <= period + 1e-9
+    assert peak[data.time > 45.0].max() < 1e3
+    d22_hat = data.theta_hat[-1, :, 6]
     assert np.max(np.abs(d22_hat - PAPER_ROBOT.Theta[6])) > 10.0
 
 
@@ -178,8 +204,7 @@ def test_the_runner_rejects_steps_through_non_finite_trial_states(tmp_path: Path
     non-finite one; their feedback is non-finite, so the step is rejected and shrunk, and
     the run goes on (it stopped as failed there when the observation's sensing refused the
     non-finite positions)."""
-    scenario = Path(__file__).resolve().parents[1] / "scenarios" / "paper_fig4_ideal.yaml"
-    out = run_scenario(load_scenario(scenario).resolve(horizon=3.0), tmp_path / "ideal.rrd")
+    out = run_scenario(load_scenario(SCENARIO).resolve(horizon=3.0), tmp_path / "ideal.rrd")
     assert out.status == "completed", out.reason
     data = read_recording(out.path)
     assert data.status == "completed" and data.time[-1] == pytest.approx(3.0)

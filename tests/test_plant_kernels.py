@@ -1,5 +1,5 @@
 """The compiled per-tick arithmetic (formation_ctrl.plants.compiled, the loops of
-formation_ctrl.physical) gives bit for bit what the numpy formulas it replaced give: the same
+formation_ctrl.deviations) gives bit for bit what the numpy formulas it replaced give: the same
 operations in the same order, NaN, infinities and signed zeros included."""
 
 from __future__ import annotations
@@ -9,8 +9,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
+from formation_ctrl.deviations import AdaptationOptions, compose, limit_torque
 from formation_ctrl.params import PAPER_ROBOT, DiffDriveParams
-from formation_ctrl.physical import AdaptationOptions, adaptation_rate, limit_torque
 from formation_ctrl.plants.compiled import (
     contact_state,
     planar_rates,
@@ -199,15 +199,15 @@ def test_projected_rate_is_the_numpy_projection(m, seed, freeze, dt, special) ->
     saturated = rng.random(m) < 0.5
     with np.errstate(all="ignore"):
         expect = _rate_numpy(rate, theta_hat, saturated, options, dt)
-        got = adaptation_rate(rate, theta_hat, saturated, options, dt)
+        got = compose(None, options).rate(rate, theta_hat, saturated, dt)
     assert same(got, expect)
 
 
 def test_projection_stops_the_estimate_at_the_bound() -> None:
     options = AdaptationOptions(True, True, np.zeros(8), np.ones(8))
     theta_hat = np.full((2, 8), 0.9)
-    rate = adaptation_rate(
-        np.full((2, 8), 100.0), theta_hat, np.array([False, True]), options, 0.01
+    rate = compose(None, options).rate(
+        np.full((2, 8), 100.0), theta_hat, np.array([False, True]), 0.01
     )
     np.testing.assert_allclose(theta_hat + 0.01 * rate, [[1.0] * 8, [0.9] * 8], rtol=1e-15)
 

@@ -12,9 +12,13 @@ State layout (robot on axis 0), shared by all plants:
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from formation_ctrl.scenario.resolve import ResolvedScenario
+    from formation_ctrl.world import StaticWorld
 
 
 @dataclass(frozen=True)
@@ -50,7 +54,14 @@ class StepReport:
 
 @runtime_checkable
 class Plant(Protocol):
-    """A team of N differential-drive robots driven by wheel torques [N m]."""
+    """A team of N differential-drive robots driven by wheel torques [N m]: the base of
+    every plant kind of :mod:`formation_ctrl.plants.registry`."""
+
+    @classmethod
+    def from_scenario(cls, sc: ResolvedScenario, pose0: np.ndarray) -> Plant:
+        """The plant of the resolved scenario ``sc`` at the poses ``pose0`` (N, 3), its
+        wheels at ``sc.omega0``; ConfigError if the scenario cannot give it."""
+        ...
 
     @property
     def n(self) -> int: ...
@@ -69,3 +80,9 @@ class Plant(Protocol):
     def advance(self, dt: float) -> StepReport:
         """Advance the plant by ``dt`` seconds with the torques last applied (zero-order hold)."""
         ...
+
+
+def scenario_world(sc: ResolvedScenario) -> StaticWorld | None:
+    """The static world a plant of ``sc`` is built with: None when it has neither
+    obstacles nor a floor friction of its own."""
+    return sc.world if (sc.world.n_obstacles or sc.world.friction is not None) else None

@@ -16,15 +16,19 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
 from formation_ctrl.errors import ConfigError
 from formation_ctrl.params import DiffDriveParams
-from formation_ctrl.plants.base import StepReport, TeamState
+from formation_ctrl.plants.base import Plant, StepReport, TeamState, scenario_world
 from formation_ctrl.world import StaticWorld
 from formation_ctrl.world.footprint import footprint_contacts
+
+if TYPE_CHECKING:
+    from formation_ctrl.scenario.resolve import ResolvedScenario
 
 STATE_DIM = 5
 """Per-robot state ``[x, y, phi, v, w]``."""
@@ -189,7 +193,15 @@ def _as_n2(a: np.ndarray, n: int, name: str) -> np.ndarray:
     return a
 
 
-class IdealPlant:
+def team_params(sc: ResolvedScenario) -> DiffDriveParams:
+    """The one robot model of the team of ``sc`` (eq. 5 here takes one parameter set);
+    ConfigError if the team mixes models."""
+    if len(set(sc.params)) == 1:
+        return sc.params[0]
+    raise ConfigError(f"{sc.source}: team.model: the ideal plant needs one model for the team")
+
+
+class IdealPlant(Plant):
     """Eq. (5) of [Do2008] as a :class:`~formation_ctrl.plants.base.Plant`.
 
     ``advance(dt)`` integrates with fixed-step RK4 in equal substeps of at most ``substep``
@@ -224,6 +236,14 @@ class IdealPlant:
         self._tau = np.zeros((self.n, 2))
         self._t = float(t0)
         self.substep = float(substep)
+
+    @classmethod
+    def from_scenario(cls, sc: ResolvedScenario, pose0: np.ndarray) -> IdealPlant:
+        """Eq. (5) with the team's one model (:func:`team_params`), RK4 substeps of
+        ``plant.ideal.substep``, obstacle contacts from the hull's footprint."""
+        world = scenario_world(sc)
+        return cls(team_params(sc), pose0, omega0=sc.omega0, substep=sc.plant_settings.substep,
+                   world=world, footprint=None if world is None else sc.hull)  # fmt: skip
 
     @property
     def n(self) -> int:

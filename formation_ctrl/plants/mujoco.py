@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -28,12 +29,15 @@ from formation_ctrl.errors import ConfigError, ModelError
 from formation_ctrl.models.loader import read_robot_spec
 from formation_ctrl.models.mjcf_xml import params_from_model
 from formation_ctrl.params import DiffDriveParams
-from formation_ctrl.plants.base import StepReport, TeamState
+from formation_ctrl.plants.base import Plant, StepReport, TeamState, scenario_world
 from formation_ctrl.plants.compiled import contact_state, touching_pairs, unwrapped, yaw_arguments
 from formation_ctrl.plants.ideal import _as_n2, omega_from_varpi, team_pose0, varpi_from_omega
 from formation_ctrl.plants.memory import compile_world, new_data
 from formation_ctrl.world import StaticWorld
 from formation_ctrl.world.mujoco import add_obstacles, geom_obstacles, obstacle_pairs
+
+if TYPE_CHECKING:
+    from formation_ctrl.scenario.resolve import ResolvedScenario
 
 MODEL_DIR = Path(__file__).resolve().parents[2] / "models" / "diffdrive"
 DEFAULT_MODEL = MODEL_DIR / "diffdrive.xml"
@@ -281,7 +285,15 @@ def _discard(_message: str) -> None:
     """A MuJoCo warning handler that drops the text (the counters in ``d.warning`` stay)."""
 
 
-class WorldPlant:
+def team_model_path(sc: ResolvedScenario) -> RobotModel:
+    """The one robot model of the team of ``sc`` (one MuJoCo world holds one robot model);
+    ConfigError if the team mixes models."""
+    if len(set(sc.model_paths)) != 1:
+        raise ConfigError(f"{sc.source}: team.model: one model for the whole team on MuJoCo")
+    return sc.model_paths[0]
+
+
+class WorldPlant(Plant):
     """What the MuJoCo plants share: a compiled ``model``, its ``data``, the team's
     ``index`` (with ``chassis`` ids), and per-period step counting and warning watching.
     A subclass sets ``model``, ``data`` and ``index``, then calls :meth:`_ready`."""
@@ -417,6 +429,14 @@ class MujocoPlant(WorldPlant):
         self.data = self.initial_data()
         self._ready()
         self._phi = self._phi0.copy()
+
+    @classmethod
+    def from_scenario(cls, sc: ResolvedScenario, pose0: np.ndarray) -> MujocoPlant:
+        """The team's one model at ``plant.mujoco.timestep``, its actuators unclamped (the
+        runner applies the torque limit)."""
+        return cls(pose0, omega0=sc.omega0, model_path=team_model_path(sc),
+                   timestep=sc.plant_settings.timestep, torque_limit=math.inf,
+                   world=scenario_world(sc))  # fmt: skip
 
     def set_torque_limit(self, limit: float) -> None:
         """Clamp every wheel torque to [-limit, limit] N m (``math.inf``: no clamp)."""

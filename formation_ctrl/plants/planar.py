@@ -30,7 +30,9 @@ on the 2-core machine loaded by other jobs): N = 10: 37 us (contact model 118 us
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -46,7 +48,7 @@ from formation_ctrl.models.planar import (
     planar_spec,
 )
 from formation_ctrl.params import DiffDriveParams
-from formation_ctrl.plants.base import StepReport, TeamState
+from formation_ctrl.plants.base import StepReport, TeamState, scenario_world
 from formation_ctrl.plants.compiled import planar_rates, write_heading_coefficients
 from formation_ctrl.plants.ideal import initial_varpi, team_pose0
 from formation_ctrl.plants.memory import compile_world, new_data
@@ -62,9 +64,13 @@ from formation_ctrl.plants.mujoco import (
     robot_params,
     set_ctrl_limit,
     team_ids,
+    team_model_path,
 )
 from formation_ctrl.world import StaticWorld
 from formation_ctrl.world.mujoco import add_obstacles
+
+if TYPE_CHECKING:
+    from formation_ctrl.scenario.resolve import ResolvedScenario
 
 
 @dataclass(frozen=True)
@@ -183,6 +189,15 @@ class PlanarPlant(WorldPlant):
         self._wrap_prm = self.model.wrap_prm  # a view of the model
         self.data = self.initial_data()
         self._ready()
+
+    @classmethod
+    def from_scenario(cls, sc: ResolvedScenario, pose0: np.ndarray) -> PlanarPlant:
+        """The planar model of the team's one robot at ``plant.mujoco_planar``'s timestep
+        and lateral damping, its actuators unclamped (the runner applies the limit)."""
+        settings = sc.plant_settings
+        return cls(pose0, omega0=sc.omega0, model_path=team_model_path(sc),
+                   timestep=settings.timestep, lateral_damping=settings.lateral_damping,
+                   torque_limit=math.inf, world=scenario_world(sc))  # fmt: skip
 
     def initial_data(self) -> mujoco.MjData:
         """A fresh MjData at the initial poses and speeds (lateral velocity 0), with the

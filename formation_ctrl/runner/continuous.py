@@ -23,10 +23,16 @@ from collections.abc import Callable
 import numpy as np
 
 from formation_ctrl.plants.base import TeamState
-from formation_ctrl.plants.ideal import integrate_closed_loop, omega_from_varpi, varpi_from_omega
+from formation_ctrl.plants.ideal import (
+    integrate_closed_loop,
+    omega_from_varpi,
+    team_params,
+    varpi_from_omega,
+)
 from formation_ctrl.recording import Recorder
 from formation_ctrl.runner.controllers import ControlledTeam, TeamTick, exact_observation
 from formation_ctrl.runner.events import FaultMonitor, StopRunError
+from formation_ctrl.runner.setup import observer
 from formation_ctrl.scenario.resolve import ResolvedScenario
 from formation_ctrl.world.footprint import footprint_contacts
 
@@ -48,15 +54,13 @@ def run_continuous(
     torque stops the run, safety-disc violations are logged when they start (and stop the
     run if ``faults.safety_violation`` says so), a signal interrupts it.
     """
-    from formation_ctrl.runner.run import _team_params, observer
-
     if sc.sensing.position_sigma or sc.sensing.heading_sigma or sc.sensing.delay_ticks or \
             sc.sensing.loss_probability:  # fmt: skip
         from formation_ctrl.errors import ConfigError
 
         raise ConfigError(f"{sc.source}: sensing: noise, delay and loss need sampled control "
                           "(plant.ideal.mode: sampled)")  # fmt: skip
-    params = _team_params(sc)
+    params = team_params(sc)
     n, s = sc.n, sc.plant_settings
     r, b = sc.dims.team(n)
     obs = observer(sc)

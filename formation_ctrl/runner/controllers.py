@@ -9,7 +9,7 @@ and the per-robot path of the tests — :class:`HostedTeam`: one
 :mod:`~formation_ctrl.runner.robot_node`. :class:`ControlledTeam` runs one tick of any of
 them on what the channel delivered (:class:`formation_ctrl.sensing.HeardStates`) through
 the one exchange (:func:`~formation_ctrl.controllers.exchange.exchange`) and applies the
-motor torque limit (:func:`formation_ctrl.physical.limit_torque`) for every kind.
+motor torque limit (:func:`formation_ctrl.deviations.limit_torque`) for every kind.
 """
 
 from __future__ import annotations
@@ -28,8 +28,8 @@ from formation_ctrl.controllers.base import (
 )
 from formation_ctrl.controllers.exchange import PerRobotTeam, exchange
 from formation_ctrl.controllers.registry import ControllerSetup
+from formation_ctrl.deviations import limit_torque
 from formation_ctrl.nodes import ControllerProcessError, ControllerSpec, InProcessHost, ProcessHost
-from formation_ctrl.physical import limit_torque
 from formation_ctrl.reference import ReferenceSample
 from formation_ctrl.runner.robot_node import RobotNode, pack_messages, pack_observations
 from formation_ctrl.sensing import HeardStates, gather, neighbours

@@ -3,7 +3,7 @@ by the runner itself: one tick of two made-up robots' :class:`~formation_ctrl.ru
 robot_node.RobotNode` s loads the compiled law (:mod:`formation_ctrl.control.kernel`,
 numba's on-disk cache) into the fork server, so that every worker forked from it starts
 with the law loaded (and the compiled actuator limit and projection of
-:mod:`formation_ctrl.physical`).
+:mod:`formation_ctrl.deviations`).
 
 Without it each worker loads (or compiles) the law in its first tick: measured 0.5–1 s of
 CPU per worker, 10 workers on 2 cores ≈ 4–8 s for the first tick, past the 5 s a request
@@ -26,7 +26,7 @@ from formation_ctrl.controllers.base import (
     TeamObservation,
 )
 from formation_ctrl.controllers.registry import ControllerRef
-from formation_ctrl.physical import AdaptationOptions
+from formation_ctrl.deviations import AdaptationOptions
 from formation_ctrl.reference import ReferenceSample
 from formation_ctrl.runner.robot_node import RobotNode, pack_messages, pack_observations
 
@@ -58,7 +58,7 @@ def _tick(pair_gains: float | np.ndarray) -> None:
         freeze_while_saturated=True, lower=np.zeros(N_THETA), upper=np.full(N_THETA, 2.0)
     )
     ref = ControllerRef("do2008")
-    nodes = [  # robot 0: the actuator limit and the projection (compiled in physical)
+    nodes = [  # robot 0: the actuator limit and the projection (compiled in deviations)
         RobotNode(
             ref,
             RobotInfo(i, f"robot {i}", offsets[i], 0.1, 0.2, 1.0, 5.0, limit, 0.01),

@@ -13,7 +13,6 @@ scenario's ``faults`` policy does on each: :mod:`formation_ctrl.runner.events`.
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -23,19 +22,20 @@ from pathlib import Path
 import numpy as np
 
 from formation_ctrl import __version__
-from formation_ctrl.controllers.base import ContinuousTime, ControllerError
-from formation_ctrl.controllers.do2008 import TeamLaw
-from formation_ctrl.errors import ConfigError, FormationCtrlError
+from formation_ctrl.controllers.base import ControllerError
+from formation_ctrl.deviations import AdaptationOptions, Deviations, compose
+from formation_ctrl.errors import FormationCtrlError
 from formation_ctrl.nodes import ControllerProcessError
 from formation_ctrl.plants.base import Plant
 from formation_ctrl.recording import Recorder
+from formation_ctrl.runner.continuous import run_continuous
 from formation_ctrl.runner.controllers import ControlledTeam, build_team, team_observation
 from formation_ctrl.runner.events import FaultMonitor, StopRunError
-from formation_ctrl.runner.observe import Observer
 from formation_ctrl.runner.obstacles import ObstacleSensing
 from formation_ctrl.runner.safety import TeamSafetyFilter, filtered_team_tick
+from formation_ctrl.runner.setup import checked_plant, observer
 from formation_ctrl.runner.start import with_initial_state
-from formation_ctrl.scenario.resolve import ResolvedScenario
+from formation_ctrl.scenario.resolve import ResolvedScenario, adaptation_options
 from formation_ctrl.sensing import Channel, SensingOptions, neighbours
 from formation_ctrl.signals import noted
 
@@ -72,37 +72,10 @@ class _Progress:
     ticks: int = 0
 
 
-def observer(sc: ResolvedScenario, **kwargs: object) -> Observer:
-    """The run's observer: with the Lyapunov function (44) when the controller is the
-    paper's law (its gains and backend), and the controller's series column names."""
-    law = None
-    if sc.paper_law:
-        law = TeamLaw(sc.gains, sc.dims, sc.n, sc.controller.params.get("backend"))
-    columns = sc.controller.ref.load().series_columns
-    return Observer(sc.params, sc.offsets, sc.R_lo, law, columns=columns, world=sc.world,
-                    **kwargs)
-
-
 def check_runnable(sc: ResolvedScenario) -> None:
     """Raise :class:`ConfigError` if the run of ``sc`` would be refused before it starts
     (its plant cannot be built); what ``formation-ctrl run --check`` adds to loading."""
-    _checked_plant(*with_initial_state(sc))
-
-
-def _checked_plant(sc: ResolvedScenario, pose0: np.ndarray) -> Plant | None:
-    """The sampled run's plant, or None for a continuous-time run (whose robot parameters
-    are checked instead); ConfigError if the scenario cannot give it."""
-    if sc.control_dt is None:
-        _team_params(sc)
-        team = sc.controller.ref.load().team
-        if team is None or not issubclass(team, ContinuousTime):
-            raise ConfigError(
-                f"{sc.source}: plant.ideal.mode: continuous needs a controller with a "
-                f"continuous-time face (its state derivative), which controller.kind "
-                f"{sc.controller.ref.kind!r} has not; use plant.ideal.mode: sampled"
-            )
-        return None
-    return _make_plant(sc, pose0)
+    checked_plant(*with_initial_state(sc))
 
 
 def world_note(sc: ResolvedScenario) -> str | None:
@@ -118,38 +91,6 @@ def world_note(sc: ResolvedScenario) -> str | None:
     return note
 
 
-def _make_plant(sc: ResolvedScenario, pose0: np.ndarray) -> Plant:
-    world = sc.world if (sc.world.n_obstacles or sc.world.friction is not None) else None
-    if sc.plant in ("mujoco", "mujoco_planar"):
-        if len(set(sc.model_paths)) != 1:
-            raise ConfigError(f"{sc.source}: team.model: one model for the whole team on MuJoCo")
-        if sc.plant == "mujoco_planar":  # the planar model of the team's robot
-            from formation_ctrl.plants.planar import PlanarPlant
-
-            return PlanarPlant(
-                pose0, omega0=sc.omega0, model_path=sc.model_paths[0],
-                timestep=sc.plant_settings.timestep,
-                lateral_damping=sc.plant_settings.lateral_damping, torque_limit=math.inf,
-                world=world,
-            )  # fmt: skip
-        from formation_ctrl.plants.mujoco import MujocoPlant
-
-        return MujocoPlant(
-            pose0, omega0=sc.omega0, model_path=sc.model_paths[0],
-            timestep=sc.plant_settings.timestep, torque_limit=math.inf, world=world,
-        )  # fmt: skip
-    from formation_ctrl.plants.ideal import IdealPlant
-
-    return IdealPlant(_team_params(sc), pose0, omega0=sc.omega0, substep=sc.plant_settings.substep,
-                      world=world, footprint=None if world is None else sc.hull)  # fmt: skip
-
-
-def _team_params(sc: ResolvedScenario):
-    if len(set(sc.params)) == 1:
-        return sc.params[0]
-    raise ConfigError(f"{sc.source}: team.model: the ideal plant needs one model for the team")
-
-
 def world_bounds(sc: ResolvedScenario, samples: int = 400) -> tuple[np.ndarray, np.ndarray]:
     """The (min, max) corners [m] of where the team of ``sc`` is meant to go: the
     reference's path over the horizon plus the formation's offsets (eq. 8: q_id = q_od +
@@ -161,6 +102,13 @@ def world_bounds(sc: ResolvedScenario, samples: int = 400) -> tuple[np.ndarray, 
     return low, high
 
 
+def _deviations(sc: ResolvedScenario) -> Deviations:
+    """The deviations of the run in their order: the torque limit, and for the paper's law
+    the update options (other controllers have no theta_hat to adapt)."""
+    options = adaptation_options(sc.adaptation) if sc.paper_law else AdaptationOptions()
+    return compose(sc.torque_limit, options)
+
+
 def _recorder(sc: ResolvedScenario, path: Path, force: bool, live_url: str | None) -> Recorder:
     return Recorder(
         path, force=force, scenario_name=sc.name, scenario_text=sc.text, version=__version__,
@@ -170,6 +118,7 @@ def _recorder(sc: ResolvedScenario, path: Path, force: bool, live_url: str | Non
         extra_static={"seed": str(sc.seed), "horizon": str(sc.horizon),
                       "control_dt": str(sc.control_dt), "torque_limit": str(sc.torque_limit),
                       "adaptation": sc.adaptation.model_dump_json(),
+                      "deviations": ",".join(_deviations(sc).names),
                       "sensing": sc.sensing.model_dump_json(),
                       "safety_filter": ("" if sc.safety_filter is None
                                         else sc.safety_filter.model_dump_json())},
@@ -202,7 +151,7 @@ def run_scenario(
     """
     start = time.perf_counter()
     sc, pose0 = with_initial_state(sc)
-    plant = _checked_plant(sc, pose0)  # it may refuse the scenario: before anything is written
+    plant = checked_plant(sc, pose0)  # it may refuse the scenario: before anything is written
     where = _Progress()
     with noted(interrupt=False) as flag:  # before the recording exists: no signal loses it
         rec = _recorder(sc, out, force, live_url)
@@ -213,8 +162,6 @@ def run_scenario(
             rec.log_event(0.0, "note", note)
         try:
             if sc.control_dt is None:
-                from formation_ctrl.runner.continuous import run_continuous
-
                 where.t, where.ticks = run_continuous(sc, pose0, rec, monitor, flag, progress)
             else:
                 _run_sampled(sc, plant, rec, monitor, flag, where, progress, processes,

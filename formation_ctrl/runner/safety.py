@@ -21,8 +21,8 @@ import numpy as np
 
 from formation_ctrl.controllers.base import RobotInfo, TeamObservation
 from formation_ctrl.controllers.exchange import robot_observations
+from formation_ctrl.deviations import limit_torque
 from formation_ctrl.params import DiffDriveParams
-from formation_ctrl.physical import limit_torque
 from formation_ctrl.runner.controllers import TeamTick
 from formation_ctrl.safety import BarrierParams, NominalDynamics, Situation, filter_torque
 from formation_ctrl.scenario.schema import SafetyFilter

@@ -13,9 +13,9 @@ from formation_ctrl.control.gains import Gains, RobotDims
 from formation_ctrl.control.psi import make_psi
 from formation_ctrl.controllers.base import RobotInfo
 from formation_ctrl.controllers.registry import PYTHON, ControllerRef, ControllerSetup
+from formation_ctrl.deviations import AdaptationOptions
 from formation_ctrl.errors import ConfigError
 from formation_ctrl.params import DiffDriveParams
-from formation_ctrl.physical import AdaptationOptions
 from formation_ctrl.reference import make_reference
 from formation_ctrl.scenario import checks, expand
 from formation_ctrl.scenario.errors import ScenarioError, show
@@ -351,7 +351,7 @@ def _resolve(
 
 def adaptation_options(a: Adaptation) -> AdaptationOptions:
     """The scenario's adaptation settings as the do2008 controller's
-    :class:`~formation_ctrl.physical.AdaptationOptions`."""
+    :class:`~formation_ctrl.deviations.AdaptationOptions`."""
     pr = a.projection
     return AdaptationOptions(
         enabled=a.enabled,

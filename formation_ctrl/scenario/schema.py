@@ -21,6 +21,8 @@ from pydantic import (
     field_validator,
 )
 
+from formation_ctrl.plants.registry import KINDS
+
 MAX_ROBOTS = 10_000
 MAX_HORIZON = 1e6  # s
 MAX_LENGTH = 1e6  # m; any coordinate, radius or offset
@@ -255,8 +257,8 @@ class IdealSettings(Node):
     substep: Annotated[Num, Field(gt=0.0, le=1.0)] = 1e-3
 
 
-PlantKind = Literal["mujoco", "ideal", "mujoco_planar"]
-"""The plants a scenario can run on (``plant.kind``, ``--plant``)."""
+PlantKind = Literal[KINDS]
+"""The plants a scenario can run on (``plant.kind``, ``--plant``): the plant registry's kinds."""
 
 
 class Plant(Node):

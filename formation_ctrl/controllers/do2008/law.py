@@ -22,8 +22,8 @@ from formation_ctrl.control.stage_two import StageOneHeard, StageTwo
 from formation_ctrl.controllers.base import RobotInfo, TeamNeighbours
 from formation_ctrl.controllers.do2008.backend import STAGES, Stages, resolve_backend
 from formation_ctrl.controllers.do2008.params import Do2008Params
+from formation_ctrl.deviations import compose
 from formation_ctrl.errors import FormationCtrlError
-from formation_ctrl.physical import adaptation_rate, limit_torque
 from formation_ctrl.reference import ReferenceSample
 
 MESSAGE_WIDTH = 4
@@ -52,6 +52,7 @@ class LawRows:
         self.torque_limit = robots[0].torque_limit if robots else None
         self.control_dt = robots[0].control_dt if robots else None
         self.adaptation = params.adaptation
+        self.deviations = compose(self.torque_limit, params.adaptation)
         self.theta_hat = params.theta_hat0_of(self.indices)
         self.used = self.theta_hat
         """The estimate the last step used (theta_hat moves on after it)."""
@@ -109,9 +110,10 @@ class LawRows:
 
     def step(self, data: np.ndarray) -> np.ndarray:
         """Stage II from exchange 2, ``data`` (M, K, 4) the messages in the slots of this
-        tick's neighbours: the (M, 2) torques the law asks for [N m]. Applies the update
-        options and, in sampled control, moves theta_hat on by ``control_dt`` (forward
-        Euler of eq. 46, the estimate of the next tick)."""
+        tick's neighbours: the (M, 2) torques the law asks for [N m]. Applies the
+        deviations (:func:`formation_ctrl.deviations.compose`) and, in sampled control,
+        moves theta_hat on by ``control_dt`` (forward Euler of eq. 46, the estimate of the
+        next tick)."""
         if self._tick is None:
             raise FormationCtrlError("do2008: step called before broadcast")
         stages, nb, vel, ref = self._tick
@@ -132,14 +134,12 @@ class LawRows:
         )
         self.s2, self._tick = s2, None
         saturated = (  # what the runner's limit will clip (the anti-windup freeze reads it)
-            limit_torque(s2.tau, self.torque_limit)[1]
+            self.deviations.torque(s2.tau)[1]
             if self.adaptation.freeze_while_saturated
             else self._unsaturated
         )
         self.rate = np.array(  # a copy: a workspace's theta_hat_dot is overwritten
-            adaptation_rate(
-                s2.theta_hat_dot, self.theta_hat, saturated, self.adaptation, self.control_dt
-            )
+            self.deviations.rate(s2.theta_hat_dot, self.theta_hat, saturated, self.control_dt)
         )
         self.used = self.theta_hat
         if self.control_dt is not None:  # continuous time: the integrator owns theta_hat

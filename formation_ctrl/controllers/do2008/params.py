@@ -2,7 +2,7 @@
 
 From a scenario (:mod:`formation_ctrl.scenario.resolve`): the team's ``gains`` (eq. 22,
 25, 38, 46, the paper's conditions checked), the initial estimates ``theta_hat0`` (N, 8)
-(robot i uses row i), the ``adaptation`` options of :mod:`formation_ctrl.physical`
+(robot i uses row i), the ``adaptation`` options of :mod:`formation_ctrl.deviations`
 (anti-windup freeze, projection) and the ``backend`` (:mod:`.backend`).
 """
 
@@ -14,8 +14,8 @@ from typing import Any
 import numpy as np
 
 from formation_ctrl.control.gains import N_THETA, Gains
+from formation_ctrl.deviations import AdaptationOptions
 from formation_ctrl.errors import ConfigError
-from formation_ctrl.physical import AdaptationOptions
 
 KNOWN = ("gains", "theta_hat0", "adaptation", "backend")
 
