@@ -31,17 +31,18 @@ from test_recording import (
     write_run,
 )
 
+from formation_ctrl.cli.inspect import add_inspect_command
+from formation_ctrl.cli.plot import add_plot_command
 from formation_ctrl.errors import ConfigError
 from formation_ctrl.recording import Recorder
 from formation_ctrl.recording.metrics import (
     SUMMARY_KEYS,
-    add_inspect_command,
     format_summary,
     settle_time,
     summarize,
     wrap_to_pi,
 )
-from formation_ctrl.recording.plot import add_plot_command, plot_fig4
+from formation_ctrl.recording.plot import plot_fig4
 from formation_ctrl.recording.reader import RecordingError, read_recording
 
 

@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 import yaml
 
+from formation_ctrl.cli.schema import add_schema_command
 from formation_ctrl.params import PAPER_ROBOT
 from formation_ctrl.scenario import (
     ScenarioError,
-    add_schema_command,
     load_scenario,
     load_scenario_text,
     scenario_json_schema,

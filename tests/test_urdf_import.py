@@ -14,7 +14,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from formation_ctrl.models.command import add_import_urdf_command
+from formation_ctrl.cli.import_urdf import add_import_urdf_command
 from formation_ctrl.models.inertia import (
     MassProperties,
     combine,

@@ -6,7 +6,8 @@ arrays, ``summarize`` gives the numbers ``formation-ctrl inspect`` prints,
 Fig. 4 of [Do2008] with matplotlib. The recording format: docs/recording.md.
 
 The names below are imported on first use (PEP 562), so that importing one light
-submodule (``layout``, or the CLI's argument parsing) does not import Rerun or numba.
+submodule (``layout``, or ``metrics`` for ``formation-ctrl inspect``) does not import
+Rerun or numba.
 """
 
 from __future__ import annotations
@@ -18,15 +19,12 @@ _WHERE = {
     "STATUSES": "writer",
     "Recorder": "writer",
     "SUMMARY_KEYS": "metrics",
-    "add_inspect_command": "metrics",
     "format_summary": "metrics",
     "summarize": "metrics",
-    "add_compare_command": "compare",
     "compare": "compare",
     "fig4_blueprint": "blueprint",
     "TeamGaps": "gaps",
     "team_gaps": "gaps",
-    "add_plot_command": "plot",
     "plot_fig4": "plot",
     "Event": "reader",
     "RecordingData": "reader",
@@ -44,9 +42,6 @@ __all__ = [
     "RecordingError",
     "TeamGaps",
     "TickSeries",
-    "add_compare_command",
-    "add_inspect_command",
-    "add_plot_command",
     "compare",
     "fig4_blueprint",
     "format_summary",
@@ -69,15 +64,14 @@ def __dir__() -> list[str]:
 
 if TYPE_CHECKING:
     from formation_ctrl.recording.blueprint import fig4_blueprint
-    from formation_ctrl.recording.compare import add_compare_command, compare
+    from formation_ctrl.recording.compare import compare
     from formation_ctrl.recording.gaps import TeamGaps, team_gaps
     from formation_ctrl.recording.metrics import (
         SUMMARY_KEYS,
-        add_inspect_command,
         format_summary,
         summarize,
     )
-    from formation_ctrl.recording.plot import add_plot_command, plot_fig4
+    from formation_ctrl.recording.plot import plot_fig4
     from formation_ctrl.recording.reader import (
         Event,
         RecordingData,

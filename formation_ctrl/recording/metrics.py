@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 from typing import TYPE_CHECKING
@@ -172,19 +171,3 @@ def format_summary(summary: dict) -> str:
     (:func:`escaped`)."""
     width = max(len(key) for key in summary)
     return "\n".join(f"{key:<{width}}  {show_value(value)}" for key, value in summary.items())
-
-
-def _inspect(args: argparse.Namespace) -> int:
-    from formation_ctrl.recording.reader import read_recording
-
-    summary = summarize(read_recording(args.recording))
-    print(json.dumps(summary, indent=2) if args.json else format_summary(summary))
-    return 0
-
-
-def add_inspect_command(subparsers: argparse._SubParsersAction) -> None:
-    """``formation-ctrl inspect OUT.rrd [--json]``."""
-    parser = subparsers.add_parser("inspect", help="summarize a recorded run")
-    parser.add_argument("recording", help="a .rrd file written by `formation-ctrl run`")
-    parser.add_argument("--json", action="store_true", help="print the summary as JSON")
-    parser.set_defaults(handler=_inspect)

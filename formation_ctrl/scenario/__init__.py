@@ -6,9 +6,6 @@
 
 from __future__ import annotations
 
-import argparse
-import json
-import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -23,7 +20,6 @@ __all__ = [
     "Scenario",
     "ScenarioError",
     "ScenarioSpec",
-    "add_schema_command",
     "load_scenario",
     "load_scenario_text",
     "scenario_json_schema",
@@ -85,28 +81,3 @@ def scenario_json_schema() -> dict[str, Any]:
     schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
     schema["title"] = "formation_ctrl scenario"
     return schema
-
-
-def _schema_command(args: argparse.Namespace) -> int:
-    text = json.dumps(scenario_json_schema(), indent=2) + "\n"
-    if args.output is None:
-        sys.stdout.write(text)
-    else:
-        from formation_ctrl.safe_write import check_output, write_bytes
-
-        write_bytes(check_output(args.output, force=args.force), text.encode("utf-8"),
-                    force=args.force)  # fmt: skip
-    return 0
-
-
-def add_schema_command(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    """Add ``formation-ctrl schema [-o FILE]``: print the scenario JSON Schema."""
-    parser = subparsers.add_parser(
-        "schema",
-        help="print the JSON Schema of scenario files",
-        description=scenario_json_schema.__doc__,
-    )
-    parser.add_argument("-o", "--output", metavar="FILE", help="write to FILE instead of stdout")
-    parser.add_argument("--force", action="store_true", help="overwrite an existing FILE")
-    parser.set_defaults(handler=_schema_command)
-    return parser
