@@ -13,8 +13,8 @@ import time
 
 import mujoco
 import numpy as np
+from agreement import PROFILES, compare
 
-from formation_ctrl.plants.agreement import PROFILES, compare
 from formation_ctrl.plants.mujoco import MujocoPlant
 
 STEPS = (0.002, 0.004, 0.008)

@@ -33,7 +33,7 @@ def _robot() -> mujoco.MjModel:
 def test_models_holds_the_papers_robot_and_the_burger() -> None:
     assert {d.name for d in FOLDERS} >= {"diffdrive", "turtlebot3_burger"}
     readme = (MODEL_DIR / "README.md").read_text()
-    assert "python -m formation_ctrl.plants.agreement" in readme
+    assert "python -m benchmarks.agreement" in readme
 
 
 @pytest.mark.parametrize("folder", FOLDERS, ids=lambda p: p.name)

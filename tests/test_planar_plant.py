@@ -14,10 +14,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from benchmarks.agreement import PROFILES, Agreement, compare
 from formation_ctrl.errors import ConfigError
 from formation_ctrl.models.planar import chassis_inertial, planar_spec
 from formation_ctrl.params import PAPER_ROBOT
-from formation_ctrl.plants.agreement import PROFILES, Agreement, compare
 from formation_ctrl.plants.base import Plant
 from formation_ctrl.plants.ideal import IdealPlant, varpi_from_omega
 from formation_ctrl.plants.mujoco import DEFAULT_MODEL, robot_params, robot_prefix

@@ -1,4 +1,4 @@
-"""The MuJoCo robot against eq. (5) of [Do2008], open loop (formation_ctrl.plants.agreement)."""
+"""The MuJoCo robot against eq. (5) of [Do2008], open loop (benchmarks/agreement.py)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from formation_ctrl.plants.agreement import PROFILES, Agreement, compare
+from benchmarks.agreement import PROFILES, Agreement, compare
 
 WITHIN = [p for p in PROFILES if p.within_traction]
 BEYOND = [p for p in PROFILES if not p.within_traction]

@@ -56,7 +56,7 @@ Derivation, step by step (checked in tests/test_planar_plant.py):
    velocity left after a step is about v w h (0.54 mm/s at v = 0.09 m/s, w = 3 rad/s,
    h = 2 ms); raising c_lat above 1e5 changes nothing measurable.
 
-Measured agreement with eq. (5) (``python -m formation_ctrl.plants.agreement``, open loop,
+Measured agreement with eq. (5) (``python -m benchmarks.agreement``, open loop,
 torques held 10 ms, 2 ms step; the contact model of ``models/diffdrive`` in brackets):
 
 | profile | v %pk | w %pk | pos [mm] | phi | lat [mm/s] |

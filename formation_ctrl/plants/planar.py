@@ -13,7 +13,7 @@ robot before every physics step (one compiled loop,
 :func:`formation_ctrl.plants.compiled.write_heading_coefficients`): ``advance`` makes one
 ``mj_step`` per physics step. Holding them over a 10 ms control period instead
 (``set_heading_coefficients`` once, then ``mj_step(m, d, 5)``) was measured 2-5x less
-accurate on the profiles of :mod:`formation_ctrl.plants.agreement` (position error
+accurate on the profiles of ``benchmarks/agreement.py`` (position error
 0.29 / 0.73 / 0.09 / 3.1 mm instead of 0.06 / 0.16 / 0.06 / 0.61 mm, lateral slip up to
 3.5 instead of 0.72 mm/s), for a saving of about 3 % (the rewrite costs ~40 us per step
 at N = 1000 against ~1.2-1.5 ms for the step itself; ~75 us when vectorised in numpy).
@@ -22,7 +22,7 @@ The world is built with the same O(N log N) decimal attach tree as the contact m
 (:func:`formation_ctrl.plants.mujoco.attach_team`), names ``robot_<i>/…``.
 
 Cost of one 2 ms physics step, CPU time, robots on a 4 m grid under random torques
-(``python -m formation_ctrl.plants.agreement --sizes 10 100 1000``, both models in one run
+(``python -m benchmarks.agreement --sizes 10 100 1000``, both models in one run
 on the 2-core machine loaded by other jobs): N = 10: 37 us (contact model 118 us), N = 100:
 162 us (1.17 ms), N = 1000: 1.56 ms (13.9 ms), i.e. 1.3x real time for the physics of
 1000 robots where the contact model reaches 0.14x.

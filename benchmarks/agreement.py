@@ -4,13 +4,13 @@ Two MuJoCo plants are measured: ``mujoco`` (:class:`MujocoPlant`, the contact mo
 ``mujoco_planar`` (:class:`PlanarPlant`, the planar velocity-level model). Each gets the
 same wheel torques as the ideal plant, sampled every ``control_dt`` and held (zero-order
 hold), so any difference is the physics: contact compliance, the integrator, wheel slip.
-``python -m formation_ctrl.plants.agreement`` prints, per plant and profile, the largest
-errors of v, w (and the peaks they are relative to), of the position and heading of P0,
-the traction the profile asks for relative to what friction can give (a property of the
-profile and the contact robot, the same for both plants), the slip, and the cost of one
-physics step for teams of 1, 10 and 100 robots (``--sizes``). The model README and
-:mod:`formation_ctrl.models.planar` quote these tables; tests/test_plant_agreement.py and
-tests/test_planar_plant.py assert on them.
+``python -m benchmarks.agreement`` (from the repository's root) prints, per plant and
+profile, the largest errors of v, w (and the peaks they are relative to), of the position
+and heading of P0, the traction the profile asks for relative to what friction can give (a
+property of the profile and the contact robot, the same for both plants), the slip, and
+the cost of one physics step for teams of 1, 10 and 100 robots (``--sizes``). The model
+README and :mod:`formation_ctrl.models.planar` quote these tables;
+tests/test_plant_agreement.py and tests/test_planar_plant.py assert on them.
 """
 
 from __future__ import annotations
@@ -25,12 +25,13 @@ import numpy as np
 
 from formation_ctrl.params import DiffDriveParams
 from formation_ctrl.plants.ideal import IdealPlant
-from formation_ctrl.plants.mujoco import DEFAULT_MODEL, MujocoPlant, build_world, robot_prefix
+from formation_ctrl.plants.mujoco import DEFAULT_MODEL, build_world, robot_prefix
 from formation_ctrl.plants.planar import PlanarPlant
+from formation_ctrl.plants.registry import plant_class
 
 GRAVITY = 9.81
-PLANTS = {"mujoco": MujocoPlant, "mujoco_planar": PlanarPlant}
-"""The MuJoCo plants compared with eq. (5), by their scenario ``plant.kind``."""
+PLANTS = ("mujoco", "mujoco_planar")
+"""The MuJoCo plants compared with eq. (5), by their kind in the plant registry."""
 
 
 @dataclass(frozen=True)
@@ -135,10 +136,10 @@ def traction_ratio(
 def compare(
     profile: TorqueProfile, control_dt: float = 0.01, plant: str = "mujoco", **plant_options
 ) -> Agreement:
-    """Drive the MuJoCo ``plant`` (a key of :data:`PLANTS`, built with ``plant_options``)
+    """Drive the MuJoCo ``plant`` (one of :data:`PLANTS`, built with ``plant_options``)
     and the ideal plant with ``profile`` (torques held over ``control_dt``) and compare."""
     pose0 = np.array([[0.0, 0.0, 0.3]])
-    mj = PLANTS[plant](pose0, **plant_options)
+    mj = plant_class(plant)(pose0, **plant_options)
     ideal = IdealPlant(mj.params, pose0, substep=0.005)
     steps = round(profile.duration / control_dt)
     t = control_dt * np.arange(steps)
@@ -199,7 +200,7 @@ def step_cost(
     side = int(np.ceil(np.sqrt(n)))
     idx = np.arange(n)
     pose0 = np.stack([spacing * (idx % side), spacing * (idx // side), np.zeros(n)], 1)
-    built = PLANTS[plant](pose0, **plant_options)
+    built = plant_class(plant)(pose0, **plant_options)
     tau = np.random.default_rng(seed).uniform(-8.0, 8.0, size=(n, 2))
     if isinstance(built, PlanarPlant):
         built.apply(tau)
