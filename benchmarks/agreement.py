@@ -9,7 +9,7 @@ profile, the largest errors of v, w (and the peaks they are relative to), of the
 and heading of P0, the traction the profile asks for relative to what friction can give (a
 property of the profile and the contact robot, the same for both plants), the slip, and
 the cost of one physics step for teams of 1, 10 and 100 robots (``--sizes``). The model
-README and :mod:`formation_ctrl.models.planar` quote these tables;
+README and :mod:`formation_ctrl.models.planar_model` quote these tables;
 tests/test_plant_agreement.py and tests/test_planar_plant.py assert on them.
 """
 

@@ -97,3 +97,15 @@ def short_scenario(folder: Path, horizon: float = 0.2, **replace: str) -> Path:
     path = folder / "short.yaml"
     path.write_text(text)
     return path
+
+
+def load_robot_model(path: str | Path, **import_options):
+    """The robot's MjSpec (``models.loader.read_robot_spec``) and the parameters of
+    [Do2008] read back from the compiled spec by ``models.mjcf_xml.params_from_model``
+    (for a URDF they equal the importer's derivation, which the built MJCF encodes)."""
+    from formation_ctrl.models.loader import compile_robot, read_robot_spec
+    from formation_ctrl.models.mjcf_xml import params_from_model
+
+    spec = read_robot_spec(path, **import_options)
+    name = f"'{Path(path).name}'"
+    return spec, params_from_model(compile_robot(spec, name), source=name)

@@ -1,4 +1,4 @@
-"""The planar velocity-level MuJoCo plant (formation_ctrl.plants.planar, models/planar.py):
+"""The planar velocity-level MuJoCo plant (formation_ctrl.plants.planar, models/planar_model.py):
 the paper's robot, its agreement with eq. (5) of [Do2008], contacts, and a scenario run."""
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 
 from benchmarks.agreement import PROFILES, Agreement, compare
 from formation_ctrl.errors import ConfigError
-from formation_ctrl.models.planar import chassis_inertial, planar_spec
+from formation_ctrl.models.planar_model import chassis_inertial, planar_spec
 from formation_ctrl.params import PAPER_ROBOT
 from formation_ctrl.plants.base import Plant
 from formation_ctrl.plants.ideal import IdealPlant, varpi_from_omega

@@ -21,13 +21,25 @@ from formation_ctrl.plants.ideal import (
     TeamDynamics,
     initial_state,
     integrate_closed_loop,
-    kinetic_energy,
     omega_from_varpi,
+    team_dynamics,
     varpi_from_omega,
     vector_field,
 )
 
 P = PAPER_ROBOT
+
+
+def kinetic_energy(state: np.ndarray, params: DiffDriveParams) -> np.ndarray:
+    """Eq. (1)-(3) of [Do2008]: T = omega^T M omega / 2 per robot [J], omega by eq. (4).
+
+    ``M = [[m11, m12], [m12, m11]]``, so with ``omega = B varpi``:
+    ``T = (m11 + m12)(omega_1 + omega_2)^2/4 + (m11 - m12)(omega_1 - omega_2)^2/4``.
+    """
+    dyn = team_dynamics(params, state.shape[0])
+    omega = omega_from_varpi(state[:, 3:5], dyn.r, dyn.b)
+    s, d = omega[:, 0] + omega[:, 1], omega[:, 0] - omega[:, 1]
+    return 0.25 * (dyn.m11bar * s * s + dyn.m22bar * d * d)
 finite = st.floats(-50.0, 50.0, allow_nan=False)
 
 

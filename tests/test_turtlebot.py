@@ -11,8 +11,8 @@ import mujoco
 import numpy as np
 import pytest
 import yaml
+from conftest import load_robot_model
 
-from formation_ctrl.models.loader import load_robot_model
 from formation_ctrl.models.urdf_import import UrdfImportWarning
 from formation_ctrl.plants.mujoco import MujocoPlant
 from formation_ctrl.recording import read_recording, summarize

@@ -11,6 +11,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
+from conftest import load_robot_model
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -22,7 +23,6 @@ from formation_ctrl.models.inertia import (
     is_physical,
     moment_about_line,
 )
-from formation_ctrl.models.loader import load_robot_model
 from formation_ctrl.models.mjcf_builder import CONTACT, build_mjcf
 from formation_ctrl.models.mjcf_xml import params_from_model, to_xml
 from formation_ctrl.models.urdf_import import (

@@ -34,18 +34,6 @@ class StageOneHeard:
     c: np.ndarray
 
 
-def gather_stage_one(s1: StageOne, idx: np.ndarray, mask: np.ndarray) -> StageOneHeard:
-    """Exchange 2 (derivation.md §6) of a team evaluated together: slot ``(i, k)`` holds
-    robot ``idx[i, k]``'s ``alpha_v``, ``alpha_v_dot`` and ``c`` from this tick's Stage I
-    ``s1`` (all N robots); padded slots (``mask`` False) hold 0, never another robot's
-    values (a collided robot's non-finite ones would reach the slot sums as 0 * NaN)."""
-    return StageOneHeard(
-        alpha_v=np.where(mask, s1.alpha_v[idx], 0.0),
-        alpha_v_dot=np.where(mask, s1.alpha_v_dot[idx], 0.0),
-        c=np.where(mask[..., None], s1.c[idx], 0.0),
-    )
-
-
 @dataclass(frozen=True)
 class StageTwo:
     """Robot i's Step-I.2 / Stage-II quantities (M robots).

@@ -9,9 +9,7 @@ import mujoco
 from formation_ctrl.errors import ModelError
 from formation_ctrl.models.access import check_mjcf_references
 from formation_ctrl.models.mjcf_builder import build_mjcf
-from formation_ctrl.models.mjcf_xml import params_from_model
 from formation_ctrl.models.urdf_import import import_diffdrive_urdf
-from formation_ctrl.params import DiffDriveParams
 
 MJCF_SUFFIXES = (".xml", ".mjcf")
 
@@ -44,12 +42,3 @@ def compile_robot(spec: mujoco.MjSpec, source: str) -> mujoco.MjModel:
         return spec.compile()
     except ValueError as error:
         raise ModelError(f"MuJoCo cannot compile {source}: {str(error).splitlines()[0]}") from None
-
-
-def load_robot_model(path: str | Path, **import_options) -> tuple[mujoco.MjSpec, DiffDriveParams]:
-    """The robot's MjSpec (:func:`read_robot_spec`) and the parameters of [Do2008] it has,
-    read back from the compiled spec by :func:`params_from_model` (for a URDF they equal
-    the importer's derivation, which the built MJCF encodes)."""
-    spec = read_robot_spec(path, **import_options)
-    return spec, params_from_model(compile_robot(spec, f"'{Path(path).name}'"),
-                                   source=f"'{Path(path).name}'")

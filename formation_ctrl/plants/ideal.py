@@ -129,18 +129,6 @@ def vector_field(state: np.ndarray, tau: np.ndarray, params: ParamsLike) -> np.n
     return out
 
 
-def kinetic_energy(state: np.ndarray, params: ParamsLike) -> np.ndarray:
-    """Eq. (1)-(3) of [Do2008]: T = omega^T M omega / 2 per robot [J], omega by eq. (4).
-
-    ``M = [[m11, m12], [m12, m11]]``, so with ``omega = B varpi``:
-    ``T = (m11 + m12)(omega_1 + omega_2)^2/4 + (m11 - m12)(omega_1 - omega_2)^2/4``.
-    """
-    dyn = team_dynamics(params, state.shape[0])
-    omega = omega_from_varpi(state[:, 3:5], dyn.r, dyn.b)
-    s, d = omega[:, 0] + omega[:, 1], omega[:, 0] - omega[:, 1]
-    return 0.25 * (dyn.m11bar * s * s + dyn.m22bar * d * d)
-
-
 def rk4_step(state: np.ndarray, tau: np.ndarray, dyn: TeamDynamics, h: float) -> np.ndarray:
     """One classical Runge-Kutta step of eq. (5) with ``tau`` held constant over ``h``."""
     k1 = vector_field(state, tau, dyn)

@@ -45,7 +45,6 @@ DEFAULT_MODEL = MODEL_DIR / "diffdrive.xml"
 
 CHASSIS, RIGHT_WHEEL, LEFT_WHEEL = "chassis", "right_wheel", "left_wheel"
 RIGHT_JOINT, LEFT_JOINT = "right_wheel_joint", "left_wheel_joint"
-WHEEL_GEOMS = (RIGHT_WHEEL, LEFT_WHEEL)
 INTEGRATORS = {
     "euler": mujoco.mjtIntegrator.mjINT_EULER,
     "rk4": mujoco.mjtIntegrator.mjINT_RK4,

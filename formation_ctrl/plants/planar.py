@@ -1,6 +1,6 @@
 """The planar MuJoCo plant: N robots as planar velocity-level models, driven by wheel torques.
 
-Each robot is :func:`formation_ctrl.models.planar.planar_spec` of a robot of ``models/``
+Each robot is :func:`formation_ctrl.models.planar_model.planar_spec` of a robot of ``models/``
 (by default ``models/diffdrive``): a chassis with slides x, y and a yaw hinge at P0, the
 wheel speeds of eq. (4) of [Do2008] as fixed tendons carrying the motors, the wheel
 damping and spin inertia, and a stiffly damped tendon on the lateral velocity of P0 in
@@ -39,7 +39,7 @@ import numpy as np
 
 from formation_ctrl.errors import ConfigError, ModelError
 from formation_ctrl.models.loader import compile_robot
-from formation_ctrl.models.planar import (
+from formation_ctrl.models.planar_model import (
     JOINTS,
     LATERAL,
     LATERAL_DAMPING,
@@ -149,7 +149,7 @@ class PlanarPlant(WorldPlant):
     ``pose0`` (N, 3) [x, y, phi] of P0; initial speeds as ``omega0`` (wheel speeds) or
     ``vel0`` ([v, w]). Options: ``timestep`` [s] (default 2 ms), ``lateral_damping``
     [N s/m] (default 1e6), ``integrator`` (one of
-    :data:`formation_ctrl.models.planar.INTEGRATORS`, default implicitfast) and the wheel
+    :data:`formation_ctrl.models.planar_model.INTEGRATORS`, default implicitfast) and the wheel
     ``torque_limit`` [N m] (``math.inf``: unlimited; default the model's actuator range).
     ``world``: static obstacles built into the world (the model has no floor: a floor
     friction does not apply).

@@ -236,7 +236,7 @@ class MujocoSettings(Node):
 
 
 class PlanarSettings(Node):
-    """The planar velocity-level MuJoCo model (:mod:`formation_ctrl.models.planar`) of the
+    """The planar velocity-level MuJoCo model (:mod:`formation_ctrl.models.planar_model`) of the
     team's robot: physics step ``timestep`` [s] and ``lateral_damping`` [N s/m], the
     damping of the lateral velocity of P0 that stands for the wheels' no-slip constraint."""
 
