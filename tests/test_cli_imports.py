@@ -47,3 +47,18 @@ def test_inspect_reads_a_recording_without_rerun_numba_scipy_or_mujoco(smoke_rec
     assert code == 0
     assert _heavy(modules, ("numba", "scipy", "rerun", "mujoco", "matplotlib")) == set()
     assert "rerun_bindings" in modules  # it did read the file, with Rerun's native reader
+
+
+def test_the_scenario_schema_imports_no_law_numba_or_simulator():
+    """The schema's plant kinds come from the plant registry, which names its classes
+    without importing them: validating a file needs neither the law nor a plant."""
+    code = ("import json, sys; import formation_ctrl.scenario.schema; "
+            "print(json.dumps(sorted(sys.modules)))")  # fmt: skip
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          check=True)  # fmt: skip
+    modules = set(json.loads(done.stdout.strip().splitlines()[-1]))
+    assert "formation_ctrl.plants.registry" in modules
+    heavy = ("numba", "scipy", "mujoco", "rerun", "formation_ctrl.control",
+             "formation_ctrl.controllers", "formation_ctrl.plants.ideal",
+             "formation_ctrl.plants.mujoco")  # fmt: skip
+    assert _heavy(modules, heavy) == set()
