@@ -14,11 +14,17 @@ import yaml
 from control_snapshots import random_snapshot
 
 from formation_ctrl.control import RobotDims, phi_II, phi_II_rate
-from formation_ctrl.controllers.do2008 import team_control
+from formation_ctrl.controllers.do2008 import TeamLaw, team_control
 from formation_ctrl.params import PAPER_ROBOT
-from formation_ctrl.plants.ideal import vector_field
+from formation_ctrl.plants.ideal import (
+    integrate_closed_loop,
+    team_params,
+    varpi_from_omega,
+    vector_field,
+)
 from formation_ctrl.recording.reader import read_recording
 from formation_ctrl.runner.run import run_scenario
+from formation_ctrl.runner.start import with_initial_state
 from formation_ctrl.scenario import load_scenario, load_scenario_text
 
 SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "paper_fig4_ideal.yaml"
@@ -94,22 +100,18 @@ def test_phi_II_rate_check_is_sharp():
     assert numeric != pytest.approx(wrong, rel=1e-5)
 
 
-def _fig4_variant(tmp_path: Path, horizon: float, **changes) -> Path:
+def _fig4_variant(horizon: float, **changes):
     """paper_fig4_ideal.yaml with top-level ``changes`` (``team`` merged key by key) and
-    ``horizon`` [s], run by the runner; the recording's path."""
+    ``horizon`` [s], resolved."""
     spec = yaml.safe_load(SCENARIO.read_text())
-    team = changes.pop("team", {})
-    spec["team"].update(team)
+    spec["team"].update(changes.pop("team", {}))
     spec.update(changes, horizon=horizon)
-    sc = load_scenario_text(yaml.safe_dump(spec), str(SCENARIO), SCENARIO.parent)
-    out = run_scenario(sc.resolve(), tmp_path / "run.rrd")
-    assert out.status == "completed", out.reason
-    return out.path
+    return load_scenario_text(yaml.safe_dump(spec), str(SCENARIO), SCENARIO.parent).resolve()
 
 
-def _gentle(tmp_path: Path, adapt: bool) -> Path:
+def _gentle(adapt: bool):
     """Section V's team started 0.3 m off its formation slots, heading phi_od + 0.2, at the
-    reference's speed u_od on both wheels, theta_hat = Theta; 2 s on the runner."""
+    reference's speed u_od on both wheels, theta_hat = Theta; 2 s, recorded at 200 Hz."""
     sc = load_scenario(SCENARIO).resolve()
     ref = sc.reference.sample(0.0)
     q0 = ref.q_od + sc.offsets + 0.3
@@ -120,7 +122,7 @@ def _gentle(tmp_path: Path, adapt: bool) -> Path:
         "omega0": [wheel, wheel],
         "theta_hat0": {"fraction": 1.0},
     }
-    return _fig4_variant(tmp_path, 2.0, team=team, adaptation={"enabled": adapt},
+    return _fig4_variant(2.0, team=team, adaptation={"enabled": adapt},
                          record={"rate": 200.0, "trail_length": 20.0})  # fmt: skip
 
 
@@ -132,12 +134,45 @@ def _lyapunov(data) -> np.ndarray:
 def test_runner_lyapunov_falls_on_a_gentle_start(tmp_path: Path, adapt: bool) -> None:
     """On a gentle start the recorded phi_II (44) falls at every sample; with adaptation
     frozen theta_hat never moves, with it on it does."""
-    data = read_recording(_gentle(tmp_path, adapt))
+    out = run_scenario(_gentle(adapt), tmp_path / "gentle.rrd")
+    assert out.status == "completed", out.reason
+    data = read_recording(out.path)
     V = _lyapunov(data)
     assert data.time[-1] == pytest.approx(2.0)
     assert np.isfinite(V).all() and np.all(np.diff(V) < 0.0)
     moved = np.abs(data.theta_hat - data.theta_hat[0]).max()
     assert (moved > 1e-3) if adapt else (moved == 0.0)
+
+
+@pytest.mark.parametrize("adapt", [True, False])
+def test_phi_II_falls_by_the_integral_of_eq_48(adapt: bool) -> None:
+    """The gentle start's closed loop, the law inside the ideal plant's integrator
+    (plants.ideal.integrate_closed_loop, as the runner drives it) with (48) integrated
+    alongside: phi_II(t) - phi_II(0) equals that integral to 1e-9 and falls."""
+    sc, pose0 = with_initial_state(_gentle(adapt))
+    params, n, g = team_params(sc), sc.n, sc.gains
+    law = TeamLaw(g, sc.dims, n)
+
+    def feedback(t, state, aux):
+        ref = sc.reference.sample(t)
+        out = law(state[:, :3], state[:, 3:5], aux[:-1].reshape(n, 8), sc.offsets, ref)
+        rate = out.theta_hat_dot.ravel() if adapt else np.zeros(n * 8)
+        return out.tau, np.append(rate, phi_II_rate(out, ref, g, params.D_bar))
+
+    vel0 = varpi_from_omega(np.broadcast_to(sc.omega0, (n, 2)), params.r, params.b)
+    run = integrate_closed_loop(params, np.concatenate([pose0, vel0], axis=1), feedback,
+                                (0.0, 2.0), aux0=np.append(sc.theta_hat0.ravel(), 0.0),
+                                t_eval=np.linspace(0.0, 2.0, 41))  # fmt: skip
+    assert run.status == 0, run.message
+    V = []
+    for t, y, aux in zip(run.t, run.state, run.aux, strict=True):
+        ref, theta_hat = sc.reference.sample(t), aux[:-1].reshape(n, 8)
+        out = law(y[:, :3], y[:, 3:5], theta_hat, sc.offsets, ref)
+        V.append(phi_II(y[:, :3], y[:, 3:5], theta_hat, sc.offsets, ref, out, g,
+                        params.Theta, params.M_bar))  # fmt: skip
+    V = np.array(V)
+    np.testing.assert_allclose(V - V[0], run.aux[:, -1], rtol=0, atol=1e-9)
+    assert np.all(np.diff(V) < 0.0)
 
 
 @pytest.fixture(scope="module")
@@ -159,14 +194,16 @@ def test_theorem_1_no_collision(paper_run):
     """Eq. (11): no pair closer than R_lo_i + R_lo_j = 3.6 m at any accepted step (the
     recorded min gap is the window minimum over every step); Gap_all > 0 (Fig. 4e)."""
     _, data = paper_run
-    assert np.nanmin(data.distances) > 3.6
+    n = data.n
+    apart = data.distances[:, ~np.eye(n, dtype=bool)]  # every pair i != j, every sample
+    assert np.isfinite(apart).all() and apart.min() > 3.6
     assert data.team["min_gap"].min() > 0.0
 
 
 def test_theorem_1_convergence(paper_run):
     """Every position error below 0.1 m from some time before 45 s on; headings converge."""
     _, data = paper_run
-    worst = data.position_error.max(axis=1)
+    worst = np.linalg.norm(data.position_error, axis=2).max(axis=1)  # (T, N, 2) -> (T,)
     above = np.flatnonzero(worst >= 0.1)
     settle = data.time[above[-1] + 1] if above.size else 0.0
     assert settle < 45.0
