@@ -16,15 +16,19 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
 from formation_ctrl.errors import ConfigError
 from formation_ctrl.params import DiffDriveParams
-from formation_ctrl.plants.base import StepReport, TeamState
+from formation_ctrl.plants.base import Plant, StepReport, TeamState, scenario_world
 from formation_ctrl.world import StaticWorld
 from formation_ctrl.world.footprint import footprint_contacts
+
+if TYPE_CHECKING:
+    from formation_ctrl.scenario.resolve import ResolvedScenario
 
 STATE_DIM = 5
 """Per-robot state ``[x, y, phi, v, w]``."""
@@ -125,18 +129,6 @@ def vector_field(state: np.ndarray, tau: np.ndarray, params: ParamsLike) -> np.n
     return out
 
 
-def kinetic_energy(state: np.ndarray, params: ParamsLike) -> np.ndarray:
-    """Eq. (1)-(3) of [Do2008]: T = omega^T M omega / 2 per robot [J], omega by eq. (4).
-
-    ``M = [[m11, m12], [m12, m11]]``, so with ``omega = B varpi``:
-    ``T = (m11 + m12)(omega_1 + omega_2)^2/4 + (m11 - m12)(omega_1 - omega_2)^2/4``.
-    """
-    dyn = team_dynamics(params, state.shape[0])
-    omega = omega_from_varpi(state[:, 3:5], dyn.r, dyn.b)
-    s, d = omega[:, 0] + omega[:, 1], omega[:, 0] - omega[:, 1]
-    return 0.25 * (dyn.m11bar * s * s + dyn.m22bar * d * d)
-
-
 def rk4_step(state: np.ndarray, tau: np.ndarray, dyn: TeamDynamics, h: float) -> np.ndarray:
     """One classical Runge-Kutta step of eq. (5) with ``tau`` held constant over ``h``."""
     k1 = vector_field(state, tau, dyn)
@@ -189,7 +181,15 @@ def _as_n2(a: np.ndarray, n: int, name: str) -> np.ndarray:
     return a
 
 
-class IdealPlant:
+def team_params(sc: ResolvedScenario) -> DiffDriveParams:
+    """The one robot model of the team of ``sc`` (eq. 5 here takes one parameter set);
+    ConfigError if the team mixes models."""
+    if len(set(sc.params)) == 1:
+        return sc.params[0]
+    raise ConfigError(f"{sc.source}: team.model: the ideal plant needs one model for the team")
+
+
+class IdealPlant(Plant):
     """Eq. (5) of [Do2008] as a :class:`~formation_ctrl.plants.base.Plant`.
 
     ``advance(dt)`` integrates with fixed-step RK4 in equal substeps of at most ``substep``
@@ -224,6 +224,14 @@ class IdealPlant:
         self._tau = np.zeros((self.n, 2))
         self._t = float(t0)
         self.substep = float(substep)
+
+    @classmethod
+    def from_scenario(cls, sc: ResolvedScenario, pose0: np.ndarray) -> IdealPlant:
+        """Eq. (5) with the team's one model (:func:`team_params`), RK4 substeps of
+        ``plant.ideal.substep``, obstacle contacts from the hull's footprint."""
+        world = scenario_world(sc)
+        return cls(team_params(sc), pose0, omega0=sc.omega0, substep=sc.plant_settings.substep,
+                   world=world, footprint=None if world is None else sc.hull)  # fmt: skip
 
     @property
     def n(self) -> int:

@@ -1,6 +1,6 @@
 """The planar MuJoCo plant: N robots as planar velocity-level models, driven by wheel torques.
 
-Each robot is :func:`formation_ctrl.models.planar.planar_spec` of a robot of ``models/``
+Each robot is :func:`formation_ctrl.models.planar_model.planar_spec` of a robot of ``models/``
 (by default ``models/diffdrive``): a chassis with slides x, y and a yaw hinge at P0, the
 wheel speeds of eq. (4) of [Do2008] as fixed tendons carrying the motors, the wheel
 damping and spin inertia, and a stiffly damped tendon on the lateral velocity of P0 in
@@ -13,7 +13,7 @@ robot before every physics step (one compiled loop,
 :func:`formation_ctrl.plants.compiled.write_heading_coefficients`): ``advance`` makes one
 ``mj_step`` per physics step. Holding them over a 10 ms control period instead
 (``set_heading_coefficients`` once, then ``mj_step(m, d, 5)``) was measured 2-5x less
-accurate on the profiles of :mod:`formation_ctrl.plants.agreement` (position error
+accurate on the profiles of ``benchmarks/agreement.py`` (position error
 0.29 / 0.73 / 0.09 / 3.1 mm instead of 0.06 / 0.16 / 0.06 / 0.61 mm, lateral slip up to
 3.5 instead of 0.72 mm/s), for a saving of about 3 % (the rewrite costs ~40 us per step
 at N = 1000 against ~1.2-1.5 ms for the step itself; ~75 us when vectorised in numpy).
@@ -22,7 +22,7 @@ The world is built with the same O(N log N) decimal attach tree as the contact m
 (:func:`formation_ctrl.plants.mujoco.attach_team`), names ``robot_<i>/…``.
 
 Cost of one 2 ms physics step, CPU time, robots on a 4 m grid under random torques
-(``python -m formation_ctrl.plants.agreement --sizes 10 100 1000``, both models in one run
+(``python -m benchmarks.agreement --sizes 10 100 1000``, both models in one run
 on the 2-core machine loaded by other jobs): N = 10: 37 us (contact model 118 us), N = 100:
 162 us (1.17 ms), N = 1000: 1.56 ms (13.9 ms), i.e. 1.3x real time for the physics of
 1000 robots where the contact model reaches 0.14x.
@@ -30,14 +30,16 @@ on the 2-core machine loaded by other jobs): N = 10: 37 us (contact model 118 us
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
 
 from formation_ctrl.errors import ConfigError, ModelError
 from formation_ctrl.models.loader import compile_robot
-from formation_ctrl.models.planar import (
+from formation_ctrl.models.planar_model import (
     JOINTS,
     LATERAL,
     LATERAL_DAMPING,
@@ -46,7 +48,7 @@ from formation_ctrl.models.planar import (
     planar_spec,
 )
 from formation_ctrl.params import DiffDriveParams
-from formation_ctrl.plants.base import StepReport, TeamState
+from formation_ctrl.plants.base import StepReport, TeamState, scenario_world
 from formation_ctrl.plants.compiled import planar_rates, write_heading_coefficients
 from formation_ctrl.plants.ideal import initial_varpi, team_pose0
 from formation_ctrl.plants.memory import compile_world, new_data
@@ -62,9 +64,13 @@ from formation_ctrl.plants.mujoco import (
     robot_params,
     set_ctrl_limit,
     team_ids,
+    team_model_path,
 )
 from formation_ctrl.world import StaticWorld
 from formation_ctrl.world.mujoco import add_obstacles
+
+if TYPE_CHECKING:
+    from formation_ctrl.scenario.resolve import ResolvedScenario
 
 
 @dataclass(frozen=True)
@@ -143,7 +149,7 @@ class PlanarPlant(WorldPlant):
     ``pose0`` (N, 3) [x, y, phi] of P0; initial speeds as ``omega0`` (wheel speeds) or
     ``vel0`` ([v, w]). Options: ``timestep`` [s] (default 2 ms), ``lateral_damping``
     [N s/m] (default 1e6), ``integrator`` (one of
-    :data:`formation_ctrl.models.planar.INTEGRATORS`, default implicitfast) and the wheel
+    :data:`formation_ctrl.models.planar_model.INTEGRATORS`, default implicitfast) and the wheel
     ``torque_limit`` [N m] (``math.inf``: unlimited; default the model's actuator range).
     ``world``: static obstacles built into the world (the model has no floor: a floor
     friction does not apply).
@@ -183,6 +189,15 @@ class PlanarPlant(WorldPlant):
         self._wrap_prm = self.model.wrap_prm  # a view of the model
         self.data = self.initial_data()
         self._ready()
+
+    @classmethod
+    def from_scenario(cls, sc: ResolvedScenario, pose0: np.ndarray) -> PlanarPlant:
+        """The planar model of the team's one robot at ``plant.mujoco_planar``'s timestep
+        and lateral damping, its actuators unclamped (the runner applies the limit)."""
+        settings = sc.plant_settings
+        return cls(pose0, omega0=sc.omega0, model_path=team_model_path(sc),
+                   timestep=settings.timestep, lateral_damping=settings.lateral_damping,
+                   torque_limit=math.inf, world=scenario_world(sc))  # fmt: skip
 
     def initial_data(self) -> mujoco.MjData:
         """A fresh MjData at the initial poses and speeds (lateral velocity 0), with the

@@ -11,11 +11,11 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
-from conftest import ROOT
+from conftest import ROOT, load_robot_model
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from formation_ctrl.models.command import add_import_urdf_command
+from formation_ctrl.cli.import_urdf import add_import_urdf_command
 from formation_ctrl.models.inertia import (
     MassProperties,
     combine,
@@ -23,7 +23,6 @@ from formation_ctrl.models.inertia import (
     is_physical,
     moment_about_line,
 )
-from formation_ctrl.models.loader import load_robot_model
 from formation_ctrl.models.mjcf_builder import CONTACT, build_mjcf
 from formation_ctrl.models.mjcf_xml import params_from_model, to_xml
 from formation_ctrl.models.urdf_import import (
