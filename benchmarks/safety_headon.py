@@ -22,7 +22,7 @@ import numpy as np
 from formation_ctrl.params import PAPER_ROBOT
 from formation_ctrl.plants.mujoco import MujocoPlant
 from formation_ctrl.safety import BarrierParams, NominalDynamics, Situation, filter_torque
-from formation_ctrl.sensing import neighbours
+from formation_ctrl.sensing import who_hears
 
 R_LO, R_HI, LIMIT, DT, STEPS = 1.8, 5.0, 300.0, 0.002, 2500
 
@@ -40,7 +40,7 @@ def head_on(gain: float, speed: float, wheel_force: float | None = None) -> dict
     out = {"min_gap": np.inf, "infeasible": 0, "uncertified": 0, "contacts": 0, "slip": 0.0}
     for _ in range(STEPS):
         s = plant.read()
-        heard = neighbours(s.pose[:, :2], np.full(2, R_HI))
+        heard = who_hears(s.pose[:, :2], np.full(2, R_HI))
         tau = np.zeros((2, 2))
         for i in range(2):
             js = heard.of(i)

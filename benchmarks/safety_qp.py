@@ -28,7 +28,7 @@ from formation_ctrl.params import PAPER_ROBOT
 from formation_ctrl.safety import BarrierParams, NominalDynamics, Situation
 from formation_ctrl.safety.filter import torque_qp, velocity_qp
 from formation_ctrl.safety.qp import solve_filter_qp
-from formation_ctrl.sensing import neighbours
+from formation_ctrl.sensing import who_hears
 from formation_ctrl.world import Discs, StaticWorld
 from formation_ctrl.world.sensing import obstacles_in_disc
 
@@ -55,7 +55,7 @@ def sample_qps(count: int, seed: int, robots: int = 12) -> list:
             [rng.uniform(0, 16, (robots, 2)), rng.uniform(-np.pi, np.pi, robots)]
         )
         vel = np.column_stack([rng.uniform(-1, 2.5, robots), rng.uniform(-1, 1, robots)])
-        heard = neighbours(pose[:, :2], np.full(robots, R_HI))
+        heard = who_hears(pose[:, :2], np.full(robots, R_HI))
         sensed = obstacles_in_disc(pose[:, :2], np.full(robots, R_HI), world)
         for i in range(robots):
             js = heard.of(i)

@@ -12,15 +12,8 @@ from hypothesis import strategies as st
 from formation_ctrl.control import Gains, RobotDims
 from formation_ctrl.control.bump import PolynomialBump
 from formation_ctrl.control.kernel_math import beta_poly, beta_sum_poly, quadratic_sum
-from formation_ctrl.control.lyapunov import (
-    Gamma_inverse,
-    beta_all_pairs,
-    beta_sum,
-    beta_support,
-    phi_II,
-    support_padded,
-)
-from formation_ctrl.control.neighbours import padded_indices, sensing_neighbours
+from formation_ctrl.control.lyapunov import Gamma_inverse, beta_sum, phi_II
+from formation_ctrl.control.neighbours import padded_indices
 from formation_ctrl.control.potential import beta_derivs
 from formation_ctrl.controllers.do2008 import TeamLaw, team_control
 from formation_ctrl.params import PAPER_ROBOT
@@ -28,6 +21,32 @@ from formation_ctrl.plants.base import TeamState
 from formation_ctrl.reference import Sinusoid
 from formation_ctrl.runner.controllers import TeamTick
 from formation_ctrl.runner.observe import Observer
+from formation_ctrl.sensing.pairs import close_pairs
+
+
+def beta_all_pairs(q: np.ndarray, gains: Gains) -> np.ndarray:
+    """Eq. (22) of [Do2008] for every ordered pair: ``beta_ij`` (N, N), diagonal 0."""
+    n = q.shape[0]
+    d = q[:, None, :] - q[None, :, :]
+    s = 0.5 * (d[..., 0] ** 2 + d[..., 1] ** 2)
+    off = ~np.eye(n, dtype=bool)
+    A = np.where(off, 0.5 * np.broadcast_to(gains.a_ij, (n, n)) ** 2, 0.5)
+    B = np.where(off, 0.5 * np.broadcast_to(gains.b_ij, (n, n)) ** 2, 1.0)
+    beta, *_ = beta_derivs(np.where(off, s, B), A, B, gains.bump_fn)
+    return np.where(off, beta, 0.0)
+
+
+def closer_than_b(q: np.ndarray, b_ij: float | np.ndarray) -> np.ndarray:
+    """(N, N) bool ``|q_ij| < b_ij``, ``i != j``, by a plain loop over every pair."""
+    n = q.shape[0]
+    b = np.broadcast_to(np.asarray(b_ij, dtype=float), (n, n))
+    out = np.zeros((n, n), dtype=bool)
+    for i in range(n):
+        for j in range(n):
+            d = np.hypot(q[i, 0] - q[j, 0], q[i, 1] - q[j, 1])
+            out[i, j] = i != j and d < b[i, j]
+    return out
+
 
 A_IJ = 1.0  # m: every generated pair is farther apart than this (no collision: beta finite)
 
@@ -80,16 +99,16 @@ teams = st.tuples(
 @settings(max_examples=30, deadline=None)
 @given(teams)
 def test_support_is_the_laws_neighbour_relation(team) -> None:
-    """beta_support = the pairs i < j of sensing_neighbours (|q_ij| < b_ij), on both the
-    dense (N <= 48) and the KD-tree path, and support_padded = padded_indices of it."""
+    """The pair search at radius b_ij = the pairs i < j with |q_ij| < b_ij, on both the
+    dense (N <= 48) and the grid/KD-tree path, and its rows = padded_indices of them."""
     seed, n, spacing, per_pair_b = team
     q, gains, *_ = _team(seed, n, spacing, per_pair_b)
-    nbr = sensing_neighbours(q, gains.b_ij)
-    i, j = beta_support(q, gains.b_ij)
+    nbr = closer_than_b(q, gains.b_ij)
+    pairs = close_pairs(q, gains.b_ij)
     i_ref, j_ref = np.nonzero(np.triu(nbr, k=1))
-    np.testing.assert_array_equal(i, i_ref)
-    np.testing.assert_array_equal(j, j_ref)
-    idx, mask = support_padded(n, (i, j))
+    np.testing.assert_array_equal(pairs.i, i_ref)
+    np.testing.assert_array_equal(pairs.j, j_ref)
+    idx, mask = pairs.rows()
     idx_ref, mask_ref = padded_indices(nbr)
     np.testing.assert_array_equal(mask, mask_ref)
     np.testing.assert_array_equal(idx[mask], idx_ref[mask_ref])
@@ -117,10 +136,9 @@ def test_phi_II_on_close_pairs_is_the_all_pairs_form(team) -> None:
     Theta, M_bar = PAPER_ROBOT.Theta, PAPER_ROBOT.M_bar
     dense = team_control(pose, vel, theta_hat, offsets, ref, gains, dims)
     expected = _phi_II_all_pairs(pose, theta_hat, offsets, ref, dense, gains, Theta, M_bar)
-    pairs = beta_support(q, gains.b_ij)
-    out = TeamLaw(gains, dims, n)(
-        pose, vel, theta_hat, offsets, ref, padded=support_padded(n, pairs)
-    )
+    found = close_pairs(q, gains.b_ij)
+    pairs = found.i, found.j
+    out = TeamLaw(gains, dims, n)(pose, vel, theta_hat, offsets, ref, padded=found.rows())
     value = phi_II(pose, vel, theta_hat, offsets, ref, out, gains, Theta, M_bar, pairs)
     assert np.isfinite(expected) and expected > 0.0
     assert value == pytest.approx(expected, rel=1e-12, abs=0.0)
@@ -159,11 +177,10 @@ def test_a_pair_exactly_at_b_ij_is_outside(n: int) -> None:
     b = 5.0
     q = np.column_stack([20.0 * np.arange(n), np.zeros(n)])  # all others far apart
     q[1] = [b, 0.0]
-    i, j = beta_support(q, b)
-    assert i.size == 0
+    assert close_pairs(q, b).i.size == 0
     q[1] = [np.nextafter(b, 0.0), 0.0]
-    i, j = beta_support(q, b)
-    assert list(zip(i.tolist(), j.tolist(), strict=True)) == [(0, 1)]
+    pairs = close_pairs(q, b)
+    assert list(zip(pairs.i.tolist(), pairs.j.tolist(), strict=True)) == [(0, 1)]
 
 
 @settings(max_examples=40, deadline=None)

@@ -111,11 +111,11 @@ def test_unrecorded_tick_gaps_from_the_sensing_pairs_are_team_gaps(n: int, R_hi:
     """With the tick's sensing relation the observer takes the gaps from its pairs (no
     search of its own): team_gaps' numbers, bit for bit. R_hi = 3 m leaves pairs of the
     jittered 3 m grid out of the relation, R_hi = 6 m holds all close pairs."""
-    from formation_ctrl.sensing import neighbours
+    from formation_ctrl.sensing import who_hears
 
     observer, state, tick, R_lo = _observer_case(n, 0)
     observer = Observer((PAPER_ROBOT,) * n, observer.offsets, R_lo, None, R_hi=np.full(n, R_hi))
-    in_range = neighbours(state.pose[:, :2], np.full(n, R_hi))
+    in_range = who_hears(state.pose[:, :2], np.full(n, R_hi))
     series = observer.series(state, tick, Sinusoid().sample(0.0), 0, with_lyapunov=False,
                              gap_all=False, in_range=in_range)  # fmt: skip
     full = team_gaps(state.pose[:, :2], R_lo)
@@ -126,12 +126,12 @@ def test_unrecorded_tick_gaps_from_the_sensing_pairs_are_team_gaps(n: int, R_hi:
 
 
 def test_sensing_pairs_need_an_observer_that_knows_R_hi() -> None:
-    from formation_ctrl.sensing import neighbours
+    from formation_ctrl.sensing import who_hears
 
     observer, state, tick, _ = _observer_case(101, 0)
     with pytest.raises(ValueError, match="R_hi"):
         observer.series(state, tick, Sinusoid().sample(0.0), 0, with_lyapunov=False,
-                        gap_all=False, in_range=neighbours(state.pose[:, :2], 6.0))  # fmt: skip
+                        gap_all=False, in_range=who_hears(state.pose[:, :2], 6.0))  # fmt: skip
 
 
 @pytest.mark.parametrize("n", [101, 300])

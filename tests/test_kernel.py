@@ -16,7 +16,7 @@ from formation_ctrl.control import kernel
 from formation_ctrl.control.bump import PolynomialBump
 from formation_ctrl.control.kernel_math import PSI_ARCTAN, PSI_TANH, beta_derivs_poly, psi_derivs
 from formation_ctrl.control.kernel_math import heading_trig as kernel_heading_trig
-from formation_ctrl.control.neighbours import Neighbours, padded_indices
+from formation_ctrl.control.neighbours import PaddedNeighbours, padded_indices
 from formation_ctrl.control.potential import beta_derivs
 from formation_ctrl.control.psi import make_psi
 from formation_ctrl.control.trig import heading_trig
@@ -231,7 +231,7 @@ def test_backend_choice_is_visible_and_the_smooth_bump_stays_on_numpy():
     with pytest.raises(ConfigError, match="valid backends: compiled, numpy"):
         TeamLaw(snap.gains, snap.dims, 3, backend="numba")
     with pytest.raises(ConfigError, match="polynomial"):
-        kernel.stage_one(snap.pose, snap.vel, snap.offsets, Neighbours(
+        kernel.stage_one(snap.pose, snap.vel, snap.offsets, PaddedNeighbours(
             mask=np.zeros((3, 0), bool), q=np.zeros((3, 0, 2)), phi=np.zeros((3, 0)),
             v=np.zeros((3, 0)), w=np.zeros((3, 0)), a=np.zeros((3, 0)), b=np.zeros((3, 0)),
         ), snap.ref, 0.1, smooth.psi_fn, smooth.bump_fn)  # fmt: skip

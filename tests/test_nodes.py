@@ -18,7 +18,7 @@ import pytest
 
 from formation_ctrl.nodes import ControllerProcessError, ControllerSpec, InProcessHost
 from formation_ctrl.nodes import ProcessHost as _ProcessHost
-from formation_ctrl.sensing import Channel, SensingOptions, neighbours, select
+from formation_ctrl.sensing import Channel, SensingOptions, select, who_hears
 
 # --- a small controller with the two-stage shape of control/robot.py ------------------------
 
@@ -113,7 +113,7 @@ def run_ticks(host, n: int, ticks: int, seed: int = 0) -> list:
     channel = Channel(SensingOptions(position_noise_sigma=0.01, loss_probability=0.2, seed=seed))
     trace = []
     for tick in range(ticks):
-        in_range = neighbours(pose[:, :2], np.linspace(3.0, 6.0, n))
+        in_range = who_hears(pose[:, :2], np.linspace(3.0, 6.0, n))
         rx = channel.transmit(tick, in_range, pose, vel, np.zeros((n, 2)))
         own = [State(i, pose[i], vel[i]) for i in range(n)]
         heard = [

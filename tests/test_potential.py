@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from formation_ctrl.control.bump import PolynomialBump, SmoothBump
-from formation_ctrl.control.potential import beta_derivs, beta_pair
+from formation_ctrl.control.potential import beta_derivs
 
 BUMPS = [PolynomialBump(3), PolynomialBump(4), PolynomialBump(5), SmoothBump()]
 IDS = [repr(b) for b in BUMPS]
@@ -19,6 +19,20 @@ PAPER = {"a": 3.6, "b": 5.0}  # a_ij = 2 R_lo, b_ij = R_hi (Section V)
 
 a_vals = st.floats(0.5, 4.0)
 widths = st.floats(0.3, 3.0)
+
+
+def beta_pair(q_ij, a_ij, b_ij, bump):
+    """Eq. (22) of [Do2008] for relative positions: ``beta_ij`` and its s-derivatives.
+
+    ``q_ij = q_i - q_j`` has shape ``(..., 2)`` [m]; ``a_ij < b_ij`` [m] broadcast with
+    ``q_ij[..., 0]``. Returns :func:`beta_derivs` at ``s = |q_ij|^2/2``, ``A = a_ij^2/2``,
+    ``B = b_ij^2/2``.
+    """
+    q_ij = np.asarray(q_ij, dtype=float)
+    s = 0.5 * np.sum(q_ij**2, axis=-1)
+    a_ij = np.asarray(a_ij, dtype=float)
+    b_ij = np.asarray(b_ij, dtype=float)
+    return beta_derivs(s, 0.5 * a_ij**2, 0.5 * b_ij**2, bump)
 
 
 def fd5(f, x, e):

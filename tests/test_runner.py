@@ -203,13 +203,13 @@ def test_a_collided_pair_poisons_only_its_own_outputs(backend: str) -> None:
     import dataclasses
 
     from formation_ctrl.runner.controllers import ControlledTeam, build_team, team_observation
-    from formation_ctrl.sensing import Channel, neighbours
+    from formation_ctrl.sensing import Channel, who_hears
 
     sc = load_scenario(Path(__file__).resolve().parents[1] / "scenarios" / "smoke.yaml").resolve()
     pose = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [20.0, 0.0, 0.0]])
     vel = np.tile([1.0, 0.0], (3, 1))
     setup = dataclasses.replace(sc.controller, params={**sc.controller.params, "backend": backend})
-    heard = Channel().transmit(0, neighbours(pose[:, :2], sc.R_hi), pose, vel, sc.offsets)
+    heard = Channel().transmit(0, who_hears(pose[:, :2], sc.R_hi), pose, vel, sc.offsets)
     assert list(heard.heard.count) == [1, 1, 0]
     with np.errstate(all="ignore"):
         obs = team_observation(0.0, heard, pose, vel, sc.reference.sample(0.0))

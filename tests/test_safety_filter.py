@@ -22,7 +22,7 @@ from formation_ctrl.safety import (
     filter_velocity,
 )
 from formation_ctrl.safety.qp import solve_filter_qp
-from formation_ctrl.sensing import neighbours
+from formation_ctrl.sensing import who_hears
 from formation_ctrl.world import Boxes, StaticWorld
 from formation_ctrl.world.sensing import obstacles_in_disc
 
@@ -45,7 +45,7 @@ def _unicycle_step(pose: np.ndarray, vel: np.ndarray, dt: float) -> np.ndarray:
 
 
 def _heard(pose: np.ndarray, i: int, R_hi: float = 5.0) -> np.ndarray:
-    return neighbours(pose[:, :2], np.full(len(pose), R_hi)).of(i)
+    return who_hears(pose[:, :2], np.full(len(pose), R_hi)).of(i)
 
 
 def _gaps(pose: np.ndarray) -> float:

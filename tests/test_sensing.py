@@ -8,18 +8,31 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from formation_ctrl import sensing
 from formation_ctrl.errors import ConfigError, FormationCtrlError
-from formation_ctrl.sensing import (
-    Channel,
-    Neighbourhood,
-    SensingOptions,
-    gather,
-    neighbours,
-    neighbours_brute_force,
-    select,
-)
-from formation_ctrl.sensing_cells import cell_pairs
+from formation_ctrl.sensing import Channel, Heard, SensingOptions, gather, select, who_hears
+from formation_ctrl.sensing import pairs as pair_search
+from formation_ctrl.sensing.cells import cell_pairs
+
+
+def heard_from_dense(adjacency: np.ndarray) -> Heard:
+    """The padded layout of an (N, N) bool "i hears j" adjacency (diagonal ignored)."""
+    adjacency = np.array(adjacency, dtype=bool)
+    np.fill_diagonal(adjacency, False)
+    receiver, sender = np.nonzero(adjacency)
+    return Heard.from_links(adjacency.shape[0], receiver, sender)
+
+
+def heard_by_loop(q: np.ndarray, R: np.ndarray | float) -> Heard:
+    """Assumption 1 by a plain loop over every ordered pair: i hears j iff
+    ``hypot(q_j - q_i) < R_i``, j != i."""
+    n = len(q)
+    R = np.broadcast_to(np.asarray(R, dtype=float), (n,))
+    adjacency = np.zeros((n, n), dtype=bool)
+    for i in range(n):
+        for j in range(n):
+            d = np.hypot(q[j, 0] - q[i, 0], q[j, 1] - q[i, 1])
+            adjacency[i, j] = i != j and d < R[i]
+    return heard_from_dense(adjacency)
 
 
 def spread_team(n: int, per_robot: float, R: float, seed: int) -> np.ndarray:
@@ -43,7 +56,7 @@ team = st.integers(0, 40).flatmap(
 @given(team)
 def test_kdtree_equals_brute_force(case):
     q, R = case
-    fast, slow = neighbours(q, R), neighbours_brute_force(q, R)
+    fast, slow = who_hears(q, R), heard_by_loop(q, R)
     np.testing.assert_array_equal(fast.dense(), slow.dense())
     np.testing.assert_array_equal(fast.index, slow.index)
     np.testing.assert_array_equal(fast.count, slow.count)
@@ -55,7 +68,7 @@ def test_kdtree_equals_brute_force(case):
     arrays(float, (25,), elements=st.floats(0.1, 400.0)),
 )
 def test_kdtree_equals_definition_on_continuous_teams(q, R):
-    adjacency = neighbours(q, R).dense()
+    adjacency = who_hears(q, R).dense()
     for i in range(len(q)):
         for j in range(len(q)):
             d = np.hypot(q[j, 0] - q[i, 0], q[j, 1] - q[i, 1])
@@ -65,7 +78,7 @@ def test_kdtree_equals_definition_on_continuous_teams(q, R):
 def test_boundary_is_outside_the_disc():
     # 3-4-5: robot 1 sits exactly on robot 0's 5 m circle; robot 2 just inside it
     q = np.array([[0.0, 0.0], [3.0, 4.0], [np.nextafter(5.0, 0.0), 0.0]])
-    nb = neighbours(q, 5.0)
+    nb = who_hears(q, 5.0)
     assert nb.dense().tolist() == [
         [False, False, True],
         [False, False, True],  # |q1 - q2| = hypot(2, 4) = 4.47 < 5
@@ -75,7 +88,7 @@ def test_boundary_is_outside_the_disc():
 
 def test_asymmetric_radii():
     q = np.array([[0.0, 0.0], [4.0, 0.0], [0.0, 9.0]])
-    nb = neighbours(q, np.array([5.0, 3.0, 10.0]))
+    nb = who_hears(q, np.array([5.0, 3.0, 10.0]))
     # 0 hears 1 (4 < 5) but 1 does not hear 0 (4 > 3); 2 hears 0 (9 < 10) but not vice versa
     assert nb.dense().tolist() == [
         [False, True, False],
@@ -90,9 +103,9 @@ def test_asymmetric_radii():
 
 
 def test_tiny_teams_and_coincident_robots():
-    assert neighbours(np.zeros((0, 2)), 5.0).index.shape == (0, 1)
-    assert neighbours(np.zeros((1, 2)), 5.0).count.tolist() == [0]
-    nb = neighbours(np.zeros((2, 2)), 5.0)  # distance 0 < R: they hear each other
+    assert who_hears(np.zeros((0, 2)), 5.0).index.shape == (0, 1)
+    assert who_hears(np.zeros((1, 2)), 5.0).count.tolist() == [0]
+    nb = who_hears(np.zeros((2, 2)), 5.0)  # distance 0 < R: they hear each other
     assert nb.dense().tolist() == [[False, True], [True, False]]
 
 
@@ -102,7 +115,7 @@ def test_pair_search_is_linear_in_spread_teams(monkeypatch, search):
     (a 2000-robot team), by the grid of cells and by the KD-tree (a sparse team's)."""
     evaluated = []
 
-    class CountingTree(sensing.cKDTree):
+    class CountingTree(pair_search.cKDTree):
         def query_pairs(self, *args, **kwargs):
             pairs = super().query_pairs(*args, **kwargs)
             evaluated.append(len(pairs))
@@ -115,10 +128,10 @@ def test_pair_search_is_linear_in_spread_teams(monkeypatch, search):
         evaluated.append(len(pairs[0]))
         return pairs
 
-    monkeypatch.setattr(sensing, "cKDTree", CountingTree)
-    monkeypatch.setattr(sensing, "cell_pairs", counting_cells)
+    monkeypatch.setattr(pair_search, "cKDTree", CountingTree)
+    monkeypatch.setattr(pair_search, "cell_pairs", counting_cells)
     for n in (100, 2000):
-        nb = neighbours(spread_team(n, per_robot=6.0, R=5.0, seed=n), 5.0)
+        nb = who_hears(spread_team(n, per_robot=6.0, R=5.0, seed=n), 5.0)
         assert 4.0 * n < nb.n_links < 8.0 * n
     assert evaluated[0] < 5 * 100 and evaluated[1] < 5 * 2000  # vs N(N-1)/2 = 2e6
 
@@ -133,12 +146,12 @@ def test_pair_search_is_linear_in_spread_teams(monkeypatch, search):
 )
 def test_bad_input_is_a_config_error(q, R, field):
     with pytest.raises(ConfigError, match=field):
-        neighbours(q, R)
+        who_hears(q, R)
 
 
 def test_dense_round_trip_gather_and_select():
     adjacency = np.array([[0, 1, 1], [0, 0, 0], [1, 0, 0]], dtype=bool)
-    nb = Neighbourhood.from_dense(adjacency)
+    nb = heard_from_dense(adjacency)
     np.testing.assert_array_equal(nb.dense(), adjacency)
     values = np.array([[10.0, 11.0], [20.0, 21.0], [30.0, 31.0]])
     got = gather(nb, values)
@@ -164,7 +177,7 @@ def broadcast(n: int, tick: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 def test_default_channel_is_exact_pass_through():
     q = spread_team(50, 6.0, 5.0, seed=1)
-    nb = neighbours(q, 5.0)
+    nb = who_hears(q, 5.0)
     channel = Channel()
     assert channel.options.exact
     for tick in range(3):
@@ -180,7 +193,7 @@ def test_default_channel_is_exact_pass_through():
 
 def test_noise_has_the_set_sigma_and_touches_only_pose():
     n = 400
-    nb = Neighbourhood.from_dense(~np.eye(n, dtype=bool))  # everyone hears everyone
+    nb = heard_from_dense(~np.eye(n, dtype=bool))  # everyone hears everyone
     options = SensingOptions(position_noise_sigma=0.05, heading_noise_sigma=0.02, seed=7)
     pose, vel, offset = broadcast(n, 0)
     rx = Channel(options).transmit(0, nb, pose, vel, offset)
@@ -194,7 +207,7 @@ def test_noise_has_the_set_sigma_and_touches_only_pose():
 
 
 def test_noise_and_loss_depend_only_on_seed_tick_and_range():
-    nb = neighbours(spread_team(60, 6.0, 5.0, seed=2), 5.0)
+    nb = who_hears(spread_team(60, 6.0, 5.0, seed=2), 5.0)
     options = SensingOptions(position_noise_sigma=0.1, loss_probability=0.3, seed=11)
     a, b = Channel(options), Channel(options)
     for tick in range(4):
@@ -212,7 +225,7 @@ def test_noise_and_loss_depend_only_on_seed_tick_and_range():
 
 def test_delay_hears_the_broadcast_of_k_ticks_ago():
     n, k = 5, 3
-    nb = Neighbourhood.from_dense(~np.eye(n, dtype=bool))
+    nb = heard_from_dense(~np.eye(n, dtype=bool))
     channel = Channel(SensingOptions(delay_ticks=k))
     for tick in range(10):
         rx = channel.transmit(tick, nb, *broadcast(n, tick))
@@ -225,7 +238,7 @@ def test_delay_hears_the_broadcast_of_k_ticks_ago():
 
 def test_loss_rate_and_lost_sender_is_absent():
     n, p = 200, 0.25
-    nb = Neighbourhood.from_dense(~np.eye(n, dtype=bool))
+    nb = heard_from_dense(~np.eye(n, dtype=bool))
     channel = Channel(SensingOptions(loss_probability=p, seed=3))
     kept = []
     for tick in range(5):
@@ -241,7 +254,7 @@ def test_loss_rate_and_lost_sender_is_absent():
 
 
 def test_ticks_must_be_consecutive():
-    nb = neighbours(np.zeros((2, 2)), 1.0)
+    nb = who_hears(np.zeros((2, 2)), 1.0)
     channel = Channel()
     channel.transmit(4, nb, *broadcast(2, 4))
     with pytest.raises(FormationCtrlError, match="tick 6 follows tick 4"):
@@ -267,14 +280,14 @@ def test_bad_options_are_config_errors(kwargs, field):
 @settings(max_examples=60, deadline=None)
 @given(st.integers(0, 2**31 - 1), st.integers(2, 120), st.booleans())
 def test_pairs_are_the_unordered_relation_in_triu_order(seed, n, asymmetric):
-    """Neighbourhood.pairs: each pair in which one robot hears the other, once, i < j,
+    """Heard.pairs: each pair in which one robot hears the other, once, i < j,
     ascending, on both sides of the dense/KD-tree switch; the padded layout of the tree
     path (argsort of the packed key) is the brute force's."""
     rng = np.random.default_rng(seed)
     q = rng.uniform(0.0, 20.0, (n, 2)).round(1)  # ties and boundary pairs
     R = rng.choice([1.0, 2.5, 4.0], n) if asymmetric else np.full(n, 2.5)
-    fast = neighbours(q, R)
-    slow = neighbours_brute_force(q, R)
+    fast = who_hears(q, R)
+    slow = heard_by_loop(q, R)
     np.testing.assert_array_equal(fast.index, slow.index)
     adjacency = slow.dense()
     i, j = np.nonzero(np.triu(adjacency | adjacency.T, k=1))
@@ -310,6 +323,6 @@ def test_a_sparse_team_falls_back_to_the_tree_and_gives_the_same_relation():
     q[:100] = rng.uniform(0.0, 10.0, (100, 2))  # a dense cluster in a wide, empty box
     R = np.full(200, 2.0)
     assert cell_pairs(q, 2.0) is None  # 5000 x 5000 cells for 200 robots
-    fast, slow = neighbours(q, R), neighbours_brute_force(q, R)
+    fast, slow = who_hears(q, R), heard_by_loop(q, R)
     np.testing.assert_array_equal(fast.index, slow.index)
     assert fast.n_links > 50

@@ -38,7 +38,7 @@ from formation_ctrl.control.kernel_math import (
     heading_trig,
     psi_derivs,
 )
-from formation_ctrl.control.neighbours import Neighbours
+from formation_ctrl.control.neighbours import PaddedNeighbours
 from formation_ctrl.control.psi import Psi
 from formation_ctrl.control.stage_one import PairTerms, StageOne
 from formation_ctrl.control.stage_two import StageOneHeard, StageTwo
@@ -167,7 +167,7 @@ def stage_one(
     pose: np.ndarray,
     vel: np.ndarray,
     offset: np.ndarray,
-    nb: Neighbours,
+    nb: PaddedNeighbours,
     ref: ReferenceSample,
     k0: float,
     psi: Psi,
@@ -303,7 +303,7 @@ def _stage_two_rows(
 def stage_two(
     s1: StageOne,
     vel: np.ndarray,
-    nb: Neighbours,
+    nb: PaddedNeighbours,
     heard: StageOneHeard,
     theta_hat: np.ndarray,
     ref: ReferenceSample,
@@ -385,7 +385,7 @@ class Workspace:
         pose: np.ndarray,
         vel: np.ndarray,
         offset: np.ndarray,
-        nb: Neighbours,
+        nb: PaddedNeighbours,
         ref: ReferenceSample,
         k0: float,
         psi: Psi,
@@ -423,7 +423,7 @@ class Workspace:
         self,
         s1: StageOne,
         vel: np.ndarray,
-        nb: Neighbours,
+        nb: PaddedNeighbours,
         heard: StageOneHeard,
         theta_hat: np.ndarray,
         ref: ReferenceSample,

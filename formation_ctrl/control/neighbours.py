@@ -17,7 +17,7 @@ import numpy as np
 
 
 @dataclass(frozen=True)
-class Neighbours:
+class PaddedNeighbours:
     """The neighbours' exchange-1 data (derivation.md §6) in the padded layout.
 
     ``mask`` (M, K) bool; ``q`` (M, K, 2) positions of P0 [m]; ``phi`` (M, K) headings
@@ -32,19 +32,6 @@ class Neighbours:
     w: np.ndarray
     a: np.ndarray
     b: np.ndarray
-
-
-def sensing_neighbours(q: np.ndarray, b_ij: np.ndarray | float) -> np.ndarray:
-    """The default "i hears j" matrix (N, N) bool: ``|q_ij| < b_ij``, ``i != j``.
-
-    Property 3 of eq. (21): beyond ``b_ij`` a pair contributes exactly nothing, so this is
-    the smallest neighbour set that gives the paper's law.
-    """
-    d = q[:, None, :] - q[None, :, :]
-    d2 = d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1]
-    nbr = d2 < np.square(b_ij)
-    np.fill_diagonal(nbr, False)
-    return nbr
 
 
 def padded_indices(neighbours: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -59,17 +59,3 @@ def beta_derivs(s, A, B, bump: PolynomialBump | SmoothBump) -> BetaDerivs:
     beta2 = np.where(np.isnan(beta2), np.inf, beta2)
     beta3 = np.where(np.isnan(beta3), -np.inf, beta3)
     return beta, beta1, beta2, beta3
-
-
-def beta_pair(q_ij, a_ij, b_ij, bump: PolynomialBump | SmoothBump) -> BetaDerivs:
-    """Eq. (22) of [Do2008] for relative positions: ``beta_ij`` and its s-derivatives.
-
-    ``q_ij = q_i - q_j`` has shape ``(..., 2)`` [m]; ``a_ij < b_ij`` [m] broadcast with
-    ``q_ij[..., 0]``. Returns :func:`beta_derivs` at ``s = |q_ij|^2/2``, ``A = a_ij^2/2``,
-    ``B = b_ij^2/2``.
-    """
-    q_ij = np.asarray(q_ij, dtype=float)
-    s = 0.5 * np.sum(q_ij**2, axis=-1)
-    a_ij = np.asarray(a_ij, dtype=float)
-    b_ij = np.asarray(b_ij, dtype=float)
-    return beta_derivs(s, 0.5 * a_ij**2, 0.5 * b_ij**2, bump)

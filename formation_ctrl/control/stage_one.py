@@ -11,7 +11,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from formation_ctrl.control.neighbours import Neighbours, cross2, dot2, perp2, sum_neighbours, vec2
+from formation_ctrl.control.neighbours import (
+    PaddedNeighbours,
+    cross2,
+    dot2,
+    perp2,
+    sum_neighbours,
+    vec2,
+)
 from formation_ctrl.control.potential import beta_derivs
 from formation_ctrl.reference import ReferenceSample
 
@@ -29,7 +36,7 @@ class PairTerms:
     beta3: np.ndarray
 
 
-def pair_terms(q: np.ndarray, nb: Neighbours, bump: object) -> PairTerms:
+def pair_terms(q: np.ndarray, nb: PaddedNeighbours, bump: object) -> PairTerms:
     """Eq. (21)-(22) of [Do2008]: derivatives of beta_ij(|q_ij|^2/2, a_ij^2/2, b_ij^2/2)."""
     q_ij = q[:, None, :] - nb.q
     if not nb.mask.any():  # nobody heard: every beta term is exactly 0 (property 3)
@@ -125,7 +132,7 @@ def stage_one(
     pose: np.ndarray,
     vel: np.ndarray,
     offset: np.ndarray,
-    nb: Neighbours,
+    nb: PaddedNeighbours,
     ref: ReferenceSample,
     k0: float,
     psi: object,

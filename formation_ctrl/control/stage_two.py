@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from formation_ctrl.control.neighbours import (
-    Neighbours,
+    PaddedNeighbours,
     cross2,
     dot2,
     perp2,
@@ -136,7 +136,7 @@ def sigma_row(s1: StageOne, c_j: np.ndarray) -> np.ndarray:
 def stage_two(
     s1: StageOne,
     vel: np.ndarray,
-    nb: Neighbours,
+    nb: PaddedNeighbours,
     heard: StageOneHeard,
     theta_hat: np.ndarray,
     ref: ReferenceSample,

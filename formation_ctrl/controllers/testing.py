@@ -2,7 +2,7 @@
 
 :func:`observations` builds every robot's :class:`Observation` from team arrays (robot on
 axis 0) with the disc of Assumption 1 of [Do2008] (i hears j iff ||q_i - q_j|| < R_hi_i,
-:func:`formation_ctrl.sensing.neighbours`) and no noise, delay or loss;
+:func:`formation_ctrl.sensing.who_hears`) and no noise, delay or loss;
 :func:`exchange` plays one control tick the way a run does (``broadcast`` for every
 robot, then ``step`` with the broadcasts each robot heard). On top of them:
 
@@ -32,9 +32,9 @@ from formation_ctrl.controllers.base import (
 from formation_ctrl.params import PAPER_ROBOT
 from formation_ctrl.plants.base import Plant
 from formation_ctrl.reference import Reference, ReferenceSample
-from formation_ctrl.sensing import Neighbourhood, neighbours
+from formation_ctrl.sensing import Heard, who_hears
 
-TeamFace = Callable[[float, np.ndarray, np.ndarray, ReferenceSample, Neighbourhood], np.ndarray]
+TeamFace = Callable[[float, np.ndarray, np.ndarray, ReferenceSample, Heard], np.ndarray]
 """``team_step(t, pose (N, 3), vel (N, 2), ref, heard) -> (N, 2)`` torques [N m]: a
 controller's vectorised face over the whole team, called once per tick (it keeps its own
 state between calls); ``heard`` is the padded layout (``index`` (N, K), -1 padding)."""
@@ -78,11 +78,11 @@ def make_team(
     return [controller_cls(info, dict(params)) for info in infos]
 
 
-def observations(tick: Tick, infos: Sequence[RobotInfo]) -> tuple[list[Observation], Neighbourhood]:
+def observations(tick: Tick, infos: Sequence[RobotInfo]) -> tuple[list[Observation], Heard]:
     """Every robot's observation of ``tick`` on the ideal channel, and who heard whom."""
     R_hi = np.array([info.R_hi for info in infos])
     offsets = np.array([info.offset for info in infos]).reshape(-1, 2)
-    heard = neighbours(tick.pose[:, :2], R_hi)
+    heard = who_hears(tick.pose[:, :2], R_hi)
     obs = []
     for i in range(len(infos)):
         j = heard.of(i)
@@ -209,7 +209,7 @@ def _moved(tick: Tick, robot: int, to: np.ndarray) -> Tick:
     return Tick(tick.t, pose, tick.vel, tick.ref)
 
 
-def _reaches(heard: Neighbourhood, sender: int, receiver: int, relays: bool) -> bool:
+def _reaches(heard: Heard, sender: int, receiver: int, relays: bool) -> bool:
     """Whether what ``sender`` is can reach ``receiver`` within one tick."""
     direct = heard.of(receiver)
     if sender in direct:

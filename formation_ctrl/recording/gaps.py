@@ -5,13 +5,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from formation_ctrl.jit import jit
-
-_SEARCH_MARGIN = 1e-9
-"""Relative margin on the KD-tree radius of :func:`close_gaps`: pairs the tree's own
-rounding might drop are kept, then decided exactly from :func:`distance_matrix`'s formula."""
+from formation_ctrl.sensing.pairs import SEARCH_MARGIN, close_pairs, nearest
 
 
 @dataclass(frozen=True)
@@ -171,13 +167,13 @@ def close_gaps(q: np.ndarray, R_lo: np.ndarray) -> TeamGaps:
     R_lo = np.asarray(R_lo, dtype=float)
     if q.shape[0] < 2:
         raise ValueError(f"close_gaps needs at least 2 robots, got {q.shape[0]}")
-    tree = cKDTree(q)
-    d_nn, k_nn = tree.query(q, k=2)
-    g = float(np.min(d_nn[:, 1] - R_lo - R_lo[k_nn[:, 1]]))
-    r = (max(g, 0.0) + 2.0 * float(np.max(R_lo))) * (1.0 + _SEARCH_MARGIN)
-    ij = tree.query_pairs(r, output_type="ndarray")
-    ij = ij[np.lexsort((ij[:, 1], ij[:, 0]))]
-    return _pair_gaps(q, R_lo, ij[:, 0], ij[:, 1])
+    d_nn, k_nn = nearest(q)
+    g = float(np.min(d_nn - R_lo - R_lo[k_nn]))
+    # r is rounded arithmetic: widened by the search's margin, it holds every pair whose
+    # gap (computed in _pair_gaps' own formula) is <= g
+    r = (max(g, 0.0) + 2.0 * float(np.max(R_lo))) * (1.0 + SEARCH_MARGIN)
+    pairs = close_pairs(q, r)
+    return _pair_gaps(q, R_lo, pairs.i, pairs.j)
 
 
 def covered_gaps(

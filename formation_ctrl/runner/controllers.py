@@ -32,7 +32,7 @@ from formation_ctrl.nodes import ControllerProcessError, ControllerSpec, InProce
 from formation_ctrl.physical import limit_torque
 from formation_ctrl.reference import ReferenceSample
 from formation_ctrl.runner.robot_node import RobotNode, pack_messages, pack_observations
-from formation_ctrl.sensing import HeardStates, gather, neighbours
+from formation_ctrl.sensing import HeardStates, gather, who_hears
 
 
 @dataclass(frozen=True)
@@ -95,7 +95,7 @@ def exact_observation(
 ) -> TeamObservation:
     """The team's observation with exact states of the robots inside each one's sensing
     disc (continuous time: no channel, no noise, delay or loss)."""
-    in_range = neighbours(pose[:, :2], R_hi)
+    in_range = who_hears(pose[:, :2], R_hi)
     packed = gather(in_range, np.concatenate((pose, vel, offsets), axis=1, dtype=float))
     heard = HeardStates(in_range, packed[..., 0:3], packed[..., 3:5], packed[..., 5:7])
     return team_observation(t, heard, pose, vel, ref)

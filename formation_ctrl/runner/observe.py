@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from formation_ctrl.control import phi_II
-from formation_ctrl.control.lyapunov import Gamma_inverse, beta_support, largest_b, support_padded
+from formation_ctrl.control.lyapunov import Gamma_inverse
 from formation_ctrl.controllers.do2008 import TeamLaw
 from formation_ctrl.params import DiffDriveParams
 from formation_ctrl.plants.base import TeamState
@@ -18,12 +18,13 @@ from formation_ctrl.recording import TickSeries, team_gaps
 from formation_ctrl.recording.gaps import close_gaps, covered_gaps, pair_index
 from formation_ctrl.reference import ReferenceSample
 from formation_ctrl.runner.controllers import TeamTick
-from formation_ctrl.sensing import Neighbourhood
+from formation_ctrl.sensing import Heard
+from formation_ctrl.sensing.pairs import close_pairs, largest_radius
 from formation_ctrl.world import StaticWorld
 
 _DENSE_GAPS_MAX = 100
 """Teams up to this size take the min gap of unrecorded ticks from the (N, N) distances
-(:func:`team_gaps`, one compiled call) rather than a KD-tree (:func:`close_gaps`): the
+(:func:`team_gaps`, one compiled call) rather than a pair search (:func:`close_gaps`): the
 same numbers, and cheaper up to ≈ 200 robots (N = 10: 7 vs 96 µs per call, N = 100: 54 vs
 183 µs, N = 200: 202 vs 264 µs; kept at 100, where both are well apart)."""
 _COVER_MARGIN = 1e-9
@@ -63,7 +64,7 @@ class Observer:
         self._law = law
         if law is not None:
             self._Gamma_inv = Gamma_inverse(law.gains, len(offsets))  # constant: once per run
-            self._b_max = largest_b(law.gains.b_ij, len(offsets))
+            self._b_max = largest_radius(law.gains.b_ij, len(offsets))
         # every pair closer than this is in the sensing relation (Assumption 1)
         self._covered = (None if R_hi is None
                          else float(np.min(R_hi)) * (1.0 - _COVER_MARGIN))  # fmt: skip
@@ -72,16 +73,15 @@ class Observer:
         """Eq. (44) at the true state, with the true Theta and Mbar (nan if not finite).
 
         The law's neighbours and the sum of beta_ij are the pairs closer than b_ij
-        (:func:`~formation_ctrl.control.lyapunov.beta_support`, O(N log N)): the law's
+        (:func:`~formation_ctrl.sensing.pairs.close_pairs`, O(N log N)): the law's
         default relation, and every pair with a nonzero beta_ij (property 3 of eq. 21)."""
         law = self._law
         with np.errstate(all="ignore"):
-            pairs = beta_support(state.pose[:, :2], law.gains.b_ij, self._b_max)
-            padded = support_padded(len(self.offsets), pairs)
-            out = law(state.pose, state.vel, theta_hat, self.offsets, ref, padded=padded)
+            pairs = close_pairs(state.pose[:, :2], law.gains.b_ij, self._b_max)
+            out = law(state.pose, state.vel, theta_hat, self.offsets, ref, padded=pairs.rows())
             value = phi_II(
                 state.pose, state.vel, theta_hat, self.offsets, ref, out, law.gains,
-                self.theta_true, self.M_bar, pairs, self._Gamma_inv,
+                self.theta_true, self.M_bar, (pairs.i, pairs.j), self._Gamma_inv,
             )  # fmt: skip
         return value if np.isfinite(value) else float("nan")
 
@@ -93,7 +93,7 @@ class Observer:
         contacts: int,
         with_lyapunov: bool,
         gap_all: bool = True,
-        in_range: Neighbourhood | None = None,
+        in_range: Heard | None = None,
         obstacle_contacts: int = 0,
         safety: dict[str, np.ndarray] | None = None,
     ) -> TickSeries:
@@ -104,7 +104,7 @@ class Observer:
         ``_DENSE_GAPS_MAX`` robots ``distances`` is never the (N, N) but a
         :class:`~formation_ctrl.recording.gaps.ClosePairs`: of every pair with ``gap_all``
         (or non-finite positions), else (finite positions) of the close pairs only (a
-        KD-tree, O(N log N)). ``in_range``: the tick's sensing relation at these positions (an
+        pair search, O(N log N)). ``in_range``: the tick's sensing relation at these positions (an
         Observer built with ``R_hi``), whose pairs then serve as those close pairs when
         they hold the min gap (:func:`~formation_ctrl.recording.gaps.covered_gaps`), so
         that no second search is made: the same numbers. With a world of obstacles

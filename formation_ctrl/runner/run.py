@@ -36,7 +36,7 @@ from formation_ctrl.runner.obstacles import ObstacleSensing
 from formation_ctrl.runner.safety import TeamSafetyFilter, filtered_team_tick
 from formation_ctrl.runner.start import with_initial_state
 from formation_ctrl.scenario.resolve import ResolvedScenario
-from formation_ctrl.sensing import Channel, SensingOptions, neighbours
+from formation_ctrl.sensing import Channel, SensingOptions, who_hears
 from formation_ctrl.signals import noted
 
 EXIT_CODES = {"completed": 0, "stopped": 1, "failed": 1, "interrupted": 130}
@@ -277,7 +277,7 @@ def _run_sampled(
             monitor.signal(flag, state.t, tick)
             monitor.state(state.pose, state.vel, state.t, tick)
             ref = sc.reference.sample(state.t)
-            in_range = neighbours(state.pose[:, :2], sc.R_hi)
+            in_range = who_hears(state.pose[:, :2], sc.R_hi)
             heard = channel.transmit(tick, in_range, state.pose, state.vel, sc.offsets)
             sensed = sensing.sense(tick, state.pose[:, :2])
             seen = team_observation(state.t, heard, state.pose, state.vel, ref, sensed)

@@ -26,7 +26,7 @@ from formation_ctrl.controllers.testing import (
 )
 from formation_ctrl.errors import ConfigError
 from formation_ctrl.reference import Sinusoid
-from formation_ctrl.sensing import neighbours
+from formation_ctrl.sensing import who_hears
 
 DEFAULTS = ConsensusParams().model_dump()
 REF = Sinusoid()
@@ -69,13 +69,13 @@ def test_the_plain_comparison_sees_neighbours_and_saturation():
     consensus term changes torques."""
     ticks = random_ticks(0)
     offsets = offsets_of(6, 0)
-    assert all(neighbours(tk.pose[:, :2], 5.0).n_links > 0 for tk in ticks)
+    assert all(who_hears(tk.pose[:, :2], 5.0).n_links > 0 for tk in ticks)
     alone = PlainConsensusTeam(offsets, 0.15, 0.5, None, {**DEFAULTS, "k_c": 0.0})
     with pytest.raises(AssertionError, match="robot"):
         check_team_face(alone, Consensus, robot_infos(offsets), {}, ticks)
     team = PlainConsensusTeam(offsets, 0.15, 0.5, 150.0, DEFAULTS)
     out = np.abs(
-        [team(tk.t, tk.pose, tk.vel, tk.ref, neighbours(tk.pose[:, :2], 5.0)) for tk in ticks]
+        [team(tk.t, tk.pose, tk.vel, tk.ref, who_hears(tk.pose[:, :2], 5.0)) for tk in ticks]
     )
     assert np.any(out == 150.0) and np.any(out < 150.0)
 

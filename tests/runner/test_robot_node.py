@@ -20,12 +20,12 @@ from formation_ctrl.runner.robot_node import (
     unpack_messages,
     unpack_observation,
 )
-from formation_ctrl.sensing import gather, neighbours
+from formation_ctrl.sensing import gather, who_hears
 
 
 def _team(seed: int = 3, n: int = 5):
     snap = random_snapshot(seed, n=n)
-    in_range = neighbours(snap.pose[:, :2], 6.0)
+    in_range = who_hears(snap.pose[:, :2], 6.0)
     assert in_range.n_links > 0
     nb = TeamNeighbours(
         index=in_range.index,

@@ -16,7 +16,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from formation_ctrl.control.neighbours import Neighbours
+from formation_ctrl.control.neighbours import PaddedNeighbours
 from formation_ctrl.control.stage_one import StageOne
 from formation_ctrl.control.stage_two import StageOneHeard, StageTwo
 from formation_ctrl.controllers.base import RobotInfo, TeamNeighbours
@@ -62,7 +62,7 @@ class LawRows:
         self._shared_ab: dict[tuple[int, ...], tuple[np.ndarray, np.ndarray]] = {}
         self.s1: StageOne | None = None
         self.s2: StageTwo | None = None
-        self._tick: tuple[object, Neighbours, np.ndarray, ReferenceSample] | None = None
+        self._tick: tuple[object, PaddedNeighbours, np.ndarray, ReferenceSample] | None = None
 
     def broadcast(
         self, pose: np.ndarray, vel: np.ndarray, heard: TeamNeighbours, ref: ReferenceSample
@@ -70,7 +70,7 @@ class LawRows:
         """Stage I from exchange 1 (``heard``, M rows): the (M, 4) exchange-2 messages."""
         mask = heard.mask
         a, b = self._pair_ab(heard.index, mask)
-        nb = Neighbours(
+        nb = PaddedNeighbours(
             mask=mask,
             q=heard.pose[..., :2],
             phi=heard.pose[..., 2],

@@ -13,12 +13,13 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from formation_ctrl.control.gains import N_THETA, Gains, RobotDims
-from formation_ctrl.control.neighbours import padded_indices, sensing_neighbours
+from formation_ctrl.control.neighbours import padded_indices
 from formation_ctrl.controllers.base import RobotInfo, TeamNeighbours, TeamObservation
 from formation_ctrl.controllers.do2008.controller import Do2008Team
 from formation_ctrl.controllers.exchange import exchange
 from formation_ctrl.errors import ConfigError
 from formation_ctrl.reference import ReferenceSample
+from formation_ctrl.sensing.pairs import close_pairs
 
 
 @dataclass(frozen=True)
@@ -135,7 +136,7 @@ class TeamLaw:
             nbr = None
         else:
             if neighbours is None:
-                nbr = sensing_neighbours(pose[:, :2], self.gains.b_ij)
+                nbr = _closer_than_b(pose[:, :2], self.gains.b_ij)
             else:
                 nbr = np.asarray(neighbours, dtype=bool)
                 if nbr.shape != (n, n):
@@ -216,3 +217,14 @@ def team_control(
         raise ConfigError(f"team_control: pose must have shape (N, 3), got {pose.shape}")
     law = TeamLaw(gains, dims, pose.shape[0], backend)
     return law(pose, vel, theta_hat, offsets, ref, neighbours, padded=padded)
+
+
+def _closer_than_b(q: np.ndarray, b_ij: float | np.ndarray) -> np.ndarray:
+    """The law's default neighbours (N, N) bool: ``|q_ij| < b_ij``, ``i != j`` (property 3
+    of eq. (21): beyond ``b_ij`` a pair contributes exactly nothing), from the one pair
+    search (:func:`~formation_ctrl.sensing.pairs.close_pairs`)."""
+    pairs = close_pairs(q, b_ij)
+    nbr = np.zeros((q.shape[0], q.shape[0]), dtype=bool)
+    nbr[pairs.i, pairs.j] = True
+    nbr[pairs.j, pairs.i] = True
+    return nbr

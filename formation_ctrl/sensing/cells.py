@@ -1,11 +1,11 @@
-"""Candidate pairs of the sensing relation by a uniform cell grid (compiled): the role of
-``cKDTree.query_pairs`` in :func:`formation_ctrl.sensing.neighbours`, ≈ 10x cheaper for
-a team spread over a bounded area (N = 1000 on a grid: ≈ 30 vs 300-450 µs).
+"""Candidate pairs within a radius by a uniform cell grid (compiled): the role of
+``cKDTree.query_pairs`` in :func:`formation_ctrl.sensing.pairs.close_pairs`, ≈ 10x
+cheaper for a team spread over a bounded area (N = 1000 on a grid: ≈ 30 vs 300-450 µs).
 
 The plane is cut into square cells a little larger than the search radius ``r``, so two
 robots within ``r`` of each other lie in the same or adjacent cells; each robot is
 compared with the robots of its 3 x 3 block of cells. A pair is a candidate when
-``dx * dx + dy * dy <= r * r``; the caller decides the relation exactly (``hypot < R_hi``)
+``dx * dx + dy * dy <= r * r``; the caller decides the relation exactly (``hypot < r_ij``)
 on the candidates, so the search only has to hold every pair closer than ``r``.
 """
 
