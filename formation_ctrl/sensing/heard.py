@@ -122,14 +122,10 @@ def who_hears(positions: np.ndarray, R_hi: np.ndarray | float) -> Heard:
     then each direction kept iff strictly inside the receiver's own disc.
     """
     q, radius = _validated(positions, R_hi)
-    n = q.shape[0]
     pairs = close_pairs(q, radius)
     a, b, d = pairs.i, pairs.j, pairs.distance
-    a_hears_b = d < radius[a]
-    b_hears_a = d < radius[b]
-    receiver = np.concatenate((a[a_hears_b], b[b_hears_a]))
-    sender = np.concatenate((b[a_hears_b], a[b_hears_a]))
-    heard = Heard.from_links(n, receiver, sender)
+    index, count = pairs.directed_rows(d < radius[a], d < radius[b])
+    heard = Heard(index=index, count=count)
     heard.__dict__["pairs"] = (a, b)  # primes the cached property: the same pairs, ascending
     return heard
 

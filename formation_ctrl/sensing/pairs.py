@@ -51,7 +51,18 @@ class Pairs:
         """The symmetric relation "i and j are a pair" in the padded per-robot layout
         ``(idx, mask)`` (N, K): row r = the robots paired with r, ascending, ``mask`` True
         on them, ``idx`` 0 on padding; K = the largest row (0 if there is no pair)."""
-        return _padded_rows(self.n, self.i, self.j)
+        both = np.ones(self.i.shape[0], dtype=bool)
+        idx, count = _rows(self.n, self.i, self.j, both, both, 0, 0)
+        return idx, np.arange(idx.shape[1]) < count[:, None]
+
+    def directed_rows(
+        self, i_to_j: np.ndarray, j_to_i: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """A directed relation on the pairs in the padded per-robot layout ``(index,
+        count)``: ``i_to_j`` (K,) bool puts ``j`` in row ``i``, ``j_to_i`` ``i`` in row
+        ``j``; row r ascending in ``index[r, :count[r]]``, padded with -1 (N, K), K = the
+        largest row, at least 1."""
+        return _rows(self.n, self.i, self.j, i_to_j, j_to_i, -1, 1)
 
 
 def largest_radius(radius: float | np.ndarray, n: int) -> float:
@@ -75,9 +86,8 @@ def close_pairs(q: np.ndarray, radius: float | np.ndarray, r_max: float | None =
     q = np.asarray(q, dtype=float)
     r = np.asarray(radius, dtype=float)
     n = q.shape[0]
-    finite = np.isfinite(q).all(axis=1)
-    if not finite.all():  # nan or inf is farther than any radius: search the others
-        kept = np.flatnonzero(finite)
+    if not np.isfinite(q).all():  # nan or inf is farther than any radius: search the others
+        kept = np.flatnonzero(np.isfinite(q).all(axis=1))
         sub = close_pairs(q[kept], r if r.ndim == 0 else _restricted(r, kept), r_max)
         return Pairs(n, kept[sub.i], kept[sub.j], sub.distance)
     if r_max is None:
@@ -85,8 +95,12 @@ def close_pairs(q: np.ndarray, radius: float | np.ndarray, r_max: float | None =
     if n < 2 or not r_max > 0.0:
         empty = np.zeros(0, np.intp)
         return Pairs(n, empty, empty, np.zeros(0))
-    if n <= DENSE_MAX or not np.isfinite(r_max):
-        return _dense_pairs(q, r)
+    if n <= DENSE_MAX:
+        kind = r.ndim  # 0: per team, 1: per robot, 2: per pair
+        table = np.ascontiguousarray(r.reshape((1, -1) if kind < 2 else r.shape))
+        return Pairs(n, *_dense_pairs(np.ascontiguousarray(q), table, kind))
+    if not np.isfinite(r_max):
+        raise ValueError(f"close_pairs: the largest radius must be finite, got {r_max}")
     r_search = r_max * (1.0 + SEARCH_MARGIN)
     candidates = cell_pairs(q, r_search)
     if candidates is None:  # too sparse for a grid of cells
@@ -122,39 +136,55 @@ def _pair_radius(r: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray | fl
     return np.maximum(r[a], r[b]) if r.ndim == 1 else r[a, b]
 
 
-def _dense_pairs(q: np.ndarray, r: np.ndarray) -> Pairs:
-    """:func:`close_pairs` from the (N, N) distances, for small teams where a grid or a tree
-    costs more (N = 10: ≈ 2x cheaper, measured)."""
+@jit
+def _dense_pairs(q, r, kind):
+    """:func:`close_pairs` over every pair in one compiled call, for small teams where a grid
+    or a tree costs more: ``r`` (1, 1) per team (``kind`` 0), (1, N) per robot (1) or (N, N)
+    per pair (2). ``np.hypot`` here is the C library's ``hypot``, numpy's to the bit."""
     n = q.shape[0]
-    d = np.hypot(q[:, None, 0] - q[None, :, 0], q[:, None, 1] - q[None, :, 1])
-    if r.ndim == 1:
-        r = np.maximum(r[:, None], r[None, :])
-    inside = np.triu(d < r, k=1)
-    i, j = np.nonzero(inside)
-    return Pairs(n, i.astype(np.intp), j.astype(np.intp), d[i, j])
+    m = n * (n - 1) // 2
+    pi = np.empty(m, np.intp)
+    pj = np.empty(m, np.intp)
+    pd = np.empty(m, np.float64)
+    m = 0
+    for i in range(n):
+        for j in range(i + 1, n):
+            d = np.hypot(q[i, 0] - q[j, 0], q[i, 1] - q[j, 1])
+            if kind == 0:
+                r_ij = r[0, 0]
+            elif kind == 1:
+                r_ij = max(r[0, i], r[0, j])
+            else:
+                r_ij = r[i, j]
+            if d < r_ij:
+                pi[m], pj[m], pd[m] = i, j, d
+                m += 1
+    return pi[:m].copy(), pj[:m].copy(), pd[:m].copy()
 
 
 @jit
-def _padded_rows(n: int, i: np.ndarray, j: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """:meth:`Pairs.rows` in one compiled call. Pairs ascending (i, then j) give each row
-    its robots ascending when appended in pair order: row r gets the pairs ``(x, r)``,
-    ``x < r``, before the pairs ``(r, y)``, each group in ascending order."""
+def _rows(n, i, j, i_to_j, j_to_i, pad, min_width):
+    """:meth:`Pairs.rows` and :meth:`Pairs.directed_rows` in one compiled call: ``(index,
+    count)``. Pairs ascending (i, then j) give each row its robots ascending when appended
+    in pair order: row r gets the pairs ``(x, r)``, ``x < r``, before the pairs ``(r, y)``,
+    each group in ascending order."""
     count = np.zeros(n, dtype=np.intp)
     for k in range(i.shape[0]):
-        count[i[k]] += 1
-        count[j[k]] += 1
-    width = 0
+        if i_to_j[k]:
+            count[i[k]] += 1
+        if j_to_i[k]:
+            count[j[k]] += 1
+    width = min_width
     for r in range(n):
         width = max(width, count[r])
-    idx = np.zeros((n, width), dtype=np.intp)
-    mask = np.zeros((n, width), dtype=np.bool_)
+    index = np.full((n, width), pad, dtype=np.intp)
     fill = np.zeros(n, dtype=np.intp)
     for k in range(i.shape[0]):
         a, b = i[k], j[k]
-        idx[a, fill[a]] = b
-        mask[a, fill[a]] = True
-        fill[a] += 1
-        idx[b, fill[b]] = a
-        mask[b, fill[b]] = True
-        fill[b] += 1
-    return idx, mask
+        if i_to_j[k]:
+            index[a, fill[a]] = b
+            fill[a] += 1
+        if j_to_i[k]:
+            index[b, fill[b]] = a
+            fill[b] += 1
+    return index, count
