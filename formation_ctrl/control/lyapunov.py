@@ -40,10 +40,10 @@ def beta_sum(
     """``sum_i beta_i / 2 = sum_{i<j} beta_ij`` of eq. (44) of [Do2008] (``beta_i`` of (20),
     ``beta_ij`` of (22) symmetric), over the pairs closer than ``b_ij`` (given, or found
     here by :func:`~formation_ctrl.sensing.pairs.close_pairs`): the sum over every pair to
-    the rounding of the sum.
-    With the polynomial bump the values come from the compiled scalar form
-    (:func:`~formation_ctrl.control.kernel_math.beta_sum_poly`, beta only, one call; equal
-    to the numpy form to a few units in the last place), else from :func:`beta_derivs`."""
+    the rounding of the sum. With the polynomial bump the values come from the compiled
+    scalar form (:func:`~formation_ctrl.control.kernel_math.beta_sum_poly`, beta only, one
+    call; equal to the numpy form to a few units in the last place), else from
+    :func:`beta_derivs`."""
     q = np.asarray(q, dtype=float)
     if pairs is None:
         found = close_pairs(q, gains.b_ij)
