@@ -69,6 +69,19 @@ from formation_ctrl.nodes.host import (
     LockStepHost,
     default_names,
 )
+from formation_ctrl.nodes.shared import (
+    GEN,
+    METHOD_BYTES,
+    METHOD_LENGTH,
+    ON_SOCKET,
+    SOCKET_REQUEST,
+    TOKEN,
+    Layout,
+    SharedBlock,
+    futex_wait,
+    futex_wake,
+)
+from formation_ctrl.nodes.shared import available as shared_available
 from formation_ctrl.nodes.worker import (
     ARRAY,
     ARRAY_CALL,
@@ -94,6 +107,11 @@ _PRELOAD = ["numpy", "formation_ctrl.nodes.worker"]
 """Imported once by the fork server, so that its forks inherit them."""
 _GRACE = 0.5
 """Seconds a worker gets to exit after SIGTERM (and after ``close``) before SIGKILL."""
+_DEATH_CHECK = 0.05
+"""Seconds between two looks at the workers' exit sentinels while waiting for shared
+replies (a dead worker is reported within this, a hung one at the timeout)."""
+TRANSPORTS = ("shared", "socket")
+DEFAULT_TRANSPORT = "shared" if shared_available() else "socket"
 
 
 _ONE_THREAD = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
@@ -114,8 +132,9 @@ def _single_threaded_children() -> Iterator[None]:
             os.environ.pop(key, None)
 
 
-def _terminate(processes: list[BaseProcess], conns: list[Wire]) -> None:
-    """Stop every worker within about 2 x _GRACE seconds and release the pipes."""
+def _terminate(processes: list[BaseProcess], conns: list[Wire], blocks: list[SharedBlock]) -> None:
+    """Stop every worker within about 2 x _GRACE seconds and release the pipes and the
+    shared block."""
     started = [p for p in processes if p.pid is not None]
     for p in started:
         if p.is_alive():
@@ -129,8 +148,11 @@ def _terminate(processes: list[BaseProcess], conns: list[Wire]) -> None:
             p.join(_GRACE)
     for conn in conns:
         conn.close()
+    for block in blocks:
+        block.close()
     processes.clear()
     conns.clear()
+    blocks.clear()
 
 
 class ProcessHost(LockStepHost):
@@ -159,7 +181,11 @@ class ProcessHost(LockStepHost):
         start_timeout: float = 60.0,
         start_method: str | None = None,
         preload: Sequence[str] = (),
+        transport: str = DEFAULT_TRANSPORT,
     ) -> None:
+        if transport not in TRANSPORTS or (transport == "shared" and not shared_available()):
+            raise ValueError(f"transport {transport!r}: expected one of {TRANSPORTS} "
+                             f"(shared on Linux x86-64 only)")  # fmt: skip
         self.names = tuple(names) if names is not None else default_names(len(specs))
         if len(self.names) != len(specs):
             raise ValueError(f"{len(specs)} specs but {len(self.names)} names")
@@ -169,16 +195,23 @@ class ProcessHost(LockStepHost):
         self._conns: list[Wire] = []
         self._poller = select.poll()
         self._fds: dict[int, tuple[bool, int]] = {}  # fd -> (is the exit sentinel, robot)
+        self._sentinels = select.poll()  # the exit sentinels alone
+        self._blocks: list[SharedBlock] = []  # the shared block, if that is the transport
+        self._gen = 0  # the generation of the last shared request
         self._pending: list[bytes] | None = None  # each robot's deferred advance (its body)
         self._carrying_deferred = False  # the request in flight carries the deferred advance
         self._request_tick = 0  # the tick a failure of the request in flight is reported at
-        self._finalizer = weakref.finalize(self, _terminate, self._processes, self._conns)
+        self._finalizer = weakref.finalize(
+            self, _terminate, self._processes, self._conns, self._blocks
+        )
         context = multiprocessing.get_context(start_method or DEFAULT_START_METHOD)
         self._progress = context.RawArray("i", len(specs))
         if context.get_start_method() == "forkserver":
             modules = {spec.factory.__module__ for spec in specs} | set(preload)
             context.set_forkserver_preload([*_PRELOAD, *sorted(modules - set(_PRELOAD))])
         try:
+            if transport == "shared":
+                self._blocks.append(SharedBlock.create(Layout.for_team(len(specs))))
             with _single_threaded_children():
                 self._start(context, specs, list(preload))
             self._collect("start", start_timeout)
@@ -187,11 +220,13 @@ class ProcessHost(LockStepHost):
             raise
 
     def _start(self, context: Any, specs: Sequence[ControllerSpec], imports: list[str]) -> None:
+        block = self._blocks[0] if self._blocks else None
+        layout = None if block is None else block.layout
         for i, (name, spec) in enumerate(zip(self.names, specs, strict=True)):
             parent_end, child_end = socket.socketpair()
             process = context.Process(
                 target=serve,
-                args=(child_end, spec, self._progress, i, imports),
+                args=(child_end, spec, self._progress, i, imports, layout),
                 name=f"formation_ctrl {name}",
                 daemon=True,
             )
@@ -204,9 +239,12 @@ class ProcessHost(LockStepHost):
                 raise ControllerProcessError(name, "start", 0, reason) from exc
             finally:
                 child_end.close()
+            if block is not None:  # the worker's first message: the block's descriptor
+                socket.send_fds(parent_end, [b"b"], [block.fd])
             for fd, is_sentinel in ((parent_end.fileno(), False), (process.sentinel, True)):
                 self._poller.register(fd, select.POLLIN)
                 self._fds[fd] = (is_sentinel, i)
+            self._sentinels.register(process.sentinel, select.POLLIN)
 
     @property
     def pids(self) -> list[int]:
@@ -251,7 +289,17 @@ class ProcessHost(LockStepHost):
         ``flat``'s memory (no per-robot array or bytes object) and the replies are read
         into one (N, m) array, m the length of robot 0's reply."""
         self._check_count(method, bounds[1:])
-        view = memoryview(np.ascontiguousarray(flat, dtype=np.float64)).cast("B")
+        flat = np.ascontiguousarray(flat, dtype=np.float64)
+        name = method.encode()
+        block = self._blocks[0] if self._blocks else None
+        if (
+            block is not None
+            and self._pending is None
+            and flat.shape[0] <= block.layout.request
+            and len(name) <= METHOD_BYTES
+        ):
+            return self._shared_round(method, name, flat, bounds)
+        view = memoryview(flat).cast("B")
         head = ARRAY_CALL + method.encode() + b"\0"
         edges = (bounds * 8).tolist()
         messages = [(head, view[a:b]) for a, b in itertools.pairwise(edges)]
@@ -293,6 +341,7 @@ class ProcessHost(LockStepHost):
                 conn.send(CLOSE)
             except OSError:
                 pass  # that worker is gone already
+        self._wake_for_socket()
         deadline = time.monotonic() + _GRACE
         for p in self._processes:
             p.join(max(deadline - time.monotonic(), 0.0))
@@ -323,6 +372,7 @@ class ProcessHost(LockStepHost):
                         self._conns[i].send(message)
                 except OSError:
                     self._fail(i, request, self._death(i))
+            self._wake_for_socket()
             return self._collect(request, self.timeout, vectors)
         except BaseException:
             self._finalizer()  # no worker outlives a failed or interrupted request
@@ -359,19 +409,96 @@ class ProcessHost(LockStepHost):
                 self._fail(i, request, self._death(i))
         return replies if not vectors else rows
 
+    def _wake(self, method_length: int) -> None:
+        """Start a shared round: the next generation, every worker woken by one system call;
+        ``method_length``: that of the method name in the block, or ``SOCKET_REQUEST``."""
+        block = self._blocks[0]
+        self._gen = self._gen % (2**31 - 1) + 1
+        block.control[METHOD_LENGTH] = method_length
+        block.control[GEN] = self._gen
+        futex_wake(block.gen_address)
+
+    def _wake_for_socket(self) -> None:
+        """With the shared transport: tell the workers that their request is on the socket."""
+        if self._blocks:
+            self._wake(SOCKET_REQUEST)
+
+    def _shared_round(
+        self, method: str, name: bytes, flat: np.ndarray, bounds: np.ndarray
+    ) -> np.ndarray:
+        """:meth:`call_vectors` through the shared block: the arguments written there, every
+        worker woken, the (N, m) replies read from there (or from a worker's socket, for
+        an error or a reply that does not fit)."""
+        if self.closed:
+            raise ControllerProcessError("host", method, self.ticks, "the host is closed")
+        self._request_tick = self.ticks
+        block = self._blocks[0]
+        try:
+            block.request[: flat.shape[0]] = flat
+            block.bounds[:] = bounds
+            block.method[: len(name)] = np.frombuffer(name, dtype=np.uint8)
+            self._wake(len(name))
+            self._await_shared(method)
+            on_socket = block.status == ON_SOCKET
+            vectors = [
+                self._socket_vector(i, method) if on_socket[i] else None
+                for i in range(len(self.names))
+            ]
+            widths = [block.lengths[i] if v is None else v.shape[0] for i, v in enumerate(vectors)]
+            m = widths[0]
+            for i, width in enumerate(widths):
+                if width != m:
+                    self._fail(i, method, f"a reply of {8 * width} bytes, not {m} floats")
+            rows = block.reply[:, :m].copy()
+            for i, v in enumerate(vectors):
+                if v is not None:
+                    rows[i] = v
+            return rows
+        except BaseException:
+            self._finalizer()  # no worker outlives a failed or interrupted request
+            raise
+
+    def _await_shared(self, request: str) -> None:
+        """Sleep until every worker marked its slot done with this generation; a worker
+        whose sentinel fires first died, one that has not replied within the timeout hung."""
+        block, gen = self._blocks[0], self._gen
+        deadline = time.monotonic() + self.timeout
+        look = time.monotonic() + _DEATH_CHECK
+        while True:
+            token = int(block.control[TOKEN])
+            waiting = np.flatnonzero(block.done != gen)
+            if waiting.size == 0:
+                return
+            now = time.monotonic()
+            if now >= look:
+                for fd, _ in self._sentinels.poll(0):
+                    i = self._fds[fd][1]
+                    if block.done[i] != gen:
+                        self._fail(i, request, self._death(i))
+                look = now + _DEATH_CHECK
+            if now >= deadline:
+                self._fail(int(waiting[0]), request, f"no reply within {self.timeout:g} s (hung)")
+            futex_wait(block.token_address, token, min(deadline, look) - now)
+
+    def _socket_vector(self, i: int, request: str) -> np.ndarray:
+        """Robot i's reply from its socket, which must be a float64 vector (an error reply
+        raises with the robot's name)."""
+        reply = self._receive(i, request)
+        if reply[:1] != ARRAY or (len(reply) - 1) % 8:
+            self._read(i, request, reply)  # raises for an error; else returns a value:
+            self._fail(i, request, f"a reply that is not a float64 vector {reply[:16]!r}")
+        return np.frombuffer(reply, dtype=np.float64, offset=1)
+
     def _read_row(self, i: int, request: str, rows: np.ndarray | None) -> np.ndarray:
         """Robot i's float64 vector reply written into ``rows[i]`` (allocated, (N, m), at
         the first reply); an error reply or a vector of another length fails the run."""
-        reply = self._receive(i, request)
-        if reply[:1] != ARRAY:
-            self._read(i, request, reply)  # raises for an error; else returns a value:
-            self._fail(i, request, f"a reply that is not a float64 vector {reply[:16]!r}")
-        m = (len(reply) - 1) // 8
+        row = self._socket_vector(i, request)
         if rows is None:
-            rows = np.empty((len(self._conns), m))
-        if m != rows.shape[1] or len(reply) != 1 + 8 * m:
-            self._fail(i, request, f"a reply of {len(reply) - 1} bytes, not {rows.shape[1]} floats")
-        rows[i] = np.frombuffer(reply, dtype=np.float64, offset=1)
+            rows = np.empty((len(self._conns), row.shape[0]))
+        m = rows.shape[1]
+        if row.shape[0] != m:
+            self._fail(i, request, f"a reply of {8 * row.shape[0]} bytes, not {m} floats")
+        rows[i] = row
         return rows
 
     def _receive(self, i: int, request: str) -> bytes:

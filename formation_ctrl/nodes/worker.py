@@ -51,6 +51,15 @@ from typing import Any
 import numpy as np
 
 from formation_ctrl.nodes.host import ControllerSpec
+from formation_ctrl.nodes.shared import (
+    GEN,
+    ON_SOCKET,
+    TOKEN,
+    Layout,
+    SharedBlock,
+    futex_wait,
+    futex_wake,
+)
 
 EXIT_PARENT_GONE = 75
 """Exit code of a worker whose parent process died."""
@@ -205,15 +214,90 @@ def _answer(controller: Any, kind: bytes, request: bytes) -> Any:
     raise ValueError(f"unknown request {kind!r}")
 
 
+def _serve_message(wire: Wire, controller: Any, progress: Any, index: int) -> bytes:
+    """Receive one request on the socket and answer it (a deferred call is answered only
+    on failure); its kind, ``CLOSE`` once told to close or the socket is gone."""
+    try:
+        request = wire.recv()
+    except (EOFError, OSError):
+        return CLOSE
+    kind = request[:1]
+    if kind == CLOSE:
+        return CLOSE
+    if kind == DEFERRED:
+        progress[index] = IN_DEFERRED
+    try:
+        value = _answer(controller, kind, request)
+    except Exception as exc:  # reported to the parent, which raises it with the robot's name
+        wire.send(error_reply(exc))
+        return kind
+    if kind == DEFERRED:
+        progress[index] = IN_MAIN
+    else:
+        wire.send(value_reply(value))
+    return kind
+
+
+def _serve_shared(
+    wire: Wire, controller: Any, block: SharedBlock, index: int, progress: Any, gen: int
+) -> None:
+    """Answer the requests of the shared block (:mod:`formation_ctrl.nodes.shared`) until
+    told to close: a request in the block gets its reply row there, or on the socket (an
+    error, a reply that is not a float64 vector that fits); a request on the socket is
+    read from there (after the deferred call it may carry). ``gen``: the generation
+    before this worker said it was ready."""
+    n, width = block.layout.n, block.layout.reply
+    while True:
+        while int(block.control[GEN]) == gen:
+            futex_wait(block.gen_address, gen, None)
+        gen = int(block.control[GEN])
+        method = block.method_name()
+        if method is None:  # on the socket: a deferred call, then its request, or one request
+            kind = _serve_message(wire, controller, progress, index)
+            if kind == DEFERRED:
+                kind = _serve_message(wire, controller, progress, index)
+            if kind == CLOSE:
+                return
+            continue
+        status = 0
+        try:
+            a, b = block.bounds[index], block.bounds[index + 1]
+            value = getattr(controller, method)(block.request[a:b].copy())
+        except Exception as exc:
+            wire.send(error_reply(exc))
+            status = ON_SOCKET
+        else:
+            if is_float_vector(value) and value.shape[0] <= width:
+                block.reply[index, : value.shape[0]] = value
+                block.lengths[index] = value.shape[0]
+            else:
+                wire.send(value_reply(value))
+                status = ON_SOCKET
+        block.status[index] = status
+        block.done[index] = gen
+        block.control[TOKEN] = (gen * n + index + 1) % 2**31
+        futex_wake(block.token_address)
+
+
 def serve(
-    sock: socket.socket, spec: ControllerSpec, progress: Any, index: int, imports: list[str]
+    sock: socket.socket,
+    spec: ControllerSpec,
+    progress: Any,
+    index: int,
+    imports: list[str],
+    layout: Layout | None = None,
 ) -> None:
     """Import ``imports`` (a no-op for what the fork server imported already), build the
-    controller from ``spec``, then answer requests on ``sock`` until told to close;
-    ``progress[index]`` is this worker's progress counter (module docstring)."""
+    controller from ``spec``, then answer requests until told to close: on ``sock``, or
+    with a ``layout``, through the shared block whose descriptor is the first message on
+    ``sock``; ``progress[index]`` is this worker's progress counter (module docstring)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGHUP, signal.SIG_IGN)  # the host ends the run (runner.run)
     _exit_with_parent()
+    block = None
+    if layout is not None:
+        _, fds, _, _ = socket.recv_fds(sock, 1, 1)
+        block = SharedBlock.attach(fds[0], layout)
     wire = Wire(sock)
     try:
         for module in imports:
@@ -222,23 +306,11 @@ def serve(
     except Exception as exc:
         wire.send(error_reply(exc))
         return
+    if block is not None:
+        gen = int(block.control[GEN])  # read before ready: the host's first wake bumps it
+        wire.send(OK + dumps(None))
+        _serve_shared(wire, controller, block, index, progress, gen)
+        return
     wire.send(OK + dumps(None))
-    while True:
-        try:
-            request = wire.recv()
-        except (EOFError, OSError):
-            return
-        kind = request[:1]
-        if kind == CLOSE:
-            return
-        if kind == DEFERRED:
-            progress[index] = IN_DEFERRED
-        try:
-            value = _answer(controller, kind, request)
-        except Exception as exc:  # reported to the parent, which raises it with the robot's name
-            wire.send(error_reply(exc))
-            continue
-        if kind == DEFERRED:
-            progress[index] = IN_MAIN
-        else:
-            wire.send(value_reply(value))
+    while _serve_message(wire, controller, progress, index) != CLOSE:
+        pass
