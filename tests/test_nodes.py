@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -18,6 +19,9 @@ import pytest
 
 from formation_ctrl.nodes import ControllerProcessError, ControllerSpec, InProcessHost
 from formation_ctrl.nodes import ProcessHost as _ProcessHost
+from formation_ctrl.nodes.processes import TRANSPORTS
+from formation_ctrl.nodes.shared import Layout
+from formation_ctrl.nodes.shared import available as shared_available
 from formation_ctrl.sensing import Channel, SensingOptions, neighbours, select
 
 # --- a small controller with the two-stage shape of control/robot.py ------------------------
@@ -418,16 +422,19 @@ def test_close_is_idempotent_and_joins_the_workers():
     assert all_gone(pids, within=1.0)
 
 
-def test_workers_exit_when_the_parent_is_killed(tmp_path):
+@pytest.mark.parametrize("busy", [True, False])
+def test_workers_exit_when_the_parent_is_killed(tmp_path, busy):
+    """Busy in their controller, or idle between two requests (waiting on the shared
+    block's futex, or on the socket)."""
     script = textwrap.dedent(
-        """
+        f"""
         import threading, time
         from formation_ctrl.nodes import ControllerSpec, ProcessHost
         if __name__ == "__main__":
             host = ProcessHost([ControllerSpec(threading.Event)] * 3, timeout=60.0)
             print(*host.pids, flush=True)
-            # every worker busy in Event.wait() when the parent dies
-            threading.Thread(target=host.call, args=("wait", [()] * 3), daemon=True).start()
+            if {busy}:  # every worker busy in Event.wait() when the parent dies
+                threading.Thread(target=host.call, args=("wait", [()] * 3), daemon=True).start()
             time.sleep(60)
         """
     )
@@ -446,3 +453,133 @@ def test_workers_exit_when_the_parent_is_killed(tmp_path):
         parent.kill()
         parent.wait()
         parent.stdout.close()
+
+
+# --- the shared transport (nodes/shared.py) -----------------------------------------------
+
+shared_only = pytest.mark.skipif(
+    not shared_available(), reason="the shared transport runs on Linux x86-64 only"
+)
+
+
+class RowController:
+    """``scale`` as VectorController's; ``wide`` a reply longer than the block's row;
+    ``misbehave``: (call number, action) for ``scale``: raise, hang, exit or big (a reply
+    longer than the others)."""
+
+    def __init__(self, gain: float, misbehave: tuple[int, str] | None = None) -> None:
+        self.gain, self.misbehave, self.calls = gain, misbehave, 0
+
+    def scale(self, v: np.ndarray) -> np.ndarray:
+        if self.misbehave is not None and self.misbehave[0] == self.calls:
+            action = self.misbehave[1]
+            if action == "raise":
+                raise ZeroDivisionError("row controller divides by zero")
+            if action == "hang":
+                time.sleep(60.0)
+            if action == "exit":
+                os._exit(3)
+            if action == "big":
+                return np.zeros(v.size + 1)
+        self.calls += 1
+        return v * self.gain + self.calls
+
+    def wide(self, v: np.ndarray) -> np.ndarray:
+        return np.repeat(v * self.gain, 100)
+
+
+def memfd_links(pid: int | str = "self") -> list[str]:
+    """The shared blocks process ``pid`` holds: open descriptors and mappings."""
+    fds = []
+    for fd in Path(f"/proc/{pid}/fd").iterdir():
+        try:
+            fds.append(os.readlink(fd))
+        except FileNotFoundError:
+            continue
+    maps = Path(f"/proc/{pid}/maps").read_text().splitlines()
+    return [x for x in fds + maps if "formation_ctrl-nodes" in x]
+
+
+@shared_only
+def test_the_shared_transport_gives_what_the_socket_and_the_in_process_hosts_give():
+    """Rounds of call_vectors with changing slices, a request larger than the block (it
+    goes by socket) and replies wider than a row of the block (they come by socket),
+    between pickled calls: the same arrays from every host."""
+    gains = (2.0, -0.5, 3.0, 0.25)
+    rng = np.random.default_rng(3)
+    big = Layout.for_team(len(gains)).request + 4
+    plan = []
+    for size in (8, 0, 12, big, 20):  # four equal slices: replies of one common length
+        plan.append(("scale", rng.normal(size=size), np.linspace(0, size, 5).astype(np.intp)))
+    plan.append(("wide", rng.normal(size=8), np.array([0, 2, 4, 6, 8])))
+    results = []
+    for host in (
+        InProcessHost([ControllerSpec(RowController, (g,)) for g in gains]),
+        ProcessHost([ControllerSpec(RowController, (g,)) for g in gains], transport="socket"),
+        ProcessHost([ControllerSpec(RowController, (g,)) for g in gains], transport="shared"),
+    ):
+        with host:
+            got = [host.call_vectors(m, flat.copy(), b) for m, flat, b in plan]
+            got.append(host.attribute("calls"))
+        results.append(got)
+    assert_same(results[0], results[1])
+    assert_same(results[0], results[2])
+
+
+@shared_only
+@pytest.mark.parametrize(("action", "reason"), [
+    ("raise", r"controller raised ZeroDivisionError: row controller divides by zero"),
+    ("hang", r"no reply within 0.5 s \(hung\)"),
+    ("exit", r"worker process died \(exit code 3\)"),
+    ("big", r"a reply of 48 bytes, not 5 floats"),
+])  # fmt: skip
+def test_a_failure_in_a_shared_round_names_the_robot_and_releases_everything(action, reason):
+    rows = [ControllerSpec(RowController, (1.0, (2, action) if i == 2 else None)) for i in range(4)]
+    host = ProcessHost(rows, transport="shared", timeout=0.5)
+    pids = host.pids
+    flat, bounds = np.arange(20.0), np.arange(0, 21, 5)
+    assert all(memfd_links(pid) for pid in pids) and memfd_links()
+    for _ in range(2):
+        host.call_vectors("scale", flat, bounds)
+    expected = rf"^robot 2: {reason} \(during scale at tick 0\)$"
+    with pytest.raises(ControllerProcessError, match=expected) as info:
+        host.call_vectors("scale", flat, bounds)
+    if action == "raise":
+        assert "ZeroDivisionError" in info.value.traceback_text
+    assert host.closed and all_gone(pids, within=2.0)
+    assert memfd_links() == []
+
+
+@shared_only
+def test_the_shared_block_has_no_file_name_and_is_released_at_close():
+    with ProcessHost([ControllerSpec(RowController, (1.0,))] * 2, transport="shared") as host:
+        links = memfd_links()
+        assert links and all("/memfd:formation_ctrl-nodes (deleted)" in x for x in links)
+        assert all(memfd_links(pid) for pid in host.pids)
+    assert memfd_links() == []
+
+
+@shared_only
+def test_keyboard_interrupt_during_a_shared_round_stops_every_worker():
+    host = ProcessHost([ControllerSpec(RowController, (1.0, (0, "hang")))] * 2, transport="shared")
+    pids = host.pids
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGALRM, interrupt)
+    signal.setitimer(signal.ITIMER_REAL, 0.3)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            host.call_vectors("scale", np.ones(4), np.array([0, 2, 4]))
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0.0)
+        signal.signal(signal.SIGALRM, previous)
+    assert host.closed and all_gone(pids, within=2.0)
+    assert memfd_links() == []
+
+
+def test_an_unknown_transport_is_refused():
+    expected = re.escape(f"transport 'pigeon': expected one of {TRANSPORTS}")
+    with pytest.raises(ValueError, match=expected):
+        ProcessHost(specs(1), transport="pigeon")
