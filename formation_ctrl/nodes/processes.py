@@ -1,5 +1,8 @@
 """One OS process per robot (``--processes``): each builds its controller and serves the
-lock-step requests of :mod:`formation_ctrl.nodes.host` over its own Unix socket pair.
+lock-step requests of :mod:`formation_ctrl.nodes.host`: over its own Unix socket pair, and
+with the ``shared`` transport (the default on Linux x86-64) the float64 vector rounds of
+:meth:`ProcessHost.call_vectors` — the runner's two requests per tick — through one shared
+block with futex wake-ups (:mod:`formation_ctrl.nodes.shared`).
 
 Requests of one stage go to every worker before any reply is read, so the robots compute
 in parallel; one ``poll`` object watches every worker's socket and exit sentinel. A worker
@@ -17,9 +20,17 @@ it). A lone 1-D float64 array argument or result (the runner's fixed-layout mess
 :mod:`formation_ctrl.runner.robot_node`) travels as raw bytes, without pickling;
 :meth:`ProcessHost.call_vectors` sends each robot its slice of one flat buffer straight
 from that buffer's memory (one ``sendmsg`` of header, kind and slice) and reads the
-replies into one (N, m) array. Shared
-memory would not save more: a worker still needs a wake-up per request, and the system
-calls and scheduling, not the bytes, are the cost.
+replies into one (N, m) array.
+
+The shared transport: the system calls, not the bytes, were the cost (≈ 22 per round on
+this side: a ``sendmsg`` and a ``recv`` per worker and the polls). Through the block a
+round is one ``FUTEX_WAKE`` for every worker and a few ``FUTEX_WAIT`` until the last
+reply; each worker waits and wakes once. Every other request (pickled calls, attributes,
+the deferred advance, ``close``) still goes by socket, the workers told so through the
+block; so does a round whose arguments exceed the block and a reply that is an error or
+does not fit its row. While waiting, the workers' exit sentinels are looked at every
+``_DEATH_CHECK`` seconds: a death is reported within that, a hang at the timeout, an error
+with the controller's traceback, as on the socket.
 
 Start method: ``forkserver`` on POSIX, ``spawn`` elsewhere. ``fork`` would copy a parent
 that by then runs threads (MuJoCo, Rerun's recording stream, BLAS), and a child forked
