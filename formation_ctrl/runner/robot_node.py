@@ -70,21 +70,49 @@ def unpack_reference(a: np.ndarray) -> ReferenceSample:
     )
 
 
+def _first(index: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per robot the number of senders (entries >= 0) of a padded ``index`` (N, K), and
+    the (N, K) mask of its first that many slots (the senders come first)."""
+    counts = np.count_nonzero(index >= 0, axis=1)
+    return counts, np.arange(index.shape[1]) < counts[:, None]
+
+
+def _scatter(flat: np.ndarray, at: np.ndarray, widths: np.ndarray, values: np.ndarray) -> None:
+    """Write robot i's ``widths[i]`` consecutive ``values`` (all robots back to back) into
+    ``flat`` from ``at[i]`` on."""
+    total = int(widths.sum())
+    if total == 0:
+        return
+    begin = np.cumsum(widths) - widths
+    flat[np.repeat(at - begin, widths) + np.arange(total)] = values
+
+
 def pack_observations(obs: TeamObservation) -> tuple[np.ndarray, np.ndarray]:
-    """Every robot's ``OBS`` back to back and the bounds of each in the flat buffer."""
+    """Every robot's ``OBS`` back to back and the bounds of each in the flat buffer (one
+    vectorised gather for the team, not a loop over robots)."""
     nb, ob = obs.neighbours, obs.obstacles
+    n = obs.pose.shape[0]
+    c, taken = _first(nb.index)
+    rows = np.concatenate([nb.index[..., None], nb.pose, nb.vel, nb.offset], axis=2)[taken]
+    if ob is None:
+        o, sensed = np.zeros(n, dtype=np.intp), np.zeros((0, OBSTACLE_WIDTH))
+    else:
+        o, kept = _first(ob.index)
+        sensed = np.concatenate([ob.index[..., None], ob.point, ob.distance[..., None]], axis=2)
+        sensed = sensed[kept]
+    lengths = _HEAD + 2 + STATE_WIDTH * c + OBSTACLE_WIDTH * o
+    bounds = _bounds(lengths)
+    flat = np.empty(int(bounds[-1]))
+    start = bounds[:-1]
     head = np.concatenate([[obs.t], pack_reference(obs.ref)])
-    parts, lengths = [], []
-    for i in range(obs.pose.shape[0]):
-        c = int(np.count_nonzero(nb.index[i] >= 0))
-        rows = np.column_stack([nb.index[i, :c], nb.pose[i, :c], nb.vel[i, :c], nb.offset[i, :c]])
-        o = 0 if ob is None else int(np.count_nonzero(ob.index[i] >= 0))
-        sensed = np.zeros((0, OBSTACLE_WIDTH))
-        if ob is not None:
-            sensed = np.column_stack([ob.index[i, :o], ob.point[i, :o], ob.distance[i, :o]])
-        parts += [head, obs.pose[i], obs.vel[i], [c], rows.ravel(), [o], sensed.ravel()]
-        lengths.append(_HEAD + 2 + STATE_WIDTH * c + OBSTACLE_WIDTH * o)
-    return np.concatenate(parts).astype(float), _bounds(lengths)
+    fixed = np.column_stack([np.broadcast_to(head, (n, head.shape[0])), obs.pose, obs.vel])
+    flat[start[:, None] + np.arange(_HEAD)] = fixed
+    flat[start + _HEAD] = c
+    _scatter(flat, start + _HEAD + 1, STATE_WIDTH * c, rows.ravel())
+    after = start + _HEAD + 1 + STATE_WIDTH * c
+    flat[after] = o
+    _scatter(flat, after + 1, OBSTACLE_WIDTH * o, sensed.ravel())
+    return flat, bounds
 
 
 def unpack_observation(a: np.ndarray) -> Observation:
@@ -110,17 +138,20 @@ def unpack_observation(a: np.ndarray) -> Observation:
 
 
 def pack_messages(messages: TeamMessages | None, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """Every robot's ``MSG`` back to back and their bounds."""
+    """Every robot's ``MSG`` back to back and their bounds (vectorised as
+    :func:`pack_observations`)."""
     if messages is None:
         return np.full(n, -1.0), _bounds([1] * n)
     m = messages.data.shape[2]
-    parts, lengths = [], []
-    for i in range(n):
-        c = int(np.count_nonzero(messages.index[i] >= 0))
-        rows = np.column_stack([messages.index[i, :c], messages.data[i, :c]])
-        parts += [[c, m], rows.ravel()]
-        lengths.append(2 + (1 + m) * c)
-    return np.concatenate(parts).astype(float), _bounds(lengths)
+    c, taken = _first(messages.index)
+    rows = np.concatenate([messages.index[..., None], messages.data], axis=2)[taken]
+    bounds = _bounds(2 + (1 + m) * c)
+    flat = np.empty(int(bounds[-1]))
+    start = bounds[:-1]
+    flat[start] = c
+    flat[start + 1] = m
+    _scatter(flat, start + 2, (1 + m) * c, rows.ravel())
+    return flat, bounds
 
 
 def unpack_messages(a: np.ndarray) -> Messages | None:

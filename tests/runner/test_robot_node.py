@@ -9,7 +9,12 @@ import pytest
 from control_snapshots import random_snapshot
 
 from formation_ctrl.controllers import RobotInfo
-from formation_ctrl.controllers.base import TeamMessages, TeamNeighbours, TeamObservation
+from formation_ctrl.controllers.base import (
+    TeamMessages,
+    TeamNeighbours,
+    TeamObservation,
+    TeamObstacles,
+)
 from formation_ctrl.controllers.do2008 import Do2008
 from formation_ctrl.controllers.exchange import robot_messages, robot_observations, route
 from formation_ctrl.controllers.registry import ControllerRef
@@ -115,3 +120,35 @@ def test_route_gives_each_slot_its_senders_broadcast_and_refuses_unknown_senders
     np.testing.assert_array_equal(route(index, sent).data, expected)
     with pytest.raises(IndexError, match="sender without a broadcast"):
         route(np.array([[5, -1]]), sent)
+
+
+def test_packed_observations_carry_each_robots_obstacles_and_lone_robots_too():
+    """The team's gather (one vectorised pack): robot 1 hears nobody and senses two
+    obstacles, robot 2 hears two robots and senses none; each robot's vector unpacks to
+    its own rows, and the lengths are the layout's."""
+    snap, obs = _team(n=3)
+    index = np.array([[1, -1], [-1, -1], [0, 1]])
+    pad = np.arange(3 * 2 * 3, dtype=float).reshape(3, 2, 3)
+    nb = TeamNeighbours(index=index, pose=pad, vel=pad[..., :2] + 0.5, offset=-pad[..., 1:])
+    ob = TeamObstacles(
+        index=np.array([[4, -1], [2, 7], [-1, -1]]),
+        point=np.arange(12.0).reshape(3, 2, 2) / 7.0,
+        distance=np.array([[0.3, 0.0], [0.1, 0.2], [0.0, 0.0]]),
+    )
+    obs = TeamObservation(1.5, snap.pose, snap.vel, snap.ref, nb, ob)
+    flat, bounds = pack_observations(obs)
+    np.testing.assert_array_equal(np.diff(bounds), [18 + 2 + 8 + 4, 20 + 8, 20 + 16])
+    for i, want in enumerate(robot_observations(obs)):
+        got = unpack_observation(flat[bounds[i] : bounds[i + 1]])
+        _same_observation(got, want)
+        for name in ("index", "point", "distance"):
+            np.testing.assert_array_equal(
+                getattr(got.obstacles, name), getattr(want.obstacles, name)
+            )
+    msgs = TeamMessages(index=index, data=np.arange(12.0).reshape(3, 2, 2))
+    mflat, mbounds = pack_messages(msgs, 3)
+    np.testing.assert_array_equal(np.diff(mbounds), [2 + 3, 2, 2 + 6])
+    for i, want in enumerate(robot_messages(msgs)):
+        got = unpack_messages(mflat[mbounds[i] : mbounds[i + 1]])
+        np.testing.assert_array_equal(got.index, want.index)
+        np.testing.assert_array_equal(got.data, want.data)
