@@ -361,20 +361,25 @@ def test_hung_worker_times_out_within_the_timeout_plus_one_second():
     assert all_gone(pids, within=1.0)
 
 
-def test_keyboard_interrupt_during_a_request_stops_every_worker():
-    host = ProcessHost(specs(3, {2: ("stage_one", 0, "hang")}))
+def interrupted(call, after: float = 0.3) -> None:
+    """``call()`` with a KeyboardInterrupt raised in it ``after`` seconds (as Ctrl+C)."""
 
     def interrupt(signum, frame):
         raise KeyboardInterrupt
 
     previous = signal.signal(signal.SIGALRM, interrupt)
-    signal.setitimer(signal.ITIMER_REAL, 0.3)
+    signal.setitimer(signal.ITIMER_REAL, after)
     try:
         with pytest.raises(KeyboardInterrupt):
-            run_ticks(host, 3, ticks=1)
+            call()
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0.0)
         signal.signal(signal.SIGALRM, previous)
+
+
+def test_keyboard_interrupt_during_a_request_stops_every_worker():
+    host = ProcessHost(specs(3, {2: ("stage_one", 0, "hang")}))
+    interrupted(lambda: run_ticks(host, 3, ticks=1))
     assert host.closed and all_gone(host_pids := host.pids, within=1.0) and host_pids == []
 
 
@@ -563,18 +568,7 @@ def test_the_shared_block_has_no_file_name_and_is_released_at_close():
 def test_keyboard_interrupt_during_a_shared_round_stops_every_worker():
     host = ProcessHost([ControllerSpec(RowController, (1.0, (0, "hang")))] * 2, transport="shared")
     pids = host.pids
-
-    def interrupt(signum, frame):
-        raise KeyboardInterrupt
-
-    previous = signal.signal(signal.SIGALRM, interrupt)
-    signal.setitimer(signal.ITIMER_REAL, 0.3)
-    try:
-        with pytest.raises(KeyboardInterrupt):
-            host.call_vectors("scale", np.ones(4), np.array([0, 2, 4]))
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0.0)
-        signal.signal(signal.SIGALRM, previous)
+    interrupted(lambda: host.call_vectors("scale", np.ones(4), np.array([0, 2, 4])))
     assert host.closed and all_gone(pids, within=2.0)
     assert memfd_links() == []
 
