@@ -251,7 +251,10 @@ class ProcessHost(LockStepHost):
             finally:
                 child_end.close()
             if block is not None:  # the worker's first message: the block's descriptor
-                socket.send_fds(parent_end, [b"b"], [block.fd])
+                try:
+                    socket.send_fds(parent_end, [b"b"], [block.fd])
+                except OSError:
+                    raise ControllerProcessError(name, "start", 0, self._death(i)) from None
             for fd, is_sentinel in ((parent_end.fileno(), False), (process.sentinel, True)):
                 self._poller.register(fd, select.POLLIN)
                 self._fds[fd] = (is_sentinel, i)

@@ -64,9 +64,18 @@ def available() -> bool:
 _libc = ctypes.CDLL(None, use_errno=True) if available() else None
 
 
+def _futex(address: int, op: int, value: int, timeout: object) -> None:
+    """``syscall(SYS_futex, address, op, value, timeout, NULL, 0)``, every integer passed
+    as a C long (``syscall`` is variadic: its arguments are read as longs); ``timeout``:
+    a pointer to a timespec, or None."""
+    long = ctypes.c_long
+    _libc.syscall(long(_SYS_FUTEX), ctypes.c_void_p(address), long(op), long(value), timeout,
+                  None, long(0))  # fmt: skip
+
+
 def futex_wake(address: int) -> None:
     """Wake every process waiting on the int32 at ``address``."""
-    _libc.syscall(_SYS_FUTEX, ctypes.c_void_p(address), _FUTEX_WAKE, _WAKE_ALL, None, None, 0)
+    _futex(address, _FUTEX_WAKE, _WAKE_ALL, None)
 
 
 def futex_wait(address: int, expected: int, timeout: float | None) -> None:
@@ -77,7 +86,7 @@ def futex_wait(address: int, expected: int, timeout: float | None) -> None:
     if timeout is not None:
         whole = int(timeout)
         spec = ctypes.byref(_Timespec(whole, int((timeout - whole) * 1e9)))
-    _libc.syscall(_SYS_FUTEX, ctypes.c_void_p(address), _FUTEX_WAIT, expected, spec, None, 0)
+    _futex(address, _FUTEX_WAIT, expected, spec)
 
 
 @dataclass(frozen=True)
