@@ -28,8 +28,8 @@ class ContinuousResult:
 
     ``t`` (T,) [s]; ``pose`` (T, N, 3); ``vel`` (T, N, 2); ``theta_hat`` (T, N, 8);
     ``tau`` (T, N, 2) [N m]; ``position_error`` (T, N) ``|q_i - q_id|`` [m];
-    ``heading_error`` (T, N) ``phi_i - phi_od`` wrapped to (-pi, pi] [rad]; ``phi_e`` (T, N)
-    ``phi_ie`` (not wrapped); ``phi_II`` (T,) eq. (44) and ``phi_II_rate`` (T,) eq. (48)
+    ``heading_error`` (T, N) ``phi_i - phi_od`` wrapped to (-pi, pi] [rad]; ``phi_ie`` (T, N)
+    eq. (15) (not wrapped); ``phi_II`` (T,) eq. (44) and ``phi_II_rate`` (T,) eq. (48)
     with the plant's true parameters; ``phi_II_rate_integral`` (T,) the integral of (48)
     from 0, integrated by the solver alongside the state (so ``phi_II - phi_II[0]`` must
     equal it to the integration error); ``min_distance`` (T,) the smallest ``|q_ij|`` [m];
@@ -44,7 +44,7 @@ class ContinuousResult:
     tau: np.ndarray
     position_error: np.ndarray
     heading_error: np.ndarray
-    phi_e: np.ndarray
+    phi_ie: np.ndarray
     phi_II: np.ndarray
     phi_II_rate: np.ndarray
     phi_II_rate_integral: np.ndarray
@@ -132,7 +132,7 @@ def _diagnose(
     T, n = run.state.shape[0], run.state.shape[1]
     theta_hat = run.aux[:, :-1].reshape(T, n, 8)
     tau = np.empty((T, n, 2))
-    pos_err, head_err, phi_e = np.empty((T, n)), np.empty((T, n)), np.empty((T, n))
+    pos_err, head_err, phi_ie = np.empty((T, n)), np.empty((T, n)), np.empty((T, n))
     lyap, rate, dmin, gap = np.empty(T), np.empty(T), np.empty(T), np.empty(T)
     gains = law.gains
     a = np.broadcast_to(gains.a_ij, (n, n))
@@ -143,7 +143,7 @@ def _diagnose(
         tau[k] = out.tau
         pos_err[k] = np.linalg.norm(pose[:, :2] - (ref.q_od + offsets), axis=1)
         head_err[k] = np.angle(np.exp(1j * (pose[:, 2] - ref.phi_od)))
-        phi_e[k] = out.phi_e
+        phi_ie[k] = out.phi_ie
         lyap[k] = phi_II(
             pose, vel, theta_hat[k], offsets, ref, out, gains, params.Theta, params.M_bar
         )
@@ -159,7 +159,7 @@ def _diagnose(
         tau=tau,
         position_error=pos_err,
         heading_error=head_err,
-        phi_e=phi_e,
+        phi_ie=phi_ie,
         phi_II=lyap,
         phi_II_rate=rate,
         phi_II_rate_integral=run.aux[:, -1],

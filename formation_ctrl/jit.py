@@ -27,8 +27,8 @@ def jit_typed(signature: str):
     return numba.njit(signature, cache=True, error_model="numpy")
 
 LAW_MODULES = (
-    "formation_ctrl.control.kernel",
-    "formation_ctrl.control.kernel_math",
+    "formation_ctrl.control.compiled.scalar",
+    "formation_ctrl.control.compiled.stages",
 )
 """The modules of the paper's law's compiled stages (do2008 ``backend: compiled``)."""
 

@@ -153,7 +153,7 @@ def reference_law(
                 a_phi_dot=cross(u, ud) / usq,
                 a_v_dot=float(u @ ud) / a_v,
                 g=g,
-                phi_e=phi[i] - a_phi,
+                phi_ie=phi[i] - a_phi,
             )
         )
     nu = [hd[i] * S1[i]["a_v"] for i in range(N)]
@@ -172,7 +172,7 @@ def reference_law(
             "alpha_w",
             "alpha_v_dot",
             "alpha_w_dot",
-            "phi_e",
+            "phi_ie",
             "sigma",
             "D_nu_alpha_phi",
         )
@@ -186,7 +186,7 @@ def reference_law(
             d["usq"],
             d["a_v"],
             d["a_v_dot"],
-            d["phi_e"],
+            d["phi_ie"],
         )
         W = D_Omega(i, nu)
         U = -k0 * (2 * uod * uod1 * d["Ps"] + uod**2 * d["Ps1"] * W) + qod2
@@ -243,7 +243,7 @@ def reference_law(
             _, b1, b2, _ = bet[i, j]
             qij = q[i] - q[j]
             Mij = b1 * np.eye(2) + b2 * np.outer(qij, qij)
-            sig = sig - (pe * d["g"] - S1[j]["phi_e"] * S1[j]["g"]) @ Mij
+            sig = sig - (pe * d["g"] - S1[j]["phi_ie"] * S1[j]["g"]) @ Mij
         varpi = np.array([v[i] - a_v, w[i] - a_w])
         inner = -L[i] @ varpi - Phi @ theta_hat[i] - np.array([float(sig @ hd[i]), pe])
         Bw = np.array([[1, b[i]], [1, -b[i]]]) / r[i]
@@ -256,7 +256,7 @@ def reference_law(
             ("alpha_w", a_w),
             ("alpha_v_dot", a_vd),
             ("alpha_w_dot", a_wd),
-            ("phi_e", pe),
+            ("phi_ie", pe),
             ("sigma", sig),
             ("D_nu_alpha_phi", Anu),
         ):

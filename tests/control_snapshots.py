@@ -106,7 +106,7 @@ LAW_OUTPUTS = (
     "alpha_w",
     "alpha_v_dot",
     "alpha_w_dot",
-    "phi_e",
+    "phi_ie",
     "sigma",
 )
 """The outputs of the law that both of its faces (team, per robot) and the independent

@@ -13,7 +13,7 @@ import pytest
 from control_snapshots import random_snapshot
 from scipy.integrate import solve_ivp
 
-from formation_ctrl.control.trig import _closed, _series, heading_trig
+from formation_ctrl.control.trig import heading_trig, heading_trig_closed, heading_trig_series
 from formation_ctrl.controllers.do2008 import team_control
 from formation_ctrl.params import PAPER_ROBOT
 from formation_ctrl.plants.ideal import vector_field
@@ -80,7 +80,7 @@ def test_rates_along_ideal_plant_trajectories(seed):
     snap = random_snapshot(500 + seed, n=5, margin=0.1)
     out0 = _eval(snap, np.concatenate([snap.pose, snap.vel], axis=1), snap.t)
     assert out0.neighbours.any()
-    assert np.min(np.abs(out0.phi_e)) < 1e-8 and np.max(np.abs(out0.phi_e)) > 6.0
+    assert np.min(np.abs(out0.phi_ie)) < 1e-8 and np.max(np.abs(out0.phi_ie)) > 6.0
     states = _trajectory(snap, (-2 * H, -H, H, 2 * H))
     outs = {d: _eval(snap, s, snap.t + d) for d, s in states.items()}
     for name in ("alpha_v", "alpha_phi", "alpha_w"):
@@ -146,5 +146,5 @@ def test_heading_trig_against_definitions_and_its_own_derivatives():
     assert c0[0] == 0.0 and s10[0] == 0.0 and c0[2] == pytest.approx(5e-13, rel=1e-12)
     # the series and closed forms agree where they meet
     at = np.array([-0.5, -0.3, 0.3, 0.5])
-    for a, b in zip(_series(at), _closed(at), strict=True):
+    for a, b in zip(heading_trig_series(at), heading_trig_closed(at), strict=True):
         np.testing.assert_allclose(a, b, rtol=1e-14, atol=1e-16)

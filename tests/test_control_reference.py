@@ -57,8 +57,8 @@ def test_band_pairs_and_heading_extremes_are_covered():
         snap = random_snapshot(seed)
         out = team_control(*snap.args())
         in_band += int(out.neighbours.sum())
-        tiny += int(np.sum(np.abs(out.phi_e) < 1e-8))
-        large += int(np.sum(np.abs(out.phi_e) > 6.0))
+        tiny += int(np.sum(np.abs(out.phi_ie) < 1e-8))
+        large += int(np.sum(np.abs(out.phi_ie) > 6.0))
     assert in_band > 100 and tiny >= 40 and large >= 20
 
 

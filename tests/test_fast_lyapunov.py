@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from formation_ctrl.control import Gains, RobotDims
 from formation_ctrl.control.bump import PolynomialBump
-from formation_ctrl.control.kernel_math import beta_poly, beta_sum_poly, quadratic_sum
+from formation_ctrl.control.compiled.scalar import beta_poly, beta_sum_poly, quadratic_sum
 from formation_ctrl.control.lyapunov import (
     Gamma_inverse,
     beta_all_pairs,
@@ -63,7 +63,7 @@ def _phi_II_all_pairs(pose, theta_hat, offsets, ref, out, gains, Theta, M_bar) -
     return float(
         0.5 * np.sum(e * e)
         + 0.5 * np.sum(beta_all_pairs(pose[:, :2], gains))
-        + 0.5 * np.sum(out.phi_e**2)
+        + 0.5 * np.sum(out.phi_ie**2)
         + 0.5 * np.einsum("ni,ij,nj->", varpi, M_bar, varpi)
         + 0.5 * np.einsum("ni,ij,nj->", Theta_tilde, Gamma_inv, Theta_tilde)
     )
@@ -174,7 +174,7 @@ def test_a_pair_exactly_at_b_ij_is_outside(n: int) -> None:
     st.lists(st.floats(-0.2, 1.2), min_size=1, max_size=30),
 )
 def test_compiled_beta_is_the_numpy_beta(p: int, a: float, width: float, ts) -> None:
-    """kernel_math.beta_poly = potential.beta_derivs' beta with the polynomial bump, to
+    """compiled.scalar.beta_poly = potential.beta_derivs' beta with the polynomial bump, to
     1e-13 relative inside (A, B) (pow vs repeated products), and exactly at the ends:
     0 for s >= B, +inf for s <= A; beta_sum_poly is their sum over the given pairs."""
     bump = PolynomialBump(p)
@@ -182,7 +182,7 @@ def test_compiled_beta_is_the_numpy_beta(p: int, a: float, width: float, ts) -> 
     s = A + np.asarray(ts) * (B - A)
     s = np.concatenate([s, [A, B, np.nextafter(A, B), np.nextafter(B, A)]])
     expected = beta_derivs(s, A, B, bump)[0]
-    got = np.array([beta_poly(x, A, B, bump.p, bump._K, bump._binom) for x in s])
+    got = np.array([beta_poly(x, A, B, bump.p, bump.K, bump.binom) for x in s])
     np.testing.assert_array_equal(got[s <= A], np.inf)
     np.testing.assert_array_equal(got[s >= B], 0.0)
     inside = (s > A) & (s < B)
@@ -193,7 +193,7 @@ def test_compiled_beta_is_the_numpy_beta(p: int, a: float, width: float, ts) -> 
     q[1::2, 0] = d
     i, j = np.arange(0, 2 * d.size, 2), np.arange(1, 2 * d.size, 2)
     ai, bi = np.full(d.size, a), np.full(d.size, a + width)
-    total = beta_sum_poly(q, i, j, ai, bi, bump.p, bump._K, bump._binom)
+    total = beta_sum_poly(q, i, j, ai, bi, bump.p, bump.K, bump.binom)
     s_q = 0.5 * ((q[i, 0] - q[j, 0]) ** 2)
     assert total == pytest.approx(float(np.sum(beta_derivs(s_q, A, B, bump)[0])), rel=1e-12)
 
@@ -201,7 +201,7 @@ def test_compiled_beta_is_the_numpy_beta(p: int, a: float, width: float, ts) -> 
 @settings(max_examples=30, deadline=None)
 @given(st.integers(0, 2**31 - 1), st.integers(1, 50), st.sampled_from([2, 8]))
 def test_compiled_quadratic_sum_is_einsum(seed: int, n: int, m: int) -> None:
-    """kernel_math.quadratic_sum = einsum("ni,nij,nj->") to 1e-13 relative, on (N, m, m)
+    """compiled.scalar.quadratic_sum = einsum("ni,nij,nj->") to 1e-13 relative, on (N, m, m)
     matrices and on a shared one broadcast to (N, m, m) (a stride-0 view)."""
     rng = np.random.default_rng(seed)
     x = rng.normal(size=(n, m))

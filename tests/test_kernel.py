@@ -1,10 +1,11 @@
-"""The team law on padded neighbours (TeamLaw(..., padded=)) and the compiled kernel."""
+"""The team law on padded neighbours (TeamLaw(..., padded=)) and the compiled stages."""
 
 from __future__ import annotations
 
 import dataclasses
 from pathlib import Path
 
+import numba
 import numpy as np
 import pytest
 import yaml
@@ -12,13 +13,20 @@ from control_snapshots import LAW_OUTPUTS, random_snapshot
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from formation_ctrl.control import kernel
 from formation_ctrl.control.bump import PolynomialBump
-from formation_ctrl.control.kernel_math import PSI_ARCTAN, PSI_TANH, beta_derivs_poly, psi_derivs
-from formation_ctrl.control.kernel_math import heading_trig as kernel_heading_trig
-from formation_ctrl.control.neighbours import Neighbours, padded_indices
+from formation_ctrl.control.compiled import workspace
+from formation_ctrl.control.compiled.records import PSI_ARCTAN, PSI_TANH
+from formation_ctrl.control.compiled.scalar import (
+    beta_derivs_poly,
+    heading_trig_scalar,
+    psi_derivs,
+)
+from formation_ctrl.control.compiled.stages import stage_one_rows, stage_two_rows
+from formation_ctrl.control.neighbours import Neighbours, padded_indices, sensing_neighbours
 from formation_ctrl.control.potential import beta_derivs
 from formation_ctrl.control.psi import make_psi
+from formation_ctrl.control.stage_one import PairTerms, StageOne, stage_one
+from formation_ctrl.control.stage_two import StageOneHeard, StageTwo, stage_two
 from formation_ctrl.control.trig import heading_trig
 from formation_ctrl.controllers.do2008 import TeamLaw, TeamOutput, team_control
 from formation_ctrl.errors import ConfigError
@@ -56,7 +64,7 @@ def test_padded_rejects_bad_layouts():
         law(*args, padded=(idx + 4, mask))
 
 
-# --- the compiled kernel against the numpy stages -------------------------------------
+# --- the compiled stages against the numpy stages -------------------------------------
 
 RTOL = 1e-12
 
@@ -66,8 +74,8 @@ def _assert_same_law(want: TeamOutput, got: TeamOutput) -> None:
     their signs), finite entries within RTOL relative to the field's scale in this team.
 
     The scale of a field is its largest finite magnitude (so entries that are 0, or nearly
-    0 by a cancellation, are compared absolutely at that scale); for phi_e = phi - alpha_phi
-    it is also |alpha_phi|, whose last bits (atan2 of the C library vs numpy's) phi_e
+    0 by a cancellation, are compared absolutely at that scale); for phi_ie = phi - alpha_phi
+    it is also |alpha_phi|, whose last bits (atan2 of the C library vs numpy's) phi_ie
     inherits absolutely.
     """
     for f in dataclasses.fields(TeamOutput):
@@ -86,7 +94,7 @@ def _assert_same_law(want: TeamOutput, got: TeamOutput) -> None:
         if not fin.any():
             continue
         scale = np.abs(x[fin]).max()
-        if f.name == "phi_e":
+        if f.name == "phi_ie":
             scale = max(scale, np.abs(want.alpha_phi[np.isfinite(want.alpha_phi)]).max())
         np.testing.assert_allclose(y[fin], x[fin], rtol=RTOL, atol=RTOL * scale, err_msg=f.name)
 
@@ -184,7 +192,7 @@ def test_compiled_equals_numpy_property(seed, n, margin, psi, p, spread):
 
 @pytest.mark.parametrize("p", [1, 2, 3, 4, 6])
 def test_scalar_beta_equals_potential_on_a_grid_with_the_edges(p):
-    """kernel_math.beta_derivs_poly vs potential.beta_derivs: (A, B) and beyond, the ends
+    """compiled.scalar.beta_derivs_poly vs potential.beta_derivs: (A, B) and beyond, the ends
     exactly (0 at and beyond B, the signed infinities at and below A)."""
     bump = PolynomialBump(p)
     A, B = 0.7, 2.3
@@ -193,7 +201,7 @@ def test_scalar_beta_equals_potential_on_a_grid_with_the_edges(p):
         A + np.geomspace(1e-12, 1e-3, 40), B - np.geomspace(1e-12, 1e-3, 40),
     ])  # fmt: skip
     _, b1, b2, b3 = beta_derivs(s, A, B, bump)
-    got = np.array([beta_derivs_poly(x, A, B, p, bump._K, bump._binom) for x in s])
+    got = np.array([beta_derivs_poly(x, A, B, p, bump.K, bump.binom) for x in s])
     for k, want in enumerate((b1, b2, b3)):
         np.testing.assert_array_equal(np.isinf(got[:, k]), np.isinf(want))
         np.testing.assert_array_equal(got[np.isinf(want), k], want[np.isinf(want)])
@@ -212,9 +220,58 @@ def test_scalar_psi_and_trig_equal_numpy():
         got = np.array([psi_derivs(kind, v) for v in x])
         for k, want in enumerate((psi.value(x), psi.d1(x), psi.d2(x))):
             np.testing.assert_allclose(got[:, k], want, rtol=1e-14, atol=1e-300, err_msg=name)
-    got = np.array([kernel_heading_trig(v) for v in x])
+    got = np.array([heading_trig_scalar(v) for v in x])
     for k, want in enumerate(heading_trig(x)):
         np.testing.assert_allclose(got[:, k], want, rtol=1e-13, atol=1e-16)
+
+
+@numba.njit
+def _both_stages(one_constants, two_constants, tick, heard, theta_hat, one, two):
+    """The compiled entries as a compiled caller calls them (records in, records out)."""
+    stage_one_rows(one_constants, tick, one)
+    stage_two_rows(two_constants, tick, heard, theta_hat, one, two)
+
+
+@pytest.mark.parametrize("seed", range(2))
+def test_compiled_entries_called_from_compiled_code_on_the_records(seed):
+    """stage_one_rows / stage_two_rows called from a numba function on a workspace's input
+    records, into fresh output records: the workspace's own outputs, bit for bit; and
+    the outputs of the numpy stages to RTOL."""
+    snap = random_snapshot(60 + seed, n=5)
+    n, g = 5, snap.gains
+    idx, mask = padded_indices(sensing_neighbours(snap.pose[:, :2], g.b_ij))
+    a, b = g.pair_ab(np.arange(n)[:, None], idx)
+    nb = Neighbours(mask=mask, q=snap.pose[idx, :2], phi=snap.pose[idx, 2],
+                    v=snap.vel[idx, 0], w=snap.vel[idx, 1], a=a, b=b)  # fmt: skip
+    r, half_axle = snap.dims.team(n)
+    ws = workspace.Workspace(*mask.shape)
+    s1 = ws.stage_one(snap.pose, snap.vel, snap.offsets, nb, snap.ref, g.k0, g.psi_fn, g.bump_fn)
+    heard = StageOneHeard(alpha_v=np.where(mask, s1.alpha_v[idx], 0.0),
+                          alpha_v_dot=np.where(mask, s1.alpha_v_dot[idx], 0.0),
+                          c=np.where(mask[..., None], s1.c[idx], 0.0))  # fmt: skip
+    gains = (
+        np.array(np.broadcast_to(g.robot_k(np.arange(n)), (n,)), dtype=float),
+        np.array([g.robot_L(i) for i in range(n)]),
+        np.array([g.robot_Gamma(i) for i in range(n)]), r, half_axle,
+    )  # fmt: skip
+    s2 = ws.stage_two(s1, snap.vel, nb, heard, snap.theta_hat, snap.ref, g.k0, *gains)
+    one, two = workspace.empty_stage_one(*mask.shape), workspace.empty_stage_two(n, 8)
+    _both_stages(ws.one_constants, ws.two_constants, ws.tick, ws.heard, ws.theta_hat, one, two)
+    pairs = [
+        *zip(StageOne._fields, s1, one, strict=True),
+        *zip(StageTwo._fields, s2, two, strict=True),
+    ]
+    for name, x, y in pairs:
+        if name == "pairs":
+            for part, xp, yp in zip(PairTerms._fields, x, y, strict=True):
+                np.testing.assert_array_equal(yp, xp, err_msg=part)
+        else:
+            np.testing.assert_array_equal(y, x, err_msg=name)
+    want_one = stage_one(snap.pose, snap.vel, snap.offsets, nb, snap.ref, g.k0, g.psi_fn,
+                         g.bump_fn)  # fmt: skip
+    want_two = stage_two(want_one, snap.vel, nb, heard, snap.theta_hat, snap.ref, g.k0, *gains)
+    for name, x, y in zip(StageTwo._fields, want_two, two, strict=True):
+        np.testing.assert_allclose(y, x, rtol=RTOL, atol=RTOL * np.abs(x).max(), err_msg=name)
 
 
 # --- choosing the backend ----------------------------------------------------------------
@@ -231,7 +288,7 @@ def test_backend_choice_is_visible_and_the_smooth_bump_stays_on_numpy():
     with pytest.raises(ConfigError, match="valid backends: compiled, numpy"):
         TeamLaw(snap.gains, snap.dims, 3, backend="numba")
     with pytest.raises(ConfigError, match="polynomial"):
-        kernel.stage_one(snap.pose, snap.vel, snap.offsets, Neighbours(
+        workspace.stage_one(snap.pose, snap.vel, snap.offsets, Neighbours(
             mask=np.zeros((3, 0), bool), q=np.zeros((3, 0, 2)), phi=np.zeros((3, 0)),
             v=np.zeros((3, 0)), w=np.zeros((3, 0)), a=np.zeros((3, 0)), b=np.zeros((3, 0)),
         ), snap.ref, 0.1, smooth.psi_fn, smooth.bump_fn)  # fmt: skip

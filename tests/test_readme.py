@@ -18,7 +18,7 @@ def test_readme_python_example_runs_and_gives_the_documented_shapes() -> None:
     out, n = namespace["out"], namespace["n"]
     assert out.tau.shape == (n, 2) and np.all(np.isfinite(out.tau))
     assert out.theta_hat_dot.shape == (n, 8) and out.Omega.shape == (n, 2)
-    for name in ("alpha_phi", "alpha_v", "alpha_w", "alpha_v_dot", "alpha_w_dot", "phi_e"):
+    for name in ("alpha_phi", "alpha_v", "alpha_w", "alpha_v_dot", "alpha_w_dot", "phi_ie"):
         assert getattr(out, name).shape == (n,)
 
 

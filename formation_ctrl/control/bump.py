@@ -62,9 +62,11 @@ class PolynomialBump:
         if isinstance(p, bool) or not isinstance(p, (int, np.integer)) or p < 1:
             raise ConfigError(f"polynomial bump: p must be an integer >= 1, got {p!r}")
         self.p: int = int(p)
-        self._K = factorial(2 * self.p + 1) / factorial(self.p) ** 2
+        self.K: float = factorial(2 * self.p + 1) / factorial(self.p) ** 2
+        """``(2p+1)!/(p!)^2`` (derivation.md §1)."""
         n = 2 * self.p + 1
-        self._binom = np.array([comb(n, j) for j in range(n + 1)], dtype=float)
+        self.binom: np.ndarray = np.array([comb(n, j) for j in range(n + 1)], dtype=float)
+        """(2p+2,) the binomials ``C(2p+1, j)`` of ``1 - h``'s sum."""
 
     def __repr__(self) -> str:
         return f"PolynomialBump(p={self.p})"
@@ -72,7 +74,7 @@ class PolynomialBump:
     def I_b(self, a, b) -> np.ndarray:
         """Eq. (13) denominator in closed form: ``I(b) = (b-a)^(2p+1) (p!)^2/(2p+1)!``."""
         L = np.asarray(b, dtype=float) - np.asarray(a, dtype=float)
-        return L ** (2 * self.p + 1) / self._K
+        return L ** (2 * self.p + 1) / self.K
 
     def _tail(self, tau: np.ndarray) -> np.ndarray:
         """``I_tau(p+1, p+1) = sum_{j=p+1}^{2p+1} C(2p+1, j) tau^j (1-tau)^(2p+1-j)``."""
@@ -80,7 +82,7 @@ class PolynomialBump:
         s = 1.0 - tau
         out = np.zeros_like(tau)
         for j in range(self.p + 1, n + 1):
-            out += self._binom[j] * tau**j * s ** (n - j)
+            out += self.binom[j] * tau**j * s ** (n - j)
         return out
 
     def h(self, x, a, b) -> np.ndarray:
@@ -111,7 +113,7 @@ class PolynomialBump:
                 (p - 1) * t ** (p - 2) * s ** (p - 2) * (1.0 - 2.0 * t) ** 2
                 - 2.0 * t ** (p - 1) * s ** (p - 1)
             )
-        K = self._K
+        K = self.K
         h1 = np.where(inside, -K * P / L, 0.0)
         h2 = np.where(inside, -K * P1 / L**2, 0.0)
         h3 = np.where(inside, -K * P2 / L**3, 0.0)

@@ -18,8 +18,8 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from formation_ctrl.control.bump import PolynomialBump
+from formation_ctrl.control.compiled.scalar import beta_sum_poly, quadratic_sum
 from formation_ctrl.control.gains import Gains
-from formation_ctrl.control.kernel_math import beta_sum_poly, quadratic_sum
 from formation_ctrl.control.potential import beta_derivs
 from formation_ctrl.jit import jit
 from formation_ctrl.reference import ReferenceSample
@@ -159,14 +159,14 @@ def beta_sum(
     ``beta_ij`` of (22) symmetric), over the pairs of :func:`beta_support` (given, or
     found here): the all-pairs sum of :func:`beta_all_pairs` to the rounding of the sum.
     With the polynomial bump the values come from the compiled scalar form
-    (:func:`~formation_ctrl.control.kernel_math.beta_sum_poly`, beta only, one call; equal
+    (:func:`~formation_ctrl.control.compiled.scalar.beta_sum_poly`, beta only, one call; equal
     to the numpy form to a few units in the last place), else from :func:`beta_derivs`."""
     q = np.asarray(q, dtype=float)
     i, j = beta_support(q, gains.b_ij) if pairs is None else pairs
     a, b = gains.pair_ab(i, j)
     bump = gains.bump_fn
     if isinstance(bump, PolynomialBump):
-        return float(beta_sum_poly(q, i, j, a, b, bump.p, bump._K, bump._binom))
+        return float(beta_sum_poly(q, i, j, a, b, bump.p, bump.K, bump.binom))
     dx = q[i, 0] - q[j, 0]
     dy = q[i, 1] - q[j, 1]
     beta, *_ = beta_derivs(0.5 * (dx * dx + dy * dy), 0.5 * a**2, 0.5 * b**2, bump)
@@ -201,7 +201,7 @@ def phi_II(
     e = pose[:, :2] - (ref.q_od + offsets)
     gamma = 0.5 * np.sum(e * e)
     beta = beta_sum(pose[:, :2], gains, pairs)
-    heading = 0.5 * np.sum(out.phi_e**2)
+    heading = 0.5 * np.sum(out.phi_ie**2)
     varpi = np.stack([out.v_ie, out.w_ie], axis=-1)
     M = _per_robot(M_bar, n, (2, 2))
     kinetic = 0.5 * quadratic_sum(varpi, M)
@@ -229,6 +229,6 @@ def phi_II_rate(out: TeamOutput, ref: ReferenceSample, gains: Gains, D_bar: np.n
     k = _per_robot(gains.k, n, ())
     return float(
         -gains.k0 * ref.u_od**2 * np.sum(out.Omega * out.Psi)
-        - np.sum(k * out.phi_e**2)
+        - np.sum(k * out.phi_ie**2)
         - np.einsum("ni,nij,nj->", varpi, DL, varpi)
     )

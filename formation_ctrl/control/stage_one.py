@@ -7,7 +7,7 @@ can compute from exchange 1 (its own and its neighbours' state) and the referenc
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -16,8 +16,7 @@ from formation_ctrl.control.potential import beta_derivs
 from formation_ctrl.reference import ReferenceSample
 
 
-@dataclass(frozen=True)
-class PairTerms:
+class PairTerms(NamedTuple):
     """``q_ij = q_i - q_j`` (M, K, 2) [m] and ``beta'_ij, beta''_ij, beta'''_ij`` (M, K).
 
     Primes are d/ds with ``s = |q_ij|^2 / 2`` (eq. 21-22); masked slots hold exact zeros.
@@ -70,8 +69,7 @@ def D_u(
     return -k0 * (2.0 * u_od * u_od_dot * Psi + u_od * u_od * Psi1 * DOmega) + ref.q_od_ddot
 
 
-@dataclass(frozen=True)
-class StageOne:
+class StageOne(NamedTuple):
     """Robot i's Stage-I quantities (M robots).
 
     ``Omega`` (M, 2) eq. (24) [m]; ``Psi, Psi1, Psi2`` (M, 2) psi, psi', psi'' at Omega;

@@ -7,7 +7,7 @@ and ``c_j = phi_je g_j``): the virtual control ``alpha_w_i`` (38) and its total 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -24,8 +24,7 @@ from formation_ctrl.control.trig import heading_trig
 from formation_ctrl.reference import ReferenceSample
 
 
-@dataclass(frozen=True)
-class StageOneHeard:
+class StageOneHeard(NamedTuple):
     """Exchange 2 (derivation.md §6) in the padded layout: the neighbours' ``alpha_v`` (M, K)
     [m/s], ``alpha_v_dot`` (M, K) [m/s^2] and ``c = phi_je g_j`` (M, K, 2) [rad/m]."""
 
@@ -34,20 +33,7 @@ class StageOneHeard:
     c: np.ndarray
 
 
-def gather_stage_one(s1: StageOne, idx: np.ndarray, mask: np.ndarray) -> StageOneHeard:
-    """Exchange 2 (derivation.md §6) of a team evaluated together: slot ``(i, k)`` holds
-    robot ``idx[i, k]``'s ``alpha_v``, ``alpha_v_dot`` and ``c`` from this tick's Stage I
-    ``s1`` (all N robots); padded slots (``mask`` False) hold 0, never another robot's
-    values (a collided robot's non-finite ones would reach the slot sums as 0 * NaN)."""
-    return StageOneHeard(
-        alpha_v=np.where(mask, s1.alpha_v[idx], 0.0),
-        alpha_v_dot=np.where(mask, s1.alpha_v_dot[idx], 0.0),
-        c=np.where(mask[..., None], s1.c[idx], 0.0),
-    )
-
-
-@dataclass(frozen=True)
-class StageTwo:
+class StageTwo(NamedTuple):
     """Robot i's Step-I.2 / Stage-II quantities (M robots).
 
     ``alpha_w, alpha_w_dot`` (M,) eq. (38) and (42) [rad/s, rad/s^2]; ``phi_ie_dot`` (M,);

@@ -22,19 +22,18 @@ SERIES_BELOW = 0.5
 """|x| below which the series are used [rad]."""
 
 _N_TERMS = 9
-# Taylor coefficients in y = x^2, one row per function (c and s' carry a factor x):
-# s(x)  = sum_{n>=0} (-1)^n y^n / (2n+1)!
-# c(x)  = x * sum_{n>=1} (-1)^n y^(n-1) / (2n)!
-# s'(x) = x * sum_{n>=1} (-1)^n 2n y^(n-1) / (2n+1)!
-# c'(x) = sum_{n>=1} (-1)^n (2n-1) y^(n-1) / (2n)!
-_COEFFS = np.array(
+SERIES_COEFFS = np.array(
     [
         [(-1) ** n / factorial(2 * n + 1) for n in range(_N_TERMS)],
         [(-1) ** n / factorial(2 * n) for n in range(1, _N_TERMS + 1)],
         [(-1) ** n * 2 * n / factorial(2 * n + 1) for n in range(1, _N_TERMS + 1)],
         [(-1) ** n * (2 * n - 1) / factorial(2 * n) for n in range(1, _N_TERMS + 1)],
     ]
-)[:, :, None]
+)
+"""(4, 9) the Taylor coefficients in ``y = x^2``, one row per function (c and s' carry a
+factor x): ``s = sum_{n>=0} (-1)^n y^n/(2n+1)!``, ``c = x sum_{n>=1} (-1)^n y^(n-1)/(2n)!``,
+``s' = x sum_{n>=1} (-1)^n 2n y^(n-1)/(2n+1)!``, ``c' = sum_{n>=1} (-1)^n (2n-1)
+y^(n-1)/(2n)!``; the compiled scalar form reads the same table."""
 
 
 def heading_trig(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -47,31 +46,34 @@ def heading_trig(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.
     x = np.asarray(x, dtype=float)
     small = np.abs(x) < SERIES_BELOW
     n_small = int(np.count_nonzero(small))
-    series = _series(x) if n_small else None
+    series = heading_trig_series(x) if n_small else None
     if n_small == x.size:
         return series
-    closed = _closed(np.where(small, 1.0, x))  # never at 0
+    closed = heading_trig_closed(np.where(small, 1.0, x))  # never at 0
     if not n_small:
         return closed
     return tuple(np.where(small, a, b) for a, b in zip(series, closed, strict=True))
 
 
-def _series(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Taylor series of (s, c, s', c') about 0, accurate to machine precision for |x| < 0.5.
+def heading_trig_series(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Taylor series of (s, c, s', c') about 0, accurate to machine precision for |x| < 0.5
+    (the form :func:`heading_trig` takes there).
 
     The four polynomials in ``x^2`` by one Horner loop over a (4, size) stack.
     """
     flat = x.reshape(1, -1)
     y = flat * flat
-    acc = np.repeat(_COEFFS[:, -1], flat.shape[1], axis=1)
+    coeffs = SERIES_COEFFS[:, :, None]
+    acc = np.repeat(coeffs[:, -1], flat.shape[1], axis=1)
     for n in range(_N_TERMS - 2, -1, -1):
-        acc = acc * y + _COEFFS[:, n]
+        acc = acc * y + coeffs[:, n]
     acc[1:3] *= flat
     return tuple(row.reshape(x.shape) for row in acc)
 
 
-def _closed(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Closed forms of (s, c, s', c') for x != 0 (``1 - cos x = 2 sin^2(x/2)``, no cancellation)."""
+def heading_trig_closed(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Closed forms of (s, c, s', c') for x != 0 (``1 - cos x = 2 sin^2(x/2)``, no
+    cancellation; the form :func:`heading_trig` takes for ``|x| >= SERIES_BELOW``)."""
     sin_x, cos_x = np.sin(x), np.cos(x)
     sin_half = np.sin(0.5 * x)
     one_minus_cos = 2.0 * sin_half * sin_half

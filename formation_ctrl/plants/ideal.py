@@ -176,13 +176,15 @@ def initial_varpi(
     if omega0 is not None and vel0 is not None:
         raise ConfigError("give either omega0 (wheel speeds) or vel0 ([v, w]), not both")
     if omega0 is not None:
-        return varpi_from_omega(_as_n2(omega0, n, "omega0"), r, b)
+        return varpi_from_omega(team_pairs(omega0, n, "omega0"), r, b)
     if vel0 is not None:
-        return _as_n2(vel0, n, "vel0").copy()
+        return team_pairs(vel0, n, "vel0").copy()
     return np.zeros((n, 2))
 
 
-def _as_n2(a: np.ndarray, n: int, name: str) -> np.ndarray:
+def team_pairs(a: np.ndarray, n: int, name: str) -> np.ndarray:
+    """``a`` as a float (n, 2) array (one pair per robot: wheel torques or speeds,
+    ``[v, w]``); ConfigError naming ``name`` for another shape."""
     a = np.asarray(a, dtype=float)
     if a.shape != (n, 2):
         raise ConfigError(f"{name} must have shape ({n}, 2), got {a.shape}")
@@ -253,7 +255,7 @@ class IdealPlant:
 
     def apply(self, tau: np.ndarray) -> None:
         """Hold the wheel torques (N, 2) [N m] until the next call."""
-        self._tau = _as_n2(tau, self.n, "tau").copy()
+        self._tau = team_pairs(tau, self.n, "tau").copy()
 
     def advance(self, dt: float) -> StepReport:
         """Integrate eq. (5) over ``dt`` seconds with the held torques (RK4 substeps)."""

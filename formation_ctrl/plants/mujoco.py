@@ -30,7 +30,7 @@ from formation_ctrl.models.mjcf_xml import params_from_model
 from formation_ctrl.params import DiffDriveParams
 from formation_ctrl.plants.base import StepReport, TeamState
 from formation_ctrl.plants.compiled import contact_state, touching_pairs, unwrapped, yaw_arguments
-from formation_ctrl.plants.ideal import _as_n2, omega_from_varpi, team_pose0, varpi_from_omega
+from formation_ctrl.plants.ideal import omega_from_varpi, team_pairs, team_pose0, varpi_from_omega
 from formation_ctrl.plants.memory import compile_world, new_data
 from formation_ctrl.world import StaticWorld
 from formation_ctrl.world.mujoco import add_obstacles, geom_obstacles, obstacle_pairs
@@ -307,7 +307,7 @@ class WorldPlant:
 
     def apply(self, tau: np.ndarray) -> None:
         """Wheel torques (N, 2) [N m], [right, left], held until the next call."""
-        self.data.ctrl[self.index.ctrl] = _as_n2(tau, self._n, "tau")
+        self.data.ctrl[self.index.ctrl] = team_pairs(tau, self._n, "tau")
 
     def robot_contacts(self) -> np.ndarray:
         """(K, 2) robot index pairs (i < j) whose geoms touch now, each pair once."""
@@ -406,9 +406,9 @@ class MujocoPlant(WorldPlant):
         if omega0 is not None and vel0 is not None:
             raise ConfigError("give either omega0 (wheel speeds) or vel0 ([v, w]), not both")
         if omega0 is not None:
-            self._omega0 = _as_n2(omega0, n, "omega0")
+            self._omega0 = team_pairs(omega0, n, "omega0")
         elif vel0 is not None:
-            self._omega0 = omega_from_varpi(_as_n2(vel0, n, "vel0"), self._r, self._b)
+            self._omega0 = omega_from_varpi(team_pairs(vel0, n, "vel0"), self._r, self._b)
         else:
             self._omega0 = np.zeros((n, 2))
         self._rows = np.column_stack((ix.qpos, ix.qvel, ix.wheel_qvel))  # read(): (N, 4)

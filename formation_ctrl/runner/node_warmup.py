@@ -1,6 +1,6 @@
 """Imported by the fork server of ``--processes`` runs of the ``do2008`` controller, never
 by the runner itself: one tick of two made-up robots' :class:`~formation_ctrl.runner.
-robot_node.RobotNode` s loads the compiled law (:mod:`formation_ctrl.control.kernel`,
+robot_node.RobotNode` s loads the compiled law (:mod:`formation_ctrl.control.compiled`,
 numba's on-disk cache) into the fork server, so that every worker forked from it starts
 with the law loaded (and the compiled actuator limit and projection of
 :mod:`formation_ctrl.physical`).

@@ -48,7 +48,7 @@ def _robot_outputs(snap, neighbours, backend=None, control_dt=None):
 
 def _law_output(ctrl, name):
     s1, s2 = ctrl.law.s1, ctrl.law.s2
-    if name == "phi_e":
+    if name == "phi_ie":
         return s1.phi_ie[0]
     if name in ("v_ie", "w_ie"):
         return s2.varpi_ie[0, 0 if name == "v_ie" else 1]
@@ -102,9 +102,9 @@ def test_team_face_equals_per_robot_face_bit_for_bit(backend):
     for tick in range(2):
         tau = exchange(team, obs)
         series = team.series()
-        # phi_e is phi_ie of eq. (15): the heading less alpha_phi, never wrapped
+        # phi_ie of eq. (15): the heading less alpha_phi, never wrapped
         np.testing.assert_array_equal(
-            series["phi_e"][:, 0], snap.pose[:, 2] - series["alpha"][:, 0]
+            series["phi_ie"][:, 0], snap.pose[:, 2] - series["alpha"][:, 0]
         )
         if tick:
             sent = np.array([c.broadcast(_observation(snap, nbr, i)) for i, c in enumerate(ctrls)])
@@ -116,7 +116,7 @@ def test_team_face_equals_per_robot_face_bit_for_bit(backend):
         for i, c in enumerate(ctrls):
             for name, value in c.series().items():
                 np.testing.assert_array_equal(value, series[name][i], err_msg=name)
-    assert set(series) == {"theta_hat", "alpha", "phi_e"}
+    assert set(series) == {"theta_hat", "alpha", "phi_ie"}
 
 
 def test_robot_hearing_more_robots_than_its_band_changes_nothing():

@@ -92,8 +92,8 @@ def test_robot_node_equals_its_controller_on_objects(backend):
         np.testing.assert_array_equal(out[:2], tau)
         np.testing.assert_array_equal(out[2:10], series["theta_hat"])
         np.testing.assert_array_equal(out[10:13], series["alpha"])
-        np.testing.assert_array_equal(out[13:14], series["phi_e"])
-        assert nodes[i].series_layout() == [("theta_hat", 8), ("alpha", 3), ("phi_e", 1)]
+        np.testing.assert_array_equal(out[13:14], series["phi_ie"])
+        assert nodes[i].series_layout() == [("theta_hat", 8), ("alpha", 3), ("phi_ie", 1)]
         np.testing.assert_array_equal(nodes[i].controller.theta_hat, ctrls[i].theta_hat)
 
 

@@ -1,10 +1,11 @@
 """Which implementation of the law's two stages runs: ``backend: compiled | numpy``.
 
 Both sit behind one signature (M robots, neighbours in the padded layout, see
-docs/equations.md): :func:`formation_ctrl.control.stage_one.stage_one` and
+docs/derivation.md): :func:`formation_ctrl.control.stage_one.stage_one` and
 :func:`formation_ctrl.control.stage_two.stage_two` (numpy, the readable reference), or
-:func:`formation_ctrl.control.kernel.stage_one` and
-:func:`formation_ctrl.control.kernel.stage_two` (the same loops compiled with numba). The
+:func:`formation_ctrl.control.compiled.workspace.stage_one` and
+:func:`formation_ctrl.control.compiled.workspace.stage_two` (the same loops compiled with
+numba). The
 choice is the law's own (a ``do2008`` param), never the runner's.
 """
 
@@ -14,7 +15,9 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal, get_args
 
-from formation_ctrl.control import kernel, stage_one, stage_two
+from formation_ctrl.control import stage_one, stage_two
+from formation_ctrl.control.compiled import workspace
+from formation_ctrl.control.compiled.stages import supports
 from formation_ctrl.control.gains import Gains
 from formation_ctrl.errors import ConfigError
 
@@ -26,9 +29,9 @@ BACKENDS: tuple[str, ...] = get_args(Backend)
 class Stages:
     """Stage I (eq. 15-30, 42 first line) and Stage II (eq. 38, 42, 43, 46) of [Do2008],
     the functions of one signature. ``workspace(M, K)``, where the backend has one
-    (compiled: :class:`formation_ctrl.control.kernel.Workspace`), gives an object with the
-    same two methods that keeps its arrays between calls (its results are overwritten by
-    its next call)."""
+    (compiled: :class:`formation_ctrl.control.compiled.workspace.Workspace`), gives an
+    object with the same two methods that keeps its arrays between calls (its results are
+    overwritten by its next call)."""
 
     stage_one: Callable
     stage_two: Callable
@@ -36,19 +39,19 @@ class Stages:
 
 
 STAGES: dict[str, Stages] = {
-    "compiled": Stages(kernel.stage_one, kernel.stage_two, kernel.Workspace),
+    "compiled": Stages(workspace.stage_one, workspace.stage_two, workspace.Workspace),
     "numpy": Stages(stage_one.stage_one, stage_two.stage_two),
 }
 
 
 def resolve_backend(backend: str | None, gains: Gains) -> Backend:
     """The backend to run for ``gains``: ``backend``, or by default ``"compiled"`` where it
-    exists (:func:`formation_ctrl.control.kernel.supports`: the polynomial bump) and
+    exists (:func:`formation_ctrl.control.compiled.stages.supports`: the polynomial bump) and
     ``"numpy"`` otherwise (the smooth bump).
 
     ConfigError for an unknown name or for ``"compiled"`` with what only numpy implements.
     """
-    fits = kernel.supports(gains.psi_fn, gains.bump_fn)
+    fits = supports(gains.psi_fn, gains.bump_fn)
     if backend is None:
         return "compiled" if fits else "numpy"
     if backend not in BACKENDS:

@@ -148,18 +148,18 @@ class LawRows:
 
     def series(self) -> dict[str, np.ndarray]:
         """``theta_hat`` (M, 8) the estimate used; ``alpha`` (M, 3) alpha_phi, alpha_v
-        (eq. 30), alpha_w (eq. 38) of the last step; ``phi_e`` (M, 1) phi_ie = phi_i -
-        alpha_phi_i (eq. 15, not wrapped), which Stage I computes anyway."""
+        (eq. 30), alpha_w (eq. 38) of the last step; ``phi_ie`` (M, 1) phi_i - alpha_phi_i
+        (eq. 15, not wrapped), which Stage I computes anyway."""
         if self.s1 is None or self.s2 is None:
             return {}
         alpha = np.empty((self.s1.alpha_phi.shape[0], 3))
         alpha[:, 0], alpha[:, 1], alpha[:, 2] = self.s1.alpha_phi, self.s1.alpha_v, self.s2.alpha_w
-        return {"theta_hat": self.used, "alpha": alpha, "phi_e": self.s1.phi_ie[:, None].copy()}
+        return {"theta_hat": self.used, "alpha": alpha, "phi_ie": self.s1.phi_ie[:, None].copy()}
 
 
 SERIES_COLUMNS = {
     "theta_hat": tuple(f"theta_hat_{k}" for k in range(8)),
     "alpha": ("alpha_phi", "alpha_v", "alpha_w"),
-    "phi_e": ("phi_e",),
+    "phi_ie": ("phi_ie",),
 }
 """Column names of the law's series."""

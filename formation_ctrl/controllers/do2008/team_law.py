@@ -27,8 +27,8 @@ class TeamOutput:
 
     ``tau`` (N, 2) wheel torques [N m] (right, left) and ``theta_hat_dot`` (N, 8) (eq. 46);
     ``Omega`` (N, 2) eq. (24) [m]; ``Psi`` (N, 2) psi(Omega); ``alpha_phi, alpha_v,
-    alpha_w`` (N,) eq. (30), (38); ``alpha_v_dot, alpha_w_dot`` (N,) eq. (42); ``phi_e``
-    (N,) ``phi_ie = phi_i - alpha_phi_i`` (not wrapped); ``v_ie, w_ie`` (N,) eq. (15), (34);
+    alpha_w`` (N,) eq. (30), (38); ``alpha_v_dot, alpha_w_dot`` (N,) eq. (42); ``phi_ie``
+    (N,) ``phi_i - alpha_phi_i`` (eq. 15, not wrapped); ``v_ie, w_ie`` (N,) eq. (15), (34);
     ``alpha_phi_dot`` (N,) the rate of alpha_phi along the actual motion and
     ``D_nu_alpha_phi`` (N,) its rate along nu, the last term of (38) [rad/s];
     ``sigma`` (N, 2) the bracket of (46); ``regressor`` (N, 2, 8) Phi_i (43);
@@ -45,7 +45,7 @@ class TeamOutput:
     alpha_w: np.ndarray
     alpha_v_dot: np.ndarray
     alpha_w_dot: np.ndarray
-    phi_e: np.ndarray
+    phi_ie: np.ndarray
     v_ie: np.ndarray
     w_ie: np.ndarray
     alpha_phi_dot: np.ndarray
@@ -162,7 +162,7 @@ class TeamLaw:
                 alpha_w=s2.alpha_w,
                 alpha_v_dot=s1.alpha_v_dot,
                 alpha_w_dot=s2.alpha_w_dot,
-                phi_e=s1.phi_ie,
+                phi_ie=s1.phi_ie,
                 v_ie=s2.varpi_ie[:, 0],
                 w_ie=s2.varpi_ie[:, 1],
                 alpha_phi_dot=s1.alpha_phi_dot,

@@ -1,11 +1,11 @@
-"""Scalar forms of the law's special functions for the compiled kernel (:mod:`.kernel`).
+"""Scalar forms of the law's special functions for the compiled stages (:mod:`.stages`).
 
 Each function here is the one-element form of a numpy function of the law, with the same
 formula in the same order of operations and the same constants (imported, never retyped);
 integer powers go through the C library's ``pow`` (:func:`_ipow`), as numpy's ``x**n``
 does (repeated products were ~1.5x cheaper at N = 1000 but differed from numpy by a few
 units in the last place, which a cancellation near the barrier amplified past the 1e-12
-the tests hold the kernel to):
+the tests hold the compiled stages to):
 
 * :func:`beta_derivs_poly` = :func:`.potential.beta_derivs` with
   :meth:`.bump.PolynomialBump.derivs` (eq. 13-14, 21-22): ``1 - h`` as the binomial tail
@@ -13,8 +13,8 @@ the tests hold the kernel to):
   ``(-inf, +inf, -inf)`` for ``s <= A``;
 * :func:`psi_derivs` = :class:`.psi.Psi` (eq. 25-26): arctan (``PSI_ARCTAN``) and tanh
   (``PSI_TANH``);
-* :func:`heading_trig` = :func:`.trig.heading_trig` (eq. 37-38): the Taylor series of
-  ``trig._COEFFS`` below ``trig.SERIES_BELOW``, the closed forms above.
+* :func:`heading_trig_scalar` = :func:`.trig.heading_trig` (eq. 37-38): the Taylor series
+  of ``trig.SERIES_COEFFS`` below ``trig.SERIES_BELOW``, the closed forms above.
 
 Only the polynomial bump has a scalar form: the smooth bump's ``1 - h`` is a vectorised
 quadrature (Remark 2) and stays on the numpy path. All functions are compiled with numba's
@@ -28,16 +28,9 @@ import math
 
 import numpy as np
 
-from formation_ctrl.control.psi import PSI_NAMES
-from formation_ctrl.control.trig import _COEFFS, SERIES_BELOW
+from formation_ctrl.control.compiled.records import PSI_ARCTAN
+from formation_ctrl.control.trig import SERIES_BELOW, SERIES_COEFFS
 from formation_ctrl.jit import jit, jit_typed
-
-PSI_ARCTAN = PSI_NAMES.index("arctan")
-"""Code of psi = arctan for :func:`psi_derivs`."""
-PSI_TANH = PSI_NAMES.index("tanh")
-"""Code of psi = tanh for :func:`psi_derivs`."""
-
-_TRIG = np.ascontiguousarray(_COEFFS[:, :, 0])  # (4, n_terms): trig's own coefficients
 
 
 @jit_typed("float64(float64, int64)")
@@ -121,7 +114,8 @@ def beta_derivs_poly(s: float, A: float, B: float, p: int, K: float, binom: np.n
 
 @jit
 def psi_derivs(kind: int, x: float):
-    """Eq. (25)-(26) of [Do2008]: ``(psi, psi', psi'')`` at x for psi = arctan or tanh."""
+    """Eq. (25)-(26) of [Do2008]: ``(psi, psi', psi'')`` at x for psi = arctan or tanh
+    (``kind``: :data:`.records.PSI_ARCTAN`, :data:`.records.PSI_TANH`)."""
     if kind == PSI_ARCTAN:
         d = 1.0 + x * x
         return math.atan(x), 1.0 / d, -2.0 * x / (d * d)
@@ -132,7 +126,7 @@ def psi_derivs(kind: int, x: float):
 
 
 @jit
-def heading_trig(x: float):
+def heading_trig_scalar(x: float):
     """Eq. (37)-(38) of [Do2008]: ``(s, c, s', c')`` at x, as :func:`.trig.heading_trig`.
 
     ``s = sin x/x``, ``c = (cos x - 1)/x`` and their derivatives; the series (Horner in
@@ -140,18 +134,18 @@ def heading_trig(x: float):
     """
     if abs(x) < SERIES_BELOW:
         y = x * x
-        n_terms = _TRIG.shape[1]
+        n_terms = SERIES_COEFFS.shape[1]
         a0, a1, a2, a3 = (
-            _TRIG[0, n_terms - 1],
-            _TRIG[1, n_terms - 1],
-            _TRIG[2, n_terms - 1],
-            _TRIG[3, n_terms - 1],
+            SERIES_COEFFS[0, n_terms - 1],
+            SERIES_COEFFS[1, n_terms - 1],
+            SERIES_COEFFS[2, n_terms - 1],
+            SERIES_COEFFS[3, n_terms - 1],
         )
         for n in range(n_terms - 2, -1, -1):
-            a0 = a0 * y + _TRIG[0, n]
-            a1 = a1 * y + _TRIG[1, n]
-            a2 = a2 * y + _TRIG[2, n]
-            a3 = a3 * y + _TRIG[3, n]
+            a0 = a0 * y + SERIES_COEFFS[0, n]
+            a1 = a1 * y + SERIES_COEFFS[1, n]
+            a2 = a2 * y + SERIES_COEFFS[2, n]
+            a3 = a3 * y + SERIES_COEFFS[3, n]
         return a0, a1 * x, a2 * x, a3
     sin_x, cos_x = math.sin(x), math.cos(x)
     sin_half = math.sin(0.5 * x)
