@@ -107,6 +107,12 @@ def Omega_i(q: np.ndarray, q_id: np.ndarray, pairs: PairTerms) -> np.ndarray:
     return q - q_id + sum_neighbours(pairs.beta1[..., None] * pairs.q_ij)
 
 
+def u_i(Psi: np.ndarray, ref: ReferenceSample, k0: float) -> np.ndarray:
+    """Eq. (25) of [Do2008] (derivation.md §3): ``u_i = -k0 u_od^2 Psi(Omega_i) + q_od_dot``
+    [m/s], (M, 2), from ``Psi`` (M, 2) psi at Omega_i."""
+    return -k0 * (ref.u_od * ref.u_od) * Psi + ref.q_od_dot
+
+
 def virtual_controls(u: np.ndarray, ref: ReferenceSample) -> tuple[np.ndarray, np.ndarray]:
     """Eq. (30) of [Do2008] (with the errata of derivation.md §3): ``(alpha_phi, alpha_v)``.
 
@@ -117,6 +123,16 @@ def virtual_controls(u: np.ndarray, ref: ReferenceSample) -> tuple[np.ndarray, n
     along = cp * u[:, 0] + sp * u[:, 1]
     across = -sp * u[:, 0] + cp * u[:, 1]
     return ref.phi_od + np.arctan2(across, along), np.sqrt(dot2(u, u))
+
+
+def g_i(
+    u: np.ndarray, u_sq: np.ndarray, Psi1: np.ndarray, ref: ReferenceSample, k0: float
+) -> np.ndarray:
+    """The gradient of eq. (46) of [Do2008] (derivation.md §4): ``g_i = d alpha_phi_i /
+    d Omega_i = (-k0 u_od^2 / |u_i|^2) [-u_iy psi'(Omega_ix), u_ix psi'(Omega_iy)]``
+    [rad/m], (M, 2); ``u_sq = |u_i|^2``, ``Psi1`` psi' at Omega_i."""
+    u_od2 = ref.u_od * ref.u_od
+    return (-k0 * u_od2 / u_sq)[:, None] * perp2(u) * Psi1
 
 
 def stage_one(
@@ -140,8 +156,7 @@ def stage_one(
     pairs = pair_terms(q, nb, bump)
     Omega = Omega_i(q, ref.q_od + offset, pairs)
     Psi, Psi1, Psi2 = psi.value(Omega), psi.d1(Omega), psi.d2(Omega)
-    u_od2 = ref.u_od * ref.u_od
-    u = -k0 * u_od2 * Psi + ref.q_od_dot  # eq. (25)
+    u = u_i(Psi, ref, k0)
     alpha_phi, alpha_v = virtual_controls(u, ref)
     phi_ie = phi - alpha_phi  # eq. (15), not wrapped
     heading = vec2(np.cos(phi), np.sin(phi))
@@ -153,8 +168,7 @@ def stage_one(
     u_sq = dot2(u, u)
     alpha_phi_dot = cross2(u, u_dot) / u_sq
     alpha_v_dot = dot2(u, u_dot) / alpha_v  # eq. (42), first line
-    # eq. (46): g_i = d alpha_phi_i / d Omega_i = (-k0 u_od^2/|u|^2) [-u_y psi'(O_x), u_x psi'(O_y)]
-    g = (-k0 * u_od2 / u_sq)[:, None] * perp2(u) * Psi1
+    g = g_i(u, u_sq, Psi1, ref, k0)
     return StageOne(
         pairs=pairs,
         Omega=Omega,

@@ -119,6 +119,114 @@ def sigma_row(s1: StageOne, c_j: np.ndarray) -> np.ndarray:
     return s1.Omega - s1.c - sum_neighbours(xM)
 
 
+def U_rate(
+    s1: StageOne, W: np.ndarray, W_dot: np.ndarray, ref: ReferenceSample, k0: float
+) -> np.ndarray:
+    """The total rate of ``U = D_nu u_i`` (derivation.md §4, in eq. 42's second line),
+    (M, 2) [m/s^3]: ``U_dot = -k0 [2 (u_od_dot^2 + u_od u_od_ddot) Psi + 2 u_od u_od_dot
+    Psi' (Omega_dot + W) + u_od^2 Psi'' Omega_dot W + u_od^2 Psi' W_dot] + q_od_dddot``."""
+    u_od, u_od_dot, u_od_ddot = ref.u_od, ref.u_od_dot, ref.u_od_ddot
+    Od = s1.Omega_dot
+    return (
+        -k0
+        * (
+            2.0 * (u_od_dot * u_od_dot + u_od * u_od_ddot) * s1.Psi
+            + 2.0 * u_od * u_od_dot * s1.Psi1 * (Od + W)
+            + u_od * u_od * s1.Psi2 * Od * W
+            + u_od * u_od * s1.Psi1 * W_dot
+        )
+        + ref.q_od_dddot
+    )
+
+
+class HeadingTerms(NamedTuple):
+    """What eq. (38) and its rate share (derivation.md §3): ``e_a``, ``e_ap`` (M, 2) the
+    unit vectors along and across alpha_phi_i; ``s, c, s_1, c_1`` (M,) the functions of
+    :func:`.trig.heading_trig` at phi_ie; ``Om_a``, ``Om_ap`` (M,) Omega_i along them."""
+
+    e_a: np.ndarray
+    e_ap: np.ndarray
+    s: np.ndarray
+    c: np.ndarray
+    s_1: np.ndarray
+    c_1: np.ndarray
+    Om_a: np.ndarray
+    Om_ap: np.ndarray
+
+
+def heading_terms(s1: StageOne) -> HeadingTerms:
+    """``Omega_i . delta_1i / phi_ie = alpha_v [c Omega.e_a + s Omega.e_a_perp]``'s parts
+    (eq. 17, 37; derivation.md §3), never dividing by phi_ie."""
+    e_a = vec2(np.cos(s1.alpha_phi), np.sin(s1.alpha_phi))
+    e_ap = perp2(e_a)
+    s, c, s_1, c_1 = heading_trig(s1.phi_ie)
+    return HeadingTerms(e_a, e_ap, s, c, s_1, c_1, dot2(s1.Omega, e_a), dot2(s1.Omega, e_ap))
+
+
+def alpha_w_i(
+    s1: StageOne, h: HeadingTerms, k: np.ndarray, D_nu_alpha_phi: np.ndarray
+) -> np.ndarray:
+    """Eq. (38) of [Do2008] (derivation.md §4): ``alpha_w_i = -k_i phi_ie - alpha_v_i
+    [c Omega_i.e_a + s Omega_i.e_a_perp] + D_nu alpha_phi_i`` [rad/s], (M,)."""
+    F = s1.alpha_v * (h.c * h.Om_a + h.s * h.Om_ap)
+    return -k * s1.phi_ie - F + D_nu_alpha_phi
+
+
+def alpha_w_rate(
+    s1: StageOne,
+    h: HeadingTerms,
+    k: np.ndarray,
+    phi_ie_dot: np.ndarray,
+    U: np.ndarray,
+    U_dot: np.ndarray,
+) -> np.ndarray:
+    """Eq. (42) of [Do2008], second line (derivation.md §4): ``alpha_w_dot_i = -k_i
+    phi_ie_dot - F_dot + A_dot`` [rad/s^2], (M,), the total rate of (38) along the true
+    motion, with ``A = D_nu alpha_phi_i = (u x U)/|u|^2`` and ``F = alpha_v [c Omega.e_a +
+    s Omega.e_a_perp]``; ``U = D_nu u_i`` and its rate ``U_dot`` (:func:`U_rate`)."""
+    u, u_dot, u_sq = s1.u, s1.u_dot, s1.u_sq
+    alpha_v, alpha_v_dot, Od = s1.alpha_v, s1.alpha_v_dot, s1.Omega_dot
+    uxU = cross2(u, U)
+    A_dot = (cross2(u_dot, U) + cross2(u, U_dot)) / u_sq - 2.0 * uxU * dot2(u, u_dot) / (
+        u_sq * u_sq
+    )
+    F_dot = alpha_v_dot * (h.c * h.Om_a + h.s * h.Om_ap) + alpha_v * (
+        (h.c_1 * h.Om_a + h.s_1 * h.Om_ap) * phi_ie_dot
+        + h.c * dot2(Od, h.e_a)
+        + h.s * dot2(Od, h.e_ap)
+        + (h.c * h.Om_ap - h.s * h.Om_a) * s1.alpha_phi_dot
+    )
+    return -k * phi_ie_dot - F_dot + A_dot
+
+
+def torques(
+    varpi_ie: np.ndarray,
+    Phi: np.ndarray,
+    theta_hat: np.ndarray,
+    sigma: np.ndarray,
+    s1: StageOne,
+    L: np.ndarray,
+    r: np.ndarray,
+    b: np.ndarray,
+) -> np.ndarray:
+    """Eq. (46) of [Do2008], the torque (derivation.md §5): ``tau_i = B_w (-L_i varpi_ie -
+    Phi_i theta_hat_i - [sigma_i . Delta2bar_i, phi_ie])`` [N m], (M, 2) (right, left),
+    ``B_w = Bbar^-1 = (1/r) [[1, b], [1, -b]]``, ``Delta2bar_i = [cos phi_i, sin phi_i]``."""
+    x = (
+        -(L @ varpi_ie[..., None])[..., 0]
+        - (Phi @ theta_hat[..., None])[..., 0]
+        - vec2(dot2(sigma, s1.heading), s1.phi_ie)
+    )
+    return vec2((x[:, 0] + b * x[:, 1]) / r, (x[:, 0] - b * x[:, 1]) / r)
+
+
+def update_law(Gamma: np.ndarray, Phi: np.ndarray, varpi_ie: np.ndarray) -> np.ndarray:
+    """Eq. (46) of [Do2008], the update law (derivation.md §5): ``theta_hat_dot_i =
+    Gamma_i Phi_i^T varpi_ie``, (M, n)."""
+    Phi_T_varpi = (np.swapaxes(Phi, -1, -2) @ varpi_ie[..., None])[..., 0]
+    return (Gamma @ Phi_T_varpi[..., None])[..., 0]
+
+
 def stage_two(
     s1: StageOne,
     vel: np.ndarray,
@@ -140,63 +248,24 @@ def stage_two(
     (M,) wheel radius and half axle [m]. ``nu_k = [cos phi_k, sin phi_k] alpha_v_k``.
     """
     v, w = vel[:, 0], vel[:, 1]
-    alpha_v, alpha_v_dot, phi_ie = s1.alpha_v, s1.alpha_v_dot, s1.phi_ie
+    alpha_v, alpha_v_dot = s1.alpha_v, s1.alpha_v_dot
     h_i, h_j = s1.heading, s1.heading_j
-    # nu and its total rate, own and neighbours'
+    # nu and its total rate, own and neighbours' (derivation.md §4)
     nu_i = h_i * alpha_v[:, None]
     nu_ij = nu_i[:, None, :] - h_j * heard.alpha_v[..., None]
     nu_i_dot = perp2(h_i) * (w * alpha_v)[:, None] + h_i * alpha_v_dot[:, None]
     nu_j_dot = perp2(h_j) * (nb.w * heard.alpha_v)[..., None] + h_j * heard.alpha_v_dot[..., None]
     nu_ij_dot = nu_i_dot[:, None, :] - nu_j_dot
     W, W_dot = W_and_rate(s1, nu_i, nu_ij, nu_i_dot, nu_ij_dot, ref)
-    # D_nu alpha_phi_i = (u x U)/|u|^2, U = D_nu u_i
-    u, u_dot, u_sq = s1.u, s1.u_dot, s1.u_sq
     U = D_u(W, s1.Psi, s1.Psi1, ref, k0)
-    uxU = cross2(u, U)
-    A_nu = uxU / u_sq
-    # Omega_i . delta_1i / phi_ie = alpha_v [c Omega.e_a + s Omega.e_a_perp]
-    e_a = vec2(np.cos(s1.alpha_phi), np.sin(s1.alpha_phi))
-    e_ap = perp2(e_a)
-    s, c, s_1, c_1 = heading_trig(phi_ie)
-    Om_a, Om_ap = dot2(s1.Omega, e_a), dot2(s1.Omega, e_ap)
-    F = alpha_v * (c * Om_a + s * Om_ap)
-    alpha_w = -k * phi_ie - F + A_nu  # eq. (38)
-    # total rate of alpha_w (eq. 42, second line; derivation.md §4)
+    A_nu = cross2(s1.u, U) / s1.u_sq  # D_nu alpha_phi_i = (u x U)/|u|^2, the last term of (38)
+    h = heading_terms(s1)
+    alpha_w = alpha_w_i(s1, h, k, A_nu)
     phi_ie_dot = w - s1.alpha_phi_dot
-    u_od, u_od_dot, u_od_ddot = ref.u_od, ref.u_od_dot, ref.u_od_ddot
-    Od = s1.Omega_dot
-    U_dot = (
-        -k0
-        * (
-            2.0 * (u_od_dot * u_od_dot + u_od * u_od_ddot) * s1.Psi
-            + 2.0 * u_od * u_od_dot * s1.Psi1 * (Od + W)
-            + u_od * u_od * s1.Psi2 * Od * W
-            + u_od * u_od * s1.Psi1 * W_dot
-        )
-        + ref.q_od_dddot
-    )
-    A_dot = (cross2(u_dot, U) + cross2(u, U_dot)) / u_sq - 2.0 * uxU * dot2(u, u_dot) / (
-        u_sq * u_sq
-    )
-    F_dot = alpha_v_dot * (c * Om_a + s * Om_ap) + alpha_v * (
-        (c_1 * Om_a + s_1 * Om_ap) * phi_ie_dot
-        + c * dot2(Od, e_a)
-        + s * dot2(Od, e_ap)
-        + (c * Om_ap - s * Om_a) * s1.alpha_phi_dot
-    )
-    alpha_w_dot = -k * phi_ie_dot - F_dot + A_dot
-    # Stage II, eq. (46)
+    alpha_w_dot = alpha_w_rate(s1, h, k, phi_ie_dot, U, U_rate(s1, W, W_dot, ref, k0))
     Phi = regressor(v, w, alpha_v, alpha_w, alpha_v_dot, alpha_w_dot)
-    varpi_ie = vec2(v - alpha_v, w - alpha_w)
+    varpi_ie = vec2(v - alpha_v, w - alpha_w)  # eq. (15), (34)
     sigma = sigma_row(s1, heard.c)
-    x = (
-        -(L @ varpi_ie[..., None])[..., 0]
-        - (Phi @ theta_hat[..., None])[..., 0]
-        - vec2(dot2(sigma, h_i), phi_ie)
-    )
-    tau = vec2((x[:, 0] + b * x[:, 1]) / r, (x[:, 0] - b * x[:, 1]) / r)  # B_w = Bbar^-1
-    Phi_T_varpi = (np.swapaxes(Phi, -1, -2) @ varpi_ie[..., None])[..., 0]
-    theta_hat_dot = (Gamma @ Phi_T_varpi[..., None])[..., 0]
     return StageTwo(
         alpha_w=alpha_w,
         alpha_w_dot=alpha_w_dot,
@@ -205,6 +274,6 @@ def stage_two(
         varpi_ie=varpi_ie,
         regressor=Phi,
         sigma=sigma,
-        tau=tau,
-        theta_hat_dot=theta_hat_dot,
+        tau=torques(varpi_ie, Phi, theta_hat, sigma, s1, L, r, b),
+        theta_hat_dot=update_law(Gamma, Phi, varpi_ie),
     )
