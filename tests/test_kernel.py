@@ -225,6 +225,33 @@ def test_scalar_psi_and_trig_equal_numpy():
         np.testing.assert_allclose(got[:, k], want, rtol=1e-13, atol=1e-16)
 
 
+def _exchange_one(snap) -> tuple[Neighbours, np.ndarray]:
+    """Exchange 1 of ``snap``'s team in the padded layout (|q_ij| < b_ij) and its indices."""
+    n, g = snap.pose.shape[0], snap.gains
+    idx, mask = padded_indices(sensing_neighbours(snap.pose[:, :2], g.b_ij))
+    a, b = g.pair_ab(np.arange(n)[:, None], idx)
+    nb = Neighbours(mask=mask, q=snap.pose[idx, :2], phi=snap.pose[idx, 2],
+                    v=snap.vel[idx, 0], w=snap.vel[idx, 1], a=a, b=b)  # fmt: skip
+    return nb, idx
+
+
+def test_a_workspace_reused_with_other_constants_equals_fresh_evaluations():
+    """One workspace called with other bumps, psi and k0 in turn (its compiled function
+    resolved once per set of constants): each Stage I is that of a fresh workspace."""
+    snap = random_snapshot(70, n=5)
+    nb, _ = _exchange_one(snap)
+    g = snap.gains
+    ws = workspace.Workspace(*nb.mask.shape)
+    args = (snap.pose, snap.vel, snap.offsets, nb, snap.ref)
+    for p, psi, k0 in [(3, "arctan", g.k0), (6, "tanh", g.k0), (3, "arctan", 0.5 * g.k0)]:
+        bump, psi_fn = PolynomialBump(p), make_psi(psi)
+        want = workspace.stage_one(*args, k0, psi_fn, bump)
+        got = ws.stage_one(*args, k0, psi_fn, bump)
+        for name, x, y in zip(StageOne._fields[1:], want[1:], got[1:], strict=True):
+            np.testing.assert_array_equal(y, x, err_msg=f"p={p} {psi} {name}")
+        assert not np.array_equal(got.u, workspace.stage_one(*args, 2 * k0, psi_fn, bump).u)
+
+
 @numba.njit
 def _both_stages(one_constants, two_constants, tick, heard, theta_hat, one, two):
     """The compiled entries as a compiled caller calls them (records in, records out)."""
@@ -239,10 +266,8 @@ def test_compiled_entries_called_from_compiled_code_on_the_records(seed):
     the outputs of the numpy stages to RTOL."""
     snap = random_snapshot(60 + seed, n=5)
     n, g = 5, snap.gains
-    idx, mask = padded_indices(sensing_neighbours(snap.pose[:, :2], g.b_ij))
-    a, b = g.pair_ab(np.arange(n)[:, None], idx)
-    nb = Neighbours(mask=mask, q=snap.pose[idx, :2], phi=snap.pose[idx, 2],
-                    v=snap.vel[idx, 0], w=snap.vel[idx, 1], a=a, b=b)  # fmt: skip
+    nb, idx = _exchange_one(snap)
+    mask = nb.mask
     r, half_axle = snap.dims.team(n)
     ws = workspace.Workspace(*mask.shape)
     s1 = ws.stage_one(snap.pose, snap.vel, snap.offsets, nb, snap.ref, g.k0, g.psi_fn, g.bump_fn)

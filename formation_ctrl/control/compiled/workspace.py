@@ -5,10 +5,19 @@ A workspace holds the records of :mod:`.records` and the output records for M ro
 K neighbour slots, allocated once: a caller that evaluates the law every tick (the do2008
 controller) keeps one per K, so that a call copies its inputs into place and runs one
 compiled loop (:func:`.stages.stage_one_rows`, :func:`.stages.stage_two_rows`).
+
+After its first call a workspace calls the compiled function of its records' types
+directly (numba's ``Dispatcher.get_overload``): the records are its own arrays, of types
+fixed when they are built, so numba's typing of ≈ 50 arrays in named tuples at every call
+(≈ 3.5 µs of Stage I's ≈ 5.7 µs and ≈ 5 µs of Stage II's ≈ 8.5 µs at N = 10,
+docs/performance.md) is done once.
 """
 
 from __future__ import annotations
 
+import operator
+
+import numba
 import numpy as np
 
 from formation_ctrl.control.bump import PolynomialBump
@@ -99,6 +108,13 @@ def empty_stage_two(M: int, n_theta: int) -> StageTwo:
     )  # fmt: skip
 
 
+def _resolved(dispatcher, *records: tuple):
+    """``dispatcher(*records)``, then its compiled function for the records' types (to be
+    called in its place while they keep those types)."""
+    dispatcher(*records)
+    return dispatcher.get_overload(tuple(numba.typeof(r) for r in records))
+
+
 def _copy_into(dst: tuple, src: tuple) -> None:
     """Every array of the record ``src`` into the same field of ``dst`` (nested records
     field by field)."""
@@ -140,8 +156,10 @@ class Workspace:
         self.two = empty_stage_two(M, 0)
         self.one_constants: StageOneConstants | None = None
         self.two_constants: StageTwoConstants | None = None
-        self._one_constants_of: tuple[object, ...] = ()  # k0, psi, bump of one_constants
+        self._one_constants_of: tuple[object, ...] = (None, None, None)  # k0, psi, bump
         self._two_constants_of: tuple[object, ...] = ()  # what two_constants holds copies of
+        self._one_rows = None  # stage_one_rows for these records' types, once resolved
+        self._two_rows = None  # stage_two_rows likewise
         self._ref: ReferenceSample | None = None  # whose vector tick.ref holds
         self._inputs_of: tuple[object, ...] = ()  # the offset, a, b self holds copies of
         self._one_of: tuple[object, ...] = (None, None)  # vel, nb of the last Stage I
@@ -158,7 +176,8 @@ class Workspace:
         bump: PolynomialBump,
     ) -> StageOne:
         """As :func:`stage_one`, into this workspace."""
-        if not _same((k0, psi, bump), self._one_constants_of):
+        k0_of, psi_of, bump_of = self._one_constants_of
+        if k0 is not k0_of or psi is not psi_of or bump is not bump_of:
             if not supports(psi, bump):
                 raise ConfigError(
                     f"compiled stages: implement the polynomial bump and psi arctan/tanh, "
@@ -166,10 +185,12 @@ class Workspace:
                 )
             self.one_constants = stage_one_constants(k0, psi, bump)
             self._one_constants_of = (k0, psi, bump)
+            self._one_rows = None
         t = self.tick
         ins = [(t.pose, pose), (t.vel, vel), (t.mask, nb.mask), (t.q_j, nb.q),
                (t.phi_j, nb.phi), (t.v_j, nb.v)]  # fmt: skip
-        if not _same((offset, nb.a, nb.b), self._inputs_of):
+        of = self._inputs_of
+        if not of or offset is not of[0] or nb.a is not of[1] or nb.b is not of[2]:
             ins += [(t.offset, offset), (t.a_ij, nb.a), (t.b_ij, nb.b)]
             self._inputs_of = (offset, nb.a, nb.b)
         for dst, src in ins:
@@ -177,7 +198,10 @@ class Workspace:
         self._one_of = (vel, nb)  # Stage II of the same tick finds them in place
         ref_vector(ref, t.ref)
         self._ref = ref  # Stage II of the same tick reuses its vector
-        stage_one_rows(self.one_constants, t, self.one)
+        if self._one_rows is None:
+            self._one_rows = _resolved(stage_one_rows, self.one_constants, t, self.one)
+        else:
+            self._one_rows(self.one_constants, t, self.one)
         return self.one
 
     def stage_two(
@@ -200,6 +224,7 @@ class Workspace:
         if self.two.theta_hat_dot.shape[1] != n_theta:
             self.two = empty_stage_two(self.M, n_theta)
             self.theta_hat = np.empty((self.M, n_theta))
+            self._two_rows = None
         gains = (k0, k, L, Gamma, r, b)
         if not _same(gains, self._two_constants_of):
             M = self.M
@@ -210,6 +235,7 @@ class Workspace:
             for dst, src in zip(self.two_constants[1:], gains[1:], strict=True):
                 np.copyto(dst, src, casting="unsafe")
             self._two_constants_of = gains
+            self._two_rows = None
         t = self.tick
         ins = [(t.w_j, nb.w), (self.theta_hat, theta_hat)]
         if s1 is not self.one or self._one_of[0] is not vel or self._one_of[1] is not nb:
@@ -222,10 +248,14 @@ class Workspace:
         if ref is not self._ref:
             ref_vector(ref, t.ref)
             self._ref = ref
-        stage_two_rows(self.two_constants, t, self.heard, self.theta_hat, self.one, self.two)
+        records = (self.two_constants, t, self.heard, self.theta_hat, self.one, self.two)
+        if self._two_rows is None:
+            self._two_rows = _resolved(stage_two_rows, *records)
+        else:
+            self._two_rows(*records)
         return self.two
 
 
 def _same(objects: tuple[object, ...], before: tuple[object, ...]) -> bool:
     """Whether ``objects`` are, one by one, the very objects of ``before`` (and as many)."""
-    return len(objects) == len(before) and all(x is y for x, y in zip(objects, before, strict=True))
+    return len(objects) == len(before) and all(map(operator.is_, objects, before))
