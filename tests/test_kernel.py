@@ -48,6 +48,25 @@ def test_padded_neighbours_give_the_matrix_result(seed):
         np.testing.assert_array_equal(getattr(out, name), getattr(base, name), err_msg=name)
 
 
+@pytest.mark.parametrize("backend", ["compiled", "numpy"])
+def test_evaluate_is_the_checked_call_without_copies(backend):
+    """TeamLaw.evaluate (the observer's unchecked path) gives __call__'s numbers bit for
+    bit, in the law's own arrays: the next evaluation overwrites them."""
+    snap = random_snapshot(8, n=6)
+    law = TeamLaw(snap.gains, snap.dims, 6, backend=backend)
+    args = (snap.pose, snap.vel, snap.theta_hat, snap.offsets, snap.ref)
+    idx, mask = padded_indices(sensing_neighbours(snap.pose[:, :2], snap.gains.b_ij))
+    want = law(*args, padded=(idx, mask))
+    got = law.evaluate(*args, idx, mask)
+    for f in dataclasses.fields(TeamOutput):
+        if f.name != "neighbours":
+            np.testing.assert_array_equal(getattr(got, f.name), getattr(want, f.name), f.name)
+    tau = got.tau.copy()
+    moved = snap.pose + np.array([0.01, 0.0, 0.0])
+    law.evaluate(moved, *args[1:], idx, mask)
+    assert backend == "numpy" or not np.array_equal(got.tau, tau)
+
+
 def test_padded_rejects_bad_layouts():
     snap = random_snapshot(0, n=4)
     law = TeamLaw(snap.gains, snap.dims, 4)

@@ -77,8 +77,8 @@ class Observer:
         law = self._law
         with np.errstate(all="ignore"):
             pairs = beta_support(state.pose[:, :2], law.gains.b_ij, self._b_max)
-            padded = support_padded(len(self.offsets), pairs)
-            out = law(state.pose, state.vel, theta_hat, self.offsets, ref, padded=padded)
+            idx, mask = support_padded(len(self.offsets), pairs)
+            out = law.evaluate(state.pose, state.vel, theta_hat, self.offsets, ref, idx, mask)
             value = phi_II(
                 state.pose, state.vel, theta_hat, self.offsets, ref, out, law.gains,
                 self.theta_true, self.M_bar, pairs, self._Gamma_inv,

@@ -144,33 +144,50 @@ class TeamLaw:
                     )
                 nbr = nbr & ~np.eye(n, dtype=bool)
             idx, mask = padded_indices(nbr)
+        return _copied(self.evaluate(pose, vel, theta_hat, offsets, ref, idx, mask, nbr))
+
+    def evaluate(
+        self,
+        pose: np.ndarray,
+        vel: np.ndarray,
+        theta_hat: np.ndarray,
+        offsets: np.ndarray,
+        ref: ReferenceSample,
+        idx: np.ndarray,
+        mask: np.ndarray,
+        neighbours: np.ndarray | None = None,
+    ) -> TeamOutput:
+        """The law as :meth:`__call__` with ``padded=(idx, mask)``, for a caller that
+        built its arguments itself (the observer's Lyapunov function, every recorded
+        tick): nothing is checked (float arrays of the shapes of :meth:`__call__`, ``idx``
+        within the team and never a robot's own index on a real slot) and nothing copied
+        (the output's arrays are the law's, overwritten by its next call). ``neighbours``
+        is passed through to the output."""
         heard = TeamNeighbours(
             index=np.where(mask, idx, -1), pose=pose[idx], vel=vel[idx], offset=offsets[idx]
         )
         law = self.team.law
         law.offsets, law.theta_hat = offsets, theta_hat
         exchange(self.team, TeamObservation(t=0.0, pose=pose, vel=vel, ref=ref, neighbours=heard))
-        s1, s2 = law.s1, law.s2  # a workspace's arrays: the output copies them
-        return _copied(
-            TeamOutput(
-                tau=s2.tau,
-                theta_hat_dot=s2.theta_hat_dot,
-                Omega=s1.Omega,
-                Psi=s1.Psi,
-                alpha_phi=s1.alpha_phi,
-                alpha_v=s1.alpha_v,
-                alpha_w=s2.alpha_w,
-                alpha_v_dot=s1.alpha_v_dot,
-                alpha_w_dot=s2.alpha_w_dot,
-                phi_ie=s1.phi_ie,
-                v_ie=s2.varpi_ie[:, 0],
-                w_ie=s2.varpi_ie[:, 1],
-                alpha_phi_dot=s1.alpha_phi_dot,
-                D_nu_alpha_phi=s2.D_nu_alpha_phi,
-                sigma=s2.sigma,
-                regressor=s2.regressor,
-                neighbours=nbr,
-            )
+        s1, s2 = law.s1, law.s2
+        return TeamOutput(
+            tau=s2.tau,
+            theta_hat_dot=s2.theta_hat_dot,
+            Omega=s1.Omega,
+            Psi=s1.Psi,
+            alpha_phi=s1.alpha_phi,
+            alpha_v=s1.alpha_v,
+            alpha_w=s2.alpha_w,
+            alpha_v_dot=s1.alpha_v_dot,
+            alpha_w_dot=s2.alpha_w_dot,
+            phi_ie=s1.phi_ie,
+            v_ie=s2.varpi_ie[:, 0],
+            w_ie=s2.varpi_ie[:, 1],
+            alpha_phi_dot=s1.alpha_phi_dot,
+            D_nu_alpha_phi=s2.D_nu_alpha_phi,
+            sigma=s2.sigma,
+            regressor=s2.regressor,
+            neighbours=neighbours,
         )
 
 
