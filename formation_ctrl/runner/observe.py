@@ -78,7 +78,8 @@ class Observer:
         law = self._law
         with np.errstate(all="ignore"):
             pairs = close_pairs(state.pose[:, :2], law.gains.b_ij, self._b_max)
-            out = law(state.pose, state.vel, theta_hat, self.offsets, ref, padded=pairs.rows())
+            idx, mask = pairs.rows()
+            out = law.evaluate(state.pose, state.vel, theta_hat, self.offsets, ref, idx, mask)
             value = phi_II(
                 state.pose, state.vel, theta_hat, self.offsets, ref, out, law.gains,
                 self.theta_true, self.M_bar, (pairs.i, pairs.j), self._Gamma_inv,

@@ -28,8 +28,8 @@ class TeamOutput:
 
     ``tau`` (N, 2) wheel torques [N m] (right, left) and ``theta_hat_dot`` (N, 8) (eq. 46);
     ``Omega`` (N, 2) eq. (24) [m]; ``Psi`` (N, 2) psi(Omega); ``alpha_phi, alpha_v,
-    alpha_w`` (N,) eq. (30), (38); ``alpha_v_dot, alpha_w_dot`` (N,) eq. (42); ``phi_e``
-    (N,) ``phi_ie = phi_i - alpha_phi_i`` (not wrapped); ``v_ie, w_ie`` (N,) eq. (15), (34);
+    alpha_w`` (N,) eq. (30), (38); ``alpha_v_dot, alpha_w_dot`` (N,) eq. (42); ``phi_ie``
+    (N,) ``phi_i - alpha_phi_i`` (eq. 15, not wrapped); ``v_ie, w_ie`` (N,) eq. (15), (34);
     ``alpha_phi_dot`` (N,) the rate of alpha_phi along the actual motion and
     ``D_nu_alpha_phi`` (N,) its rate along nu, the last term of (38) [rad/s];
     ``sigma`` (N, 2) the bracket of (46); ``regressor`` (N, 2, 8) Phi_i (43);
@@ -46,7 +46,7 @@ class TeamOutput:
     alpha_w: np.ndarray
     alpha_v_dot: np.ndarray
     alpha_w_dot: np.ndarray
-    phi_e: np.ndarray
+    phi_ie: np.ndarray
     v_ie: np.ndarray
     w_ie: np.ndarray
     alpha_phi_dot: np.ndarray
@@ -145,33 +145,50 @@ class TeamLaw:
                     )
                 nbr = nbr & ~np.eye(n, dtype=bool)
             idx, mask = padded_indices(nbr)
+        return _copied(self.evaluate(pose, vel, theta_hat, offsets, ref, idx, mask, nbr))
+
+    def evaluate(
+        self,
+        pose: np.ndarray,
+        vel: np.ndarray,
+        theta_hat: np.ndarray,
+        offsets: np.ndarray,
+        ref: ReferenceSample,
+        idx: np.ndarray,
+        mask: np.ndarray,
+        neighbours: np.ndarray | None = None,
+    ) -> TeamOutput:
+        """The law as :meth:`__call__` with ``padded=(idx, mask)``, for a caller that
+        built its arguments itself (the observer's Lyapunov function, every recorded
+        tick): nothing is checked (float arrays of the shapes of :meth:`__call__`, ``idx``
+        within the team and never a robot's own index on a real slot) and nothing copied
+        (the output's arrays are the law's, overwritten by its next call). ``neighbours``
+        is passed through to the output."""
         heard = TeamNeighbours(
             index=np.where(mask, idx, -1), pose=pose[idx], vel=vel[idx], offset=offsets[idx]
         )
         law = self.team.law
         law.offsets, law.theta_hat = offsets, theta_hat
         exchange(self.team, TeamObservation(t=0.0, pose=pose, vel=vel, ref=ref, neighbours=heard))
-        s1, s2 = law.s1, law.s2  # a workspace's arrays: the output copies them
-        return _copied(
-            TeamOutput(
-                tau=s2.tau,
-                theta_hat_dot=s2.theta_hat_dot,
-                Omega=s1.Omega,
-                Psi=s1.Psi,
-                alpha_phi=s1.alpha_phi,
-                alpha_v=s1.alpha_v,
-                alpha_w=s2.alpha_w,
-                alpha_v_dot=s1.alpha_v_dot,
-                alpha_w_dot=s2.alpha_w_dot,
-                phi_e=s1.phi_ie,
-                v_ie=s2.varpi_ie[:, 0],
-                w_ie=s2.varpi_ie[:, 1],
-                alpha_phi_dot=s1.alpha_phi_dot,
-                D_nu_alpha_phi=s2.D_nu_alpha_phi,
-                sigma=s2.sigma,
-                regressor=s2.regressor,
-                neighbours=nbr,
-            )
+        s1, s2 = law.s1, law.s2
+        return TeamOutput(
+            tau=s2.tau,
+            theta_hat_dot=s2.theta_hat_dot,
+            Omega=s1.Omega,
+            Psi=s1.Psi,
+            alpha_phi=s1.alpha_phi,
+            alpha_v=s1.alpha_v,
+            alpha_w=s2.alpha_w,
+            alpha_v_dot=s1.alpha_v_dot,
+            alpha_w_dot=s2.alpha_w_dot,
+            phi_ie=s1.phi_ie,
+            v_ie=s2.varpi_ie[:, 0],
+            w_ie=s2.varpi_ie[:, 1],
+            alpha_phi_dot=s1.alpha_phi_dot,
+            D_nu_alpha_phi=s2.D_nu_alpha_phi,
+            sigma=s2.sigma,
+            regressor=s2.regressor,
+            neighbours=neighbours,
         )
 
 
