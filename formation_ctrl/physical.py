@@ -49,7 +49,7 @@ def limit_torque(tau_requested: np.ndarray, limit: float | None) -> tuple[np.nda
     """
     if limit is None:
         return tau_requested, np.zeros(tau_requested.shape[0], dtype=bool)
-    return _clip_torque(np.asarray(tau_requested, dtype=float), float(limit))
+    return clip_torque(np.asarray(tau_requested, dtype=float), float(limit))
 
 
 def adaptation_rate(
@@ -74,14 +74,14 @@ def adaptation_rate(
     if options.lower is None:
         return np.where(saturated[:, None], 0.0, rate) if freeze else rate
     lo, hi = np.asarray(options.lower, dtype=float), np.asarray(options.upper, dtype=float)
-    return _projected_rate(
+    return projected_rate(
         np.asarray(rate, dtype=float), np.asarray(theta_hat, dtype=float),
         np.asarray(saturated, dtype=bool), freeze, lo, hi, -1.0 if dt is None else float(dt),
     )  # fmt: skip
 
 
 @jit
-def _clip_torque(tau_requested: np.ndarray, limit: float) -> tuple[np.ndarray, np.ndarray]:
+def clip_torque(tau_requested: np.ndarray, limit: float) -> tuple[np.ndarray, np.ndarray]:
     """:func:`limit_torque` with a limit, element by element as ``np.clip`` (a finite
     request outside [-limit, limit] becomes the bound; NaN and +-inf are kept)."""
     m, k = tau_requested.shape
@@ -97,7 +97,7 @@ def _clip_torque(tau_requested: np.ndarray, limit: float) -> tuple[np.ndarray, n
 
 
 @jit
-def _projected_rate(
+def projected_rate(
     rate: np.ndarray,
     theta_hat: np.ndarray,
     saturated: np.ndarray,

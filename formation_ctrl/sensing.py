@@ -311,6 +311,15 @@ class Channel:
         )
         self._last_tick: int | None = None
 
+    def carried(self, ticks: int) -> None:
+        """The next ``ticks`` ticks were carried exactly elsewhere (the compiled ticks of
+        :mod:`formation_ctrl.runner.fast_loop`): only for an exact channel, which keeps no
+        history."""
+        if not self.options.exact:
+            raise FormationCtrlError("sensing channel: only an exact channel carries ticks")
+        if self._last_tick is not None:
+            self._last_tick += ticks
+
     def transmit(
         self,
         tick: int,

@@ -416,7 +416,7 @@ class MujocoPlant(WorldPlant):
         self._t0 = float(t0)
         self.data = self.initial_data()
         self._ready()
-        self._phi = self._phi0.copy()
+        self.heading = self._phi0.copy()
 
     def set_torque_limit(self, limit: float) -> None:
         """Clamp every wheel torque to [-limit, limit] N m (``math.inf``: no clamp)."""
@@ -444,7 +444,7 @@ class MujocoPlant(WorldPlant):
         """Pose of P0 with unwrapped heading, wheel speeds, [v, w] by eq. (4) of [Do2008],
         and the chassis' own velocity at P0 in its heading frame [forward, lateral, yaw rate]
         (new arrays: a state may be kept across ticks)."""
-        d, phi = self.data, self._phi
+        d, phi = self.data, self.heading
         pose, vel, omega, body_vel = contact_state(
             d.qpos, d.qvel, self._rows, phi, np.cos(phi), np.sin(phi), self._r, self._b
         )
@@ -460,6 +460,6 @@ class MujocoPlant(WorldPlant):
         with self._warnings() as raised:
             mujoco.mj_step(m, d, nstep)
         yaw = np.arctan2(*yaw_arguments(d.qpos, self.index.qpos))
-        self._phi = unwrapped(self._phi, yaw)
+        self.heading = unwrapped(self.heading, yaw)
         return self._report(raised)
 

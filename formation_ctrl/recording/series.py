@@ -115,3 +115,21 @@ class TickSeries:
             got = value.shape
             if got != shape:
                 raise ValueError(f"TickSeries.{name}: expected shape {shape}, got {got}")
+
+
+@dataclass(frozen=True)
+class UnrecordedTicks:
+    """What ``ticks`` consecutive control ticks that are not samples add to the window
+    series (:meth:`formation_ctrl.recording.writer.Recorder.log_window`): the time of the
+    last ``t_last`` [s], the smallest gap ``min_gap`` [m] at ``min_gap_t`` [s] of the pair
+    ``min_gap_pair`` (i < j), the peaks of |tau| and |tau requested| [N m] and the largest
+    slip [m/s]; none of them had a contact, an overlap or an obstacle."""
+
+    ticks: int
+    t_last: float
+    min_gap: float
+    min_gap_t: float
+    min_gap_pair: tuple[int, int]
+    peak_tau: float
+    peak_tau_requested: float
+    max_slip: float

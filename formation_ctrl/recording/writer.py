@@ -32,7 +32,7 @@ from formation_ctrl.recording.buffer import SampleBuffer
 from formation_ctrl.recording.compact import compacted
 from formation_ctrl.recording.obstacles import log_world, world_info
 from formation_ctrl.recording.reader import is_complete
-from formation_ctrl.recording.series import TickSeries
+from formation_ctrl.recording.series import TickSeries, UnrecordedTicks
 from formation_ctrl.recording.style import (
     display_names,
     distance_colors,
@@ -289,7 +289,7 @@ class Recorder:
 
     def _reset_window(self) -> None:
         self._w_min_gap = math.inf
-        self._w_min_at: tuple[float, TickSeries] | None = None
+        self._w_min_at: tuple[float, TickSeries | tuple[int, int]] | None = None
         self._w_violations = 0
         self._w_contacts = 0
         self._w_peak_tau = 0.0
@@ -304,7 +304,9 @@ class Recorder:
         if self._w_min_at is None:
             return (math.nan, math.nan, math.nan)
         t, series = self._w_min_at
-        if series.min_gap_pair is not None:
+        if isinstance(series, tuple):  # from log_window: the pair itself
+            i, j = series
+        elif series.min_gap_pair is not None:
             i, j = series.min_gap_pair
         else:
             i, j = divmod(int(np.argmin(series.distances + self._gap_offset)), self._n)
@@ -314,6 +316,30 @@ class Recorder:
         """Whether a tick at time ``t`` [s] will be kept as a sample (so that a caller can
         skip computing what only samples carry, e.g. the Lyapunov function)."""
         return self._buffer is None or t >= self._next_t
+
+    @property
+    def next_sample_t(self) -> float:
+        """The time [s] from which a tick is kept as a sample (:meth:`due`)."""
+        return -math.inf if self._buffer is None else self._next_t
+
+    def log_window(self, window: UnrecordedTicks) -> None:
+        """Take ``window.ticks`` control ticks that are not samples (all before
+        :attr:`next_sample_t`) by what they add to the window series: what
+        :meth:`log_tick` would take of them, without a :class:`TickSeries` per tick (the
+        compiled ticks of :mod:`formation_ctrl.runner.fast_loop`: no contact, no
+        safety-disc violation, no obstacle)."""
+        if self._buffer is None or window.t_last >= self._next_t:
+            raise RuntimeError("Recorder.log_window: the window's ticks must follow a sample "
+                               "and precede the next")  # fmt: skip
+        self._ticks += window.ticks
+        self._last_t = window.t_last
+        self._last = None
+        if window.min_gap < self._w_min_gap:
+            self._w_min_gap = float(window.min_gap)
+            self._w_min_at = (window.min_gap_t, window.min_gap_pair)
+        self._w_peak_tau = max(self._w_peak_tau, window.peak_tau)
+        self._w_peak_req = max(self._w_peak_req, window.peak_tau_requested)
+        self._w_max_slip = max(self._w_max_slip, window.max_slip)
 
     def log_tick(self, t: float, series: TickSeries) -> None:
         """Take one control tick at time ``t`` [s]; record it if a sample is due."""

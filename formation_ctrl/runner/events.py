@@ -73,6 +73,12 @@ class FaultMonitor:
             self.counts["filter_infeasible"] = 0
         self._active: dict[str, set] = {key: set() for key in self.counts}
 
+    @property
+    def quiet(self) -> bool:
+        """No episode is going on (no pair in violation or contact, no warning of the
+        last period, no infeasible filter): a tick without a new event logs nothing."""
+        return not any(self._active.values())
+
     def _pair(self, pair: tuple[int, int]) -> str:
         return f"{self.names[pair[0]]} - {self.names[pair[1]]}"
 

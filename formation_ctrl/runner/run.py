@@ -31,6 +31,7 @@ from formation_ctrl.plants.base import Plant
 from formation_ctrl.recording import Recorder
 from formation_ctrl.runner.controllers import ControlledTeam, build_team, team_observation
 from formation_ctrl.runner.events import FaultMonitor, StopRunError
+from formation_ctrl.runner.fast_loop import fast_loop
 from formation_ctrl.runner.observe import Observer
 from formation_ctrl.runner.obstacles import ObstacleSensing
 from formation_ctrl.runner.safety import TeamSafetyFilter, filtered_team_tick
@@ -267,8 +268,10 @@ def _run_sampled(
         safety = TeamSafetyFilter(sc.safety_filter, sc.controller.robots, sc.torque_limit)
     n_ticks = max(1, round(sc.horizon / dt))
     report = None  # of the period that ended at this tick
+    fast = fast_loop(sc, plant, team, channel, processes, per_robot)  # None: Python ticks only
+    tick = 0
     try:
-        for tick in range(n_ticks + 1):
+        while tick <= n_ticks:
             state = plant.read()
             if report is not None:  # first: what follows an unstable step is not recorded
                 t_due = where.t + dt  # MuJoCo resets its data (time 0) on some warnings
@@ -312,6 +315,12 @@ def _run_sampled(
             report = plant.advance(dt)
             if progress is not None:  # every tick: the caller decides what to show
                 progress(plant.t)
+            tick += 1
+            resumed = None if fast is None else fast.run(tick, n_ticks, report, monitor, rec,
+                                                         progress)  # fmt: skip
+            if resumed is not None:  # compiled ticks up to the next one Python must run
+                tick, where.t, report = resumed
+                where.ticks = tick - 1
     except ControllerProcessError as err:  # from team.tick: stop at this tick
         raise _process_stop(err, where.t, where.ticks) from None
     except ControllerError as err:

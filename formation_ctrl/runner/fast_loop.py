@@ -1,0 +1,211 @@
+"""The fast path of a sampled run: the ticks between two recorded samples as one compiled
+call (:func:`formation_ctrl.runner.fast_tick.segment`), with Python only at recorded
+ticks and at events (docs/performance.md, "The compiled tick").
+
+:func:`fast_loop` decides from the resolved scenario and the run's collaborators whether
+a run may take it — in process, the paper's law (``do2008``) with ``backend: compiled``
+as the team face, the plant ``mujoco`` or ``mujoco_planar``, exact sensing (no noise,
+delay or loss), no obstacles, no safety filter, at least two robots — and gives None
+otherwise: the run takes the Python tick of :func:`formation_ctrl.runner.run._run_sampled`
+unchanged. A segment starts only after a Python tick with no episode going on
+(:attr:`FaultMonitor.quiet`) and no contact or warning in its period, and ends before the
+next recorded tick, the last tick, or any tick that may hold an event; the Python tick
+then runs that tick as always, so every sample and event is recorded at the same tick
+with the same numbers (to the rounding of the elementary functions, tested against the
+Python tick: tests/runner/test_fast_loop.py). Signals are seen at the tick after a
+segment, at most one recording period later.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+
+from formation_ctrl.control.kernel import psi_code, ref_vector
+from formation_ctrl.controllers.do2008 import Do2008Team
+from formation_ctrl.plants.base import Plant, StepReport
+from formation_ctrl.plants.mj_ctypes import MJ_STEP, addresses
+from formation_ctrl.plants.mujoco import MujocoPlant, WarningsRaised, whole_steps
+from formation_ctrl.plants.planar import PlanarPlant
+from formation_ctrl.recording import Recorder
+from formation_ctrl.recording.series import UnrecordedTicks
+from formation_ctrl.runner.controllers import ControlledTeam
+from formation_ctrl.runner.events import FaultMonitor
+from formation_ctrl.runner.fast_tick import (
+    ADAPT_FREEZE,
+    ADAPT_OFF,
+    ADAPT_PAPER,
+    ADAPT_PROJECT,
+    segment,
+)
+from formation_ctrl.scenario.resolve import ResolvedScenario
+from formation_ctrl.sensing import Channel
+
+_SEARCH_MARGIN = 1e-9
+"""Relative margins of the sensing search radius and of the covered radius, as in
+:mod:`formation_ctrl.sensing` and :mod:`formation_ctrl.runner.observe`."""
+_REACH_MARGIN = 1.05
+"""Factor on twice a robot's reach: two robots farther apart than this cannot touch."""
+
+
+def fast_loop(
+    sc: ResolvedScenario, plant: Plant, team: ControlledTeam, channel: Channel,
+    processes: bool, per_robot: bool,
+) -> FastLoop | None:  # fmt: skip
+    """The run's fast path, or None when the run is not eligible (module docstring)."""
+    law = getattr(team.team, "law", None)
+    eligible = (
+        not processes and not per_robot and isinstance(team.team, Do2008Team)
+        and law.backend == "compiled" and isinstance(plant, MujocoPlant | PlanarPlant)
+        and channel.options.exact and sc.world.n_obstacles == 0 and sc.safety_filter is None
+        and sc.n >= 2
+    )  # fmt: skip
+    return FastLoop(sc, plant, team, channel) if eligible else None
+
+
+def robot_reach(plant: MujocoPlant | PlanarPlant) -> float:
+    """The largest distance [m] from robot 0's P0 to a point of its collision geoms
+    (bounding spheres, contact margins included): two robots whose P0 are more than twice
+    this apart cannot touch."""
+    m, d = plant.model, plant.data
+    p0 = np.append(plant.read().pose[0, :2], 0.0)
+    body = d.xpos[plant.index.chassis[0]]
+    geoms = plant.robot_geoms(0)
+    geoms = geoms[(m.geom_contype[geoms] | m.geom_conaffinity[geoms]) != 0]
+    if geoms.size == 0:
+        return 0.0
+    centre = np.linalg.norm(d.geom_xpos[geoms] - body, axis=1)
+    offset = float(np.hypot(*(body - p0)[:2]))
+    return float(np.max(centre + offset + m.geom_rbound[geoms] + m.geom_margin[geoms]))
+
+
+class FastLoop:
+    """The compiled segments of one eligible run (see :func:`fast_loop`)."""
+
+    def __init__(self, sc: ResolvedScenario, plant: MujocoPlant | PlanarPlant,
+                 team: ControlledTeam, channel: Channel) -> None:  # fmt: skip
+        self.sc, self.plant, self.law, self.channel = sc, plant, team.team.law, channel
+        self.planar = isinstance(plant, PlanarPlant)
+        self.dt = float(sc.control_dt)
+        self.nstep = whole_steps(self.dt, plant.timestep)
+        n, ix = plant.n, plant.index
+        self.R_hi = np.broadcast_to(np.asarray(sc.R_hi, float), (n,)).copy()
+        self.R_lo = np.broadcast_to(np.asarray(sc.R_lo, float), (n,)).copy()
+        self.r_search = float(self.R_hi.max()) * (1.0 + _SEARCH_MARGIN)
+        self.covered = float(self.R_hi.min()) * (1.0 - _SEARCH_MARGIN)
+        self.contact_reach = 2.0 * _REACH_MARGIN * robot_reach(plant)
+        self.ctrl_adr = np.ascontiguousarray(ix.ctrl, dtype=np.int64)
+        if self.planar:
+            self.rows = np.ascontiguousarray(ix.qpos, dtype=np.int64)
+            self.qvel_adr = np.ascontiguousarray(ix.qvel, dtype=np.int64)
+            self.wrap = np.ascontiguousarray(ix.wrap, dtype=np.int64)
+            self.yaw_adr = self.rows[:, 2].copy()
+        else:
+            self.rows = np.ascontiguousarray(
+                np.column_stack((ix.qpos, ix.qvel, ix.wheel_qvel)), dtype=np.int64
+            )
+            self.qvel_adr = np.zeros((n, 3), np.int64)
+            self.wrap = np.zeros((n, 6), np.int64)
+            self.yaw_adr = np.zeros(n, np.int64)
+        self.torque_limit = _limit(team.setup.torque_limit)
+        self.constants = self.law_constants()
+        self.adaptation = self._adaptation()
+        self.applied: list[np.ndarray] | None = None
+        """Set to a list to collect the controls (``d.ctrl``) of every compiled tick (the
+        benchmark's replay of the physics)."""
+
+    def law_constants(self) -> tuple:
+        """The law's constants as :func:`formation_ctrl.runner.fast_tick.team_law` takes
+        them: k0, psi, the polynomial bump (p, its K and binomials), a_ij, b_ij ((1, 1) when
+        one value for every pair), k, L, Gamma, r, b."""
+        law = self.law
+        g = law.gains
+        bump = g.bump_fn
+        a_ij = np.atleast_2d(np.asarray(g.a_ij, float))
+        b_ij = np.atleast_2d(np.asarray(g.b_ij, float))
+        return (float(law.k0), psi_code(g.psi_fn), bump.p, float(bump._K), bump._binom,
+                a_ij, b_ij, law.k, law.L, law.Gamma, law.r, law.b)  # fmt: skip
+
+    def _adaptation(self) -> tuple:
+        opts, law = self.law.adaptation, self.law
+        none = np.zeros(law.theta_hat.shape[1])
+        if opts.paper:
+            mode = ADAPT_PAPER
+        elif not opts.enabled:
+            mode = ADAPT_OFF
+        elif opts.lower is None:
+            mode = ADAPT_FREEZE
+        else:
+            mode = ADAPT_PROJECT
+        lower = none if opts.lower is None else np.asarray(opts.lower, float)
+        upper = none if opts.upper is None else np.asarray(opts.upper, float)
+        dt = -1.0 if law.control_dt is None else float(law.control_dt)
+        return (_limit(law.torque_limit), mode, bool(opts.freeze_while_saturated), lower,
+                upper, dt)  # fmt: skip
+
+    def tick_times(self, t: float, ticks: int, before: float) -> list[float]:
+        """The times [s] of up to ``ticks`` ticks from ``t`` that are earlier than
+        ``before``, as MuJoCo reaches them (``time += timestep`` per step)."""
+        ts, out = self.plant.timestep, []
+        while len(out) < ticks and t < before:
+            out.append(t)
+            for _ in range(self.nstep):
+                t += ts
+        return out
+
+    def run(
+        self, tick: int, last: int, report: StepReport, monitor: FaultMonitor, rec: Recorder,
+        progress: Callable[[float], None] | None,
+    ) -> tuple[int, float, StepReport] | None:  # fmt: skip
+        """Ticks ``tick`` … at most ``last - 1`` compiled, when the Python tick before them
+        left nothing going on; ``(next tick, time of the last tick done, its period's
+        report)`` for the Python tick to go on from, or None if none was done."""
+        if not monitor.quiet or report.warnings or len(report.contacts):
+            return None
+        times = self.tick_times(self.plant.t, last - tick, rec.next_sample_t)
+        if not times:
+            return None
+        refs = np.array([ref_vector(self.sc.reference.sample(t)) for t in times])
+        plant, d = self.plant, self.plant.data
+        law = self.law
+        theta_hat = np.array(law.theta_hat, dtype=float)
+        heading = plant.heading.copy() if not self.planar else np.zeros(plant.n)
+        window = np.array([math.inf, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+        counts = d.warning.number
+        before = counts.copy()
+        applied = np.zeros((len(times) if self.applied is not None else 0, d.ctrl.shape[0]))
+        with WarningsRaised(d) as raised:  # as advance(): MuJoCo's handler muted meanwhile
+            done = segment(
+                MJ_STEP, *addresses(plant.model, d), self.nstep, self.planar, d.qpos, d.qvel,
+                d.ctrl, self.ctrl_adr, counts, before, self.rows, self.qvel_adr, heading,
+                plant.model.wrap_prm, self.wrap, self.yaw_adr, float(law.r[0]), float(law.b[0]),
+                self.R_hi, self.R_lo, self.r_search, self.covered, self.contact_reach,
+                law.offsets, refs, self.constants, theta_hat, *self.adaptation,
+                self.torque_limit, window, applied,
+            )  # fmt: skip
+        if done == 0:
+            return None
+        if self.applied is not None:
+            self.applied.extend(applied[:done])
+        law.theta_hat = theta_hat
+        self.channel.carried(done)
+        if not self.planar:
+            plant.heading = heading
+        k = int(window[1])
+        rec.log_window(UnrecordedTicks(
+            ticks=done, t_last=times[done - 1], min_gap=float(window[0]), min_gap_t=times[k],
+            min_gap_pair=(int(window[2]), int(window[3])), peak_tau=float(window[4]),
+            peak_tau_requested=float(window[5]), max_slip=float(window[6]),
+        ))  # fmt: skip
+        if progress is not None:
+            progress(plant.t)
+        # a segment stops at the first period with a warning: those of the segment are its
+        report = StepReport(contacts=plant.robot_contacts(), warnings=tuple(raised))
+        return tick + done, times[done - 1], report
+
+
+def _limit(limit: float | None) -> float:
+    """A torque limit for the compiled clip: None (unbounded) is inf (the same torques)."""
+    return math.inf if limit is None else float(limit)

@@ -1,0 +1,259 @@
+"""The control ticks between two recorded samples, compiled around ``mj_step``
+(:mod:`formation_ctrl.runner.fast_loop` decides when they run; docs/performance.md).
+
+:func:`segment` runs whole control ticks of an eligible run — read the team state, the
+sensing relation (Assumption 1 of [Do2008]), the paper's law (eq. 15-46) by the compiled
+stage rows of :mod:`formation_ctrl.control.kernel`, the update options of
+:mod:`formation_ctrl.physical`, the torque limit, and ``dt / timestep`` calls of
+libmujoco's ``mj_step`` (:mod:`formation_ctrl.plants.mj_ctypes`) — with the numbers of
+the Python tick of :mod:`formation_ctrl.runner.run`, and stops *before* any tick at
+which an event could happen, so that the Python tick runs it: a MuJoCo warning in the
+last period, a non-finite state or torque, a pair of safety discs overlapping (min gap
+< 0) or two robots closer than ``contact_reach`` (their bodies might touch).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from formation_ctrl.control.kernel import _stage_one_rows, _stage_two_rows
+from formation_ctrl.jit import jit
+from formation_ctrl.physical import clip_torque, projected_rate
+from formation_ctrl.plants.compiled import (
+    contact_state,
+    planar_rates,
+    unwrapped,
+    write_heading_coefficients,
+    yaw_arguments,
+)
+
+ADAPT_PAPER, ADAPT_OFF, ADAPT_FREEZE, ADAPT_PROJECT = 0, 1, 2, 3
+"""The update law as applied (:func:`formation_ctrl.physical.adaptation_rate`)."""
+
+
+@jit
+def sensing_relation(q, R_hi, r_search):  # fmt: skip
+    """Assumption 1: ``(index (N, K), count (N,))`` of :func:`formation_ctrl.sensing.neighbours`
+    (i hears j != i iff ``hypot(dx, dy) < R_hi_i``, senders ascending, padded with -1, K >= 1)
+    and the candidate pairs ``(a, b)``, a < b, within ``r_search`` (a sweep along x), which
+    hold every pair of the relation."""
+    n = q.shape[0]
+    order = np.argsort(q[:, 0])
+    r2 = r_search * r_search
+    cand_a = np.empty(0, np.int64)
+    cand_b = np.empty(0, np.int64)
+    for write in range(2):  # count, then fill
+        m = 0
+        for s in range(n):
+            a = order[s]
+            for t in range(s + 1, n):
+                b = order[t]
+                dx = q[b, 0] - q[a, 0]
+                if dx > r_search:
+                    break
+                dy = q[b, 1] - q[a, 1]
+                if dx * dx + dy * dy <= r2:
+                    if write:
+                        cand_a[m], cand_b[m] = min(a, b), max(a, b)
+                    m += 1
+        if not write:
+            cand_a, cand_b = np.empty(m, np.int64), np.empty(m, np.int64)
+    count = np.zeros(n, np.int64)
+    hears = np.zeros((cand_a.shape[0], 2), np.bool_)
+    for p in range(cand_a.shape[0]):
+        a, b = cand_a[p], cand_b[p]
+        d = math.hypot(q[b, 0] - q[a, 0], q[b, 1] - q[a, 1])
+        hears[p, 0], hears[p, 1] = d < R_hi[a], d < R_hi[b]
+        count[a] += hears[p, 0]
+        count[b] += hears[p, 1]
+    width = max(1, count.max())
+    index = np.full((n, width), -1, np.int64)
+    fill = np.zeros(n, np.int64)
+    for p in range(cand_a.shape[0]):
+        a, b = cand_a[p], cand_b[p]
+        if hears[p, 0]:
+            index[a, fill[a]] = b
+            fill[a] += 1
+        if hears[p, 1]:
+            index[b, fill[b]] = a
+            fill[b] += 1
+    for i in range(n):  # each row ascending (insertion sort: rows are short)
+        for s in range(1, count[i]):
+            x, t = index[i, s], s - 1
+            while t >= 0 and index[i, t] > x:
+                index[i, t + 1] = index[i, t]
+                t -= 1
+            index[i, t + 1] = x
+    return index, count, cand_a, cand_b
+
+
+@jit
+def min_gap(q, R_lo, cand_a, cand_b, covered):  # fmt: skip
+    """``(gap, i, j)``: the team's smallest ``||q_ij|| - (R_lo_i + R_lo_j)`` over i < j
+    (:func:`formation_ctrl.recording.team_gaps`' formula and tie to the first pair in
+    ``np.triu_indices`` order), from the candidate pairs when their smallest gap is below
+    ``covered - 2 max R_lo`` (then no other pair can be smaller), else from every pair."""
+    best, bi, bj = math.inf, -1, -1
+    for p in range(cand_a.shape[0]):
+        i, j = cand_a[p], cand_b[p]
+        dx, dy = q[i, 0] - q[j, 0], q[i, 1] - q[j, 1]
+        g = np.sqrt(dx * dx + dy * dy) - (R_lo[i] + R_lo[j])
+        if g < best or (g == best and (i < bi or (i == bi and j < bj))):
+            best, bi, bj = g, i, j
+    if best < covered - 2.0 * R_lo.max():
+        return best, bi, bj
+    best, bi, bj = math.inf, -1, -1
+    n = q.shape[0]
+    for i in range(n):
+        for j in range(i + 1, n):
+            dx, dy = q[i, 0] - q[j, 0], q[i, 1] - q[j, 1]
+            g = np.sqrt(dx * dx + dy * dy) - (R_lo[i] + R_lo[j])
+            if g < best:
+                best, bi, bj = g, i, j
+    return best, bi, bj
+
+
+@jit
+def team_law(pose, vel, offsets, index, refv, law, theta_hat):  # fmt: skip
+    """The paper's law for the team on the relation ``index`` (N, K): the requested
+    torques (N, 2) and the update rate (N, 8) of eq. (46), by the compiled stage rows of
+    :mod:`formation_ctrl.control.kernel` — the one place this module calls them.
+    ``law``: the tuple of :meth:`formation_ctrl.runner.fast_loop.FastLoop.law_constants`."""
+    (k0, psi_kind, p, bump_K, binom, a_ij, b_ij, k, L, Gamma, r, b) = law
+    M, K = index.shape
+    e = np.empty
+    mask = index >= 0
+    nq, nphi, nv, nw = np.zeros((M, K, 2)), np.zeros((M, K)), np.zeros((M, K)), np.zeros((M, K))
+    na, nb = e((M, K)), e((M, K))
+    for i in range(M):
+        for s in range(K):
+            j = index[i, s]
+            jj = j if j >= 0 else 0  # padding: the pair (i, 0), as LawRows looks it up
+            na[i, s] = a_ij[0, 0] if a_ij.shape[0] == 1 else a_ij[i, jj]
+            nb[i, s] = b_ij[0, 0] if b_ij.shape[0] == 1 else b_ij[i, jj]
+            if j >= 0:
+                nq[i, s, 0], nq[i, s, 1], nphi[i, s] = pose[j, 0], pose[j, 1], pose[j, 2]
+                nv[i, s], nw[i, s] = vel[j, 0], vel[j, 1]
+    q_ij, heading_j, vartheta_ij = e((M, K, 2)), e((M, K, 2)), e((M, K, 2))
+    beta1, beta2, beta3 = e((M, K)), e((M, K)), e((M, K))
+    Omega, Psi, Psi1, Psi2, u = e((M, 2)), e((M, 2)), e((M, 2)), e((M, 2)), e((M, 2))
+    heading, Omega_dot, u_dot, g, c = e((M, 2)), e((M, 2)), e((M, 2)), e((M, 2)), e((M, 2))
+    u_sq, alpha_phi, alpha_v, phi_ie = e(M), e(M), e(M), e(M)
+    alpha_phi_dot, alpha_v_dot = e(M), e(M)
+    _stage_one_rows(
+        pose, vel, offsets, mask, nq, nphi, nv, na, nb, refv, k0, psi_kind, p, bump_K, binom,
+        False, q_ij, beta1, beta2, beta3, heading_j, vartheta_ij, Omega, Psi, Psi1, Psi2, u,
+        heading, Omega_dot, u_dot, g, c, u_sq, alpha_phi, alpha_v, phi_ie, alpha_phi_dot,
+        alpha_v_dot,
+    )  # fmt: skip
+    av_j, avd_j, c_j = np.zeros((M, K)), np.zeros((M, K)), np.zeros((M, K, 2))
+    for i in range(M):  # exchange 2: the messages [alpha_v, alpha_v_dot, c] heard
+        for s in range(K):
+            j = index[i, s]
+            if j >= 0:
+                av_j[i, s], avd_j[i, s] = alpha_v[j], alpha_v_dot[j]
+                c_j[i, s, 0], c_j[i, s, 1] = c[j, 0], c[j, 1]
+    n_theta = theta_hat.shape[1]
+    alpha_w, alpha_w_dot, phi_ie_dot, D_nu = e(M), e(M), e(M), e(M)
+    varpi_ie, Phi, sigma = e((M, 2)), e((M, 2, n_theta)), e((M, 2))
+    tau, theta_hat_dot = e((M, 2)), e((M, n_theta))
+    _stage_two_rows(
+        vel, mask, nw, av_j, avd_j, c_j, theta_hat, refv, k0, k, L, Gamma, r, b, q_ij, beta1,
+        beta2, beta3, heading_j, vartheta_ij, Omega, Psi, Psi1, Psi2, u, heading, Omega_dot,
+        u_dot, c, u_sq, alpha_phi, alpha_v, phi_ie, alpha_phi_dot, alpha_v_dot, alpha_w,
+        alpha_w_dot, phi_ie_dot, D_nu, varpi_ie, Phi, sigma, tau, theta_hat_dot,
+    )  # fmt: skip
+    return tau, theta_hat_dot
+
+
+@jit
+def applied_rate(rate, theta_hat, tau, law_limit, mode, freeze, lower, upper, dt):  # fmt: skip
+    """:func:`formation_ctrl.physical.adaptation_rate` of ``mode`` (``ADAPT_*``), the
+    saturation read from the law's own limit as :class:`LawRows` does."""
+    if mode == ADAPT_PAPER:
+        return rate
+    if mode == ADAPT_OFF:
+        return np.zeros_like(rate)
+    saturated = clip_torque(tau, law_limit)[1]
+    if mode == ADAPT_FREEZE:
+        out = rate.copy()
+        if freeze:
+            for i in range(rate.shape[0]):
+                if saturated[i]:
+                    out[i, :] = 0.0
+        return out
+    return projected_rate(rate, theta_hat, saturated, freeze, lower, upper, dt)
+
+
+@jit
+def read_state(planar, qpos, qvel, rows, qvel_adr, heading, r, b):  # fmt: skip
+    """The team state as the plant's ``read``: ``(pose, vel, body_vel)``."""
+    if planar:
+        n = rows.shape[0]
+        pose = np.empty((n, 3))
+        for i in range(n):
+            for d in range(3):
+                pose[i, d] = qpos[rows[i, d]]
+        phi = pose[:, 2].copy()
+        vel, _, body_vel = planar_rates(qvel, qvel_adr, np.cos(phi), np.sin(phi), r, b)
+        return pose, vel, body_vel
+    pose, vel, _, body_vel = contact_state(
+        qpos, qvel, rows, heading, np.cos(heading), np.sin(heading), r, b
+    )
+    return pose, vel, body_vel
+
+
+@jit
+def segment(
+    step, m_addr, d_addr, nstep, planar, qpos, qvel, ctrl, ctrl_adr, warnings, before,
+    rows, qvel_adr, heading, wrap_prm, wrap, yaw_adr, r, b,
+    R_hi, R_lo, r_search, covered, contact_reach, offsets, refs, law, theta_hat,
+    law_limit, mode, freeze, lower, upper, dt, limit, window, applied,
+):  # fmt: skip
+    """Up to ``refs.shape[0]`` control ticks (``refs`` (S, 14): the reference vectors of
+    their times, :func:`formation_ctrl.control.kernel.ref_vector`); returns the number of
+    ticks done. Updates ``theta_hat`` and the contact plant's unwrapped ``heading`` in place;
+    ``before`` gets the warning counters from before the last period; ``window`` (7,) the
+    recorder's window series over the ticks done: min gap, its tick (index into ``refs``)
+    and pair i, j, the peaks of |tau| and |tau requested|, the largest slip."""
+    for s in range(refs.shape[0]):
+        pose, vel, body_vel = read_state(planar, qpos, qvel, rows, qvel_adr, heading, r, b)
+        if not (np.all(np.isfinite(pose)) and np.all(np.isfinite(vel))):
+            return s
+        q = np.ascontiguousarray(pose[:, :2])
+        index, _, cand_a, cand_b = sensing_relation(q, R_hi, r_search)
+        gap, gi, gj = min_gap(q, R_lo, cand_a, cand_b, covered)
+        if not gap >= 0.0 or gap + (R_lo[gi] + R_lo[gj]) < contact_reach:
+            return s  # an overlap, or robots close enough to touch
+        tau_req, rate = team_law(pose, vel, offsets, index, refs[s], law, theta_hat)
+        tau, _ = clip_torque(tau_req, limit)
+        if not np.all(np.isfinite(tau)):
+            return s
+        rate = applied_rate(rate, theta_hat, tau_req, law_limit, mode, freeze, lower, upper, dt)
+        theta_hat += dt * rate
+        if gap < window[0]:
+            window[0], window[1], window[2], window[3] = gap, s, gi, gj
+        window[4] = max(window[4], np.abs(tau).max())
+        window[5] = max(window[5], np.abs(tau_req).max())
+        for i in range(vel.shape[0]):  # the slip, np.hypot as the observer's
+            window[6] = max(window[6], math.hypot(vel[i, 0] - body_vel[i, 0], body_vel[i, 1]))
+        for i in range(ctrl_adr.shape[0]):
+            ctrl[ctrl_adr[i, 0]], ctrl[ctrl_adr[i, 1]] = tau[i, 0], tau[i, 1]
+        if applied.shape[0]:
+            applied[s, :] = ctrl
+        before[:] = warnings
+        for _ in range(nstep):
+            if planar:
+                phi = np.empty(yaw_adr.shape[0])
+                for i in range(yaw_adr.shape[0]):
+                    phi[i] = qpos[yaw_adr[i]]
+                write_heading_coefficients(wrap_prm, wrap, np.cos(phi), np.sin(phi), r)
+            step(m_addr, d_addr)
+        if not planar:
+            num, den = yaw_arguments(qpos, rows[:, 0].copy())
+            heading[:] = unwrapped(heading, np.arctan2(num, den))
+        if np.any(warnings != before):
+            return s + 1
+    return refs.shape[0]
