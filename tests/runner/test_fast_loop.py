@@ -1,0 +1,131 @@
+"""The compiled ticks of a sampled run (formation_ctrl.runner.fast_loop) against the Python
+tick they stand for: the same recording (every sample, window series and event, at the
+same tick) to 1e-9, on the paper's team (contact and planar plant), the smoke scenario,
+two robots that touch, and a run that stops on it; and the runs that are not eligible
+take the Python tick. The elementary functions of the two paths may differ in the last
+bit; robots in contact amplify that (1e-13 grows to 4e-9 m within 0.15 s of touching),
+so the touching pair's samples are compared up to its first contact (its events all)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+import formation_ctrl.runner.run as run_module
+from formation_ctrl.recording.reader import read_recording
+from formation_ctrl.runner.fast_loop import FastLoop
+from formation_ctrl.scenario import load_scenario_text
+
+ROOT = Path(__file__).resolve().parents[2]
+SCENARIOS = ROOT / "scenarios"
+TOLERANCE = 1e-9
+
+
+def _text(name: str, horizon: float, **changes: object) -> str:
+    data = yaml.safe_load((SCENARIOS / name).read_text())
+    data["horizon"] = horizon
+    for path, value in changes.items():
+        node = data
+        *parents, leaf = path.split("__")
+        for key in parents:
+            node = node.setdefault(key, {})
+        node[leaf] = value
+    return yaml.safe_dump(data, sort_keys=False)
+
+
+CLOSE_PAIR = {  # two robots that swap places head-on; the barrier a_ij lies inside their bodies
+    "team__count": 2, "team__R_lo": 0.2, "team__R_hi": 3.0,
+    "team__positions": [[-3.0, 0.05], [3.0, -0.05]],
+    "team__headings": {"mode": "explicit", "values": [0.0, 3.14159]},
+    "team__omega0": [6.6, 6.6], "formation__offsets": [[1.3, 0.0], [-1.3, 0.0]],
+    "gains__a_ij": 0.4, "gains__b_ij": 2.5,
+}  # fmt: skip
+CASES = {
+    "paper_contact": ("paper_fig4_physical.yaml", 1.0, {}),
+    "paper_planar": ("paper_fig4_physical.yaml", 1.0, {"plant__kind": "mujoco_planar"}),
+    "smoke": ("smoke.yaml", 1.0, {"plant__kind": "mujoco"}),
+    "close_pair": ("paper_fig4_physical.yaml", 1.0, CLOSE_PAIR),  # first contact: 0.766 s
+    "close_pair_stops": ("paper_fig4_physical.yaml", 0.8,
+                         {**CLOSE_PAIR, "faults__contact": "stop"}),
+}  # fmt: skip
+
+
+def _run(text: str, out: Path, fast: bool, monkeypatch: pytest.MonkeyPatch) -> tuple:
+    done = []
+    with monkeypatch.context() as m:
+        if fast:
+            run = FastLoop.run
+
+            def counted(self, *args, **kwargs):
+                resumed = run(self, *args, **kwargs)
+                done.append(0 if resumed is None else resumed[0] - args[0])
+                return resumed
+
+            m.setattr(FastLoop, "run", counted)
+        else:
+            m.setattr(run_module, "fast_loop", lambda *args, **kwargs: None)
+        sc = load_scenario_text(text, "case.yaml", SCENARIOS).resolve()
+        outcome = run_module.run_scenario(sc, out)
+    return outcome, read_recording(out), sum(done)
+
+
+def _series(data) -> dict[str, np.ndarray]:
+    out = {}
+    for key, value in vars(data).items():
+        items = value.items() if isinstance(value, dict) else [("", value)]
+        for sub, v in items:
+            if isinstance(v, np.ndarray):
+                out[f"{key}/{sub}"] = np.asarray(v, dtype=float)
+    return out
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_fast_path_records_what_the_python_tick_records(
+    case: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    name, horizon, changes = CASES[case]
+    text = _text(name, horizon, **changes)
+    fast, a, compiled = _run(text, tmp_path / "fast.rrd", True, monkeypatch)
+    slow, b, _ = _run(text, tmp_path / "slow.rrd", False, monkeypatch)
+    # most ticks were compiled ones; those of robots close enough to touch are Python's
+    assert compiled > (0 if case.startswith("close_pair") else fast.ticks // 2)
+    assert (fast.status, fast.reason, fast.ticks, fast.counts) == (
+        slow.status, slow.reason, slow.ticks, slow.counts)  # fmt: skip
+    assert [(e.t, e.kind, e.message) for e in a.events] == [
+        (e.t, e.kind, e.message) for e in b.events
+    ]
+    assert (a.status, a.ticks) == (b.status, b.ticks)
+    sa, sb = _series(a), _series(b)
+    assert sa.keys() == sb.keys()
+    touch = min([e.t for e in b.events if "contact" in e.message], default=np.inf)
+    upto = b.time <= touch  # the samples up to the first contact (module docstring)
+    for key in sa:
+        x, y = sa[key], sb[key]
+        if x.ndim and x.shape[0] == b.time.shape[0]:
+            x, y = x[upto], y[upto]
+        assert x.shape == y.shape, key
+        np.testing.assert_array_equal(np.isnan(x), np.isnan(y), err_msg=key)
+        scale = max(1.0, float(np.nanmax(np.abs(y), initial=0.0)))
+        assert np.nanmax(np.abs(x - y), initial=0.0) <= TOLERANCE * scale, key
+    if case.startswith("close_pair"):  # the events the segments must hand back
+        assert slow.counts["contact"] >= 1
+    if case == "close_pair_stops":
+        assert slow.status == "stopped" and "robot-robot contact" in slow.reason
+
+
+@pytest.mark.parametrize(
+    "changes",
+    [{"sensing": {"position_sigma": 0.01}}, {"controller": {"kind": "do2008",
+                                                            "params": {"backend": "numpy"}}}],
+)  # fmt: skip
+def test_runs_that_are_not_eligible_take_the_python_tick(
+    changes: dict, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    data = yaml.safe_load(_text("paper_fig4_physical.yaml", 0.1))
+    data.update(changes)
+    text = yaml.safe_dump(data, sort_keys=False)
+    outcome, _, compiled = _run(text, tmp_path / "run.rrd", True, monkeypatch)
+    assert outcome.status == "completed" and compiled == 0
