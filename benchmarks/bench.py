@@ -6,13 +6,14 @@
 
 1. correctness: the reference runs of benchmarks/reference.py against tests/data (1e-9);
 2. the paper's team on MuJoCo (scenarios/paper_fig4_physical.yaml, recording on): wall,
-   real-time factor, per-stage breakdown, and the ratio to bare physics — the torques of
-   the run replayed with the same ``mj_step`` calls on the same compiled world, in the
-   same process right after the run;
+   real-time factor, per-stage breakdown (``compiled``: the ticks of
+   formation_ctrl.runner.fast_loop, their physics included), and the ratio to bare
+   physics — the torques of the run replayed with the same ``mj_step`` calls on the same
+   compiled world, in the same process right after the run;
 3. the same team with one process per robot (``--processes``), as a ratio to in-process;
 4. scaling: generated grid teams (each robot hears its 4 grid neighbours), a line
-   reference, benign gains; each N in its own process (so peak memory is per N); the
-   exponent of loop wall time vs N by least squares on log-log;
+   reference, benign gains; each N in its own process (so peak memory is per N), with
+   its per-stage breakdown; the exponent of loop wall time vs N by least squares on log-log;
 5. the ideal run (scenarios/paper_fig4_ideal.yaml: the ideal plant under continuous-time
    control, DOP853 at 1e-10): wall and CPU time, and the metrics issue 14 holds it to;
 6. with ``--versus PATH=VALUE``: the paper's team over ``--processes-horizon`` as written
@@ -24,7 +25,9 @@ every scenario the benchmark runs, e.g. ``--set controller.params.backend=numpy`
 ``--set plant.kind=mujoco_planar``.
 
 Every timing is one run on a machine that may be shared: compare the ratios (taken in the
-same process, seconds apart), not the absolute times, across machines.
+same process, seconds apart), not the absolute times, across machines. Each run also
+gives its CPU times (``time.process_time``: the run, and the replay per repeat) and their
+ratio, (run CPU - setup wall) / physics CPU, steadier than wall time on a loaded machine.
 """
 
 from __future__ import annotations
@@ -131,8 +134,12 @@ def versus(text: str, settings: list, other: tuple[str, object], horizon: float,
 
 def measure(sc, out: Path, processes: bool = False, repeats: int = 3) -> dict:
     """One timed run of ``sc`` and its bare-physics replay."""
+    cpu0 = time.process_time()
     outcome, tm = timed_run(sc, out, processes=processes)
+    run_cpu = time.process_time() - cpu0  # CPU: the figure to compare on a shared machine
+    cpu0 = time.process_time()
     physics, drift = replay_physics(tm, repeats=repeats)
+    physics_cpu = (time.process_time() - cpu0) / repeats
     loop = outcome.wall_s - tm.setup
     horizon = outcome.t_end
     n = sc.n
@@ -141,6 +148,8 @@ def measure(sc, out: Path, processes: bool = False, repeats: int = 3) -> dict:
         "wall_s": outcome.wall_s, "setup_s": tm.setup, "loop_s": loop,
         "rtf": horizon / outcome.wall_s, "loop_rtf": horizon / loop,
         "physics_wall_s": physics, "ratio_to_physics": loop / physics,
+        "run_cpu_s": run_cpu, "physics_cpu_s": physics_cpu,
+        "cpu_ratio_to_physics": (run_cpu - tm.setup) / physics_cpu,
         "replay_max_qpos_diff": drift,
         "robot_steps_per_s": n * outcome.ticks / loop,
         "breakdown_s": {**tm.seconds, "other": loop - sum(tm.seconds.values())},
@@ -203,16 +212,22 @@ def exponent(rows: list[dict]) -> float:
     return float(np.polyfit(x, y, 1)[0])
 
 
-def _print_run(label: str, r: dict) -> None:
+def _breakdown(r: dict) -> str:
+    """The loop's stages (timings.STAGES and ``other``): seconds and share of the loop."""
     b = r["breakdown_s"]
+    return ", ".join(f"{k} {v:.2f} s ({100 * v / r['loop_s']:.0f}%)"
+                     for k, v in b.items() if k in (*STAGES, "other"))  # fmt: skip
+
+
+def _print_run(label: str, r: dict) -> None:
     print(f"{label}: N={r['n']} {r['horizon_s']:g} s simulated, {r['status']}")
     print(f"  wall {r['wall_s']:.2f} s (setup {r['setup_s']:.2f}, loop {r['loop_s']:.2f}), "
           f"real-time factor {r['rtf']:.1f}x (loop {r['loop_rtf']:.1f}x)")
     print(f"  bare physics {r['physics_wall_s']:.2f} s -> loop / physics = "
-          f"{r['ratio_to_physics']:.2f} (replay drift {r['replay_max_qpos_diff']:.1e})")
-    parts = ", ".join(f"{k} {v:.2f} s ({100 * v / r['loop_s']:.0f}%)"
-                      for k, v in b.items() if k in (*STAGES, "other"))
-    print(f"  breakdown: {parts}")
+          f"{r['ratio_to_physics']:.2f} (replay drift {r['replay_max_qpos_diff']:.1e}); "
+          f"CPU: run {r['run_cpu_s']:.2f} s, physics {r['physics_cpu_s']:.2f} s, "
+          f"(run - setup) / physics = {r['cpu_ratio_to_physics']:.2f}")
+    print(f"  breakdown: {_breakdown(r)}")
     print(f"  peak RSS {r['peak_rss_mb']:.0f} MB, recording {r['recording_bytes'] / 1e6:.2f} MB "
           f"= {r['bytes_per_robot_second']:.0f} B per robot-second")
 
@@ -222,6 +237,9 @@ def _print_scaling_row(r: dict) -> None:
           f"physics {r['physics_wall_s']:7.2f} s  ratio {r['ratio_to_physics']:5.2f}  "
           f"{r['robot_steps_per_s']:9.0f} robot-steps/s  RSS {r['peak_rss_mb']:6.0f} MB  "
           f"{r['bytes_per_robot_second']:7.0f} B/robot-s", flush=True)
+    print(f"           CPU: run {r['run_cpu_s']:.2f} s, physics {r['physics_cpu_s']:.2f} s, "
+          f"(run - setup) / physics {r['cpu_ratio_to_physics']:.2f}; breakdown: "
+          f"{_breakdown(r)}", flush=True)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -20,8 +20,10 @@ import numpy as np
 
 import formation_ctrl.runner.run as run_module
 
-STAGES = ("physics", "sensing", "exchange", "control", "observe", "recording")
-"""Stages of the control loop; ``setup`` (world compile, team and its processes) apart."""
+STAGES = ("physics", "sensing", "exchange", "control", "observe", "recording", "compiled")
+"""Stages of the control loop (``compiled``: the ticks of :mod:`formation_ctrl.runner.fast_loop`,
+their own sensing, law and ``mj_step`` calls; the others: the Python ticks); ``setup``
+(world compile, team and its processes) apart."""
 
 
 @dataclass
@@ -47,40 +49,66 @@ class Timings:
         return wrapper
 
 
-class _TimedPlant:
-    """A plant whose read/apply/advance count as physics; ``apply`` keeps the torques."""
+def _timed_plant(plant: Any, timings: Timings) -> Any:
+    """``plant`` with its read/apply/advance counted as physics (its own methods wrapped on
+    the instance, so that it stays the plant class the runner checks for); ``apply``
+    keeps the torques."""
+    read, apply, advance = plant.read, plant.apply, plant.advance
+    seconds = timings.seconds
 
-    def __init__(self, plant: Any, timings: Timings) -> None:
-        self._plant = plant
-        self._t = timings
-        self.read = timings.timed("physics", plant.read)
-        self.advance_inner = timings.timed("physics", plant.advance)
-
-    def apply(self, tau: np.ndarray) -> None:
+    def timed_apply(tau: np.ndarray) -> None:
         t0 = time.perf_counter()
-        self._plant.apply(tau)
-        self._t.torques.append(np.array(self._plant.data.ctrl, copy=True))
-        self._t.seconds["physics"] += time.perf_counter() - t0
+        apply(tau)
+        timings.torques.append(np.array(plant.data.ctrl, copy=True))
+        seconds["physics"] += time.perf_counter() - t0
 
-    def advance(self, dt: float) -> Any:
-        self._t.nsteps.append(round(dt / self._plant.timestep))
-        return self.advance_inner(dt)
+    def timed_advance(dt: float) -> Any:
+        timings.nsteps.append(round(dt / plant.timestep))
+        t0 = time.perf_counter()
+        try:
+            return advance(dt)
+        finally:
+            seconds["physics"] += time.perf_counter() - t0
 
-    def __getattr__(self, name: str) -> Any:
-        return getattr(self._plant, name)
+    plant.read = timings.timed("physics", read)
+    plant.apply, plant.advance = timed_apply, timed_advance
+    return plant
+
+
+def _timed_fast_loop(factory: Callable, timings: Timings) -> Callable:
+    """``fast_loop`` whose segments count as ``compiled`` and hand their controls to the
+    replay (``FastLoop.applied``)."""
+
+    def build(*args: Any, **kwargs: Any) -> Any:
+        fast = factory(*args, **kwargs)
+        if fast is None:
+            return None
+        fast.applied = timings.torques
+        run = timings.timed("compiled", fast.run)
+
+        def counted(*a: Any, **k: Any) -> Any:
+            before = len(timings.torques)
+            out = run(*a, **k)
+            timings.nsteps.extend([fast.nstep] * (len(timings.torques) - before))
+            return out
+
+        fast.run = counted
+        return fast
+
+    return build
 
 
 @contextmanager
 def _patched(timings: Timings):
     saved = {k: getattr(run_module, k) for k in
              ("_make_plant", "neighbours", "Channel", "build_team", "ControlledTeam",
-              "observer", "_recorder")}  # fmt: skip
+              "observer", "_recorder", "fast_loop")}  # fmt: skip
 
     def make_plant(*args: Any, **kwargs: Any) -> Any:
         t0 = time.perf_counter()
-        plant = _TimedPlant(saved["_make_plant"](*args, **kwargs), timings)
+        plant = _timed_plant(saved["_make_plant"](*args, **kwargs), timings)
         timings.setup += time.perf_counter() - t0
-        timings.plant = plant._plant
+        timings.plant = plant
         return plant
 
     def wrap_methods(factory: Callable, methods: dict[str, str], setup: bool = False) -> Callable:
@@ -102,6 +130,7 @@ def _patched(timings: Timings):
     run_module.ControlledTeam = wrap_methods(saved["ControlledTeam"], {"tick": "control"})
     run_module.observer = wrap_methods(saved["observer"], {"series": "observe"})
     run_module._recorder = wrap_methods(saved["_recorder"], {"log_tick": "recording"})
+    run_module.fast_loop = _timed_fast_loop(saved["fast_loop"], timings)
     try:
         yield
     finally:

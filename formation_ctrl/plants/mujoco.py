@@ -358,7 +358,9 @@ class MujocoPlant(WorldPlant):
     the model's ``timestep`` [s], ``integrator`` (one of :data:`INTEGRATORS`) and the
     wheel ``torque_limit`` [N m] (``math.inf``: unlimited). ``world``: static obstacles
     built into the world (their contacts with robot hulls in each step's report) and the
-    floor's friction (:func:`set_floor_friction`).
+    floor's friction (:func:`set_floor_friction`). ``heading`` (N,): the unwrapped heading
+    [rad] that :meth:`read` reports, moved on by :meth:`advance` (and by whoever steps
+    ``data`` otherwise, :mod:`formation_ctrl.runner.fast_loop`).
     """
 
     def __init__(
