@@ -196,7 +196,9 @@ def run_scenario(
 
     ``processes``: one OS process per robot; ``per_robot``: per-robot controller objects
     in this process (the same path as ``processes`` without the transport; for tests).
-    ``progress(t)`` is called after every control tick with the simulated time. ``live_url``:
+    ``progress(t)`` is called with the simulated time after every control tick of the
+    Python loop and after every run of compiled ticks (:mod:`formation_ctrl.runner.fast_loop`,
+    at most one recording period). ``live_url``:
     also stream the recording to the Rerun viewer there (formation_ctrl.recording.live).
     ``force``: replace an existing file at ``out`` (else the recording is refused when it is
     published, :mod:`formation_ctrl.safe_write`).
@@ -250,7 +252,9 @@ def _run_sampled(
     process_timeout: float,
 ) -> None:
     """The control tick of architecture.md, ``horizon / control_dt`` times; every check of
-    :class:`FaultMonitor` at the tick its event happens; ``where`` follows the run."""
+    :class:`FaultMonitor` at the tick its event happens; ``where`` follows the run. The
+    ticks between two recorded samples of an eligible run are compiled
+    (:func:`~formation_ctrl.runner.fast_loop.fast_loop`), the same ticks to rounding."""
     dt = float(sc.control_dt)
     with _process_faults(0.0, 0):
         built = build_team(sc.controller, processes=processes, per_robot=per_robot,
