@@ -27,7 +27,7 @@ every scenario the benchmark runs, e.g. ``--set controller.params.backend=numpy`
 Every timing is one run on a machine that may be shared: compare the ratios (taken in the
 same process, seconds apart), not the absolute times, across machines. Each run also
 gives its CPU times (``time.process_time``: the run, and the replay per repeat) and their
-ratio, (run CPU - setup wall) / physics CPU, steadier than wall time on a loaded machine.
+ratio, (run CPU - setup CPU) / physics CPU, steadier than wall time on a loaded machine.
 """
 
 from __future__ import annotations
@@ -149,7 +149,7 @@ def measure(sc, out: Path, processes: bool = False, repeats: int = 3) -> dict:
         "rtf": horizon / outcome.wall_s, "loop_rtf": horizon / loop,
         "physics_wall_s": physics, "ratio_to_physics": loop / physics,
         "run_cpu_s": run_cpu, "physics_cpu_s": physics_cpu,
-        "cpu_ratio_to_physics": (run_cpu - tm.setup) / physics_cpu,
+        "setup_cpu_s": tm.setup_cpu, "cpu_ratio_to_physics": (run_cpu - tm.setup_cpu) / physics_cpu,
         "replay_max_qpos_diff": drift,
         "robot_steps_per_s": n * outcome.ticks / loop,
         "breakdown_s": {**tm.seconds, "other": loop - sum(tm.seconds.values())},
@@ -226,7 +226,7 @@ def _print_run(label: str, r: dict) -> None:
     print(f"  bare physics {r['physics_wall_s']:.2f} s -> loop / physics = "
           f"{r['ratio_to_physics']:.2f} (replay drift {r['replay_max_qpos_diff']:.1e}); "
           f"CPU: run {r['run_cpu_s']:.2f} s, physics {r['physics_cpu_s']:.2f} s, "
-          f"(run - setup) / physics = {r['cpu_ratio_to_physics']:.2f}")
+          f"loop / physics = {r['cpu_ratio_to_physics']:.2f}")
     print(f"  breakdown: {_breakdown(r)}")
     print(f"  peak RSS {r['peak_rss_mb']:.0f} MB, recording {r['recording_bytes'] / 1e6:.2f} MB "
           f"= {r['bytes_per_robot_second']:.0f} B per robot-second")
@@ -238,7 +238,7 @@ def _print_scaling_row(r: dict) -> None:
           f"{r['robot_steps_per_s']:9.0f} robot-steps/s  RSS {r['peak_rss_mb']:6.0f} MB  "
           f"{r['bytes_per_robot_second']:7.0f} B/robot-s", flush=True)
     print(f"           CPU: run {r['run_cpu_s']:.2f} s, physics {r['physics_cpu_s']:.2f} s, "
-          f"(run - setup) / physics {r['cpu_ratio_to_physics']:.2f}; breakdown: "
+          f"loop / physics {r['cpu_ratio_to_physics']:.2f}; breakdown: "
           f"{_breakdown(r)}", flush=True)
 
 

@@ -35,6 +35,7 @@ class Timings:
     nsteps: list[int] = field(default_factory=list)
     plant: Any = None
     setup: float = 0.0
+    setup_cpu: float = 0.0
 
     def timed(self, stage: str, fn: Callable) -> Callable:
         seconds = self.seconds
@@ -105,18 +106,20 @@ def _patched(timings: Timings):
               "observer", "_recorder", "fast_loop")}  # fmt: skip
 
     def make_plant(*args: Any, **kwargs: Any) -> Any:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         plant = _timed_plant(saved["_make_plant"](*args, **kwargs), timings)
         timings.setup += time.perf_counter() - t0
+        timings.setup_cpu += time.process_time() - c0
         timings.plant = plant
         return plant
 
     def wrap_methods(factory: Callable, methods: dict[str, str], setup: bool = False) -> Callable:
         def build(*args: Any, **kwargs: Any) -> Any:
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             obj = factory(*args, **kwargs)
             if setup:  # building the team (starting its processes) is setup, not the loop
                 timings.setup += time.perf_counter() - t0
+                timings.setup_cpu += time.process_time() - c0
             for method, stage in methods.items():
                 setattr(obj, method, timings.timed(stage, getattr(obj, method)))
             return obj
