@@ -18,6 +18,7 @@ import json
 import math
 import warnings
 from collections import deque
+from collections.abc import Callable
 from pathlib import Path
 from types import TracebackType
 
@@ -198,7 +199,7 @@ class Recorder:
         self._trail_ref: deque[np.ndarray] = deque(maxlen=points)
         self._t0: float | None = None
         self._next_t = -math.inf
-        self._last: tuple[float, TickSeries] | None = None
+        self._last: tuple[float, TickSeries | Callable[[], TickSeries]] | None = None
         self._last_t: float | None = None
         self._ticks = 0
         self._samples = 0
@@ -322,18 +323,19 @@ class Recorder:
         """The time [s] from which a tick is kept as a sample (:meth:`due`)."""
         return -math.inf if self._buffer is None else self._next_t
 
-    def log_window(self, window: UnrecordedTicks) -> None:
+    def log_window(self, window: UnrecordedTicks, last: Callable[[], TickSeries]) -> None:
         """Take ``window.ticks`` control ticks that are not samples (all before
         :attr:`next_sample_t`) by what they add to the window series: what
         :meth:`log_tick` would take of them, without a :class:`TickSeries` per tick (the
         compiled ticks of :mod:`formation_ctrl.runner.fast_loop`: no contact, no
-        safety-disc violation, no obstacle)."""
+        safety-disc violation, no obstacle). ``last()`` gives the series of the last of
+        them, built only if the recording ends with it (:meth:`close` records it)."""
         if self._buffer is None or window.t_last >= self._next_t:
             raise RuntimeError("Recorder.log_window: the window's ticks must follow a sample "
                                "and precede the next")  # fmt: skip
         self._ticks += window.ticks
         self._last_t = window.t_last
-        self._last = None
+        self._last = (window.t_last, last)
         if window.min_gap < self._w_min_gap:
             self._w_min_gap = float(window.min_gap)
             self._w_min_at = (window.min_gap_t, window.min_gap_pair)
@@ -492,7 +494,8 @@ class Recorder:
         if status not in STATUSES:
             raise ValueError(f"status must be one of {', '.join(STATUSES)}, got {status!r}")
         if self._last is not None:
-            self._record(*self._last)
+            t, series = self._last
+            self._record(t, series() if callable(series) else series)
             self._last = None
         self._flush()
         t_end = self._last_t if self._last_t is not None else 0.0

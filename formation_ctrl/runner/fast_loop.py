@@ -25,13 +25,14 @@ import numpy as np
 
 from formation_ctrl.control.kernel import psi_code, ref_vector
 from formation_ctrl.controllers.do2008 import Do2008Team
-from formation_ctrl.plants.base import Plant, StepReport
+from formation_ctrl.controllers.do2008.law import SERIES_COLUMNS
+from formation_ctrl.plants.base import Plant, StepReport, TeamState
 from formation_ctrl.plants.mj_ctypes import MJ_STEP, addresses
 from formation_ctrl.plants.mujoco import MujocoPlant, WarningsRaised, whole_steps
 from formation_ctrl.plants.planar import PlanarPlant
 from formation_ctrl.recording import Recorder
-from formation_ctrl.recording.series import UnrecordedTicks
-from formation_ctrl.runner.controllers import ControlledTeam
+from formation_ctrl.recording.series import TickSeries, UnrecordedTicks
+from formation_ctrl.runner.controllers import ControlledTeam, TeamTick
 from formation_ctrl.runner.events import FaultMonitor
 from formation_ctrl.runner.fast_tick import (
     ADAPT_FREEZE,
@@ -40,6 +41,7 @@ from formation_ctrl.runner.fast_tick import (
     ADAPT_PROJECT,
     segment,
 )
+from formation_ctrl.runner.observe import Observer
 from formation_ctrl.scenario.resolve import ResolvedScenario
 from formation_ctrl.sensing import Channel
 
@@ -51,7 +53,7 @@ _REACH_MARGIN = 1.05
 
 
 def fast_loop(
-    sc: ResolvedScenario, plant: Plant, team: ControlledTeam, channel: Channel,
+    sc: ResolvedScenario, plant: Plant, team: ControlledTeam, channel: Channel, obs: Observer,
     processes: bool, per_robot: bool,
 ) -> FastLoop | None:  # fmt: skip
     """The run's fast path, or None when the run is not eligible (module docstring)."""
@@ -62,7 +64,7 @@ def fast_loop(
         and channel.options.exact and sc.world.n_obstacles == 0 and sc.safety_filter is None
         and sc.n >= 2
     )  # fmt: skip
-    return FastLoop(sc, plant, team, channel) if eligible else None
+    return FastLoop(sc, plant, team, channel, obs) if eligible else None
 
 
 def robot_reach(plant: MujocoPlant | PlanarPlant) -> float:
@@ -85,8 +87,9 @@ class FastLoop:
     """The compiled segments of one eligible run (see :func:`fast_loop`)."""
 
     def __init__(self, sc: ResolvedScenario, plant: MujocoPlant | PlanarPlant,
-                 team: ControlledTeam, channel: Channel) -> None:  # fmt: skip
+                 team: ControlledTeam, channel: Channel, obs: Observer) -> None:  # fmt: skip
         self.sc, self.plant, self.law, self.channel = sc, plant, team.team.law, channel
+        self.observer = obs
         self.planar = isinstance(plant, PlanarPlant)
         self.dt = float(sc.control_dt)
         self.nstep = whole_steps(self.dt, plant.timestep)
@@ -155,6 +158,18 @@ class FastLoop:
                 t += ts
         return out
 
+    def last_series(self, t: float, last: tuple[np.ndarray, ...]) -> TickSeries:
+        """The series the Python tick would have recorded of the compiled tick at ``t``
+        (``last``: its arrays, :data:`formation_ctrl.runner.fast_tick.LAST_TICK`): a tick
+        that is not a sample, so without (44) and Gap_all."""
+        pose, vel, omega, body_vel, tau, tau_requested, saturated, used, alpha, phi_ie = last
+        state = TeamState(t=t, pose=pose, vel=vel, omega=omega, body_vel=body_vel)
+        series = dict(zip(SERIES_COLUMNS, (used, alpha, phi_ie[:, None]), strict=True))
+        tick = TeamTick(tau=tau, tau_requested=tau_requested, saturated=saturated,
+                        series=series)  # fmt: skip
+        return self.observer.series(state, tick, self.sc.reference.sample(t), 0,
+                                    with_lyapunov=False, gap_all=False)  # fmt: skip
+
     def run(
         self, tick: int, last: int, report: StepReport, monitor: FaultMonitor, rec: Recorder,
         progress: Callable[[float], None] | None,
@@ -173,6 +188,10 @@ class FastLoop:
         theta_hat = np.array(law.theta_hat, dtype=float)
         heading = plant.heading.copy() if not self.planar else np.zeros(plant.n)
         window = np.array([math.inf, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+        n, n_theta = plant.n, theta_hat.shape[1]
+        last = (np.empty((n, 3)), np.empty((n, 2)), np.empty((n, 2)), np.empty((n, 3)),
+                np.empty((n, 2)), np.empty((n, 2)), np.empty(n, np.bool_),
+                np.empty((n, n_theta)), np.empty((n, 3)), np.empty(n))  # fmt: skip
         counts = d.warning.number
         before = counts.copy()
         applied = np.zeros((len(times) if self.applied is not None else 0, d.ctrl.shape[0]))
@@ -183,7 +202,7 @@ class FastLoop:
                 plant.model.wrap_prm, self.wrap, self.yaw_adr, float(law.r[0]), float(law.b[0]),
                 self.R_hi, self.R_lo, self.r_search, self.covered, self.contact_reach,
                 law.offsets, refs, self.constants, theta_hat, *self.adaptation,
-                self.torque_limit, window, applied,
+                self.torque_limit, window, applied, last,
             )  # fmt: skip
         if done == 0:
             return None
@@ -198,7 +217,7 @@ class FastLoop:
             ticks=done, t_last=times[done - 1], min_gap=float(window[0]), min_gap_t=times[k],
             min_gap_pair=(int(window[2]), int(window[3])), peak_tau=float(window[4]),
             peak_tau_requested=float(window[5]), max_slip=float(window[6]),
-        ))  # fmt: skip
+        ), lambda: self.last_series(times[done - 1], last))  # fmt: skip
         if progress is not None:
             progress(plant.t)
         # a segment stops at the first period with a warning: those of the segment are its

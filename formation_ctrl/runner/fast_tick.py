@@ -29,6 +29,12 @@ from formation_ctrl.plants.compiled import (
     yaw_arguments,
 )
 
+LAST_TICK = ("pose", "vel", "omega", "body_vel", "tau", "tau_requested", "saturated",
+             "theta_hat", "alpha", "phi_ie")  # fmt: skip
+"""What :func:`segment` keeps of its last tick (its ``last`` arrays, in this order): the
+state read, the torques applied and requested, the saturated robots, the estimate used,
+alpha and phi_ie — what the recorder needs if the run ends right after it."""
+
 ADAPT_PAPER, ADAPT_OFF, ADAPT_FREEZE, ADAPT_PROJECT = 0, 1, 2, 3
 """The update law as applied (:func:`formation_ctrl.physical.adaptation_rate`)."""
 
@@ -118,7 +124,8 @@ def min_gap(q, R_lo, cand_a, cand_b, covered):  # fmt: skip
 @jit
 def team_law(pose, vel, offsets, index, refv, law, theta_hat):  # fmt: skip
     """The paper's law for the team on the relation ``index`` (N, K): the requested
-    torques (N, 2) and the update rate (N, 8) of eq. (46), by the compiled stage rows of
+    torques (N, 2), the update rate (N, 8) of eq. (46), ``alpha`` (N, 3) alpha_phi,
+    alpha_v (eq. 30), alpha_w (eq. 38) and phi_ie (N,) (eq. 15), by the compiled stage rows of
     :mod:`formation_ctrl.control.kernel` — the one place this module calls them.
     ``law``: the tuple of :meth:`formation_ctrl.runner.fast_loop.FastLoop.law_constants`."""
     (k0, psi_kind, p, bump_K, binom, a_ij, b_ij, k, L, Gamma, r, b) = law
@@ -165,7 +172,9 @@ def team_law(pose, vel, offsets, index, refv, law, theta_hat):  # fmt: skip
         u_dot, c, u_sq, alpha_phi, alpha_v, phi_ie, alpha_phi_dot, alpha_v_dot, alpha_w,
         alpha_w_dot, phi_ie_dot, D_nu, varpi_ie, Phi, sigma, tau, theta_hat_dot,
     )  # fmt: skip
-    return tau, theta_hat_dot
+    alpha = np.empty((M, 3))
+    alpha[:, 0], alpha[:, 1], alpha[:, 2] = alpha_phi, alpha_v, alpha_w
+    return tau, theta_hat_dot, alpha, phi_ie
 
 
 @jit
@@ -189,7 +198,7 @@ def applied_rate(rate, theta_hat, tau, law_limit, mode, freeze, lower, upper, dt
 
 @jit
 def read_state(planar, qpos, qvel, rows, qvel_adr, heading, r, b):  # fmt: skip
-    """The team state as the plant's ``read``: ``(pose, vel, body_vel)``."""
+    """The team state as the plant's ``read``: ``(pose, vel, omega, body_vel)``."""
     if planar:
         n = rows.shape[0]
         pose = np.empty((n, 3))
@@ -197,12 +206,11 @@ def read_state(planar, qpos, qvel, rows, qvel_adr, heading, r, b):  # fmt: skip
             for d in range(3):
                 pose[i, d] = qpos[rows[i, d]]
         phi = pose[:, 2].copy()
-        vel, _, body_vel = planar_rates(qvel, qvel_adr, np.cos(phi), np.sin(phi), r, b)
-        return pose, vel, body_vel
-    pose, vel, _, body_vel = contact_state(
+        vel, omega, body_vel = planar_rates(qvel, qvel_adr, np.cos(phi), np.sin(phi), r, b)
+        return pose, vel, omega, body_vel
+    return contact_state(
         qpos, qvel, rows, heading, np.cos(heading), np.sin(heading), r, b
     )
-    return pose, vel, body_vel
 
 
 @jit
@@ -210,16 +218,19 @@ def segment(
     step, m_addr, d_addr, nstep, planar, qpos, qvel, ctrl, ctrl_adr, warnings, before,
     rows, qvel_adr, heading, wrap_prm, wrap, yaw_adr, r, b,
     R_hi, R_lo, r_search, covered, contact_reach, offsets, refs, law, theta_hat,
-    law_limit, mode, freeze, lower, upper, dt, limit, window, applied,
+    law_limit, mode, freeze, lower, upper, dt, limit, window, applied, last,
 ):  # fmt: skip
     """Up to ``refs.shape[0]`` control ticks (``refs`` (S, 14): the reference vectors of
     their times, :func:`formation_ctrl.control.kernel.ref_vector`); returns the number of
     ticks done. Updates ``theta_hat`` and the contact plant's unwrapped ``heading`` in place;
     ``before`` gets the warning counters from before the last period; ``window`` (7,) the
     recorder's window series over the ticks done: min gap, its tick (index into ``refs``)
-    and pair i, j, the peaks of |tau| and |tau requested|, the largest slip."""
+    and pair i, j, the peaks of |tau| and |tau requested|, the largest slip; ``applied``
+    (S, nu) or (0, nu): the controls of each tick done, if it has rows; ``last``: the
+    arrays of the last tick done (:data:`LAST_TICK`)."""
     for s in range(refs.shape[0]):
-        pose, vel, body_vel = read_state(planar, qpos, qvel, rows, qvel_adr, heading, r, b)
+        pose, vel, omega, body_vel = read_state(planar, qpos, qvel, rows, qvel_adr, heading,
+                                                r, b)  # fmt: skip
         if not (np.all(np.isfinite(pose)) and np.all(np.isfinite(vel))):
             return s
         q = np.ascontiguousarray(pose[:, :2])
@@ -227,11 +238,15 @@ def segment(
         gap, gi, gj = min_gap(q, R_lo, cand_a, cand_b, covered)
         if not gap >= 0.0 or gap + (R_lo[gi] + R_lo[gj]) < contact_reach:
             return s  # an overlap, or robots close enough to touch
-        tau_req, rate = team_law(pose, vel, offsets, index, refs[s], law, theta_hat)
-        tau, _ = clip_torque(tau_req, limit)
+        tau_req, rate, alpha, phi_ie = team_law(pose, vel, offsets, index, refs[s], law,
+                                                theta_hat)  # fmt: skip
+        tau, saturated = clip_torque(tau_req, limit)
         if not np.all(np.isfinite(tau)):
             return s
         rate = applied_rate(rate, theta_hat, tau_req, law_limit, mode, freeze, lower, upper, dt)
+        last[0][:], last[1][:], last[2][:], last[3][:] = pose, vel, omega, body_vel
+        last[4][:], last[5][:], last[6][:] = tau, tau_req, saturated
+        last[7][:], last[8][:], last[9][:] = theta_hat, alpha, phi_ie
         theta_hat += dt * rate
         if gap < window[0]:
             window[0], window[1], window[2], window[3] = gap, s, gi, gj

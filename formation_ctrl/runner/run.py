@@ -272,7 +272,7 @@ def _run_sampled(
         safety = TeamSafetyFilter(sc.safety_filter, sc.controller.robots, sc.torque_limit)
     n_ticks = max(1, round(sc.horizon / dt))
     report = None  # of the period that ended at this tick
-    fast = fast_loop(sc, plant, team, channel, processes, per_robot)  # None: Python ticks only
+    fast = fast_loop(sc, plant, team, channel, obs, processes, per_robot)  # None: Python ticks
     tick = 0
     try:
         while tick <= n_ticks:

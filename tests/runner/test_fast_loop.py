@@ -2,9 +2,11 @@
 tick they stand for: the same recording (every sample, window series and event, at the
 same tick) to 1e-9, on the paper's team (contact and planar plant), the smoke scenario,
 two robots that touch, and a run that stops on it; and the runs that are not eligible
-take the Python tick. The elementary functions of the two paths may differ in the last
-bit; robots in contact amplify that (1e-13 grows to 4e-9 m within 0.15 s of touching),
-so the touching pair's samples are compared up to its first contact (its events all)."""
+take the Python tick. (A run that MuJoCo's warnings stop right after a compiled tick ends
+its recording with that tick: tests/test_reliability_faults.py.) The elementary functions
+of the two paths may differ in the last bit; robots in contact amplify that (1e-13 grows
+to 4e-9 m within 0.15 s of touching), so the touching pair's samples are compared up to
+its first contact (its events all)."""
 
 from __future__ import annotations
 
