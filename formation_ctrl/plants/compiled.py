@@ -10,6 +10,8 @@ arrays computed once, and returns new arrays (callers may keep a state across ti
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from formation_ctrl.jit import jit
@@ -69,6 +71,18 @@ def yaw_arguments(qpos: np.ndarray, qpos_adr: np.ndarray) -> tuple[np.ndarray, n
     return num, den
 
 
+@jit
+def cos_sin(phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(cos phi, sin phi)``, (N,) each, by the C library: the same numbers from Python
+    and from every compiled caller (numpy's vector library may differ in the last bit),
+    so that the runner's compiled ticks read the state as the plants do."""
+    n = phi.shape[0]
+    c, s = np.empty(n), np.empty(n)
+    for i in range(n):
+        c[i], s[i] = math.cos(phi[i]), math.sin(phi[i])
+    return c, s
+
+
 _PI, _TWO_PI = np.pi, 2.0 * np.pi
 
 
@@ -81,6 +95,18 @@ def unwrapped(phi: np.ndarray, yaw: np.ndarray) -> np.ndarray:
     for i in range(phi.shape[0]):
         out[i] = phi[i] + (((yaw[i] - phi[i]) + _PI) % _TWO_PI - _PI)
     return out
+
+
+@jit
+def free_heading(phi: np.ndarray, qpos: np.ndarray, qpos_adr: np.ndarray) -> np.ndarray:
+    """The heading (N,) of the free joints at ``qpos_adr``, made continuous against the
+    previous heading ``phi`` (:func:`unwrapped` of the C library's ``atan2`` of
+    :func:`yaw_arguments`)."""
+    num, den = yaw_arguments(qpos, qpos_adr)
+    yaw = np.empty(num.shape[0])
+    for i in range(num.shape[0]):
+        yaw[i] = math.atan2(num[i], den[i])
+    return unwrapped(phi, yaw)
 
 
 @jit

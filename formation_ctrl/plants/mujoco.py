@@ -29,7 +29,7 @@ from formation_ctrl.models.loader import read_robot_spec
 from formation_ctrl.models.mjcf_xml import params_from_model
 from formation_ctrl.params import DiffDriveParams
 from formation_ctrl.plants.base import StepReport, TeamState
-from formation_ctrl.plants.compiled import contact_state, touching_pairs, unwrapped, yaw_arguments
+from formation_ctrl.plants.compiled import contact_state, cos_sin, free_heading, touching_pairs
 from formation_ctrl.plants.ideal import _as_n2, omega_from_varpi, team_pose0, varpi_from_omega
 from formation_ctrl.plants.memory import compile_world, new_data
 from formation_ctrl.world import StaticWorld
@@ -448,7 +448,7 @@ class MujocoPlant(WorldPlant):
         (new arrays: a state may be kept across ticks)."""
         d, phi = self.data, self.heading
         pose, vel, omega, body_vel = contact_state(
-            d.qpos, d.qvel, self._rows, phi, np.cos(phi), np.sin(phi), self._r, self._b
+            d.qpos, d.qvel, self._rows, phi, *cos_sin(phi), self._r, self._b
         )
         return TeamState(t=float(d.time), pose=pose, vel=vel, omega=omega, body_vel=body_vel)
 
@@ -461,7 +461,6 @@ class MujocoPlant(WorldPlant):
         m, d, nstep = self.model, self.data, self._steps(dt)
         with self._warnings() as raised:
             mujoco.mj_step(m, d, nstep)
-        yaw = np.arctan2(*yaw_arguments(d.qpos, self.index.qpos))
-        self.heading = unwrapped(self.heading, yaw)
+        self.heading = free_heading(self.heading, d.qpos, self.index.qpos)
         return self._report(raised)
 

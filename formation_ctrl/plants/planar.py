@@ -47,7 +47,7 @@ from formation_ctrl.models.planar import (
 )
 from formation_ctrl.params import DiffDriveParams
 from formation_ctrl.plants.base import StepReport, TeamState
-from formation_ctrl.plants.compiled import planar_rates, write_heading_coefficients
+from formation_ctrl.plants.compiled import cos_sin, planar_rates, write_heading_coefficients
 from formation_ctrl.plants.ideal import initial_varpi, team_pose0
 from formation_ctrl.plants.memory import compile_world, new_data
 from formation_ctrl.plants.mujoco import (
@@ -209,7 +209,7 @@ class PlanarPlant(WorldPlant):
         (lateral tendon) of every robot's current heading into ``model.wrap_prm``."""
         phi = d.qpos.take(self._yaw)
         write_heading_coefficients(
-            self._wrap_prm, self.index.wrap, np.cos(phi), np.sin(phi), self._r
+            self._wrap_prm, self.index.wrap, *cos_sin(phi), self._r
         )
 
     def robot_params(self, i: int) -> DiffDriveParams:
@@ -227,7 +227,7 @@ class PlanarPlant(WorldPlant):
         pose = d.qpos[self.index.qpos]
         phi = pose[:, 2]
         vel, omega, body_vel = planar_rates(
-            d.qvel, self.index.qvel, np.cos(phi), np.sin(phi), self._r, self._b
+            d.qvel, self.index.qvel, *cos_sin(phi), self._r, self._b
         )
         return TeamState(t=float(d.time), pose=pose, vel=vel, omega=omega, body_vel=body_vel)
 

@@ -23,10 +23,10 @@ from formation_ctrl.jit import jit
 from formation_ctrl.physical import clip_torque, projected_rate
 from formation_ctrl.plants.compiled import (
     contact_state,
+    cos_sin,
+    free_heading,
     planar_rates,
-    unwrapped,
     write_heading_coefficients,
-    yaw_arguments,
 )
 
 LAST_TICK = ("pose", "vel", "omega", "body_vel", "tau", "tau_requested", "saturated",
@@ -206,10 +206,11 @@ def read_state(planar, qpos, qvel, rows, qvel_adr, heading, r, b):  # fmt: skip
             for d in range(3):
                 pose[i, d] = qpos[rows[i, d]]
         phi = pose[:, 2].copy()
-        vel, omega, body_vel = planar_rates(qvel, qvel_adr, np.cos(phi), np.sin(phi), r, b)
+        c, s = cos_sin(phi)
+        vel, omega, body_vel = planar_rates(qvel, qvel_adr, c, s, r, b)
         return pose, vel, omega, body_vel
     return contact_state(
-        qpos, qvel, rows, heading, np.cos(heading), np.sin(heading), r, b
+        qpos, qvel, rows, heading, *cos_sin(heading), r, b
     )
 
 
@@ -264,11 +265,11 @@ def segment(
                 phi = np.empty(yaw_adr.shape[0])
                 for i in range(yaw_adr.shape[0]):
                     phi[i] = qpos[yaw_adr[i]]
-                write_heading_coefficients(wrap_prm, wrap, np.cos(phi), np.sin(phi), r)
+                c, sn = cos_sin(phi)
+                write_heading_coefficients(wrap_prm, wrap, c, sn, r)
             step(m_addr, d_addr)
         if not planar:
-            num, den = yaw_arguments(qpos, rows[:, 0].copy())
-            heading[:] = unwrapped(heading, np.arctan2(num, den))
+            heading[:] = free_heading(heading, qpos, rows[:, 0].copy())
         if np.any(warnings != before):
             return s + 1
     return refs.shape[0]

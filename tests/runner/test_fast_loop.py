@@ -1,12 +1,11 @@
 """The compiled ticks of a sampled run (formation_ctrl.runner.fast_loop) against the Python
 tick they stand for: the same recording (every sample, window series and event, at the
-same tick) to 1e-9, on the paper's team (contact and planar plant), the smoke scenario,
-two robots that touch, and a run that stops on it; and the runs that are not eligible
-take the Python tick. (A run that MuJoCo's warnings stop right after a compiled tick ends
-its recording with that tick: tests/test_reliability_faults.py.) The elementary functions
-of the two paths may differ in the last bit; robots in contact amplify that (1e-13 grows
-to 4e-9 m within 0.15 s of touching), so the touching pair's samples are compared up to
-its first contact (its events all)."""
+same tick), bit for bit (both read the state and step MuJoCo with the same compiled
+functions and the C library's sin, cos and atan2), on the paper's team (contact and
+planar plant), the smoke scenario, two robots that touch (3 s, 15 contact episodes) and
+a run that stops on its first contact; and the runs that are not eligible take the Python
+tick. (A run that MuJoCo's warnings stop right after a compiled tick ends its recording
+with that tick: tests/test_reliability_faults.py.)"""
 
 from __future__ import annotations
 
@@ -23,7 +22,6 @@ from formation_ctrl.scenario import load_scenario_text
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENARIOS = ROOT / "scenarios"
-TOLERANCE = 1e-9
 
 
 def _text(name: str, horizon: float, **changes: object) -> str:
@@ -49,7 +47,7 @@ CASES = {
     "paper_contact": ("paper_fig4_physical.yaml", 1.0, {}),
     "paper_planar": ("paper_fig4_physical.yaml", 1.0, {"plant__kind": "mujoco_planar"}),
     "smoke": ("smoke.yaml", 1.0, {"plant__kind": "mujoco"}),
-    "close_pair": ("paper_fig4_physical.yaml", 1.0, CLOSE_PAIR),  # first contact: 0.766 s
+    "close_pair": ("paper_fig4_physical.yaml", 3.0, CLOSE_PAIR),  # first contact: 0.766 s
     "close_pair_stops": ("paper_fig4_physical.yaml", 0.8,
                          {**CLOSE_PAIR, "faults__contact": "stop"}),
 }  # fmt: skip
@@ -102,16 +100,8 @@ def test_fast_path_records_what_the_python_tick_records(
     assert (a.status, a.ticks) == (b.status, b.ticks)
     sa, sb = _series(a), _series(b)
     assert sa.keys() == sb.keys()
-    touch = min([e.t for e in b.events if "contact" in e.message], default=np.inf)
-    upto = b.time <= touch  # the samples up to the first contact (module docstring)
     for key in sa:
-        x, y = sa[key], sb[key]
-        if x.ndim and x.shape[0] == b.time.shape[0]:
-            x, y = x[upto], y[upto]
-        assert x.shape == y.shape, key
-        np.testing.assert_array_equal(np.isnan(x), np.isnan(y), err_msg=key)
-        scale = max(1.0, float(np.nanmax(np.abs(y), initial=0.0)))
-        assert np.nanmax(np.abs(x - y), initial=0.0) <= TOLERANCE * scale, key
+        np.testing.assert_array_equal(sa[key], sb[key], err_msg=key)
     if case.startswith("close_pair"):  # the events the segments must hand back
         assert slow.counts["contact"] >= 1
     if case == "close_pair_stops":
