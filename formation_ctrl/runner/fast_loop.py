@@ -11,9 +11,10 @@ unchanged. A segment starts only after a Python tick with no episode going on
 (:attr:`FaultMonitor.quiet`) and no contact or warning in its period, and ends before the
 next recorded tick, the last tick, or any tick that may hold an event; the Python tick
 then runs that tick as always, so every sample and event is recorded at the same tick
-with the same numbers (to the rounding of the elementary functions, tested against the
-Python tick: tests/runner/test_fast_loop.py). Signals are seen at the tick after a
-segment, at most one recording period later.
+with the same numbers (bit for bit: the same compiled functions read the state and step
+MuJoCo on both paths, tests/runner/test_fast_loop.py); a run that ends right after
+compiled ticks records the last of them, as the Python loop does. Signals are seen at the
+tick after a segment, at most one recording period later.
 """
 
 from __future__ import annotations

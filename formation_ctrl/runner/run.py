@@ -254,7 +254,7 @@ def _run_sampled(
     """The control tick of architecture.md, ``horizon / control_dt`` times; every check of
     :class:`FaultMonitor` at the tick its event happens; ``where`` follows the run. The
     ticks between two recorded samples of an eligible run are compiled
-    (:func:`~formation_ctrl.runner.fast_loop.fast_loop`), the same ticks to rounding."""
+    (:func:`~formation_ctrl.runner.fast_loop.fast_loop`), the same ticks bit for bit."""
     dt = float(sc.control_dt)
     with _process_faults(0.0, 0):
         built = build_team(sc.controller, processes=processes, per_robot=per_robot,
