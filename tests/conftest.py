@@ -30,6 +30,19 @@ import pytest
 SMOKE = Path(__file__).resolve().parents[1] / "scenarios" / "smoke.yaml"
 
 
+@pytest.fixture(scope="session", autouse=True)
+def compiled_cache(tmp_path_factory) -> None:
+    """numba's on-disk cache holds the law and the compiled tick before any test runs (a
+    short smoke run compiles them on a fresh clone, as a user's first run does), so that no
+    test's output depends on whether an earlier test happened to compile them (the first
+    run prints "compiling the control law ..." on stderr)."""
+    from formation_ctrl.cli import main
+
+    out = tmp_path_factory.mktemp("compiled_cache") / "warm.rrd"
+    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+        assert main(["run", str(SMOKE), "-o", str(out), "--horizon", "0.1"]) == 0
+
+
 @pytest.fixture(scope="session")
 def smoke_recordings(tmp_path_factory) -> tuple[Path, Path]:
     """Two short recordings of scenarios/smoke.yaml written by ``formation-ctrl run``:

@@ -66,12 +66,12 @@ class Projection(Deviation):
 
     def rate(self, rate, theta_hat, saturated, dt):
         rate, theta_hat = np.asarray(rate, dtype=float), np.asarray(theta_hat, dtype=float)
-        return _projected_rate(rate, theta_hat, self.lower, self.upper,
+        return projected_rate(rate, theta_hat, self.lower, self.upper,
                                -1.0 if dt is None else float(dt))  # fmt: skip
 
 
 @jit
-def _projected_rate(
+def projected_rate(
     rate: np.ndarray, theta_hat: np.ndarray, lower: np.ndarray, upper: np.ndarray, dt: float
 ) -> np.ndarray:
     """:class:`Projection`'s rate; ``dt < 0``: continuous time. The clip is ``np.clip``'s

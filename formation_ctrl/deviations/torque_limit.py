@@ -19,7 +19,7 @@ class TorqueLimit(Deviation):
         self.limit = float(limit)
 
     def torque(self, tau: np.ndarray, saturated: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        clipped, limited = _clip_torque(np.asarray(tau, dtype=float), self.limit)
+        clipped, limited = clip_torque(np.asarray(tau, dtype=float), self.limit)
         return clipped, limited | saturated
 
 
@@ -35,7 +35,7 @@ def limit_torque(tau_requested: np.ndarray, limit: float | None) -> tuple[np.nda
 
 
 @jit
-def _clip_torque(tau_requested: np.ndarray, limit: float) -> tuple[np.ndarray, np.ndarray]:
+def clip_torque(tau_requested: np.ndarray, limit: float) -> tuple[np.ndarray, np.ndarray]:
     """The limit element by element as ``np.clip`` (a finite request outside [-limit,
     limit] becomes the bound; NaN and +-inf are kept)."""
     m, k = tau_requested.shape

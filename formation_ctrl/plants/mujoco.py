@@ -30,7 +30,12 @@ from formation_ctrl.models.loader import read_robot_spec
 from formation_ctrl.models.mjcf_xml import params_from_model
 from formation_ctrl.params import DiffDriveParams
 from formation_ctrl.plants.base import Plant, StepReport, TeamState, scenario_world
-from formation_ctrl.plants.compiled import contact_state, touching_pairs, unwrapped, yaw_arguments
+from formation_ctrl.plants.compiled import (
+    contact_state,
+    cos_sin,
+    free_heading,
+    touching_pairs,
+)
 from formation_ctrl.plants.ideal import omega_from_varpi, team_pairs, team_pose0, varpi_from_omega
 from formation_ctrl.plants.memory import compile_world, new_data
 from formation_ctrl.world import StaticWorld
@@ -369,7 +374,9 @@ class MujocoPlant(WorldPlant):
     the model's ``timestep`` [s], ``integrator`` (one of :data:`INTEGRATORS`) and the
     wheel ``torque_limit`` [N m] (``math.inf``: unlimited). ``world``: static obstacles
     built into the world (their contacts with robot hulls in each step's report) and the
-    floor's friction (:func:`set_floor_friction`).
+    floor's friction (:func:`set_floor_friction`). ``heading`` (N,): the unwrapped heading
+    [rad] that :meth:`read` reports, moved on by :meth:`advance` (and by whoever steps
+    ``data`` otherwise, :mod:`formation_ctrl.runner.fast_loop`).
     """
 
     def __init__(
@@ -427,7 +434,7 @@ class MujocoPlant(WorldPlant):
         self._t0 = float(t0)
         self.data = self.initial_data()
         self._ready()
-        self._phi = self._phi0.copy()
+        self.heading = self._phi0.copy()
 
     @classmethod
     def from_scenario(cls, sc: ResolvedScenario, pose0: np.ndarray) -> MujocoPlant:
@@ -463,9 +470,9 @@ class MujocoPlant(WorldPlant):
         """Pose of P0 with unwrapped heading, wheel speeds, [v, w] by eq. (4) of [Do2008],
         and the chassis' own velocity at P0 in its heading frame [forward, lateral, yaw rate]
         (new arrays: a state may be kept across ticks)."""
-        d, phi = self.data, self._phi
+        d, phi = self.data, self.heading
         pose, vel, omega, body_vel = contact_state(
-            d.qpos, d.qvel, self._rows, phi, np.cos(phi), np.sin(phi), self._r, self._b
+            d.qpos, d.qvel, self._rows, phi, *cos_sin(phi), self._r, self._b
         )
         return TeamState(t=float(d.time), pose=pose, vel=vel, omega=omega, body_vel=body_vel)
 
@@ -478,7 +485,6 @@ class MujocoPlant(WorldPlant):
         m, d, nstep = self.model, self.data, self._steps(dt)
         with self._warnings() as raised:
             mujoco.mj_step(m, d, nstep)
-        yaw = np.arctan2(*yaw_arguments(d.qpos, self.index.qpos))
-        self._phi = unwrapped(self._phi, yaw)
+        self.heading = free_heading(self.heading, d.qpos, self.index.qpos)
         return self._report(raised)
 

@@ -31,6 +31,7 @@ from formation_ctrl.recording import Recorder
 from formation_ctrl.runner.continuous import run_continuous
 from formation_ctrl.runner.controllers import ControlledTeam, build_team, team_observation
 from formation_ctrl.runner.events import FaultMonitor, StopRunError
+from formation_ctrl.runner.fast_loop import fast_loop
 from formation_ctrl.runner.obstacles import ObstacleSensing
 from formation_ctrl.runner.safety import TeamSafetyFilter, filtered_tick
 from formation_ctrl.runner.setup import checked_plant, observer
@@ -144,7 +145,9 @@ def run_scenario(
 
     ``processes``: one OS process per robot; ``per_robot``: per-robot controller objects
     in this process (the same path as ``processes`` without the transport; for tests).
-    ``progress(t)`` is called after every control tick with the simulated time. ``live_url``:
+    ``progress(t)`` is called with the simulated time after every control tick of the
+    Python loop and after every run of compiled ticks (:mod:`formation_ctrl.runner.fast_loop`,
+    at most one recording period). ``live_url``:
     also stream the recording to the Rerun viewer there (formation_ctrl.recording.live).
     ``force``: replace an existing file at ``out`` (else the recording is refused when it is
     published, :mod:`formation_ctrl.safe_write`).
@@ -196,7 +199,9 @@ def _run_sampled(
     process_timeout: float,
 ) -> None:
     """The control tick of architecture.md, ``horizon / control_dt`` times; every check of
-    :class:`FaultMonitor` at the tick its event happens; ``where`` follows the run."""
+    :class:`FaultMonitor` at the tick its event happens; ``where`` follows the run. The
+    ticks between two recorded samples of an eligible run are compiled
+    (:func:`~formation_ctrl.runner.fast_loop.fast_loop`), the same ticks bit for bit."""
     dt = float(sc.control_dt)
     with _process_faults(0.0, 0):
         velocity = sc.safety_filter is not None and sc.safety_filter.level == "velocity"
@@ -215,8 +220,10 @@ def _run_sampled(
         safety = TeamSafetyFilter(sc.safety_filter, sc.controller.robots, sc.torque_limit)
     n_ticks = max(1, round(sc.horizon / dt))
     report = None  # of the period that ended at this tick
+    fast = fast_loop(sc, plant, team, channel, obs, processes, per_robot)  # None: Python ticks
+    tick = 0
     try:
-        for tick in range(n_ticks + 1):
+        while tick <= n_ticks:
             state = plant.read()
             if report is not None:  # first: what follows an unstable step is not recorded
                 t_due = where.t + dt  # MuJoCo resets its data (time 0) on some warnings
@@ -261,6 +268,12 @@ def _run_sampled(
             report = plant.advance(dt)
             if progress is not None:  # every tick: the caller decides what to show
                 progress(plant.t)
+            tick += 1
+            resumed = None if fast is None else fast.run(tick, n_ticks, report, monitor, rec,
+                                                         progress)  # fmt: skip
+            if resumed is not None:  # compiled ticks up to the next one Python must run
+                tick, where.t, report = resumed
+                where.ticks = tick - 1
     except ControllerProcessError as err:  # from team.tick: stop at this tick
         raise _process_stop(err, where.t, where.ticks) from None
     except ControllerError as err:

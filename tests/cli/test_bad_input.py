@@ -19,7 +19,7 @@ import pytest
 import rerun as rr
 import yaml
 from bad_scenarios import CASES, mutated
-from conftest import ROOT
+from conftest import ROOT, one_line_error
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -39,14 +39,12 @@ def _cli(argv: list[str], capsys: pytest.CaptureFixture) -> tuple[int, str, str]
 
 
 def _assert_refused(code: int, err: str, folder: Path, source: str) -> str:
-    """Exit 2, exactly one stderr line naming ``source``, nothing written in ``folder``."""
-    assert code == 2, err
-    lines = err.strip().splitlines()
-    assert len(lines) == 1, err
-    assert "Traceback" not in err
-    assert lines[0].startswith(f"formation-ctrl: {source}"), lines[0]
+    """Exit 2, exactly one stderr line naming ``source`` (besides the progress lines, e.g.
+    the law's first compilation on a cold cache), nothing written in ``folder``."""
+    line = one_line_error(code, err)
+    assert line.startswith(f"formation-ctrl: {source}"), line
     assert not [p for p in folder.iterdir() if ".rrd" in p.name], list(folder.iterdir())
-    return lines[0]
+    return line
 
 
 def _scenario_file(folder: Path, text: str, name: str = "bad.yaml") -> Path:

@@ -1,0 +1,275 @@
+"""The control ticks between two recorded samples, compiled around ``mj_step``
+(:mod:`formation_ctrl.runner.fast_loop` decides when they run; docs/performance.md).
+
+:func:`segment` runs whole control ticks of an eligible run — read the team state, the
+sensing relation (Assumption 1 of [Do2008]), the paper's law (eq. 15-46) by the compiled
+stage rows of :mod:`formation_ctrl.control.compiled.stages`, the update options of
+:mod:`formation_ctrl.deviations`, the torque limit, and ``dt / timestep`` calls of
+libmujoco's ``mj_step`` (:mod:`formation_ctrl.plants.mj_ctypes`) — with the numbers of
+the Python tick of :mod:`formation_ctrl.runner.run`, and stops *before* any tick at
+which an event could happen, so that the Python tick runs it: a MuJoCo warning in the
+last period, a non-finite state or torque, a pair of safety discs overlapping (min gap
+< 0) or two robots closer than ``contact_reach`` (their bodies might touch).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from formation_ctrl.control.compiled.records import (
+    StageOneConstants,
+    StageTwoConstants,
+    TickInputs,
+)
+from formation_ctrl.control.compiled.stages import stage_one_rows, stage_two_rows
+from formation_ctrl.control.stage_one import PairTerms, StageOne
+from formation_ctrl.control.stage_two import StageOneHeard, StageTwo
+from formation_ctrl.deviations.adaptation import projected_rate
+from formation_ctrl.deviations.torque_limit import clip_torque
+from formation_ctrl.jit import jit
+from formation_ctrl.plants.compiled import (
+    contact_state,
+    cos_sin,
+    free_heading,
+    planar_rates,
+    write_heading_coefficients,
+)
+
+LAST_TICK = ("pose", "vel", "omega", "body_vel", "tau", "tau_requested", "saturated",
+             "theta_hat", "alpha", "phi_ie")  # fmt: skip
+"""What :func:`segment` keeps of its last tick (its ``last`` arrays, in this order): the
+state read, the torques applied and requested, the saturated robots, the estimate used,
+alpha and phi_ie — what the recorder needs if the run ends right after it."""
+
+ADAPT_PAPER, ADAPT_OFF, ADAPT_FREEZE, ADAPT_PROJECT = 0, 1, 2, 3
+"""The update law as applied (:func:`formation_ctrl.deviations.compose`)."""
+
+
+@jit
+def sensing_relation(q, R_hi, r_search):  # fmt: skip
+    """Assumption 1: ``(index (N, K), count (N,))`` of :func:`formation_ctrl.sensing.neighbours`
+    (i hears j != i iff ``hypot(dx, dy) < R_hi_i``, senders ascending, padded with -1, K >= 1)
+    and the candidate pairs ``(a, b)``, a < b, within ``r_search`` (a sweep along x), which
+    hold every pair of the relation."""
+    n = q.shape[0]
+    order = np.argsort(q[:, 0])
+    r2 = r_search * r_search
+    cand_a = np.empty(0, np.int64)
+    cand_b = np.empty(0, np.int64)
+    for write in range(2):  # count, then fill
+        m = 0
+        for s in range(n):
+            a = order[s]
+            for t in range(s + 1, n):
+                b = order[t]
+                dx = q[b, 0] - q[a, 0]
+                if dx > r_search:
+                    break
+                dy = q[b, 1] - q[a, 1]
+                if dx * dx + dy * dy <= r2:
+                    if write:
+                        cand_a[m], cand_b[m] = min(a, b), max(a, b)
+                    m += 1
+        if not write:
+            cand_a, cand_b = np.empty(m, np.int64), np.empty(m, np.int64)
+    count = np.zeros(n, np.int64)
+    hears = np.zeros((cand_a.shape[0], 2), np.bool_)
+    for p in range(cand_a.shape[0]):
+        a, b = cand_a[p], cand_b[p]
+        d = math.hypot(q[b, 0] - q[a, 0], q[b, 1] - q[a, 1])
+        hears[p, 0], hears[p, 1] = d < R_hi[a], d < R_hi[b]
+        count[a] += hears[p, 0]
+        count[b] += hears[p, 1]
+    width = max(1, count.max())
+    index = np.full((n, width), -1, np.int64)
+    fill = np.zeros(n, np.int64)
+    for p in range(cand_a.shape[0]):
+        a, b = cand_a[p], cand_b[p]
+        if hears[p, 0]:
+            index[a, fill[a]] = b
+            fill[a] += 1
+        if hears[p, 1]:
+            index[b, fill[b]] = a
+            fill[b] += 1
+    for i in range(n):  # each row ascending (insertion sort: rows are short)
+        for s in range(1, count[i]):
+            x, t = index[i, s], s - 1
+            while t >= 0 and index[i, t] > x:
+                index[i, t + 1] = index[i, t]
+                t -= 1
+            index[i, t + 1] = x
+    return index, count, cand_a, cand_b
+
+
+@jit
+def min_gap(q, R_lo, cand_a, cand_b, covered):  # fmt: skip
+    """``(gap, i, j)``: the team's smallest ``||q_ij|| - (R_lo_i + R_lo_j)`` over i < j
+    (:func:`formation_ctrl.recording.team_gaps`' formula and tie to the first pair in
+    ``np.triu_indices`` order), from the candidate pairs when their smallest gap is below
+    ``covered - 2 max R_lo`` (then no other pair can be smaller), else from every pair."""
+    best, bi, bj = math.inf, -1, -1
+    for p in range(cand_a.shape[0]):
+        i, j = cand_a[p], cand_b[p]
+        dx, dy = q[i, 0] - q[j, 0], q[i, 1] - q[j, 1]
+        g = np.sqrt(dx * dx + dy * dy) - (R_lo[i] + R_lo[j])
+        if g < best or (g == best and (i < bi or (i == bi and j < bj))):
+            best, bi, bj = g, i, j
+    if best < covered - 2.0 * R_lo.max():
+        return best, bi, bj
+    best, bi, bj = math.inf, -1, -1
+    n = q.shape[0]
+    for i in range(n):
+        for j in range(i + 1, n):
+            dx, dy = q[i, 0] - q[j, 0], q[i, 1] - q[j, 1]
+            g = np.sqrt(dx * dx + dy * dy) - (R_lo[i] + R_lo[j])
+            if g < best:
+                best, bi, bj = g, i, j
+    return best, bi, bj
+
+
+@jit
+def team_law(pose, vel, offsets, index, refv, law, theta_hat):  # fmt: skip
+    """The paper's law for the team on the relation ``index`` (N, K): the requested
+    torques (N, 2), the update rate (N, 8) of eq. (46), ``alpha`` (N, 3) alpha_phi,
+    alpha_v (eq. 30), alpha_w (eq. 38) and phi_ie (N,) (eq. 15), by the compiled stage rows of
+    :mod:`formation_ctrl.control.compiled.stages` — the one place this module calls them.
+    ``law``: the tuple of :meth:`formation_ctrl.runner.fast_loop.FastLoop.law_constants`."""
+    (k0, psi_kind, p, bump_K, binom, a_ij, b_ij, k, L, Gamma, r, b) = law
+    M, K = index.shape
+    e = np.empty
+    mask = index >= 0
+    nq, nphi, nv, nw = np.zeros((M, K, 2)), np.zeros((M, K)), np.zeros((M, K)), np.zeros((M, K))
+    na, nb = e((M, K)), e((M, K))
+    for i in range(M):
+        for s in range(K):
+            j = index[i, s]
+            jj = j if j >= 0 else 0  # padding: the pair (i, 0), as LawRows looks it up
+            na[i, s] = a_ij[0, 0] if a_ij.shape[0] == 1 else a_ij[i, jj]
+            nb[i, s] = b_ij[0, 0] if b_ij.shape[0] == 1 else b_ij[i, jj]
+            if j >= 0:
+                nq[i, s, 0], nq[i, s, 1], nphi[i, s] = pose[j, 0], pose[j, 1], pose[j, 2]
+                nv[i, s], nw[i, s] = vel[j, 0], vel[j, 1]
+    inputs = TickInputs(pose, vel, offsets, mask, nq, nphi, nv, nw, na, nb, refv)
+    pairs = PairTerms(e((M, K, 2)), e((M, K)), e((M, K)), e((M, K)))
+    v2 = [e((M, 2)) for _ in range(10)]
+    s1 = StageOne(pairs, v2[0], v2[1], v2[2], v2[3], v2[4], e(M), e(M), e(M), e(M), v2[5],
+                  e((M, K, 2)), e((M, K, 2)), v2[6], v2[7], e(M), e(M), v2[8], v2[9])  # fmt: skip
+    stage_one_rows(StageOneConstants(k0, psi_kind, p, bump_K, binom), inputs, s1)
+    alpha_v, alpha_v_dot, c, phi_ie = s1.alpha_v, s1.alpha_v_dot, s1.c, s1.phi_ie
+    av_j, avd_j, c_j = np.zeros((M, K)), np.zeros((M, K)), np.zeros((M, K, 2))
+    for i in range(M):  # exchange 2: the messages [alpha_v, alpha_v_dot, c] heard
+        for s in range(K):
+            j = index[i, s]
+            if j >= 0:
+                av_j[i, s], avd_j[i, s] = alpha_v[j], alpha_v_dot[j]
+                c_j[i, s, 0], c_j[i, s, 1] = c[j, 0], c[j, 1]
+    n_theta = theta_hat.shape[1]
+    s2 = StageTwo(e(M), e(M), e(M), e(M), e((M, 2)), e((M, 2, n_theta)), e((M, 2)), e((M, 2)),
+                  e((M, n_theta)))  # fmt: skip
+    stage_two_rows(StageTwoConstants(k0, k, L, Gamma, r, b), inputs,
+                   StageOneHeard(av_j, avd_j, c_j), theta_hat, s1, s2)  # fmt: skip
+    alpha_phi, alpha_w, tau, theta_hat_dot = s1.alpha_phi, s2.alpha_w, s2.tau, s2.theta_hat_dot
+    alpha = np.empty((M, 3))
+    alpha[:, 0], alpha[:, 1], alpha[:, 2] = alpha_phi, alpha_v, alpha_w
+    return tau, theta_hat_dot, alpha, phi_ie
+
+
+@jit
+def applied_rate(rate, theta_hat, tau, law_limit, mode, freeze, lower, upper, dt):  # fmt: skip
+    """The update rate as :func:`formation_ctrl.deviations.compose` applies it for
+    ``mode`` (``ADAPT_*``): off, or anti-windup (``freeze``) then projection, in that
+    order; the saturation read from the law's own limit as :class:`LawRows` does."""
+    if mode == ADAPT_PAPER:
+        return rate
+    if mode == ADAPT_OFF:
+        return np.zeros_like(rate)
+    saturated = clip_torque(tau, law_limit)[1]
+    out = rate.copy()
+    if freeze:
+        for i in range(rate.shape[0]):
+            if saturated[i]:
+                out[i, :] = 0.0
+    if mode == ADAPT_FREEZE:
+        return out
+    return projected_rate(out, theta_hat, lower, upper, dt)
+
+
+@jit
+def read_state(planar, qpos, qvel, rows, qvel_adr, heading, r, b):  # fmt: skip
+    """The team state as the plant's ``read``: ``(pose, vel, omega, body_vel)``."""
+    if planar:
+        n = rows.shape[0]
+        pose = np.empty((n, 3))
+        for i in range(n):
+            for d in range(3):
+                pose[i, d] = qpos[rows[i, d]]
+        phi = pose[:, 2].copy()
+        c, s = cos_sin(phi)
+        vel, omega, body_vel = planar_rates(qvel, qvel_adr, c, s, r, b)
+        return pose, vel, omega, body_vel
+    return contact_state(
+        qpos, qvel, rows, heading, *cos_sin(heading), r, b
+    )
+
+
+@jit
+def segment(
+    step, m_addr, d_addr, nstep, planar, qpos, qvel, ctrl, ctrl_adr, warnings, before,
+    rows, qvel_adr, heading, wrap_prm, wrap, yaw_adr, r, b,
+    R_hi, R_lo, r_search, covered, contact_reach, offsets, refs, law, theta_hat,
+    law_limit, mode, freeze, lower, upper, dt, limit, window, applied, last,
+):  # fmt: skip
+    """Up to ``refs.shape[0]`` control ticks (``refs`` (S, 14): the reference vectors of
+    their times, :func:`formation_ctrl.control.compiled.records.ref_vector`); returns the number of
+    ticks done. Updates ``theta_hat`` and the contact plant's unwrapped ``heading`` in place;
+    ``before`` gets the warning counters from before the last period; ``window`` (7,) the
+    recorder's window series over the ticks done: min gap, its tick (index into ``refs``)
+    and pair i, j, the peaks of |tau| and |tau requested|, the largest slip; ``applied``
+    (S, nu) or (0, nu): the controls of each tick done, if it has rows; ``last``: the
+    arrays of the last tick done (:data:`LAST_TICK`)."""
+    for s in range(refs.shape[0]):
+        pose, vel, omega, body_vel = read_state(planar, qpos, qvel, rows, qvel_adr, heading,
+                                                r, b)  # fmt: skip
+        if not (np.all(np.isfinite(pose)) and np.all(np.isfinite(vel))):
+            return s
+        q = np.ascontiguousarray(pose[:, :2])
+        index, _, cand_a, cand_b = sensing_relation(q, R_hi, r_search)
+        gap, gi, gj = min_gap(q, R_lo, cand_a, cand_b, covered)
+        if not gap >= 0.0 or gap + (R_lo[gi] + R_lo[gj]) < contact_reach:
+            return s  # an overlap, or robots close enough to touch
+        tau_req, rate, alpha, phi_ie = team_law(pose, vel, offsets, index, refs[s], law,
+                                                theta_hat)  # fmt: skip
+        tau, saturated = clip_torque(tau_req, limit)
+        if not np.all(np.isfinite(tau)):
+            return s
+        rate = applied_rate(rate, theta_hat, tau_req, law_limit, mode, freeze, lower, upper, dt)
+        last[0][:], last[1][:], last[2][:], last[3][:] = pose, vel, omega, body_vel
+        last[4][:], last[5][:], last[6][:] = tau, tau_req, saturated
+        last[7][:], last[8][:], last[9][:] = theta_hat, alpha, phi_ie
+        theta_hat += dt * rate
+        if gap < window[0]:
+            window[0], window[1], window[2], window[3] = gap, s, gi, gj
+        window[4] = max(window[4], np.abs(tau).max())
+        window[5] = max(window[5], np.abs(tau_req).max())
+        for i in range(vel.shape[0]):  # the slip, np.hypot as the observer's
+            window[6] = max(window[6], math.hypot(vel[i, 0] - body_vel[i, 0], body_vel[i, 1]))
+        for i in range(ctrl_adr.shape[0]):
+            ctrl[ctrl_adr[i, 0]], ctrl[ctrl_adr[i, 1]] = tau[i, 0], tau[i, 1]
+        if applied.shape[0]:
+            applied[s, :] = ctrl
+        before[:] = warnings
+        for _ in range(nstep):
+            if planar:
+                phi = np.empty(yaw_adr.shape[0])
+                for i in range(yaw_adr.shape[0]):
+                    phi[i] = qpos[yaw_adr[i]]
+                c, sn = cos_sin(phi)
+                write_heading_coefficients(wrap_prm, wrap, c, sn, r)
+            step(m_addr, d_addr)
+        if not planar:
+            heading[:] = free_heading(heading, qpos, rows[:, 0].copy())
+        if np.any(warnings != before):
+            return s + 1
+    return refs.shape[0]
