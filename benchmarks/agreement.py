@@ -188,7 +188,11 @@ def _contact_robot(plant_options: dict) -> mujoco.MjModel:
 
 
 def step_cost(
-    n: int, steps: int = 500, spacing: float = 4.0, seed: int = 0, plant: str = "mujoco",
+    n: int,
+    steps: int = 500,
+    spacing: float = 4.0,
+    seed: int = 0,
+    plant: str = "mujoco",
     **plant_options,
 ) -> float:
     """CPU seconds per physics step for ``n`` robots on a grid under random in-traction
@@ -229,10 +233,15 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--timestep", type=float, default=None, help="override [s]")
     parser.add_argument("--integrator", default=None, help="override, e.g. implicitfast")
-    parser.add_argument("--plant", choices=sorted(PLANTS), action="append",
-                        help="the plant(s) to measure (default: both)")
-    parser.add_argument("--sizes", type=int, nargs="+", default=[1, 10, 100],
-                        help="team sizes for the step cost")
+    parser.add_argument(
+        "--plant",
+        choices=sorted(PLANTS),
+        action="append",
+        help="the plant(s) to measure (default: both)",
+    )
+    parser.add_argument(
+        "--sizes", type=int, nargs="+", default=[1, 10, 100], help="team sizes for the step cost"
+    )
     parser.add_argument("--build", action="store_true", help="also time world builds")
     args = parser.parse_args(argv)
     opts = {"timestep": args.timestep, "integrator": args.integrator}

@@ -61,8 +61,12 @@ from formation_ctrl.sweep import apply_override, parse_setting
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "scenarios" / "paper_fig4_physical.yaml"
 IDEAL = ROOT / "scenarios" / "paper_fig4_ideal.yaml"
-IDEAL_METRICS = {"min_gap_m": 0.3965, "settle_time_s": 35.24,
-                 "final_position_error_m": 0.030, "final_heading_error_rad": 0.0040}
+IDEAL_METRICS = {
+    "min_gap_m": 0.3965,
+    "settle_time_s": 35.24,
+    "final_position_error_m": 0.030,
+    "final_heading_error_rad": 0.0040,
+}
 """The ideal run's figures of issue 14 (as ``formation-ctrl inspect`` rounds them)."""
 GRID_SPACING = 4.5  # m: 4 neighbours inside R_hi = 6 m (diagonals at 6.36 m)
 
@@ -118,8 +122,9 @@ def parse_settings(args: list[str]) -> list[tuple[str, object]]:
     return out
 
 
-def versus(text: str, settings: list, other: tuple[str, object], horizon: float,
-           rounds: int, tmp: Path) -> dict:
+def versus(
+    text: str, settings: list, other: tuple[str, object], horizon: float, rounds: int, tmp: Path
+) -> dict:
     """A/B of one setting on the paper's team: loop times alternated ``rounds`` times."""
     a = with_settings(text, PAPER.name, settings).resolve(horizon=horizon)
     b = with_settings(text, PAPER.name, [*settings, other]).resolve(horizon=horizon)
@@ -128,8 +133,12 @@ def versus(text: str, settings: list, other: tuple[str, object], horizon: float,
         for label, sc in (("as_written", a), ("changed", b)):
             loops[label].append(measure(sc, tmp / f"versus_{label}.rrd", repeats=1)["loop_s"])
     best = {k: min(v) for k, v in loops.items()}
-    return {"setting": f"{other[0]}={other[1]}", "horizon_s": horizon, "loop_s": loops,
-            "ratio_changed_to_as_written": best["changed"] / best["as_written"]}
+    return {
+        "setting": f"{other[0]}={other[1]}",
+        "horizon_s": horizon,
+        "loop_s": loops,
+        "ratio_changed_to_as_written": best["changed"] / best["as_written"],
+    }
 
 
 def measure(sc, out: Path, processes: bool = False, repeats: int = 3) -> dict:
@@ -144,19 +153,28 @@ def measure(sc, out: Path, processes: bool = False, repeats: int = 3) -> dict:
     horizon = outcome.t_end
     n = sc.n
     return {
-        "n": n, "status": outcome.status, "horizon_s": horizon, "ticks": outcome.ticks,
-        "wall_s": outcome.wall_s, "setup_s": tm.setup, "loop_s": loop,
-        "rtf": horizon / outcome.wall_s, "loop_rtf": horizon / loop,
-        "physics_wall_s": physics, "ratio_to_physics": loop / physics,
-        "run_cpu_s": run_cpu, "physics_cpu_s": physics_cpu,
-        "setup_cpu_s": tm.setup_cpu, "cpu_ratio_to_physics": (run_cpu - tm.setup_cpu) / physics_cpu,
+        "n": n,
+        "status": outcome.status,
+        "horizon_s": horizon,
+        "ticks": outcome.ticks,
+        "wall_s": outcome.wall_s,
+        "setup_s": tm.setup,
+        "loop_s": loop,
+        "rtf": horizon / outcome.wall_s,
+        "loop_rtf": horizon / loop,
+        "physics_wall_s": physics,
+        "ratio_to_physics": loop / physics,
+        "run_cpu_s": run_cpu,
+        "physics_cpu_s": physics_cpu,
+        "setup_cpu_s": tm.setup_cpu,
+        "cpu_ratio_to_physics": (run_cpu - tm.setup_cpu) / physics_cpu,
         "replay_max_qpos_diff": drift,
         "robot_steps_per_s": n * outcome.ticks / loop,
         "breakdown_s": {**tm.seconds, "other": loop - sum(tm.seconds.values())},
         "recording_bytes": out.stat().st_size,
         "bytes_per_robot_second": out.stat().st_size / (n * horizon),
         "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
-    }  # fmt: skip
+    }
 
 
 def ideal_run(sc, out: Path) -> dict:
@@ -166,12 +184,20 @@ def ideal_run(sc, out: Path) -> dict:
     outcome = run_scenario(sc, out)
     wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
     summary = summarize(read_recording(out))
-    same = {k: summary[k] is not None
-            and round(summary[k], 4 if k != "final_position_error_m" else 3) == v
-            for k, v in IDEAL_METRICS.items()}  # fmt: skip
-    return {"status": outcome.status, "horizon_s": outcome.t_end, "wall_s": wall, "cpu_s": cpu,
-            "rtf": outcome.t_end / wall, "metrics": {k: summary[k] for k in IDEAL_METRICS},
-            "metrics_as_issue_14": same}  # fmt: skip
+    same = {
+        k: summary[k] is not None
+        and round(summary[k], 4 if k != "final_position_error_m" else 3) == v
+        for k, v in IDEAL_METRICS.items()
+    }
+    return {
+        "status": outcome.status,
+        "horizon_s": outcome.t_end,
+        "wall_s": wall,
+        "cpu_s": cpu,
+        "rtf": outcome.t_end / wall,
+        "metrics": {k: summary[k] for k in IDEAL_METRICS},
+        "metrics_as_issue_14": same,
+    }
 
 
 def check_regression(tmp: Path) -> dict[str, float]:
@@ -191,8 +217,15 @@ def _one_size(n: int, horizon: float, settings: list) -> dict:
 def scaling(sizes: list[int], horizon: float, set_args: list[str]) -> list[dict]:
     rows = []
     for n in sizes:
-        cmd = [sys.executable, __file__, "--one-size", str(n), "--scaling-horizon", str(horizon),
-               *(f"--set={a}" for a in set_args)]
+        cmd = [
+            sys.executable,
+            __file__,
+            "--one-size",
+            str(n),
+            "--scaling-horizon",
+            str(horizon),
+            *(f"--set={a}" for a in set_args),
+        ]
         done = subprocess.run(cmd, capture_output=True, text=True, check=False)
         if done.returncode != 0:
             print(f"N = {n}: failed\n{done.stderr[-2000:]}", file=sys.stderr)
@@ -215,47 +248,73 @@ def exponent(rows: list[dict]) -> float:
 def _breakdown(r: dict) -> str:
     """The loop's stages (timings.STAGES and ``other``): seconds and share of the loop."""
     b = r["breakdown_s"]
-    return ", ".join(f"{k} {v:.2f} s ({100 * v / r['loop_s']:.0f}%)"
-                     for k, v in b.items() if k in (*STAGES, "other"))  # fmt: skip
+    return ", ".join(
+        f"{k} {v:.2f} s ({100 * v / r['loop_s']:.0f}%)"
+        for k, v in b.items()
+        if k in (*STAGES, "other")
+    )
 
 
 def _print_run(label: str, r: dict) -> None:
     print(f"{label}: N={r['n']} {r['horizon_s']:g} s simulated, {r['status']}")
-    print(f"  wall {r['wall_s']:.2f} s (setup {r['setup_s']:.2f}, loop {r['loop_s']:.2f}), "
-          f"real-time factor {r['rtf']:.1f}x (loop {r['loop_rtf']:.1f}x)")
-    print(f"  bare physics {r['physics_wall_s']:.2f} s -> loop / physics = "
-          f"{r['ratio_to_physics']:.2f} (replay drift {r['replay_max_qpos_diff']:.1e}); "
-          f"CPU: run {r['run_cpu_s']:.2f} s, physics {r['physics_cpu_s']:.2f} s, "
-          f"loop / physics = {r['cpu_ratio_to_physics']:.2f}")
+    print(
+        f"  wall {r['wall_s']:.2f} s (setup {r['setup_s']:.2f}, loop {r['loop_s']:.2f}), "
+        f"real-time factor {r['rtf']:.1f}x (loop {r['loop_rtf']:.1f}x)"
+    )
+    print(
+        f"  bare physics {r['physics_wall_s']:.2f} s -> loop / physics = "
+        f"{r['ratio_to_physics']:.2f} (replay drift {r['replay_max_qpos_diff']:.1e}); "
+        f"CPU: run {r['run_cpu_s']:.2f} s, physics {r['physics_cpu_s']:.2f} s, "
+        f"loop / physics = {r['cpu_ratio_to_physics']:.2f}"
+    )
     print(f"  breakdown: {_breakdown(r)}")
-    print(f"  peak RSS {r['peak_rss_mb']:.0f} MB, recording {r['recording_bytes'] / 1e6:.2f} MB "
-          f"= {r['bytes_per_robot_second']:.0f} B per robot-second")
+    print(
+        f"  peak RSS {r['peak_rss_mb']:.0f} MB, recording {r['recording_bytes'] / 1e6:.2f} MB "
+        f"= {r['bytes_per_robot_second']:.0f} B per robot-second"
+    )
 
 
 def _print_scaling_row(r: dict) -> None:
-    print(f"  N={r['n']:5d}  loop {r['loop_s']:8.2f} s  rtf {r['loop_rtf']:7.2f}x  "
-          f"physics {r['physics_wall_s']:7.2f} s  ratio {r['ratio_to_physics']:5.2f}  "
-          f"{r['robot_steps_per_s']:9.0f} robot-steps/s  RSS {r['peak_rss_mb']:6.0f} MB  "
-          f"{r['bytes_per_robot_second']:7.0f} B/robot-s", flush=True)
-    print(f"           CPU: run {r['run_cpu_s']:.2f} s, physics {r['physics_cpu_s']:.2f} s, "
-          f"loop / physics {r['cpu_ratio_to_physics']:.2f}; breakdown: "
-          f"{_breakdown(r)}", flush=True)
+    print(
+        f"  N={r['n']:5d}  loop {r['loop_s']:8.2f} s  rtf {r['loop_rtf']:7.2f}x  "
+        f"physics {r['physics_wall_s']:7.2f} s  ratio {r['ratio_to_physics']:5.2f}  "
+        f"{r['robot_steps_per_s']:9.0f} robot-steps/s  RSS {r['peak_rss_mb']:6.0f} MB  "
+        f"{r['bytes_per_robot_second']:7.0f} B/robot-s",
+        flush=True,
+    )
+    print(
+        f"           CPU: run {r['run_cpu_s']:.2f} s, physics {r['physics_cpu_s']:.2f} s, "
+        f"loop / physics {r['cpu_ratio_to_physics']:.2f}; breakdown: "
+        f"{_breakdown(r)}",
+        flush=True,
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--horizon", type=float, default=60.0, help="paper run [s] (60)")
-    p.add_argument("--processes-horizon", type=float, default=10.0,
-                   help="paper run in --processes mode and its in-process twin [s] (10)")
+    p.add_argument(
+        "--processes-horizon",
+        type=float,
+        default=10.0,
+        help="paper run in --processes mode and its in-process twin [s] (10)",
+    )
     p.add_argument("--scaling-horizon", type=float, default=10.0, help="[s] (10)")
     p.add_argument("--sizes", default="10,30,100,300,1000", help="team sizes, comma-separated")
     p.add_argument("--ideal-horizon", type=float, default=60.0, help="ideal run [s] (60)")
-    p.add_argument("--skip", default="",
-                   help="parts to skip: regression,paper,processes,scaling,ideal")
-    p.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
-                   help="change every scenario run, e.g. plant.kind=ideal (repeatable)")
-    p.add_argument("--versus", metavar="PATH=VALUE",
-                   help="A/B the paper's team with this one setting changed")
+    p.add_argument(
+        "--skip", default="", help="parts to skip: regression,paper,processes,scaling,ideal"
+    )
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="PATH=VALUE",
+        help="change every scenario run, e.g. plant.kind=ideal (repeatable)",
+    )
+    p.add_argument(
+        "--versus", metavar="PATH=VALUE", help="A/B the paper's team with this one setting changed"
+    )
     p.add_argument("--rounds", type=int, default=3, help="rounds of the --versus A/B (3)")
     p.add_argument("--json", type=Path, help="also write the figures to this JSON file")
     p.add_argument("--one-size", type=int, help=argparse.SUPPRESS)
@@ -269,9 +328,13 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(_one_size(args.one_size, args.scaling_horizon, settings)))
         return 0
     skip = set(filter(None, args.skip.split(",")))
-    result: dict = {"machine": {"load_avg_start": list(np.round(_loadavg(), 2)),
-                                "time": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())},
-                    "settings": dict(settings)}
+    result: dict = {
+        "machine": {
+            "load_avg_start": list(np.round(_loadavg(), 2)),
+            "time": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        },
+        "settings": dict(settings),
+    }
     ok = True
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
@@ -279,9 +342,11 @@ def main(argv: list[str] | None = None) -> int:
             worst = check_regression(tmp)
             ok = all(v <= reference.TOLERANCE for v in worst.values())
             result["regression"] = {"max_abs_deviation": worst, "ok": ok}
-            print(f"regression vs tests/data (tolerance {reference.TOLERANCE:g}): "
-                  + ", ".join(f"{k} {v:.1e}" for k, v in worst.items())
-                  + ("  OK" if ok else "  FAILED"))
+            print(
+                f"regression vs tests/data (tolerance {reference.TOLERANCE:g}): "
+                + ", ".join(f"{k} {v:.1e}" for k, v in worst.items())
+                + ("  OK" if ok else "  FAILED")
+            )
         paper_text = read_text(PAPER)
         paper = with_settings(paper_text, PAPER.name, settings)
         if "paper" not in skip:
@@ -298,26 +363,35 @@ def main(argv: list[str] | None = None) -> int:
             result["processes"] = procs
         if "scaling" not in skip:
             print(f"scaling (grid teams, {args.scaling_horizon:g} s each, one process per N):")
-            rows = scaling([int(s) for s in args.sizes.split(",")], args.scaling_horizon,
-                           args.set)
+            rows = scaling([int(s) for s in args.sizes.split(",")], args.scaling_horizon, args.set)
             result["scaling"] = rows
             result["exponent"] = exponent(rows)
             print(f"  exponent of loop wall vs N: {result['exponent']:.2f}")
         if "ideal" not in skip:
             ideal = with_settings(read_text(IDEAL), IDEAL.name, settings)
-            r = result["ideal"] = ideal_run(ideal.resolve(horizon=args.ideal_horizon),
-                                            tmp / "ideal.rrd")  # fmt: skip
-            print(f"ideal (continuous, DOP853): {r['horizon_s']:g} s simulated, {r['status']}, "
-                  f"wall {r['wall_s']:.1f} s, CPU {r['cpu_s']:.1f} s")
-            print("  " + ", ".join(f"{k} {v}" + ("" if r["metrics_as_issue_14"][k] else " (!)")
-                                   for k, v in r["metrics"].items()))  # fmt: skip
+            r = result["ideal"] = ideal_run(
+                ideal.resolve(horizon=args.ideal_horizon), tmp / "ideal.rrd"
+            )
+            print(
+                f"ideal (continuous, DOP853): {r['horizon_s']:g} s simulated, {r['status']}, "
+                f"wall {r['wall_s']:.1f} s, CPU {r['cpu_s']:.1f} s"
+            )
+            print(
+                "  "
+                + ", ".join(
+                    f"{k} {v}" + ("" if r["metrics_as_issue_14"][k] else " (!)")
+                    for k, v in r["metrics"].items()
+                )
+            )
         if other is not None:
             ab = versus(paper_text, settings, other, args.processes_horizon, args.rounds, tmp)
             result["versus"] = ab
-            print(f"versus {ab['setting']} ({args.processes_horizon:g} s, best of "
-                  f"{args.rounds}): loop {min(ab['loop_s']['changed']):.2f} s vs "
-                  f"{min(ab['loop_s']['as_written']):.2f} s as written -> ratio "
-                  f"{ab['ratio_changed_to_as_written']:.2f}")
+            print(
+                f"versus {ab['setting']} ({args.processes_horizon:g} s, best of "
+                f"{args.rounds}): loop {min(ab['loop_s']['changed']):.2f} s vs "
+                f"{min(ab['loop_s']['as_written']):.2f} s as written -> ratio "
+                f"{ab['ratio_changed_to_as_written']:.2f}"
+            )
     result["machine"]["load_avg_end"] = list(np.round(_loadavg(), 2))
     if args.json is not None:
         args.json.write_text(json.dumps(result, indent=2))

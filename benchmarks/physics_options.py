@@ -43,16 +43,22 @@ def main() -> None:
     args = p.parse_args()
     for h in STEPS:
         cost = step_cost(args.n, h, args.seconds)
-        print(f"N={args.n} step {h * 1e3:g} ms: {cost:.3f} s wall per simulated s "
-              f"({1 / cost:.3f}x real time)", flush=True)
+        print(
+            f"N={args.n} step {h * 1e3:g} ms: {cost:.3f} s wall per simulated s "
+            f"({1 / cost:.3f}x real time)",
+            flush=True,
+        )
     for h in STEPS:
         for profile in PROFILES:
             if not profile.within_traction:
                 continue
             a = compare(profile, control_dt=HOLD, timestep=h)
-            print(f"step {h * 1e3:g} ms, {profile.name}: position {a.max_err_pos * 1e3:.2f} mm, "
-                  f"heading {a.max_err_phi:.2e} rad, v {a.rel_err_v:.1%}, w {a.rel_err_w:.1%}, "
-                  f"lateral slip {a.max_lateral_slip * 1e3:.2f} mm/s", flush=True)
+            print(
+                f"step {h * 1e3:g} ms, {profile.name}: position {a.max_err_pos * 1e3:.2f} mm, "
+                f"heading {a.max_err_phi:.2e} rad, v {a.rel_err_v:.1%}, w {a.rel_err_w:.1%}, "
+                f"lateral slip {a.max_lateral_slip * 1e3:.2f} mm/s",
+                flush=True,
+            )
 
 
 if __name__ == "__main__":

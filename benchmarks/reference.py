@@ -26,18 +26,29 @@ REFERENCE_RUNS = {
     "paper_physical": ("scenarios/paper_fig4_physical.yaml", 1.0),
     "smoke": ("scenarios/smoke.yaml", 0.5),
 }
-_TEAM_KEYS = (layout.MIN_GAP.name, layout.LYAPUNOV.name, layout.PEAK_TAU.name,
-              layout.MAX_SLIP.name, layout.SAFETY_VIOLATIONS.name, layout.CONTACTS.name)
+_TEAM_KEYS = (
+    layout.MIN_GAP.name,
+    layout.LYAPUNOV.name,
+    layout.PEAK_TAU.name,
+    layout.MAX_SLIP.name,
+    layout.SAFETY_VIOLATIONS.name,
+    layout.CONTACTS.name,
+)
 
 
 def trajectory(path: Path) -> dict[str, np.ndarray]:
     """The float64 series of a recording that define its trajectory and control."""
     data = read_recording(path)
     out = {
-        "time": data.time, "position": data.q_d + data.position_error,
-        "heading_error": data.heading_error, "vel": data.vel, "tau": data.tau,
-        "tau_requested": data.tau_requested, "theta_hat": data.theta_hat, "slip": data.slip,
-    }  # fmt: skip
+        "time": data.time,
+        "position": data.q_d + data.position_error,
+        "heading_error": data.heading_error,
+        "vel": data.vel,
+        "tau": data.tau,
+        "tau_requested": data.tau_requested,
+        "theta_hat": data.theta_hat,
+        "slip": data.slip,
+    }
     if data.alpha is not None:
         out["alpha"] = data.alpha
     out.update({f"team/{k}": data.team[k] for k in _TEAM_KEYS})

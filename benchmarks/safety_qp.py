@@ -163,8 +163,10 @@ def main(argv: list[str] | None = None) -> int:
     for level, b in built.items():
         print(f"building a {level} QP: median {b['median_us']:.1f} us, p95 {b['p95_us']:.1f} us")
     for level, b in whole.items():
-        print(f"filter, {level}, built and solved: median {b['median_us']:.1f} us, "
-              f"p95 {b['p95_us']:.1f} us")  # fmt: skip
+        print(
+            f"filter, {level}, built and solved: median {b['median_us']:.1f} us, "
+            f"p95 {b['p95_us']:.1f} us"
+        )
     print(
         f"{'backend':<10} {'median us':>10} {'p95 us':>8} {'failed':>7} {'infeasible':>10} "
         f"{'max rel diff':>13}"
@@ -186,9 +188,17 @@ def main(argv: list[str] | None = None) -> int:
         )
     if args.json:
         with open(args.json, "w", encoding="utf-8") as fh:
-            json.dump({"qps": len(qps), "seed": args.seed, "build": built, "filter": whole,
-                       "backends": summary},
-                      fh, indent=2)  # fmt: skip
+            json.dump(
+                {
+                    "qps": len(qps),
+                    "seed": args.seed,
+                    "build": built,
+                    "filter": whole,
+                    "backends": summary,
+                },
+                fh,
+                indent=2,
+            )
     return 0
 
 

@@ -71,8 +71,10 @@ def _timed(command: list[str], env: dict[str, str] | None = None, **kwargs):
 
 def _best(command: list[str], rounds: int, env: dict[str, str] | None = None):
     """The least wall and the least CPU time of ``rounds`` runs of ``command``."""
-    runs = [_timed(command, env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-            for _ in range(rounds)]  # fmt: skip
+    runs = [
+        _timed(command, env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        for _ in range(rounds)
+    ]
     return min(r[0] for r in runs), min(r[1] for r in runs)
 
 
@@ -102,8 +104,16 @@ def main() -> int:
         if args.fig4 is not None:
             copy = Path(tmp) / "fig4.rrd"
             shutil.copy(args.fig4, copy)
-            optimize = [sys.executable, "-m", "rerun_cli", "rrd", "optimize", str(copy), "-o",
-                        str(copy) + ".out"]  # fmt: skip
+            optimize = [
+                sys.executable,
+                "-m",
+                "rerun_cli",
+                "rrd",
+                "optimize",
+                str(copy),
+                "-o",
+                str(copy) + ".out",
+            ]
             out["compact_fig4_s"], out["compact_fig4_cpu_s"] = _best(optimize, 1)
     out["load_average_1min"] = os.getloadavg()[0]
     for key, value in out.items():

@@ -101,9 +101,19 @@ def _timed_fast_loop(factory: Callable, timings: Timings) -> Callable:
 
 @contextmanager
 def _patched(timings: Timings):
-    saved = {k: getattr(run_module, k) for k in
-             ("_make_plant", "neighbours", "Channel", "build_team", "ControlledTeam",
-              "observer", "_recorder", "fast_loop")}  # fmt: skip
+    saved = {
+        k: getattr(run_module, k)
+        for k in (
+            "_make_plant",
+            "neighbours",
+            "Channel",
+            "build_team",
+            "ControlledTeam",
+            "observer",
+            "_recorder",
+            "fast_loop",
+        )
+    }
 
     def make_plant(*args: Any, **kwargs: Any) -> Any:
         t0, c0 = time.perf_counter(), time.process_time()

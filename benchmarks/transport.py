@@ -79,14 +79,21 @@ def main(argv: list[str] | None = None) -> int:
         for transport in transports:
             r = measure(transport, args.robots, args.rounds)
             rows.append(r)
-            print(f"{transport:>6}: per round wall {r['wall_us']:6.0f} us, host CPU "
-                  f"{r['host_cpu_us']:5.0f} us, CPU per worker {r['worker_cpu_us']:4.0f} us, "
-                  f"exact {r['exact']}, load {r['load']:.1f}", flush=True)  # fmt: skip
+            print(
+                f"{transport:>6}: per round wall {r['wall_us']:6.0f} us, host CPU "
+                f"{r['host_cpu_us']:5.0f} us, CPU per worker {r['worker_cpu_us']:4.0f} us, "
+                f"exact {r['exact']}, load {r['load']:.1f}",
+                flush=True,
+            )
     for transport in transports:
         mine = [r for r in rows if r["transport"] == transport]
-        print(f"{transport:>6} median: " + ", ".join(
-            f"{k} {np.median([r[k] for r in mine]):.0f} us"
-            for k in ("wall_us", "host_cpu_us", "worker_cpu_us")))  # fmt: skip
+        print(
+            f"{transport:>6} median: "
+            + ", ".join(
+                f"{k} {np.median([r[k] for r in mine]):.0f} us"
+                for k in ("wall_us", "host_cpu_us", "worker_cpu_us")
+            )
+        )
     if args.json is not None:
         args.json.write_text(json.dumps(rows, indent=1))
     return 0 if all(r["exact"] for r in rows) else 1

@@ -111,17 +111,22 @@ def main(argv: list[str] | None = None) -> int:
             for label, tree in (("this", ROOT), (args.rev, other)):
                 runs[label].append(timed(tree, args.horizon))
                 r = runs[label][-1]
-                print(f"round {k + 1} {label:>10}: loop CPU {r['cpu_s']:.3f} s, "
-                      f"wall {r['wall_s']:.3f} s", flush=True)  # fmt: skip
+                print(
+                    f"round {k + 1} {label:>10}: loop CPU {r['cpu_s']:.3f} s, "
+                    f"wall {r['wall_s']:.3f} s",
+                    flush=True,
+                )
     result = {label: summary(r) for label, r in runs.items()}
     ratio = result["this"]["cpu_median_s"] / result[args.rev]["cpu_median_s"]
     result["ratio_cpu_median_this_to_rev"] = ratio
     result["horizon_s"] = args.horizon
     for label in ("this", args.rev):
         s = result[label]
-        print(f"{label:>10}: loop CPU median {s['cpu_median_s']:.3f} s (min "
-              f"{s['cpu_min_s']:.3f}), wall median {s['wall_median_s']:.3f} s, "
-              f"{s['ticks']} ticks")  # fmt: skip
+        print(
+            f"{label:>10}: loop CPU median {s['cpu_median_s']:.3f} s (min "
+            f"{s['cpu_min_s']:.3f}), wall median {s['wall_median_s']:.3f} s, "
+            f"{s['ticks']} ticks"
+        )
     print(f"this / {args.rev}: {ratio:.3f} (CPU medians)")
     if args.json is not None:
         args.json.write_text(json.dumps(result, indent=2))

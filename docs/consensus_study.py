@@ -52,9 +52,12 @@ def consensus_loop(
     else:
         timestep = mine["plant"]["mujoco"]["timestep"]
         plant = MujocoPlant(
-            run.pose0, run.omega0, model_path=run.model_paths[0], timestep=timestep,
+            run.pose0,
+            run.omega0,
+            model_path=run.model_paths[0],
+            timestep=timestep,
             torque_limit=limit,
-        )  # fmt: skip
+        )
     return close_loop(plant, team, infos, run.reference, dt, mine["horizon"]), run
 
 
@@ -101,8 +104,10 @@ def main() -> None:
     args = ap.parse_args()
     for name in set(args.names) - set(SOURCES):
         ap.error(f"unknown scenario {name!r}; allowed: {', '.join(sorted(SOURCES))}")
-    print("| scenario | seed | plant | settle < 0.1 m [s] | final max error [m] | closest pair [m] "
-          "| contacts | peak torque [N m] |")  # fmt: skip
+    print(
+        "| scenario | seed | plant | settle < 0.1 m [s] | final max error [m] | closest pair [m] "
+        "| contacts | peak torque [N m] |"
+    )
     print("|---|---|---|---|---|---|---|---|")
     for name in args.names or sorted(SOURCES):
         for seed in args.seed:

@@ -45,16 +45,20 @@ VIRTUAL = {"team.omega0": "virtual"}  # wheels at the virtual controls at t0
 
 def decagon(radius: float) -> dict:
     """Start on the formation's own decagon scaled to ``radius`` (10 m: at the places)."""
-    return {"team.positions": {"generator": "polygon", "radius": radius},
-            "team.headings.mode": "near_alpha_phi"}  # fmt: skip
+    return {
+        "team.positions": {"generator": "polygon", "radius": radius},
+        "team.headings.mode": "near_alpha_phi",
+    }
 
 
 def placed(radius: float) -> dict:
     """Start on the decagon scaled to ``radius``, every robot facing the reference's
     direction phi_od(0) = atan2(1, 1) and rolling at its virtual controls."""
-    return {"team.positions": {"generator": "polygon", "radius": radius},
-            "team.headings": {"mode": "explicit", "values": [0.7853981633974483] * 10},
-            "team.omega0": "virtual"}  # fmt: skip
+    return {
+        "team.positions": {"generator": "polygon", "radius": radius},
+        "team.headings": {"mode": "explicit", "values": [0.7853981633974483] * 10},
+        "team.omega0": "virtual",
+    }
 
 
 IDEAL_HOLD = {"plant.kind": "ideal", "plant.ideal.mode": "sampled", "torque_limit": 300.0}
@@ -87,7 +91,9 @@ CONFIGS: dict[str, dict] = {
     "gentle_2ms_antiwindup_proj_k_1": GENTLE | ANTI_WINDUP | PROJECTION | {"gains.k": 1.0},
     "gentle_2ms_antiwindup_proj_L_1": GENTLE | ANTI_WINDUP | PROJECTION | {"gains.L": 1.0},
     "gentle_2ms_antiwindup_proj_L_16": GENTLE | ANTI_WINDUP | PROJECTION | {"gains.L": 16.0},
-    "gentle_2ms_antiwindup_proj_Gamma_0.02": GENTLE | ANTI_WINDUP | PROJECTION
+    "gentle_2ms_antiwindup_proj_Gamma_0.02": GENTLE
+    | ANTI_WINDUP
+    | PROJECTION
     | {"gains.Gamma": 0.02},
     "gentle_1ms_true_frozen_idealplant": GENTLE | MS1 | TRUE_FROZEN | IDEAL_HOLD,
     "gentle_1ms_antiwindup_proj_idealplant": GENTLE | MS1 | ANTI_WINDUP | PROJECTION | IDEAL_HOLD,
@@ -111,12 +117,24 @@ CONFIGS: dict[str, dict] = {
     "placed12_1ms_antiwindup_proj": placed(12.0) | MS1 | ANTI_WINDUP | PROJECTION,
     "placed12_1ms_true_frozen": placed(12.0) | MS1 | TRUE_FROZEN,
     "placed10_2ms": placed(10.0),
-}  # fmt: skip
+}
 
-COLUMNS = ("status", "t_end", "min_gap_m", "min_gap_time_s", "contacts", "settle_time_s",
-           "final_position_error_m", "final_heading_error_rad", "peak_torque_nm",
-           "peak_requested_torque_nm", "saturated_fraction", "max_wheel_slip_mps", "wall_s",
-           "size_MB")  # fmt: skip
+COLUMNS = (
+    "status",
+    "t_end",
+    "min_gap_m",
+    "min_gap_time_s",
+    "contacts",
+    "settle_time_s",
+    "final_position_error_m",
+    "final_heading_error_rad",
+    "peak_torque_nm",
+    "peak_requested_torque_nm",
+    "saturated_fraction",
+    "max_wheel_slip_mps",
+    "wall_s",
+    "size_MB",
+)
 
 
 def scenario_text(overrides: dict, horizon: float, name: str) -> str:
@@ -140,8 +158,12 @@ def run_one(name: str, horizon: float, out_dir: Path) -> dict:
     start = time.perf_counter()
     outcome = run_scenario(sc, out)
     summary = summarize(read_recording(out))
-    summary.update(name=name, t_end=outcome.t_end, wall_s=time.perf_counter() - start,
-                   size_MB=out.stat().st_size / 1e6)  # fmt: skip
+    summary.update(
+        name=name,
+        t_end=outcome.t_end,
+        wall_s=time.perf_counter() - start,
+        size_MB=out.stat().st_size / 1e6,
+    )
     return summary
 
 
@@ -165,8 +187,7 @@ def main() -> None:
         futures = [pool.submit(run_one, n, args.horizon, args.out) for n in args.only]
         for fut in futures:
             s = fut.result()
-            print(f"| {s['name']} | " + " | ".join(_cell(s[c]) for c in COLUMNS) + " |",
-                  flush=True)  # fmt: skip
+            print(f"| {s['name']} | " + " | ".join(_cell(s[c]) for c in COLUMNS) + " |", flush=True)
 
 
 if __name__ == "__main__":

@@ -26,6 +26,7 @@ def jit_typed(signature: str):
     and an ``int64``, the same code compiled twice on a first run, docs/performance.md)."""
     return numba.njit(signature, cache=True, error_model="numpy")
 
+
 LAW_MODULES = (
     "formation_ctrl.control.compiled.scalar",
     "formation_ctrl.control.compiled.stages",
@@ -42,8 +43,11 @@ def uncached(modules: tuple[str, ...] = LAW_MODULES) -> list[str]:
     missing = []
     for name in modules:
         module = importlib.import_module(name)
-        compiled = [f for f in vars(module).values()
-                    if isinstance(f, Dispatcher) and f.py_func.__module__ == name]  # fmt: skip
+        compiled = [
+            f
+            for f in vars(module).values()
+            if isinstance(f, Dispatcher) and f.py_func.__module__ == name
+        ]
         if not compiled:
             continue
         folder = Path(FunctionCache(compiled[0].py_func).cache_path)

@@ -22,8 +22,9 @@ _REDRAW_S = 0.2
 _WIDTH = 24
 
 
-def eta_s(t: float, horizon: float, wall: float, t_mark: float | None, wall_mark: float | None
-          ) -> float | None:  # fmt: skip
+def eta_s(
+    t: float, horizon: float, wall: float, t_mark: float | None, wall_mark: float | None
+) -> float | None:
     """The wall time left [s] at simulated time ``t`` and wall time ``wall``, from the rate
     since (``t_mark``, ``wall_mark``); None before there is one."""
     if t_mark is None or wall_mark is None or t <= t_mark:
@@ -35,8 +36,11 @@ def _clock(seconds: float | None) -> str:
     if seconds is None or not math.isfinite(seconds):
         return "?"
     minutes, secs = divmod(round(seconds), 60)
-    return f"{minutes // 60:d}:{minutes % 60:02d}:{secs:02d}" if minutes >= 60 else \
-        f"{minutes:d}:{secs:02d}"  # fmt: skip
+    return (
+        f"{minutes // 60:d}:{minutes % 60:02d}:{secs:02d}"
+        if minutes >= 60
+        else f"{minutes:d}:{secs:02d}"
+    )
 
 
 class RunProgress:
@@ -65,8 +69,10 @@ class RunProgress:
         self._printed = -math.inf
         self._compiling = compiling
         if compiling:
-            self._say("compiling the control law with numba (the first run on this machine; "
-                      "later runs load it from numba's cache)...")  # fmt: skip
+            self._say(
+                "compiling the control law with numba (the first run on this machine; "
+                "later runs load it from numba's cache)..."
+            )
 
     def update(self, t: float) -> None:
         """The run reached simulated time ``t`` [s]."""
@@ -101,8 +107,10 @@ class RunProgress:
 
     def _text(self, t: float, now: float) -> str:
         percent = 100.0 * t / self._horizon if self._horizon > 0 else 100.0
-        return (f"simulated {t:.1f}/{self._horizon:.1f} s ({percent:3.0f} %), elapsed "
-                f"{_clock(now - self._start)}, left {_clock(self._eta(t, now))}")  # fmt: skip
+        return (
+            f"simulated {t:.1f}/{self._horizon:.1f} s ({percent:3.0f} %), elapsed "
+            f"{_clock(now - self._start)}, left {_clock(self._eta(t, now))}"
+        )
 
     def _draw(self, t: float, now: float) -> None:
         done = round(_WIDTH * min(1.0, t / self._horizon)) if self._horizon > 0 else _WIDTH

@@ -67,9 +67,14 @@ class ReferenceSample:
         """
         e_par = self.e_par
         return q_od_dddot_of(
-            e_par[0], e_par[1], self.phi_od_dot, self.phi_od_ddot, self.u_od, self.u_od_dot,
+            e_par[0],
+            e_par[1],
+            self.phi_od_dot,
+            self.phi_od_ddot,
+            self.u_od,
+            self.u_od_dot,
             self.u_od_ddot,
-        )  # fmt: skip
+        )
 
 
 def q_od_dddot_of(

@@ -95,8 +95,9 @@ def _name_max(folder: Path) -> int:
         return 255
 
 
-def check_output(path: str | Path, *, force: bool, suffix: str | None = None,
-                 option: str = "-o") -> Path:  # fmt: skip
+def check_output(
+    path: str | Path, *, force: bool, suffix: str | None = None, option: str = "-o"
+) -> Path:
     """``path`` if it can be written as a file, else OutputError (one line naming it and
     ``option``). ``suffix``: the ending it must have (e.g. ``.rrd``). Also removes stale
     temporaries of ``path`` (see the module docstring)."""
@@ -111,17 +112,21 @@ def check_output(path: str | Path, *, force: bool, suffix: str | None = None,
         raise OutputError(f"{text}: {option}: directory {os.fsdecode(folder)} does not exist")
     size = len(os.fsencode(path.name))
     if size > _name_max(folder):
-        raise OutputError(f"{text}: {option}: file name of {size} bytes is too long for the "
-                          f"file system (at most {_name_max(folder)})")  # fmt: skip
+        raise OutputError(
+            f"{text}: {option}: file name of {size} bytes is too long for the "
+            f"file system (at most {_name_max(folder)})"
+        )
     remove_stale_temporaries(path)
     if os.path.lexists(path) and not force:
         raise OutputError(f"{text}: exists; pass --force to overwrite it")
     try:
-        fd, probe = tempfile.mkstemp(dir=folder, prefix=f".{path.name}.{os.getpid()}.",
-                                     suffix=".partial")  # fmt: skip
+        fd, probe = tempfile.mkstemp(
+            dir=folder, prefix=f".{path.name}.{os.getpid()}.", suffix=".partial"
+        )
     except OSError as err:
-        raise OutputError(f"{text}: {option}: cannot write in {os.fsdecode(folder)} "
-                          f"({err.strerror})") from None  # fmt: skip
+        raise OutputError(
+            f"{text}: {option}: cannot write in {os.fsdecode(folder)} ({err.strerror})"
+        ) from None
     os.close(fd)
     os.unlink(probe)
     return path
@@ -134,8 +139,13 @@ def _renameat2_noreplace(src: Path, dst: Path) -> bool:
     function = getattr(libc, "renameat2", None)
     if function is None:
         return False
-    function.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p,
-                         ctypes.c_uint]  # fmt: skip
+    function.argtypes = [
+        ctypes.c_int,
+        ctypes.c_char_p,
+        ctypes.c_int,
+        ctypes.c_char_p,
+        ctypes.c_uint,
+    ]
     if function(_AT_FDCWD, os.fsencode(src), _AT_FDCWD, os.fsencode(dst), _RENAME_NOREPLACE) == 0:
         return True
     code = ctypes.get_errno()
@@ -174,8 +184,9 @@ class AtomicFile:
     def __init__(self, path: str | Path, *, force: bool) -> None:
         self.path = Path(path)
         self.force = force
-        fd, tmp = tempfile.mkstemp(dir=self.path.parent, prefix=f".{self.path.name}."
-                                   f"{os.getpid()}.", suffix=".partial")  # fmt: skip
+        fd, tmp = tempfile.mkstemp(
+            dir=self.path.parent, prefix=f".{self.path.name}.{os.getpid()}.", suffix=".partial"
+        )
         self.fd: int | None = fd
         self.tmp = Path(tmp)
         umask = os.umask(0o022)
@@ -186,8 +197,9 @@ class AtomicFile:
 
     def _failed(self, err: OSError) -> WriteError:
         self.discard()
-        return WriteError(f"{os.fsdecode(self.path)}: cannot be written ({err.strerror}); "
-                          "nothing was replaced")  # fmt: skip
+        return WriteError(
+            f"{os.fsdecode(self.path)}: cannot be written ({err.strerror}); nothing was replaced"
+        )
 
     def write(self, data: bytes) -> None:
         """Write all of ``data``; WriteError (the temporary file removed) if it fails."""
@@ -208,8 +220,10 @@ class AtomicFile:
             publish(self.tmp, self.path, force=self.force)
         except FileExistsError:
             self.discard()
-            raise OutputError(f"{os.fsdecode(self.path)}: was written by another process "
-                              "meanwhile; pass --force to overwrite it") from None  # fmt: skip
+            raise OutputError(
+                f"{os.fsdecode(self.path)}: was written by another process "
+                "meanwhile; pass --force to overwrite it"
+            ) from None
         except OSError as err:
             raise self._failed(err) from None
         except BaseException:
@@ -230,8 +244,12 @@ class AtomicFile:
     def __enter__(self) -> AtomicFile:
         return self
 
-    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
-                 tb: TracebackType | None) -> None:  # fmt: skip
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
         if exc is None:
             self.commit()
         else:

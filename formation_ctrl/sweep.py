@@ -120,8 +120,9 @@ def apply_override(data: dict, path: str, value: Any) -> None:
             else:
                 node = node[int(key)]
         else:
-            raise ConfigError(f"--set {path}: {where} is not in the scenario (no mapping or "
-                              "list item there)")  # fmt: skip
+            raise ConfigError(
+                f"--set {path}: {where} is not in the scenario (no mapping or list item there)"
+            )
 
 
 def combinations(settings: list[Setting]) -> list[tuple[tuple[str, Any], ...]]:
@@ -161,17 +162,35 @@ def plan(
         text = scenario_text(base, overrides)
         try:
             load_scenario_text(text, str(scenario), scenario.parent).resolve(
-                seed=seeds[0], plant=plant, horizon=horizon)  # fmt: skip
+                seed=seeds[0], plant=plant, horizon=horizon
+            )
         except ConfigError as err:
             raise ConfigError(f"sweep: {_label(overrides)}: {err}") from None
         for seed in seeds:
             run = len(jobs)
             path = None
             if record is not None:
-                path = str(check_output(record / recording_name(run, overrides, seed),
-                                        force=force, option="--record"))  # fmt: skip
-            jobs.append(Job(run, overrides, seed, text, str(scenario), str(scenario.parent),
-                            horizon, plant, path, force))  # fmt: skip
+                path = str(
+                    check_output(
+                        record / recording_name(run, overrides, seed),
+                        force=force,
+                        option="--record",
+                    )
+                )
+            jobs.append(
+                Job(
+                    run,
+                    overrides,
+                    seed,
+                    text,
+                    str(scenario),
+                    str(scenario.parent),
+                    horizon,
+                    plant,
+                    path,
+                    force,
+                )
+            )
     return jobs
 
 
@@ -183,8 +202,9 @@ def recording_name(run: int, overrides: tuple[tuple[str, Any], ...], seed: int) 
     return re.sub(r"[^A-Za-z0-9.=-]+", "_", "_".join(parts)) + ".rrd"
 
 
-def seeds_matter(scenario: Path, seeds: list[int], horizon: float | None = None,
-                 plant: str | None = None) -> bool:  # fmt: skip
+def seeds_matter(
+    scenario: Path, seeds: list[int], horizon: float | None = None, plant: str | None = None
+) -> bool:
     """Whether two of ``seeds`` give different runs of ``scenario``: the seed draws the
     initial headings (unless the file gives them) and the sensing noise and losses."""
     if len(seeds) < 2:
@@ -202,7 +222,8 @@ def run_job(job: Job) -> dict:
     from formation_ctrl.runner.run import run_scenario
 
     sc = load_scenario_text(job.text, job.source, job.base_dir).resolve(
-        seed=job.seed, plant=job.plant, horizon=job.horizon)  # fmt: skip
+        seed=job.seed, plant=job.plant, horizon=job.horizon
+    )
     row: dict[str, Any] = {"run": job.run, "seed": job.seed, **dict(job.overrides)}
     with tempfile.TemporaryDirectory(prefix="formation_ctrl_sweep_") as tmp:
         path = Path(job.record) if job.record is not None else Path(tmp) / "run.rrd"
@@ -234,8 +255,11 @@ def _pool(jobs: list[Job], workers: int) -> Iterator[dict]:
         os.environ.setdefault(key, value)  # inherited by the workers (spawned below)
     import multiprocessing
 
-    pool = ProcessPoolExecutor(max_workers=workers, initializer=_ignore_sigint,
-                               mp_context=multiprocessing.get_context("spawn"))  # fmt: skip
+    pool = ProcessPoolExecutor(
+        max_workers=workers,
+        initializer=_ignore_sigint,
+        mp_context=multiprocessing.get_context("spawn"),
+    )
     try:
         futures = {pool.submit(run_job, job): job for job in jobs}
         for future in as_completed(futures):
@@ -262,15 +286,18 @@ def _ray(jobs: list[Job], address: str, workers: int) -> Iterator[dict]:
     if started:
         env = {"env_vars": dict(_ONE_THREAD)}
         if address == "local":
-            ray.init(num_cpus=workers, include_dashboard=False, runtime_env=env,
-                     log_to_driver=False)  # fmt: skip
+            ray.init(
+                num_cpus=workers, include_dashboard=False, runtime_env=env, log_to_driver=False
+            )
         else:
             ray.init(address=address, runtime_env=env, log_to_driver=False)
     try:
         if address == "local" and ray.util.get_node_ip_address() not in _LOOPBACK:
-            raise ConfigError(f"--ray local: the Ray instance listens on "
-                              f"{ray.util.get_node_ip_address()}, not on the loopback "
-                              "interface only; refused (was ray imported before?)")  # fmt: skip
+            raise ConfigError(
+                f"--ray local: the Ray instance listens on "
+                f"{ray.util.get_node_ip_address()}, not on the loopback "
+                "interface only; refused (was ray imported before?)"
+            )
         remote = ray.remote(num_cpus=1)(run_job)
         pending = {remote.remote(job): job for job in jobs}
         while pending:
@@ -340,9 +367,15 @@ def summary(rows: list[dict]) -> dict:
     violation either: ``safe``), and settle-time quantiles over the runs that settled."""
     n = len(rows)
     settle = np.array([r["settle_time_s"] for r in rows if r["settle_time_s"] is not None])
-    q = dict(zip(("p05", "p25", "median", "p75", "p95"),
-                 np.quantile(settle, [0.05, 0.25, 0.5, 0.75, 0.95]).tolist()
-                 if settle.size else [math.nan] * 5, strict=True))  # fmt: skip
+    q = dict(
+        zip(
+            ("p05", "p25", "median", "p75", "p95"),
+            np.quantile(settle, [0.05, 0.25, 0.5, 0.75, 0.95]).tolist()
+            if settle.size
+            else [math.nan] * 5,
+            strict=True,
+        )
+    )
     return {
         "runs": n,
         "completed": sum(r["status"] == "completed" for r in rows) / n,
@@ -356,10 +389,17 @@ def summary(rows: list[dict]) -> dict:
 def format_summary(s: dict) -> str:
     """The summary as two lines; the settle-time quantiles ``-`` when no run settled."""
     q = s["settle_time_s"]
-    settle = "-" if math.isnan(q["median"]) else (
-        f"median {q['median']:.3g}, quartiles {q['p25']:.3g}-{q['p75']:.3g}, "
-        f"5-95% {q['p05']:.3g}-{q['p95']:.3g}")  # fmt: skip
-    return (f"{s['runs']} runs: completed {s['completed']:.0%}, collision-free "
-            f"{s['collision_free']:.0%} (no contact), safe {s['safe']:.0%} (no contact, no "
-            f"safety-disc violation), settled {s['settled']:.0%}\n"
-            f"settle time [s] (settled runs): {settle}")  # fmt: skip
+    settle = (
+        "-"
+        if math.isnan(q["median"])
+        else (
+            f"median {q['median']:.3g}, quartiles {q['p25']:.3g}-{q['p75']:.3g}, "
+            f"5-95% {q['p05']:.3g}-{q['p95']:.3g}"
+        )
+    )
+    return (
+        f"{s['runs']} runs: completed {s['completed']:.0%}, collision-free "
+        f"{s['collision_free']:.0%} (no contact), safe {s['safe']:.0%} (no contact, no "
+        f"safety-disc violation), settled {s['settled']:.0%}\n"
+        f"settle time [s] (settled runs): {settle}"
+    )

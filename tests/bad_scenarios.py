@@ -400,11 +400,15 @@ def _paths(node, prefix=()):
 
 
 WEIRD = st.one_of(
-    st.none(), st.booleans(), st.integers(-10**12, 10**12), st.text(max_size=8),
-    st.floats(allow_nan=True, allow_infinity=True), st.lists(st.floats(-50, 50), max_size=4),
+    st.none(),
+    st.booleans(),
+    st.integers(-(10**12), 10**12),
+    st.text(max_size=8),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.lists(st.floats(-50, 50), max_size=4),
     st.dictionaries(st.text(max_size=5), st.integers(), max_size=2),
     st.sampled_from([[0.0, 0.0], [[1.0, 2.0]], 1e-300, -0.0, 1e300, "model", "drawn"]),
-)  # fmt: skip
+)
 
 
 @st.composite

@@ -69,8 +69,9 @@ def _mounted(tmp_path: Path, options: str) -> Iterator[Path]:
     CAP_SYS_ADMIN)."""
     where = tmp_path / f"mnt_{uuid.uuid4().hex[:8]}"
     where.mkdir()
-    mount = subprocess.run(["mount", "-t", "tmpfs", "-o", options, "tmpfs", str(where)],
-                           capture_output=True, text=True)  # fmt: skip
+    mount = subprocess.run(
+        ["mount", "-t", "tmpfs", "-o", options, "tmpfs", str(where)], capture_output=True, text=True
+    )
     if mount.returncode != 0:
         pytest.skip(f"cannot mount a tmpfs here ({mount.stderr.strip() or 'mount failed'})")
     try:
@@ -137,9 +138,17 @@ def fd5(f: Callable, x, e: float):
     return (f(x - 2 * e) - 8 * f(x - e) + 8 * f(x + e) - f(x + 2 * e)) / (12 * e)
 
 
-def run_text(text: str, tmp_path: Path, name: str = "run", *, base: Path = SCENARIOS,
-             seed: int | None = None, horizon: float | None = None, completed: bool = False,
-             **kwargs):  # fmt: skip
+def run_text(
+    text: str,
+    tmp_path: Path,
+    name: str = "run",
+    *,
+    base: Path = SCENARIOS,
+    seed: int | None = None,
+    horizon: float | None = None,
+    completed: bool = False,
+    **kwargs,
+):
     """Run scenario ``text`` (its relative paths taken from ``base``) to
     ``tmp_path/NAME.rrd``, with ``tmp_path`` as the working folder (MuJoCo writes
     MUJOCO_LOG.TXT there on a warning); ``kwargs`` go to ``run_scenario``. Returns
@@ -159,8 +168,9 @@ def run_text(text: str, tmp_path: Path, name: str = "run", *, base: Path = SCENA
     return outcome, read_recording(out)
 
 
-def locality_scenario(positions: list[list[float]], *, plant: str = "ideal", horizon: float = 0.4,
-                      extra: str = "") -> str:  # fmt: skip
+def locality_scenario(
+    positions: list[list[float]], *, plant: str = "ideal", horizon: float = 0.4, extra: str = ""
+) -> str:
     """Robots 0 and 1 hear each other; the others are far from everybody. Each robot's
     desired place at t0 is near its start: the law's Omega-weighted heading term grows with
     the position error (eq. 38), and tens of metres of error ask for spins no sampled
@@ -193,6 +203,8 @@ def locality_scenario(positions: list[list[float]], *, plant: str = "ideal", hor
         """)
         + extra
     )
+
+
 def load_robot_model(path: str | Path, **import_options):
     """The robot's MjSpec (``models.loader.read_robot_spec``) and the parameters of
     [Do2008] read back from the compiled spec by ``models.mjcf_xml.params_from_model``

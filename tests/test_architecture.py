@@ -27,9 +27,12 @@ def _imported(path: Path, name: str, known: set[str]) -> set[str]:
     inside functions too, not under ``if TYPE_CHECKING`` — leaving out its own ancestor
     packages (Python has run those before it, so they never close a circle)."""
     tree = ast.parse(path.read_text(encoding="utf-8"))
-    typing_only = {id(sub) for node in ast.walk(tree)
-                   if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test)
-                   for sub in ast.walk(node)}  # fmt: skip
+    typing_only = {
+        id(sub)
+        for node in ast.walk(tree)
+        if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test)
+        for sub in ast.walk(node)
+    }
     package = name if path.name == "__init__.py" else name.rpartition(".")[0]
     found = set()
     for node in ast.walk(tree):
@@ -107,7 +110,8 @@ def test_a_circle_through_a_function_level_import_is_found(tmp_path: Path) -> No
     (pkg / "sub" / "__init__.py").write_text("from pkg.sub import a\n")
     (pkg / "sub" / "a.py").write_text("from pkg.sub.b import g\n")
     (pkg / "sub" / "b.py").write_text("def g():\n    from pkg.sub.a import x\n")
-    (pkg / "c.py").write_text("from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n"
-                              "    from pkg.d import y\n")  # fmt: skip
+    (pkg / "c.py").write_text(
+        "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from pkg.d import y\n"
+    )
     (pkg / "d.py").write_text("from . import c\n")
     assert circles(import_graph(pkg)) == [["pkg.sub.a", "pkg.sub.b"]]

@@ -23,8 +23,14 @@ class Clock:
         return self.now
 
 
-def _run(progress: RunProgress, clock: Clock, horizon: float, dt: float, wall_per_s: float,
-         start_s: float = 0.0) -> None:  # fmt: skip
+def _run(
+    progress: RunProgress,
+    clock: Clock,
+    horizon: float,
+    dt: float,
+    wall_per_s: float,
+    start_s: float = 0.0,
+) -> None:
     """Ticks of ``dt`` up to ``horizon``; ``start_s`` of wall time in the first tick."""
     clock.now += start_s
     for k in range(1, round(horizon / dt) + 1):

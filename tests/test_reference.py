@@ -194,9 +194,16 @@ def test_reference_protocol_and_sample_constructor():
         assert isinstance(ref, Reference)
     names = [f.name for f in dataclasses.fields(ReferenceSample)]
     assert names == [
-        "q_od", "q_od_dot", "q_od_ddot", "phi_od", "phi_od_dot", "phi_od_ddot",
-        "u_od", "u_od_dot", "u_od_ddot",
-    ]  # fmt: skip
+        "q_od",
+        "q_od_dot",
+        "q_od_ddot",
+        "phi_od",
+        "phi_od_dot",
+        "phi_od_ddot",
+        "u_od",
+        "u_od_dot",
+        "u_od_ddot",
+    ]
     z = np.zeros(2)
     s = ReferenceSample(z, np.array([2.0, 0.0]), z, 0.0, 0.5, 0.0, 2.0, 1.0, 0.0)
     # (u_ddot - u phi_dot^2) e_par + (2 u_dot phi_dot + u phi_ddot) e_perp

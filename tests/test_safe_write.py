@@ -98,9 +98,15 @@ def test_two_runs_with_the_same_output_the_second_is_refused(tmp_path: Path) -> 
     second is refused (exit 2) and the first one's recording is what the file holds."""
     scenario = short_scenario(tmp_path, horizon=4.0)
     out = tmp_path / "same.rrd"
-    procs = [subprocess.Popen([*EXE, "run", str(scenario), "-o", str(out)],
-                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-             for _ in range(2)]  # fmt: skip
+    procs = [
+        subprocess.Popen(
+            [*EXE, "run", str(scenario), "-o", str(out)],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        for _ in range(2)
+    ]
     results = [p.communicate(timeout=600) for p in procs]
     codes = sorted(p.returncode for p in procs)
     assert codes == [0, 2], results
@@ -111,8 +117,12 @@ def test_two_runs_with_the_same_output_the_second_is_refused(tmp_path: Path) -> 
 
 
 def test_stale_temporaries_of_killed_runs_are_removed(tmp_path: Path) -> None:
-    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
-                          capture_output=True, text=True, check=True)  # fmt: skip
+    dead = subprocess.run(
+        [sys.executable, "-c", "import os; print(os.getpid())"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     stale = tmp_path / f".x.rrd.{int(dead.stdout)}.abc123.partial"
     alive = tmp_path / f".x.rrd.{os.getppid()}.def456.partial"
     other = tmp_path / f".y.rrd.{int(dead.stdout)}.abc123.partial"

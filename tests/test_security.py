@@ -29,9 +29,22 @@ from formation_ctrl.scenario.yaml_io import parse_value
 
 # --- one YAML loader, YAML 1.2 --------------------------------------------------------------
 
-YAML_1_2 = {"010": 10, "0777": 777, "0o17": 15, "0x1F": 31, "1e-8": 1e-8, "true": True,
-            "0b11": "0b11", "0_0_3.0_0": "0_0_3.0_0", "1_000": "1_000", "off": "off",
-            "yes": "yes", "1:30": "1:30", "2001-12-14": "2001-12-14", "~": None}  # fmt: skip
+YAML_1_2 = {
+    "010": 10,
+    "0777": 777,
+    "0o17": 15,
+    "0x1F": 31,
+    "1e-8": 1e-8,
+    "true": True,
+    "0b11": "0b11",
+    "0_0_3.0_0": "0_0_3.0_0",
+    "1_000": "1_000",
+    "off": "off",
+    "yes": "yes",
+    "1:30": "1:30",
+    "2001-12-14": "2001-12-14",
+    "~": None,
+}
 
 
 @pytest.mark.parametrize("text", list(YAML_1_2))
@@ -44,18 +57,26 @@ REFUSED = {
     "octal-looking horizon is ten": ("horizon: 0.2", "horizon: 010", None),
     "0b11 seed": ("seed: 0", "seed: 0b11", "seed: found '0b11'; must be an integer"),
     "underscores": ("horizon: 0.2", "horizon: 0_0_3.0_0", "horizon: found '0_0_3.0_0'"),
-    "off as a boolean": ("  psi: arctan\n", "  psi: arctan\nadaptation: {enabled: off}\n",
-                         "adaptation.enabled: found 'off'; must be true or false"),
+    "off as a boolean": (
+        "  psi: arctan\n",
+        "  psi: arctan\nadaptation: {enabled: off}\n",
+        "adaptation.enabled: found 'off'; must be true or false",
+    ),
     "a float tag": ("horizon: 0.2", "horizon: !!float 0.2", "a YAML tag"),
-    "a python tag": ("horizon: 0.2", "horizon: !!python/object/apply:os.system [id]",
-                     "a YAML tag"),
+    "a python tag": ("horizon: 0.2", "horizon: !!python/object/apply:os.system [id]", "a YAML tag"),
     "a duplicate key": ("seed: 0", "seed: 0\nseed: 1", "duplicate key 'seed'"),
-    "an ESC in a name": ("  count: 3\n", '  count: 3\n  names: ["a\\e[31m", "b", "c"]\n',
-                         "team.names[0]: found 'a\\x1b[31m'; must not hold control"),
+    "an ESC in a name": (
+        "  count: 3\n",
+        '  count: 3\n  names: ["a\\e[31m", "b", "c"]\n',
+        "team.names[0]: found 'a\\x1b[31m'; must not hold control",
+    ),
     "a newline in the name": ("name: smoke", 'name: "smo\\nke"', "name: found 'smo\\nke'"),
-    "a NUL in a name": ("  count: 3\n", '  count: 3\n  names: ["a\\0", "b", "c"]\n',
-                        "must not hold control characters"),
-}  # fmt: skip
+    "a NUL in a name": (
+        "  count: 3\n",
+        '  count: 3\n  names: ["a\\0", "b", "c"]\n',
+        "must not hold control characters",
+    ),
+}
 
 
 @pytest.mark.parametrize("command", ["run", "sweep"])
@@ -80,8 +101,19 @@ def test_every_command_reads_yaml_the_same_way(case, command, tmp_path, capsys) 
 
 def test_set_values_are_read_by_the_same_loader(tmp_path, capsys) -> None:
     path = short_scenario(tmp_path)
-    code, _, err = run_cli(["sweep", path, "--seeds", "1", "--set", "seed=!!python/name:os.system",
-                            "-o", tmp_path / "r.csv"], capsys)  # fmt: skip
+    code, _, err = run_cli(
+        [
+            "sweep",
+            path,
+            "--seeds",
+            "1",
+            "--set",
+            "seed=!!python/name:os.system",
+            "-o",
+            tmp_path / "r.csv",
+        ],
+        capsys,
+    )
     assert "a tag" in one_line_error(code, err)
 
 
@@ -111,9 +143,13 @@ def test_a_scenario_that_is_no_regular_file_is_refused_at_once(source, tmp_path,
 
 ERRORS = [
     ScenarioError("a.yaml", ("team", "names", 2), "found 'x'", "a name"),
-    ConfigError("bad"), ModelError("m"), OutputError("o"), WriteError("w"),
-    RecordingError("r"), FormationCtrlError("f"),
-]  # fmt: skip
+    ConfigError("bad"),
+    ModelError("m"),
+    OutputError("o"),
+    WriteError("w"),
+    RecordingError("r"),
+    FormationCtrlError("f"),
+]
 
 
 @pytest.mark.parametrize("error", ERRORS, ids=lambda e: type(e).__name__)
@@ -139,12 +175,16 @@ def _forged(path: Path, info: str) -> Path:
 
 FORGED = {
     "info is a list": ("[1, 2]", "is a JSON list"),
-    "format version 999": (json.dumps({"format": layout.FORMAT_NAME, "format_version": 999}),
-                           "format version 999"),
+    "format version 999": (
+        json.dumps({"format": layout.FORMAT_NAME, "format_version": 999}),
+        "format version 999",
+    ),
     "nested 100000 deep": ("[" * 100_000 + "]" * 100_000, "no valid /meta/info"),
-    "names not a list": (json.dumps({"format": layout.FORMAT_NAME, "format_version": 1,
-                                     "names": 5}), "malformed"),
-}  # fmt: skip
+    "names not a list": (
+        json.dumps({"format": layout.FORMAT_NAME, "format_version": 1, "names": 5}),
+        "malformed",
+    ),
+}
 
 
 @pytest.mark.parametrize("case", list(FORGED))
@@ -194,11 +234,13 @@ def _model(folder: Path, body: str) -> Path:
 MODEL_REFERENCES = {
     "include climbing out": ('<include file="../../../etc/passwd"/>', "climbs out"),
     "absolute include": ('<include file="/etc/hostname"/>', "absolute"),
-    "absolute meshdir": ('<compiler meshdir="/etc"/><asset><mesh file="x.stl"/></asset>',
-                         "absolute"),
+    "absolute meshdir": (
+        '<compiler meshdir="/etc"/><asset><mesh file="x.stl"/></asset>',
+        "absolute",
+    ),
     "link out of the folder": ('<include file="out.xml"/>', "outside the model's folder"),
     "a FIFO mesh": ('<asset><mesh name="m" file="pipe.stl"/></asset>', "not a regular file"),
-}  # fmt: skip
+}
 
 
 @pytest.mark.parametrize("case", list(MODEL_REFERENCES))

@@ -64,14 +64,31 @@ def test_ray_local_sweep(pool_rows: list[dict]) -> None:
     rows = run_sweep(_jobs(), workers=2, ray_address="local")
     _check_rows(rows)
     for a, b in zip(rows, pool_rows, strict=True):
-        assert {k: v for k, v in a.items() if k != "wall_s"} == \
-               {k: v for k, v in b.items() if k != "wall_s"}
+        assert {k: v for k, v in a.items() if k != "wall_s"} == {
+            k: v for k, v in b.items() if k != "wall_s"
+        }
 
 
 def test_cli_writes_csv_and_keeps_recordings(tmp_path: Path, capsys) -> None:
     out = tmp_path / "results.csv"
-    code = main(["sweep", str(SMOKE), "--seeds", "1", "--set", "gains.k=1.0", "--horizon",
-                 "0.2", "--workers", "1", "-o", str(out), "--record", str(tmp_path / "rrd")])
+    code = main(
+        [
+            "sweep",
+            str(SMOKE),
+            "--seeds",
+            "1",
+            "--set",
+            "gains.k=1.0",
+            "--horizon",
+            "0.2",
+            "--workers",
+            "1",
+            "-o",
+            str(out),
+            "--record",
+            str(tmp_path / "rrd"),
+        ]
+    )
     assert code == 0
     rows = list(csv.DictReader(out.open()))
     assert len(rows) == 1 and rows[0]["status"] == "completed" and rows[0]["gains.k"] == "1.0"
@@ -101,13 +118,17 @@ PAPER = SMOKE.with_name("paper_fig4.yaml")
 
 
 def test_recordings_are_named_with_their_values(tmp_path: Path) -> None:
-    jobs = plan(SMOKE, [parse_setting("gains.k=1.0,2.0")], range(2), horizon=0.2,
-                record=tmp_path)  # fmt: skip
+    jobs = plan(SMOKE, [parse_setting("gains.k=1.0,2.0")], range(2), horizon=0.2, record=tmp_path)
     assert [Path(j.record).name for j in jobs] == [
-        "run_00000_gains.k=1.0_seed0.rrd", "run_00001_gains.k=1.0_seed1.rrd",
-        "run_00002_gains.k=2.0_seed0.rrd", "run_00003_gains.k=2.0_seed1.rrd"]  # fmt: skip
-    assert recording_name(0, (("team.headings.values", [0, 1]),), 3) == \
-        "run_00000_team.headings.values=_0_1_seed3.rrd"  # fmt: skip
+        "run_00000_gains.k=1.0_seed0.rrd",
+        "run_00001_gains.k=1.0_seed1.rrd",
+        "run_00002_gains.k=2.0_seed0.rrd",
+        "run_00003_gains.k=2.0_seed1.rrd",
+    ]
+    assert (
+        recording_name(0, (("team.headings.values", [0, 1]),), 3)
+        == "run_00000_team.headings.values=_0_1_seed3.rrd"
+    )
 
 
 def test_seeds_that_change_nothing_are_found() -> None:
@@ -123,9 +144,26 @@ def test_no_settled_run_prints_a_dash_not_nan(pool_rows: list[dict]) -> None:
 
 
 def test_cli_warns_when_the_seeds_change_nothing(tmp_path: Path, capsys) -> None:
-    assert main(["sweep", str(SMOKE), "--seeds", "2", "--horizon", "0.1", "--workers", "1",
-                 "-o", str(tmp_path / "r.csv")]) == 0  # fmt: skip
+    assert (
+        main(
+            [
+                "sweep",
+                str(SMOKE),
+                "--seeds",
+                "2",
+                "--horizon",
+                "0.1",
+                "--workers",
+                "1",
+                "-o",
+                str(tmp_path / "r.csv"),
+            ]
+        )
+        == 0
+    )
     assert "warning: the seeds change nothing in" in capsys.readouterr().err
+
+
 # --- outputs checked first, failed and interrupted runs keep the finished rows ---------------
 
 
@@ -170,9 +208,26 @@ def test_sigint_during_a_sweep_writes_the_finished_rows(tmp_path: Path) -> None:
     from conftest import EXE
 
     out, record = tmp_path / "rows.csv", tmp_path / "rrd"
-    proc = subprocess.Popen([*EXE, "sweep", str(SMOKE), "--seeds", "40", "--horizon", "0.2",
-                             "--workers", "1", "-o", str(out), "--record", str(record)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [
+            *EXE,
+            "sweep",
+            str(SMOKE),
+            "--seeds",
+            "40",
+            "--horizon",
+            "0.2",
+            "--workers",
+            "1",
+            "-o",
+            str(out),
+            "--record",
+            str(record),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     deadline = time.monotonic() + 300.0
     while len(list(record.glob("*.rrd"))) < 3 and time.monotonic() < deadline:
         time.sleep(0.1)

@@ -23,10 +23,11 @@ def _compare(args: argparse.Namespace) -> int:
 def add_compare_command(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """``formation-ctrl compare A.rrd B.rrd [...] [--json]``."""
     parser = subparsers.add_parser(
-        "compare", help="the inspect metrics of several runs side by side (markdown table)",
+        "compare",
+        help="the inspect metrics of several runs side by side (markdown table)",
         description="Set the inspect metrics of two or more recorded runs side by side, with "
         "each run's difference to the first: a markdown table, or JSON with --json.",
-    )  # fmt: skip
+    )
     parser.add_argument(
         "recordings",
         nargs="+",

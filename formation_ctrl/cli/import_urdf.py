@@ -33,22 +33,41 @@ def add_import_urdf_command(subparsers: argparse._SubParsersAction) -> argparse.
     parser.add_argument("--damping", type=float, help="wheel damping [N m s/rad] if not in URDF")
     parser.add_argument("--effort", type=float, help="wheel torque limit [N m] if not in URDF")
     parser.add_argument("--wheel-speed-limit", type=float, help="[rad/s] if not in the URDF")
-    parser.add_argument("--stall-torque", type=float,
-                        help="motor stall torque at the wheel [N m] (with --no-load-rpm)")
+    parser.add_argument(
+        "--stall-torque",
+        type=float,
+        help="motor stall torque at the wheel [N m] (with --no-load-rpm)",
+    )
     parser.add_argument("--no-load-rpm", type=float, help="motor no-load wheel speed [rev/min]")
     parser.add_argument("--motor-source", default="datasheet", help="where the motor data is from")
-    parser.add_argument("--rotor-inertia", type=float, default=0.0,
-                        help="rotor inertia reflected to the wheel [kg m^2], default 0")
+    parser.add_argument(
+        "--rotor-inertia",
+        type=float,
+        default=0.0,
+        help="rotor inertia reflected to the wheel [kg m^2], default 0",
+    )
     parser.add_argument("--notes", help="a Markdown file appended to the README as 'Notes'")
-    parser.add_argument("--force", action="store_true",
-                        help="replace the files of an existing model folder")
+    parser.add_argument(
+        "--force", action="store_true", help="replace the files of an existing model folder"
+    )
     parser.set_defaults(handler=run_import_urdf)
     return parser
 
 
-_OPTIONS = ("name", "left_wheel", "right_wheel", "wheel_radius", "damping", "effort",
-            "wheel_speed_limit", "stall_torque", "no_load_rpm", "motor_source", "rotor_inertia",
-            "notes")
+_OPTIONS = (
+    "name",
+    "left_wheel",
+    "right_wheel",
+    "wheel_radius",
+    "damping",
+    "effort",
+    "wheel_speed_limit",
+    "stall_torque",
+    "no_load_rpm",
+    "motor_source",
+    "rotor_inertia",
+    "notes",
+)
 
 
 def _command_line(args: argparse.Namespace) -> str:
@@ -56,8 +75,10 @@ def _command_line(args: argparse.Namespace) -> str:
     words = ["formation-ctrl", "import-urdf", args.urdf, "-o", args.output]
     for option in _OPTIONS:
         value = getattr(args, option)
-        if value is not None and not (option == "rotor_inertia" and value == 0.0) and not (
-            option == "motor_source" and args.stall_torque is None
+        if (
+            value is not None
+            and not (option == "rotor_inertia" and value == 0.0)
+            and not (option == "motor_source" and args.stall_torque is None)
         ):
             words += [f"--{option.replace('_', '-')}", str(value)]
     return shlex.join(words)
@@ -78,8 +99,10 @@ def check_options(args: argparse.Namespace) -> None:
         low = 0.0 if option in _NON_NEGATIVE else math.nextafter(0.0, 1.0)
         if not (math.isfinite(value) and value >= low):
             allowed = ">= 0" if option in _NON_NEGATIVE else "> 0"
-            raise ConfigError(f"import-urdf: --{option.replace('_', '-')}: found {value!r}; "
-                              f"a finite number {allowed}")  # fmt: skip
+            raise ConfigError(
+                f"import-urdf: --{option.replace('_', '-')}: found {value!r}; "
+                f"a finite number {allowed}"
+            )
 
 
 def read_notes(path: str) -> str:
@@ -120,15 +143,29 @@ def run_import_urdf(args: argparse.Namespace) -> int:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UrdfImportWarning)
         robot = import_diffdrive_urdf(
-            args.urdf, left_wheel=args.left_wheel, right_wheel=args.right_wheel,
-            damping=args.damping, effort=args.effort, wheel_speed_limit=args.wheel_speed_limit,
-            motor=motor, wheel_radius=args.wheel_radius, rotor_inertia=args.rotor_inertia,
+            args.urdf,
+            left_wheel=args.left_wheel,
+            right_wheel=args.right_wheel,
+            damping=args.damping,
+            effort=args.effort,
+            wheel_speed_limit=args.wheel_speed_limit,
+            motor=motor,
+            wheel_radius=args.wheel_radius,
+            rotor_inertia=args.rotor_inertia,
         )
     for note in robot.warnings:
         print(f"warning: {note}", file=sys.stderr)
-    path = write_model_folder(robot, args.output, name=args.name, command=_command_line(args),
-                              notes=notes, force=args.force)  # fmt: skip
+    path = write_model_folder(
+        robot,
+        args.output,
+        name=args.name,
+        command=_command_line(args),
+        notes=notes,
+        force=args.force,
+    )
     p = robot.params
-    print(f"wrote {path}: r={p.r:.6g} b={p.b:.6g} a={p.a:.6g} m_c={p.m_c:.6g} m_w={p.m_w:.6g} "
-          f"I_c={p.I_c:.6g} I_w={p.I_w:.6g} I_m={p.I_m:.6g} d11={p.d11:.6g} d22={p.d22:.6g}")
+    print(
+        f"wrote {path}: r={p.r:.6g} b={p.b:.6g} a={p.a:.6g} m_c={p.m_c:.6g} m_w={p.m_w:.6g} "
+        f"I_c={p.I_c:.6g} I_w={p.I_w:.6g} I_m={p.I_m:.6g} d11={p.d11:.6g} d22={p.d22:.6g}"
+    )
     return 0

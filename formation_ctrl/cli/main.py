@@ -175,4 +175,3 @@ def _failed(error: Exception) -> int:
         return 2
     _error(f"internal error (please report): {type(error).__name__}: {error}")
     return INTERNAL_ERROR_EXIT
-

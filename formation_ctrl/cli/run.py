@@ -30,8 +30,10 @@ def _run(args: argparse.Namespace) -> int:
     resolved = scenario.resolve(seed=args.seed, plant=args.plant, horizon=args.horizon)
     if args.check:
         check_runnable(resolved)
-        print(f"{args.scenario}: valid ({resolved.n} robots, {resolved.plant} plant, "
-              f"horizon {resolved.horizon:g} s)")  # fmt: skip
+        print(
+            f"{args.scenario}: valid ({resolved.n} robots, {resolved.plant} plant, "
+            f"horizon {resolved.horizon:g} s)"
+        )
         return 0
     session = _live_session(args)
     if session is not None:
@@ -39,9 +41,14 @@ def _run(args: argparse.Namespace) -> int:
     serve_on = False  # a web viewer serves the run after it ended, until Ctrl-C
     try:
         progress = _progress(resolved)
-        outcome = run_scenario(resolved, out, processes=args.processes, force=args.force,
-                               progress=progress.update,
-                               live_url=None if session is None else session.url)  # fmt: skip
+        outcome = run_scenario(
+            resolved,
+            out,
+            processes=args.processes,
+            force=args.force,
+            progress=progress.update,
+            live_url=None if session is None else session.url,
+        )
         progress.finish(outcome.t_end)
         serve_on = outcome.status != "interrupted"
         return _report(args, out, outcome, world_note(resolved))
@@ -59,8 +66,9 @@ def _live_session(args: argparse.Namespace):
     mode = "spawn" if args.spawn else "serve_web" if args.serve_web else None
     if mode is None:
         return None
-    return LiveSession(LiveView(mode, bind=args.bind, grpc_port=args.grpc_port,
-                                web_port=args.web_port))  # fmt: skip
+    return LiveSession(
+        LiveView(mode, bind=args.bind, grpc_port=args.grpc_port, web_port=args.web_port)
+    )
 
 
 def _report(args: argparse.Namespace, out: Path, outcome, note: str | None) -> int:
@@ -95,8 +103,10 @@ def _progress(resolved) -> RunProgress:
     from formation_ctrl.jit import uncached
     from formation_ctrl.progress import RunProgress
 
-    compiled = resolved.paper_law and resolve_backend(
-        resolved.controller.params.get("backend"), resolved.gains) == "compiled"
+    compiled = (
+        resolved.paper_law
+        and resolve_backend(resolved.controller.params.get("backend"), resolved.gains) == "compiled"
+    )
     return RunProgress(resolved.horizon, compiling=compiled and bool(uncached()))
 
 
@@ -116,37 +126,66 @@ status and the reason (formation-ctrl inspect shows both)."""
 
 def add_run_command(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
-        "run", help="run a scenario headless to a Rerun recording", epilog=RUN_EPILOG,
+        "run",
+        help="run a scenario headless to a Rerun recording",
+        epilog=RUN_EPILOG,
         description="Run a scenario headless and record it to a Rerun .rrd file.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
-    )  # fmt: skip
+    )
     p.add_argument("scenario", help="scenario YAML file")
     p.add_argument("-o", "--output", help="recording to write (default: SCENARIO.rrd here)")
-    p.add_argument("--plant", metavar="KIND",
-                   help="override the scenario's plant.kind (checked like the file's)")
+    p.add_argument(
+        "--plant",
+        metavar="KIND",
+        help="override the scenario's plant.kind (checked like the file's)",
+    )
     p.add_argument("--horizon", type=float, help="override the horizon [s]")
     p.add_argument("--seed", type=int, help="override the seed (initial headings)")
     p.add_argument("--processes", action="store_true", help="one OS process per robot")
     p.add_argument("--force", action="store_true", help="overwrite an existing recording")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
-    p.add_argument("--check", action="store_true",
-                   help="validate the scenario (and the options) and exit 0 without running")
+    p.add_argument(
+        "--check",
+        action="store_true",
+        help="validate the scenario (and the options) and exit 0 without running",
+    )
     live = p.add_argument_group(
-        "watching it live (as Rerun's own --spawn/--connect/--serve; the .rrd is written too)")
+        "watching it live (as Rerun's own --spawn/--connect/--serve; the .rrd is written too)"
+    )
     view = live.add_mutually_exclusive_group()
-    view.add_argument("--spawn", action="store_true",
-                      help="show the run in a new native Rerun viewer (or the one already "
-                      "listening on --grpc-port), left open after the run")
-    view.add_argument("--connect", nargs="?", const=DEFAULT_URL, metavar="ADDR",
-                      help="stream the run to a Rerun viewer or server already listening at "
-                      f"ADDR: a rerun+http://HOST:PORT/proxy URL or a port ({DEFAULT_URL})")
-    view.add_argument("--serve-web", action="store_true",
-                      help="serve the run to Rerun's web viewer: prints the URL to open, and "
-                      "keeps serving after the run until Ctrl-C")
-    live.add_argument("--bind", default="127.0.0.1", metavar="ADDR",
-                      help="the address --spawn and --serve-web listen on (127.0.0.1)")
-    live.add_argument("--grpc-port", type=int, default=9876,
-                      help="gRPC port of the viewer --spawn and --serve-web start (9876)")
-    live.add_argument("--web-port", type=int, default=9090,
-                      help="HTTP port of --serve-web's web viewer (9090)")
+    view.add_argument(
+        "--spawn",
+        action="store_true",
+        help="show the run in a new native Rerun viewer (or the one already "
+        "listening on --grpc-port), left open after the run",
+    )
+    view.add_argument(
+        "--connect",
+        nargs="?",
+        const=DEFAULT_URL,
+        metavar="ADDR",
+        help="stream the run to a Rerun viewer or server already listening at "
+        f"ADDR: a rerun+http://HOST:PORT/proxy URL or a port ({DEFAULT_URL})",
+    )
+    view.add_argument(
+        "--serve-web",
+        action="store_true",
+        help="serve the run to Rerun's web viewer: prints the URL to open, and "
+        "keeps serving after the run until Ctrl-C",
+    )
+    live.add_argument(
+        "--bind",
+        default="127.0.0.1",
+        metavar="ADDR",
+        help="the address --spawn and --serve-web listen on (127.0.0.1)",
+    )
+    live.add_argument(
+        "--grpc-port",
+        type=int,
+        default=9876,
+        help="gRPC port of the viewer --spawn and --serve-web start (9876)",
+    )
+    live.add_argument(
+        "--web-port", type=int, default=9090, help="HTTP port of --serve-web's web viewer (9090)"
+    )
     p.set_defaults(handler=_run)

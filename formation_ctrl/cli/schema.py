@@ -17,8 +17,9 @@ def _schema_command(args: argparse.Namespace) -> int:
     else:
         from formation_ctrl.safe_write import check_output, write_bytes
 
-        write_bytes(check_output(args.output, force=args.force), text.encode("utf-8"),
-                    force=args.force)  # fmt: skip
+        write_bytes(
+            check_output(args.output, force=args.force), text.encode("utf-8"), force=args.force
+        )
     return 0
 
 

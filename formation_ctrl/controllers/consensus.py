@@ -203,9 +203,13 @@ class Consensus(Controller, VelocityCommand):
         omega = wheel_speeds(float(obs.vel[0]), float(obs.vel[1]), robot.r, robot.b)
         v, w = float(vel_cmd[0]), float(vel_cmd[1])
         tau, self._integral = wheel_torque(
-            wheel_speeds(v, w, robot.r, robot.b), omega, self._integral, dt, self.p,
+            wheel_speeds(v, w, robot.r, robot.b),
+            omega,
+            self._integral,
+            dt,
+            self.p,
             robot.torque_limit,
-        )  # fmt: skip
+        )
         return tau
 
     def series(self) -> dict[str, float | np.ndarray]:

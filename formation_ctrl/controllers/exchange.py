@@ -44,7 +44,7 @@ def route(index: np.ndarray, sent: np.ndarray) -> TeamMessages:
 
 
 @jit
-def _route_into(index, sent, data):  # fmt: skip
+def _route_into(index, sent, data):
     """``data[i, k] = sent[index[i, k]]`` on real slots, zeros on padding (index < 0)."""
     n = sent.shape[0]
     for i in range(index.shape[0]):

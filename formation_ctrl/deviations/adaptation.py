@@ -66,8 +66,9 @@ class Projection(Deviation):
 
     def rate(self, rate, theta_hat, saturated, dt):
         rate, theta_hat = np.asarray(rate, dtype=float), np.asarray(theta_hat, dtype=float)
-        return projected_rate(rate, theta_hat, self.lower, self.upper,
-                               -1.0 if dt is None else float(dt))  # fmt: skip
+        return projected_rate(
+            rate, theta_hat, self.lower, self.upper, -1.0 if dt is None else float(dt)
+        )
 
 
 @jit

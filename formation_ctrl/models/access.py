@@ -48,8 +48,10 @@ def check_file(path: Path, roots: list[Path], source: str, what: str) -> Path | 
     leaves ``roots`` or is not a regular file (a FIFO, a device, a directory)."""
     resolved = path.resolve()
     if not _under(resolved, roots):
-        raise ModelError(f"{source}: {what} '{path}' is outside the model's folder "
-                         f"({roots[0]}) and the project's models/; copy it there")  # fmt: skip
+        raise ModelError(
+            f"{source}: {what} '{path}' is outside the model's folder "
+            f"({roots[0]}) and the project's models/; copy it there"
+        )
     try:
         mode = os.stat(resolved).st_mode
     except FileNotFoundError:
@@ -57,8 +59,9 @@ def check_file(path: Path, roots: list[Path], source: str, what: str) -> Path | 
     except OSError as err:
         raise ModelError(f"{source}: {what} '{path}': {err.strerror}") from None
     if not stat.S_ISREG(mode):
-        raise ModelError(f"{source}: {what} '{path}' is not a regular file (a pipe, device "
-                         "or directory)")  # fmt: skip
+        raise ModelError(
+            f"{source}: {what} '{path}' is not a regular file (a pipe, device or directory)"
+        )
     return resolved
 
 
@@ -66,8 +69,10 @@ def _relative(value: str, source: str, what: str) -> Path:
     """A reference as written: relative, without ``..`` (what MuJoCo joins to folders)."""
     path = Path(value)
     if path.is_absolute() or ".." in path.parts:
-        raise ModelError(f"{source}: {what} '{value}' is absolute or climbs out with '..'; "
-                         "references stay under the model's folder")  # fmt: skip
+        raise ModelError(
+            f"{source}: {what} '{value}' is absolute or climbs out with '..'; "
+            "references stay under the model's folder"
+        )
     return path
 
 
@@ -101,7 +106,9 @@ def check_mjcf_references(model: Path) -> None:
             if element.tag not in _FILE_TAGS or element.get("file") is None:
                 continue
             rel = _relative(element.get("file"), source, f"<{element.tag} file>")
-            found = [check_file(folder / rel, roots, source, f"<{element.tag} file>")
-                     for folder in folders]  # fmt: skip
+            found = [
+                check_file(folder / rel, roots, source, f"<{element.tag} file>")
+                for folder in folders
+            ]
             if element.tag == "include":
                 todo.extend(p for p in found[:1] if p is not None)

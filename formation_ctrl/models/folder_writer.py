@@ -60,8 +60,9 @@ def _robot_xml(robot: ImportedRobot, spec: mujoco.MjSpec, name: str) -> tuple[st
     try:
         root = ET.fromstring(to_xml(spec))
     except ValueError as error:
-        raise ModelError(f"{robot.source}: MuJoCo refuses the model built from it: "
-                         f"{str(error).splitlines()[0]}") from None  # fmt: skip
+        raise ModelError(
+            f"{robot.source}: MuJoCo refuses the model built from it: {str(error).splitlines()[0]}"
+        ) from None
     meshes = root.findall("./asset/mesh")
     if meshes:
         root.find("compiler").set("meshdir", "assets")
@@ -72,8 +73,10 @@ def _robot_xml(robot: ImportedRobot, spec: mujoco.MjSpec, name: str) -> tuple[st
         copies[target] = source
         mesh.set("file", target)
     ET.indent(root, space="  ")
-    header = (f"<!-- {name}: generated from {robot.source.name} by formation-ctrl "
-              f"{__version__} import-urdf; provenance and derivation: README.md. -->\n")
+    header = (
+        f"<!-- {name}: generated from {robot.source.name} by formation-ctrl "
+        f"{__version__} import-urdf; provenance and derivation: README.md. -->\n"
+    )
     return header + ET.tostring(root, encoding="unicode") + "\n", copies
 
 
@@ -93,19 +96,27 @@ def _readme(robot: ImportedRobot, name: str, command: str, notes: str) -> str:
         ("m_c", p.m_c, "kg", "sum of the chassis links' masses (step 6)"),
         ("m_w", p.m_w, "kg", "mass of the links below one wheel joint (step 5)"),
         ("I_c", p.I_c, "kg m^2", "chassis zz moment about the vertical through P_c (step 6)"),
-        ("I_w", p.I_w, "kg m^2", "wheel moment about the axle line (step 5)"
-         + (f" + rotor {robot.rotor_inertia!r}" if robot.rotor_inertia else "")),
+        (
+            "I_w",
+            p.I_w,
+            "kg m^2",
+            "wheel moment about the axle line (step 5)"
+            + (f" + rotor {robot.rotor_inertia!r}" if robot.rotor_inertia else ""),
+        ),
         ("I_m", p.I_m, "kg m^2", "wheel moment about its vertical diameter (step 5)"),
         ("d11", p.d11, "N m s/rad", f"right wheel damping: {_source(right, 'damping')}"),
         ("d22", p.d22, "N m s/rad", f"left wheel damping: {_source(left, 'damping')}"),
         ("effort", effort, "N m", f"motor torque limit: {_source(right, 'effort')}"),
         ("wheel speed", speed, "rad/s", f"wheel speed limit: {_source(right, 'speed_limit')}"),
     ]
-    table = "\n".join(f"| {s} | {'none' if v is None else repr(float(v))} | {u} | {w} |"
-                      for s, v, u, w in rows)
-    derived = (f"| m (eq. 3) | {p.m!r} | kg |\n| I (eq. 3) | {p.I!r} | kg m^2 |\n"
-               f"| c (eq. 3) | {p.c!r} | |\n| m11 | {p.m11!r} | |\n| m12 | {p.m12!r} | |\n"
-               f"| Theta | {[float(t) for t in p.Theta]} | |")
+    table = "\n".join(
+        f"| {s} | {'none' if v is None else repr(float(v))} | {u} | {w} |" for s, v, u, w in rows
+    )
+    derived = (
+        f"| m (eq. 3) | {p.m!r} | kg |\n| I (eq. 3) | {p.I!r} | kg m^2 |\n"
+        f"| c (eq. 3) | {p.c!r} | |\n| m11 | {p.m11!r} | |\n| m12 | {p.m12!r} | |\n"
+        f"| Theta | {[float(t) for t in p.Theta]} | |"
+    )
     steps = (urdf_import.__doc__ or "").split("\n\n", 2)[2].split("\n\n")[0]
     steps = re.sub(r":\w+:`([^`]+)`", r"`\1`", steps).replace("``", "`")
     steps = steps.replace("`AXLE_TOLERANCE_RAD`", f"{np.rad2deg(AXLE_TOLERANCE_RAD):g} degrees")
@@ -114,12 +125,22 @@ def _readme(robot: ImportedRobot, name: str, command: str, notes: str) -> str:
         f"  - `{s.link}` {s.kind}: lowest point {s.lowest:.6g} m above the ground, replaced by "
         f"a frictionless sphere of radius {min(s.pos[2] + p.r - s.lowest, p.r):.6g} m "
         f"touching the floor under its centre ({s.pos[0]:.6g}, {s.pos[1]:.6g})"
-        for s in robot.supports)
-    hull = "\n".join(f"  - `{s.link}` {s.kind} {tuple(round(x, 6) for x in s.size)}"
-                     for s in robot.hull) or "  - none"
-    speed_note = ("" if speed is None or effort is None else
-                  f" With d = {p.d11:.6g} and |tau| <= {effort:.6g} N m the steady wheel "
-                  f"speed is at most effort/d = {effort / p.d11:.6g} rad/s." if p.d11 > 0 else "")
+        for s in robot.supports
+    )
+    hull = (
+        "\n".join(
+            f"  - `{s.link}` {s.kind} {tuple(round(x, 6) for x in s.size)}" for s in robot.hull
+        )
+        or "  - none"
+    )
+    speed_note = (
+        ""
+        if speed is None or effort is None
+        else f" With d = {p.d11:.6g} and |tau| <= {effort:.6g} N m the steady wheel "
+        f"speed is at most effort/d = {effort / p.d11:.6g} rad/s."
+        if p.d11 > 0
+        else ""
+    )
     return f"""# {name}
 
 Generated from `{robot.source.name}` (robot `{robot.name}`) by
@@ -152,7 +173,7 @@ Minimum MuJoCo version: {MIN_MUJOCO}. Files: `{name}.xml` (the robot), `scene.xm
   +y, so positive torque drives forward whatever the URDF's axis sign; free joint
   `root_joint`; motors with gear 1 (ctrl = wheel torque [N m]).{speed_note}
 - Wheel contact: spheres of radius r (cylinders scrub when turning), condim 3,
-  friction {CONTACT['wheel']['friction']}, solref {CONTACT['wheel']['solref']};
+  friction {CONTACT["wheel"]["friction"]}, solref {CONTACT["wheel"]["solref"]};
   `integrator="discrete"`, timestep {TIMESTEP} s, elliptic cones.
 - Supports (the lowest chassis collision shapes):
 {supports}
@@ -171,10 +192,18 @@ Minimum MuJoCo version: {MIN_MUJOCO}. Files: `{name}.xml` (the robot), `scene.xm
 def model_name(name: str) -> str:
     """``name`` if it can name a model (a file name: no folder, no control character);
     ConfigError otherwise."""
-    if (not name or name in (".", "..") or "/" in name or "\\" in name
-            or not name.isprintable() or len(name.encode()) > 200):
-        raise ConfigError(f"import-urdf: --name {name!r}: a file name (no '/', no control "
-                          "characters, at most 200 bytes)")  # fmt: skip
+    if (
+        not name
+        or name in (".", "..")
+        or "/" in name
+        or "\\" in name
+        or not name.isprintable()
+        or len(name.encode()) > 200
+    ):
+        raise ConfigError(
+            f"import-urdf: --name {name!r}: a file name (no '/', no control "
+            "characters, at most 200 bytes)"
+        )
     return name
 
 
@@ -206,15 +235,18 @@ def write_model_folder(
     section = f"\n## Notes\n\n{notes.strip()}\n" if notes.strip() else ""
     files: dict[Path, bytes | Path] = {
         out / f"{name}.xml": xml.encode(),
-        out / "scene.xml": _SCENE.format(name=name, cx=round(p.a, 6), cz=round(2 * p.r, 6),
-                                         extent=round(8 * p.b, 6)).encode(),
+        out / "scene.xml": _SCENE.format(
+            name=name, cx=round(p.a, 6), cz=round(2 * p.r, 6), extent=round(8 * p.b, 6)
+        ).encode(),
         out / "README.md": _readme(robot, name, command, section).encode(),
     }
     changelog = out / "CHANGELOG.md"
     old = changelog.read_text(encoding="utf-8") if force and changelog.is_file() else ""
     stamp = datetime.now(UTC).strftime("%Y-%m-%d")
-    entry = (f"- {stamp}: generated from `{robot.source.name}` by formation_ctrl "
-             f"{__version__} import-urdf.\n")
+    entry = (
+        f"- {stamp}: generated from `{robot.source.name}` by formation_ctrl "
+        f"{__version__} import-urdf.\n"
+    )
     text = old or f"# Changelog of {name}\n\n"
     files[changelog] = (text if entry in text else text + entry).encode()
     if robot.source.resolve() != (out / robot.source.name).resolve():

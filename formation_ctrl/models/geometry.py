@@ -95,13 +95,21 @@ def collision_shapes(
                 skipped.append(f"{name}: collision {mesh.filename if mesh else '?'}")
                 continue
             kind, size = primitive
-            if not all(np.isfinite(v) and v > 0.0 for v in size) or not np.all(
-                np.isfinite(pose)
-            ):
-                raise tree.fail(f"link '{name}': collision {kind} of size {size} or its "
-                                "<origin> is not finite and positive")  # fmt: skip
-            shapes.append(Shape(name, kind, size, pose[:3, 3].copy(), _quat(pose[:3, :3]),
-                                _lowest(kind, size, pose, ground_z)))
+            if not all(np.isfinite(v) and v > 0.0 for v in size) or not np.all(np.isfinite(pose)):
+                raise tree.fail(
+                    f"link '{name}': collision {kind} of size {size} or its "
+                    "<origin> is not finite and positive"
+                )
+            shapes.append(
+                Shape(
+                    name,
+                    kind,
+                    size,
+                    pose[:3, 3].copy(),
+                    _quat(pose[:3, :3]),
+                    _lowest(kind, size, pose, ground_z),
+                )
+            )
     return tuple(shapes), tuple(skipped)
 
 
@@ -112,9 +120,9 @@ def resolve_mesh(urdf_path: Path, filename: str) -> Path | None:
     urdf_path = urdf_path.resolve()
     roots = allowed_roots(urdf_path)
     if filename.startswith("file://"):
-        candidates = [Path(filename[len("file://"):])]
+        candidates = [Path(filename[len("file://") :])]
     elif filename.startswith("package://"):
-        rest = Path(*Path(filename[len("package://"):]).parts[1:])
+        rest = Path(*Path(filename[len("package://") :]).parts[1:])
         candidates = [f / rest for f in [urdf_path.parent, *list(urdf_path.parent.parents)[:3]]]
     else:
         candidates = [urdf_path.parent / filename]
@@ -158,7 +166,14 @@ def mesh_visuals(
             pose = to_body @ tree.link_pose[name] @ origin
             scale = np.ones(3) if mesh.scale is None else np.broadcast_to(mesh.scale, 3)
             color = _color(tree, visual.material)
-            found.append(MeshVisual(name, path, np.array(scale, dtype=float), pose[:3, 3].copy(),
-                                    _quat(pose[:3, :3]),
-                                    color))
+            found.append(
+                MeshVisual(
+                    name,
+                    path,
+                    np.array(scale, dtype=float),
+                    pose[:3, 3].copy(),
+                    _quat(pose[:3, :3]),
+                    color,
+                )
+            )
     return tuple(found), tuple(missing)

@@ -35,8 +35,11 @@ CONTACT = {
 }
 """Contact settings of the collision classes, as in models/diffdrive/diffdrive.xml."""
 
-_TYPES = {"box": mujoco.mjtGeom.mjGEOM_BOX, "cylinder": mujoco.mjtGeom.mjGEOM_CYLINDER,
-          "sphere": mujoco.mjtGeom.mjGEOM_SPHERE}
+_TYPES = {
+    "box": mujoco.mjtGeom.mjGEOM_BOX,
+    "cylinder": mujoco.mjtGeom.mjGEOM_CYLINDER,
+    "sphere": mujoco.mjtGeom.mjGEOM_SPHERE,
+}
 _GREY = np.array([0.5, 0.5, 0.5, 1.0])
 
 
@@ -96,17 +99,26 @@ def _wheel_body(spec: mujoco.MjSpec, chassis, side: str, wheel: WheelImport, rob
     dx, _, dz = body.ipos
     I_y = wheel.I_w - robot.rotor_inertia - wheel.body.mass * (dx * dx + dz * dz)
     body.inertia = [float(wheel.body.inertia[0, 0]), I_y, wheel.I_m]
-    joint = body.add_joint(name=f"{side}_wheel_joint", type=mujoco.mjtJoint.mjJNT_HINGE,
-                           axis=[0.0, 1.0, 0.0])
+    joint = body.add_joint(
+        name=f"{side}_wheel_joint", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0.0, 1.0, 0.0]
+    )
     if wheel.damping != robot.params.d11:
         joint.damping = [wheel.damping, 0.0, 0.0]
     body.add_geom(name=f"{side}_wheel", default=spec.find_default("wheel"))
-    visuals = wheel.shapes or (Shape(wheel.link, "cylinder", (r, 0.1 * r), np.zeros(3),
-                                     np.array([0.7071067811865476, -0.7071067811865476, 0, 0]),
-                                     0.0),)
+    visuals = wheel.shapes or (
+        Shape(
+            wheel.link,
+            "cylinder",
+            (r, 0.1 * r),
+            np.zeros(3),
+            np.array([0.7071067811865476, -0.7071067811865476, 0, 0]),
+            0.0,
+        ),
+    )
     for i, shape in enumerate(visuals):
-        geom = body.add_geom(name=_named(f"{side}_wheel_visual", i),
-                             default=spec.find_default("visual"))
+        geom = body.add_geom(
+            name=_named(f"{side}_wheel_visual", i), default=spec.find_default("visual")
+        )
         _place(geom, shape, 0.0)
         geom.rgba = [0.1, 0.1, 0.1, 1.0]
     for i, mesh in enumerate(wheel.meshes):
@@ -123,8 +135,14 @@ def _chassis_inertia(body, robot: ImportedRobot) -> None:
     if np.count_nonzero(tensor - np.diag(np.diag(tensor))) == 0:
         body.inertia = np.diag(tensor)
     else:
-        body.fullinertia = [tensor[0, 0], tensor[1, 1], tensor[2, 2],
-                            tensor[0, 1], tensor[0, 2], tensor[1, 2]]
+        body.fullinertia = [
+            tensor[0, 0],
+            tensor[1, 1],
+            tensor[2, 2],
+            tensor[0, 1],
+            tensor[0, 2],
+            tensor[1, 2],
+        ]
 
 
 def build_mjcf(robot: ImportedRobot, model_name: str | None = None) -> mujoco.MjSpec:
@@ -151,13 +169,13 @@ def build_mjcf(robot: ImportedRobot, model_name: str | None = None) -> mujoco.Mj
         geom = chassis.add_geom(name=_named("caster", i), default=spec.find_default("caster"))
         geom.size = [rho, 0.0, 0.0]
         geom.pos = [shape.pos[0], shape.pos[1], rho]
-        shown = chassis.add_geom(name=_named("caster_visual", i),
-                                 default=spec.find_default("visual"))
+        shown = chassis.add_geom(
+            name=_named("caster_visual", i), default=spec.find_default("visual")
+        )
         _place(shown, shape, r)
         shown.rgba = [0.2, 0.2, 0.2, 1.0]
     for i, shape in enumerate(robot.hull):
-        shown = chassis.add_geom(name=_named("hull_visual", i),
-                                 default=spec.find_default("visual"))
+        shown = chassis.add_geom(name=_named("hull_visual", i), default=spec.find_default("visual"))
         _place(shown, shape, r)
         shown.rgba = [0.30, 0.45, 0.70, 0.6]
     for i, mesh in enumerate(robot.meshes):
@@ -166,11 +184,18 @@ def build_mjcf(robot: ImportedRobot, model_name: str | None = None) -> mujoco.Mj
     _wheel_body(spec, chassis, "left", robot.left, robot)
 
     for side in ("right", "left"):
-        motor = spec.add_actuator(name=f"{side}_wheel", default=spec.find_default(name),
-                                  target=f"{side}_wheel_joint",
-                                  trntype=mujoco.mjtTrn.mjTRN_JOINT)
+        motor = spec.add_actuator(
+            name=f"{side}_wheel",
+            default=spec.find_default(name),
+            target=f"{side}_wheel_joint",
+            trntype=mujoco.mjtTrn.mjTRN_JOINT,
+        )
         motor.set_to_motor()
-        spec.add_sensor(name=f"{side}_wheel_vel", type=mujoco.mjtSensor.mjSENS_JOINTVEL,
-                        objtype=mujoco.mjtObj.mjOBJ_JOINT, objname=f"{side}_wheel_joint")
+        spec.add_sensor(
+            name=f"{side}_wheel_vel",
+            type=mujoco.mjtSensor.mjSENS_JOINTVEL,
+            objtype=mujoco.mjtObj.mjOBJ_JOINT,
+            objname=f"{side}_wheel_joint",
+        )
     spec.add_key(name="home", qpos=[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0])
     return spec

@@ -103,15 +103,17 @@ def _wheel_joints(model: mujoco.MjModel, prefix: str, source: str) -> list[int]:
     """The two wheel hinges named ``prefix…``: the actuated hinges, or the only two hinges."""
     hinge = mujoco.mjtJoint.mjJNT_HINGE
     ours = {
-        j for j in range(model.njnt)
+        j
+        for j in range(model.njnt)
         if model.jnt_type[j] == hinge
         and (mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j) or "").startswith(prefix)
-    }  # fmt: skip
+    }
     actuated = [
-        int(model.actuator_trnid[a, 0]) for a in range(model.nu)
+        int(model.actuator_trnid[a, 0])
+        for a in range(model.nu)
         if model.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_JOINT
         and int(model.actuator_trnid[a, 0]) in ours
-    ]  # fmt: skip
+    ]
     joints = actuated or sorted(ours)
     if len(joints) != 2:
         named = f" named '{prefix}…'" if prefix else ""
@@ -146,8 +148,11 @@ def _masses(model: mujoco.MjModel, frames: dict, chassis: int) -> dict[int, _Mas
     for b, (R, p) in frames.items():
         R, p = Rc.T @ R, Rc.T @ (p - pc)
         Ri = R @ _quat_mat(model.body_iquat[b])
-        out[b] = _Mass(float(model.body_mass[b]), p + R @ model.body_ipos[b],
-                       Ri @ np.diag(model.body_inertia[b]) @ Ri.T)
+        out[b] = _Mass(
+            float(model.body_mass[b]),
+            p + R @ model.body_ipos[b],
+            Ri @ np.diag(model.body_inertia[b]) @ Ri.T,
+        )
     return out
 
 
@@ -175,12 +180,15 @@ def _wheel_radius(model: mujoco.MjModel, body: int, axis: np.ndarray, source: st
             continue
         kind = model.geom_type[g]
         coaxial = abs(_quat_mat(model.geom_quat[g])[:, 2] @ axis) >= COAXIAL_COS
-        if kind == mujoco.mjtGeom.mjGEOM_SPHERE or (kind == mujoco.mjtGeom.mjGEOM_CYLINDER
-                                                     and coaxial):
+        if kind == mujoco.mjtGeom.mjGEOM_SPHERE or (
+            kind == mujoco.mjtGeom.mjGEOM_CYLINDER and coaxial
+        ):
             radii.append(float(model.geom_size[g, 0]))
     if not radii:
-        raise ModelError(f"{source}: wheel body {body} has no colliding sphere or coaxial "
-                         "cylinder to give its radius")
+        raise ModelError(
+            f"{source}: wheel body {body} has no colliding sphere or coaxial "
+            "cylinder to give its radius"
+        )
     return max(radii)
 
 
@@ -234,12 +242,13 @@ def params_from_model(
     z = np.array([0.0, 0.0, 1.0])
     I_c = _moment([parts[b] for b in parts if b not in in_wheels], P_c, z)
     m_w, I_w, I_m, r = [], [], [], []
-    for j, w, bodies, anchor, axis in zip(joints, wheels, wheel_bodies, anchors, axes,
-                                          strict=True):
+    for j, w, bodies, anchor, axis in zip(joints, wheels, wheel_bodies, anchors, axes, strict=True):
         mass, com = _centre([parts[b] for b in bodies])
         m_w.append(mass)
-        I_w.append(_moment([parts[b] for b in bodies], anchor, axis)
-                   + float(model.dof_armature[model.jnt_dofadr[j]]))
+        I_w.append(
+            _moment([parts[b] for b in bodies], anchor, axis)
+            + float(model.dof_armature[model.jnt_dofadr[j]])
+        )
         I_m.append(_moment([parts[b] for b in bodies], com, z))
         r.append(_wheel_radius(model, w, model.jnt_axis[j], source))
     return DiffDriveParams(

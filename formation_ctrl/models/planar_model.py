@@ -103,10 +103,16 @@ lateral damping (a time constant m / 1e6 = 32 us against a 2 ms step)."""
 JOINTS = ("root_x", "root_y", "root_yaw")
 WHEEL_TENDONS = ("right_wheel", "left_wheel")
 LATERAL = "lateral"
-PRIMITIVES = frozenset(int(t) for t in (
-    mujoco.mjtGeom.mjGEOM_SPHERE, mujoco.mjtGeom.mjGEOM_CAPSULE, mujoco.mjtGeom.mjGEOM_ELLIPSOID,
-    mujoco.mjtGeom.mjGEOM_CYLINDER, mujoco.mjtGeom.mjGEOM_BOX,
-))  # fmt: skip
+PRIMITIVES = frozenset(
+    int(t)
+    for t in (
+        mujoco.mjtGeom.mjGEOM_SPHERE,
+        mujoco.mjtGeom.mjGEOM_CAPSULE,
+        mujoco.mjtGeom.mjGEOM_ELLIPSOID,
+        mujoco.mjtGeom.mjGEOM_CYLINDER,
+        mujoco.mjtGeom.mjGEOM_BOX,
+    )
+)
 """Hull shapes the planar model can copy (no mesh assets are carried over)."""
 HULL_BITS = 2
 """The contact bit of hull geoms (platform-notes.md): hulls meet only hulls."""
@@ -126,17 +132,25 @@ def _hull_geoms(robot: mujoco.MjModel) -> list[dict]:
     for g in np.flatnonzero(hull):
         if int(robot.geom_type[g]) not in PRIMITIVES:
             name = mujoco.mj_id2name(robot, mujoco.mjtObj.mjOBJ_GEOM, g)
-            raise ModelError(f"hull geom {name or g} is a {mujoco.mjtGeom(robot.geom_type[g]).name}"
-                             ": the planar model copies primitive hulls only")
+            raise ModelError(
+                f"hull geom {name or g} is a {mujoco.mjtGeom(robot.geom_type[g]).name}"
+                ": the planar model copies primitive hulls only"
+            )
         quat = np.zeros(4)
         mujoco.mju_mat2Quat(quat, (R.T @ d.geom_xmat[g].reshape(3, 3)).ravel())
-        hulls.append({
-            "name": mujoco.mj_id2name(robot, mujoco.mjtObj.mjOBJ_GEOM, g) or f"hull_{g}",
-            "type": robot.geom_type[g], "size": robot.geom_size[g].copy(),
-            "pos": R.T @ (d.geom_xpos[g] - p), "quat": quat,
-            "condim": int(robot.geom_condim[g]), "friction": robot.geom_friction[g].copy(),
-            "solref": robot.geom_solref[g].copy(), "solimp": robot.geom_solimp[g].copy(),
-        })  # fmt: skip
+        hulls.append(
+            {
+                "name": mujoco.mj_id2name(robot, mujoco.mjtObj.mjOBJ_GEOM, g) or f"hull_{g}",
+                "type": robot.geom_type[g],
+                "size": robot.geom_size[g].copy(),
+                "pos": R.T @ (d.geom_xpos[g] - p),
+                "quat": quat,
+                "condim": int(robot.geom_condim[g]),
+                "friction": robot.geom_friction[g].copy(),
+                "solref": robot.geom_solref[g].copy(),
+                "solimp": robot.geom_solimp[g].copy(),
+            }
+        )
     if not hulls:
         raise ModelError("the robot has no hull geom (contype 2, conaffinity 2) to collide with")
     return hulls
@@ -150,8 +164,12 @@ def _wheel_motors(robot: mujoco.MjModel) -> list[tuple[float, np.ndarray | None]
         if a < 0:
             raise ModelError(f"the robot has no actuator {name!r}")
         limited = bool(robot.actuator_ctrllimited[a])
-        out.append((float(robot.actuator_gear[a, 0]),
-                    robot.actuator_ctrlrange[a].copy() if limited else None))  # fmt: skip
+        out.append(
+            (
+                float(robot.actuator_gear[a, 0]),
+                robot.actuator_ctrlrange[a].copy() if limited else None,
+            )
+        )
     return out
 
 
@@ -174,8 +192,10 @@ def planar_spec(
     if not (math.isfinite(lateral_damping) and lateral_damping > 0.0):
         raise ModelError(f"lateral_damping must be positive and finite, got {lateral_damping}")
     if integrator not in INTEGRATORS:
-        raise ModelError(f"integrator {integrator!r}: the planar model needs one of "
-                         f"{sorted(INTEGRATORS)} (Euler and RK4 diverge on its stiff damping)")
+        raise ModelError(
+            f"integrator {integrator!r}: the planar model needs one of "
+            f"{sorted(INTEGRATORS)} (Euler and RK4 diverge on its stiff damping)"
+        )
     p = params_from_model(robot)
     spec = mujoco.MjSpec()
     spec.modelname = f"{name} planar"
@@ -200,11 +220,20 @@ def planar_spec(
     chassis.inertia = [I_G, I_G, I_G]
     for hull in _hull_geoms(robot):
         chassis.add_geom(
-            name=hull["name"], type=hull["type"], size=hull["size"], pos=hull["pos"],
-            quat=hull["quat"], contype=HULL_BITS, conaffinity=HULL_BITS, condim=hull["condim"],
-            friction=hull["friction"], solref=hull["solref"], solimp=hull["solimp"],
-            density=0.0, group=3,
-        )  # fmt: skip
+            name=hull["name"],
+            type=hull["type"],
+            size=hull["size"],
+            pos=hull["pos"],
+            quat=hull["quat"],
+            contype=HULL_BITS,
+            conaffinity=HULL_BITS,
+            condim=hull["condim"],
+            friction=hull["friction"],
+            solref=hull["solref"],
+            solimp=hull["solimp"],
+            density=0.0,
+            group=3,
+        )
     for (name, sign, d_kk), (gear, ctrlrange) in zip(
         ((WHEEL_TENDONS[0], 1.0, p.d11), (WHEEL_TENDONS[1], -1.0, p.d22)),
         _wheel_motors(robot),

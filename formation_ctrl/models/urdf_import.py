@@ -180,14 +180,19 @@ def _find_wheels(
         base, _ = _rigid_group(tree, tree.root, stop=movable)
         cos_tol = np.cos(AXLE_TOLERANCE_RAD)
         pair = [
-            j for j in tree.joints.values()
-            if j.type == "continuous" and j.parent in base
+            j
+            for j in tree.joints.values()
+            if j.type == "continuous"
+            and j.parent in base
             and abs(_axis_in_root(tree, j)[1]) >= cos_tol
-        ]  # fmt: skip
+        ]
         if len(pair) != 2:
             continuous = sorted(j.name for j in tree.joints.values() if j.type == "continuous")
-            what = ("no wheel joints" if not pair else
-                    f"{len(pair)} candidate wheel joints {sorted(j.name for j in pair)}")
+            what = (
+                "no wheel joints"
+                if not pair
+                else f"{len(pair)} candidate wheel joints {sorted(j.name for j in pair)}"
+            )
             raise tree.fail(
                 f"{what} (continuous joints on the base with a lateral axis; continuous "
                 f"joints: {continuous}); name them with left_wheel/right_wheel "
@@ -212,8 +217,10 @@ def _link_mass(tree: UrdfTree, links: list[str], notes: list[str]) -> list[MassP
         if inertial is None:
             continue
         if not is_physical(inertial.inertia):
-            notes.append(f"link '{name}': its inertia tensor is not physical "
-                         f"(principal moments {np.linalg.eigvalsh(inertial.inertia)})")
+            notes.append(
+                f"link '{name}': its inertia tensor is not physical "
+                f"(principal moments {np.linalg.eigvalsh(inertial.inertia)})"
+            )
         origin = np.eye(4) if inertial.origin is None else inertial.origin
         if not np.all(np.isfinite(origin)):
             raise tree.fail(f"link '{name}': its <inertial> <origin> is not finite numbers")
@@ -225,8 +232,10 @@ def _combined(tree: UrdfTree, parts: list[MassProperties], what: str) -> MassPro
     """Rigid combination of ``parts``; an error if MuJoCo could not accept the result."""
     body = combine(parts)
     if not is_physical(body.inertia):
-        raise tree.fail(f"the {what}'s combined inertia is not physical (principal moments "
-                        f"{np.linalg.eigvalsh(body.inertia)} kg m^2)")
+        raise tree.fail(
+            f"the {what}'s combined inertia is not physical (principal moments "
+            f"{np.linalg.eigvalsh(body.inertia)} kg m^2)"
+        )
     return body
 
 
@@ -255,8 +264,13 @@ def _wheel_radius(tree: UrdfTree, joint: yourdfpy.Joint, given: float | None) ->
 
 
 def _pick(
-    name: str, urdf_value: float | None, option: float | None, motor_value: float | None,
-    motor: DcMotor | None, fallback: float | None, notes: list[str],
+    name: str,
+    urdf_value: float | None,
+    option: float | None,
+    motor_value: float | None,
+    motor: DcMotor | None,
+    fallback: float | None,
+    notes: list[str],
 ) -> tuple[float | None, str]:
     """Step 7: the URDF's value, else the option, else the motor's, else the fallback."""
     if urdf_value is not None:
@@ -309,26 +323,60 @@ def _wheel(tree, joint, p0, radius, opts, notes) -> WheelImport:
     I_m = moment_about_line(body, body.com, np.array([0.0, 0.0, 1.0]))
     dyn, lim, motor = joint.dynamics, joint.limit, opts["motor"]
     label = f"wheel '{joint.name}'"
-    urdf_damping = _urdf_number(tree, label, "damping", None if dyn is None else dyn.damping,
-                                notes, positive=False)
+    urdf_damping = _urdf_number(
+        tree, label, "damping", None if dyn is None else dyn.damping, notes, positive=False
+    )
     urdf_effort = _urdf_number(tree, label, "effort", None if lim is None else lim.effort, notes)
-    urdf_speed = _urdf_number(tree, label, "velocity", None if lim is None else lim.velocity,
-                              notes)
-    damping, damping_src = _pick(f"{label} damping", urdf_damping, opts["damping"],
-                                 None if motor is None else motor.damping, motor, 0.0, notes)
-    effort, effort_src = _pick(f"{label} effort", urdf_effort,
-                               opts["effort"], None if motor is None else motor.stall_torque,
-                               motor, None, notes)
-    speed, speed_src = _pick(f"{label} velocity limit", urdf_speed,
-                             opts["wheel_speed_limit"],
-                             None if motor is None else motor.no_load_speed, motor, None, notes)
+    urdf_speed = _urdf_number(tree, label, "velocity", None if lim is None else lim.velocity, notes)
+    damping, damping_src = _pick(
+        f"{label} damping",
+        urdf_damping,
+        opts["damping"],
+        None if motor is None else motor.damping,
+        motor,
+        0.0,
+        notes,
+    )
+    effort, effort_src = _pick(
+        f"{label} effort",
+        urdf_effort,
+        opts["effort"],
+        None if motor is None else motor.stall_torque,
+        motor,
+        None,
+        notes,
+    )
+    speed, speed_src = _pick(
+        f"{label} velocity limit",
+        urdf_speed,
+        opts["wheel_speed_limit"],
+        None if motor is None else motor.no_load_speed,
+        motor,
+        None,
+        notes,
+    )
     frame = _translation(origin + p0)
     shapes, _ = collision_shapes(tree, links, frame, ground_z=-radius)
     meshes, missing = mesh_visuals(tree, links, frame)
     notes.extend(f"visual mesh not found, skipped: {m}" for m in missing)
-    return WheelImport(joint.name, joint.child, origin, axis, radius, body, I_w, I_m,
-                       float(damping), damping_src, effort, effort_src, speed, speed_src,
-                       shapes, meshes)
+    return WheelImport(
+        joint.name,
+        joint.child,
+        origin,
+        axis,
+        radius,
+        body,
+        I_w,
+        I_m,
+        float(damping),
+        damping_src,
+        effort,
+        effort_src,
+        speed,
+        speed_src,
+        shapes,
+        meshes,
+    )
 
 
 def _translation(p: np.ndarray) -> np.ndarray:
@@ -340,8 +388,10 @@ def _translation(p: np.ndarray) -> np.ndarray:
 def _mean_if_equal(label: str, right: float, left: float, notes: list[str]) -> float:
     """Step 8: the paper's wheels are identical."""
     if abs(right - left) > SYMMETRY_RTOL * max(abs(right), abs(left)):
-        notes.append(f"wheels differ in {label}: right {right:.9g}, left {left:.9g}; "
-                     f"using the mean {0.5 * (right + left):.9g} (the paper assumes them equal)")
+        notes.append(
+            f"wheels differ in {label}: right {right:.9g}, left {left:.9g}; "
+            f"using the mean {0.5 * (right + left):.9g} (the paper assumes them equal)"
+        )
     return 0.5 * (right + left)
 
 
@@ -375,10 +425,17 @@ def import_diffdrive_urdf(
     if abs(o_right[0] - o_left[0]) > 1e-9 or abs(o_right[2] - o_left[2]) > 1e-9:
         notes.append(f"wheel origins differ in x or z: right {o_right}, left {o_left}")
     radii = [_wheel_radius(tree, j, wheel_radius) for j in (right_joint, left_joint)]
-    opts = {"damping": damping, "effort": effort, "wheel_speed_limit": wheel_speed_limit,
-            "motor": motor, "rotor_inertia": float(rotor_inertia)}
-    right, left = (_wheel(tree, j, p0, r, opts, notes)
-                   for j, r in zip((right_joint, left_joint), radii, strict=True))
+    opts = {
+        "damping": damping,
+        "effort": effort,
+        "wheel_speed_limit": wheel_speed_limit,
+        "motor": motor,
+        "rotor_inertia": float(rotor_inertia),
+    }
+    right, left = (
+        _wheel(tree, j, p0, r, opts, notes)
+        for j, r in zip((right_joint, left_joint), radii, strict=True)
+    )
 
     chassis_links, movable = _rigid_group(tree, tree.root, stop={right.joint, left.joint})
     if movable:
@@ -389,8 +446,10 @@ def import_diffdrive_urdf(
     chassis = _combined(tree, parts, "chassis")
     chassis = MassProperties(chassis.mass, chassis.com - p0, chassis.inertia)
     if abs(chassis.com[1]) > LATERAL_TOL_M:
-        notes.append(f"chassis centre of mass is {chassis.com[1]:.6g} m off the axis of "
-                     "symmetry (lateral); the paper assumes 0")
+        notes.append(
+            f"chassis centre of mass is {chassis.com[1]:.6g} m off the axis of "
+            "symmetry (lateral); the paper assumes 0"
+        )
 
     r = _mean_if_equal("radius r [m]", right.radius, left.radius, notes)
     params = DiffDriveParams(
@@ -414,9 +473,17 @@ def import_diffdrive_urdf(
     for note in notes:
         warnings.warn(f"{tree.path}: {note}", UrdfImportWarning, stacklevel=2)
     return ImportedRobot(
-        name=tree.robot.name, source=tree.path, params=params, right=right, left=left,
-        chassis=chassis, p0_in_root=p0, base_height=r - float(p0[2]), hull=hull,
-        supports=supports, meshes=meshes,
+        name=tree.robot.name,
+        source=tree.path,
+        params=params,
+        right=right,
+        left=left,
+        chassis=chassis,
+        p0_in_root=p0,
+        base_height=r - float(p0[2]),
+        hull=hull,
+        supports=supports,
+        meshes=meshes,
         skipped_visuals=tuple(n.split(": ", 1)[1] for n in notes if n.startswith("visual mesh")),
         rotor_inertia=float(rotor_inertia),
         warnings=tuple(notes),
@@ -431,8 +498,10 @@ def _check_tipping(
     robot = combine([chassis, *(w.body for w in wheels)])
     xs = [w.position[0] for w in wheels] + [s.pos[0] for s in supports]
     if not min(xs) <= robot.com[0] <= max(xs):
-        notes.append(f"the centre of mass (x = {robot.com[0]:.6g} m) is outside the wheels "
-                     f"and supports (x in [{min(xs):.6g}, {max(xs):.6g}] m): it would tip")
+        notes.append(
+            f"the centre of mass (x = {robot.com[0]:.6g} m) is outside the wheels "
+            f"and supports (x in [{min(xs):.6g}, {max(xs):.6g}] m): it would tip"
+        )
 
 
 def _split_supports(
@@ -444,8 +513,10 @@ def _split_supports(
         raise tree.fail("the chassis has no primitive collision geometry: no caster/support")
     lowest = min(s.lowest for s in shapes)
     if lowest >= r:
-        raise tree.fail(f"no chassis collision geometry reaches below the axle "
-                        f"(lowest point {lowest:.4g} m above the ground, r = {r:.4g} m)")
+        raise tree.fail(
+            f"no chassis collision geometry reaches below the axle "
+            f"(lowest point {lowest:.4g} m above the ground, r = {r:.4g} m)"
+        )
     supports = tuple(s for s in shapes if s.lowest <= lowest + SUPPORT_BAND_M)
     hull = tuple(s for s in shapes if s.lowest > lowest + SUPPORT_BAND_M)
     return supports, hull

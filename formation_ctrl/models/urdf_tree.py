@@ -85,8 +85,9 @@ def _check_raw(path: Path) -> None:
                 _number(path, name, f"inertia {key}", inertia.get(key))
         for key in ("ixx", "iyy", "izz"):
             if _number(path, name, f"inertia {key}", inertia.get(key)) < 0.0:
-                raise UrdfImportError(f"{path}: link '{name}': inertia {key} = "
-                                      f"{inertia.get(key)} kg m^2 is negative")  # fmt: skip
+                raise UrdfImportError(
+                    f"{path}: link '{name}': inertia {key} = {inertia.get(key)} kg m^2 is negative"
+                )
 
 
 _INERTIA_KEYS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
@@ -143,8 +144,9 @@ def load_urdf_tree(path: str | Path) -> UrdfTree:
         link = stack.pop()
         for joint in tree.children(link):
             if not np.all(np.isfinite(_origin(joint))):
-                raise UrdfImportError(f"{path}: joint '{joint.name}': its <origin> is not "
-                                      "finite numbers")  # fmt: skip
+                raise UrdfImportError(
+                    f"{path}: joint '{joint.name}': its <origin> is not finite numbers"
+                )
             tree.link_pose[joint.child] = tree.link_pose[link] @ _origin(joint)
             stack.append(joint.child)
     return tree

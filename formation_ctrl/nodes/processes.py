@@ -195,8 +195,10 @@ class ProcessHost(LockStepHost):
         transport: str = DEFAULT_TRANSPORT,
     ) -> None:
         if transport not in TRANSPORTS or (transport == "shared" and not shared_available()):
-            raise ValueError(f"transport {transport!r}: expected one of {TRANSPORTS} "
-                             f"(shared on Linux x86-64 only)")  # fmt: skip
+            raise ValueError(
+                f"transport {transport!r}: expected one of {TRANSPORTS} "
+                f"(shared on Linux x86-64 only)"
+            )
         self.names = tuple(names) if names is not None else default_names(len(specs))
         if len(self.names) != len(specs):
             raise ValueError(f"{len(specs)} specs but {len(self.names)} names")

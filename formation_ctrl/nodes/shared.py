@@ -69,8 +69,9 @@ def _futex(address: int, op: int, value: int, timeout: object) -> None:
     as a C long (``syscall`` is variadic: its arguments are read as longs); ``timeout``:
     a pointer to a timespec, or None."""
     long = ctypes.c_long
-    _libc.syscall(long(_SYS_FUTEX), ctypes.c_void_p(address), long(op), long(value), timeout,
-                  None, long(0))  # fmt: skip
+    _libc.syscall(
+        long(_SYS_FUTEX), ctypes.c_void_p(address), long(op), long(value), timeout, None, long(0)
+    )
 
 
 def futex_wake(address: int) -> None:

@@ -219,9 +219,21 @@ def start(t0, t_bound, y0, rtol, atol, max_step, t_dense):
     ts, ys = np.empty((64, 1)), np.empty((64, n))
     ts[0, 0], ys[0] = t0, y0
     dense = np.empty((max(t_dense.shape[0], 1), n))
-    return (fs, iz, y0.copy(), np.empty(n), np.empty(n), np.empty((N_STAGES + 4, n)),
-            y0.copy(), np.empty(n), ts, ys, dense, np.empty(t_dense.shape[0], np.int64),
-            t_dense)  # fmt: skip
+    return (
+        fs,
+        iz,
+        y0.copy(),
+        np.empty(n),
+        np.empty(n),
+        np.empty((N_STAGES + 4, n)),
+        y0.copy(),
+        np.empty(n),
+        ts,
+        ys,
+        dense,
+        np.empty(t_dense.shape[0], np.int64),
+        t_dense,
+    )
 
 
 @jit
@@ -289,8 +301,21 @@ def _finish(run):
     iz[_STEPS] = steps
     ts, ys = _grown(run[8], steps), _grown(run[9], steps)
     ts[steps, 0], ys[steps] = fs[_T], y
-    run = (run[0], run[1], run[2], run[3], run[4], run[5], run[6], run[7], ts, ys, run[10],
-           run[11], run[12])  # fmt: skip
+    run = (
+        run[0],
+        run[1],
+        run[2],
+        run[3],
+        run[4],
+        run[5],
+        run[6],
+        run[7],
+        ts,
+        ys,
+        run[10],
+        run[11],
+        run[12],
+    )
     if fs[_T] - fs[_T_BOUND] >= 0:
         iz[_STATUS], iz[_PHASE] = STATUS_FINISHED, _DONE
     else:
@@ -405,17 +430,29 @@ def outcome(run):
     fields of :class:`Dop853Result`; ``t_nonfinite`` NaN for none)."""
     fs, iz = run[0], run[1]
     steps, k = iz[_STEPS], iz[_N_DENSE]
-    return (run[8][: steps + 1, 0].copy(), run[9][: steps + 1].copy(), run[10][:k].copy(),
-            run[11][:k].copy(), iz[_STATUS], iz[_NFEV], fs[_T_BAD])  # fmt: skip
+    return (
+        run[8][: steps + 1, 0].copy(),
+        run[9][: steps + 1].copy(),
+        run[10][:k].copy(),
+        run[11][:k].copy(),
+        iz[_STATUS],
+        iz[_NFEV],
+        fs[_T_BAD],
+    )
 
 
 def result(raw: tuple) -> Dop853Result:
     """:class:`Dop853Result` of a compiled driver's ``outcome(run)``."""
     t, y, y_dense, index, status, nfev, t_bad = raw
     return Dop853Result(
-        t=t, y=y, y_dense=y_dense, dense_index=index, status=int(status), nfev=int(nfev),
+        t=t,
+        y=y,
+        y_dense=y_dense,
+        dense_index=index,
+        status=int(status),
+        nfev=int(nfev),
         t_nonfinite=None if math.isnan(t_bad) else float(t_bad),
-    )  # fmt: skip
+    )
 
 
 def dop853(

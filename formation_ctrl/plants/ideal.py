@@ -159,9 +159,7 @@ def team_pose0(pose0: np.ndarray) -> np.ndarray:
     return pose0
 
 
-def initial_varpi(
-    omega0: np.ndarray | None, vel0: np.ndarray | None, n: int, r, b
-) -> np.ndarray:
+def initial_varpi(omega0: np.ndarray | None, vel0: np.ndarray | None, n: int, r, b) -> np.ndarray:
     """The initial [v, w] (N, 2) of a team: from wheel speeds ``omega0`` by eq. (4) (wheel
     radius ``r``, half axle ``b``), or ``vel0`` itself (a copy), or zeros; ConfigError if
     both are given."""
@@ -232,8 +230,14 @@ class IdealPlant(Plant):
         """Eq. (5) with the team's one model (:func:`team_params`), RK4 substeps of
         ``plant.ideal.substep``, obstacle contacts from the hull's footprint."""
         world = scenario_world(sc)
-        return cls(team_params(sc), pose0, omega0=sc.omega0, substep=sc.plant_settings.substep,
-                   world=world, footprint=None if world is None else sc.hull)  # fmt: skip
+        return cls(
+            team_params(sc),
+            pose0,
+            omega0=sc.omega0,
+            substep=sc.plant_settings.substep,
+            world=world,
+            footprint=None if world is None else sc.hull,
+        )
 
     @property
     def n(self) -> int:
@@ -278,8 +282,9 @@ class IdealPlant(Plant):
         self._t += dt
         if self.world is None:
             return StepReport()
-        return StepReport(obstacle_contacts=footprint_contacts(s[:, 0:3], self.footprint,
-                                                               self.world))
+        return StepReport(
+            obstacle_contacts=footprint_contacts(s[:, 0:3], self.footprint, self.world)
+        )
 
 
 Feedback = Callable[[float, np.ndarray, np.ndarray | None], tuple[np.ndarray, np.ndarray | None]]
@@ -370,9 +375,17 @@ def integrate_closed_loop(
 
     with np.errstate(all="ignore"):
         sol = solve_ivp(
-            rhs, t_span, y0, method=method, rtol=rtol, atol=atol, t_eval=t_eval,
-            max_step=max_step, events=events, dense_output=dense_output,
-        )  # fmt: skip
+            rhs,
+            t_span,
+            y0,
+            method=method,
+            rtol=rtol,
+            atol=atol,
+            t_eval=t_eval,
+            max_step=max_step,
+            events=events,
+            dense_output=dense_output,
+        )
     status, message = int(sol.status), str(sol.message)
     if status == -1 and first_nonfinite:
         status = STATUS_NONFINITE

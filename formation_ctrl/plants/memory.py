@@ -56,8 +56,9 @@ def _check(need: float, what: str) -> None:
         )
 
 
-def compile_world(spec: mujoco.MjSpec, n: int, build: Callable[[int], mujoco.MjSpec],
-                  what: str) -> mujoco.MjModel:  # fmt: skip
+def compile_world(
+    spec: mujoco.MjSpec, n: int, build: Callable[[int], mujoco.MjSpec], what: str
+) -> mujoco.MjModel:
     """``spec.compile()`` of a world of ``n`` robots that ``build(k)`` makes for any k;
     ConfigError (before compiling it) if its data would not fit in the available memory
     (module docstring)."""

@@ -58,11 +58,32 @@ INTEGRATORS = {
     "discrete": mujoco.mjtIntegrator.mjINT_DISCRETE,
 }
 _OPTION_FIELDS = (
-    "timestep", "gravity", "wind", "magnetic", "density", "viscosity", "impratio", "o_margin",
-    "o_solref", "o_solimp", "o_friction", "integrator", "cone", "jacobian", "solver",
-    "iterations", "tolerance", "ls_iterations", "ls_tolerance", "noslip_iterations",
-    "noslip_tolerance", "ccd_iterations", "ccd_tolerance", "disableflags", "enableflags",
-)  # fmt: skip
+    "timestep",
+    "gravity",
+    "wind",
+    "magnetic",
+    "density",
+    "viscosity",
+    "impratio",
+    "o_margin",
+    "o_solref",
+    "o_solimp",
+    "o_friction",
+    "integrator",
+    "cone",
+    "jacobian",
+    "solver",
+    "iterations",
+    "tolerance",
+    "ls_iterations",
+    "ls_tolerance",
+    "noslip_iterations",
+    "noslip_tolerance",
+    "ccd_iterations",
+    "ccd_tolerance",
+    "disableflags",
+    "enableflags",
+)
 _WARNING_NAMES = tuple(mujoco.mjtWarning(i).name for i in range(mujoco.mjtWarning.mjNWARNING))
 
 
@@ -150,9 +171,13 @@ def build_world(
     robot = load_robot_spec(model)
     world = empty_world(robot, n)
     world.worldbody.add_geom(
-        name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0.0, 0.0, 0.05],
-        contype=0, conaffinity=1, rgba=[0.25, 0.35, 0.45, 1.0],
-    )  # fmt: skip
+        name="floor",
+        type=mujoco.mjtGeom.mjGEOM_PLANE,
+        size=[0.0, 0.0, 0.05],
+        contype=0,
+        conaffinity=1,
+        rgba=[0.25, 0.35, 0.45, 1.0],
+    )
     world.worldbody.add_light(name="sun", pos=[0.0, 0.0, 20.0], dir=[0.0, 0.0, -1.0])
     if obstacles is not None:
         add_obstacles(world, obstacles)
@@ -337,8 +362,11 @@ class WorldPlant(Plant):
 
     def _report(self, warnings: list[str]) -> StepReport:
         """What the period that just ended holds: contacts and ``warnings``."""
-        return StepReport(contacts=self.robot_contacts(),
-                          obstacle_contacts=self.obstacle_contacts(), warnings=tuple(warnings))
+        return StepReport(
+            contacts=self.robot_contacts(),
+            obstacle_contacts=self.obstacle_contacts(),
+            warnings=tuple(warnings),
+        )
 
     def _ready(self) -> None:
         """What every tick uses, set once ``model``, ``data`` and ``index`` exist."""
@@ -394,8 +422,9 @@ class MujocoPlant(WorldPlant):
         pose0 = team_pose0(pose0)
         n = pose0.shape[0]
         self.spec = build_world(n, model_path, world)
-        self.model = compile_world(self.spec, n, lambda k: build_world(k, model_path, world),
-                                   f"MuJoCo world of {n} robots")  # fmt: skip
+        self.model = compile_world(
+            self.spec, n, lambda k: build_world(k, model_path, world), f"MuJoCo world of {n} robots"
+        )
         m = self.model
         if timestep is not None:
             if not timestep > 0.0:
@@ -440,9 +469,14 @@ class MujocoPlant(WorldPlant):
     def from_scenario(cls, sc: ResolvedScenario, pose0: np.ndarray) -> MujocoPlant:
         """The team's one model at ``plant.mujoco.timestep``, its actuators unclamped (the
         runner applies the torque limit)."""
-        return cls(pose0, omega0=sc.omega0, model_path=team_model_path(sc),
-                   timestep=sc.plant_settings.timestep, torque_limit=math.inf,
-                   world=scenario_world(sc))  # fmt: skip
+        return cls(
+            pose0,
+            omega0=sc.omega0,
+            model_path=team_model_path(sc),
+            timestep=sc.plant_settings.timestep,
+            torque_limit=math.inf,
+            world=scenario_world(sc),
+        )
 
     def set_torque_limit(self, limit: float) -> None:
         """Clamp every wheel torque to [-limit, limit] N m (``math.inf``: no clamp)."""
@@ -487,4 +521,3 @@ class MujocoPlant(WorldPlant):
             mujoco.mj_step(m, d, nstep)
         self.heading = free_heading(self.heading, d.qpos, self.index.qpos)
         return self._report(raised)
-

@@ -172,12 +172,20 @@ class PlanarPlant(WorldPlant):
         n = pose0.shape[0]
         if timestep is not None and not timestep > 0.0:
             raise ConfigError(f"timestep must be positive, got {timestep}")
-        options = (model_path, LATERAL_DAMPING if lateral_damping is None else lateral_damping,
-                   TIMESTEP if timestep is None else timestep,
-                   "implicitfast" if integrator is None else integrator.lower(), world)  # fmt: skip
+        options = (
+            model_path,
+            LATERAL_DAMPING if lateral_damping is None else lateral_damping,
+            TIMESTEP if timestep is None else timestep,
+            "implicitfast" if integrator is None else integrator.lower(),
+            world,
+        )
         self.spec, self.params = build_planar_world(n, *options)
-        self.model = compile_world(self.spec, n, lambda k: build_planar_world(k, *options)[0],
-                                   f"planar MuJoCo world of {n} robots")  # fmt: skip
+        self.model = compile_world(
+            self.spec,
+            n,
+            lambda k: build_planar_world(k, *options)[0],
+            f"planar MuJoCo world of {n} robots",
+        )
         self.index = PlanarIndex.of(self.model, n)
         if torque_limit is not None:
             set_ctrl_limit(self.model, self.index.ctrl, torque_limit)
@@ -195,9 +203,15 @@ class PlanarPlant(WorldPlant):
         """The planar model of the team's one robot at ``plant.mujoco_planar``'s timestep
         and lateral damping, its actuators unclamped (the runner applies the limit)."""
         settings = sc.plant_settings
-        return cls(pose0, omega0=sc.omega0, model_path=team_model_path(sc),
-                   timestep=settings.timestep, lateral_damping=settings.lateral_damping,
-                   torque_limit=math.inf, world=scenario_world(sc))  # fmt: skip
+        return cls(
+            pose0,
+            omega0=sc.omega0,
+            model_path=team_model_path(sc),
+            timestep=settings.timestep,
+            lateral_damping=settings.lateral_damping,
+            torque_limit=math.inf,
+            world=scenario_world(sc),
+        )
 
     def initial_data(self) -> mujoco.MjData:
         """A fresh MjData at the initial poses and speeds (lateral velocity 0), with the
@@ -223,9 +237,7 @@ class PlanarPlant(WorldPlant):
         """Write cos phi / r, sin phi / r (wheel tendons, eq. 4) and -sin phi, cos phi
         (lateral tendon) of every robot's current heading into ``model.wrap_prm``."""
         phi = d.qpos.take(self._yaw)
-        write_heading_coefficients(
-            self._wrap_prm, self.index.wrap, *cos_sin(phi), self._r
-        )
+        write_heading_coefficients(self._wrap_prm, self.index.wrap, *cos_sin(phi), self._r)
 
     def robot_params(self, i: int) -> DiffDriveParams:
         """The paper's parameters of robot ``i`` (all robots are built from one model)."""
@@ -255,4 +267,3 @@ class PlanarPlant(WorldPlant):
                 self.set_heading_coefficients(d)
                 mujoco.mj_step(m, d)
         return self._report(raised)
-

@@ -57,10 +57,15 @@ def theta_views(focus_robot: int, with_truth: bool) -> list[rrb.TimeSeriesView]:
         if with_truth:
             overrides[true] = rr.SeriesPoints.from_fields(visible_series=_one_hot(k))
             contents.append(true)
-        views.append(rrb.TimeSeriesView(
-            name=f"Θ{k + 1} = {symbol}", origin="/", contents=contents, overrides=overrides,
-            plot_legend=rrb.PlotLegend(visible=False),
-        ))  # fmt: skip
+        views.append(
+            rrb.TimeSeriesView(
+                name=f"Θ{k + 1} = {symbol}",
+                origin="/",
+                contents=contents,
+                overrides=overrides,
+                plot_legend=rrb.PlotLegend(visible=False),
+            )
+        )
     return views
 
 
@@ -91,27 +96,38 @@ def fig4_blueprint(
     if bounds is not None:
         low, high = np.asarray(bounds[0], dtype=float), np.asarray(bounds[1], dtype=float)
         span = float(np.max(high - low)) + 2.0 * sensing_radius
-        top_views.append(_top_view("(a) whole world", (low + high) / 2.0, 1.2 * span,
-                                   follow=False))  # fmt: skip
+        top_views.append(_top_view("(a) whole world", (low + high) / 2.0, 1.2 * span, follow=False))
 
     def series_view(title: str, path: str, *more: str, legend: bool = True) -> rrb.TimeSeriesView:
         """The series at ``path`` (its origin), and those at ``more`` beside them."""
         contents = [path, *more] if more else "$origin/**"
-        return rrb.TimeSeriesView(name=title, origin=path if not more else "/",
-                                  contents=contents, plot_legend=rrb.PlotLegend(
-                                      corner=rrb.Corner2D.RightTop, visible=legend))  # fmt: skip
+        return rrb.TimeSeriesView(
+            name=title,
+            origin=path if not more else "/",
+            contents=contents,
+            plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.RightTop, visible=legend),
+        )
 
     torques = rrb.Tabs(
         series_view(f"(b) torques of {name} [N m]", f"{focus}/{layout.TAU.name}"),
-        series_view(f"saturation of {name} (1 = limited), team count",
-                    f"{focus}/{layout.SATURATED.name}",
-                    f"{layout.TEAM}/{layout.SATURATED_COUNT.name}"),
-        series_view(f"wheel slip of {name}, team max [m/s]", f"{focus}/{layout.SLIP.name}",
-                    f"{layout.TEAM}/{layout.MAX_SLIP.name}"),
-    )  # fmt: skip
-    errors = [series_view(f"(c) tracking errors of {name} [m, rad]",
-                          f"{focus}/{layout.POSITION_ERROR.name}",
-                          f"{focus}/{layout.HEADING_ERROR.name}")]  # fmt: skip
+        series_view(
+            f"saturation of {name} (1 = limited), team count",
+            f"{focus}/{layout.SATURATED.name}",
+            f"{layout.TEAM}/{layout.SATURATED_COUNT.name}",
+        ),
+        series_view(
+            f"wheel slip of {name}, team max [m/s]",
+            f"{focus}/{layout.SLIP.name}",
+            f"{layout.TEAM}/{layout.MAX_SLIP.name}",
+        ),
+    )
+    errors = [
+        series_view(
+            f"(c) tracking errors of {name} [m, rad]",
+            f"{focus}/{layout.POSITION_ERROR.name}",
+            f"{focus}/{layout.HEADING_ERROR.name}",
+        )
+    ]
     if contents.lyapunov:
         errors.append(
             series_view(
@@ -120,8 +136,9 @@ def fig4_blueprint(
                 legend=False,
             )
         )
-    distances = series_view(f"(d) distances of {name} to the others [m]",
-                            f"{focus}/{layout.DISTANCE}")  # fmt: skip
+    distances = series_view(
+        f"(d) distances of {name} to the others [m]", f"{focus}/{layout.DISTANCE}"
+    )
     gap_all = series_view(
         "(e) log10 Gap_all", f"{layout.TEAM}/{layout.LOG10_GAP_ALL.name}", legend=False
     )
@@ -132,8 +149,11 @@ def fig4_blueprint(
     ]
     if contents.theta_hat:
         truth = ", true Θ (dots)" if contents.theta_true else ""
-        theta = rrb.Grid(*theta_views(focus_robot, contents.theta_true), grid_columns=4,
-                         name=f"(f) estimates of Θ, {name} (lines){truth}")  # fmt: skip
+        theta = rrb.Grid(
+            *theta_views(focus_robot, contents.theta_true),
+            grid_columns=4,
+            name=f"(f) estimates of Θ, {name} (lines){truth}",
+        )
         documents.insert(0, theta)
     return rrb.Blueprint(
         rrb.Horizontal(

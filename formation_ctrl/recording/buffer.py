@@ -35,8 +35,9 @@ class SampleBuffer:
     """Up to ``capacity`` recorded samples of a team of ``n`` whose focus robot is
     ``focus``; time on axis 0."""
 
-    def __init__(self, n: int, capacity: int, *, controller: list[layout.Series],
-                 focus: int) -> None:  # fmt: skip
+    def __init__(
+        self, n: int, capacity: int, *, controller: list[layout.Series], focus: int
+    ) -> None:
         self.capacity = capacity
         self.rows = 0
         # (TickSeries field, name): controller/NAME and safety/NAME
@@ -63,8 +64,15 @@ class SampleBuffer:
         """Copy one tick into row ``rows``."""
         k = self.rows
         self.t[k] = t
-        parts = [s.position_error, s.heading_error[:, None], s.tau, s.tau_requested, s.vel,
-                 s.slip[:, None], s.saturated[:, None]]
+        parts = [
+            s.position_error,
+            s.heading_error[:, None],
+            s.tau,
+            s.tau_requested,
+            s.vel,
+            s.slip[:, None],
+            s.saturated[:, None],
+        ]
         parts += [getattr(s, group)[name] for group, name in self._controller]
         np.concatenate(parts, axis=1, out=self.robot[k])
         if isinstance(s.distances, ClosePairs):
@@ -73,13 +81,38 @@ class SampleBuffer:
         else:
             self.distances[k] = s.distances[self._distance_rows]
         np.concatenate((s.pose, s.q_d), axis=1, out=self.world[k])
-        (min_gap, (i, j, t_min), violations, contacts, peak_tau, peak_req, max_slip,
-         clearance, obstacle_contacts) = window
+        (
+            min_gap,
+            (i, j, t_min),
+            violations,
+            contacts,
+            peak_tau,
+            peak_req,
+            max_slip,
+            clearance,
+            obstacle_contacts,
+        ) = window
         q_od = s.ref_q_od
-        self.team[k] = (min_gap, i, j, t_min, s.log10_gap_all, s.negative_gaps, s.lyapunov,
-                        np.count_nonzero(s.saturated), contacts, violations, max_slip,
-                        peak_tau, peak_req, clearance, obstacle_contacts, q_od[0], q_od[1],
-                        s.ref_phi_od)
+        self.team[k] = (
+            min_gap,
+            i,
+            j,
+            t_min,
+            s.log10_gap_all,
+            s.negative_gaps,
+            s.lyapunov,
+            np.count_nonzero(s.saturated),
+            contacts,
+            violations,
+            max_slip,
+            peak_tau,
+            peak_req,
+            clearance,
+            obstacle_contacts,
+            q_od[0],
+            q_od[1],
+            s.ref_phi_od,
+        )
         self.rows = k + 1
 
     def robot_blocks(self) -> list[tuple[str, np.ndarray]]:
@@ -87,8 +120,10 @@ class SampleBuffer:
         copy per series, so that row i is robot i's contiguous block, handed to Rerun
         without another copy (it encodes after the buffer is reused)."""
         k = self.rows
-        return [(name, np.array(self.robot[:k, :, columns].transpose(1, 0, 2), order="C"))
-                for name, columns in self._robot.items()]  # fmt: skip
+        return [
+            (name, np.array(self.robot[:k, :, columns].transpose(1, 0, 2), order="C"))
+            for name, columns in self._robot.items()
+        ]
 
     def distance_block(self, i: int, others: np.ndarray) -> np.ndarray | None:
         """Robot ``i``'s distances to the robots ``others``, (rows, len(others)), a fresh

@@ -28,8 +28,15 @@ def _optimize(source: str, out: str) -> str | None:
     command = [sys.executable, "-m", "rerun_cli", "rrd", "optimize", source, "-o", out]
     env = {**os.environ, "RERUN_APP_ONLY": "true"}
     try:
-        done = subprocess.run(command, stdin=subprocess.DEVNULL, capture_output=True, text=True,
-                              timeout=_TIMEOUT_S, env=env, check=False)  # fmt: skip
+        done = subprocess.run(
+            command,
+            stdin=subprocess.DEVNULL,
+            capture_output=True,
+            text=True,
+            timeout=_TIMEOUT_S,
+            env=env,
+            check=False,
+        )
     except (OSError, subprocess.TimeoutExpired) as error:
         return f"{type(error).__name__}: {error}"
     if done.returncode != 0:
@@ -39,8 +46,9 @@ def _optimize(source: str, out: str) -> str | None:
 
 
 def _not_compacted(path: object, reason: str) -> None:
-    warnings.warn(f"{path}: not compacted (rerun rrd optimize {reason})", RuntimeWarning,
-                  stacklevel=3)  # fmt: skip
+    warnings.warn(
+        f"{path}: not compacted (rerun rrd optimize {reason})", RuntimeWarning, stacklevel=3
+    )
 
 
 def _copy(src_fd: int, dst_fd: int) -> None:

@@ -30,8 +30,10 @@ def run_label(data: RecordingData) -> str:
 def run_labels(runs: list[RecordingData]) -> list[str]:
     """``run_label`` of each run; the file name added where two labels would be the same."""
     labels = [run_label(data) for data in runs]
-    return [f"{label} ({data.path.name})" if labels.count(label) > 1 else label
-            for label, data in zip(labels, runs, strict=True)]  # fmt: skip
+    return [
+        f"{label} ({data.path.name})" if labels.count(label) > 1 else label
+        for label, data in zip(labels, runs, strict=True)
+    ]
 
 
 def _difference(value: object, first: object) -> float | None:
@@ -56,11 +58,14 @@ class Comparison:
 
     def to_json(self) -> dict:
         return {
-            "runs": [{"label": label, "path": path, "summary": summary}
-                     for label, path, summary in zip(self.labels, self.paths, self.summaries,
-                                                     strict=True)],
+            "runs": [
+                {"label": label, "path": path, "summary": summary}
+                for label, path, summary in zip(
+                    self.labels, self.paths, self.summaries, strict=True
+                )
+            ],
             "differences": self.differences,
-        }  # fmt: skip
+        }
 
     def markdown(self) -> str:
         """A markdown table: a row per metric; a column per run, numbered (1), (2), …, and
@@ -74,8 +79,9 @@ class Comparison:
             deltas = [_show_difference(d) for d in self.differences[key][1:]]
             rows.append([key, *values, *deltas])
         lines = [header, ["---"] + ["---:"] * (len(header) - 1), *rows]
-        return "\n".join("| " + " | ".join(cell.replace("|", "\\|") for cell in line) + " |"
-                         for line in lines)  # fmt: skip
+        return "\n".join(
+            "| " + " | ".join(cell.replace("|", "\\|") for cell in line) + " |" for line in lines
+        )
 
 
 def _show_difference(value: float | None) -> str:
@@ -87,7 +93,7 @@ def _show_difference(value: float | None) -> str:
 def compare(runs: list[RecordingData]) -> Comparison:
     """The comparison of ``runs`` (two or more recordings read back)."""
     summaries = [summarize(data) for data in runs]
-    differences = {key: [_difference(s[key], summaries[0][key]) for s in summaries]
-                   for key in SUMMARY_KEYS}  # fmt: skip
-    return Comparison(run_labels(runs), [str(data.path) for data in runs], summaries,
-                      differences)  # fmt: skip
+    differences = {
+        key: [_difference(s[key], summaries[0][key]) for s in summaries] for key in SUMMARY_KEYS
+    }
+    return Comparison(run_labels(runs), [str(data.path) for data in runs], summaries, differences)

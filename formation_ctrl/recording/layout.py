@@ -103,7 +103,13 @@ SLIP = Series("slip", ("slip",))
 SATURATED = Series("saturated", ("saturated",))
 
 ROBOT_SERIES = (
-    POSITION_ERROR, HEADING_ERROR, TAU, TAU_REQUESTED, VARPI, SLIP, SATURATED,
+    POSITION_ERROR,
+    HEADING_ERROR,
+    TAU,
+    TAU_REQUESTED,
+    VARPI,
+    SLIP,
+    SATURATED,
 )
 
 CONTROLLER = "controller"
@@ -125,8 +131,9 @@ SAFETY = "safety"
 def safety_series(name: str, width: int) -> Series:
     """The safety filter's series ``name`` of ``width`` values, at ``safety/NAME`` below a
     robot's metrics root; its columns ``NAME`` (one value) or ``NAME_k``."""
-    return Series(f"{SAFETY}/{name}", (name,) if width == 1 else tuple(f"{name}_{k}"
-                                                                     for k in range(width)))
+    return Series(
+        f"{SAFETY}/{name}", (name,) if width == 1 else tuple(f"{name}_{k}" for k in range(width))
+    )
 
 
 def robot_controller(i: int, name: str) -> str:

@@ -69,8 +69,10 @@ def host_port(url: str) -> tuple[str, int]:
     """The host and port of a Rerun gRPC URL; ConfigError naming what is allowed."""
     parts = urlsplit(url)
     if parts.scheme not in _SCHEMES or parts.path != "/proxy" or not parts.hostname:
-        raise ConfigError(f"--connect {url}: expected rerun://HOST:PORT/proxy, "
-                          f"rerun+http://… or rerun+https://… (default {DEFAULT_URL})")  # fmt: skip
+        raise ConfigError(
+            f"--connect {url}: expected rerun://HOST:PORT/proxy, "
+            f"rerun+http://… or rerun+https://… (default {DEFAULT_URL})"
+        )
     try:
         port = parts.port
     except ValueError:
@@ -118,33 +120,51 @@ class LiveSession:
         host, port = host_port(view.grpc_url)
         if view.mode == "connect":
             if not _listening(host, port):
-                raise ConfigError(f"--connect {view.url}: nothing listens there (start a viewer "
-                                  "with `rerun`, or `rerun --serve-grpc`, first)")  # fmt: skip
+                raise ConfigError(
+                    f"--connect {view.url}: nothing listens there (start a viewer "
+                    "with `rerun`, or `rerun --serve-grpc`, first)"
+                )
             return
         if view.mode == "spawn":
             if _listening(host, port):  # a viewer is already there: use it, as rr.spawn does
                 return
-            command = _rerun_command("--bind", view.bind, "--port", str(view.grpc_port),
-                                     "--expect-data-soon")  # fmt: skip
+            command = _rerun_command(
+                "--bind", view.bind, "--port", str(view.grpc_port), "--expect-data-soon"
+            )
         else:
             if _listening(host, port):
-                raise ConfigError(f"--grpc-port {view.grpc_port}: the port is in use on "
-                                  f"{view.bind}; pass another one")  # fmt: skip
-            command = _rerun_command("--serve-web", "--bind", view.bind,
-                                     "--port", str(view.grpc_port),
-                                     "--web-viewer-port", str(view.web_port))  # fmt: skip
+                raise ConfigError(
+                    f"--grpc-port {view.grpc_port}: the port is in use on "
+                    f"{view.bind}; pass another one"
+                )
+            command = _rerun_command(
+                "--serve-web",
+                "--bind",
+                view.bind,
+                "--port",
+                str(view.grpc_port),
+                "--web-viewer-port",
+                str(view.web_port),
+            )
         env = {**os.environ, "RERUN_APP_ONLY": "true"}
-        process = subprocess.Popen(command, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                                   stderr=subprocess.DEVNULL, start_new_session=True,
-                                   env=env)  # fmt: skip
+        process = subprocess.Popen(
+            command,
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            start_new_session=True,
+            env=env,
+        )
         deadline = time.monotonic() + _START_TIMEOUT_S
         while not _listening(host, port):
             if process.poll() is not None or time.monotonic() > deadline:
                 _stop(process)
                 what = "viewer" if view.mode == "spawn" else "web viewer server"
                 hint = " (no display? use --serve-web)" if view.mode == "spawn" else ""
-                raise ConfigError(f"--{view.mode.replace('_', '-')}: the Rerun {what} did not "
-                                  f"start on {view.bind}:{view.grpc_port}{hint}")  # fmt: skip
+                raise ConfigError(
+                    f"--{view.mode.replace('_', '-')}: the Rerun {what} did not "
+                    f"start on {view.bind}:{view.grpc_port}{hint}"
+                )
             time.sleep(0.1)
         if view.mode == "serve_web":
             self._server = process
@@ -157,8 +177,12 @@ class LiveSession:
             return
         try:
             if wait:
-                print(f"formation-ctrl: the run is done; still serving it at {self.view.web_url}"
-                      " - Ctrl-C to stop", file=sys.stderr, flush=True)  # fmt: skip
+                print(
+                    f"formation-ctrl: the run is done; still serving it at {self.view.web_url}"
+                    " - Ctrl-C to stop",
+                    file=sys.stderr,
+                    flush=True,
+                )
                 # a stop signal here ends the serving the user waits for, not the command:
                 # it is noted here, not by the command's handler (the run's status stands)
                 with noted(interrupt=True):

@@ -150,29 +150,50 @@ def fig4_figure(
     return fig
 
 
-def _draw_run(run: RecordingData, i: int, window: np.ndarray, label: str | None,
-              colour: str | None, axes: tuple, theta_axes: list) -> None:  # fmt: skip
+def _draw_run(
+    run: RecordingData,
+    i: int,
+    window: np.ndarray,
+    label: str | None,
+    colour: str | None,
+    axes: tuple,
+    theta_axes: list,
+) -> None:
     """One run's lines in every panel; ``colour`` None: one colour per series."""
     ax_a, ax_b, ax_c, ax_d, ax_e = axes
     tw = run.time[window]
     name = _text(run.names[i])
     tag = "" if label is None else f"{label}: "
     for j in range(run.n):
-        ax_a.plot(run.pose[:, j, 0], run.pose[:, j, 1], lw=2.6 if j == i else 0.9,
-                  color=colour, label=f"{tag}{name}" if j == i else None)  # fmt: skip
+        ax_a.plot(
+            run.pose[:, j, 0],
+            run.pose[:, j, 1],
+            lw=2.6 if j == i else 0.9,
+            color=colour,
+            label=f"{tag}{name}" if j == i else None,
+        )
         ax_a.plot(*run.pose[0, j, :2], "o", ms=3, color="grey")
-    ax_a.plot(run.q_od[:, 0], run.q_od[:, 1], "--", color=colour or "k", lw=1.0,
-              label=f"{tag}reference $q_{{od}}$")  # fmt: skip
+    ax_a.plot(
+        run.q_od[:, 0],
+        run.q_od[:, 1],
+        "--",
+        color=colour or "k",
+        lw=1.0,
+        label=f"{tag}reference $q_{{od}}$",
+    )
 
     ax_b.plot(tw, run.tau[window, i, 0], color=colour, label=rf"{tag}$\tau_1$")
-    ax_b.plot(tw, run.tau[window, i, 1], color=colour, ls="--" if colour else "-",
-              label=rf"{tag}$\tau_2$")  # fmt: skip
+    ax_b.plot(
+        tw, run.tau[window, i, 1], color=colour, ls="--" if colour else "-", label=rf"{tag}$\tau_2$"
+    )
 
     err = run.position_error[window, i]
     heading = np.mod(run.heading_error[window, i] + np.pi, 2.0 * np.pi) - np.pi
-    for values, text, style in ((err[:, 0], r"$x - x_d$ [m]", "-"),
-                                (err[:, 1], r"$y - y_d$ [m]", "--"),
-                                (heading, r"$\phi - \phi_{od}$ [rad]", ":")):  # fmt: skip
+    for values, text, style in (
+        (err[:, 0], r"$x - x_d$ [m]", "-"),
+        (err[:, 1], r"$y - y_d$ [m]", "--"),
+        (heading, r"$\phi - \phi_{od}$ [rad]", ":"),
+    ):
         ax_c.plot(tw, values, color=colour, ls=style if colour else "-", label=tag + text)
 
     others = [j for j in range(run.n) if j != i]
@@ -186,24 +207,37 @@ def _draw_run(run: RecordingData, i: int, window: np.ndarray, label: str | None,
         )
     for limit in sorted({float(run.R_lo[i] + run.R_lo[j]) for j in others}):
         ax_d.axhline(limit, color="r", ls="--", lw=1.0)
-        ax_d.annotate(rf"$\underline{{R}}_i + \underline{{R}}_j$ = {limit:g} m",
-                      (tw[0] if tw.size else 0.0, limit), color="r",
-                      xytext=(2, 2), textcoords="offset points", fontsize=8)  # fmt: skip
+        ax_d.annotate(
+            rf"$\underline{{R}}_i + \underline{{R}}_j$ = {limit:g} m",
+            (tw[0] if tw.size else 0.0, limit),
+            color="r",
+            xytext=(2, 2),
+            textcoords="offset points",
+            fontsize=8,
+        )
 
     ax_e.plot(tw, run.team[layout.LOG10_GAP_ALL.name][window, 0], color=colour, label=label)
     overlap = run.team[layout.NEGATIVE_GAPS.name][window, 0] > 0
     if np.any(overlap):
-        ax_e.fill_between(tw, 0, 1, where=overlap, color=colour or "r", alpha=0.2, step="mid",
-                          transform=ax_e.get_xaxis_transform(),
-                          label=f"{tag}safety discs overlap")  # fmt: skip
+        ax_e.fill_between(
+            tw,
+            0,
+            1,
+            where=overlap,
+            color=colour or "r",
+            alpha=0.2,
+            step="mid",
+            transform=ax_e.get_xaxis_transform(),
+            label=f"{tag}safety discs overlap",
+        )
     if label is not None or np.any(overlap):
         ax_e.legend(fontsize=7)
 
     if run.theta_hat is None:
         return
     for k, ax in enumerate(theta_axes):
-        ax.plot(tw, run.theta_hat[window, i, k], color=colour, lw=1.2,
-                label=f"{tag}estimate")  # fmt: skip
+        ax.plot(tw, run.theta_hat[window, i, k], color=colour, lw=1.2, label=f"{tag}estimate")
         if run.theta_true is not None:
-            ax.axhline(run.theta_true[i, k], color=colour or "k", ls="--", lw=1.0,
-                       label=f"{tag}true")  # fmt: skip
+            ax.axhline(
+                run.theta_true[i, k], color=colour or "k", ls="--", lw=1.0, label=f"{tag}true"
+            )

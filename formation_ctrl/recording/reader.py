@@ -109,6 +109,7 @@ class RecordingData:
     def alpha(self) -> np.ndarray | None:
         """(T, N, 3) alpha_phi, alpha_v, alpha_w of the paper's law, or None."""
         return self.controller.get("alpha")
+
     world: StaticWorld = field(default_factory=StaticWorld)
 
     @property
@@ -179,8 +180,9 @@ def _contents(
     path: Path, reader: RrdReaderInternal, complete: bool
 ) -> tuple[dict[str, str], dict[str, _Column], list[Event]]:
     if not complete:
-        raise RecordingError(f"{path}: incomplete recording (no footer: truncated, or a run "
-                             "still being written)")
+        raise RecordingError(
+            f"{path}: incomplete recording (no footer: truncated, or a run still being written)"
+        )
     recordings = [entry for entry in reader.store_entries() if entry.kind == "recording"]
     if not recordings:
         raise RecordingError(f"{path}: the file holds no recording")
@@ -222,8 +224,10 @@ def _json(texts: dict[str, str], entity: str, path: Path) -> dict:
         message = f"{path}: not a formation_ctrl recording (no valid {entity})"
         raise RecordingError(message) from error
     if not isinstance(value, dict):
-        raise RecordingError(f"{path}: not a formation_ctrl recording ({entity} is a JSON "
-                             f"{type(value).__name__}, not an object)")  # fmt: skip
+        raise RecordingError(
+            f"{path}: not a formation_ctrl recording ({entity} is a JSON "
+            f"{type(value).__name__}, not an object)"
+        )
     return value
 
 
@@ -270,25 +274,36 @@ def read_recording(path: str | Path) -> RecordingData:
     except RecordingError:
         raise
     except Exception as error:  # the Rerun bindings raise ValueError, OSError, IOError …
-        raise RecordingError(f"{path}: not a readable Rerun recording ({_one_line(error)})") \
-            from error
+        raise RecordingError(
+            f"{path}: not a readable Rerun recording ({_one_line(error)})"
+        ) from error
     info = _json(texts, layout.META_INFO, path)
     if info.get("format") != layout.FORMAT_NAME:
         raise RecordingError(f"{path}: not a formation_ctrl recording")
     if info.get("format_version") != layout.FORMAT_VERSION:
-        raise RecordingError(f"{path}: recording format version "
-                             f"{escaped(repr(info.get('format_version')))[:40]}; this "
-                             f"formation_ctrl reads version {layout.FORMAT_VERSION}")  # fmt: skip
+        raise RecordingError(
+            f"{path}: recording format version "
+            f"{escaped(repr(info.get('format_version')))[:40]}; this "
+            f"formation_ctrl reads version {layout.FORMAT_VERSION}"
+        )
     status = _json(texts, layout.META_STATUS, path) if layout.META_STATUS in texts else {}
     try:
         return _data(path, texts, columns, events, info, status)
     except (KeyError, TypeError, ValueError, IndexError, RecursionError) as error:
-        raise RecordingError(f"{path}: not a formation_ctrl recording (malformed: "
-                             f"{type(error).__name__}: {_one_line(error)})") from None
+        raise RecordingError(
+            f"{path}: not a formation_ctrl recording (malformed: "
+            f"{type(error).__name__}: {_one_line(error)})"
+        ) from None
 
 
-def _data(path: Path, texts: dict[str, str], columns: dict[str, _Column], events: list[Event],
-          info: dict, status: dict) -> RecordingData:  # fmt: skip
+def _data(
+    path: Path,
+    texts: dict[str, str],
+    columns: dict[str, _Column],
+    events: list[Event],
+    info: dict,
+    status: dict,
+) -> RecordingData:
     """The recording's arrays from what :func:`_load` read and its checked JSON."""
     names = tuple(info["names"])
     n = len(names)
@@ -302,8 +317,9 @@ def _data(path: Path, texts: dict[str, str], columns: dict[str, _Column], events
     T = series.time.size
 
     def robot(name: str, width: int) -> np.ndarray:
-        return np.stack([series.get(f"{layout.robot_metrics(i)}/{name}", width)
-                         for i in range(n)], axis=1)
+        return np.stack(
+            [series.get(f"{layout.robot_metrics(i)}/{name}", width) for i in range(n)], axis=1
+        )
 
     reference = series.get(layout.REFERENCE, 3)
     heading_error = robot(layout.HEADING_ERROR.name, 1)[:, :, 0]
@@ -316,13 +332,17 @@ def _data(path: Path, texts: dict[str, str], columns: dict[str, _Column], events
         if i in layout.distance_robots(n, focus):
             distances[:, i, [j for j in range(n) if j != i]] = series.get(entity, n - 1)
             distances[:, i, i] = 0.0
+
     def group(name: str) -> dict[str, np.ndarray]:  # controller/NAME or safety/NAME
         prefix = f"{layout.robot_metrics(0)}/{name}/"
-        found = sorted(e[len(prefix):] for e in columns if e.startswith(prefix))
+        found = sorted(e[len(prefix) :] for e in columns if e.startswith(prefix))
         return {k: robot(f"{name}/{k}", series.width(prefix + k)) for k in found}
 
-    theta_true = (np.asarray(json.loads(texts[layout.META_THETA_TRUE]))
-                  if layout.META_THETA_TRUE in texts else None)
+    theta_true = (
+        np.asarray(json.loads(texts[layout.META_THETA_TRUE]))
+        if layout.META_THETA_TRUE in texts
+        else None
+    )
     return RecordingData(
         path=path,
         scenario=info["scenario"],

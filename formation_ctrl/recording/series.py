@@ -77,8 +77,10 @@ class TickSeries:
 
     def controller_layout(self) -> list[Series]:
         """The recorded form of ``controller``: one :class:`Series` per name."""
-        return [controller_series(name, value.shape[1], self.controller_columns.get(name))
-                for name, value in self.controller.items()]  # fmt: skip
+        return [
+            controller_series(name, value.shape[1], self.controller_columns.get(name))
+            for name, value in self.controller.items()
+        ]
 
     def safety_layout(self) -> list[Series]:
         """The recorded form of ``safety`` (the filter's series): one :class:`Series` per
@@ -105,13 +107,16 @@ class TickSeries:
             expected["theta_true"] = (n, THETA_SIZE)
         for name, value in (*self.controller.items(), *self.safety.items()):
             if not isinstance(value, np.ndarray) or value.ndim != 2 or value.shape[0] != n:
-                raise ValueError(f"TickSeries.controller[{name!r}]: expected ({n}, w), got "
-                                 f"{getattr(value, 'shape', type(value).__name__)}")
+                raise ValueError(
+                    f"TickSeries.controller[{name!r}]: expected ({n}, w), got "
+                    f"{getattr(value, 'shape', type(value).__name__)}"
+                )
         for name, shape in expected.items():
             value = getattr(self, name)
             if not isinstance(value, np.ndarray):
-                raise ValueError(f"TickSeries.{name}: expected a numpy array, got "
-                                 f"{type(value).__name__}")
+                raise ValueError(
+                    f"TickSeries.{name}: expected a numpy array, got {type(value).__name__}"
+                )
             got = value.shape
             if got != shape:
                 raise ValueError(f"TickSeries.{name}: expected shape {shape}, got {got}")

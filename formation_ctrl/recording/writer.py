@@ -55,8 +55,12 @@ FLUSH_EVERY_S = 10.0
 LIVE_FLUSH_EVERY_S = 1.0
 """Default flush period of a recording also streamed to a viewer (``live_url``): the viewer
 follows every simulated second; the many chunks are merged when the file is closed."""
-_EVENT_LEVELS = {"stop": rr.TextLogLevel.ERROR, "failure": rr.TextLogLevel.ERROR,
-                 "warning": rr.TextLogLevel.WARN, "status": rr.TextLogLevel.INFO}
+_EVENT_LEVELS = {
+    "stop": rr.TextLogLevel.ERROR,
+    "failure": rr.TextLogLevel.ERROR,
+    "warning": rr.TextLogLevel.WARN,
+    "status": rr.TextLogLevel.INFO,
+}
 _TRAIL_HZ = 10.0
 # How long ``close`` waits for Rerun to write what it holds: its file sink can block
 # forever once a write failed (a full disk), so a failed write ends as a WriteError.
@@ -97,8 +101,9 @@ class _Column:
 
 def _time_column(t: np.ndarray) -> rr.TimeColumn:
     """Times ``t`` [s] as the ``sim_time`` column, in whole nanoseconds."""
-    return rr.TimeColumn(layout.TIMELINE, duration=np.round(t * 1e9).astype(np.int64)
-                         .astype("timedelta64[ns]"))  # fmt: skip
+    return rr.TimeColumn(
+        layout.TIMELINE, duration=np.round(t * 1e9).astype(np.int64).astype("timedelta64[ns]")
+    )
 
 
 def _batches(archetype: rr.AsComponents) -> list:
@@ -190,11 +195,15 @@ class Recorder:
         self._trail_paths = [f"{layout.TRAILS}/{layout.robot_name(i)}" for i in range(n)]
         self._buffer: SampleBuffer | None = None
         values_per_sample = len(layout.distance_robots(n, focus)) * n + 40 * n + 20
-        self._capacity = max(1, min(math.ceil(flush_every_s * rate_hz),
-                                    _MAX_BUFFERED_VALUES // values_per_sample))
+        self._capacity = max(
+            1, min(math.ceil(flush_every_s * rate_hz), _MAX_BUFFERED_VALUES // values_per_sample)
+        )
         self._trail_every = max(1, round(rate_hz / _TRAIL_HZ))
-        points = None if trail_length_s is None else (
-            1 + math.ceil(trail_length_s * rate_hz / self._trail_every))
+        points = (
+            None
+            if trail_length_s is None
+            else (1 + math.ceil(trail_length_s * rate_hz / self._trail_every))
+        )
         self._trail: deque[np.ndarray] = deque(maxlen=points)
         self._trail_ref: deque[np.ndarray] = deque(maxlen=points)
         self._t0: float | None = None
@@ -211,8 +220,10 @@ class Recorder:
         self._rec = rr.RecordingStream("formation_ctrl")
         # one stream, two sinks when watched live (formation_ctrl.recording.live); the file
         # is the safe-write temporary file, opened by its descriptor
-        sinks = [rr.FileSink(self._file.writer_path),
-                 *([rr.GrpcSink(live_url)] if live_url else [])]  # fmt: skip
+        sinks = [
+            rr.FileSink(self._file.writer_path),
+            *([rr.GrpcSink(live_url)] if live_url else []),
+        ]
         self._live = live_url is not None
         self._rec.set_sinks(*sinks)  # the blueprint follows with the first tick's contents
         self._extent = extent
@@ -245,26 +256,41 @@ class Recorder:
             f"# formation_ctrl {info['version']}\n\n"
             f"Scenario **{info['scenario']}** on the **{info['plant']}** plant, "
             f"{self._n} robots, focus robot `{names[self._focus]}`.\n\n"
-            "[Do2008] K. D. Do, \"Formation Tracking Control of Unicycle-Type Mobile Robots "
-            "With Limited Sensing Ranges\", IEEE TCST 16(3), 2008.\n"
+            '[Do2008] K. D. Do, "Formation Tracking Control of Unicycle-Type Mobile Robots '
+            'With Limited Sensing Ranges", IEEE TCST 16(3), 2008.\n'
         )
-        rec.log(layout.META_DOC, rr.TextDocument(about, media_type=rr.MediaType.MARKDOWN),
-                static=True)
+        rec.log(
+            layout.META_DOC, rr.TextDocument(about, media_type=rr.MediaType.MARKDOWN), static=True
+        )
         rec.log(layout.META_INFO, rr.TextDocument(json.dumps(info)), static=True)
         colors = _colors(self._n, self._focus)
         rec.log(layout.WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
-        rec.log(layout.ROBOTS, rr.Points3D.from_fields(radii=0.15, colors=colors, labels=names),
-                static=True)
+        rec.log(
+            layout.ROBOTS,
+            rr.Points3D.from_fields(radii=0.15, colors=colors, labels=names),
+            static=True,
+        )
         rec.log(layout.HEADINGS, rr.Arrows3D.from_fields(colors=colors), static=True)
-        rec.log(layout.DESIRED, rr.Points3D.from_fields(radii=0.08, colors=[[150, 150, 150]]),
-                static=True)
-        for path, radius, disc_colors in ((layout.SAFETY_DISCS, self._R_lo, colors),
-                                          (layout.SENSING_DISCS, self._R_hi,
-                                           [[120, 120, 120, 90]])):
+        rec.log(
+            layout.DESIRED,
+            rr.Points3D.from_fields(radii=0.08, colors=[[150, 150, 150]]),
+            static=True,
+        )
+        for path, radius, disc_colors in (
+            (layout.SAFETY_DISCS, self._R_lo, colors),
+            (layout.SENSING_DISCS, self._R_hi, [[120, 120, 120, 90]]),
+        ):
             flat_discs = np.column_stack([radius, radius, np.full(self._n, 0.01)])
-            rec.log(path, rr.Ellipsoids3D.from_fields(
-                half_sizes=flat_discs, colors=disc_colors, line_radii=0.02,
-                fill_mode=rr.components.FillMode.MajorWireframe), static=True)
+            rec.log(
+                path,
+                rr.Ellipsoids3D.from_fields(
+                    half_sizes=flat_discs,
+                    colors=disc_colors,
+                    line_radii=0.02,
+                    fill_mode=rr.components.FillMode.MajorWireframe,
+                ),
+                static=True,
+            )
         distance_robots = set(layout.distance_robots(self._n, self._focus))
         # the same column names for every robot: each series' component batches built once
         # and logged N times (building them is most of a static log; N = 1000 logs ~9000)
@@ -276,11 +302,14 @@ class Recorder:
                 rec.log(f"{root}/{name}", batches, static=True)
             if i in distance_robots:
                 series = layout.distance_series(i, self._n)
-                rec.log(f"{root}/{series.name}", rr.SeriesLines(
-                    names=list(series.columns), colors=distance_colors(i, self._n)), static=True)
+                rec.log(
+                    f"{root}/{series.name}",
+                    rr.SeriesLines(names=list(series.columns), colors=distance_colors(i, self._n)),
+                    static=True,
+                )
             color = colors[i].tobytes()
             if color not in trails:
-                trails[color] = _batches(rr.LineStrips3D.from_fields(colors=colors[i:i + 1]))
+                trails[color] = _batches(rr.LineStrips3D.from_fields(colors=colors[i : i + 1]))
             rec.log(f"{layout.TRAILS}/{layout.robot_name(i)}", trails[color], static=True)
         for series in layout.TEAM_SERIES:
             rec.log(f"{layout.TEAM}/{series.name}", series_lines(series), static=True)
@@ -331,8 +360,9 @@ class Recorder:
         safety-disc violation, no obstacle). ``last()`` gives the series of the last of
         them, built only if the recording ends with it (:meth:`close` records it)."""
         if self._buffer is None or window.t_last >= self._next_t:
-            raise RuntimeError("Recorder.log_window: the window's ticks must follow a sample "
-                               "and precede the next")  # fmt: skip
+            raise RuntimeError(
+                "Recorder.log_window: the window's ticks must follow a sample and precede the next"
+            )
         self._ticks += window.ticks
         self._last_t = window.t_last
         self._last = (window.t_last, last)
@@ -350,8 +380,9 @@ class Recorder:
         if self._buffer is None:
             series.check_shapes(self._n)
             controller = series.controller_layout() + series.safety_layout()
-            self._buffer = SampleBuffer(self._n, self._capacity, controller=controller,
-                                        focus=self._focus)
+            self._buffer = SampleBuffer(
+                self._n, self._capacity, controller=controller, focus=self._focus
+            )
             self._t0 = t
             for s in controller:  # fixed colours; the paper's law's Θ̂ named with its symbols
                 own = layout.Series(s.name.removeprefix(f"{layout.CONTROLLER}/"), s.columns)
@@ -385,27 +416,52 @@ class Recorder:
         them)."""
         rec = self._rec
         if series.theta_true is not None:
-            rec.log(layout.META_THETA_TRUE,
-                    rr.TextDocument(json.dumps(np.asarray(series.theta_true).tolist())),
-                    static=True)  # fmt: skip
+            rec.log(
+                layout.META_THETA_TRUE,
+                rr.TextDocument(json.dumps(np.asarray(series.theta_true).tolist())),
+                static=True,
+            )
             self._theta_true = np.array(series.theta_true[self._focus], dtype=float)
-            rec.log(layout.theta_true_path(self._focus), rr.SeriesPoints(
-                names=display_names(layout.THETA_TRUE), colors=series_colors(layout.THETA_SIZE),
-                marker_sizes=1.5), static=True)  # fmt: skip
-        contents = Contents(theta_hat=layout.THETA_HAT.name in series.controller,
-                            theta_true=series.theta_true is not None,
-                            lyapunov=not math.isnan(series.lyapunov))  # fmt: skip
-        rec.send_blueprint(fig4_blueprint(self._focus, self._offsets, float(np.max(self._R_hi)),
-                                          bounds=self._extent, contents=contents))  # fmt: skip
+            rec.log(
+                layout.theta_true_path(self._focus),
+                rr.SeriesPoints(
+                    names=display_names(layout.THETA_TRUE),
+                    colors=series_colors(layout.THETA_SIZE),
+                    marker_sizes=1.5,
+                ),
+                static=True,
+            )
+        contents = Contents(
+            theta_hat=layout.THETA_HAT.name in series.controller,
+            theta_true=series.theta_true is not None,
+            lyapunov=not math.isnan(series.lyapunov),
+        )
+        rec.send_blueprint(
+            fig4_blueprint(
+                self._focus,
+                self._offsets,
+                float(np.max(self._R_hi)),
+                bounds=self._extent,
+                contents=contents,
+            )
+        )
 
     def _record(self, t: float, series: TickSeries) -> None:
         buffer = self._buffer
         # no finite gap in the window (a non-finite state): record nan, not +inf
         min_gap = self._w_min_gap if math.isfinite(self._w_min_gap) else math.nan
         clearance = self._w_clearance if math.isfinite(self._w_clearance) else math.nan
-        window = (min_gap, self._window_argmin(), self._w_violations, self._w_contacts,
-                  self._w_peak_tau, self._w_peak_req, self._w_max_slip, clearance,
-                  self._w_obstacle_contacts)
+        window = (
+            min_gap,
+            self._window_argmin(),
+            self._w_violations,
+            self._w_contacts,
+            self._w_peak_tau,
+            self._w_peak_req,
+            self._w_max_slip,
+            clearance,
+            self._w_obstacle_contacts,
+        )
         buffer.append(t, series, window)
         self._reset_window()
         if self._samples % self._trail_every == 0:
@@ -439,15 +495,15 @@ class Recorder:
         t = buffer.t[:k]
         times = _time_column(t)
         # one list array per series for the whole team, robot i's chunk a slice of it
-        blocks = [(name, _lists(block.reshape(n * k, -1))) for name, block in
-                  buffer.robot_blocks()]  # fmt: skip
+        blocks = [(name, _lists(block.reshape(n * k, -1))) for name, block in buffer.robot_blocks()]
         for i in range(n):
             root = self._robot_paths[i]
             for name, lists in blocks:
                 self._send(root + name, times, lists.slice(i * k, k))
             if i in self._others:
-                self._send(root + layout.DISTANCE, times,
-                           _lists(buffer.distance_block(i, self._others[i])))  # fmt: skip
+                self._send(
+                    root + layout.DISTANCE, times, _lists(buffer.distance_block(i, self._others[i]))
+                )
         for name, values in buffer.team_columns():
             self._send(f"{layout.TEAM}/{name}", times, _lists(values))
         self._send(layout.REFERENCE, times, _lists(np.array(buffer.reference, order="C")))
@@ -501,8 +557,7 @@ class Recorder:
         t_end = self._last_t if self._last_t is not None else 0.0
         text = status if reason is None else f"{status}: {reason}"
         self.log_event(t_end, "status", text)
-        final = {"status": status, "reason": reason, "ticks": self._ticks,
-                 "samples": self._samples}
+        final = {"status": status, "reason": reason, "ticks": self._ticks, "samples": self._samples}
         self._rec.log(layout.META_STATUS, rr.TextDocument(json.dumps(final)), static=True)
         self._closed = True
         try:
@@ -510,14 +565,18 @@ class Recorder:
         except RuntimeError as err:  # the file sink failed (a full disk …) or a live viewer left
             if not self._live:
                 self._file.discard()
-                raise WriteError(f"{self._path}: the recording could not be written "
-                                 f"({' '.join(str(err).split())}); nothing was replaced") from None
+                raise WriteError(
+                    f"{self._path}: the recording could not be written "
+                    f"({' '.join(str(err).split())}); nothing was replaced"
+                ) from None
             warnings.warn(f"live viewer: {err}", RuntimeWarning, stacklevel=2)
         self._rec.disconnect()
         if not is_complete(self._file.writer_path):  # the footer's write failed
             self._file.discard()
-            raise WriteError(f"{self._path}: the recording could not be written completely "
-                             "(a full disk?); nothing was replaced")  # fmt: skip
+            raise WriteError(
+                f"{self._path}: the recording could not be written completely "
+                "(a full disk?); nothing was replaced"
+            )
         if self._flushes > 1:  # one flush is one chunk per entity already
             self._file = compacted(self._file)
         self._file.commit()

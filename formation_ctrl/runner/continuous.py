@@ -54,12 +54,18 @@ def run_continuous(
     torque stops the run, safety-disc violations are logged when they start (and stop the
     run if ``faults.safety_violation`` says so), a signal interrupts it.
     """
-    if sc.sensing.position_sigma or sc.sensing.heading_sigma or sc.sensing.delay_ticks or \
-            sc.sensing.loss_probability:  # fmt: skip
+    if (
+        sc.sensing.position_sigma
+        or sc.sensing.heading_sigma
+        or sc.sensing.delay_ticks
+        or sc.sensing.loss_probability
+    ):
         from formation_ctrl.errors import ConfigError
 
-        raise ConfigError(f"{sc.source}: sensing: noise, delay and loss need sampled control "
-                          "(plant.ideal.mode: sampled)")  # fmt: skip
+        raise ConfigError(
+            f"{sc.source}: sensing: noise, delay and loss need sampled control "
+            "(plant.ideal.mode: sampled)"
+        )
     params = team_params(sc)
     n, s = sc.n, sc.plant_settings
     r, b = sc.dims.team(n)
@@ -71,8 +77,9 @@ def run_continuous(
     def control(t: float, state: np.ndarray, x: np.ndarray) -> TeamTick:
         face.set_state(x)
         ref = sc.reference.sample(t)
-        return team.tick(exact_observation(t, state[:, :3], state[:, 3:5], sc.offsets,
-                                           sc.R_hi, ref))  # fmt: skip
+        return team.tick(
+            exact_observation(t, state[:, :3], state[:, 3:5], sc.offsets, sc.R_hi, ref)
+        )
 
     def feedback(t: float, state: np.ndarray, aux: np.ndarray):
         monitor.signal(flag, t, samples)
@@ -90,13 +97,25 @@ def run_continuous(
         with np.errstate(all="ignore"):
             tick = control(t, state, x)
         vel = state[:, 3:5]
-        ts = TeamState(t=t, pose=state[:, :3], vel=vel, omega=omega_from_varpi(vel, r, b),
-                       body_vel=np.column_stack([vel[:, 0], np.zeros(n), vel[:, 1]]))  # fmt: skip
+        ts = TeamState(
+            t=t,
+            pose=state[:, :3],
+            vel=vel,
+            omega=omega_from_varpi(vel, r, b),
+            body_vel=np.column_stack([vel[:, 0], np.zeros(n), vel[:, 1]]),
+        )
         monitor.state(ts.pose, vel, t, samples)
         due = rec.due(t)
         hits = footprint_contacts(ts.pose, sc.hull, sc.world)
-        series = obs.series(ts, tick, sc.reference.sample(t), 0, with_lyapunov=due,
-                            gap_all=due, obstacle_contacts=len(hits))  # fmt: skip
+        series = obs.series(
+            ts,
+            tick,
+            sc.reference.sample(t),
+            0,
+            with_lyapunov=due,
+            gap_all=due,
+            obstacle_contacts=len(hits),
+        )
         rec.log_tick(t, series)
         monitor.gaps(series.distances, sc.R_lo, series.min_gap, t, samples)
         if sc.world.n_obstacles:
@@ -114,10 +133,17 @@ def run_continuous(
     for k in range(n_seg):
         t1 = min(sc.horizon, (k + 1) * SEGMENT_S)
         res = integrate_closed_loop(
-            params, y, feedback, (t, t1), aux0=theta.ravel(), method=s.method, rtol=s.rtol,
-            atol=s.atol, max_step=np.inf if s.max_step is None else s.max_step,
+            params,
+            y,
+            feedback,
+            (t, t1),
+            aux0=theta.ravel(),
+            method=s.method,
+            rtol=s.rtol,
+            atol=s.atol,
+            max_step=np.inf if s.max_step is None else s.max_step,
             dense_output=True,
-        )  # fmt: skip
+        )
         if res.t.size > 1:
             # the solver's own steps, and the record grid between them from its dense output
             reached = float(res.t[-1])

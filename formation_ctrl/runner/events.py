@@ -40,9 +40,7 @@ class StopRunError(Exception):
         self.ticks = ticks
 
 
-def violating_pairs(
-    distances: np.ndarray | ClosePairs, R_lo: np.ndarray
-) -> set[tuple[int, int]]:
+def violating_pairs(distances: np.ndarray | ClosePairs, R_lo: np.ndarray) -> set[tuple[int, int]]:
     """Pairs i < j whose safety discs overlap, ||q_ij|| < R_lo_i + R_lo_j (eq. 7 broken),
     from the (N, N) distances or the :class:`ClosePairs` (which hold every such pair)."""
     if isinstance(distances, ClosePairs):
@@ -60,8 +58,14 @@ class FaultMonitor:
     many distinct warnings were raised).
     """
 
-    def __init__(self, faults: Faults, rec: Recorder, names: Sequence[str],
-                 obstacle_names: Sequence[str] = (), filtered: bool = False) -> None:  # fmt: skip
+    def __init__(
+        self,
+        faults: Faults,
+        rec: Recorder,
+        names: Sequence[str],
+        obstacle_names: Sequence[str] = (),
+        filtered: bool = False,
+    ) -> None:
         self.faults = faults
         self.rec = rec
         self.names = tuple(names)
@@ -99,17 +103,23 @@ class FaultMonitor:
     def state(self, pose: np.ndarray, vel: np.ndarray, t: float, tick: int) -> None:
         """A non-finite pose or velocity stops the run, naming the robots."""
         if not (np.isfinite(pose).all() and np.isfinite(vel).all()):
-            raise StopRunError("stopped", f"non-finite state at t = {t:.6g} s "
-                          f"({self._bad(pose, vel)})", t, tick)  # fmt: skip
+            raise StopRunError(
+                "stopped", f"non-finite state at t = {t:.6g} s ({self._bad(pose, vel)})", t, tick
+            )
 
     def torque(self, tau: np.ndarray, t: float, tick: int, kind: str) -> None:
         """A non-finite torque stops the run, naming the robots and the controller kind."""
         if not np.isfinite(tau).all():
-            raise StopRunError("stopped", f"non-finite torque at t = {t:.6g} s "
-                          f"({self._bad(tau)}; controller {kind})", t, tick)  # fmt: skip
+            raise StopRunError(
+                "stopped",
+                f"non-finite torque at t = {t:.6g} s ({self._bad(tau)}; controller {kind})",
+                t,
+                tick,
+            )
 
-    def _episodes(self, key: str, current: set, t: float, tick: int, what: str,
-                  detail: str = "") -> None:  # fmt: skip
+    def _episodes(
+        self, key: str, current: set, t: float, tick: int, what: str, detail: str = ""
+    ) -> None:
         started = sorted(current - self._active[key])
         self._active[key] = current
         if not started:
@@ -122,15 +132,27 @@ class FaultMonitor:
         if getattr(self.faults, key) == "stop":
             raise StopRunError("stopped", text, t, tick)
 
-    def gaps(self, distances: np.ndarray | ClosePairs, R_lo: np.ndarray, min_gap: float, t: float,
-             tick: int) -> None:  # fmt: skip
+    def gaps(
+        self,
+        distances: np.ndarray | ClosePairs,
+        R_lo: np.ndarray,
+        min_gap: float,
+        t: float,
+        tick: int,
+    ) -> None:
         """Pairs whose safety discs start to overlap (eq. 7 broken). ``min_gap`` >= 0 (no
         pair overlaps: a gap is negative iff ``||q_ij|| < R_lo_i + R_lo_j``) with none in
         violation before is the common tick: nothing to search."""
         if min_gap >= 0.0 and not self._active["safety_violation"]:
             return
-        self._episodes("safety_violation", violating_pairs(distances, R_lo), t, tick,
-                       "safety-disc violation", f" (min gap {min_gap:.4g} m)")  # fmt: skip
+        self._episodes(
+            "safety_violation",
+            violating_pairs(distances, R_lo),
+            t,
+            tick,
+            "safety-disc violation",
+            f" (min gap {min_gap:.4g} m)",
+        )
 
     def contacts(self, pairs: np.ndarray, t: float, tick: int) -> None:
         """Pairs of robots whose bodies start to touch (MuJoCo contacts, (K, 2) indices)."""
@@ -143,8 +165,10 @@ class FaultMonitor:
         """Robots whose bodies start to touch an obstacle ((K, 2) [robot, obstacle id])."""
         if len(pairs) == 0 and not self._active["obstacle_contact"]:
             return
-        current = {f"{self.names[i]} - {self.obstacle_names[k]}"
-                   for i, k in np.asarray(pairs).reshape(-1, 2).tolist()}  # fmt: skip
+        current = {
+            f"{self.names[i]} - {self.obstacle_names[k]}"
+            for i, k in np.asarray(pairs).reshape(-1, 2).tolist()
+        }
         self._episodes("obstacle_contact", current, t, tick, "robot-obstacle contact")
 
     def filter_infeasible(
@@ -166,8 +190,9 @@ class FaultMonitor:
         self.counts["filter_infeasible"] += len(started)
         shown = ", ".join(self.names[i] for i in started[:5])
         more = f" and {len(started) - 5} more" if len(started) > 5 else ""
-        self.rec.log_event(t, "filter_infeasible",
-                           f"{shown}{more} at t = {t:.6g} s: applied {applied}")  # fmt: skip
+        self.rec.log_event(
+            t, "filter_infeasible", f"{shown}{more} at t = {t:.6g} s: applied {applied}"
+        )
 
     def warnings(self, warnings: Sequence[str], t: float, tick: int, reset: bool) -> None:
         """MuJoCo warnings raised in the period that ended at ``t``. ``reset``: MuJoCo

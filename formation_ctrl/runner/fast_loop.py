@@ -54,17 +54,27 @@ _REACH_MARGIN = 1.05
 
 
 def fast_loop(
-    sc: ResolvedScenario, plant: Plant, team: ControlledTeam, channel: Channel, obs: Observer,
-    processes: bool, per_robot: bool,
-) -> FastLoop | None:  # fmt: skip
+    sc: ResolvedScenario,
+    plant: Plant,
+    team: ControlledTeam,
+    channel: Channel,
+    obs: Observer,
+    processes: bool,
+    per_robot: bool,
+) -> FastLoop | None:
     """The run's fast path, or None when the run is not eligible (module docstring)."""
     law = getattr(team.team, "law", None)
     eligible = (
-        not processes and not per_robot and isinstance(team.team, Do2008Team)
-        and law.backend == "compiled" and isinstance(plant, MujocoPlant | PlanarPlant)
-        and channel.options.exact and sc.world.n_obstacles == 0 and sc.safety_filter is None
+        not processes
+        and not per_robot
+        and isinstance(team.team, Do2008Team)
+        and law.backend == "compiled"
+        and isinstance(plant, MujocoPlant | PlanarPlant)
+        and channel.options.exact
+        and sc.world.n_obstacles == 0
+        and sc.safety_filter is None
         and sc.n >= 2
-    )  # fmt: skip
+    )
     return FastLoop(sc, plant, team, channel, obs) if eligible else None
 
 
@@ -87,8 +97,14 @@ def robot_reach(plant: MujocoPlant | PlanarPlant) -> float:
 class FastLoop:
     """The compiled segments of one eligible run (see :func:`fast_loop`)."""
 
-    def __init__(self, sc: ResolvedScenario, plant: MujocoPlant | PlanarPlant,
-                 team: ControlledTeam, channel: Channel, obs: Observer) -> None:  # fmt: skip
+    def __init__(
+        self,
+        sc: ResolvedScenario,
+        plant: MujocoPlant | PlanarPlant,
+        team: ControlledTeam,
+        channel: Channel,
+        obs: Observer,
+    ) -> None:
         self.sc, self.plant, self.law, self.channel = sc, plant, team.team.law, channel
         self.observer = obs
         self.planar = isinstance(plant, PlanarPlant)
@@ -130,8 +146,20 @@ class FastLoop:
         a_ij = np.atleast_2d(np.asarray(g.a_ij, float))
         b_ij = np.atleast_2d(np.asarray(g.b_ij, float))
         one = stage_one_constants(law.k0, g.psi_fn, bump)
-        return (one.k0, one.psi, one.p, one.K, one.binom,
-                a_ij, b_ij, law.k, law.L, law.Gamma, law.r, law.b)  # fmt: skip
+        return (
+            one.k0,
+            one.psi,
+            one.p,
+            one.K,
+            one.binom,
+            a_ij,
+            b_ij,
+            law.k,
+            law.L,
+            law.Gamma,
+            law.r,
+            law.b,
+        )
 
     def _adaptation(self) -> tuple:
         opts, law = self.law.adaptation, self.law
@@ -147,8 +175,7 @@ class FastLoop:
         lower = none if opts.lower is None else np.asarray(opts.lower, float)
         upper = none if opts.upper is None else np.asarray(opts.upper, float)
         dt = -1.0 if law.control_dt is None else float(law.control_dt)
-        return (_limit(law.torque_limit), mode, bool(opts.freeze_while_saturated), lower,
-                upper, dt)  # fmt: skip
+        return (_limit(law.torque_limit), mode, bool(opts.freeze_while_saturated), lower, upper, dt)
 
     def tick_times(self, t: float, ticks: int, before: float) -> list[float]:
         """The times [s] of up to ``ticks`` ticks from ``t`` that are earlier than
@@ -167,15 +194,20 @@ class FastLoop:
         pose, vel, omega, body_vel, tau, tau_requested, saturated, used, alpha, phi_ie = last
         state = TeamState(t=t, pose=pose, vel=vel, omega=omega, body_vel=body_vel)
         series = dict(zip(SERIES_COLUMNS, (used, alpha, phi_ie[:, None]), strict=True))
-        tick = TeamTick(tau=tau, tau_requested=tau_requested, saturated=saturated,
-                        series=series)  # fmt: skip
-        return self.observer.series(state, tick, self.sc.reference.sample(t), 0,
-                                    with_lyapunov=False, gap_all=False)  # fmt: skip
+        tick = TeamTick(tau=tau, tau_requested=tau_requested, saturated=saturated, series=series)
+        return self.observer.series(
+            state, tick, self.sc.reference.sample(t), 0, with_lyapunov=False, gap_all=False
+        )
 
     def run(
-        self, tick: int, last: int, report: StepReport, monitor: FaultMonitor, rec: Recorder,
+        self,
+        tick: int,
+        last: int,
+        report: StepReport,
+        monitor: FaultMonitor,
+        rec: Recorder,
         progress: Callable[[float], None] | None,
-    ) -> tuple[int, float, StepReport] | None:  # fmt: skip
+    ) -> tuple[int, float, StepReport] | None:
         """Ticks ``tick`` … at most ``last - 1`` compiled, when the Python tick before them
         left nothing going on; ``(next tick, time of the last tick done, its period's
         report)`` for the Python tick to go on from, or None if none was done."""
@@ -193,21 +225,56 @@ class FastLoop:
         heading = plant.heading.copy() if not self.planar else np.zeros(plant.n)
         window = np.array([math.inf, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
         n, n_theta = plant.n, theta_hat.shape[1]
-        last = (np.empty((n, 3)), np.empty((n, 2)), np.empty((n, 2)), np.empty((n, 3)),
-                np.empty((n, 2)), np.empty((n, 2)), np.empty(n, np.bool_),
-                np.empty((n, n_theta)), np.empty((n, 3)), np.empty(n))  # fmt: skip
+        last = (
+            np.empty((n, 3)),
+            np.empty((n, 2)),
+            np.empty((n, 2)),
+            np.empty((n, 3)),
+            np.empty((n, 2)),
+            np.empty((n, 2)),
+            np.empty(n, np.bool_),
+            np.empty((n, n_theta)),
+            np.empty((n, 3)),
+            np.empty(n),
+        )
         counts = d.warning.number
         before = counts.copy()
         applied = np.zeros((len(times) if self.applied is not None else 0, d.ctrl.shape[0]))
         with WarningsRaised(d) as raised:  # as advance(): MuJoCo's handler muted meanwhile
             done = segment(
-                MJ_STEP, *addresses(plant.model, d), self.nstep, self.planar, d.qpos, d.qvel,
-                d.ctrl, self.ctrl_adr, counts, before, self.rows, self.qvel_adr, heading,
-                plant.model.wrap_prm, self.wrap, self.yaw_adr, float(law.r[0]), float(law.b[0]),
-                self.R_hi, self.R_lo, self.r_search, self.covered, self.contact_reach,
-                law.offsets, refs, self.constants, theta_hat, *self.adaptation,
-                self.torque_limit, window, applied, last,
-            )  # fmt: skip
+                MJ_STEP,
+                *addresses(plant.model, d),
+                self.nstep,
+                self.planar,
+                d.qpos,
+                d.qvel,
+                d.ctrl,
+                self.ctrl_adr,
+                counts,
+                before,
+                self.rows,
+                self.qvel_adr,
+                heading,
+                plant.model.wrap_prm,
+                self.wrap,
+                self.yaw_adr,
+                float(law.r[0]),
+                float(law.b[0]),
+                self.R_hi,
+                self.R_lo,
+                self.r_search,
+                self.covered,
+                self.contact_reach,
+                law.offsets,
+                refs,
+                self.constants,
+                theta_hat,
+                *self.adaptation,
+                self.torque_limit,
+                window,
+                applied,
+                last,
+            )
         if done == 0:
             return None
         if self.applied is not None:
@@ -217,11 +284,19 @@ class FastLoop:
         if not self.planar:
             plant.heading = heading
         k = int(window[1])
-        rec.log_window(UnrecordedTicks(
-            ticks=done, t_last=times[done - 1], min_gap=float(window[0]), min_gap_t=times[k],
-            min_gap_pair=(int(window[2]), int(window[3])), peak_tau=float(window[4]),
-            peak_tau_requested=float(window[5]), max_slip=float(window[6]),
-        ), lambda: self.last_series(times[done - 1], last))  # fmt: skip
+        rec.log_window(
+            UnrecordedTicks(
+                ticks=done,
+                t_last=times[done - 1],
+                min_gap=float(window[0]),
+                min_gap_t=times[k],
+                min_gap_pair=(int(window[2]), int(window[3])),
+                peak_tau=float(window[4]),
+                peak_tau_requested=float(window[5]),
+                max_slip=float(window[6]),
+            ),
+            lambda: self.last_series(times[done - 1], last),
+        )
         if progress is not None:
             progress(plant.t)
         # a segment stops at the first period with a warning: those of the segment are its

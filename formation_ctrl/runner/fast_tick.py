@@ -37,8 +37,18 @@ from formation_ctrl.plants.compiled import (
     write_heading_coefficients,
 )
 
-LAST_TICK = ("pose", "vel", "omega", "body_vel", "tau", "tau_requested", "saturated",
-             "theta_hat", "alpha", "phi_ie")  # fmt: skip
+LAST_TICK = (
+    "pose",
+    "vel",
+    "omega",
+    "body_vel",
+    "tau",
+    "tau_requested",
+    "saturated",
+    "theta_hat",
+    "alpha",
+    "phi_ie",
+)
 """What :func:`segment` keeps of its last tick (its ``last`` arrays, in this order): the
 state read, the torques applied and requested, the saturated robots, the estimate used,
 alpha and phi_ie — what the recorder needs if the run ends right after it."""
@@ -48,7 +58,7 @@ ADAPT_PAPER, ADAPT_OFF, ADAPT_FREEZE, ADAPT_PROJECT = 0, 1, 2, 3
 
 
 @jit
-def sensing_relation(q, R_hi, r_search):  # fmt: skip
+def sensing_relation(q, R_hi, r_search):
     """Assumption 1: ``(index (N, K), count (N,))`` of :func:`formation_ctrl.sensing.neighbours`
     (i hears j != i iff ``hypot(dx, dy) < R_hi_i``, senders ascending, padded with -1, K >= 1)
     and the candidate pairs ``(a, b)``, a < b, within ``r_search`` (a sweep along x), which
@@ -104,7 +114,7 @@ def sensing_relation(q, R_hi, r_search):  # fmt: skip
 
 
 @jit
-def min_gap(q, R_lo, cand_a, cand_b, covered):  # fmt: skip
+def min_gap(q, R_lo, cand_a, cand_b, covered):
     """``(gap, i, j)``: the team's smallest ``||q_ij|| - (R_lo_i + R_lo_j)`` over i < j
     (:func:`formation_ctrl.recording.team_gaps`' formula and tie to the first pair in
     ``np.triu_indices`` order), from the candidate pairs when their smallest gap is below
@@ -130,7 +140,7 @@ def min_gap(q, R_lo, cand_a, cand_b, covered):  # fmt: skip
 
 
 @jit
-def team_law(pose, vel, offsets, index, refv, law, theta_hat):  # fmt: skip
+def team_law(pose, vel, offsets, index, refv, law, theta_hat):
     """The paper's law for the team on the relation ``index`` (N, K): the requested
     torques (N, 2), the update rate (N, 8) of eq. (46), ``alpha`` (N, 3) alpha_phi,
     alpha_v (eq. 30), alpha_w (eq. 38) and phi_ie (N,) (eq. 15), by the compiled stage rows of
@@ -154,8 +164,27 @@ def team_law(pose, vel, offsets, index, refv, law, theta_hat):  # fmt: skip
     inputs = TickInputs(pose, vel, offsets, mask, nq, nphi, nv, nw, na, nb, refv)
     pairs = PairTerms(e((M, K, 2)), e((M, K)), e((M, K)), e((M, K)))
     v2 = [e((M, 2)) for _ in range(10)]
-    s1 = StageOne(pairs, v2[0], v2[1], v2[2], v2[3], v2[4], e(M), e(M), e(M), e(M), v2[5],
-                  e((M, K, 2)), e((M, K, 2)), v2[6], v2[7], e(M), e(M), v2[8], v2[9])  # fmt: skip
+    s1 = StageOne(
+        pairs,
+        v2[0],
+        v2[1],
+        v2[2],
+        v2[3],
+        v2[4],
+        e(M),
+        e(M),
+        e(M),
+        e(M),
+        v2[5],
+        e((M, K, 2)),
+        e((M, K, 2)),
+        v2[6],
+        v2[7],
+        e(M),
+        e(M),
+        v2[8],
+        v2[9],
+    )
     stage_one_rows(StageOneConstants(k0, psi_kind, p, bump_K, binom), inputs, s1)
     alpha_v, alpha_v_dot, c, phi_ie = s1.alpha_v, s1.alpha_v_dot, s1.c, s1.phi_ie
     av_j, avd_j, c_j = np.zeros((M, K)), np.zeros((M, K)), np.zeros((M, K, 2))
@@ -166,10 +195,17 @@ def team_law(pose, vel, offsets, index, refv, law, theta_hat):  # fmt: skip
                 av_j[i, s], avd_j[i, s] = alpha_v[j], alpha_v_dot[j]
                 c_j[i, s, 0], c_j[i, s, 1] = c[j, 0], c[j, 1]
     n_theta = theta_hat.shape[1]
-    s2 = StageTwo(e(M), e(M), e(M), e(M), e((M, 2)), e((M, 2, n_theta)), e((M, 2)), e((M, 2)),
-                  e((M, n_theta)))  # fmt: skip
-    stage_two_rows(StageTwoConstants(k0, k, L, Gamma, r, b), inputs,
-                   StageOneHeard(av_j, avd_j, c_j), theta_hat, s1, s2)  # fmt: skip
+    s2 = StageTwo(
+        e(M), e(M), e(M), e(M), e((M, 2)), e((M, 2, n_theta)), e((M, 2)), e((M, 2)), e((M, n_theta))
+    )
+    stage_two_rows(
+        StageTwoConstants(k0, k, L, Gamma, r, b),
+        inputs,
+        StageOneHeard(av_j, avd_j, c_j),
+        theta_hat,
+        s1,
+        s2,
+    )
     alpha_phi, alpha_w, tau, theta_hat_dot = s1.alpha_phi, s2.alpha_w, s2.tau, s2.theta_hat_dot
     alpha = np.empty((M, 3))
     alpha[:, 0], alpha[:, 1], alpha[:, 2] = alpha_phi, alpha_v, alpha_w
@@ -177,7 +213,7 @@ def team_law(pose, vel, offsets, index, refv, law, theta_hat):  # fmt: skip
 
 
 @jit
-def applied_rate(rate, theta_hat, tau, law_limit, mode, freeze, lower, upper, dt):  # fmt: skip
+def applied_rate(rate, theta_hat, tau, law_limit, mode, freeze, lower, upper, dt):
     """The update rate as :func:`formation_ctrl.deviations.compose` applies it for
     ``mode`` (``ADAPT_*``): off, or anti-windup (``freeze``) then projection, in that
     order; the saturation read from the law's own limit as :class:`LawRows` does."""
@@ -197,7 +233,7 @@ def applied_rate(rate, theta_hat, tau, law_limit, mode, freeze, lower, upper, dt
 
 
 @jit
-def read_state(planar, qpos, qvel, rows, qvel_adr, heading, r, b):  # fmt: skip
+def read_state(planar, qpos, qvel, rows, qvel_adr, heading, r, b):
     """The team state as the plant's ``read``: ``(pose, vel, omega, body_vel)``."""
     if planar:
         n = rows.shape[0]
@@ -209,18 +245,50 @@ def read_state(planar, qpos, qvel, rows, qvel_adr, heading, r, b):  # fmt: skip
         c, s = cos_sin(phi)
         vel, omega, body_vel = planar_rates(qvel, qvel_adr, c, s, r, b)
         return pose, vel, omega, body_vel
-    return contact_state(
-        qpos, qvel, rows, heading, *cos_sin(heading), r, b
-    )
+    return contact_state(qpos, qvel, rows, heading, *cos_sin(heading), r, b)
 
 
 @jit
 def segment(
-    step, m_addr, d_addr, nstep, planar, qpos, qvel, ctrl, ctrl_adr, warnings, before,
-    rows, qvel_adr, heading, wrap_prm, wrap, yaw_adr, r, b,
-    R_hi, R_lo, r_search, covered, contact_reach, offsets, refs, law, theta_hat,
-    law_limit, mode, freeze, lower, upper, dt, limit, window, applied, last,
-):  # fmt: skip
+    step,
+    m_addr,
+    d_addr,
+    nstep,
+    planar,
+    qpos,
+    qvel,
+    ctrl,
+    ctrl_adr,
+    warnings,
+    before,
+    rows,
+    qvel_adr,
+    heading,
+    wrap_prm,
+    wrap,
+    yaw_adr,
+    r,
+    b,
+    R_hi,
+    R_lo,
+    r_search,
+    covered,
+    contact_reach,
+    offsets,
+    refs,
+    law,
+    theta_hat,
+    law_limit,
+    mode,
+    freeze,
+    lower,
+    upper,
+    dt,
+    limit,
+    window,
+    applied,
+    last,
+):
     """Up to ``refs.shape[0]`` control ticks (``refs`` (S, 14): the reference vectors of
     their times, :func:`formation_ctrl.control.compiled.records.ref_vector`); returns the number of
     ticks done. Updates ``theta_hat`` and the contact plant's unwrapped ``heading`` in place;
@@ -230,8 +298,7 @@ def segment(
     (S, nu) or (0, nu): the controls of each tick done, if it has rows; ``last``: the
     arrays of the last tick done (:data:`LAST_TICK`)."""
     for s in range(refs.shape[0]):
-        pose, vel, omega, body_vel = read_state(planar, qpos, qvel, rows, qvel_adr, heading,
-                                                r, b)  # fmt: skip
+        pose, vel, omega, body_vel = read_state(planar, qpos, qvel, rows, qvel_adr, heading, r, b)
         if not (np.all(np.isfinite(pose)) and np.all(np.isfinite(vel))):
             return s
         q = np.ascontiguousarray(pose[:, :2])
@@ -239,8 +306,7 @@ def segment(
         gap, gi, gj = min_gap(q, R_lo, cand_a, cand_b, covered)
         if not gap >= 0.0 or gap + (R_lo[gi] + R_lo[gj]) < contact_reach:
             return s  # an overlap, or robots close enough to touch
-        tau_req, rate, alpha, phi_ie = team_law(pose, vel, offsets, index, refs[s], law,
-                                                theta_hat)  # fmt: skip
+        tau_req, rate, alpha, phi_ie = team_law(pose, vel, offsets, index, refs[s], law, theta_hat)
         tau, saturated = clip_torque(tau_req, limit)
         if not np.all(np.isfinite(tau)):
             return s

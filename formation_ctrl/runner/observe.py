@@ -66,8 +66,7 @@ class Observer:
             self._Gamma_inv = Gamma_inverse(law.gains, len(offsets))  # constant: once per run
             self._b_max = largest_radius(law.gains.b_ij, len(offsets))
         # every pair closer than this is in the sensing relation (Assumption 1)
-        self._covered = (None if R_hi is None
-                         else float(np.min(R_hi)) * (1.0 - _COVER_MARGIN))  # fmt: skip
+        self._covered = None if R_hi is None else float(np.min(R_hi)) * (1.0 - _COVER_MARGIN)
 
     def phi_II(self, state: TeamState, theta_hat: np.ndarray, ref: ReferenceSample) -> float:
         """Eq. (44) at the true state, with the true Theta and Mbar (nan if not finite).
@@ -81,9 +80,18 @@ class Observer:
             idx, mask = pairs.rows()
             out = law.evaluate(state.pose, state.vel, theta_hat, self.offsets, ref, idx, mask)
             value = phi_II(
-                state.pose, state.vel, theta_hat, self.offsets, ref, out, law.gains,
-                self.theta_true, self.M_bar, (pairs.i, pairs.j), self._Gamma_inv,
-            )  # fmt: skip
+                state.pose,
+                state.vel,
+                theta_hat,
+                self.offsets,
+                ref,
+                out,
+                law.gains,
+                self.theta_true,
+                self.M_bar,
+                (pairs.i, pairs.j),
+                self._Gamma_inv,
+            )
         return value if np.isfinite(value) else float("nan")
 
     def series(
@@ -127,22 +135,40 @@ class Observer:
             if gaps is None:
                 gaps = close_gaps(q, self.R_lo)
         slip = np.hypot(state.vel[:, 0] - state.body_vel[:, 0], state.body_vel[:, 1])
-        clearance = (float("nan") if self.world is None
-                     else float(np.min(self.world.clearance(q, self.R_lo))))  # fmt: skip
+        clearance = (
+            float("nan")
+            if self.world is None
+            else float(np.min(self.world.clearance(q, self.R_lo)))
+        )
         lyap = (
             self.phi_II(state, tick.series["theta_hat"], ref)
             if (self._law is not None and with_lyapunov)
             else float("nan")
         )
         return TickSeries(
-            pose=state.pose, vel=state.vel, tau=tick.tau, tau_requested=tick.tau_requested,
-            ref_q_od=np.asarray(ref.q_od, dtype=float), ref_phi_od=float(ref.phi_od), q_d=q_d,
-            position_error=q - q_d, heading_error=state.pose[:, 2] - ref.phi_od,
-            distances=gaps.distances, min_gap=gaps.min_gap,
-            log10_gap_all=gaps.log10_gap_all, negative_gaps=gaps.negative_gaps, lyapunov=lyap,
-            saturated=tick.saturated, slip=slip, safety_violations=gaps.negative_gaps,
-            contacts=contacts, theta_true=self.theta_true, min_gap_pair=gaps.min_gap_pair,
-            controller=tick.series, controller_columns=self.columns,
-            obstacle_clearance=clearance, obstacle_contacts=obstacle_contacts,
+            pose=state.pose,
+            vel=state.vel,
+            tau=tick.tau,
+            tau_requested=tick.tau_requested,
+            ref_q_od=np.asarray(ref.q_od, dtype=float),
+            ref_phi_od=float(ref.phi_od),
+            q_d=q_d,
+            position_error=q - q_d,
+            heading_error=state.pose[:, 2] - ref.phi_od,
+            distances=gaps.distances,
+            min_gap=gaps.min_gap,
+            log10_gap_all=gaps.log10_gap_all,
+            negative_gaps=gaps.negative_gaps,
+            lyapunov=lyap,
+            saturated=tick.saturated,
+            slip=slip,
+            safety_violations=gaps.negative_gaps,
+            contacts=contacts,
+            theta_true=self.theta_true,
+            min_gap_pair=gaps.min_gap_pair,
+            controller=tick.series,
+            controller_columns=self.columns,
+            obstacle_clearance=clearance,
+            obstacle_contacts=obstacle_contacts,
             safety=dict(safety or {}),
-        )  # fmt: skip
+        )

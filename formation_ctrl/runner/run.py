@@ -85,8 +85,10 @@ def world_note(sc: ResolvedScenario) -> str | None:
     k = sc.world.n_obstacles
     if k == 0:
         return None
-    note = (f"the world has {k} obstacle{'s' * (k != 1)}; the controller (the law of "
-            "[Do2008]) does not sense them: it avoids robots, not obstacles")
+    note = (
+        f"the world has {k} obstacle{'s' * (k != 1)}; the controller (the law of "
+        "[Do2008]) does not sense them: it avoids robots, not obstacles"
+    )
     if sc.safety_filter is not None:
         note += "; the safety filter keeps each safety disc off the obstacles its robot senses"
     return note
@@ -96,8 +98,7 @@ def world_bounds(sc: ResolvedScenario, samples: int = 400) -> tuple[np.ndarray, 
     """The (min, max) corners [m] of where the team of ``sc`` is meant to go: the
     reference's path over the horizon plus the formation's offsets (eq. 8: q_id = q_od +
     l_i), for the viewer's whole-world top view."""
-    path = np.array([sc.reference.sample(t).q_od
-                     for t in np.linspace(0.0, sc.horizon, samples)])  # fmt: skip
+    path = np.array([sc.reference.sample(t).q_od for t in np.linspace(0.0, sc.horizon, samples)])
     low = path.min(axis=0) + sc.offsets.min(axis=0)
     high = path.max(axis=0) + sc.offsets.max(axis=0)
     return low, high
@@ -112,19 +113,34 @@ def _deviations(sc: ResolvedScenario) -> Deviations:
 
 def _recorder(sc: ResolvedScenario, path: Path, force: bool, live_url: str | None) -> Recorder:
     return Recorder(
-        path, force=force, scenario_name=sc.name, scenario_text=sc.text, version=__version__,
-        plant=sc.plant, names=list(sc.names), R_lo=sc.R_lo, R_hi=sc.R_hi, offsets=sc.offsets,
-        rate_hz=sc.record.rate, trail_length_s=sc.record.trail_length, live_url=live_url,
+        path,
+        force=force,
+        scenario_name=sc.name,
+        scenario_text=sc.text,
+        version=__version__,
+        plant=sc.plant,
+        names=list(sc.names),
+        R_lo=sc.R_lo,
+        R_hi=sc.R_hi,
+        offsets=sc.offsets,
+        rate_hz=sc.record.rate,
+        trail_length_s=sc.record.trail_length,
+        live_url=live_url,
         extent=world_bounds(sc),
-        extra_static={"seed": str(sc.seed), "horizon": str(sc.horizon),
-                      "control_dt": str(sc.control_dt), "torque_limit": str(sc.torque_limit),
-                      "adaptation": sc.adaptation.model_dump_json(),
-                      "deviations": ",".join(_deviations(sc).names),
-                      "sensing": sc.sensing.model_dump_json(),
-                      "safety_filter": ("" if sc.safety_filter is None
-                                        else sc.safety_filter.model_dump_json())},
+        extra_static={
+            "seed": str(sc.seed),
+            "horizon": str(sc.horizon),
+            "control_dt": str(sc.control_dt),
+            "torque_limit": str(sc.torque_limit),
+            "adaptation": sc.adaptation.model_dump_json(),
+            "deviations": ",".join(_deviations(sc).names),
+            "sensing": sc.sensing.model_dump_json(),
+            "safety_filter": (
+                "" if sc.safety_filter is None else sc.safety_filter.model_dump_json()
+            ),
+        },
         world=sc.world,
-    )  # fmt: skip
+    )
 
 
 def run_scenario(
@@ -158,8 +174,9 @@ def run_scenario(
     where = _Progress()
     with noted(interrupt=False) as flag:  # before the recording exists: no signal loses it
         rec = _recorder(sc, out, force, live_url)
-        monitor = FaultMonitor(sc.faults, rec, sc.names, sc.world.names,
-                               filtered=sc.safety_filter is not None)  # fmt: skip
+        monitor = FaultMonitor(
+            sc.faults, rec, sc.names, sc.world.names, filtered=sc.safety_filter is not None
+        )
         note = world_note(sc)
         if note is not None:
             rec.log_event(0.0, "note", note)
@@ -167,8 +184,18 @@ def run_scenario(
             if sc.control_dt is None:
                 where.t, where.ticks = run_continuous(sc, pose0, rec, monitor, flag, progress)
             else:
-                _run_sampled(sc, plant, rec, monitor, flag, where, progress, processes,
-                             per_robot, process_timeout)  # fmt: skip
+                _run_sampled(
+                    sc,
+                    plant,
+                    rec,
+                    monitor,
+                    flag,
+                    where,
+                    progress,
+                    processes,
+                    per_robot,
+                    process_timeout,
+                )
             status, reason = "completed", None
         except StopRunError as stop:
             status, reason = stop.status, stop.reason
@@ -182,8 +209,15 @@ def run_scenario(
             rec.log_event(where.t, "stop", reason)
         rec.log_event(where.t, "counts", monitor.summary())
         rec.close(status=status, reason=reason)
-    return RunOutcome(status, reason, where.t, where.ticks, time.perf_counter() - start,
-                      Path(out), dict(monitor.counts))  # fmt: skip
+    return RunOutcome(
+        status,
+        reason,
+        where.t,
+        where.ticks,
+        time.perf_counter() - start,
+        Path(out),
+        dict(monitor.counts),
+    )
 
 
 def _run_sampled(
@@ -205,14 +239,24 @@ def _run_sampled(
     dt = float(sc.control_dt)
     with _process_faults(0.0, 0):
         velocity = sc.safety_filter is not None and sc.safety_filter.level == "velocity"
-        built = build_team(sc.controller, processes=processes, per_robot=per_robot,
-                           timeout=process_timeout, velocity=velocity)  # fmt: skip
+        built = build_team(
+            sc.controller,
+            processes=processes,
+            per_robot=per_robot,
+            timeout=process_timeout,
+            velocity=velocity,
+        )
         team = ControlledTeam(sc.controller, built)
     s = sc.sensing
-    channel = Channel(SensingOptions(
-        position_noise_sigma=s.position_sigma, heading_noise_sigma=s.heading_sigma,
-        delay_ticks=s.delay_ticks, loss_probability=s.loss_probability, seed=sc.seed,
-    ))  # fmt: skip
+    channel = Channel(
+        SensingOptions(
+            position_noise_sigma=s.position_sigma,
+            heading_noise_sigma=s.heading_sigma,
+            delay_ticks=s.delay_ticks,
+            loss_probability=s.loss_probability,
+            seed=sc.seed,
+        )
+    )
     obs = observer(sc, R_hi=sc.R_hi)
     sensing = ObstacleSensing(sc.world, sc.R_hi, s.position_sigma, sc.seed)
     safety = None
@@ -245,17 +289,22 @@ def _run_sampled(
                     with np.errstate(all="ignore"):
                         ctl, filtered = filtered_tick(team, safety, seen)
                 except ValueError as err:  # the solver failed on the fallback QP too
-                    raise StopRunError("stopped", f"safety filter: {err}", state.t,
-                                       tick) from None  # fmt: skip
+                    raise StopRunError("stopped", f"safety filter: {err}", state.t, tick) from None
                 monitor.filter_infeasible(filtered.infeasible, state.t, tick, safety.fallback)
             contacts = np.zeros((0, 2), dtype=int) if report is None else report.contacts
             hits = np.zeros((0, 2), dtype=int) if report is None else report.obstacle_contacts
             due = rec.due(state.t) or tick == n_ticks  # this tick will be recorded
-            series = obs.series(state, ctl, ref, int(contacts.shape[0]),
-                                with_lyapunov=due, gap_all=due, in_range=in_range,
-                                obstacle_contacts=len(hits),
-                                safety=None if filtered is None
-                                else filtered.series())  # fmt: skip
+            series = obs.series(
+                state,
+                ctl,
+                ref,
+                int(contacts.shape[0]),
+                with_lyapunov=due,
+                gap_all=due,
+                in_range=in_range,
+                obstacle_contacts=len(hits),
+                safety=None if filtered is None else filtered.series(),
+            )
             rec.log_tick(state.t, series)
             monitor.contacts(contacts, state.t, tick)
             if sc.world.n_obstacles:
@@ -269,8 +318,9 @@ def _run_sampled(
             if progress is not None:  # every tick: the caller decides what to show
                 progress(plant.t)
             tick += 1
-            resumed = None if fast is None else fast.run(tick, n_ticks, report, monitor, rec,
-                                                         progress)  # fmt: skip
+            resumed = (
+                None if fast is None else fast.run(tick, n_ticks, report, monitor, rec, progress)
+            )
             if resumed is not None:  # compiled ticks up to the next one Python must run
                 tick, where.t, report = resumed
                 where.ticks = tick - 1

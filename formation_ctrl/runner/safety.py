@@ -122,8 +122,9 @@ class TeamSafetyFilter:
                 out[i], value[i] = asked[i], np.nan
                 continue
             nb = o.neighbours
-            s = Situation.of(o.pose, o.vel, self.R_lo[i], nb.pose, nb.vel,
-                             self.R_lo[nb.index], o.obstacles)  # fmt: skip
+            s = Situation.of(
+                o.pose, o.vel, self.R_lo[i], nb.pose, nb.vel, self.R_lo[nb.index], o.obstacles
+            )
             if self.level == "velocity":
                 out[i], info = filter_velocity(s, asked[i], self.params)
             else:
@@ -154,5 +155,6 @@ def filtered_tick(
     ctl = team.tick(obs)
     filtered = safety.filter(obs, ctl.tau_requested)
     tau, _ = limit_torque(filtered.command, safety.torque_limit)  # against rounding only
-    return TeamTick(tau=tau, tau_requested=ctl.tau_requested, saturated=ctl.saturated,
-                    series=ctl.series), filtered  # fmt: skip
+    return TeamTick(
+        tau=tau, tau_requested=ctl.tau_requested, saturated=ctl.saturated, series=ctl.series
+    ), filtered

@@ -28,8 +28,7 @@ def observer(sc: ResolvedScenario, **kwargs: object) -> Observer:
     if sc.paper_law:
         law = TeamLaw(sc.gains, sc.dims, sc.n, sc.controller.params.get("backend"))
     columns = sc.controller.ref.load().series_columns
-    return Observer(sc.params, sc.offsets, sc.R_lo, law, columns=columns, world=sc.world,
-                    **kwargs)  # fmt: skip
+    return Observer(sc.params, sc.offsets, sc.R_lo, law, columns=columns, world=sc.world, **kwargs)
 
 
 def checked_plant(sc: ResolvedScenario, pose0: np.ndarray) -> Plant | None:

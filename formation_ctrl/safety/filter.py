@@ -126,9 +126,17 @@ def velocity_qp(s: Situation, vel_request: np.ndarray, params: BarrierParams) ->
     x_ref = np.asarray(vel_request, dtype=float)
     l = params.projection_distance
     point, distance = _obstacle_arrays(s)
-    G, h, value, certified = velocity_rows(s.pose, s.R_lo, s.heard_pose, s.heard_R_lo, point,
-                                           distance, params.margin, l,
-                                           params.barrier_gain)  # fmt: skip
+    G, h, value, certified = velocity_rows(
+        s.pose,
+        s.R_lo,
+        s.heard_pose,
+        s.heard_R_lo,
+        point,
+        distance,
+        params.margin,
+        l,
+        params.barrier_gain,
+    )
     c, si = np.cos(s.pose[2]), np.sin(s.pose[2])
     T = np.array([[c, -l * si], [si, l * c]])
     W = T.T @ T
@@ -159,10 +167,24 @@ def torque_qp(
     tau_ref = np.asarray(tau_request, dtype=float)
     point, distance = _obstacle_arrays(s)
     G, h, value, certified = torque_rows(
-        s.pose, s.vel, s.R_lo, s.heard_pose, s.heard_vel, s.heard_R_lo, point, distance,
-        params.margin, params.projection_distance, params.barrier_gain, model.r, model.b,
-        model.c, model.m11bar, model.m22bar, model.D_bar,
-    )  # fmt: skip
+        s.pose,
+        s.vel,
+        s.R_lo,
+        s.heard_pose,
+        s.heard_vel,
+        s.heard_R_lo,
+        point,
+        distance,
+        params.margin,
+        params.projection_distance,
+        params.barrier_gain,
+        model.r,
+        model.b,
+        model.c,
+        model.m11bar,
+        model.m22bar,
+        model.D_bar,
+    )
     lb, ub = torque_box(s.vel, model, torque_limit, params.wheel_force_limit)
     return FilterQP(
         P=2.0 * np.eye(2),

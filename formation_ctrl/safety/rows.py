@@ -28,7 +28,7 @@ from formation_ctrl.jit import jit
 
 
 @jit
-def _geometry(pose, R_lo, heard_pose, heard_R_lo, ob_point, ob_distance, margin, l):  # fmt: skip
+def _geometry(pose, R_lo, heard_pose, heard_R_lo, ob_point, ob_distance, margin, l):
     """e (k, 2) = p_i - p_j, h_pair (k,); n (m, 2), h_obs (m,); the smallest barrier
     value [m]."""
     k, m = heard_pose.shape[0], ob_point.shape[0]
@@ -60,14 +60,14 @@ def _geometry(pose, R_lo, heard_pose, heard_R_lo, ob_point, ob_distance, margin,
 
 
 @jit
-def velocity_rows(pose, R_lo, heard_pose, heard_R_lo, ob_point, ob_distance, margin, l,
-                  gamma):  # fmt: skip
+def velocity_rows(pose, R_lo, heard_pose, heard_R_lo, ob_point, ob_distance, margin, l, gamma):
     """Level 1's (G, h, min_barrier, certified) for robot i at ``pose`` (3,) with safety
     radius ``R_lo`` [m], hearing robots at ``heard_pose`` (k, 3) of radii ``heard_R_lo``
     (k,), sensing obstacles at ``ob_point`` (m, 2) with signed ``ob_distance`` (m,)
     (module docstring)."""
-    e, h_pair, n, h_obs, value = _geometry(pose, R_lo, heard_pose, heard_R_lo, ob_point,
-                                           ob_distance, margin, l)  # fmt: skip
+    e, h_pair, n, h_obs, value = _geometry(
+        pose, R_lo, heard_pose, heard_R_lo, ob_point, ob_distance, margin, l
+    )
     k, m = e.shape[0], n.shape[0]
     c, s = np.cos(pose[2]), np.sin(pose[2])
     T = np.array([[c, -l * s], [s, l * c]])
@@ -87,21 +87,43 @@ def velocity_rows(pose, R_lo, heard_pose, heard_R_lo, ob_point, ob_distance, mar
 
 
 @jit
-def torque_rows(pose, vel, R_lo, heard_pose, heard_vel, heard_R_lo, ob_point, ob_distance,
-                margin, l, gamma, r, b, c_m, m11, m22, D_bar):  # fmt: skip
+def torque_rows(
+    pose,
+    vel,
+    R_lo,
+    heard_pose,
+    heard_vel,
+    heard_R_lo,
+    ob_point,
+    ob_distance,
+    margin,
+    l,
+    gamma,
+    r,
+    b,
+    c_m,
+    m11,
+    m22,
+    D_bar,
+):
     """Level 2's (G, h, min_barrier, certified) for robot i at ``pose`` (3,) moving at
     ``vel`` (2,) [v, w], hearing robots at ``heard_pose`` (k, 3) moving at ``heard_vel``
     (k, 2), on the nominal eq. (5) with r, b [m], c_m = c, m11 = m11bar, m22 = m22bar and
     ``D_bar`` (2, 2) (:class:`~formation_ctrl.safety.params.NominalDynamics`)."""
-    e, h_pair, n, h_obs, value = _geometry(pose, R_lo, heard_pose, heard_R_lo, ob_point,
-                                           ob_distance, margin, l)  # fmt: skip
+    e, h_pair, n, h_obs, value = _geometry(
+        pose, R_lo, heard_pose, heard_R_lo, ob_point, ob_distance, margin, l
+    )
     k, m = e.shape[0], n.shape[0]
     c, s = np.cos(pose[2]), np.sin(pose[2])
     v, w = vel[0], vel[1]
     T = np.array([[c, -l * s], [s, l * c]])
     T_dot = w * np.array([[-s, -l * c], [c, -l * s]])
-    f = np.array([(b * c_m * w * w - D_bar[0, 0] * v - D_bar[0, 1] * w) / m11,
-                  (-(c_m / b) * w * v - D_bar[1, 0] * v - D_bar[1, 1] * w) / m22])  # fmt: skip
+    f = np.array(
+        [
+            (b * c_m * w * w - D_bar[0, 0] * v - D_bar[0, 1] * w) / m11,
+            (-(c_m / b) * w * v - D_bar[1, 0] * v - D_bar[1, 1] * w) / m22,
+        ]
+    )
     k1, k2 = 0.5 * r / m11, 0.5 * r / (b * m22)
     In = np.array([[k1, k1], [k2, -k2]])
     A = T @ In
@@ -117,8 +139,12 @@ def torque_rows(pose, vel, R_lo, heard_pose, heard_vel, heard_R_lo, ob_point, ob
         h_dot = 2.0 * (e[j, 0] * edx + e[j, 1] * edy)
         for col in range(2):
             G[j, col] = -(2.0 * e[j, 0] * A[0, col] + 2.0 * e[j, 1] * A[1, col])
-        h[j] = (2.0 * (e[j, 0] * a[0] + e[j, 1] * a[1]) + (edx * edx + edy * edy)
-                + gamma * h_dot + 0.5 * g2 * h_pair[j])  # fmt: skip
+        h[j] = (
+            2.0 * (e[j, 0] * a[0] + e[j, 1] * a[1])
+            + (edx * edx + edy * edy)
+            + gamma * h_dot
+            + 0.5 * g2 * h_pair[j]
+        )
         certified = certified and h_pair[j] >= 0.0 and h_dot + gamma * h_pair[j] >= 0.0
     for o in range(m):
         for col in range(2):

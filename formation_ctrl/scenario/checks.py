@@ -75,9 +75,11 @@ def check_initial_gaps(
         if np.any(margin <= 0.0):
             k = _worst(margin)
             raise ScenarioError(
-                source, loc, f"robots {i[k]} and {j[k]} start {dist[k]:.6g} m apart",
+                source,
+                loc,
+                f"robots {i[k]} and {j[k]} start {dist[k]:.6g} m apart",
                 text.format(bound[k]),
-            )  # fmt: skip
+            )
 
 
 def check_offsets(
@@ -92,15 +94,19 @@ def check_offsets(
     if np.any(dist - lo <= 0.0):
         k = _worst(dist - lo)
         raise ScenarioError(
-            source, loc, f"||l_{i[k]} - l_{j[k]}|| = {dist[k]:.6g} m",
+            source,
+            loc,
+            f"||l_{i[k]} - l_{j[k]}|| = {dist[k]:.6g} m",
             f"eq. (10) of [Do2008] needs more than R_lo_i + R_lo_j = {lo[k]:.6g} m",
-        )  # fmt: skip
+        )
     if np.any(dist - b < 0.0):
         k = _worst(dist - b)
         raise ScenarioError(
-            source, loc, f"||l_{i[k]} - l_{j[k]}|| = {dist[k]:.6g} m < b_ij = {b[k]:.6g} m",
+            source,
+            loc,
+            f"||l_{i[k]} - l_{j[k]}|| = {dist[k]:.6g} m < b_ij = {b[k]:.6g} m",
             "eq. (21)-(22) of [Do2008] need b_ij <= ||q_ijd|| = ||l_i - l_j||",
-        )  # fmt: skip
+        )
 
 
 def check_pair_constants(
@@ -159,16 +165,20 @@ def check_bump(bump: str, p: int | None, source: str) -> int | None:
     if bump == "smooth":
         if p is not None:
             raise ScenarioError(
-                source, ("gains", "p"), f"found {p} with bump 'smooth'",
+                source,
+                ("gains", "p"),
+                f"found {p} with bump 'smooth'",
                 "null: the smooth bump is C-infinity",
-            )  # fmt: skip
+            )
         return None
     order = 4 if p is None else p
     if order < 3:
         raise ScenarioError(
-            source, ("gains", "p"), f"found {order}",
+            source,
+            ("gains", "p"),
+            f"found {order}",
             "eq. (22) of [Do2008] needs p >= 3 (beta''' is used)",
-        )  # fmt: skip
+        )
     return order
 
 
@@ -177,9 +187,11 @@ def check_projection(lower: list[float], upper: list[float], source: str) -> Non
     for i, (lo, hi) in enumerate(zip(lower, upper, strict=True)):
         if not lo < hi:
             raise ScenarioError(
-                source, ("adaptation", "projection", "lower", i), f"{lo:g} >= upper {hi:g}",
+                source,
+                ("adaptation", "projection", "lower", i),
+                f"{lo:g} >= upper {hi:g}",
                 "lower < upper for every entry",
-            )  # fmt: skip
+            )
 
 
 def check_reference(u_od_min: float, u_od_max: float, horizon: float, source: str) -> None:

@@ -215,9 +215,17 @@ def _found_text(err: dict[str, Any], value: Any, exists: bool) -> str:
 
 
 _MISMATCH = {
-    "model_type", "model_attributes_type", "dict_type", "list_type", "tuple_type",
-    "float_type", "int_type", "string_type", "bool_type", "none_required",
-}  # fmt: skip
+    "model_type",
+    "model_attributes_type",
+    "dict_type",
+    "list_type",
+    "tuple_type",
+    "float_type",
+    "int_type",
+    "string_type",
+    "bool_type",
+    "none_required",
+}
 """Error types that say a value is of another type altogether: a union member not meant."""
 
 
@@ -291,9 +299,11 @@ def from_validation_error(
         if tag[0]["type"] == "union_tag_not_found":
             return ScenarioError(source, (*loc, key), "missing", "required")
         return ScenarioError(
-            source, (*loc, key), f"found {show(ctx.get('tag'))}",
+            source,
+            (*loc, key),
+            f"found {show(ctx.get('tag'))}",
             f"must be one of {ctx.get('expected_tags')}",
-        )  # fmt: skip
+        )
     allowed_parts: list[str] = []
     for e in errs:
         text = _allowed_text(e)

@@ -77,8 +77,9 @@ def read_model(path: Path) -> ModelInfo:
     source = f"'{path.name}'"
     model = compile_robot(read_robot_spec(path), source)
     params = params_from_model(model, source=source)
-    return ModelInfo(kind=kind, params=params, torque_limit=_torque_limit(model),
-                     hull=hull_discs(model))
+    return ModelInfo(
+        kind=kind, params=params, torque_limit=_torque_limit(model), hull=hull_discs(model)
+    )
 
 
 def _torque_limit(model) -> float | None:

@@ -189,9 +189,11 @@ def _timing(
     ticks = horizon / dt
     if round(ticks) < 1 or abs(ticks - round(ticks)) > 1e-9 * max(1.0, ticks):
         raise ScenarioError(
-            source, ("horizon",), f"{horizon:g} s is {ticks:.6g} control periods of {dt:g} s",
+            source,
+            ("horizon",),
+            f"{horizon:g} s is {ticks:.6g} control periods of {dt:g} s",
             "a whole number (at least 1) of control periods: the run ends at the horizon",
-        )  # fmt: skip
+        )
     return settings, dt
 
 
@@ -223,8 +225,12 @@ def _override(seed: int | None, plant: str | None, horizon: float | None, source
     ):
         raise ScenarioError(source, ("seed",), f"override {seed!r}", "an integer in [0, 2^63)")
     if plant is not None and plant not in PLANT_KINDS:
-        raise ScenarioError(source, ("plant", "kind"), f"override {plant!r}",
-                            " or ".join(f"'{k}'" for k in PLANT_KINDS))
+        raise ScenarioError(
+            source,
+            ("plant", "kind"),
+            f"override {plant!r}",
+            " or ".join(f"'{k}'" for k in PLANT_KINDS),
+        )
     if horizon is not None and not (
         isinstance(horizon, int | float)
         and not isinstance(horizon, bool)
@@ -255,8 +261,12 @@ def _resolve(
     ref = _controller_ref(spec, sc.base_dir, src)
     paper = ref.kind == PAPER_KIND
     if paper and g is None:
-        raise ScenarioError(src, ("gains",), "missing", "required for controller.kind do2008 "
-                            "(k0, k, L, Gamma; eq. 22, 25, 38, 46)")  # fmt: skip
+        raise ScenarioError(
+            src,
+            ("gains",),
+            "missing",
+            "required for controller.kind do2008 (k0, k, L, Gamma; eq. 22, 25, 38, 46)",
+        )
     if paper:
         _check_do2008_params(spec.controller.params, g.bump, src)
     if g is not None and n > expand.DENSE_PAIR_LIMIT and (np.ptp(R_lo) > 0 or np.ptp(R_hi) > 0):
@@ -292,9 +302,13 @@ def _resolve(
         Gamma = expand.spd_matrix(g.Gamma, 8, src, ("gains", "Gamma"))
     settings, control_dt = _timing(spec, plant_kind, horizon, src)
     if spec.safety_filter is not None and control_dt is None:
-        raise ScenarioError(src, ("safety_filter",), "found with continuous-time control",
-                            "a sampled run (control_dt set, or plant.ideal.mode: sampled): "
-                            "the filter solves one QP per robot per control tick")  # fmt: skip
+        raise ScenarioError(
+            src,
+            ("safety_filter",),
+            "found with continuous-time control",
+            "a sampled run (control_dt set, or plant.ideal.mode: sampled): "
+            "the filter solves one QP per robot per control tick",
+        )
     safety_filter = _filter_level(spec.safety_filter, ref, src)
     if spec.adaptation.projection is not None:
         pr = spec.adaptation.projection
@@ -325,29 +339,67 @@ def _resolve(
     except ConfigError as err:
         raise ScenarioError(src, ("gains",), "gains the controller refuses", str(err)) from None
     robots = tuple(
-        RobotInfo(index=i, name=names[i], offset=offsets[i].copy(), r=float(params[i].r),
-                  b=float(params[i].b), R_lo=float(R_lo[i]), R_hi=float(R_hi[i]),
-                  torque_limit=torque_limit, control_dt=control_dt)
+        RobotInfo(
+            index=i,
+            name=names[i],
+            offset=offsets[i].copy(),
+            r=float(params[i].r),
+            b=float(params[i].b),
+            R_lo=float(R_lo[i]),
+            R_hi=float(R_hi[i]),
+            torque_limit=torque_limit,
+            control_dt=control_dt,
+        )
         for i in range(n)
-    )  # fmt: skip
+    )
     if paper:
-        controller_params = {"gains": gains, "theta_hat0": theta_hat0,
-                             "adaptation": adaptation_options(spec.adaptation),
-                             **spec.controller.params}  # fmt: skip
+        controller_params = {
+            "gains": gains,
+            "theta_hat0": theta_hat0,
+            "adaptation": adaptation_options(spec.adaptation),
+            **spec.controller.params,
+        }
     else:
         controller_params = dict(spec.controller.params)
     setup = ControllerSetup(ref, controller_params, robots, names)
     _check_builds(setup, src)
     return ResolvedScenario(
-        name=spec.name, source=src, text=sc.text, n=n, names=names, model_paths=model_paths,
-        params=params, pose0=np.column_stack([q0, phi0]), omega0=omega0, offsets=offsets,
-        R_lo=R_lo, R_hi=R_hi, a_ij=a_ij, b_ij=b_ij, theta_true=theta_true, theta_hat0=theta_hat0,
-        headings_mode=spec.team.headings.mode, reference=curve, u_od_bounds=(u_min, u_max),
-        gains=gains, dims=dims, plant=plant_kind, plant_settings=settings, control_dt=control_dt,
-        torque_limit=torque_limit, horizon=horizon, seed=seed, adaptation=spec.adaptation,
-        sensing=spec.sensing, faults=spec.faults, record=spec.record, controller=setup,
-        world=world, safety_filter=safety_filter, hull=infos[model_paths[0]].hull,
-    )  # fmt: skip
+        name=spec.name,
+        source=src,
+        text=sc.text,
+        n=n,
+        names=names,
+        model_paths=model_paths,
+        params=params,
+        pose0=np.column_stack([q0, phi0]),
+        omega0=omega0,
+        offsets=offsets,
+        R_lo=R_lo,
+        R_hi=R_hi,
+        a_ij=a_ij,
+        b_ij=b_ij,
+        theta_true=theta_true,
+        theta_hat0=theta_hat0,
+        headings_mode=spec.team.headings.mode,
+        reference=curve,
+        u_od_bounds=(u_min, u_max),
+        gains=gains,
+        dims=dims,
+        plant=plant_kind,
+        plant_settings=settings,
+        control_dt=control_dt,
+        torque_limit=torque_limit,
+        horizon=horizon,
+        seed=seed,
+        adaptation=spec.adaptation,
+        sensing=spec.sensing,
+        faults=spec.faults,
+        record=spec.record,
+        controller=setup,
+        world=world,
+        safety_filter=safety_filter,
+        hull=infos[model_paths[0]].hull,
+    )
 
 
 def adaptation_options(a: Adaptation) -> AdaptationOptions:
@@ -370,11 +422,14 @@ def _filter_level(spec: SafetyFilter | None, ref: ControllerRef, src: str) -> Sa
         return None
     has_face = issubclass(ref.load(), VelocityCommand)
     if spec.level == "velocity" and not has_face:
-        raise ScenarioError(src, ("safety_filter", "level"),
-                            f"found 'velocity' with controller {ref.label}, which has no "
-                            "velocity command (no VelocityCommand face)",
-                            "torque or auto for it; velocity for a controller with that face, "
-                            "e.g. kind: consensus (docs/safety.md)")  # fmt: skip
+        raise ScenarioError(
+            src,
+            ("safety_filter", "level"),
+            f"found 'velocity' with controller {ref.label}, which has no "
+            "velocity command (no VelocityCommand face)",
+            "torque or auto for it; velocity for a controller with that face, "
+            "e.g. kind: consensus (docs/safety.md)",
+        )
     if spec.level != "auto":
         return spec
     return spec.model_copy(update={"level": "velocity" if has_face else "torque"})
@@ -389,9 +444,14 @@ def _controller_ref(spec: ScenarioSpec, base_dir: Path, src: str) -> ControllerR
         ref.load()
     except ConfigError as err:
         loc = ("controller", "entry") if (c.kind == PYTHON or c.entry) else ("controller", "kind")
-        raise ScenarioError(src, loc, str(err), "a Controller subclass: kind python with entry "
-                            "'file.py:Class' (relative to the scenario) or 'module:Class', or "
-                            "a kind `formation-ctrl controllers` lists") from None  # fmt: skip
+        raise ScenarioError(
+            src,
+            loc,
+            str(err),
+            "a Controller subclass: kind python with entry "
+            "'file.py:Class' (relative to the scenario) or 'module:Class', or "
+            "a kind `formation-ctrl controllers` lists",
+        ) from None
     return ref
 
 
@@ -399,16 +459,26 @@ def _check_do2008_params(params: dict, bump: str, src: str) -> None:
     """The scenario's ``controller.params`` for do2008: ``backend`` only."""
     for key, value in params.items():
         if key not in _DO2008_PARAMS:
-            raise ScenarioError(src, ("controller", "params", key), "unknown for do2008",
-                                "backend (its gains are the gains section)")  # fmt: skip
+            raise ScenarioError(
+                src,
+                ("controller", "params", key),
+                "unknown for do2008",
+                "backend (its gains are the gains section)",
+            )
         if value not in _DO2008_PARAMS[key]:
-            raise ScenarioError(src, ("controller", "params", key), f"found {value!r}",
-                                " or ".join(_DO2008_PARAMS[key]))  # fmt: skip
+            raise ScenarioError(
+                src,
+                ("controller", "params", key),
+                f"found {value!r}",
+                " or ".join(_DO2008_PARAMS[key]),
+            )
     if params.get("backend") == "compiled" and bump == "smooth":
         raise ScenarioError(
-            src, ("controller", "params", "backend"), "found compiled with gains.bump 'smooth'",
+            src,
+            ("controller", "params", "backend"),
+            "found compiled with gains.bump 'smooth'",
             "numpy, or no backend: the compiled backend implements the polynomial bump only",
-        )  # fmt: skip
+        )
 
 
 def _check_builds(setup: ControllerSetup, src: str) -> None:
@@ -419,8 +489,12 @@ def _check_builds(setup: ControllerSetup, src: str) -> None:
         cls(setup.robots[0], setup.params)
     except Exception as exc:
         first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise ScenarioError(src, ("controller", "params"), f"{cls.__name__} refused them: "
-                            f"{first}", "params the controller accepts") from None  # fmt: skip
+        raise ScenarioError(
+            src,
+            ("controller", "params"),
+            f"{cls.__name__} refused them: {first}",
+            "params the controller accepts",
+        ) from None
 
 
 def _compact(pairs: np.ndarray) -> float | np.ndarray:

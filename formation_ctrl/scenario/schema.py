@@ -28,6 +28,7 @@ MAX_HORIZON = 1e6  # s
 MAX_LENGTH = 1e6  # m; any coordinate, radius or offset
 MAX_GAIN = 1e12
 
+
 def _printable(text: str) -> str:
     """A name is shown in terminals, the viewer and plots: no control characters."""
     if not text.isprintable():
@@ -303,9 +304,7 @@ class WallObstacle(Node):
     thickness: Length
 
 
-Obstacle = Annotated[
-    BoxObstacle | CylinderObstacle | WallObstacle, Field(discriminator="shape")
-]
+Obstacle = Annotated[BoxObstacle | CylinderObstacle | WallObstacle, Field(discriminator="shape")]
 
 
 class Arena(Node):

@@ -22,11 +22,14 @@ MAX_FILE_BYTES = 10_000_000
 _IMPLICIT = (
     ("tag:yaml.org,2002:bool", r"^(?:true|True|TRUE|false|False|FALSE)$", "tTfF"),
     ("tag:yaml.org,2002:int", r"^(?:[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+)$", "-+0123456789"),
-    ("tag:yaml.org,2002:float",
-     r"^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?"
-     r"|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$", "-+0123456789."),
+    (
+        "tag:yaml.org,2002:float",
+        r"^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?"
+        r"|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$",
+        "-+0123456789.",
+    ),
     ("tag:yaml.org,2002:null", r"^(?:~|null|Null|NULL|)$", ["~", "n", "N", ""]),
-)  # fmt: skip
+)
 
 
 class _Loader(yaml.SafeLoader):
@@ -140,9 +143,11 @@ def _check_keys(node: Any, loc: tuple[str | int, ...], source: str) -> None:
             continue
         if id(node) in on_path:
             raise ScenarioError(
-                source, loc, "a recursive alias (a value that contains itself)",
+                source,
+                loc,
+                "a recursive alias (a value that contains itself)",
                 "plain values, or aliases of values that do not contain themselves",
-            )  # fmt: skip
+            )
         on_path.add(id(node))
         stack.append((node, loc, True))
         if isinstance(node, dict):
@@ -162,8 +167,12 @@ def parse_value(text: str, source: str) -> Any:
         return yaml.load(text, Loader=_Loader)
     except (yaml.YAMLError, RecursionError, ValueError, TypeError) as err:
         problem = getattr(err, "problem", None) or str(err) or type(err).__name__
-        raise ScenarioError(source, (), f"{text!r} is not a YAML value ({problem})",
-                            "a plain YAML value (number, string, list, mapping)") from None
+        raise ScenarioError(
+            source,
+            (),
+            f"{text!r} is not a YAML value ({problem})",
+            "a plain YAML value (number, string, list, mapping)",
+        ) from None
 
 
 def read_text(path: Path) -> str:
@@ -185,14 +194,16 @@ def read_text(path: Path) -> str:
         os.close(fd)
         if stat.S_ISDIR(mode):
             raise ScenarioError(source, (), "a directory", "a path to a scenario YAML")
-        raise ScenarioError(source, (), "a pipe, socket or device, not a regular file",
-                            "a scenario YAML file")  # fmt: skip
+        raise ScenarioError(
+            source, (), "a pipe, socket or device, not a regular file", "a scenario YAML file"
+        )
     with os.fdopen(fd, "rb") as handle:
         try:
             data = handle.read(MAX_FILE_BYTES + 1)
         except OSError as err:
-            raise ScenarioError(source, (), f"unreadable ({err.strerror})",
-                                "a readable file") from None  # fmt: skip
+            raise ScenarioError(
+                source, (), f"unreadable ({err.strerror})", "a readable file"
+            ) from None
     if len(data) > MAX_FILE_BYTES:
         raise ScenarioError(source, (), "a file over 10 MB", "a scenario file under 10 MB")
     try:

@@ -91,9 +91,16 @@ def _model_with(folder: Path, name: str, old: str, new: str) -> Path:
         (lambda d: DATA / "not_xml.urdf", ""),
         (lambda d: d / "nowhere.xml", "no model file"),
     ],
-    ids=["chassis-mass-0", "chassis-mass-neg", "wheel-mass-0", "urdf-mass-0", "urdf-mass-neg",
-         "urdf-not-xml", "missing"],
-)  # fmt: skip
+    ids=[
+        "chassis-mass-0",
+        "chassis-mass-neg",
+        "wheel-mass-0",
+        "urdf-mass-0",
+        "urdf-mass-neg",
+        "urdf-not-xml",
+        "missing",
+    ],
+)
 def test_a_model_with_zero_or_negative_mass_is_refused(model, found, tmp_path, capsys) -> None:
     """Well-formed model files whose masses are zero or negative (MJCF and URDF), and a
     model that is not there: refused at ``team.model`` before any run."""
@@ -121,11 +128,18 @@ def test_bad_scenarios_through_a_real_process(case: str, tmp_path: Path) -> None
     """The installed command as a user runs it: exit 2, one line, no traceback, no file;
     the 10^7-robot and 10^9-s scenarios are refused with their limit (not out of memory)."""
     path = _scenario_file(tmp_path, SUBPROCESS_CASES[case])
-    proc = subprocess.run([*EXE, "run", str(path), "-o", str(tmp_path / "o.rrd")],
-                          capture_output=True, text=True, timeout=120)  # fmt: skip
+    proc = subprocess.run(
+        [*EXE, "run", str(path), "-o", str(tmp_path / "o.rrd")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     line = _assert_refused(proc.returncode, proc.stderr, tmp_path, str(path))
-    expected = {"misspelt key": "record.rat: ", "10^7 robots": "team.count: found 10000000",
-                "10^9 s horizon": "horizon: found 1000000000.0"}  # fmt: skip
+    expected = {
+        "misspelt key": "record.rat: ",
+        "10^7 robots": "team.count: found 10000000",
+        "10^9 s horizon": "horizon: found 1000000000.0",
+    }
     assert expected.get(case, "") in line, line
     if case == "misspelt key":
         assert "rate" in line.split("; ", 1)[1], line
@@ -146,8 +160,9 @@ def test_check_validates_without_running(tmp_path: Path, capsys) -> None:
     """``run --check``: exit 0 and nothing written for a valid scenario, exit 2 for a bad
     one; an existing output does not matter to a check."""
     out = tmp_path / "smoke.rrd"
-    code, text, err = _cli(["run", str(SCENARIOS / "smoke.yaml"), "--check", "-o", str(out)],
-                           capsys)  # fmt: skip
+    code, text, err = _cli(
+        ["run", str(SCENARIOS / "smoke.yaml"), "--check", "-o", str(out)], capsys
+    )
     assert code == 0 and err == "" and "valid (3 robots, mujoco plant, horizon 3 s)" in text
     assert not out.exists()
     bad = _scenario_file(tmp_path, _smoke_with(lambda d: d["gains"].update(k0=5.0)))
@@ -200,8 +215,11 @@ def test_mutated_scenarios_never_give_a_traceback(text: str, draw: int) -> None:
         folder = Path(tmp)
         argv = _argv(text, folder, check=draw != 0)
         err = io.StringIO()
-        with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()), \
-                contextlib.chdir(folder):  # MuJoCo writes MUJOCO_LOG.TXT here on a warning
+        with (
+            contextlib.redirect_stderr(err),
+            contextlib.redirect_stdout(io.StringIO()),
+            contextlib.chdir(folder),
+        ):  # MuJoCo writes MUJOCO_LOG.TXT here on a warning
             code = main(argv)
         message = err.getvalue()
         assert "Traceback" not in message
@@ -255,8 +273,9 @@ BAD_RECORDINGS = {
     "text": (lambda d, g: (d / "t.rrd").write_text("hello\n") or d / "t.rrd", ""),
     "directory": (lambda d, g: d, "no such recording"),
     "truncated": (
-        lambda d, g: (d / "cut.rrd").write_bytes(g.read_bytes()[: g.stat().st_size // 2])
-        or d / "cut.rrd",
+        lambda d, g: (
+            (d / "cut.rrd").write_bytes(g.read_bytes()[: g.stat().st_size // 2]) or d / "cut.rrd"
+        ),
         "",
     ),
     "tail cut": (
@@ -264,8 +283,7 @@ BAD_RECORDINGS = {
         "",
     ),
     "garbled": (
-        lambda d, g: (d / "g.rrd").write_bytes(g.read_bytes()[:200] + b"\x00" * 999)
-        or d / "g.rrd",
+        lambda d, g: (d / "g.rrd").write_bytes(g.read_bytes()[:200] + b"\x00" * 999) or d / "g.rrd",
         "",
     ),
     "foreign": (lambda d, g: _foreign_rrd(d / "f.rrd"), "not a formation_ctrl recording"),
@@ -292,7 +310,6 @@ def test_bad_recording_gives_one_line_and_exit_2(case, command, good_rrd, tmp_pa
 def test_truncated_recording_through_a_real_process(good_rrd: Path, tmp_path: Path) -> None:
     cut = tmp_path / "cut.rrd"
     cut.write_bytes(good_rrd.read_bytes()[: good_rrd.stat().st_size // 3])
-    proc = subprocess.run([*EXE, "inspect", str(cut)], capture_output=True, text=True,
-                          timeout=120)  # fmt: skip
+    proc = subprocess.run([*EXE, "inspect", str(cut)], capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1 and str(cut) in proc.stderr

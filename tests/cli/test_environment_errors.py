@@ -21,15 +21,24 @@ from formation_ctrl.recording.reader import RecordingError, read_recording
 def good_rrd(tmp_path_factory) -> Path:
     folder = tmp_path_factory.mktemp("env")
     out = folder / "good.rrd"
-    proc = subprocess.run([*EXE, "run", str(short_scenario(folder)), "-o", str(out)],
-                          capture_output=True, text=True, timeout=300)  # fmt: skip
+    proc = subprocess.run(
+        [*EXE, "run", str(short_scenario(folder)), "-o", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert proc.returncode == 0, proc.stderr
     return out
 
 
 def _shell(command: str, **env: str) -> subprocess.CompletedProcess:
-    return subprocess.run(["bash", "-c", command], capture_output=True, text=True, timeout=300,
-                          env={**os.environ, **env})  # fmt: skip
+    return subprocess.run(
+        ["bash", "-c", command],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env={**os.environ, **env},
+    )
 
 
 def test_a_closed_stdout_keeps_the_exit_code(good_rrd: Path) -> None:
@@ -42,8 +51,11 @@ def test_a_closed_stdout_keeps_the_exit_code(good_rrd: Path) -> None:
 @pytest.mark.parametrize("command", ["inspect", "run"])
 def test_a_full_stdout_is_one_line(command: str, good_rrd: Path, tmp_path: Path) -> None:
     exe = " ".join(EXE)
-    argv = (f"inspect {good_rrd}" if command == "inspect"
-            else f"run {short_scenario(tmp_path)} -o {tmp_path / 'x.rrd'}")  # fmt: skip
+    argv = (
+        f"inspect {good_rrd}"
+        if command == "inspect"
+        else f"run {short_scenario(tmp_path)} -o {tmp_path / 'x.rrd'}"
+    )
     proc = _shell(f"{exe} {argv} > /dev/full")
     line = one_line_error(proc.returncode, proc.stderr)
     assert "stdout" in line and "No space left" in line
@@ -52,9 +64,13 @@ def test_a_full_stdout_is_one_line(command: str, good_rrd: Path, tmp_path: Path)
 def test_a_terminal_that_cannot_show_a_name_gets_it_escaped(tmp_path: Path) -> None:
     names = '  count: 3\n  names: ["é", "b", "c"]\n'
     scenario = short_scenario(tmp_path, **{"  count: 3\n": names})
-    proc = subprocess.run([*EXE, "run", str(scenario), "-o", str(tmp_path / "x.rrd")],
-                          capture_output=True, text=True, timeout=300,
-                          env={**os.environ, "PYTHONIOENCODING": "ascii"})  # fmt: skip
+    proc = subprocess.run(
+        [*EXE, "run", str(scenario), "-o", str(tmp_path / "x.rrd")],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env={**os.environ, "PYTHONIOENCODING": "ascii"},
+    )
     assert proc.returncode == 0 and "Traceback" not in proc.stderr, proc.stderr
     assert "\\xe9" in proc.stdout
 
@@ -70,23 +86,27 @@ BAD_OUTPUTS = {
 @pytest.mark.parametrize("case", list(BAD_OUTPUTS))
 def test_bad_run_outputs_are_refused_before_the_run(case: str, tmp_path: Path, capsys) -> None:
     make, needle = BAD_OUTPUTS[case]
-    code, _, err = run_cli(["run", short_scenario(tmp_path, horizon=600.0), "-o", make(tmp_path)],
-                           capsys)  # fmt: skip
+    code, _, err = run_cli(
+        ["run", short_scenario(tmp_path, horizon=600.0), "-o", make(tmp_path)], capsys
+    )
     assert needle in one_line_error(code, err)
 
 
 def test_a_read_only_folder_is_refused_before_the_run(small_tmpfs, tmp_path, capsys) -> None:
     with small_tmpfs("ro,size=64k") as folder:
-        code, _, err = run_cli(["run", short_scenario(tmp_path, horizon=600.0), "-o",
-                                folder / "x.rrd"], capsys)  # fmt: skip
+        code, _, err = run_cli(
+            ["run", short_scenario(tmp_path, horizon=600.0), "-o", folder / "x.rrd"], capsys
+        )
         assert "cannot write" in one_line_error(code, err)
 
 
 def test_a_non_utf8_output_path_is_written(tmp_path: Path) -> None:
     out = os.fsencode(tmp_path) + b"/\xff.rrd"
-    proc = subprocess.run([*[os.fsencode(a) for a in EXE], b"run",
-                           os.fsencode(short_scenario(tmp_path)), b"-o", out],
-                          capture_output=True, timeout=300)  # fmt: skip
+    proc = subprocess.run(
+        [*[os.fsencode(a) for a in EXE], b"run", os.fsencode(short_scenario(tmp_path)), b"-o", out],
+        capture_output=True,
+        timeout=300,
+    )
     assert proc.returncode == 0 and b"Traceback" not in proc.stderr, proc.stderr
     assert read_recording(os.fsdecode(out)).status == "completed"
 
@@ -138,8 +158,9 @@ def _start_long_run(tmp_path: Path, out: Path, until) -> subprocess.Popen:
     return proc
 
 
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP],
-                         ids=lambda s: signal.Signals(s).name)  # fmt: skip
+@pytest.mark.parametrize(
+    "sig", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP], ids=lambda s: signal.Signals(s).name
+)
 @pytest.mark.parametrize("moment", list(MOMENTS))
 def test_a_signal_at_any_moment_is_exit_130(sig: int, moment: str, tmp_path: Path) -> None:
     """Whenever it lands once ``main`` runs — during the imports (which trimesh, through

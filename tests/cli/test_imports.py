@@ -23,8 +23,9 @@ print(json.dumps({"code": code, "modules": sorted(sys.modules)}))
 
 
 def _imported(*argv: str) -> tuple[int, set[str]]:
-    done = subprocess.run([sys.executable, "-c", _IMPORTED, *argv], capture_output=True,
-                          text=True, check=True)  # fmt: skip
+    done = subprocess.run(
+        [sys.executable, "-c", _IMPORTED, *argv], capture_output=True, text=True, check=True
+    )
     found = json.loads(done.stdout.strip().splitlines()[-1])
     return found["code"], set(found["modules"])
 
@@ -36,9 +37,19 @@ def _heavy(modules: set[str], names: tuple[str, ...]) -> set[str]:
 def test_argument_parsing_imports_no_heavy_library_or_package():
     code, modules = _imported("--help")
     assert code == 0
-    heavy = ("numba", "scipy", "rerun", "mujoco", "trimesh", "yourdfpy", "matplotlib",
-             "formation_ctrl.controllers.registry", "formation_ctrl.world",
-             "formation_ctrl.safety", "formation_ctrl.runner")  # fmt: skip
+    heavy = (
+        "numba",
+        "scipy",
+        "rerun",
+        "mujoco",
+        "trimesh",
+        "yourdfpy",
+        "matplotlib",
+        "formation_ctrl.controllers.registry",
+        "formation_ctrl.world",
+        "formation_ctrl.safety",
+        "formation_ctrl.runner",
+    )
     assert _heavy(modules, heavy) == set()
 
 
@@ -52,13 +63,21 @@ def test_inspect_reads_a_recording_without_rerun_numba_scipy_or_mujoco(smoke_rec
 def test_the_scenario_schema_imports_no_law_numba_or_simulator():
     """The schema's plant kinds come from the plant registry, which names its classes
     without importing them: validating a file needs neither the law nor a plant."""
-    code = ("import json, sys; import formation_ctrl.scenario.schema; "
-            "print(json.dumps(sorted(sys.modules)))")  # fmt: skip
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          check=True)  # fmt: skip
+    code = (
+        "import json, sys; import formation_ctrl.scenario.schema; "
+        "print(json.dumps(sorted(sys.modules)))"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     modules = set(json.loads(done.stdout.strip().splitlines()[-1]))
     assert "formation_ctrl.plants.registry" in modules
-    heavy = ("numba", "scipy", "mujoco", "rerun", "formation_ctrl.control",
-             "formation_ctrl.controllers", "formation_ctrl.plants.ideal",
-             "formation_ctrl.plants.mujoco")  # fmt: skip
+    heavy = (
+        "numba",
+        "scipy",
+        "mujoco",
+        "rerun",
+        "formation_ctrl.control",
+        "formation_ctrl.controllers",
+        "formation_ctrl.plants.ideal",
+        "formation_ctrl.plants.mujoco",
+    )
     assert _heavy(modules, heavy) == set()

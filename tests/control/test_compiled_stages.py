@@ -216,10 +216,14 @@ def test_scalar_beta_equals_potential_on_a_grid_with_the_edges(p):
     exactly (0 at and beyond B, the signed infinities at and below A)."""
     bump = PolynomialBump(p)
     A, B = 0.7, 2.3
-    s = np.concatenate([
-        np.linspace(-1.0, 3.0, 801), [A, B, np.nextafter(A, B), np.nextafter(B, A)],
-        A + np.geomspace(1e-12, 1e-3, 40), B - np.geomspace(1e-12, 1e-3, 40),
-    ])  # fmt: skip
+    s = np.concatenate(
+        [
+            np.linspace(-1.0, 3.0, 801),
+            [A, B, np.nextafter(A, B), np.nextafter(B, A)],
+            A + np.geomspace(1e-12, 1e-3, 40),
+            B - np.geomspace(1e-12, 1e-3, 40),
+        ]
+    )
     _, b1, b2, b3 = beta_derivs(s, A, B, bump)
     got = np.array([beta_derivs_poly(x, A, B, p, bump.K, bump.binom) for x in s])
     for k, want in enumerate((b1, b2, b3)):
@@ -250,8 +254,15 @@ def _exchange_one(snap) -> tuple[PaddedNeighbours, np.ndarray]:
     n, g = snap.pose.shape[0], snap.gains
     idx, mask = close_pairs(snap.pose[:, :2], g.b_ij).rows()
     a, b = g.pair_ab(np.arange(n)[:, None], idx)
-    nb = PaddedNeighbours(mask=mask, q=snap.pose[idx, :2], phi=snap.pose[idx, 2],
-                    v=snap.vel[idx, 0], w=snap.vel[idx, 1], a=a, b=b)  # fmt: skip
+    nb = PaddedNeighbours(
+        mask=mask,
+        q=snap.pose[idx, :2],
+        phi=snap.pose[idx, 2],
+        v=snap.vel[idx, 0],
+        w=snap.vel[idx, 1],
+        a=a,
+        b=b,
+    )
     return nb, idx
 
 
@@ -291,14 +302,18 @@ def test_compiled_entries_called_from_compiled_code_on_the_records(seed):
     r, half_axle = snap.dims.team(n)
     ws = workspace.Workspace(*mask.shape)
     s1 = ws.stage_one(snap.pose, snap.vel, snap.offsets, nb, snap.ref, g.k0, g.psi_fn, g.bump_fn)
-    heard = StageOneHeard(alpha_v=np.where(mask, s1.alpha_v[idx], 0.0),
-                          alpha_v_dot=np.where(mask, s1.alpha_v_dot[idx], 0.0),
-                          c=np.where(mask[..., None], s1.c[idx], 0.0))  # fmt: skip
+    heard = StageOneHeard(
+        alpha_v=np.where(mask, s1.alpha_v[idx], 0.0),
+        alpha_v_dot=np.where(mask, s1.alpha_v_dot[idx], 0.0),
+        c=np.where(mask[..., None], s1.c[idx], 0.0),
+    )
     gains = (
         np.array(np.broadcast_to(g.robot_k(np.arange(n)), (n,)), dtype=float),
         np.array([g.robot_L(i) for i in range(n)]),
-        np.array([g.robot_Gamma(i) for i in range(n)]), r, half_axle,
-    )  # fmt: skip
+        np.array([g.robot_Gamma(i) for i in range(n)]),
+        r,
+        half_axle,
+    )
     s2 = ws.stage_two(s1, snap.vel, nb, heard, snap.theta_hat, snap.ref, g.k0, *gains)
     one, two = workspace.empty_stage_one(*mask.shape), workspace.empty_stage_two(n, 8)
     _both_stages(ws.one_constants, ws.two_constants, ws.tick, ws.heard, ws.theta_hat, one, two)
@@ -312,8 +327,7 @@ def test_compiled_entries_called_from_compiled_code_on_the_records(seed):
                 np.testing.assert_array_equal(yp, xp, err_msg=part)
         else:
             np.testing.assert_array_equal(y, x, err_msg=name)
-    want_one = stage_one(snap.pose, snap.vel, snap.offsets, nb, snap.ref, g.k0, g.psi_fn,
-                         g.bump_fn)  # fmt: skip
+    want_one = stage_one(snap.pose, snap.vel, snap.offsets, nb, snap.ref, g.k0, g.psi_fn, g.bump_fn)
     want_two = stage_two(want_one, snap.vel, nb, heard, snap.theta_hat, snap.ref, g.k0, *gains)
     for name, x, y in zip(StageTwo._fields, want_two, two, strict=True):
         np.testing.assert_allclose(y, x, rtol=RTOL, atol=RTOL * np.abs(x).max(), err_msg=name)
@@ -333,10 +347,24 @@ def test_backend_choice_is_visible_and_the_smooth_bump_stays_on_numpy():
     with pytest.raises(ConfigError, match="valid backends: compiled, numpy"):
         TeamLaw(snap.gains, snap.dims, 3, backend="numba")
     with pytest.raises(ConfigError, match="polynomial"):
-        workspace.stage_one(snap.pose, snap.vel, snap.offsets, PaddedNeighbours(
-            mask=np.zeros((3, 0), bool), q=np.zeros((3, 0, 2)), phi=np.zeros((3, 0)),
-            v=np.zeros((3, 0)), w=np.zeros((3, 0)), a=np.zeros((3, 0)), b=np.zeros((3, 0)),
-        ), snap.ref, 0.1, smooth.psi_fn, smooth.bump_fn)  # fmt: skip
+        workspace.stage_one(
+            snap.pose,
+            snap.vel,
+            snap.offsets,
+            PaddedNeighbours(
+                mask=np.zeros((3, 0), bool),
+                q=np.zeros((3, 0, 2)),
+                phi=np.zeros((3, 0)),
+                v=np.zeros((3, 0)),
+                w=np.zeros((3, 0)),
+                a=np.zeros((3, 0)),
+                b=np.zeros((3, 0)),
+            ),
+            snap.ref,
+            0.1,
+            smooth.psi_fn,
+            smooth.bump_fn,
+        )
 
 
 PAPER = ROOT / "scenarios" / "paper_fig4.yaml"
@@ -365,8 +393,9 @@ def test_scenario_backend_param():
     with pytest.raises(
         ScenarioError, match=r"k\.yaml: controller\.params\.backend: found compiled .*smooth"
     ):
-        _resolved(lambda d: (_with_backend("compiled")(d), d["gains"].update(bump="smooth",
-                                                                             p=None)))  # fmt: skip
+        _resolved(
+            lambda d: (_with_backend("compiled")(d), d["gains"].update(bump="smooth", p=None))
+        )
     with pytest.raises(ScenarioError, match=r"controller\.params\.backend: found 'fortran'"):
         _resolved(_with_backend("fortran"))
     with pytest.raises(ScenarioError, match="kernel: unknown key 'kernel'"):  # the old key

@@ -144,10 +144,13 @@ def test_phi_II_on_close_pairs_is_the_all_pairs_form(team) -> None:
     assert value == pytest.approx(expected, rel=1e-12, abs=0.0)
     assert phi_II(pose, vel, theta_hat, offsets, ref, out, gains, Theta, M_bar) == value
     Gamma_inv = Gamma_inverse(gains, n)  # computed once by a caller: the same value, bit for bit
-    np.testing.assert_allclose(Gamma_inv @ np.asarray(gains.Gamma), np.broadcast_to(
-        np.eye(8), (n, 8, 8)), atol=1e-12)  # fmt: skip
-    assert phi_II(pose, vel, theta_hat, offsets, ref, out, gains, Theta, M_bar, pairs,
-                  Gamma_inv) == value  # fmt: skip
+    np.testing.assert_allclose(
+        Gamma_inv @ np.asarray(gains.Gamma), np.broadcast_to(np.eye(8), (n, 8, 8)), atol=1e-12
+    )
+    assert (
+        phi_II(pose, vel, theta_hat, offsets, ref, out, gains, Theta, M_bar, pairs, Gamma_inv)
+        == value
+    )
 
 
 @pytest.mark.parametrize("n", [10, 120])
@@ -163,9 +166,11 @@ def test_observer_lyapunov_is_the_all_pairs_form(n: int) -> None:
     )
     assert observer.phi_II(state, theta_hat, ref) == pytest.approx(expected, rel=1e-12, abs=0.0)
     tick = TeamTick(
-        tau=np.zeros((n, 2)), tau_requested=np.zeros((n, 2)), saturated=np.zeros(n, bool),
+        tau=np.zeros((n, 2)),
+        tau_requested=np.zeros((n, 2)),
+        saturated=np.zeros(n, bool),
         series={"theta_hat": theta_hat},
-    )  # fmt: skip
+    )
     series = observer.series(state, tick, ref, 0, with_lyapunov=True)
     assert series.lyapunov == pytest.approx(expected, rel=1e-12, abs=0.0)
 

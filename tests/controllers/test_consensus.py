@@ -208,9 +208,15 @@ def test_bad_params_are_one_line_errors_naming_the_parameter(params, match):
 
 def test_defaults_are_the_documented_ones():
     assert DEFAULTS == {
-        "ell": 0.5, "k_p": 1.0, "k_c": 0.5, "v_max": 4.0, "w_max": 3.0,
-        "damping": 10.0, "k_omega": 5.0, "k_i": 20.0,
-    }  # fmt: skip
+        "ell": 0.5,
+        "k_p": 1.0,
+        "k_c": 0.5,
+        "v_max": 4.0,
+        "w_max": 3.0,
+        "damping": 10.0,
+        "k_omega": 5.0,
+        "k_i": 20.0,
+    }
 
 
 @pytest.mark.parametrize("seed", range(3))

@@ -96,7 +96,6 @@ def test_smoke_team_reaches_its_places_on_the_ideal_plant():
     assert final.max() < 0.01
 
 
-
 def test_the_example_runs_through_the_cli_in_process_and_processes(tmp_path):
     """The README's example as a user runs it: ``formation-ctrl run`` on its scenario
     (``kind: python``, the entry a file beside the scenario), in this process and with one

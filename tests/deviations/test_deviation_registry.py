@@ -71,8 +71,9 @@ def test_composed_in_order_whatever_the_options_say():
 def test_adaptation_off_is_composed_alone_and_freezes_even_outside_the_box():
     """With adaptation off nothing is updated: the projection has nothing to act on (it
     would otherwise pull an estimate outside the box back in)."""
-    options = AdaptationOptions(enabled=False, freeze_while_saturated=True, lower=BOX[0],
-                                upper=BOX[1])  # fmt: skip
+    options = AdaptationOptions(
+        enabled=False, freeze_while_saturated=True, lower=BOX[0], upper=BOX[1]
+    )
     deviations = compose(10.0, options)
     assert deviations.names == ("torque_limit", "adaptation_off")
     rate = deviations.rate(np.ones((1, 8)), np.full((1, 8), 5.0), np.zeros(1, bool), 0.01)

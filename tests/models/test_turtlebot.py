@@ -58,8 +58,9 @@ def test_a_scenario_naming_the_urdf_records_the_run_of_the_mjcf(tmp_path):
     assert urdf.time.shape == xml.time.shape and urdf.time.size > 10
     assert np.ptp(xml.pose[:, :, 0]) > 0.5  # the robots went somewhere
     for name in ("pose", "vel", "tau", "tau_requested", "theta_hat", "position_error"):
-        np.testing.assert_allclose(getattr(urdf, name), getattr(xml, name), rtol=0, atol=1e-9,
-                                   err_msg=name)
+        np.testing.assert_allclose(
+            getattr(urdf, name), getattr(xml, name), rtol=0, atol=1e-9, err_msg=name
+        )
 
 
 def test_the_plant_takes_a_urdf_or_an_mjspec_and_leaves_the_spec_alone():
@@ -97,8 +98,15 @@ def test_the_burgers_urdf_named_directly_runs_on_mujoco(tmp_path):
     within a held period, the sampled wheel loop multiplies a speed error by 1 - L T / Mbar
     per period T, so the hexagon's 10 ms (factor -1.5 for w) diverges; 2 ms gives 0.5.
     The XL430's 1.4 N m is given in the scenario (unlimited, the start blows up)."""
-    sc, outcome, data = _run(HEXAGON, "turtlebot3_burger/turtlebot3_burger.urdf", 0.5,
-                             tmp_path, "burger_urdf", control_dt=0.002, torque_limit=1.4)
+    sc, outcome, data = _run(
+        HEXAGON,
+        "turtlebot3_burger/turtlebot3_burger.urdf",
+        0.5,
+        tmp_path,
+        "burger_urdf",
+        control_dt=0.002,
+        torque_limit=1.4,
+    )
     assert sc.model_paths[0] == BURGER_URDF.resolve()
     assert read_model(BURGER_URDF).torque_limit is None  # the URDF names no effort limit
     assert sc.dims.r[0] == 0.033 and sc.dims.b[0] == 0.08
@@ -115,8 +123,11 @@ def test_turtlebot3_hexagon_numbers_follow_from_the_robot():
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
     hull = [g for g in range(model.ngeom) if model.geom_contype[g] == 2]
-    corners = [data.geom_xpos[g][:2] + s * model.geom_size[g, :2] for g in hull
-               for s in (np.array([1, 1]), np.array([-1, 1]))]
+    corners = [
+        data.geom_xpos[g][:2] + s * model.geom_size[g, :2]
+        for g in hull
+        for s in (np.array([1, 1]), np.array([-1, 1]))
+    ]
     footprint = max(np.hypot(*c) for c in corners)
     assert footprint == pytest.approx(0.1237, abs=1e-4)
     assert footprint < sc.R_lo[0] <= footprint + 0.03
@@ -131,8 +142,10 @@ def test_turtlebot3_hexagon_numbers_follow_from_the_robot():
     L = float(sc.gains.L[0, 0])
     assert L < p.d11 and sc.control_dt > 4 * p.M_bar[0, 0] / p.d11  # the sampled wheel loop
     h = sc.plant_settings.timestep
-    lag = max(max((1.0 + h / tc) ** -k - math.exp(-k * h / tc) for k in range(1, 2000))
-              for tc in (p.M_bar[0, 0] / p.d11, p.M_bar[1, 1] / p.d22))
+    lag = max(
+        max((1.0 + h / tc) ** -k - math.exp(-k * h / tc) for k in range(1, 2000))
+        for tc in (p.M_bar[0, 0] / p.d11, p.M_bar[1, 1] / p.d22)
+    )
     assert lag < 0.021  # the bound of tests/plants/test_agreement.py
 
 
@@ -171,8 +184,13 @@ def test_the_reader_finds_a_robot_by_structure_and_sums_every_body():
     mast_zz = 0.2 * math.sin(0.6) ** 2 + 0.3 * math.cos(0.6) ** 2
     m_c = P.m_c + 2.0
     x_c, y_c = (P.m_c * P.a - 0.4) / m_c, 0.2 / m_c
-    I_c = (P.I_c + P.m_c * (P.a - x_c) ** 2 + P.m_c * y_c**2
-           + mast_zz + 2.0 * ((-0.2 - x_c) ** 2 + (0.1 - y_c) ** 2))
+    I_c = (
+        P.I_c
+        + P.m_c * (P.a - x_c) ** 2
+        + P.m_c * y_c**2
+        + mast_zz
+        + 2.0 * ((-0.2 - x_c) ** 2 + (0.1 - y_c) ** 2)
+    )
     wheel_x = 0.1 * 0.05 / 1.1  # the wheel's centre of mass moves ahead with the hub
     I_m = P.I_m + 1.0 * wheel_x**2 + 1e-4 + 0.1 * (0.05 - wheel_x) ** 2
     assert got.m_c == pytest.approx(m_c, rel=1e-14) and got.a == pytest.approx(x_c, rel=1e-14)

@@ -76,9 +76,19 @@ def test_paper_urdf_gives_the_paper_robot():
 def test_paper_urdf_mjcf_equals_the_hand_written_model():
     mine = build_mjcf(import_diffdrive_urdf(PAPER_URDF)).compile()
     hand = mujoco.MjModel.from_xml_path(str(PAPER_XML))
-    for field in ("body_mass", "body_inertia", "body_ipos", "body_iquat", "body_pos",
-                  "dof_damping", "dof_armature", "actuator_gear", "actuator_ctrlrange",
-                  "jnt_axis", "opt.timestep"):
+    for field in (
+        "body_mass",
+        "body_inertia",
+        "body_ipos",
+        "body_iquat",
+        "body_pos",
+        "dof_damping",
+        "dof_armature",
+        "actuator_gear",
+        "actuator_ctrlrange",
+        "jnt_axis",
+        "opt.timestep",
+    ):
         obj_m, obj_h = mine, hand
         for part in field.split("."):
             obj_m, obj_h = getattr(obj_m, part), getattr(obj_h, part)
@@ -89,10 +99,21 @@ def test_paper_urdf_mjcf_equals_the_hand_written_model():
         assert mine.body(name).id == hand.body(name).id
     for name in ("hull", "caster", "right_wheel", "left_wheel"):
         g_m, g_h = mine.geom(name), hand.geom(name)
-        for attr in ("type", "size", "pos", "contype", "conaffinity", "condim", "priority",
-                     "friction", "solref", "solimp"):
-            np.testing.assert_array_equal(getattr(g_m, attr), getattr(g_h, attr),
-                                          err_msg=f"{name}.{attr}")
+        for attr in (
+            "type",
+            "size",
+            "pos",
+            "contype",
+            "conaffinity",
+            "condim",
+            "priority",
+            "friction",
+            "solref",
+            "solimp",
+        ):
+            np.testing.assert_array_equal(
+                getattr(g_m, attr), getattr(g_h, attr), err_msg=f"{name}.{attr}"
+            )
     for name in ("right_wheel", "left_wheel"):
         assert mine.actuator(name).trnid[0] == mine.joint(f"{name}_joint").id
         assert mine.sensor(f"{name}_vel").type == hand.sensor(f"{name}_vel").type
@@ -111,8 +132,9 @@ def test_contact_classes_equal_the_hand_written_model():
 
 
 def _floor(spec: mujoco.MjSpec) -> mujoco.MjSpec:
-    spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05],
-                            contype=0, conaffinity=1)
+    spec.worldbody.add_geom(
+        name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05], contype=0, conaffinity=1
+    )
     return spec
 
 
@@ -162,9 +184,14 @@ def test_burger_parameters_by_hand():
     assert p.a == pytest.approx(x_c, abs=1e-15)
     assert p.a == pytest.approx(-0.00429009175, abs=1e-11)
     # zz moments (no link is yawed) + m * (horizontal distance to P_c)^2
-    I_c = (2.0064271e-03 + 0.82573504 * x_c**2
-           + 0.001 + 0.005 * (-0.081 - x_c) ** 2
-           + 0.001 + 0.114 * (-0.032 - x_c) ** 2)
+    I_c = (
+        2.0064271e-03
+        + 0.82573504 * x_c**2
+        + 0.001
+        + 0.005 * (-0.081 - x_c) ** 2
+        + 0.001
+        + 0.114 * (-0.032 - x_c) ** 2
+    )
     assert p.I_c == pytest.approx(I_c, rel=1e-12)
     assert p.I_c == pytest.approx(0.00413858036, rel=1e-9)
     # the joint axis is the wheel link's z axis: I_w = izz
@@ -199,8 +226,11 @@ def test_burger_model_steps_to_the_motor_line():
     models = ROOT / "models" / "turtlebot3_burger"
     model = mujoco.MjModel.from_xml_path(str(models / "scene.xml"))
     params = params_from_model(model)
-    assert_params_close(params, quiet_import(
-        BURGER_URDF, motor=DcMotor(1.4, 57.0 * 2.0 * math.pi / 60.0, "")).params, 1e-12)
+    assert_params_close(
+        params,
+        quiet_import(BURGER_URDF, motor=DcMotor(1.4, 57.0 * 2.0 * math.pi / 60.0, "")).params,
+        1e-12,
+    )
     np.testing.assert_array_equal(model.actuator_ctrlrange, [[-1.4, 1.4], [-1.4, 1.4]])
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, 0)
@@ -246,10 +276,18 @@ def test_inertia_combination_equals_point_masses():
     root_arm = root_base @ _frame([-0.2, 0.05, 0.1], [0.4, 0.1, -0.7])
     root_sensor = root_arm @ _frame([0.1, 0, 0.05], [0, 0.5, 0])
     links = [  # (link frame, inertial origin, mass, inertia) as written in the file
-        (root_base, _frame([0.05, 0.01, 0.12], [0.3, -0.2, 0.5]), 4.0,
-         [[0.2, 0.01, -0.02], [0.01, 0.25, 0.015], [-0.02, 0.015, 0.3]]),
-        (root_arm, _frame([0.03, -0.01, 0.02], [-0.2, 0.3, 0.1]), 1.5,
-         [[0.02, -0.003, 0.002], [-0.003, 0.03, 0.001], [0.002, 0.001, 0.025]]),
+        (
+            root_base,
+            _frame([0.05, 0.01, 0.12], [0.3, -0.2, 0.5]),
+            4.0,
+            [[0.2, 0.01, -0.02], [0.01, 0.25, 0.015], [-0.02, 0.015, 0.3]],
+        ),
+        (
+            root_arm,
+            _frame([0.03, -0.01, 0.02], [-0.2, 0.3, 0.1]),
+            1.5,
+            [[0.02, -0.003, 0.002], [-0.003, 0.03, 0.001], [0.002, 0.001, 0.025]],
+        ),
         (root_sensor, _frame([0, 0, 0], [0.1, 0.2, 0.3]), 0.3, np.diag([0.001, 0.002, 0.0025])),
     ]
     masses, points = [], []
@@ -261,8 +299,9 @@ def test_inertia_combination_equals_point_masses():
     m, x = np.concatenate(masses), np.concatenate(points)
     com = m @ x / m.sum()
     d = x - com
-    inertia = sum(mi * (di @ di * np.eye(3) - np.outer(di, di)) for mi, di in zip(m, d,
-                                                                                 strict=True))
+    inertia = sum(
+        mi * (di @ di * np.eye(3) - np.outer(di, di)) for mi, di in zip(m, d, strict=True)
+    )
     p0 = np.array([0.0, 0.0, 0.02 + 0.08])  # wheel joints at z = 0.08 in base_link
     assert robot.chassis.mass == pytest.approx(5.8, abs=1e-14)
     np.testing.assert_allclose(robot.chassis.com, com - p0, rtol=0, atol=1e-14)
@@ -293,15 +332,22 @@ def test_rotated_links_wheels_options_and_meshes():
 
 def test_named_wheels_and_asymmetry_warnings():
     with pytest.warns(UrdfImportWarning) as record:
-        robot = import_diffdrive_urdf(DATA / "three_wheels.urdf", left_wheel="left_wheel_joint",
-                                      right_wheel="right_wheel_joint")
+        robot = import_diffdrive_urdf(
+            DATA / "three_wheels.urdf",
+            left_wheel="left_wheel_joint",
+            right_wheel="right_wheel_joint",
+        )
     assert robot.params.b == pytest.approx(0.2)
     assert any("treated as rigid" in str(w.message) for w in record)  # the middle wheel
     with pytest.warns(UrdfImportWarning) as record:
         asym = import_diffdrive_urdf(DATA / "asymmetric.urdf")
-    assert any(str(w.message).endswith(
-        "wheels differ in mass m_w [kg]: right 0.5, left 0.6; using the mean 0.55 "
-        "(the paper assumes them equal)") for w in record)
+    assert any(
+        str(w.message).endswith(
+            "wheels differ in mass m_w [kg]: right 0.5, left 0.6; using the mean 0.55 "
+            "(the paper assumes them equal)"
+        )
+        for w in record
+    )
     assert asym.params.m_w == pytest.approx(0.55)
     assert asym.right.axis[1] == pytest.approx(-1.0)  # axis "0 -1 0": still the right wheel
 
@@ -315,8 +361,11 @@ def test_named_wheels_and_asymmetry_warnings():
         ("not_xml.urdf", "not XML"),
         ("not_a_robot.urdf", "not a URDF: root element is <mujoco>"),
         ("no_wheels.urdf", "no wheel joints"),
-        ("three_wheels.urdf", "3 candidate wheel joints ['left_wheel_joint', "
-         "'middle_wheel_joint', 'right_wheel_joint']"),
+        (
+            "three_wheels.urdf",
+            "3 candidate wheel joints ['left_wheel_joint', "
+            "'middle_wheel_joint', 'right_wheel_joint']",
+        ),
         ("zero_mass.urdf", "link 'base_link': mass 0.0 kg is not positive"),
         ("negative_mass.urdf", "link 'right_wheel': mass -0.5 kg is not positive"),
         ("wheel_without_inertial.urdf", "wheel link 'right_wheel' has no <inertial>"),
@@ -357,11 +406,32 @@ def test_import_urdf_command_writes_a_model_folder(tmp_path):
     shutil.copyfile(DATA / "rotated_links.urdf", source)
     shutil.copyfile(DATA / "meshes" / "tetra.obj", tmp_path / "src" / "meshes" / "tetra.obj")
     out = tmp_path / "models" / "rotbot"
-    assert _cli(["import-urdf", str(source), "-o", str(out), "--stall-torque", "2",
-                 "--no-load-rpm", "60", "--motor-source", "test sheet"]) == 0
+    assert (
+        _cli(
+            [
+                "import-urdf",
+                str(source),
+                "-o",
+                str(out),
+                "--stall-torque",
+                "2",
+                "--no-load-rpm",
+                "60",
+                "--motor-source",
+                "test sheet",
+            ]
+        )
+        == 0
+    )
     names = sorted(p.name for p in out.iterdir())
-    assert names == ["CHANGELOG.md", "README.md", "assets", "rotated_links.urdf", "rotbot.xml",
-                     "scene.xml"]
+    assert names == [
+        "CHANGELOG.md",
+        "README.md",
+        "assets",
+        "rotated_links.urdf",
+        "rotbot.xml",
+        "scene.xml",
+    ]
     assert (out / "assets" / "chassis_mesh.obj").is_file()
     model = mujoco.MjModel.from_xml_path(str(out / "scene.xml"))
     robot = quiet_import(source, motor=DcMotor(2.0, 2.0 * math.pi, "test sheet"))
@@ -384,8 +454,11 @@ def test_centre_of_mass_outside_the_supports_warns(tmp_path):
     text = PAPER_URDF.read_text().replace('<origin xyz="0.9 0 0.05"', '<origin xyz="-0.9 0 0.05"')
     path = tmp_path / "tipping.urdf"
     path.write_text(text)
-    with pytest.warns(UrdfImportWarning, match=r"the centre of mass \(x = 0.28125 m\) is "
-                      r"outside the wheels and supports \(x in \[-0.9, 0\] m\): it would tip"):
+    with pytest.warns(
+        UrdfImportWarning,
+        match=r"the centre of mass \(x = 0.28125 m\) is "
+        r"outside the wheels and supports \(x in \[-0.9, 0\] m\): it would tip",
+    ):
         robot = import_diffdrive_urdf(path)
     assert robot.supports[0].pos[0] == -0.9
 
@@ -400,8 +473,12 @@ def test_paper_urdf_in_the_mujoco_plant_equals_the_hand_written_model(tmp_path):
     states = [[], []]
     for k in range(250):
         t = 0.01 * k
-        tau = np.array([[40.0 * np.sin(2.0 * t) + 30.0, 20.0 * np.cos(3.0 * t) + 25.0],
-                        [-10.0 + 5.0 * t, 35.0 * np.sin(t)]])
+        tau = np.array(
+            [
+                [40.0 * np.sin(2.0 * t) + 30.0, 20.0 * np.cos(3.0 * t) + 25.0],
+                [-10.0 + 5.0 * t, 35.0 * np.sin(t)],
+            ]
+        )
         for plant, out in zip(plants, states, strict=True):
             plant.apply(tau)
             plant.advance(0.01)
@@ -419,8 +496,14 @@ WARNING_NAMES = [mujoco.mjtWarning(i).name for i in range(mujoco.mjtWarning.mjNW
 
 
 def test_burger_folder_has_its_files_and_style():
-    for name in ("turtlebot3_burger.xml", "scene.xml", "README.md", "CHANGELOG.md",
-                 "turtlebot3_burger.urdf", "notes.md"):
+    for name in (
+        "turtlebot3_burger.xml",
+        "scene.xml",
+        "README.md",
+        "CHANGELOG.md",
+        "turtlebot3_burger.urdf",
+        "notes.md",
+    ):
         assert (BURGER_DIR / name).is_file(), name
     source = BURGER_DIR / "turtlebot3_burger.urdf"
     shared = Path("/work/shared/robots/turtlebot3_burger/turtlebot3_burger.urdf")
@@ -442,16 +525,21 @@ def test_burger_folder_has_its_files_and_style():
     lines = xml.read_text().splitlines()
     assert all((len(line) - len(line.lstrip(" "))) % 2 == 0 for line in lines)
     model = spec.compile()
-    for kind, count in ((mujoco.mjtObj.mjOBJ_BODY, model.nbody), (mujoco.mjtObj.mjOBJ_JOINT,
-                        model.njnt), (mujoco.mjtObj.mjOBJ_GEOM, model.ngeom),
-                        (mujoco.mjtObj.mjOBJ_ACTUATOR, model.nu),
-                        (mujoco.mjtObj.mjOBJ_SENSOR, model.nsensor)):
+    for kind, count in (
+        (mujoco.mjtObj.mjOBJ_BODY, model.nbody),
+        (mujoco.mjtObj.mjOBJ_JOINT, model.njnt),
+        (mujoco.mjtObj.mjOBJ_GEOM, model.ngeom),
+        (mujoco.mjtObj.mjOBJ_ACTUATOR, model.nu),
+        (mujoco.mjtObj.mjOBJ_SENSOR, model.nsensor),
+    ):
         names = [mujoco.mj_id2name(model, kind, i) for i in range(count)]
         assert all(names[1:] if kind == mujoco.mjtObj.mjOBJ_BODY else names), (kind, names)
     hull = model.geom("hull")
     assert (hull.contype[0], hull.conaffinity[0]) == (2, 2)
     assert (model.geom("right_wheel").contype[0], model.geom("right_wheel").conaffinity[0]) == (
-        1, 0)
+        1,
+        0,
+    )
 
 
 def test_burger_scene_steps_under_spread_out_torques_without_warnings():
@@ -475,7 +563,8 @@ def test_wheel_off_its_axle_and_rotor_inertia(tmp_path):
     # I_w = 0.005 + 1 kg * (0.01^2 + 0.02^2) + rotor 0.001 = 0.0065
     text = PAPER_URDF.read_text().replace(
         '<origin xyz="0 0 0" rpy="0 0 0"/>\n      <mass value="1"/>',
-        '<origin xyz="0.01 0 0.02" rpy="0 0 0"/>\n      <mass value="1"/>')
+        '<origin xyz="0.01 0 0.02" rpy="0 0 0"/>\n      <mass value="1"/>',
+    )
     path = tmp_path / "off_axle.urdf"
     path.write_text(text)
     with pytest.warns(UrdfImportWarning, match="centre of mass 0.0224 m off the axle"):
@@ -507,8 +596,12 @@ def test_urdf_limits_and_damping_that_are_not_usable(tmp_path):
 def test_non_physical_inertia(tmp_path):
     text = PAPER_URDF.read_text()
     bad = tmp_path / "bad_chassis_inertia.urdf"
-    bad.write_text(text.replace('ixx="7.9125" ixy="0" ixz="0" iyy="7.9125" iyz="0" izz="15.625"',
-                                'ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="15.625"'))
+    bad.write_text(
+        text.replace(
+            'ixx="7.9125" ixy="0" ixz="0" iyy="7.9125" iyz="0" izz="15.625"',
+            'ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="15.625"',
+        )
+    )
     with pytest.raises(UrdfImportError, match="the chassis's combined inertia is not physical"):
         quiet_import(bad)
 
@@ -516,8 +609,12 @@ def test_non_physical_inertia(tmp_path):
 # --- properties of the inertia algebra (hypothesis) ----------------------------------
 
 _num = st.floats(-1.0, 1.0, allow_nan=False)
-_part = st.tuples(st.floats(0.1, 10.0), st.tuples(_num, _num, _num),
-                  st.tuples(_num, _num, _num), st.tuples(*[st.floats(0.1, 1.0)] * 3))
+_part = st.tuples(
+    st.floats(0.1, 10.0),
+    st.tuples(_num, _num, _num),
+    st.tuples(_num, _num, _num),
+    st.tuples(*[st.floats(0.1, 1.0)] * 3),
+)
 
 
 def _body(part) -> MassProperties:
@@ -566,13 +663,15 @@ IMPORT_REFUSED = {
     "--name with a path": (["--name", "../../escaped"], "a file name"),
     "--name with a control character": (["--name", "a\x1bb"], "a file name"),
     "--rotor-inertia -5": (["--rotor-inertia", "-5"], "--rotor-inertia: found -5.0"),
-    "--stall-torque nan": (["--stall-torque", "nan", "--no-load-rpm", "60"],
-                           "--stall-torque: found nan"),
+    "--stall-torque nan": (
+        ["--stall-torque", "nan", "--no-load-rpm", "60"],
+        "--stall-torque: found nan",
+    ),
     "--damping inf": (["--damping", "inf"], "--damping: found inf"),
     "--wheel-radius 0": (["--wheel-radius", "0"], "--wheel-radius: found 0.0"),
     "binary --notes": (["--notes", "BINARY"], "not UTF-8 text"),
     "--notes a FIFO": (["--notes", "FIFO"], "not a regular file"),
-}  # fmt: skip
+}
 
 
 @pytest.mark.parametrize("case", list(IMPORT_REFUSED))
@@ -584,8 +683,7 @@ def test_import_urdf_refuses_bad_options_before_writing(case, tmp_path, capsys):
     extra, needle = IMPORT_REFUSED[case]
     (tmp_path / "bin.md").write_bytes(b"\x7fELF\x02\x01\x01\x00\xd0\xff")
     os.mkfifo(tmp_path / "pipe.md")
-    extra = [{"BINARY": tmp_path / "bin.md", "FIFO": tmp_path / "pipe.md"}.get(a, a)
-             for a in extra]  # fmt: skip
+    extra = [{"BINARY": tmp_path / "bin.md", "FIFO": tmp_path / "pipe.md"}.get(a, a) for a in extra]
     code, _, err = run_cli(["import-urdf", PAPER_URDF, "-o", tmp_path / "m", *extra], capsys)
     assert needle in one_line_error(code, err)
     assert not (tmp_path / "m").exists() and not (tmp_path.parent / "escaped.xml").exists()
@@ -610,11 +708,17 @@ URDF_REFUSED = {
     "inf mass": ('<mass value="30', '<mass value="inf" x="', "mass is inf"),
     "negative inertia": ('izz="', 'izz="-1" x="', "inertia izz = -1 kg m^2 is negative"),
     "nan joint origin": ('<origin xyz="0 -0.5', '<origin xyz="nan -0.5', "not finite numbers"),
-    "nan box": ('<cylinder radius="1.0206207261596576" length="0.2"/>', '<box size="nan 1 1"/>',
-                "collision box of size (nan, 0.5, 0.5) or its <origin> is not finite"),
-    "zero sphere": ('<sphere radius="0.05"/>', '<sphere radius="0"/>',
-                    "collision sphere of size (0.0,)"),
-}  # fmt: skip
+    "nan box": (
+        '<cylinder radius="1.0206207261596576" length="0.2"/>',
+        '<box size="nan 1 1"/>',
+        "collision box of size (nan, 0.5, 0.5) or its <origin> is not finite",
+    ),
+    "zero sphere": (
+        '<sphere radius="0.05"/>',
+        '<sphere radius="0"/>',
+        "collision sphere of size (0.0,)",
+    ),
+}
 
 
 @pytest.mark.parametrize("command", ["import-urdf", "run --check"])
@@ -630,8 +734,10 @@ def test_non_finite_or_negative_urdf_numbers_are_one_line(case, command, tmp_pat
     if command == "import-urdf":
         argv = ["import-urdf", urdf, "-o", tmp_path / "m"]
     else:
-        scenario = short_scenario(tmp_path, **{
-            f"model: {ROOT / 'models' / 'diffdrive' / 'diffdrive.xml'}": f"model: {urdf}"})
+        scenario = short_scenario(
+            tmp_path,
+            **{f"model: {ROOT / 'models' / 'diffdrive' / 'diffdrive.xml'}": f"model: {urdf}"},
+        )
         argv = ["run", scenario, "--check"]
     code, _, err = run_cli(argv, capsys)
     assert needle in one_line_error(code, err)

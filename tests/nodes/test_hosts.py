@@ -267,10 +267,13 @@ def test_worker_exit_code_is_reported():
             run_ticks(host, 3, ticks=3)
 
 
-@pytest.mark.parametrize(("action", "reason"), [
-    ("raise", "controller raised ZeroDivisionError: robot 2 divides by zero"),
-    ("hang", "no reply within 0.5 s (hung)"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("action", "reason"),
+    [
+        ("raise", "controller raised ZeroDivisionError: robot 2 divides by zero"),
+        ("hang", "no reply within 0.5 s (hung)"),
+    ],
+)
 def test_a_failing_advance_is_reported_at_the_advance(action, reason):
     """``advance`` travels with the next request; a failure inside it is still reported
     as ``during advance`` at its own tick, not at the request that carried it."""
@@ -532,12 +535,15 @@ def test_the_shared_transport_gives_what_the_socket_and_the_in_process_hosts_giv
 
 
 @shared_only
-@pytest.mark.parametrize(("action", "reason"), [
-    ("raise", r"controller raised ZeroDivisionError: row controller divides by zero"),
-    ("hang", r"no reply within 0.5 s \(hung\)"),
-    ("exit", r"worker process died \(exit code 3\)"),
-    ("big", r"a reply of 48 bytes, not 5 floats"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("action", "reason"),
+    [
+        ("raise", r"controller raised ZeroDivisionError: row controller divides by zero"),
+        ("hang", r"no reply within 0.5 s \(hung\)"),
+        ("exit", r"worker process died \(exit code 3\)"),
+        ("big", r"a reply of 48 bytes, not 5 floats"),
+    ],
+)
 def test_a_failure_in_a_shared_round_names_the_robot_and_releases_everything(action, reason):
     rows = [ControllerSpec(RowController, (1.0, (2, action) if i == 2 else None)) for i in range(4)]
     host = ProcessHost(rows, transport="shared", timeout=0.5)

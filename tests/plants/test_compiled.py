@@ -46,8 +46,9 @@ def team(n: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     qpos, qvel = rng.normal(size=9 * n), rng.normal(size=8 * n) * 3.0
     for i in range(n):  # unit quaternions
         qpos[9 * i + 3 : 9 * i + 7] /= np.linalg.norm(qpos[9 * i + 3 : 9 * i + 7])
-    rows = np.column_stack((9 * np.arange(n), 8 * np.arange(n), 8 * np.arange(n) + 6,
-                            8 * np.arange(n) + 7))  # fmt: skip
+    rows = np.column_stack(
+        (9 * np.arange(n), 8 * np.arange(n), 8 * np.arange(n) + 6, 8 * np.arange(n) + 7)
+    )
     return qpos, qvel, rows
 
 
@@ -62,14 +63,18 @@ def test_contact_state_is_the_numpy_formulas(n: int, seed: int) -> None:
     qd = qvel[rows[:, 1:2] + np.arange(6)]
     w, x, y, z = q[:, 3:7].T
     wx, wy, wz = qd[:, 3:6].T
-    yaw_rate = (2.0 * (x * z - w * y)) * wx + (2.0 * (y * z + w * x)) * wy \
-        + (1.0 - 2.0 * (x * x + y * y)) * wz  # fmt: skip
+    yaw_rate = (
+        (2.0 * (x * z - w * y)) * wx
+        + (2.0 * (y * z + w * x)) * wy
+        + (1.0 - 2.0 * (x * x + y * y)) * wz
+    )
     vx, vy = qd[:, 0], qd[:, 1]
     o = qvel[rows[:, 2:]]
     assert same(pose, np.column_stack((q[:, :2], phi)))
     assert same(omega, o)
-    assert same(vel, np.stack([0.5 * R * (o[:, 0] + o[:, 1]),
-                               0.5 * R * (o[:, 0] - o[:, 1]) / B], axis=-1))  # fmt: skip
+    assert same(
+        vel, np.stack([0.5 * R * (o[:, 0] + o[:, 1]), 0.5 * R * (o[:, 0] - o[:, 1]) / B], axis=-1)
+    )
     assert same(body_vel, np.column_stack((c * vx + s * vy, c * vy - s * vx, yaw_rate)))
     assert all(a.flags.c_contiguous for a in (pose, vel, omega, body_vel))
 
@@ -160,8 +165,10 @@ def _limit_numpy(tau: np.ndarray, limit: float) -> tuple[np.ndarray, np.ndarray]
 
 
 @settings(deadline=None)  # the first example compiles the loop (cold numba cache)
-@given(arrays(float, st.tuples(st.integers(1, 12), st.just(2)), elements=FINITE | SPECIAL),
-       st.sampled_from([300.0, 1.0, np.inf]))  # fmt: skip
+@given(
+    arrays(float, st.tuples(st.integers(1, 12), st.just(2)), elements=FINITE | SPECIAL),
+    st.sampled_from([300.0, 1.0, np.inf]),
+)
 def test_limit_torque_is_numpy_clip_keeping_non_finite_requests(tau, limit) -> None:
     got, saturated = limit_torque(tau, limit)
     expect, expect_saturated = _limit_numpy(tau, limit)
@@ -185,10 +192,12 @@ def _rate_numpy(rate, theta_hat, saturated, options, dt):
 
 @settings(deadline=None)  # the first example compiles the loop (cold numba cache)
 @given(
-    st.integers(1, 8), st.integers(0, 2**32 - 1), st.booleans(),
+    st.integers(1, 8),
+    st.integers(0, 2**32 - 1),
+    st.booleans(),
     st.sampled_from([None, 0.002, 0.01]),
     arrays(float, 6, elements=SPECIAL | st.floats(-2.0, 2.0)),
-)  # fmt: skip
+)
 def test_projected_rate_is_the_numpy_projection(m, seed, freeze, dt, special) -> None:
     rng = np.random.default_rng(seed)
     rate, theta_hat = rng.normal(size=(m, 8)) * 50.0, rng.uniform(-1.0, 3.0, (m, 8))

@@ -98,9 +98,14 @@ def test_ideal_plant_in_closed_loop_equals_integrate_closed_loop() -> None:
 
 def _scipy(args, t_span, **kw):
     return solve_ivp(
-        lambda t, y: van_der_pol(t, y, args), t_span, [2.0, 0.0], method="DOP853",
-        rtol=1e-10, atol=1e-10, **kw,
-    )  # fmt: skip
+        lambda t, y: van_der_pol(t, y, args),
+        t_span,
+        [2.0, 0.0],
+        method="DOP853",
+        rtol=1e-10,
+        atol=1e-10,
+        **kw,
+    )
 
 
 @pytest.mark.parametrize("max_step", [np.inf, 0.05])

@@ -40,6 +40,8 @@ def kinetic_energy(state: np.ndarray, params: DiffDriveParams) -> np.ndarray:
     omega = omega_from_varpi(state[:, 3:5], dyn.r, dyn.b)
     s, d = omega[:, 0] + omega[:, 1], omega[:, 0] - omega[:, 1]
     return 0.25 * (dyn.m11bar * s * s + dyn.m22bar * d * d)
+
+
 finite = st.floats(-50.0, 50.0, allow_nan=False)
 
 
@@ -59,9 +61,13 @@ def test_rk4_plant_matches_adaptive_solver_under_zero_order_hold() -> None:
         plant.apply(taus[k])
         plant.advance(dt)
         res = integrate_closed_loop(
-            P, state, lambda t, s, a, tau=taus[k]: (tau, None), (k * dt, (k + 1) * dt),
-            rtol=1e-12, atol=1e-12,
-        )  # fmt: skip
+            P,
+            state,
+            lambda t, s, a, tau=taus[k]: (tau, None),
+            (k * dt, (k + 1) * dt),
+            rtol=1e-12,
+            atol=1e-12,
+        )
         assert res.status == 0
         state = res.state[-1]
         worst = max(worst, float(np.max(np.abs(plant.state - state))))
@@ -187,9 +193,13 @@ def test_closed_loop_carries_feedback_states() -> None:
         return tau, state[:, 3]
 
     res = integrate_closed_loop(
-        P, initial_state(P, np.zeros((1, 3))), feedback, (0.0, 3.0), aux0=np.zeros(1),
+        P,
+        initial_state(P, np.zeros((1, 3))),
+        feedback,
+        (0.0, 3.0),
+        aux0=np.zeros(1),
         t_eval=np.linspace(0.0, 3.0, 31),
-    )  # fmt: skip
+    )
     assert res.status == 0 and res.success
     assert res.state.shape == (31, 1, 5) and res.aux.shape == (31, 1)
     np.testing.assert_allclose(res.aux[:, 0], res.state[:, 0, 0], atol=1e-9)
@@ -202,9 +212,13 @@ def test_nonfinite_feedback_stops_with_a_status() -> None:
         return tau, np.zeros(1)
 
     res = integrate_closed_loop(
-        P, initial_state(P, np.zeros((1, 3))), feedback, (0.0, 2.0), aux0=np.zeros(1),
+        P,
+        initial_state(P, np.zeros((1, 3))),
+        feedback,
+        (0.0, 2.0),
+        aux0=np.zeros(1),
         t_eval=np.linspace(0.0, 2.0, 201),
-    )  # fmt: skip
+    )
     assert res.status == STATUS_NONFINITE and not res.success
     assert "non-finite" in res.message
     assert 0.49 <= res.t[-1] <= 0.5 <= res.t_nonfinite
@@ -217,9 +231,12 @@ def test_terminal_event_stops_the_run() -> None:
 
     far.terminal = True
     res = integrate_closed_loop(
-        P, initial_state(P, np.zeros((1, 3))), lambda t, s, a: (np.full((1, 2), 20.0), None),
-        (0.0, 10.0), events=far,
-    )  # fmt: skip
+        P,
+        initial_state(P, np.zeros((1, 3))),
+        lambda t, s, a: (np.full((1, 2), 20.0), None),
+        (0.0, 10.0),
+        events=far,
+    )
     assert res.status == 1
     assert res.t_events[0][0] == pytest.approx(res.t[-1])
     assert res.state[-1, 0, 0] == pytest.approx(0.5, abs=1e-9)

@@ -11,7 +11,7 @@ from formation_ctrl.plants.planar import PlanarPlant
 
 
 @numba.njit
-def _steps(step, m_addr, d_addr, ctrl, tau, nstep):  # fmt: skip
+def _steps(step, m_addr, d_addr, ctrl, tau, nstep):
     for k in range(tau.shape[0]):
         ctrl[:] = tau[k]
         for _ in range(nstep):

@@ -73,11 +73,13 @@ def test_planar_model_holds_the_papers_constants() -> None:
 
 def _rolling_jacobian(phi: float) -> np.ndarray:
     """G (3, 2): [xdot, ydot, phidot] of P0 rolling without slip at wheel speeds omega, eq. (4)."""
-    return np.array([
-        [0.5 * P.r * np.cos(phi)] * 2,
-        [0.5 * P.r * np.sin(phi)] * 2,
-        [0.5 * P.r / P.b, -0.5 * P.r / P.b],
-    ])  # fmt: skip
+    return np.array(
+        [
+            [0.5 * P.r * np.cos(phi)] * 2,
+            [0.5 * P.r * np.sin(phi)] * 2,
+            [0.5 * P.r / P.b, -0.5 * P.r / P.b],
+        ]
+    )
 
 
 @settings(max_examples=60, deadline=None)
@@ -271,8 +273,10 @@ def test_errors_halve_with_the_timestep(profile, default, half_step) -> None:
 def _smoke(plant: str) -> str:
     text = (ROOT / "scenarios" / "smoke.yaml").read_text()
     assert "plant:\n  kind: mujoco\n" in text
-    return text.replace("plant:\n  kind: mujoco\n", f"plant:\n  kind: {plant}\n"
-                        "  ideal: {mode: sampled, substep: 0.001}\n")
+    return text.replace(
+        "plant:\n  kind: mujoco\n",
+        f"plant:\n  kind: {plant}\n  ideal: {{mode: sampled, substep: 0.001}}\n",
+    )
 
 
 def test_scenario_on_the_planar_plant_runs_and_follows_eq5_in_closed_loop(tmp_path) -> None:
@@ -300,16 +304,30 @@ def test_scenario_on_the_planar_plant_runs_and_follows_eq5_in_closed_loop(tmp_pa
 
 def test_cli_runs_a_planar_scenario_and_records(tmp_path) -> None:
     scenario = tmp_path / "smoke_planar.yaml"
-    text = _smoke("mujoco_planar").replace(
-        "model: diffdrive/diffdrive.xml", f"model: {DEFAULT_MODEL}"
-    ).replace("    timestep: 0.002\n", "    timestep: 0.002\n"
-              "  mujoco_planar:\n    timestep: 0.001\n")  # fmt: skip
+    text = (
+        _smoke("mujoco_planar")
+        .replace("model: diffdrive/diffdrive.xml", f"model: {DEFAULT_MODEL}")
+        .replace(
+            "    timestep: 0.002\n", "    timestep: 0.002\n  mujoco_planar:\n    timestep: 0.001\n"
+        )
+    )
     scenario.write_text(text)
     out = tmp_path / "planar.rrd"
     run = subprocess.run(
-        [sys.executable, "-m", "formation_ctrl.cli", "run", str(scenario), "-o", str(out),
-         "--horizon", "0.3"], capture_output=True, text=True,
-    )  # fmt: skip
+        [
+            sys.executable,
+            "-m",
+            "formation_ctrl.cli",
+            "run",
+            str(scenario),
+            "-o",
+            str(out),
+            "--horizon",
+            "0.3",
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert run.returncode == 0, run.stderr
     data = read_recording(out)
     assert data.plant == "mujoco_planar" and data.status == "completed"
@@ -330,13 +348,17 @@ def test_any_robot_of_models_gets_its_planar_model_from_its_own_parameters() -> 
     plant = PlanarPlant(np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]]), model_path=burger)
     contact = mujoco.MjModel.from_xml_path(str(burger))
     assert plant.robot_params(1) == robot_params(contact) != P
-    hulls = {mujoco.mj_id2name(contact, mujoco.mjtObj.mjOBJ_GEOM, g) for g in range(contact.ngeom)
-             if contact.geom_contype[g] == 2 and contact.geom_conaffinity[g] == 2}  # fmt: skip
+    hulls = {
+        mujoco.mj_id2name(contact, mujoco.mjtObj.mjOBJ_GEOM, g)
+        for g in range(contact.ngeom)
+        if contact.geom_contype[g] == 2 and contact.geom_conaffinity[g] == 2
+    }
     assert {plant.model.geom(g).name for g in plant.robot_geoms(0)} == {
         robot_prefix(0, 2) + name for name in hulls
     }
-    np.testing.assert_array_equal(plant.model.actuator_ctrlrange[plant.index.ctrl[0]],
-                                  contact.actuator_ctrlrange)  # fmt: skip
+    np.testing.assert_array_equal(
+        plant.model.actuator_ctrlrange[plant.index.ctrl[0]], contact.actuator_ctrlrange
+    )
 
 
 def test_a_mesh_hull_is_refused_with_a_reason() -> None:

@@ -28,10 +28,14 @@ def _world() -> StaticWorld:
     """Obstacle 0: a wall across the path of robot 0; obstacle 1: a post far away."""
     return StaticWorld(
         names=("wall", "post"),
-        boxes=Boxes(center=np.array([[WALL_X, 0.0]]), half=np.array([[0.2, 2.0]]),
-                    yaw=np.zeros(1), owner=np.array([0])),
+        boxes=Boxes(
+            center=np.array([[WALL_X, 0.0]]),
+            half=np.array([[0.2, 2.0]]),
+            yaw=np.zeros(1),
+            owner=np.array([0]),
+        ),
         discs=Discs(center=np.array([[-30.0, 0.0]]), radius=np.array([0.5]), owner=np.array([1])),
-    )  # fmt: skip
+    )
 
 
 def _hull() -> np.ndarray:
@@ -55,8 +59,14 @@ def test_a_box_hull_is_covered_by_its_circumscribed_disc():
     spec = mujoco.MjSpec()
     body = spec.worldbody.add_body(name="chassis")
     body.add_freejoint()
-    body.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.3, 0.4, 0.1], pos=[0.1, 0.0, 0.2],
-                  contype=2, conaffinity=2, mass=1.0)  # fmt: skip
+    body.add_geom(
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=[0.3, 0.4, 0.1],
+        pos=[0.1, 0.0, 0.2],
+        contype=2,
+        conaffinity=2,
+        mass=1.0,
+    )
     body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.05], contype=1, conaffinity=0)
     assert np.allclose(hull_discs(spec.compile()), [[0.1, 0.0, 0.5]])
 
@@ -105,8 +115,10 @@ def test_obstacle_geoms_collide_with_hulls_only():
     assert np.all(m.geom_contype[obstacle] == OBSTACLE_CONTYPE)
     assert np.all(m.geom_conaffinity[obstacle] == OBSTACLE_CONAFFINITY)
     robot = plant.index.geom_robot >= 0
-    hits = ((m.geom_contype[robot, None] & m.geom_conaffinity[None, obstacle])
-            | (m.geom_conaffinity[robot, None] & m.geom_contype[None, obstacle])) > 0  # fmt: skip
+    hits = (
+        (m.geom_contype[robot, None] & m.geom_conaffinity[None, obstacle])
+        | (m.geom_conaffinity[robot, None] & m.geom_contype[None, obstacle])
+    ) > 0
     names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) for g in np.flatnonzero(robot)]
     touching = {names[k] for k in np.flatnonzero(hits.any(axis=1))}
     assert touching == {n for n in names if n.endswith("/hull")}

@@ -33,8 +33,13 @@ def _names(blueprint: rrb.Blueprint) -> list[str]:
 def test_theta_views_name_the_paper_symbols_and_show_estimate_and_truth() -> None:
     views = {str(v.name): v for v in _views(fig4_blueprint(3, OFFSETS, 5.0, bounds=WORLD))}
     theta = [views[f"Θ{k + 1} = {s}"] for k, s in enumerate(layout.THETA_SYMBOLS)]
-    assert [str(v.name) for v in theta][:5] == ["Θ1 = b c", "Θ2 = d̄11", "Θ3 = d̄12",
-                                                "Θ4 = m̄11", "Θ5 = c/b"]  # fmt: skip
+    assert [str(v.name) for v in theta][:5] == [
+        "Θ1 = b c",
+        "Θ2 = d̄11",
+        "Θ3 = d̄12",
+        "Θ4 = m̄11",
+        "Θ5 = c/b",
+    ]
     for view in theta:
         assert list(view.contents) == [layout.theta_hat_path(3), layout.theta_true_path(3)]
     assert {"(a) top view", "(a) whole world", "Lyapunov function phi_II, eq. (44)"} <= set(views)
@@ -64,8 +69,7 @@ def test_the_written_recording_holds_the_new_layout(smoke_recordings) -> None:
     for chunk in reader.stream(store=blueprint):
         batch = chunk.to_record_batch()
         if "ViewBlueprint:display_name" in batch.schema.names:
-            names.update(v[0] for v in batch.column("ViewBlueprint:display_name").to_pylist()
-                         if v)  # fmt: skip
+            names.update(v[0] for v in batch.column("ViewBlueprint:display_name").to_pylist() if v)
     expected = {"Θ1 = b c", "Θ8 = m̄22", "(a) whole world", "Lyapunov function phi_II, eq. (44)"}
     assert expected <= names
 
@@ -82,8 +86,11 @@ def test_the_laws_estimates_are_named_and_coloured_like_their_truth(smoke_record
         if not chunk.is_static:
             continue
         batch = chunk.to_record_batch()
-        style = {k: batch.column(k).to_pylist()[0] for k in batch.schema.names
-                 if k.startswith("SeriesLines:") or k.startswith("SeriesPoints:")}  # fmt: skip
+        style = {
+            k: batch.column(k).to_pylist()[0]
+            for k in batch.schema.names
+            if k.startswith("SeriesLines:") or k.startswith("SeriesPoints:")
+        }
         found[chunk.entity_path] = style
     focus = 2  # smoke.yaml: three robots, the last is the focus robot
     hat = found[layout.theta_hat_path(focus)]

@@ -86,11 +86,23 @@ def _saved_once_complete(saved: Path, copy: Path, timeout: float = 120.0):
     while True:
         if saved.is_file():
             snapshot.write_bytes(saved.read_bytes())
-            rewrite = [sys.executable, "-m", "rerun_cli", "rrd", "optimize", str(snapshot),
-                       "-o", str(copy)]  # fmt: skip
+            rewrite = [
+                sys.executable,
+                "-m",
+                "rerun_cli",
+                "rrd",
+                "optimize",
+                str(snapshot),
+                "-o",
+                str(copy),
+            ]
             try:
-                subprocess.run(rewrite, capture_output=True, check=True,
-                               env={**os.environ, "RERUN_APP_ONLY": "true"})  # fmt: skip
+                subprocess.run(
+                    rewrite,
+                    capture_output=True,
+                    check=True,
+                    env={**os.environ, "RERUN_APP_ONLY": "true"},
+                )
                 if (data := read_recording(copy)).status == "completed":
                     return data
             except Exception:
@@ -104,15 +116,40 @@ def _saved_once_complete(saved: Path, copy: Path, timeout: float = 120.0):
 def test_connect_streams_the_recording(tmp_path: Path) -> None:
     port, received, out = _free_port(), tmp_path / "received.rrd", tmp_path / "run.rrd"
     server = subprocess.Popen(
-        [sys.executable, "-m", "rerun_cli", "--serve-grpc", "--bind", "127.0.0.1", "--port",
-         str(port), "--save", str(received)],
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
+        [
+            sys.executable,
+            "-m",
+            "rerun_cli",
+            "--serve-grpc",
+            "--bind",
+            "127.0.0.1",
+            "--port",
+            str(port),
+            "--save",
+            str(received),
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
         env={**os.environ, "RERUN_APP_ONLY": "true"},
-    )  # fmt: skip
+    )
     try:
         _wait_listening(port)
-        assert main(["run", SMOKE, "-o", str(out), "--horizon", "0.5", "--connect",
-                     f"rerun+http://127.0.0.1:{port}/proxy"]) == 0  # fmt: skip
+        assert (
+            main(
+                [
+                    "run",
+                    SMOKE,
+                    "-o",
+                    str(out),
+                    "--horizon",
+                    "0.5",
+                    "--connect",
+                    f"rerun+http://127.0.0.1:{port}/proxy",
+                ]
+            )
+            == 0
+        )
         streamed = _saved_once_complete(received, tmp_path / "copy.rrd")
     finally:
         os.killpg(server.pid, signal.SIGTERM)
@@ -125,10 +162,24 @@ def test_connect_streams_the_recording(tmp_path: Path) -> None:
 def test_serve_web_on_loopback_until_ctrl_c(tmp_path: Path) -> None:
     grpc_port, web_port, out = _free_port(), _free_port(), tmp_path / "run.rrd"
     run = subprocess.Popen(
-        [str(FORMATION_CTRL), "run", SMOKE, "-o", str(out), "--horizon", "0.3", "--serve-web",
-         "--grpc-port", str(grpc_port), "--web-port", str(web_port)],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-    )  # fmt: skip
+        [
+            str(FORMATION_CTRL),
+            "run",
+            SMOKE,
+            "-o",
+            str(out),
+            "--horizon",
+            "0.3",
+            "--serve-web",
+            "--grpc-port",
+            str(grpc_port),
+            "--web-port",
+            str(web_port),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         lines = []
         for line in run.stderr:  # the URL first, then "still serving" once the run is done

@@ -54,8 +54,7 @@ def safe(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def stopped(tmp_path_factory):
-    run = write_run(tmp_path_factory.mktemp("inspect") / "stopped.rrd", b=B_COLLIDE,
-                    t_stop=2.501)
+    run = write_run(tmp_path_factory.mktemp("inspect") / "stopped.rrd", b=B_COLLIDE, t_stop=2.501)
     return run, read_recording(run.path)
 
 
@@ -105,13 +104,15 @@ def test_summary_of_a_stopped_collision_run(stopped):
     assert s["settle_time_s"] is None
     # phi_II only decreases here: the largest change is the smallest decrease, the last one
     assert s["lyapunov_max_increase"] == pytest.approx(
-        10.0 * (math.exp(-2.501) - math.exp(-2.5)), rel=1e-9)
+        10.0 * (math.exp(-2.501) - math.exp(-2.5)), rel=1e-9
+    )
 
 
 def test_summary_handles_a_lyapunov_that_was_never_computed(safe):
     _, data = safe
     blank = dataclasses.replace(
-        data, team={**data.team, "lyapunov": np.full_like(data.team["lyapunov"], np.nan)})
+        data, team={**data.team, "lyapunov": np.full_like(data.team["lyapunov"], np.nan)}
+    )
     assert summarize(blank)["lyapunov_max_increase"] is None
 
 
@@ -119,11 +120,21 @@ def test_a_non_finite_sample_is_recorded_as_nan_and_skipped(tmp_path):
     t = np.arange(5) / 100.0
     ticks = synthetic_ticks(t, B_SAFE)
     nan = np.full((N, N), np.nan)
-    ticks[2] = dataclasses.replace(ticks[2], distances=nan, min_gap=math.nan,
-                                   log10_gap_all=math.nan)
+    ticks[2] = dataclasses.replace(
+        ticks[2], distances=nan, min_gap=math.nan, log10_gap_all=math.nan
+    )
     path = tmp_path / "nan.rrd"
-    rec = Recorder(path, scenario_name="s", scenario_text="", version="0", plant="p",
-                   names=NAMES, R_lo=R_LO, R_hi=R_HI, offsets=OFFSETS)
+    rec = Recorder(
+        path,
+        scenario_name="s",
+        scenario_text="",
+        version="0",
+        plant="p",
+        names=NAMES,
+        R_lo=R_LO,
+        R_hi=R_HI,
+        offsets=OFFSETS,
+    )
     for t_k, series in zip(t, ticks, strict=True):
         rec.log_tick(float(t_k), series)
     rec.close(status="stopped", reason="non-finite state")
@@ -139,8 +150,9 @@ def test_wrap_to_pi_is_the_distance_to_the_nearest_full_turn(angle, turns):
     wrapped = float(wrap_to_pi(angle))
     assert 0.0 <= wrapped <= math.pi
     assert float(wrap_to_pi(angle + 2.0 * math.pi * turns)) == pytest.approx(wrapped, abs=1e-9)
-    assert wrapped == pytest.approx(min(abs(angle - 2.0 * math.pi * k) for k in range(-9, 10)),
-                                    abs=1e-9)
+    assert wrapped == pytest.approx(
+        min(abs(angle - 2.0 * math.pi * k) for k in range(-9, 10)), abs=1e-9
+    )
 
 
 def test_settle_time_is_the_start_of_the_last_stretch_inside_the_radius():
@@ -185,8 +197,13 @@ def test_plot_writes_fig4_png(safe, tmp_path, capsys):
     out = plot_fig4(data, tmp_path / "fig4.png")
     blob = out.read_bytes()
     assert blob[:8] == b"\x89PNG\r\n\x1a\n" and len(blob) > 50_000
-    assert _run_cli(add_plot_command, ["plot", str(run.path), "-o", str(tmp_path / "all.png"),
-                                       "--all", "--robot", "1"]) == 0
+    assert (
+        _run_cli(
+            add_plot_command,
+            ["plot", str(run.path), "-o", str(tmp_path / "all.png"), "--all", "--robot", "1"],
+        )
+        == 0
+    )
     assert capsys.readouterr().out.strip() == str(tmp_path / "all.png")
     assert (tmp_path / "all.png").stat().st_size > 50_000
     with pytest.raises(ConfigError, match=r"robot 7 is not in 0..3"):
@@ -220,7 +237,6 @@ def test_plot_refuses_bad_options_and_outputs(case, safe, tmp_path, capsys):
 def test_plot_draws_names_that_look_like_mathtext(tmp_path):
     """``$\\frac{$`` is a name, drawn as text (matplotlib would parse it as maths)."""
     run = write_run(tmp_path / "math.rrd", b=B_SAFE)
-    data = dataclasses.replace(read_recording(run.path),
-                               names=("$\\frac{$", "$x", "a$b$c", "r3"))  # fmt: skip
+    data = dataclasses.replace(read_recording(run.path), names=("$\\frac{$", "$x", "a$b$c", "r3"))
     for robot in range(4):
         assert plot_fig4(data, tmp_path / f"m{robot}.png", robot=robot).stat().st_size > 50_000

@@ -70,8 +70,9 @@ def test_every_sample_round_trips(safe_data):
     expected = synthetic_ticks(d.time, B_SAFE)
     np.testing.assert_allclose(d.team["lyapunov"][:, 0], lyapunov(d.time), rtol=1e-12)
     np.testing.assert_allclose(d.position_error, [s.position_error for s in expected], rtol=1e-12)
-    np.testing.assert_allclose(d.team["log10_gap_all"][:, 0], [s.log10_gap_all for s in expected],
-                               rtol=1e-12)
+    np.testing.assert_allclose(
+        d.team["log10_gap_all"][:, 0], [s.log10_gap_all for s in expected], rtol=1e-12
+    )
     np.testing.assert_allclose(d.q_od, [s.ref_q_od for s in expected], rtol=1e-12)
     np.testing.assert_allclose(d.pose[:, :, :2], [s.pose[:, :2] for s in expected], atol=1e-5)
 
@@ -90,8 +91,9 @@ def test_series_round_trip(safe_data):
     np.testing.assert_allclose(d.theta_hat[k], expected.controller["theta_hat"], rtol=1e-12)
     np.testing.assert_allclose(d.distances[k], expected.distances, rtol=1e-12)
     np.testing.assert_allclose(d.slip[k], expected.slip, rtol=1e-12)
-    np.testing.assert_allclose(d.alpha[k], np.column_stack([np.zeros(N), np.full(N, U),
-                                                            np.zeros(N)]))
+    np.testing.assert_allclose(
+        d.alpha[k], np.column_stack([np.zeros(N), np.full(N, U), np.zeros(N)])
+    )
     # x, y travel as float32 in /world/robots; phi is rebuilt from phi_od + heading error
     np.testing.assert_allclose(d.pose[k, :, :2], expected.pose[:, :2], atol=1e-5)
     np.testing.assert_allclose(d.pose[k, :, 2], expected.pose[:, 2], rtol=1e-12)
@@ -103,8 +105,12 @@ def test_series_round_trip(safe_data):
 
 def test_static_metadata_round_trips(safe_data):
     d = safe_data
-    assert (d.scenario, d.plant, d.version, d.names) == ("synthetic", "analytic", "0.1.0",
-                                                         tuple(NAMES))
+    assert (d.scenario, d.plant, d.version, d.names) == (
+        "synthetic",
+        "analytic",
+        "0.1.0",
+        tuple(NAMES),
+    )
     assert d.scenario_text == SCENARIO_TEXT
     np.testing.assert_array_equal(d.R_lo, R_LO)
     np.testing.assert_array_equal(d.R_hi, R_HI)
@@ -135,8 +141,7 @@ def test_team_gaps_by_hand():
 
 @settings(max_examples=60, deadline=None)
 @given(
-    q=arrays(np.float64, st.tuples(st.integers(2, 6), st.just(2)),
-             elements=st.floats(-20.0, 20.0)),
+    q=arrays(np.float64, st.tuples(st.integers(2, 6), st.just(2)), elements=st.floats(-20.0, 20.0)),
     radius=st.floats(0.1, 3.0),
     shift=st.tuples(st.floats(-100.0, 100.0), st.floats(-100.0, 100.0)),
 )
@@ -150,8 +155,9 @@ def test_team_gaps_agree_with_brute_force_and_ignore_translation(q, radius, shif
     assert brute[gaps.min_gap_pair] == pytest.approx(gaps.min_gap, abs=1e-12)
     assert gaps.negative_gaps == sum(g < 0.0 for g in brute.values())
     if all(g > 1e-3 for g in brute.values()):
-        assert gaps.log10_gap_all == pytest.approx(math.log10(math.prod(brute.values())),
-                                                   rel=1e-9, abs=1e-9)
+        assert gaps.log10_gap_all == pytest.approx(
+            math.log10(math.prod(brute.values())), rel=1e-9, abs=1e-9
+        )
     elif any(g <= 0.0 for g in brute.values()):
         assert math.isnan(gaps.log10_gap_all)
     moved = team_gaps(q + np.array(shift), r_lo)
@@ -160,8 +166,11 @@ def test_team_gaps_agree_with_brute_force_and_ignore_translation(q, radius, shif
 
 @settings(max_examples=80, deadline=None)
 @given(
-    q=arrays(np.float64, st.tuples(st.integers(2, 40), st.just(2)),
-             elements=st.floats(-10.0, 10.0).map(lambda x: round(x, 1))),  # ties, duplicates
+    q=arrays(
+        np.float64,
+        st.tuples(st.integers(2, 40), st.just(2)),
+        elements=st.floats(-10.0, 10.0).map(lambda x: round(x, 1)),
+    ),  # ties, duplicates
     r_lo=st.lists(st.sampled_from([0.2, 0.5, 1.5]), min_size=40, max_size=40),
 )
 def test_close_gaps_equal_team_gaps_bit_for_bit(q, r_lo):
@@ -191,12 +200,25 @@ def test_a_sample_of_close_pairs_records_the_full_distances():
     series = {}
     for name, gaps in (("dense", team_gaps(q, r_lo)), ("close", close_gaps(q, r_lo))):
         series[name] = TickSeries(
-            pose=np.column_stack([q, z1]), vel=z2, tau=z2, tau_requested=z2,
-            ref_q_od=np.zeros(2), ref_phi_od=0.0, q_d=q, position_error=z2, heading_error=z1,
-            distances=gaps.distances, min_gap=gaps.min_gap,
-            log10_gap_all=math.nan, negative_gaps=gaps.negative_gaps, lyapunov=math.nan,
-            saturated=np.zeros(n, dtype=bool), slip=z1, safety_violations=0, contacts=0,
-        )  # fmt: skip
+            pose=np.column_stack([q, z1]),
+            vel=z2,
+            tau=z2,
+            tau_requested=z2,
+            ref_q_od=np.zeros(2),
+            ref_phi_od=0.0,
+            q_d=q,
+            position_error=z2,
+            heading_error=z1,
+            distances=gaps.distances,
+            min_gap=gaps.min_gap,
+            log10_gap_all=math.nan,
+            negative_gaps=gaps.negative_gaps,
+            lyapunov=math.nan,
+            saturated=np.zeros(n, dtype=bool),
+            slip=z1,
+            safety_violations=0,
+            contacts=0,
+        )
         series[name].check_shapes(n)
     window = (0.0, (0.0, 2.0, 0.0), 0, 0, 0.0, 0.0, 0.0, math.nan, 0)
     rows = {}
@@ -214,19 +236,34 @@ def test_blueprint_is_stored_in_the_file(safe_run):
     names, origins = set(), set()
     for chunk in reader.stream(store=blueprint):
         batch = chunk.to_record_batch()
-        for column, found in (("ViewBlueprint:display_name", names),
-                              ("ViewBlueprint:space_origin", origins)):
+        for column, found in (
+            ("ViewBlueprint:display_name", names),
+            ("ViewBlueprint:space_origin", origins),
+        ):
             if column in batch.schema.names:
                 found.update(v[0] for v in batch.column(column).to_pylist() if v)
     assert {"(a) top view", "(b) torques of robot_03 [N m]", "(e) log10 Gap_all"} <= names
-    assert {"/world", "/metrics/robot_03/tau", "/metrics/robot_03/distance",
-            "/metrics/team/log10_gap_all"} <= origins
+    assert {
+        "/world",
+        "/metrics/robot_03/tau",
+        "/metrics/robot_03/distance",
+        "/metrics/team/log10_gap_all",
+    } <= origins
 
 
 def test_file_appears_under_its_name_only_at_close(tmp_path):
     path = tmp_path / "run.rrd"
-    rec = Recorder(path, scenario_name="s", scenario_text="", version="0", plant="p",
-                   names=NAMES, R_lo=R_LO, R_hi=R_HI, offsets=OFFSETS)
+    rec = Recorder(
+        path,
+        scenario_name="s",
+        scenario_text="",
+        version="0",
+        plant="p",
+        names=NAMES,
+        R_lo=R_LO,
+        R_hi=R_HI,
+        offsets=OFFSETS,
+    )
     t = np.arange(150) / 100.0
     for t_k, series in zip(t, synthetic_ticks(t, B_SAFE), strict=True):
         rec.log_tick(float(t_k), series)
@@ -238,15 +275,29 @@ def test_file_appears_under_its_name_only_at_close(tmp_path):
     rec.close(status="interrupted", reason="KeyboardInterrupt")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run.rrd"]
     data = read_recording(path)
-    assert (data.status, data.stop_reason, data.time.size) == ("interrupted",
-                                                                "KeyboardInterrupt", 150)
+    assert (data.status, data.stop_reason, data.time.size) == (
+        "interrupted",
+        "KeyboardInterrupt",
+        150,
+    )
 
 
 def test_context_manager_records_a_failure(tmp_path):
     path = tmp_path / "failed.rrd"
-    with pytest.raises(ZeroDivisionError), Recorder(
-            path, scenario_name="s", scenario_text="", version="0", plant="p", names=NAMES,
-            R_lo=R_LO, R_hi=R_HI, offsets=OFFSETS) as rec:
+    with (
+        pytest.raises(ZeroDivisionError),
+        Recorder(
+            path,
+            scenario_name="s",
+            scenario_text="",
+            version="0",
+            plant="p",
+            names=NAMES,
+            R_lo=R_LO,
+            R_hi=R_HI,
+            offsets=OFFSETS,
+        ) as rec,
+    ):
         rec.log_tick(0.0, tick(0.0, B_SAFE))
         _ = 1 / 0
     data = read_recording(path)
@@ -256,16 +307,34 @@ def test_context_manager_records_a_failure(tmp_path):
 
 def test_a_run_closed_before_its_first_tick_says_how_it_ended(tmp_path):
     path = tmp_path / "empty.rrd"
-    rec = Recorder(path, scenario_name="s", scenario_text="", version="0", plant="p",
-                   names=NAMES, R_lo=R_LO, R_hi=R_HI, offsets=OFFSETS)
+    rec = Recorder(
+        path,
+        scenario_name="s",
+        scenario_text="",
+        version="0",
+        plant="p",
+        names=NAMES,
+        R_lo=R_LO,
+        R_hi=R_HI,
+        offsets=OFFSETS,
+    )
     rec.close(status="failed", reason="controller refused the gains")
     with pytest.raises(RecordingError, match=r"no samples \(status failed: controller refused"):
         read_recording(path)
 
 
 def test_bad_status_and_bad_shapes_are_refused(tmp_path):
-    rec = Recorder(tmp_path / "x.rrd", scenario_name="s", scenario_text="", version="0",
-                   plant="p", names=NAMES, R_lo=R_LO, R_hi=R_HI, offsets=OFFSETS)
+    rec = Recorder(
+        tmp_path / "x.rrd",
+        scenario_name="s",
+        scenario_text="",
+        version="0",
+        plant="p",
+        names=NAMES,
+        R_lo=R_LO,
+        R_hi=R_HI,
+        offsets=OFFSETS,
+    )
     good = tick(0.0, B_SAFE)
     bad = TickSeries(**{**good.__dict__, "tau": np.zeros((N, 3))})
     with pytest.raises(ValueError, match=r"TickSeries.tau: expected shape \(4, 2\), got \(4, 3\)"):
@@ -315,27 +384,55 @@ def test_logging_cost_per_tick_for_ten_robots(tmp_path):
         q_od = np.array([t, np.sin(t)])
         q = q_od + offsets + 0.1 * rng.standard_normal((n, 2))
         gaps = team_gaps(q, r_lo)
-        ticks.append((t, TickSeries(
-            pose=np.column_stack([q, rng.standard_normal(n)]), vel=rng.standard_normal((n, 2)),
-            tau=rng.standard_normal((n, 2)), tau_requested=rng.standard_normal((n, 2)),
-            ref_q_od=q_od, ref_phi_od=0.1, q_d=q_od + offsets, position_error=q - q_od - offsets,
-            heading_error=rng.standard_normal(n),
-            distances=gaps.distances, min_gap=gaps.min_gap, log10_gap_all=gaps.log10_gap_all,
-            negative_gaps=gaps.negative_gaps, lyapunov=1.0, saturated=rng.random(n) > 0.5,
-            slip=rng.random(n), safety_violations=0, contacts=0,
-            controller={"theta_hat": rng.standard_normal((n, 8))})))
+        ticks.append(
+            (
+                t,
+                TickSeries(
+                    pose=np.column_stack([q, rng.standard_normal(n)]),
+                    vel=rng.standard_normal((n, 2)),
+                    tau=rng.standard_normal((n, 2)),
+                    tau_requested=rng.standard_normal((n, 2)),
+                    ref_q_od=q_od,
+                    ref_phi_od=0.1,
+                    q_d=q_od + offsets,
+                    position_error=q - q_od - offsets,
+                    heading_error=rng.standard_normal(n),
+                    distances=gaps.distances,
+                    min_gap=gaps.min_gap,
+                    log10_gap_all=gaps.log10_gap_all,
+                    negative_gaps=gaps.negative_gaps,
+                    lyapunov=1.0,
+                    saturated=rng.random(n) > 0.5,
+                    slip=rng.random(n),
+                    safety_violations=0,
+                    contacts=0,
+                    controller={"theta_hat": rng.standard_normal((n, 8))},
+                ),
+            )
+        )
     path = tmp_path / "cost.rrd"
-    rec = Recorder(path, scenario_name="cost", scenario_text="", version="0", plant="p",
-                   names=[f"robot_{i:02d}" for i in range(n)], R_lo=r_lo, R_hi=np.full(n, 5.0),
-                   offsets=offsets, rate_hz=rate)
+    rec = Recorder(
+        path,
+        scenario_name="cost",
+        scenario_text="",
+        version="0",
+        plant="p",
+        names=[f"robot_{i:02d}" for i in range(n)],
+        R_lo=r_lo,
+        R_hi=np.full(n, 5.0),
+        offsets=offsets,
+        rate_hz=rate,
+    )
     start = time.perf_counter()
     for t, series in ticks:
         rec.log_tick(t, series)
     rec.close(status="completed", reason=None)
     per_tick = (time.perf_counter() - start) / len(ticks)
     size = path.stat().st_size
-    print(f"\nrecording N={n} at {rate:g} Hz: {per_tick * 1e6:.1f} us per tick (with close), "
-          f"{size / 1e6:.2f} MB per {duration:g} s -> {size / 1e6 * 60 / duration:.1f} MB per 60 s")
+    print(
+        f"\nrecording N={n} at {rate:g} Hz: {per_tick * 1e6:.1f} us per tick (with close), "
+        f"{size / 1e6:.2f} MB per {duration:g} s -> {size / 1e6 * 60 / duration:.1f} MB per 60 s"
+    )
     assert read_recording(path).time.size == len(ticks)
 
 
@@ -356,7 +453,6 @@ def test_stopped_run_round_trips_status_reason_and_event(stopped_run):
     assert d.time[-2] == pytest.approx(2.50)
 
 
-
 def test_expected_settle_time_is_inside_the_run():
     t_settle = expected_settle_time()
     assert 5.0 < t_settle < 10.0 and 0.5 * f(t_settle) == pytest.approx(0.1)
@@ -370,22 +466,49 @@ def test_a_large_team_records_only_the_focus_robots_distances(tmp_path):
     rng = np.random.default_rng(1)
     z2, z1 = np.zeros((n, 2)), np.zeros(n)
     path = tmp_path / "large.rrd"
-    rec = Recorder(path, scenario_name="large", scenario_text="", version="0", plant="p",
-                   names=[f"robot_{i:02d}" for i in range(n)], R_lo=r_lo, R_hi=np.full(n, 5.0),
-                   offsets=offsets, rate_hz=rate, focus_robot=focus)
+    rec = Recorder(
+        path,
+        scenario_name="large",
+        scenario_text="",
+        version="0",
+        plant="p",
+        names=[f"robot_{i:02d}" for i in range(n)],
+        R_lo=r_lo,
+        R_hi=np.full(n, 5.0),
+        offsets=offsets,
+        rate_hz=rate,
+        focus_robot=focus,
+    )
     expected = []
     for k in range(6):
         t = k / rate
         q = offsets + 0.2 * rng.standard_normal((n, 2))
         gaps = close_gaps(q, r_lo) if k % 2 else team_gaps(q, r_lo)
         expected.append(np.linalg.norm(q[focus] - q, axis=1))
-        rec.log_tick(t, TickSeries(
-            pose=np.column_stack([q, z1]), vel=z2, tau=z2, tau_requested=z2,
-            ref_q_od=np.zeros(2), ref_phi_od=0.0, q_d=offsets, position_error=q - offsets,
-            heading_error=z1, distances=gaps.distances,
-            min_gap=gaps.min_gap, log10_gap_all=gaps.log10_gap_all,
-            negative_gaps=gaps.negative_gaps, lyapunov=math.nan, saturated=z1 > 0.0, slip=z1,
-            safety_violations=0, contacts=0, min_gap_pair=gaps.min_gap_pair))  # fmt: skip
+        rec.log_tick(
+            t,
+            TickSeries(
+                pose=np.column_stack([q, z1]),
+                vel=z2,
+                tau=z2,
+                tau_requested=z2,
+                ref_q_od=np.zeros(2),
+                ref_phi_od=0.0,
+                q_d=offsets,
+                position_error=q - offsets,
+                heading_error=z1,
+                distances=gaps.distances,
+                min_gap=gaps.min_gap,
+                log10_gap_all=gaps.log10_gap_all,
+                negative_gaps=gaps.negative_gaps,
+                lyapunov=math.nan,
+                saturated=z1 > 0.0,
+                slip=z1,
+                safety_violations=0,
+                contacts=0,
+                min_gap_pair=gaps.min_gap_pair,
+            ),
+        )
     rec.close(status="completed", reason=None)
     data = read_recording(path)
     assert data.distances.shape == (6, n, n)
@@ -396,8 +519,11 @@ def test_a_large_team_records_only_the_focus_robots_distances(tmp_path):
 
 @settings(max_examples=80, deadline=None)
 @given(
-    q=arrays(np.float64, st.tuples(st.integers(2, 40), st.just(2)),
-             elements=st.floats(-10.0, 10.0).map(lambda x: round(x, 1))),  # ties, duplicates
+    q=arrays(
+        np.float64,
+        st.tuples(st.integers(2, 40), st.just(2)),
+        elements=st.floats(-10.0, 10.0).map(lambda x: round(x, 1)),
+    ),  # ties, duplicates
     r_lo=st.lists(st.sampled_from([0.2, 0.5, 1.5]), min_size=40, max_size=40),
     covered=st.sampled_from([0.5, 3.0, 6.0, 30.0]),
 )
@@ -410,8 +536,11 @@ def test_covered_gaps_equal_team_gaps_bit_for_bit_or_decline(q, r_lo, covered):
     d = dense.distances[i, j]
     keep = (d < covered) | (np.arange(i.size) % 3 == 0)  # extra pairs change nothing
     gaps = covered_gaps(q, r_lo, i[keep], j[keep], covered)
-    provable = covered >= 2 * r_lo.max() and np.any(keep) and (
-        np.min(d[keep] - r_lo[i[keep]] - r_lo[j[keep]]) < covered - 2 * r_lo.max())
+    provable = (
+        covered >= 2 * r_lo.max()
+        and np.any(keep)
+        and (np.min(d[keep] - r_lo[i[keep]] - r_lo[j[keep]]) < covered - 2 * r_lo.max())
+    )
     if not provable:
         assert gaps is None
         return
@@ -421,15 +550,21 @@ def test_covered_gaps_equal_team_gaps_bit_for_bit_or_decline(q, r_lo, covered):
 
 
 @settings(max_examples=40, deadline=None)
-@given(q=arrays(np.float64, st.tuples(st.integers(2, 30), st.just(2)),
-                elements=st.floats(-10.0, 10.0).map(lambda x: round(x, 1))))
+@given(
+    q=arrays(
+        np.float64,
+        st.tuples(st.integers(2, 30), st.just(2)),
+        elements=st.floats(-10.0, 10.0).map(lambda x: round(x, 1)),
+    )
+)
 def test_team_gaps_pair_by_pair_equal_the_dense_ones(q):
     r_lo = np.full(q.shape[0], 0.5)
     dense, pairs = team_gaps(q, r_lo), team_gaps(q, r_lo, dense=False)
     assert (pairs.min_gap, pairs.min_gap_pair) == (dense.min_gap, dense.min_gap_pair)
     assert pairs.negative_gaps == dense.negative_gaps
     assert pairs.log10_gap_all == dense.log10_gap_all or (
-        math.isnan(pairs.log10_gap_all) and math.isnan(dense.log10_gap_all))
+        math.isnan(pairs.log10_gap_all) and math.isnan(dense.log10_gap_all)
+    )
     c = pairs.distances
     np.testing.assert_array_equal(c.distances, dense.distances[c.i, c.j])
     assert len(c.i) == q.shape[0] * (q.shape[0] - 1) // 2
@@ -444,9 +579,20 @@ def test_trail_length_sets_the_trail_drawn(trail_length_s, tmp_path):
     from formation_ctrl.recording import layout
 
     path = tmp_path / "trail.rrd"
-    rec = Recorder(path, scenario_name="s", scenario_text="", version="0", plant="p",
-                   names=NAMES, R_lo=R_LO, R_hi=R_HI, offsets=OFFSETS, rate_hz=100.0,
-                   flush_every_s=0.5, trail_length_s=trail_length_s)  # fmt: skip
+    rec = Recorder(
+        path,
+        scenario_name="s",
+        scenario_text="",
+        version="0",
+        plant="p",
+        names=NAMES,
+        R_lo=R_LO,
+        R_hi=R_HI,
+        offsets=OFFSETS,
+        rate_hz=100.0,
+        flush_every_s=0.5,
+        trail_length_s=trail_length_s,
+    )
     t = np.arange(301) / 100.0
     for t_k, series in zip(t, synthetic_ticks(t, B_SAFE), strict=True):
         rec.log_tick(float(t_k), series)
@@ -481,12 +627,19 @@ def test_a_recording_flushed_several_times_is_compacted_on_close(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run.rrd"]
 
     def chunks(path: Path) -> int:
-        stats = subprocess.run([sys.executable, "-m", "rerun_cli", "rrd", "stats", str(path)],
-                               capture_output=True, text=True, check=True).stdout  # fmt: skip
+        stats = subprocess.run(
+            [sys.executable, "-m", "rerun_cli", "rrd", "stats", str(path)],
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout
         line = next(line for line in stats.splitlines() if line.startswith("num_chunks ="))
         return int(line.split("=")[1].replace(" ", ""))
 
     again = tmp_path / "again.rrd"
-    subprocess.run([sys.executable, "-m", "rerun_cli", "rrd", "optimize", str(out), "-o",
-                    str(again)], capture_output=True, check=True)  # fmt: skip
+    subprocess.run(
+        [sys.executable, "-m", "rerun_cli", "rrd", "optimize", str(out), "-o", str(again)],
+        capture_output=True,
+        check=True,
+    )
     assert chunks(out) == chunks(again)

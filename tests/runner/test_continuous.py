@@ -123,8 +123,9 @@ def _gentle(adapt: bool):
         "omega0": [wheel, wheel],
         "theta_hat0": {"fraction": 1.0},
     }
-    return _fig4_variant(2.0, team=team, adaptation={"enabled": adapt},
-                         record={"rate": 200.0, "trail_length": 20.0})  # fmt: skip
+    return _fig4_variant(
+        2.0, team=team, adaptation={"enabled": adapt}, record={"rate": 200.0, "trail_length": 20.0}
+    )
 
 
 def _lyapunov(data) -> np.ndarray:
@@ -161,16 +162,24 @@ def test_phi_II_falls_by_the_integral_of_eq_48(adapt: bool) -> None:
         return out.tau, np.append(rate, phi_II_rate(out, ref, g, params.D_bar))
 
     vel0 = varpi_from_omega(np.broadcast_to(sc.omega0, (n, 2)), params.r, params.b)
-    run = integrate_closed_loop(params, np.concatenate([pose0, vel0], axis=1), feedback,
-                                (0.0, 2.0), aux0=np.append(sc.theta_hat0.ravel(), 0.0),
-                                t_eval=np.linspace(0.0, 2.0, 41))  # fmt: skip
+    run = integrate_closed_loop(
+        params,
+        np.concatenate([pose0, vel0], axis=1),
+        feedback,
+        (0.0, 2.0),
+        aux0=np.append(sc.theta_hat0.ravel(), 0.0),
+        t_eval=np.linspace(0.0, 2.0, 41),
+    )
     assert run.status == 0, run.message
     V = []
     for t, y, aux in zip(run.t, run.state, run.aux, strict=True):
         ref, theta_hat = sc.reference.sample(t), aux[:-1].reshape(n, 8)
         out = law(y[:, :3], y[:, 3:5], theta_hat, sc.offsets, ref)
-        V.append(phi_II(y[:, :3], y[:, 3:5], theta_hat, sc.offsets, ref, out, g,
-                        params.Theta, params.M_bar))  # fmt: skip
+        V.append(
+            phi_II(
+                y[:, :3], y[:, 3:5], theta_hat, sc.offsets, ref, out, g, params.Theta, params.M_bar
+            )
+        )
     V = np.array(V)
     np.testing.assert_allclose(V - V[0], run.aux[:, -1], rtol=0, atol=1e-9)
     assert np.all(np.diff(V) < 0.0)
@@ -180,8 +189,9 @@ def test_phi_II_falls_by_the_integral_of_eq_48(adapt: bool) -> None:
 def paper_run(tmp_path_factory):
     """Section V on the ideal plant, continuous-time, 60 s (seed 0), by the runner on
     scenarios/paper_fig4_ideal.yaml: run once per session, read back from its recording."""
-    out = run_scenario(load_scenario(SCENARIO).resolve(),
-                       tmp_path_factory.mktemp("fig4_ideal") / "ideal.rrd")  # fmt: skip
+    out = run_scenario(
+        load_scenario(SCENARIO).resolve(), tmp_path_factory.mktemp("fig4_ideal") / "ideal.rrd"
+    )
     return out, read_recording(out.path)
 
 

@@ -48,9 +48,12 @@ CASES = {
     "paper_planar": ("paper_fig4_physical.yaml", 1.0, {"plant__kind": "mujoco_planar"}),
     "smoke": ("smoke.yaml", 1.0, {"plant__kind": "mujoco"}),
     "close_pair": ("paper_fig4_physical.yaml", 3.0, CLOSE_PAIR),  # first contact: 0.766 s
-    "close_pair_stops": ("paper_fig4_physical.yaml", 0.8,
-                         {**CLOSE_PAIR, "faults__contact": "stop"}),
-}  # fmt: skip
+    "close_pair_stops": (
+        "paper_fig4_physical.yaml",
+        0.8,
+        {**CLOSE_PAIR, "faults__contact": "stop"},
+    ),
+}
 
 
 def _run(text: str, out: Path, fast: bool, monkeypatch: pytest.MonkeyPatch) -> tuple:
@@ -93,7 +96,11 @@ def test_fast_path_records_what_the_python_tick_records(
     # most ticks were compiled ones; those of robots close enough to touch are Python's
     assert compiled > (0 if case.startswith("close_pair") else fast.ticks // 2)
     assert (fast.status, fast.reason, fast.ticks, fast.counts) == (
-        slow.status, slow.reason, slow.ticks, slow.counts)  # fmt: skip
+        slow.status,
+        slow.reason,
+        slow.ticks,
+        slow.counts,
+    )
     assert [(e.t, e.kind, e.message) for e in a.events] == [
         (e.t, e.kind, e.message) for e in b.events
     ]
@@ -110,9 +117,11 @@ def test_fast_path_records_what_the_python_tick_records(
 
 @pytest.mark.parametrize(
     "changes",
-    [{"sensing": {"position_sigma": 0.01}}, {"controller": {"kind": "do2008",
-                                                            "params": {"backend": "numpy"}}}],
-)  # fmt: skip
+    [
+        {"sensing": {"position_sigma": 0.01}},
+        {"controller": {"kind": "do2008", "params": {"backend": "numpy"}}},
+    ],
+)
 def test_runs_that_are_not_eligible_take_the_python_tick(
     changes: dict, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:

@@ -28,9 +28,17 @@ SCENARIOS = ROOT / "scenarios"
 EXE = [sys.executable, "-m", "formation_ctrl.cli"]
 
 
-def _head_on(*, R_lo: float, gap: float, omega: float, torque_limit: object, horizon: float,
-             faults: str = "{}", fraction: float = 1.0, side_by_side: bool = False,
-             ) -> str:  # fmt: skip
+def _head_on(
+    *,
+    R_lo: float,
+    gap: float,
+    omega: float,
+    torque_limit: object,
+    horizon: float,
+    faults: str = "{}",
+    fraction: float = 1.0,
+    side_by_side: bool = False,
+) -> str:
     """Two robots rolling straight at each other, ``gap`` metres apart between axles,
     both wheels at ``omega`` [rad/s] (v = 0.15 omega), torque clipped to ``torque_limit``:
     they cannot brake, so they meet. The hulls (radius 1.02 m about a point 0.3 m ahead
@@ -120,9 +128,16 @@ def test_mujoco_instability_follows_its_policy(policy: str, tmp_path: Path) -> N
     from the first periods. ``stop`` ends the run there; ``record`` logs a warning when it
     starts (not every period it recurs), counts it, and goes on — until MuJoCo resets its
     data (a non-finite acceleration), where no run can go on: stopped, said so."""
-    text = _head_on(R_lo=1.0, gap=6.0, omega=0.0, torque_limit="null", horizon=0.2,
-                    fraction=1e6, faults=f"{{instability: {policy}}}",
-                    side_by_side=True)  # fmt: skip
+    text = _head_on(
+        R_lo=1.0,
+        gap=6.0,
+        omega=0.0,
+        torque_limit="null",
+        horizon=0.2,
+        fraction=1e6,
+        faults=f"{{instability: {policy}}}",
+        side_by_side=True,
+    )
     outcome, data = run_text(text, tmp_path, f"unstable_{policy}")
     events = _warnings(data, "MuJoCo")
     assert events[0].message == "MuJoCo warning mjWARN_BADCTRL at t = 0.004 s"
@@ -133,8 +148,9 @@ def test_mujoco_instability_follows_its_policy(policy: str, tmp_path: Path) -> N
     else:
         assert len(events) == outcome.counts["instability"] >= 2
         assert outcome.ticks >= 10 > len(events)  # not one event per period
-        _assert_stopped_at(outcome, data, "MuJoCo reset the simulation (mjWARN_BADQACC",
-                           outcome.t_end - 0.002)  # fmt: skip
+        _assert_stopped_at(
+            outcome, data, "MuJoCo reset the simulation (mjWARN_BADQACC", outcome.t_end - 0.002
+        )
         assert events[-1].message == outcome.reason
         assert np.all(np.diff(data.time) > 0.0)  # the reset is not in the recording
 
@@ -251,26 +267,41 @@ def _hit_a_worker_later(sig: int, after_s: float) -> tuple[threading.Thread, dic
 
 def _long_run(horizon: float = 600.0) -> str:
     """Two robots at their places rolling along the reference, for ``horizon`` [s]."""
-    return _head_on(R_lo=1.0, gap=6.0, omega=6.6667, torque_limit="null", horizon=horizon,
-                    side_by_side=True)  # fmt: skip
+    return _head_on(
+        R_lo=1.0, gap=6.0, omega=6.6667, torque_limit="null", horizon=horizon, side_by_side=True
+    )
 
 
-@pytest.mark.parametrize(("sig", "needle", "limit_s"), [
-    (signal.SIGKILL, "worker process died (killed by signal 9)", 1.0),
-    (signal.SIGSTOP, "no reply within 1 s (hung)", 1.0 + 1.0),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("sig", "needle", "limit_s"),
+    [
+        (signal.SIGKILL, "worker process died (killed by signal 9)", 1.0),
+        (signal.SIGSTOP, "no reply within 1 s (hung)", 1.0 + 1.0),
+    ],
+)
 def test_a_controller_process_that_dies_or_hangs_stops_the_run(sig, needle, limit_s, tmp_path):
     """``--processes``: robot 1's worker is killed (SIGKILL) or frozen (SIGSTOP) mid-run.
     The run stops within a second of the death (of the 1 s host timeout + 1 s for a
     hang), says which robot and why, and leaves no worker behind."""
     thread, seen = _hit_a_worker_later(sig, 0.5)
-    outcome, data = run_text(_long_run(), tmp_path, "victim", processes=True, process_timeout=1.0,
-                         progress=seen["progress"])  # fmt: skip
+    outcome, data = run_text(
+        _long_run(),
+        tmp_path,
+        "victim",
+        processes=True,
+        process_timeout=1.0,
+        progress=seen["progress"],
+    )
     took = time.monotonic() - seen["at"]
     thread.join(1.0)
     # a death while the tick's control is computed: that tick is not recorded
-    _assert_stopped_at(outcome, data, f"controller process: robot_01: {needle}",
-                       outcome.t_end, outcome.t_end - 0.002)  # fmt: skip
+    _assert_stopped_at(
+        outcome,
+        data,
+        f"controller process: robot_01: {needle}",
+        outcome.t_end,
+        outcome.t_end - 0.002,
+    )
     assert took <= limit_s, took
     assert 0.0 < outcome.t_end < 600.0
     assert len(seen["pids"]) == 2 and _workers() == []
@@ -280,12 +311,23 @@ def test_a_controller_process_that_dies_or_hangs_stops_the_run(sig, needle, limi
 def test_a_stop_in_processes_mode_closes_every_worker(tmp_path: Path) -> None:
     """A fault stop (the safety violation, ``stop``) with one process per robot: the same
     stop at the same tick as in-process, and no worker left."""
-    text = _head_on(R_lo=1.8, gap=3.9, omega=20.0, torque_limit=0.001, horizon=1.0,
-                    faults="{safety_violation: stop}")  # fmt: skip
+    text = _head_on(
+        R_lo=1.8,
+        gap=3.9,
+        omega=20.0,
+        torque_limit=0.001,
+        horizon=1.0,
+        faults="{safety_violation: stop}",
+    )
     vec, _ = run_text(text, tmp_path, "vec")
     seen: list[int] = []
-    proc, data = run_text(text, tmp_path, "proc", processes=True,
-                      progress=lambda t: seen.extend(p.pid for p in _workers()))  # fmt: skip
+    proc, data = run_text(
+        text,
+        tmp_path,
+        "proc",
+        processes=True,
+        progress=lambda t: seen.extend(p.pid for p in _workers()),
+    )
     _assert_stopped_at(proc, data, "safety-disc violation robot_00 - robot_01")
     assert (proc.reason, proc.t_end, proc.ticks) == (vec.reason, vec.t_end, vec.ticks)
     # progress is called after every tick: the same two workers, seen at each
@@ -357,8 +399,14 @@ def test_force_is_needed_to_overwrite_and_a_stopped_run_says_so(tmp_path: Path, 
     replaced with it; a run that stopped early is marked so in the file and by inspect."""
     from formation_ctrl.cli import main
 
-    text = _head_on(R_lo=1.8, gap=3.9, omega=20.0, torque_limit=0.001, horizon=1.0,
-                    faults="{safety_violation: stop}")  # fmt: skip
+    text = _head_on(
+        R_lo=1.8,
+        gap=3.9,
+        omega=20.0,
+        torque_limit=0.001,
+        horizon=1.0,
+        faults="{safety_violation: stop}",
+    )
     scenario = tmp_path / "v.yaml"
     scenario.write_text(text)
     out = tmp_path / "v.rrd"

@@ -34,8 +34,14 @@ def _full_search(monitor: FaultMonitor, q: np.ndarray, R_lo: np.ndarray, t: floa
     """FaultMonitor.gaps / contacts as they were before the quiet-tick shortcut: the pair
     search at every tick."""
     gaps = team_gaps(q, R_lo)
-    monitor._episodes("safety_violation", violating_pairs(gaps.distances, R_lo), t, 0,
-                      "safety-disc violation", f" (min gap {gaps.min_gap:.4g} m)")  # fmt: skip
+    monitor._episodes(
+        "safety_violation",
+        violating_pairs(gaps.distances, R_lo),
+        t,
+        0,
+        "safety-disc violation",
+        f" (min gap {gaps.min_gap:.4g} m)",
+    )
 
 
 @settings(max_examples=40, deadline=None)
@@ -64,8 +70,7 @@ def test_monitor_counts_and_logs_what_the_full_search_does(seed, n, overlap_rate
         warnings = ["Nan, Inf or huge value in QACC"] if rng.random() < overlap_rate else []
         fast.contacts(contacts, t, 0)
         fast.warnings(warnings, t, 0, reset=False)
-        full._episodes("contact", {(0, 1)} if len(contacts) else set(), t, 0,
-                       "robot-robot contact")  # fmt: skip
+        full._episodes("contact", {(0, 1)} if len(contacts) else set(), t, 0, "robot-robot contact")
         full._episodes("instability", set(warnings), t, 0, "MuJoCo warning")
     assert fast_rec.events == full_rec.events
     assert fast.counts == full.counts
@@ -82,9 +87,11 @@ def _observer_case(n: int, seed: int):
     R_lo = np.full(n, 1.2)
     observer = Observer((PAPER_ROBOT,) * n, q.copy(), R_lo, None)
     tick = TeamTick(
-        tau=np.zeros((n, 2)), tau_requested=np.zeros((n, 2)), saturated=np.zeros(n, bool),
+        tau=np.zeros((n, 2)),
+        tau_requested=np.zeros((n, 2)),
+        saturated=np.zeros(n, bool),
         series={"theta_hat": np.tile(PAPER_ROBOT.Theta, (n, 1))},
-    )  # fmt: skip
+    )
     return observer, state, tick, R_lo
 
 
@@ -94,8 +101,9 @@ def test_unrecorded_tick_gaps_are_team_gaps(n: int, seed: int) -> None:
     """On both sides of the dense/KD-tree switch (100 robots) an unrecorded tick carries
     team_gaps' min gap, its pair, the negative-gap count and the violating pairs."""
     observer, state, tick, R_lo = _observer_case(n, seed)
-    series = observer.series(state, tick, Sinusoid().sample(0.0), 0, with_lyapunov=False,
-                             gap_all=False)  # fmt: skip
+    series = observer.series(
+        state, tick, Sinusoid().sample(0.0), 0, with_lyapunov=False, gap_all=False
+    )
     full = team_gaps(state.pose[:, :2], R_lo)
     assert full.negative_gaps > 0  # the case has overlapping pairs
     assert series.min_gap == full.min_gap
@@ -116,8 +124,15 @@ def test_unrecorded_tick_gaps_from_the_sensing_pairs_are_team_gaps(n: int, R_hi:
     observer, state, tick, R_lo = _observer_case(n, 0)
     observer = Observer((PAPER_ROBOT,) * n, observer.offsets, R_lo, None, R_hi=np.full(n, R_hi))
     in_range = who_hears(state.pose[:, :2], np.full(n, R_hi))
-    series = observer.series(state, tick, Sinusoid().sample(0.0), 0, with_lyapunov=False,
-                             gap_all=False, in_range=in_range)  # fmt: skip
+    series = observer.series(
+        state,
+        tick,
+        Sinusoid().sample(0.0),
+        0,
+        with_lyapunov=False,
+        gap_all=False,
+        in_range=in_range,
+    )
     full = team_gaps(state.pose[:, :2], R_lo)
     assert (series.min_gap, series.min_gap_pair) == (full.min_gap, full.min_gap_pair)
     assert series.negative_gaps == full.negative_gaps > 0
@@ -130,8 +145,15 @@ def test_sensing_pairs_need_an_observer_that_knows_R_hi() -> None:
 
     observer, state, tick, _ = _observer_case(101, 0)
     with pytest.raises(ValueError, match="R_hi"):
-        observer.series(state, tick, Sinusoid().sample(0.0), 0, with_lyapunov=False,
-                        gap_all=False, in_range=who_hears(state.pose[:, :2], 6.0))  # fmt: skip
+        observer.series(
+            state,
+            tick,
+            Sinusoid().sample(0.0),
+            0,
+            with_lyapunov=False,
+            gap_all=False,
+            in_range=who_hears(state.pose[:, :2], 6.0),
+        )
 
 
 @pytest.mark.parametrize("n", [101, 300])

@@ -28,8 +28,9 @@ def test_virtual_start_zeroes_the_velocity_errors_at_t0():
     sc0, pose0 = with_initial_state(sc)
     r, b = sc.dims.team(sc.n)
     vel0 = varpi_from_omega(sc0.omega0, r, b)
-    out = team_control(pose0, vel0, sc.theta_hat0, sc.offsets, sc.reference.sample(0.0),
-                       sc.gains, sc.dims)  # fmt: skip
+    out = team_control(
+        pose0, vel0, sc.theta_hat0, sc.offsets, sc.reference.sample(0.0), sc.gains, sc.dims
+    )
     # eq. (15), (34): v_ie = v_i - alpha_v_i, w_ie = w_i - alpha_w_i vanish at t0
     np.testing.assert_allclose(out.v_ie, 0.0, atol=1e-9)
     np.testing.assert_allclose(out.w_ie, 0.0, atol=1e-9)

@@ -55,8 +55,9 @@ def test_controller_modes_record_identical_runs(tmp_path: Path, plant: str) -> N
     for other in (per, proc):
         assert other.time.size == vec.time.size
         for series in ("tau", "position_error", "heading_error", "theta_hat", "vel"):
-            np.testing.assert_allclose(getattr(other, series), getattr(vec, series),
-                                       rtol=0.0, atol=1e-12)  # fmt: skip
+            np.testing.assert_allclose(
+                getattr(other, series), getattr(vec, series), rtol=0.0, atol=1e-12
+            )
 
 
 def test_same_seed_same_run(tmp_path: Path) -> None:
@@ -105,11 +106,15 @@ def test_cli_run_then_inspect(tmp_path: Path) -> None:
     """The README's flow: run a scenario to .rrd, then inspect it (JSON keys stable)."""
     out = tmp_path / "smoke.rrd"
     exe = [sys.executable, "-m", "formation_ctrl.cli"]
-    run = subprocess.run([*exe, "run", str(SCENARIOS / "smoke.yaml"), "-o", str(out),
-                          "--horizon", "0.5"], capture_output=True, text=True)  # fmt: skip
+    run = subprocess.run(
+        [*exe, "run", str(SCENARIOS / "smoke.yaml"), "-o", str(out), "--horizon", "0.5"],
+        capture_output=True,
+        text=True,
+    )
     assert run.returncode == 0, run.stderr
-    again = subprocess.run([*exe, "run", str(SCENARIOS / "smoke.yaml"), "-o", str(out)],
-                           capture_output=True, text=True)  # fmt: skip
+    again = subprocess.run(
+        [*exe, "run", str(SCENARIOS / "smoke.yaml"), "-o", str(out)], capture_output=True, text=True
+    )
     assert again.returncode == 2 and "--force" in again.stderr
     assert "Traceback" not in again.stderr and len(again.stderr.strip().splitlines()) == 1
     insp = subprocess.run([*exe, "inspect", str(out), "--json"], capture_output=True, text=True)
@@ -117,10 +122,24 @@ def test_cli_run_then_inspect(tmp_path: Path) -> None:
     import json
 
     summary = json.loads(insp.stdout)
-    for key in ("scenario", "robots", "plant", "duration_s", "min_gap_m", "min_gap_pair",
-                "min_gap_time_s", "safety_violations", "contacts", "settle_time_s",
-                "final_position_error_m", "final_heading_error_rad", "peak_torque_nm",
-                "saturated_fraction", "max_wheel_slip_mps", "lyapunov_max_increase"):  # fmt: skip
+    for key in (
+        "scenario",
+        "robots",
+        "plant",
+        "duration_s",
+        "min_gap_m",
+        "min_gap_pair",
+        "min_gap_time_s",
+        "safety_violations",
+        "contacts",
+        "settle_time_s",
+        "final_position_error_m",
+        "final_heading_error_rad",
+        "peak_torque_nm",
+        "saturated_fraction",
+        "max_wheel_slip_mps",
+        "lyapunov_max_increase",
+    ):
         assert key in summary
     assert summary["robots"] == 3 and summary["plant"] == "mujoco"
     assert summary["duration_s"] == pytest.approx(0.5)
@@ -129,9 +148,11 @@ def test_cli_run_then_inspect(tmp_path: Path) -> None:
 def test_continuous_ideal_run_is_the_law_s_own_setting(tmp_path: Path) -> None:
     """Ideal plant, continuous-time law inside the adaptive integrator: completes, the
     recording holds every sample, and the Lyapunov function (44) never rises (eq. 48)."""
-    text = locality_scenario([[0.0, 0.0], [0.5, 4.7], [0.0, 40.0]], horizon=0.5).replace(
-        "ideal: {mode: sampled, substep: 0.001}", "ideal: {mode: continuous}"
-    ).replace("control_dt: 0.002\n", "")
+    text = (
+        locality_scenario([[0.0, 0.0], [0.5, 4.7], [0.0, 40.0]], horizon=0.5)
+        .replace("ideal: {mode: sampled, substep: 0.001}", "ideal: {mode: continuous}")
+        .replace("control_dt: 0.002\n", "")
+    )
     outcome, data = run_text(text, tmp_path, "continuous")
     assert outcome.status == "completed" and outcome.exit_code == 0
     assert data.time[-1] == pytest.approx(0.5)

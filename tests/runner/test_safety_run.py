@@ -109,8 +109,10 @@ def test_an_infeasible_filter_is_an_event_counted_in_inspect(tmp_path):
     # with motors of 0.5 N m: the nominal wheel damping of eq. (5) slows it at ~13 m/s^2,
     # faster than h_ddot + 2 gamma h_dot + gamma^2 h >= 0 allows, and no torque in the box
     # (at most ~0.002 m/s^2) can push back: infeasible from the first tick
-    world = ("world:\n  obstacles:\n    - {shape: box, center: [1.55, 0.5], size: [0.4, 2.0]}\n"
-             "torque_limit: 0.5\n")  # fmt: skip
+    world = (
+        "world:\n  obstacles:\n    - {shape: box, center: [1.55, 0.5], size: [0.4, 2.0]}\n"
+        "torque_limit: 0.5\n"
+    )
     text = scenario(controller=SEES, extra=world + FILTER, horizon=1.5)
     outcome, rec = completed_run(tmp_path, text, "infeasible")
     events = [e for e in rec.events if e.kind == "filter_infeasible"]
@@ -191,7 +193,8 @@ def test_a_non_finite_request_stops_the_filtered_run_as_an_unfiltered_one(tmp_pa
 def _head_on(safety_filter: str = "", horizon: float = 8.0) -> str:
     """Two consensus robots (MuJoCo, 300 N m, 2 ms) whose places are each other's start,
     12 m apart, 0.4 m off the line: the baseline drives them through each other."""
-    return textwrap.dedent(f"""\
+    return (
+        textwrap.dedent(f"""\
         name: head_on
         horizon: {horizon}
         team:
@@ -210,7 +213,9 @@ def _head_on(safety_filter: str = "", horizon: float = 8.0) -> str:
         control_dt: 0.002
         torque_limit: 300.0
         record: {{rate: 50.0}}
-        """) + safety_filter
+        """)
+        + safety_filter
+    )
 
 
 LEVEL1 = "safety_filter: {kind: barrier, gamma: 1.0, margin: 0.1}\n"
@@ -246,8 +251,11 @@ def test_level_1_is_the_same_in_process_per_robot_and_with_processes(tmp_path):
 
 
 def test_level_velocity_on_a_controller_without_the_face_names_file_field_allowed(tmp_path):
-    path = write(tmp_path, scenario(extra="safety_filter: {kind: barrier, level: velocity}\n"),
-                 "torque_only.yaml")  # fmt: skip
+    path = write(
+        tmp_path,
+        scenario(extra="safety_filter: {kind: barrier, level: velocity}\n"),
+        "torque_only.yaml",
+    )
     with pytest.raises(ConfigError) as err:
         load_scenario(path).resolve()
     line = str(err.value)

@@ -32,8 +32,13 @@ WORLD = {
 }
 
 
-def _scenario(world: dict | None, horizon: float = 3.0, faults: dict | None = None,
-              plant: str = "ideal", mode: str = "sampled") -> str:  # fmt: skip
+def _scenario(
+    world: dict | None,
+    horizon: float = 3.0,
+    faults: dict | None = None,
+    plant: str = "ideal",
+    mode: str = "sampled",
+) -> str:
     data = copy.deepcopy(yaml.safe_load(SMOKE.read_text()))
     data["horizon"] = horizon
     data["plant"] = {"kind": plant, "ideal": {"mode": mode}}
@@ -126,16 +131,30 @@ def test_the_note_says_the_paper_law_does_not_sense_obstacles(world_run, tmp_pat
     path = tmp_path / "w.yaml"
     path.write_text(_scenario(WORLD, horizon=0.05))
     done = subprocess.run(
-        [sys.executable, "-m", "formation_ctrl.cli", "run", str(path), "-o",
-         str(tmp_path / "w.rrd")], capture_output=True, text=True, timeout=600,
-    )  # fmt: skip
+        [
+            sys.executable,
+            "-m",
+            "formation_ctrl.cli",
+            "run",
+            str(path),
+            "-o",
+            str(tmp_path / "w.rrd"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert done.returncode == 0, done.stderr
-    assert "note: the world has 6 obstacles; the controller (the law of [Do2008]) does not " \
-        "sense them" in done.stdout  # fmt: skip
+    assert (
+        "note: the world has 6 obstacles; the controller (the law of [Do2008]) does not "
+        "sense them" in done.stdout
+    )
     inspect = subprocess.run(
         [sys.executable, "-m", "formation_ctrl.cli", "inspect", str(tmp_path / "w.rrd"), "--json"],
-        capture_output=True, text=True, timeout=300,
-    )  # fmt: skip
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     summary = json.loads(inspect.stdout)
     assert summary["obstacle_contacts"] == 0
     assert summary["min_obstacle_clearance_m"] == pytest.approx(1.5, abs=0.06)

@@ -128,7 +128,9 @@ def test_compiled_rows_equal_the_numpy_build(seed, heard, sensed, gain, margin, 
 
 def test_nothing_heard_or_sensed_gives_no_row_and_no_barrier():
     s = Situation.of([0.0, 0.0, 0.3], [1.0, 0.0], 1.8)
-    for qp in (velocity_qp(s, [1.0, 0.0], BarrierParams()),
-               torque_qp(s, [1.0, 1.0], MODEL, 300.0, BarrierParams())):  # fmt: skip
+    for qp in (
+        velocity_qp(s, [1.0, 0.0], BarrierParams()),
+        torque_qp(s, [1.0, 1.0], MODEL, 300.0, BarrierParams()),
+    ):
         assert qp.G.shape == (0, 2) and qp.h.shape == (0,)
         assert qp.min_barrier == np.inf and qp.certified

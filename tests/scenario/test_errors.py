@@ -22,8 +22,6 @@ def _error(text: str) -> ScenarioError:
     return info.value
 
 
-
-
 def test_xml_that_is_not_mjcf_and_mjcf_that_does_not_compile(tmp_path):
     (tmp_path / "page.xml").write_text("<html><body>not a robot</body></html>\n")
     err = _error(edited(set_at("team.model", str(tmp_path / "page.xml"))))
@@ -64,8 +62,6 @@ def test_missing_file_is_a_scenario_error(tmp_path):
 def test_unknown_key_without_close_match_lists_the_allowed_keys():
     err = _error(edited(set_at("record.zzzzqqq", 1)))
     assert err.allowed.startswith("allowed keys: ") and "rate" in err.allowed
-
-
 
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])

@@ -31,9 +31,13 @@ TURTLEBOT = REPO / "models" / "turtlebot3_burger" / "turtlebot3_burger.urdf"
 def test_the_scenarios_directory_holds_the_named_files():
     names = {p.name for p in SCENARIOS}
     assert {
-        "paper_fig4.yaml", "paper_fig4_ideal.yaml", "smoke.yaml", "hexagon_circle.yaml",
-        "swap_rows_20.yaml", "mixed_radii.yaml",
-    } <= names  # fmt: skip
+        "paper_fig4.yaml",
+        "paper_fig4_ideal.yaml",
+        "smoke.yaml",
+        "hexagon_circle.yaml",
+        "swap_rows_20.yaml",
+        "mixed_radii.yaml",
+    } <= names
 
 
 @pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.name)
@@ -218,9 +222,22 @@ def test_json_schema_exports_every_top_level_key():
     json.dumps(schema)
     props = set(schema["properties"])
     assert {
-        "name", "seed", "horizon", "team", "formation", "reference", "gains", "plant",
-        "control_dt", "torque_limit", "adaptation", "sensing", "faults", "record", "controller",
-    } <= props  # fmt: skip
+        "name",
+        "seed",
+        "horizon",
+        "team",
+        "formation",
+        "reference",
+        "gains",
+        "plant",
+        "control_dt",
+        "torque_limit",
+        "adaptation",
+        "sensing",
+        "faults",
+        "record",
+        "controller",
+    } <= props
     assert set(schema["required"]) == {"name", "horizon", "team", "formation", "reference"}
     assert schema["additionalProperties"] is False
     assert all(

@@ -51,9 +51,14 @@ def _error(world: dict, base_dir: Path = SMOKE.parent) -> str:
 def test_a_good_world_resolves_to_its_obstacles_with_ids_in_file_order():
     world = _load(GOOD).resolve().world
     assert world.names == (
-        "world.obstacles[0] (box)", "world.obstacles[1] (cylinder)", "world.obstacles[2] (wall)",
-        "arena x_min", "arena x_max", "arena y_min", "arena y_max",
-    )  # fmt: skip
+        "world.obstacles[0] (box)",
+        "world.obstacles[1] (cylinder)",
+        "world.obstacles[2] (wall)",
+        "arena x_min",
+        "arena x_max",
+        "arena y_min",
+        "arena y_max",
+    )
     assert world.boxes.owner.tolist() == [0, 2, 2, 3, 4, 5, 6]  # the wall: two pieces
     assert world.discs.owner.tolist() == [1]
     assert np.allclose(world.boxes.half[0], [0.5, 1.0]) and world.friction == 0.8
@@ -67,23 +72,41 @@ def test_no_world_is_an_empty_plane():
 @pytest.mark.parametrize(
     ("world", "path", "needle"),
     [
-        ({"obstacles": [{"shape": "box", "center": [30, 0], "size": [0, 1]}]},
-         "world.obstacles[0].size[0]", "must be > 0"),
-        ({"obstacles": [{"shape": "cylinder", "center": [30, 0], "radius": -1}]},
-         "world.obstacles[0].radius", "must be > 0"),
-        ({"obstacles": [{"shape": "wall", "points": [[30, 0]], "thickness": 1}]},
-         "world.obstacles[0].points", "at least 2"),
-        ({"obstacles": [{"shape": "wall", "points": [[30, 0], [30, 0]], "thickness": 1}]},
-         "world.obstacles[0].points[1]", "the same point"),
-        ({"obstacles": [{"shape": "cone", "center": [30, 0]}]},
-         "world.obstacles[0].shape", "'box'"),
-        ({"obstacles": [{"shape": "box", "center": [30, 0], "size": [1, 1], "colour": 1}]},
-         "world.obstacles[0].colour", ""),
+        (
+            {"obstacles": [{"shape": "box", "center": [30, 0], "size": [0, 1]}]},
+            "world.obstacles[0].size[0]",
+            "must be > 0",
+        ),
+        (
+            {"obstacles": [{"shape": "cylinder", "center": [30, 0], "radius": -1}]},
+            "world.obstacles[0].radius",
+            "must be > 0",
+        ),
+        (
+            {"obstacles": [{"shape": "wall", "points": [[30, 0]], "thickness": 1}]},
+            "world.obstacles[0].points",
+            "at least 2",
+        ),
+        (
+            {"obstacles": [{"shape": "wall", "points": [[30, 0], [30, 0]], "thickness": 1}]},
+            "world.obstacles[0].points[1]",
+            "the same point",
+        ),
+        (
+            {"obstacles": [{"shape": "cone", "center": [30, 0]}]},
+            "world.obstacles[0].shape",
+            "'box'",
+        ),
+        (
+            {"obstacles": [{"shape": "box", "center": [30, 0], "size": [1, 1], "colour": 1}]},
+            "world.obstacles[0].colour",
+            "",
+        ),
         ({"arena": {"min": [0, 0], "max": [-1, 5]}}, "world.arena.max", "max > min"),
         ({"arena": {"min": [-3, -30], "max": [40, 30]}}, "world.arena", "robot 2 (robot_02)"),
         ({"floor": {"friction": 0}}, "world.floor.friction", "must be > 0"),
     ],
-)  # fmt: skip
+)
 def test_bad_worlds_name_the_field(world, path, needle):
     message = _error(world)
     assert f": {path}: " in message
@@ -111,9 +134,12 @@ def _mjcf(tmp_path: Path, body: str) -> Path:
 
 
 def test_include_reads_static_boxes_and_cylinders(tmp_path: Path):
-    _mjcf(tmp_path, '<body pos="20 0 0" euler="0 0 0.5"><geom type="box" size="1 2 0.5"/></body>'
-                    '<geom name="post" type="cylinder" size="0.4 1" pos="25 5 1"/>'
-                    '<geom type="sphere" size="3" contype="0" conaffinity="0"/>')  # fmt: skip
+    _mjcf(
+        tmp_path,
+        '<body pos="20 0 0" euler="0 0 0.5"><geom type="box" size="1 2 0.5"/></body>'
+        '<geom name="post" type="cylinder" size="0.4 1" pos="25 5 1"/>'
+        '<geom type="sphere" size="3" contype="0" conaffinity="0"/>',
+    )
     world = _load({"include": "scene.xml"}, tmp_path).resolve().world
     assert len(world.boxes) == 1 and len(world.discs) == 1
     assert np.allclose(world.boxes.center[0], [20, 0]) and np.isclose(world.boxes.yaw[0], 0.5)
@@ -124,15 +150,17 @@ def test_include_reads_static_boxes_and_cylinders(tmp_path: Path):
 @pytest.mark.parametrize(
     ("body", "needle"),
     [
-        ('<body><joint type="slide"/><geom type="box" size="1 1 1" pos="30 0 0"/></body>',
-         "1 joints"),
+        (
+            '<body><joint type="slide"/><geom type="box" size="1 1 1" pos="30 0 0"/></body>',
+            "1 joints",
+        ),
         ('<geom type="sphere" size="1" pos="30 0 0"/>', "is a sphere"),
         ('<geom type="box" size="1 1 1" pos="30 0 0" euler="0.3 0 0"/>', "tilted"),
         ('<geom type="plane" size="1 1 1"/>', "is a plane"),
         ("", "no collision geom"),
         ("<geom type='box'", "XML"),
     ],
-)  # fmt: skip
+)
 def test_include_must_be_static_box_and_cylinder_geoms(tmp_path: Path, body, needle):
     _mjcf(tmp_path, body)
     message = _error({"include": "scene.xml"}, tmp_path)
@@ -151,8 +179,11 @@ def test_the_command_refuses_a_bad_world_with_exit_2_and_one_line(tmp_path: Path
     path.write_text(_text({"obstacles": [{"shape": "cylinder", "center": [0, 5], "radius": 1}]}))
     done = subprocess.run(
         [sys.executable, "-m", "formation_ctrl.cli", "run", str(path), "--check"],
-        capture_output=True, text=True, cwd=tmp_path, timeout=300,
-    )  # fmt: skip
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        timeout=300,
+    )
     assert done.returncode == 2
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and "world.obstacles[0]: robot 0 (robot_00)" in lines[0]

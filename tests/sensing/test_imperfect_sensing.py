@@ -17,10 +17,20 @@ from formation_ctrl.runner import run_scenario
 from formation_ctrl.scenario import load_scenario, load_scenario_text
 
 SCENARIOS = ROOT / "scenarios"
-SERIES = ("tau", "tau_requested", "position_error", "heading_error", "theta_hat", "vel",
-          "pose", "distances", "slip")  # fmt: skip
-NOISY = ("sensing: {position_sigma: 0.05, heading_sigma: 0.02, delay_ticks: 3, "
-         "loss_probability: 0.3}\n")  # fmt: skip
+SERIES = (
+    "tau",
+    "tau_requested",
+    "position_error",
+    "heading_error",
+    "theta_hat",
+    "vel",
+    "pose",
+    "distances",
+    "slip",
+)
+NOISY = (
+    "sensing: {position_sigma: 0.05, heading_sigma: 0.02, delay_ticks: 3, loss_probability: 0.3}\n"
+)
 # robots 0 and 1 hear each other, robot 2 is alone (conftest.locality_scenario)
 POSITIONS = [[0.0, 0.0], [0.5, 4.7], [0.0, 40.0]]
 
@@ -103,10 +113,15 @@ def test_paper_physical_scenario_runs_healthily_with_noise_and_delay(tmp_path: P
     gap 1.72 m, i.e. 5.32 m between centres > R_hi = 5 m), so nobody hears anybody and
     the imperfect channel leaves the run bit-identical to the exact one (locality)."""
     data = yaml.safe_load(load_scenario(PHYSICAL).text)
-    exact = load_scenario_text(yaml.safe_dump(data, sort_keys=False), "physical.yaml",
-                               SCENARIOS).resolve(horizon=1.5)  # fmt: skip
-    data["sensing"] = {"position_sigma": 0.01, "heading_sigma": 0.01, "delay_ticks": 2,
-                       "loss_probability": 0.05}  # fmt: skip
+    exact = load_scenario_text(
+        yaml.safe_dump(data, sort_keys=False), "physical.yaml", SCENARIOS
+    ).resolve(horizon=1.5)
+    data["sensing"] = {
+        "position_sigma": 0.01,
+        "heading_sigma": 0.01,
+        "delay_ticks": 2,
+        "loss_probability": 0.05,
+    }
     text = yaml.safe_dump(data, sort_keys=False)
     run = load_scenario_text(text, "physical_noisy.yaml", SCENARIOS).resolve(horizon=1.5)
     outcome = run_scenario(run, tmp_path / "physical.rrd")

@@ -142,8 +142,10 @@ def test_rows_are_the_symmetric_relation_ascending(case):
     idx, mask = pairs.rows()
     n = len(q)
     for r in range(n):
-        want = sorted({j for i, j, _ in as_list(pairs) if i == r}
-                      | {i for i, j, _ in as_list(pairs) if j == r})  # fmt: skip
+        want = sorted(
+            {j for i, j, _ in as_list(pairs) if i == r}
+            | {i for i, j, _ in as_list(pairs) if j == r}
+        )
         assert idx[r][mask[r]].tolist() == want
         assert not mask[r, len(want) :].any()
 

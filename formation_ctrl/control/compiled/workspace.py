@@ -90,11 +90,26 @@ def empty_stage_one(M: int, K: int) -> StageOne:
     v2 = [e((M, 2)) for _ in range(10)]
     s = [e(M) for _ in range(6)]
     return StageOne(
-        pairs=pairs, Omega=v2[0], Psi=v2[1], Psi1=v2[2], Psi2=v2[3], u=v2[4], u_sq=s[0],
-        alpha_phi=s[1], alpha_v=s[2], phi_ie=s[3], heading=v2[5], heading_j=e((M, K, 2)),
-        vartheta_ij=e((M, K, 2)), Omega_dot=v2[6], u_dot=v2[7], alpha_phi_dot=s[4],
-        alpha_v_dot=s[5], g=v2[8], c=v2[9],
-    )  # fmt: skip
+        pairs=pairs,
+        Omega=v2[0],
+        Psi=v2[1],
+        Psi1=v2[2],
+        Psi2=v2[3],
+        u=v2[4],
+        u_sq=s[0],
+        alpha_phi=s[1],
+        alpha_v=s[2],
+        phi_ie=s[3],
+        heading=v2[5],
+        heading_j=e((M, K, 2)),
+        vartheta_ij=e((M, K, 2)),
+        Omega_dot=v2[6],
+        u_dot=v2[7],
+        alpha_phi_dot=s[4],
+        alpha_v_dot=s[5],
+        g=v2[8],
+        c=v2[9],
+    )
 
 
 def empty_stage_two(M: int, n_theta: int) -> StageTwo:
@@ -102,10 +117,16 @@ def empty_stage_two(M: int, n_theta: int) -> StageTwo:
     (the output :func:`.stages.stage_two_rows` writes)."""
     e = np.empty
     return StageTwo(
-        alpha_w=e(M), alpha_w_dot=e(M), phi_ie_dot=e(M), D_nu_alpha_phi=e(M),
-        varpi_ie=e((M, 2)), regressor=e((M, 2, n_theta)), sigma=e((M, 2)), tau=e((M, 2)),
+        alpha_w=e(M),
+        alpha_w_dot=e(M),
+        phi_ie_dot=e(M),
+        D_nu_alpha_phi=e(M),
+        varpi_ie=e((M, 2)),
+        regressor=e((M, 2, n_theta)),
+        sigma=e((M, 2)),
+        tau=e((M, 2)),
         theta_hat_dot=e((M, n_theta)),
-    )  # fmt: skip
+    )
 
 
 def _resolved(dispatcher, *records: tuple):
@@ -146,10 +167,18 @@ class Workspace:
         self.M, self.K = M, K
         e = np.empty
         self.tick = TickInputs(
-            pose=e((M, 3)), vel=e((M, 2)), offset=e((M, 2)), mask=np.zeros((M, K), np.bool_),
-            q_j=e((M, K, 2)), phi_j=e((M, K)), v_j=e((M, K)), w_j=e((M, K)), a_ij=e((M, K)),
-            b_ij=e((M, K)), ref=e(REF_SIZE),
-        )  # fmt: skip
+            pose=e((M, 3)),
+            vel=e((M, 2)),
+            offset=e((M, 2)),
+            mask=np.zeros((M, K), np.bool_),
+            q_j=e((M, K, 2)),
+            phi_j=e((M, K)),
+            v_j=e((M, K)),
+            w_j=e((M, K)),
+            a_ij=e((M, K)),
+            b_ij=e((M, K)),
+            ref=e(REF_SIZE),
+        )
         self.one = empty_stage_one(M, K)
         self.heard = StageOneHeard(alpha_v=e((M, K)), alpha_v_dot=e((M, K)), c=e((M, K, 2)))
         self.theta_hat = e((M, 0))
@@ -187,8 +216,14 @@ class Workspace:
             self._one_constants_of = (k0, psi, bump)
             self._one_rows = None
         t = self.tick
-        ins = [(t.pose, pose), (t.vel, vel), (t.mask, nb.mask), (t.q_j, nb.q),
-               (t.phi_j, nb.phi), (t.v_j, nb.v)]  # fmt: skip
+        ins = [
+            (t.pose, pose),
+            (t.vel, vel),
+            (t.mask, nb.mask),
+            (t.q_j, nb.q),
+            (t.phi_j, nb.phi),
+            (t.v_j, nb.v),
+        ]
         of = self._inputs_of
         if not of or offset is not of[0] or nb.a is not of[1] or nb.b is not of[2]:
             ins += [(t.offset, offset), (t.a_ij, nb.a), (t.b_ij, nb.b)]
@@ -229,9 +264,13 @@ class Workspace:
         if not _same(gains, self._two_constants_of):
             M = self.M
             self.two_constants = StageTwoConstants(
-                k0=float(k0), k=np.empty(M), L=np.empty((M, 2, 2)),
-                Gamma=np.empty((M, n_theta, n_theta)), r=np.empty(M), b=np.empty(M),
-            )  # fmt: skip
+                k0=float(k0),
+                k=np.empty(M),
+                L=np.empty((M, 2, 2)),
+                Gamma=np.empty((M, n_theta, n_theta)),
+                r=np.empty(M),
+                b=np.empty(M),
+            )
             for dst, src in zip(self.two_constants[1:], gains[1:], strict=True):
                 np.copyto(dst, src, casting="unsafe")
             self._two_constants_of = gains
