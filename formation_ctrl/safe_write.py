@@ -31,7 +31,6 @@ import os
 import re
 import tempfile
 from pathlib import Path
-from types import TracebackType
 
 from formation_ctrl.errors import ConfigError, FormationCtrlError
 
@@ -244,12 +243,7 @@ class AtomicFile:
     def __enter__(self) -> AtomicFile:
         return self
 
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
+    def __exit__(self, exc_type: object, exc: BaseException | None, tb: object) -> None:
         if exc is None:
             self.commit()
         else:
