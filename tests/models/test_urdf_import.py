@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import hashlib
 import math
 import shutil
 import warnings
-from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -506,10 +506,10 @@ def test_burger_folder_has_its_files_and_style():
     ):
         assert (BURGER_DIR / name).is_file(), name
     source = BURGER_DIR / "turtlebot3_burger.urdf"
-    shared = Path("/work/shared/robots/turtlebot3_burger/turtlebot3_burger.urdf")
-    if shared.is_file():  # the copy is unmodified
-        assert source.read_bytes() == shared.read_bytes()
     readme = (BURGER_DIR / "README.md").read_text()
+    digest = hashlib.sha256(source.read_bytes()).hexdigest()  # the upstream file, unmodified
+    assert digest == "622e08d414ce269e3ecd97505445f8f8cdcca7a6195bddee1d4105bb1e19fb85"
+    assert digest in readme
     assert "formation-ctrl import-urdf models/turtlebot3_burger/turtlebot3_burger.urdf" in readme
     assert "| d11 | 0.2345441266617405 | N m s/rad |" in readme
     xml = BURGER_DIR / "turtlebot3_burger.xml"
