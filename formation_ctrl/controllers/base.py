@@ -18,12 +18,17 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
 from formation_ctrl.errors import FormationCtrlError
 from formation_ctrl.reference import ReferenceSample
+
+if TYPE_CHECKING:
+    from formation_ctrl.plants.dop853 import CompiledSystem
+    from formation_ctrl.plants.ideal import TeamDynamics
+    from formation_ctrl.reference import Reference
 
 
 def _empty(*shape: int, dtype: type = float) -> np.ndarray:
@@ -308,3 +313,14 @@ class ContinuousTime(ABC):
     @abstractmethod
     def state_rate(self) -> np.ndarray:
         """(N, s) dx/dt at the last step."""
+
+    def compiled_closed_loop(
+        self, reference: Reference, dynamics: TeamDynamics
+    ) -> CompiledSystem | None:
+        """Optionally, the whole closed loop with the ideal plant as one compiled
+        right-hand side of ``y = [state.ravel(), x.ravel()]`` (state (N, 5) ``[x, y, phi,
+        v, w]``, the plant's coefficients ``dynamics``, the common ``reference``), which
+        must give what :meth:`set_state`, the team's step and :meth:`state_rate` give
+        around eq. (5) (tested). The runner then integrates a whole segment in one
+        compiled call. The default: None (the runner evaluates this face step by step)."""
+        return None

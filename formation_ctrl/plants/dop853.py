@@ -418,6 +418,22 @@ def result(raw: tuple) -> Dop853Result:
     )  # fmt: skip
 
 
+@dataclass(frozen=True)
+class CompiledSystem:
+    """A compiled right-hand side ready to integrate: its ``driver`` (the compiled loop of
+    :func:`start` around it, see :func:`dop853`) and the ``args`` it is evaluated with."""
+
+    driver: Callable
+    args: tuple
+
+    def integrate(
+        self, t_span: tuple[float, float], y0: np.ndarray, rtol: float, atol: float,
+        max_step: float, t_dense: np.ndarray | None = None,
+    ) -> Dop853Result:  # fmt: skip
+        """:func:`dop853` of this system."""
+        return dop853(self.driver, t_span, y0, self.args, rtol, atol, max_step, t_dense)
+
+
 def dop853(
     driver: Callable,
     t_span: tuple[float, float],

@@ -159,9 +159,7 @@ def team_pose0(pose0: np.ndarray) -> np.ndarray:
     return pose0
 
 
-def initial_varpi(
-    omega0: np.ndarray | None, vel0: np.ndarray | None, n: int, r, b
-) -> np.ndarray:
+def initial_varpi(omega0: np.ndarray | None, vel0: np.ndarray | None, n: int, r, b) -> np.ndarray:
     """The initial [v, w] (N, 2) of a team: from wheel speeds ``omega0`` by eq. (4) (wheel
     radius ``r``, half axle ``b``), or ``vel0`` itself (a copy), or zeros; ConfigError if
     both are given."""
@@ -278,8 +276,9 @@ class IdealPlant(Plant):
         self._t += dt
         if self.world is None:
             return StepReport()
-        return StepReport(obstacle_contacts=footprint_contacts(s[:, 0:3], self.footprint,
-                                                               self.world))
+        return StepReport(
+            obstacle_contacts=footprint_contacts(s[:, 0:3], self.footprint, self.world)
+        )
 
 
 Feedback = Callable[[float, np.ndarray, np.ndarray | None], tuple[np.ndarray, np.ndarray | None]]
@@ -314,6 +313,11 @@ class ClosedLoopResult:
     @property
     def success(self) -> bool:
         return self.status >= 0
+
+
+def nonfinite_message(t_bad: float, t_stop: float) -> str:
+    """Why a closed-loop integration stopped when its feedback turned non-finite."""
+    return f"feedback gave non-finite values from t = {t_bad:.9g} s; stopped at t = {t_stop:.9g} s"
 
 
 def integrate_closed_loop(
@@ -376,10 +380,7 @@ def integrate_closed_loop(
     status, message = int(sol.status), str(sol.message)
     if status == -1 and first_nonfinite:
         status = STATUS_NONFINITE
-        message = (
-            f"feedback gave non-finite values from t = {first_nonfinite[0]:.9g} s; "
-            f"stopped at t = {sol.t[-1] if sol.t.size else t_span[0]:.9g} s"
-        )
+        message = nonfinite_message(first_nonfinite[0], sol.t[-1] if sol.t.size else t_span[0])
     Y = sol.y.T
     return ClosedLoopResult(
         t=sol.t,

@@ -19,13 +19,18 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 
+from formation_ctrl.controllers.base import ContinuousTime
 from formation_ctrl.plants.base import TeamState
 from formation_ctrl.plants.ideal import (
+    STATE_DIM,
     integrate_closed_loop,
+    nonfinite_message,
     omega_from_varpi,
+    team_dynamics,
     team_params,
     varpi_from_omega,
 )
@@ -60,29 +65,18 @@ def run_continuous(
 
         raise ConfigError(f"{sc.source}: sensing: noise, delay and loss need sampled control "
                           "(plant.ideal.mode: sampled)")  # fmt: skip
-    params = team_params(sc)
-    n, s = sc.n, sc.plant_settings
+    n = sc.n
     r, b = sc.dims.team(n)
     obs = observer(sc)
     face = sc.controller.ref.load().team(sc.controller.robots, sc.controller.params)
     team = ControlledTeam(sc.controller, face)
     width = face.state().shape[1]
 
-    def control(t: float, state: np.ndarray, x: np.ndarray) -> TeamTick:
-        face.set_state(x)
-        ref = sc.reference.sample(t)
-        return team.tick(exact_observation(t, state[:, :3], state[:, 3:5], sc.offsets,
-                                           sc.R_hi, ref))  # fmt: skip
+    control = team_control(sc, face, team)
 
     def feedback(t: float, state: np.ndarray, aux: np.ndarray):
         monitor.signal(flag, t, samples)
-        if not (np.isfinite(state).all() and np.isfinite(aux).all()):
-            # a trial stage after a non-finite one: non-finite feedback, so that the solver
-            # rejects the step and shrinks it (integrate_closed_loop), as it did before the
-            # sensing of the observation refused non-finite positions
-            return np.full((n, 2), np.nan), np.full(aux.shape, np.nan)
-        tick = control(t, state, aux.reshape(n, width))
-        return tick.tau, face.state_rate().ravel()
+        return team_feedback(control, face, t, state, aux)
 
     def log(t: float, state: np.ndarray, x: np.ndarray) -> None:
         """Every accepted integrator step goes to the recorder, which keeps samples at the
@@ -104,37 +98,127 @@ def run_continuous(
         monitor.torque(tick.tau, t, samples, team.kind)
 
     vel0 = varpi_from_omega(sc.omega0, r, b)
-    y = np.concatenate([pose0, vel0], axis=1)
     theta = np.array(face.state(), dtype=float)
+    integrate = segment_integrator(sc, face, feedback)
     period = 1.0 / sc.record.rate
     samples, t = 0, 0.0
-    log(t, y, theta)
+    state0 = np.concatenate([pose0, vel0], axis=1)
+    log(t, state0, theta)
     samples += 1
+    y = np.concatenate([state0.ravel(), theta.ravel()])  # [state, x] flat
     n_seg = max(1, math.ceil(sc.horizon / SEGMENT_S - 1e-9))
     for k in range(n_seg):
         t1 = min(sc.horizon, (k + 1) * SEGMENT_S)
-        res = integrate_closed_loop(
-            params, y, feedback, (t, t1), aux0=theta.ravel(), method=s.method, rtol=s.rtol,
-            atol=s.atol, max_step=np.inf if s.max_step is None else s.max_step,
-            dense_output=True,
-        )  # fmt: skip
-        if res.t.size > 1:
-            # the solver's own steps, and the record grid between them from its dense output
-            reached = float(res.t[-1])
-            first = math.floor(t / period + 1e-9) + 1
-            grid = np.arange(first, math.floor(reached / period + 1e-9) + 1) * period
-            times = np.union1d(res.t[1:], grid[(grid > t) & (grid < reached)])
-            ys = res.dense(times)
-            ys[np.searchsorted(times, res.t[1:])] = np.concatenate(
-                [res.state[1:].reshape(res.t.size - 1, -1), res.aux[1:]], axis=1
-            )  # the accepted steps exactly, not interpolated
-            for tj, yj in zip(times, ys, strict=True):
-                log(float(tj), yj[: n * 5].reshape(n, 5), yj[n * 5 :].reshape(n, width))
-                samples += 1
-        if res.t.size:
-            t, y, theta = float(res.t[-1]), res.state[-1], res.aux[-1].reshape(n, width)
-        if res.status < 0:
-            raise StopRunError("stopped", f"integrator stopped: {res.message}", t, samples)
+        first = math.floor(t / period + 1e-9) + 1
+        grid = np.arange(first, math.floor(t1 / period + 1e-9) + 1) * period
+        seg = integrate(t, t1, y, grid[grid > t])
+        for tj, yj in zip(seg.times, seg.ys, strict=True):
+            log(float(tj), yj[: n * 5].reshape(n, 5), yj[n * 5 :].reshape(n, width))
+            samples += 1
+        t, y = seg.t_end, seg.y_end
+        if seg.status < 0:
+            raise StopRunError("stopped", f"integrator stopped: {seg.message}", t, samples)
+        monitor.signal(flag, t, samples)
         if progress is not None:
             progress(t)
     return t, samples
+
+
+def team_control(
+    sc: ResolvedScenario, face: ContinuousTime, team: ControlledTeam
+) -> Callable[[float, np.ndarray, np.ndarray], TeamTick]:
+    """``control(t, state (N, 5), x (N, s))``: the team's tick on the exact states of the
+    robots in each one's sensing disc, the face's state set to ``x`` first."""
+
+    def control(t: float, state: np.ndarray, x: np.ndarray) -> TeamTick:
+        face.set_state(x)
+        ref = sc.reference.sample(t)
+        return team.tick(exact_observation(t, state[:, :3], state[:, 3:5], sc.offsets,
+                                           sc.R_hi, ref))  # fmt: skip
+
+    return control
+
+
+def team_feedback(
+    control: Callable, face: ContinuousTime, t: float, state: np.ndarray, aux: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The feedback of :func:`formation_ctrl.plants.ideal.integrate_closed_loop`:
+    ``(tau, aux_dot)`` of ``control`` (:func:`team_control`) at ``aux`` (the face's state,
+    flat)."""
+    n = state.shape[0]
+    if not (np.isfinite(state).all() and np.isfinite(aux).all()):
+        # a trial stage after a non-finite one: non-finite feedback, so that the solver
+        # rejects the step and shrinks it (integrate_closed_loop), as it did before the
+        # sensing of the observation refused non-finite positions
+        return np.full((n, 2), np.nan), np.full(aux.shape, np.nan)
+    tick = control(t, state, aux.reshape(n, -1))
+    return tick.tau, face.state_rate().ravel()
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One integrated segment of the closed loop, ``y = [state.ravel(), x.ravel()]``:
+    ``times`` its accepted steps and the requested record times between them, sorted,
+    ``ys`` (T, n_y) there (the steps exact, the record times from the dense output);
+    ``t_end``, ``y_end`` the last accepted step; ``status`` < 0 if the integrator stopped
+    before the segment's end (``message`` says why); ``nfev`` evaluations."""
+
+    times: np.ndarray
+    ys: np.ndarray
+    t_end: float
+    y_end: np.ndarray
+    status: int
+    message: str
+    nfev: int
+
+
+SegmentIntegrator = Callable[[float, float, np.ndarray, np.ndarray], Segment]
+"""``integrate(t0, t1, y0, grid)``: one :class:`Segment` from ``(t0, y0)`` to ``t1`` with
+the record times ``grid`` (sorted, all > t0) inside it."""
+
+
+def segment_integrator(
+    sc: ResolvedScenario, face: ContinuousTime, feedback: Callable, compiled: bool = True
+) -> SegmentIntegrator:
+    """How the run integrates a segment: the face's compiled closed loop
+    (:meth:`~formation_ctrl.controllers.base.ContinuousTime.compiled_closed_loop`) with the
+    compiled DOP853, where the face offers one, the scenario asks for DOP853 and
+    ``compiled``; else scipy's ``solve_ivp`` around ``feedback(t, state, aux) -> (tau,
+    aux_dot)`` (:func:`team_feedback`), the reference the compiled path is tested against."""
+    s, n = sc.plant_settings, sc.n
+    params = team_params(sc)
+    max_step = np.inf if s.max_step is None else s.max_step
+    system = None
+    if compiled and s.method == "DOP853":
+        system = face.compiled_closed_loop(sc.reference, team_dynamics(params, n))
+
+    def fast(t0: float, t1: float, y0: np.ndarray, grid: np.ndarray) -> Segment:
+        res = system.integrate((t0, t1), y0, s.rtol, s.atol, max_step, grid)
+        message = res.message
+        if res.status < 0 and res.t_nonfinite is not None:
+            message = nonfinite_message(res.t_nonfinite, float(res.t[-1]))
+        times = np.concatenate([res.t[1:], grid[res.dense_index]])
+        ys = np.concatenate([res.y[1:], res.y_dense])
+        order = np.argsort(times, kind="stable")
+        return Segment(times[order], ys[order], float(res.t[-1]), res.y[-1], res.status,
+                       message, res.nfev)  # fmt: skip
+
+    def python(t0: float, t1: float, y0: np.ndarray, grid: np.ndarray) -> Segment:
+        m = n * STATE_DIM
+        res = integrate_closed_loop(
+            params, y0[:m].reshape(n, STATE_DIM), feedback, (t0, t1), aux0=y0[m:],
+            method=s.method, rtol=s.rtol, atol=s.atol, max_step=max_step, dense_output=True,
+        )  # fmt: skip
+        flat = np.concatenate([res.state.reshape(res.t.size, -1), res.aux], axis=1)
+        if res.t.size > 1:
+            # the solver's own steps, and the record grid between them from its dense output
+            reached = float(res.t[-1])
+            times = np.union1d(res.t[1:], grid[grid < reached])
+            ys = res.dense(times)
+            ys[np.searchsorted(times, res.t[1:])] = flat[1:]  # the steps exactly
+        else:
+            times, ys = res.t[1:], flat[1:]
+        t_end, y_end = (float(res.t[-1]), flat[-1]) if res.t.size else (t0, y0)
+        return Segment(times, ys, t_end, y_end, res.status, res.message, res.nfev)
+
+    return python if system is None else fast

@@ -10,7 +10,7 @@ and its exchange-2 message, ``step`` Stage II; the numbers are the same (tested)
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -28,6 +28,11 @@ from formation_ctrl.controllers.base import (
 from formation_ctrl.controllers.do2008.law import MESSAGE_WIDTH, SERIES_COLUMNS, LawRows
 from formation_ctrl.controllers.do2008.params import Do2008Params
 from formation_ctrl.errors import FormationCtrlError
+
+if TYPE_CHECKING:
+    from formation_ctrl.plants.dop853 import CompiledSystem
+    from formation_ctrl.plants.ideal import TeamDynamics
+    from formation_ctrl.reference import Reference
 
 
 class Do2008Team(TeamController, ContinuousTime):
@@ -56,6 +61,14 @@ class Do2008Team(TeamController, ContinuousTime):
 
     def state_rate(self) -> np.ndarray:
         return self.law.rate
+
+    def compiled_closed_loop(
+        self, reference: Reference, dynamics: TeamDynamics
+    ) -> CompiledSystem | None:
+        """The whole closed loop compiled (:mod:`.closed_loop`), where it applies."""
+        from formation_ctrl.controllers.do2008.closed_loop import compiled_system  # scipy
+
+        return compiled_system(self.law, self.robots, reference, dynamics)
 
 
 class Do2008(Controller):
