@@ -421,10 +421,13 @@ def result(raw: tuple) -> Dop853Result:
 @dataclass(frozen=True)
 class CompiledSystem:
     """A compiled right-hand side ready to integrate: its ``driver`` (the compiled loop of
-    :func:`start` around it, see :func:`dop853`) and the ``args`` it is evaluated with."""
+    :func:`start` around it, see :func:`dop853`) and the ``args`` it is evaluated with;
+    ``observe(times (T,), ys (T, n))``, if given, what the system's owner reports at
+    integrated points (for a closed loop: the controls and the controller's series)."""
 
     driver: Callable
     args: tuple
+    observe: Callable | None = None
 
     def integrate(
         self, t_span: tuple[float, float], y0: np.ndarray, rtol: float, atol: float,

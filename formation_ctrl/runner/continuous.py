@@ -78,11 +78,13 @@ def run_continuous(
         monitor.signal(flag, t, samples)
         return team_feedback(control, face, t, state, aux)
 
-    def log(t: float, state: np.ndarray, x: np.ndarray) -> None:
+    def log(t: float, state: np.ndarray, x: np.ndarray, tick: TeamTick | None = None) -> None:
         """Every accepted integrator step goes to the recorder, which keeps samples at the
-        scenario's rate and the extrema (peak torque, min gap) of the steps in between."""
-        with np.errstate(all="ignore"):
-            tick = control(t, state, x)
+        scenario's rate and the extrema (peak torque, min gap) of the steps in between;
+        ``tick`` the control there if the integrator observed it, else evaluated here."""
+        if tick is None:
+            with np.errstate(all="ignore"):
+                tick = control(t, state, x)
         vel = state[:, 3:5]
         ts = TeamState(t=t, pose=state[:, :3], vel=vel, omega=omega_from_varpi(vel, r, b),
                        body_vel=np.column_stack([vel[:, 0], np.zeros(n), vel[:, 1]]))  # fmt: skip
@@ -112,8 +114,9 @@ def run_continuous(
         first = math.floor(t / period + 1e-9) + 1
         grid = np.arange(first, math.floor(t1 / period + 1e-9) + 1) * period
         seg = integrate(t, t1, y, grid[grid > t])
-        for tj, yj in zip(seg.times, seg.ys, strict=True):
-            log(float(tj), yj[: n * 5].reshape(n, 5), yj[n * 5 :].reshape(n, width))
+        for m, (tj, yj) in enumerate(zip(seg.times, seg.ys, strict=True)):
+            tick = None if seg.ticks is None else seg.ticks(m)
+            log(float(tj), yj[: n * 5].reshape(n, 5), yj[n * 5 :].reshape(n, width), tick)
             samples += 1
         t, y = seg.t_end, seg.y_end
         if seg.status < 0:
@@ -170,6 +173,8 @@ class Segment:
     status: int
     message: str
     nfev: int
+    ticks: Callable[[int], TeamTick] | None = None
+    """The control at ``times[m]`` as the integrator observed it (None: not observed)."""
 
 
 SegmentIntegrator = Callable[[float, float, np.ndarray, np.ndarray], Segment]
@@ -200,8 +205,18 @@ def segment_integrator(
         times = np.concatenate([res.t[1:], grid[res.dense_index]])
         ys = np.concatenate([res.y[1:], res.y_dense])
         order = np.argsort(times, kind="stable")
-        return Segment(times[order], ys[order], float(res.t[-1]), res.y[-1], res.status,
-                       message, res.nfev)  # fmt: skip
+        times, ys = times[order], ys[order]
+        ticks = None
+        if system.observe is not None:
+            tau, series = system.observe(times, ys)
+            unsaturated = np.zeros(n, dtype=bool)
+
+            def ticks(m: int) -> TeamTick:
+                return TeamTick(tau=tau[m], tau_requested=tau[m], saturated=unsaturated,
+                                series={k: v[m] for k, v in series.items()})  # fmt: skip
+
+        return Segment(times, ys, float(res.t[-1]), res.y[-1], res.status, message, res.nfev,
+                       ticks)  # fmt: skip
 
     def python(t0: float, t1: float, y0: np.ndarray, grid: np.ndarray) -> Segment:
         m = n * STATE_DIM

@@ -178,6 +178,29 @@ def integrate_segment(t0, t1, y0, rtol, atol, max_step, t_dense, args):
     return outcome(run)
 
 
+@jit
+def law_outputs(times: np.ndarray, ys: np.ndarray, args):
+    """The law's outputs at the points ``(times[m], ys[m])`` (T of them): ``tau`` (T, N, 2)
+    [N m], ``alpha`` (T, N, 3) alpha_phi, alpha_v (eq. 30), alpha_w (eq. 38), ``phi_ie``
+    (T, N) (eq. 15): what the team face's ``step`` and ``series`` give there (NaN torques
+    at a non-finite point)."""
+    s1, s2 = args[10], args[13]
+    T, n = times.shape[0], args[3].shape[0]
+    tau, alpha, phi_ie = np.empty((T, n, 2)), np.empty((T, n, 3)), np.empty((T, n))
+    for m in range(T):
+        y = ys[m].copy()
+        if not _all_finite(y):
+            tau[m], alpha[m], phi_ie[m] = np.nan, np.nan, np.nan
+            continue
+        rhs(times[m], y, args)
+        tau[m] = s2.tau
+        for i in range(n):
+            alpha[m, i, 0], alpha[m, i, 1] = s1.alpha_phi[i], s1.alpha_v[i]
+            alpha[m, i, 2] = s2.alpha_w[i]
+            phi_ie[m, i] = s1.phi_ie[i]
+    return tau, alpha, phi_ie
+
+
 def closed_loop_args(
     law: LawRows, robots: Sequence[RobotInfo], curve: tuple[int, np.ndarray], dyn: TeamDynamics
 ) -> tuple:
@@ -217,4 +240,14 @@ def compiled_system(
     curve = compiled_form(reference)
     if law.backend != "compiled" or law.deviations.parts or curve is None or len(robots) < 2:
         return None
-    return CompiledSystem(integrate_segment, closed_loop_args(law, robots, curve, dyn))
+    args = closed_loop_args(law, robots, curve, dyn)
+    n_state = STATE_DIM * len(robots)
+
+    def observe(times: np.ndarray, ys: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """The torques (T, N, 2) and the series (name -> (T, N, w)) of
+        :meth:`.law.LawRows.series` at the points ``ys`` (T, n_y)."""
+        tau, alpha, phi_ie = law_outputs(times, np.ascontiguousarray(ys), args)
+        theta_hat = ys[:, n_state:].reshape(times.shape[0], len(robots), -1)
+        return tau, {"theta_hat": theta_hat, "alpha": alpha, "phi_ie": phi_ie[..., None]}
+
+    return CompiledSystem(integrate_segment, args, observe)
