@@ -3,7 +3,8 @@
 The test tree mirrors the package (tests/control/ for formation_ctrl/control/, ...). Shared
 here: the repository's paths, :func:`fd5` (the one finite-difference check of the
 analytic derivatives), :func:`run_text` (a scenario text run to a recording and read
-back), :func:`locality_scenario`, the command-line helpers and the tmpfs fixture. Shared
+back), :func:`locality_scenario`, :func:`fig4_ideal_variant` and :func:`gentle_fig4_ideal`
+(Section V on the ideal plant, changed), the command-line helpers and the tmpfs fixture. Shared
 data live beside this file: ``control_snapshots.py`` (random states of the law),
 ``control_reference_impl.py`` (the independent plain-loop law), ``synthetic_run.py`` (a
 recording whose numbers are known in closed form), ``bad_scenarios.py`` and
@@ -116,6 +117,41 @@ def short_scenario(folder: Path, horizon: float = 0.2, **replace: str) -> Path:
     path = folder / "short.yaml"
     path.write_text(text)
     return path
+
+
+FIG4_IDEAL = SCENARIOS / "paper_fig4_ideal.yaml"
+
+
+def fig4_ideal_variant(horizon: float, **changes):
+    """scenarios/paper_fig4_ideal.yaml with top-level ``changes`` (``team`` merged key by
+    key) and ``horizon`` [s], resolved."""
+    import yaml
+
+    from formation_ctrl.scenario import load_scenario_text
+
+    spec = yaml.safe_load(FIG4_IDEAL.read_text())
+    spec["team"].update(changes.pop("team", {}))
+    spec.update(changes, horizon=horizon)
+    return load_scenario_text(yaml.safe_dump(spec), str(FIG4_IDEAL), FIG4_IDEAL.parent).resolve()
+
+
+def gentle_fig4_ideal(adapt: bool):
+    """Section V's team started 0.3 m off its formation slots, heading phi_od + 0.2, at the
+    reference's speed u_od on both wheels, theta_hat = Theta; 2 s, recorded at 200 Hz."""
+    from formation_ctrl.scenario import load_scenario
+
+    sc = load_scenario(FIG4_IDEAL).resolve()
+    ref = sc.reference.sample(0.0)
+    q0 = ref.q_od + sc.offsets + 0.3
+    wheel = float(ref.u_od / sc.params[0].r)  # v = u_od, w = 0 (eq. 4)
+    team = {
+        "positions": q0.tolist(),
+        "headings": {"mode": "explicit", "values": [float(ref.phi_od + 0.2)] * sc.n},
+        "omega0": [wheel, wheel],
+        "theta_hat0": {"fraction": 1.0},
+    }
+    return fig4_ideal_variant(2.0, team=team, adaptation={"enabled": adapt},
+                              record={"rate": 200.0, "trail_length": 20.0})  # fmt: skip
 
 
 def fd5(f: Callable, x, e: float):

@@ -10,8 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
-from conftest import ROOT
+from conftest import ROOT, gentle_fig4_ideal
 from control_snapshots import random_snapshot
 
 from formation_ctrl.control import RobotDims, phi_II, phi_II_rate
@@ -26,7 +25,7 @@ from formation_ctrl.plants.ideal import (
 from formation_ctrl.recording.reader import read_recording
 from formation_ctrl.runner.run import run_scenario
 from formation_ctrl.runner.start import with_initial_state
-from formation_ctrl.scenario import load_scenario, load_scenario_text
+from formation_ctrl.scenario import load_scenario
 
 SCENARIO = ROOT / "scenarios" / "paper_fig4_ideal.yaml"
 H = 1e-6  # [s]: along f the state moves by |f| H; |v_dot| reaches 1e4 here
@@ -101,32 +100,6 @@ def test_phi_II_rate_check_is_sharp():
     assert numeric != pytest.approx(wrong, rel=1e-5)
 
 
-def _fig4_variant(horizon: float, **changes):
-    """paper_fig4_ideal.yaml with top-level ``changes`` (``team`` merged key by key) and
-    ``horizon`` [s], resolved."""
-    spec = yaml.safe_load(SCENARIO.read_text())
-    spec["team"].update(changes.pop("team", {}))
-    spec.update(changes, horizon=horizon)
-    return load_scenario_text(yaml.safe_dump(spec), str(SCENARIO), SCENARIO.parent).resolve()
-
-
-def _gentle(adapt: bool):
-    """Section V's team started 0.3 m off its formation slots, heading phi_od + 0.2, at the
-    reference's speed u_od on both wheels, theta_hat = Theta; 2 s, recorded at 200 Hz."""
-    sc = load_scenario(SCENARIO).resolve()
-    ref = sc.reference.sample(0.0)
-    q0 = ref.q_od + sc.offsets + 0.3
-    wheel = float(ref.u_od / sc.params[0].r)  # v = u_od, w = 0 (eq. 4)
-    team = {
-        "positions": q0.tolist(),
-        "headings": {"mode": "explicit", "values": [float(ref.phi_od + 0.2)] * sc.n},
-        "omega0": [wheel, wheel],
-        "theta_hat0": {"fraction": 1.0},
-    }
-    return _fig4_variant(2.0, team=team, adaptation={"enabled": adapt},
-                         record={"rate": 200.0, "trail_length": 20.0})  # fmt: skip
-
-
 def _lyapunov(data) -> np.ndarray:
     return data.team["lyapunov"][:, 0]
 
@@ -135,7 +108,7 @@ def _lyapunov(data) -> np.ndarray:
 def test_runner_lyapunov_falls_on_a_gentle_start(tmp_path: Path, adapt: bool) -> None:
     """On a gentle start the recorded phi_II (44) falls at every sample; with adaptation
     frozen theta_hat never moves, with it on it does."""
-    out = run_scenario(_gentle(adapt), tmp_path / "gentle.rrd")
+    out = run_scenario(gentle_fig4_ideal(adapt), tmp_path / "gentle.rrd")
     assert out.status == "completed", out.reason
     data = read_recording(out.path)
     V = _lyapunov(data)
@@ -150,7 +123,7 @@ def test_phi_II_falls_by_the_integral_of_eq_48(adapt: bool) -> None:
     """The gentle start's closed loop, the law inside the ideal plant's integrator
     (plants.ideal.integrate_closed_loop, as the runner drives it) with (48) integrated
     alongside: phi_II(t) - phi_II(0) equals that integral to 1e-9 and falls."""
-    sc, pose0 = with_initial_state(_gentle(adapt))
+    sc, pose0 = with_initial_state(gentle_fig4_ideal(adapt))
     params, n, g = team_params(sc), sc.n, sc.gains
     law = TeamLaw(g, sc.dims, n)
 
