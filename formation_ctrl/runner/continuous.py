@@ -78,17 +78,16 @@ def run_continuous(
         monitor.signal(flag, t, samples)
         return team_feedback(control, face, t, state, aux)
 
-    def log(t: float, state: np.ndarray, x: np.ndarray, tick: TeamTick | None = None) -> None:
+    def log(t: float, ts: TeamState, x: np.ndarray, tick: TeamTick | None, finite: bool) -> None:
         """Every accepted integrator step goes to the recorder, which keeps samples at the
         scenario's rate and the extrema (peak torque, min gap) of the steps in between;
-        ``tick`` the control there if the integrator observed it, else evaluated here."""
+        ``tick`` the control there if the integrator observed it, else evaluated here;
+        ``finite``: the state is known to be finite."""
         if tick is None:
             with np.errstate(all="ignore"):
-                tick = control(t, state, x)
-        vel = state[:, 3:5]
-        ts = TeamState(t=t, pose=state[:, :3], vel=vel, omega=omega_from_varpi(vel, r, b),
-                       body_vel=np.column_stack([vel[:, 0], np.zeros(n), vel[:, 1]]))  # fmt: skip
-        monitor.state(ts.pose, vel, t, samples)
+                tick = control(t, np.concatenate([ts.pose, ts.vel], axis=1), x)
+        if not finite:
+            monitor.state(ts.pose, ts.vel, t, samples)
         due = rec.due(t)
         hits = footprint_contacts(ts.pose, sc.hull, sc.world)
         series = obs.series(ts, tick, sc.reference.sample(t), 0, with_lyapunov=due,
@@ -105,7 +104,7 @@ def run_continuous(
     period = 1.0 / sc.record.rate
     samples, t = 0, 0.0
     state0 = np.concatenate([pose0, vel0], axis=1)
-    log(t, state0, theta)
+    log(t, team_states([t], state0[None], r, b)[0], theta, None, False)
     samples += 1
     y = np.concatenate([state0.ravel(), theta.ravel()])  # [state, x] flat
     n_seg = max(1, math.ceil(sc.horizon / SEGMENT_S - 1e-9))
@@ -114,9 +113,11 @@ def run_continuous(
         first = math.floor(t / period + 1e-9) + 1
         grid = np.arange(first, math.floor(t1 / period + 1e-9) + 1) * period
         seg = integrate(t, t1, y, grid[grid > t])
-        for m, (tj, yj) in enumerate(zip(seg.times, seg.ys, strict=True)):
+        states = seg.ys[:, : n * STATE_DIM].reshape(-1, n, STATE_DIM)
+        finite = bool(np.isfinite(states).all())  # else the monitor names the first
+        for m, ts in enumerate(team_states(seg.times, states, r, b)):
             tick = None if seg.ticks is None else seg.ticks(m)
-            log(float(tj), yj[: n * 5].reshape(n, 5), yj[n * 5 :].reshape(n, width), tick)
+            log(ts.t, ts, seg.ys[m, n * STATE_DIM :].reshape(n, width), tick, finite)
             samples += 1
         t, y = seg.t_end, seg.y_end
         if seg.status < 0:
@@ -125,6 +126,19 @@ def run_continuous(
         if progress is not None:
             progress(t)
     return t, samples
+
+
+def team_states(
+    times: np.ndarray, states: np.ndarray, r: np.ndarray, b: np.ndarray
+) -> list[TeamState]:
+    """The plant's reading at each of ``times`` (T,) from the states (T, N, 5): pose,
+    [v, w], wheel speeds by eq. (4), body velocity [v, 0, w] (no slip), computed for the
+    T points at once."""
+    vel = states[..., 3:5]
+    omega = omega_from_varpi(vel, r, b)
+    body_vel = np.stack([vel[..., 0], np.zeros(vel.shape[:-1]), vel[..., 1]], axis=-1)
+    return [TeamState(t=float(t), pose=states[m, :, :3], vel=vel[m], omega=omega[m],
+                      body_vel=body_vel[m]) for m, t in enumerate(times)]  # fmt: skip
 
 
 def team_control(
