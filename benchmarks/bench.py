@@ -15,6 +15,8 @@
    exponent of loop wall time vs N by least squares on log-log;
 5. the ideal run (scenarios/paper_fig4_ideal.yaml: the ideal plant under continuous-time
    control, DOP853 at 1e-10): wall and CPU time, and the metrics issue 14 holds it to;
+   then the whole command (``formation-ctrl run``, start-up included, what issue 14's
+   ≤ 10 s is about) in a fresh process: its wall and CPU time;
 6. with ``--versus PATH=VALUE``: the paper's team over ``--processes-horizon`` as written
    and with that one setting changed, alternated ``--rounds`` times in this process, and
    the ratio of their loop times (an A/B of one option measured in one run).
@@ -165,6 +167,21 @@ def ideal_run(sc, out: Path) -> dict:
             "metrics_as_issue_14": same}  # fmt: skip
 
 
+def ideal_command(out: Path, horizon: float) -> dict:
+    """``formation-ctrl run scenarios/paper_fig4_ideal.yaml`` in a fresh process, start-up
+    included, as written (``--set`` does not reach it): its wall time and CPU time (user +
+    system of the child) [s]."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    wall0 = time.perf_counter()
+    cmd = [sys.executable, "-m", "formation_ctrl.cli", "run", str(IDEAL), "-o", str(out),
+           "--force", "--horizon", f"{horizon:g}"]  # fmt: skip
+    done = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    wall = time.perf_counter() - wall0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return {"exit_code": done.returncode, "wall_s": wall, "cpu_s": cpu}
+
+
 def check_regression(tmp: Path) -> dict[str, float]:
     worst = {}
     for name in reference.REFERENCE_RUNS:
@@ -293,6 +310,9 @@ def main(argv: list[str] | None = None) -> int:
                   f"wall {r['wall_s']:.1f} s, CPU {r['cpu_s']:.1f} s")
             print("  " + ", ".join(f"{k} {v}" + ("" if r["metrics_as_issue_14"][k] else " (!)")
                                    for k, v in r["metrics"].items()))  # fmt: skip
+            c = r["command"] = ideal_command(tmp / "ideal_command.rrd", args.ideal_horizon)
+            print(f"  the command in a fresh process: exit {c['exit_code']}, wall "
+                  f"{c['wall_s']:.1f} s, CPU {c['cpu_s']:.1f} s (issue 14: wall <= 10 s)")
         if other is not None:
             ab = versus(paper_text, settings, other, args.processes_horizon, args.rounds, tmp)
             result["versus"] = ab
