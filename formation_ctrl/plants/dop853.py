@@ -455,6 +455,30 @@ def result(raw: tuple) -> Dop853Result:
     )
 
 
+@dataclass(frozen=True)
+class CompiledSystem:
+    """A compiled right-hand side ready to integrate: its ``driver`` (the compiled loop of
+    :func:`start` around it, see :func:`dop853`) and the ``args`` it is evaluated with;
+    ``observe(times (T,), ys (T, n))``, if given, what the system's owner reports at
+    integrated points (for a closed loop: the controls and the controller's series)."""
+
+    driver: Callable
+    args: tuple
+    observe: Callable | None = None
+
+    def integrate(
+        self,
+        t_span: tuple[float, float],
+        y0: np.ndarray,
+        rtol: float,
+        atol: float,
+        max_step: float,
+        t_dense: np.ndarray | None = None,
+    ) -> Dop853Result:
+        """:func:`dop853` of this system."""
+        return dop853(self.driver, t_span, y0, self.args, rtol, atol, max_step, t_dense)
+
+
 def dop853(
     driver: Callable,
     t_span: tuple[float, float],

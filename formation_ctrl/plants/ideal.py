@@ -321,6 +321,11 @@ class ClosedLoopResult:
         return self.status >= 0
 
 
+def nonfinite_message(t_bad: float, t_stop: float) -> str:
+    """Why a closed-loop integration stopped when its feedback turned non-finite."""
+    return f"feedback gave non-finite values from t = {t_bad:.9g} s; stopped at t = {t_stop:.9g} s"
+
+
 def integrate_closed_loop(
     plant_or_params: IdealPlant | ParamsLike,
     state0: np.ndarray,
@@ -389,10 +394,7 @@ def integrate_closed_loop(
     status, message = int(sol.status), str(sol.message)
     if status == -1 and first_nonfinite:
         status = STATUS_NONFINITE
-        message = (
-            f"feedback gave non-finite values from t = {first_nonfinite[0]:.9g} s; "
-            f"stopped at t = {sol.t[-1] if sol.t.size else t_span[0]:.9g} s"
-        )
+        message = nonfinite_message(first_nonfinite[0], sol.t[-1] if sol.t.size else t_span[0])
     Y = sol.y.T
     return ClosedLoopResult(
         t=sol.t,
