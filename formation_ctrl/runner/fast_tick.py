@@ -36,6 +36,7 @@ from formation_ctrl.plants.compiled import (
     planar_rates,
     write_heading_coefficients,
 )
+from formation_ctrl.sensing.pairs import heard_rows, sweep_pairs
 
 LAST_TICK = (
     "pose",
@@ -59,57 +60,12 @@ ADAPT_PAPER, ADAPT_OFF, ADAPT_FREEZE, ADAPT_PROJECT = 0, 1, 2, 3
 
 @jit
 def sensing_relation(q, R_hi, r_search):
-    """Assumption 1: ``(index (N, K), count (N,))`` of :func:`formation_ctrl.sensing.neighbours`
+    """Assumption 1: ``(index (N, K), count (N,))`` of :func:`formation_ctrl.sensing.who_hears`
     (i hears j != i iff ``hypot(dx, dy) < R_hi_i``, senders ascending, padded with -1, K >= 1)
-    and the candidate pairs ``(a, b)``, a < b, within ``r_search`` (a sweep along x), which
-    hold every pair of the relation."""
-    n = q.shape[0]
-    order = np.argsort(q[:, 0])
-    r2 = r_search * r_search
-    cand_a = np.empty(0, np.int64)
-    cand_b = np.empty(0, np.int64)
-    for write in range(2):  # count, then fill
-        m = 0
-        for s in range(n):
-            a = order[s]
-            for t in range(s + 1, n):
-                b = order[t]
-                dx = q[b, 0] - q[a, 0]
-                if dx > r_search:
-                    break
-                dy = q[b, 1] - q[a, 1]
-                if dx * dx + dy * dy <= r2:
-                    if write:
-                        cand_a[m], cand_b[m] = min(a, b), max(a, b)
-                    m += 1
-        if not write:
-            cand_a, cand_b = np.empty(m, np.int64), np.empty(m, np.int64)
-    count = np.zeros(n, np.int64)
-    hears = np.zeros((cand_a.shape[0], 2), np.bool_)
-    for p in range(cand_a.shape[0]):
-        a, b = cand_a[p], cand_b[p]
-        d = math.hypot(q[b, 0] - q[a, 0], q[b, 1] - q[a, 1])
-        hears[p, 0], hears[p, 1] = d < R_hi[a], d < R_hi[b]
-        count[a] += hears[p, 0]
-        count[b] += hears[p, 1]
-    width = max(1, count.max())
-    index = np.full((n, width), -1, np.int64)
-    fill = np.zeros(n, np.int64)
-    for p in range(cand_a.shape[0]):
-        a, b = cand_a[p], cand_b[p]
-        if hears[p, 0]:
-            index[a, fill[a]] = b
-            fill[a] += 1
-        if hears[p, 1]:
-            index[b, fill[b]] = a
-            fill[b] += 1
-    for i in range(n):  # each row ascending (insertion sort: rows are short)
-        for s in range(1, count[i]):
-            x, t = index[i, s], s - 1
-            while t >= 0 and index[i, t] > x:
-                index[i, t + 1] = index[i, t]
-                t -= 1
-            index[i, t + 1] = x
+    and the candidate pairs ``(a, b)``, a < b, within ``r_search``, which hold every pair of
+    the relation — the one pair search's compiled face (:mod:`formation_ctrl.sensing.pairs`)."""
+    cand_a, cand_b = sweep_pairs(q, r_search)
+    index, count = heard_rows(q, R_hi, cand_a, cand_b)
     return index, count, cand_a, cand_b
 
 

@@ -14,6 +14,12 @@ small team, else from a grid of cells (:mod:`.cells`) or, for a team too sparse 
 grid, a KD-tree (:class:`scipy.spatial.cKDTree`), searched at the largest radius and then
 decided exactly as above: a spread team of N robots with a handful of neighbours each
 costs O(N) pairs to filter, never the O(N^2) of a dense distance matrix.
+
+Compiled callers (the compiled tick of :mod:`formation_ctrl.runner.fast_tick`, the
+compiled closed loop of :mod:`formation_ctrl.controllers.do2008.closed_loop`) use the same
+search from inside numba: :func:`dense_pairs` (every pair), :func:`sweep_pairs` (the
+candidates within a radius by a sweep along x, for large teams) and :func:`heard_rows`
+(Assumption 1 on candidate pairs, the rows of :func:`.heard.who_hears`).
 """
 
 from __future__ import annotations
@@ -98,7 +104,7 @@ def close_pairs(q: np.ndarray, radius: float | np.ndarray, r_max: float | None =
     if n <= DENSE_MAX:
         kind = r.ndim  # 0: per team, 1: per robot, 2: per pair
         table = np.ascontiguousarray(r.reshape((1, -1) if kind < 2 else r.shape))
-        return Pairs(n, *_dense_pairs(np.ascontiguousarray(q), table, kind))
+        return Pairs(n, *dense_pairs(np.ascontiguousarray(q), table, kind))
     if not np.isfinite(r_max):
         raise ValueError(f"close_pairs: the largest radius must be finite, got {r_max}")
     r_search = r_max * (1.0 + SEARCH_MARGIN)
@@ -137,7 +143,73 @@ def _pair_radius(r: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray | fl
 
 
 @jit
-def _dense_pairs(q, r, kind):
+def sweep_pairs(q, r_search):
+    """The candidate pairs ``(a, b)``, ``a < b``, with ``dx^2 + dy^2 <= r_search^2`` (a
+    superset of the pairs closer than ``r_search``), by a sweep along x: O(N log N + pairs).
+    Unordered; :func:`heard_rows` orders each row."""
+    n = q.shape[0]
+    order = np.argsort(q[:, 0])
+    r2 = r_search * r_search
+    cand_a = np.empty(0, np.int64)
+    cand_b = np.empty(0, np.int64)
+    for write in range(2):  # count, then fill
+        m = 0
+        for s in range(n):
+            a = order[s]
+            for t in range(s + 1, n):
+                b = order[t]
+                dx = q[b, 0] - q[a, 0]
+                if dx > r_search:
+                    break
+                dy = q[b, 1] - q[a, 1]
+                if dx * dx + dy * dy <= r2:
+                    if write:
+                        cand_a[m], cand_b[m] = min(a, b), max(a, b)
+                    m += 1
+        if not write:
+            cand_a, cand_b = np.empty(m, np.int64), np.empty(m, np.int64)
+    return cand_a, cand_b
+
+
+@jit
+def heard_rows(q, R_hi, cand_a, cand_b):
+    """Assumption 1 of [Do2008] on candidate pairs ``a < b`` that hold every pair within
+    ``max R_hi`` (:func:`dense_pairs`, :func:`sweep_pairs`): ``(index (N, K), count (N,))``,
+    i hears j != i iff ``hypot(x_i - x_j, y_i - y_j) < R_hi_i``, each row's senders
+    ascending, padded with -1, K = the largest row, at least 1 — the rows of
+    :func:`.heard.who_hears`, to the bit."""
+    n = q.shape[0]
+    count = np.zeros(n, np.int64)
+    hears = np.zeros((cand_a.shape[0], 2), np.bool_)
+    for p in range(cand_a.shape[0]):
+        a, b = cand_a[p], cand_b[p]
+        d = np.hypot(q[b, 0] - q[a, 0], q[b, 1] - q[a, 1])
+        hears[p, 0], hears[p, 1] = d < R_hi[a], d < R_hi[b]
+        count[a] += hears[p, 0]
+        count[b] += hears[p, 1]
+    width = max(1, count.max()) if n else 1
+    index = np.full((n, width), -1, np.int64)
+    fill = np.zeros(n, np.int64)
+    for p in range(cand_a.shape[0]):
+        a, b = cand_a[p], cand_b[p]
+        if hears[p, 0]:
+            index[a, fill[a]] = b
+            fill[a] += 1
+        if hears[p, 1]:
+            index[b, fill[b]] = a
+            fill[b] += 1
+    for i in range(n):  # each row ascending (insertion sort: rows are short)
+        for s in range(1, count[i]):
+            x, t = index[i, s], s - 1
+            while t >= 0 and index[i, t] > x:
+                index[i, t + 1] = index[i, t]
+                t -= 1
+            index[i, t + 1] = x
+    return index, count
+
+
+@jit
+def dense_pairs(q, r, kind):
     """:func:`close_pairs` over every pair in one compiled call, for small teams where a grid
     or a tree costs more: ``r`` (1, 1) per team (``kind`` 0), (1, N) per robot (1) or (N, N)
     per pair (2). ``np.hypot`` here is the C library's ``hypot``, numpy's to the bit."""

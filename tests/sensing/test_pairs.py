@@ -158,3 +158,27 @@ def test_nearest_is_each_robots_closest_other():
     np.fill_diagonal(d, np.inf)
     np.testing.assert_array_equal(index, np.argmin(d, axis=1))
     np.testing.assert_allclose(distance, d.min(axis=1), rtol=1e-15)
+
+
+@settings(max_examples=120, deadline=None)
+@given(
+    q=st.integers(2, 60).flatmap(lambda n: arrays(float, (n, 2), elements=lattice)),
+    data=st.data(),
+)
+def test_the_compiled_face_gives_who_hears_rows(q, data):
+    """The compiled callers' face (the compiled tick, the compiled closed loop):
+    ``heard_rows`` on the candidates of ``dense_pairs`` or of ``sweep_pairs`` is
+    ``who_hears`` row for row, senders ascending (a per-robot sensing radius)."""
+    from formation_ctrl.sensing import who_hears
+
+    n = len(q)
+    R_hi = data.draw(arrays(float, (n,), elements=st.sampled_from(RADII)))
+    want = who_hears(q, R_hi)
+    a, b, _ = pair_search.dense_pairs(q, R_hi.reshape(1, n), 1)
+    swept = pair_search.sweep_pairs(q, float(R_hi.max()) * (1.0 + pair_search.SEARCH_MARGIN))
+    for cand_a, cand_b in ((a, b), swept):
+        index, count = pair_search.heard_rows(q, R_hi, cand_a, cand_b)
+        np.testing.assert_array_equal(count, want.count)
+        for i in range(n):
+            assert index[i, : count[i]].tolist() == want.of(i).tolist()
+        assert np.all(index[np.arange(index.shape[1]) >= count[:, None]] == -1)

@@ -63,6 +63,7 @@ from formation_ctrl.plants.dop853 import (
     wants,
 )
 from formation_ctrl.plants.ideal import STATE_DIM, TeamDynamics
+from formation_ctrl.sensing.pairs import dense_pairs, heard_rows
 
 
 @jit
@@ -90,23 +91,24 @@ def hear(y: np.ndarray, R_hi: np.ndarray, a: np.ndarray, b: np.ndarray, tick, in
     -1 and zeros on padding (as :func:`formation_ctrl.sensing.gather` fills it); the
     robots' own pose and vel; ``a_ij, b_ij`` from the (N, N) pair constants ``a, b``."""
     n = R_hi.shape[0]
+    q = np.empty((n, 2))
     for i in range(n):
-        xi, yi = y[STATE_DIM * i], y[STATE_DIM * i + 1]
+        q[i, 0], q[i, 1] = y[STATE_DIM * i], y[STATE_DIM * i + 1]
+    pair_a, pair_b, _ = dense_pairs(q, R_hi.reshape(1, n), 1)  # the one pair search
+    heard, count = heard_rows(q, R_hi, pair_a, pair_b)
+    for i in range(n):
         for d in range(3):
             tick.pose[i, d] = y[STATE_DIM * i + d]
         tick.vel[i, 0], tick.vel[i, 1] = y[STATE_DIM * i + 3], y[STATE_DIM * i + 4]
-        k = 0
-        for j in range(n):
-            if j == i:
-                continue
+        k = count[i]
+        for s in range(k):
+            j = heard[i, s]
             o = STATE_DIM * j
-            if math.hypot(xi - y[o], yi - y[o + 1]) < R_hi[i]:
-                tick.mask[i, k] = True
-                index[i, k] = j
-                tick.q_j[i, k, 0], tick.q_j[i, k, 1] = y[o], y[o + 1]
-                tick.phi_j[i, k], tick.v_j[i, k], tick.w_j[i, k] = y[o + 2], y[o + 3], y[o + 4]
-                tick.a_ij[i, k], tick.b_ij[i, k] = a[i, j], b[i, j]
-                k += 1
+            tick.mask[i, s] = True
+            index[i, s] = j
+            tick.q_j[i, s, 0], tick.q_j[i, s, 1] = y[o], y[o + 1]
+            tick.phi_j[i, s], tick.v_j[i, s], tick.w_j[i, s] = y[o + 2], y[o + 3], y[o + 4]
+            tick.a_ij[i, s], tick.b_ij[i, s] = a[i, j], b[i, j]
         for m in range(k, n - 1):
             tick.mask[i, m] = False
             index[i, m] = -1
