@@ -361,8 +361,9 @@ class WaypointSpline:
             bc = (natural, natural)
         from scipy.interpolate import make_interp_spline  # not for argument parsing (--help)
 
-        self._spline: BSpline = make_interp_spline(self.knot_times, P, k=5, bc_type=bc)
-        self._dq = [self._spline.derivative(n) for n in (1, 2, 3)]
+        self.spline: BSpline = make_interp_spline(self.knot_times, P, k=5, bc_type=bc)
+        """The quintic B-spline q_od(t) through the waypoints (eq. 8), C^4."""
+        self._dq = [self.spline.derivative(n) for n in (1, 2, 3)]
         self._build_tables()
 
     def __repr__(self) -> str:
@@ -375,7 +376,7 @@ class WaypointSpline:
         """Breakpoints and local power-basis coefficients of ``q_od_dot`` (x and y)."""
         from scipy.interpolate import BSpline, PPoly
 
-        spl = self._spline
+        spl = self.spline
         pp = [PPoly.from_spline(BSpline(spl.t, spl.c[:, i], spl.k)).derivative() for i in range(2)]
         x = pp[0].x
         return x, pp[0].c, pp[1].c
@@ -439,7 +440,7 @@ class WaypointSpline:
     def sample(self, t: float) -> ReferenceSample:
         """Eq. (8)-(9) from the spline's exact derivatives at time t [s]."""
         tl, laps = self._local_time(t)
-        q = self._spline(tl)
+        q = self.spline(tl)
         q1, q2, q3 = (d(tl) for d in self._dq)
         k = max(int(np.searchsorted(self._grid_t, tl, side="right")) - 1, 0)
         phi_k = self._grid_phi[k]

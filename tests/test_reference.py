@@ -98,7 +98,7 @@ def test_third_derivative_equals_curve_third_derivative():
     sp = CURVES["waypoints"]
     for t in np.linspace(0.0, sp.duration, 17):
         s = sp.sample(t)
-        np.testing.assert_allclose(s.q_od_dddot, sp._spline(t, 3), rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(s.q_od_dddot, sp.spline(t, 3), rtol=1e-10, atol=1e-12)
     sn = Sinusoid()
     for t in (0.0, 1.0, 7.3):
         th = 0.1 * 2.0 * t

@@ -42,7 +42,8 @@ most ≈ 0.8 GB)."""
 _PROBES = (16, 32, 64)
 
 
-def _reserved(model: mujoco.MjModel) -> int:
+def reserved_bytes(model: mujoco.MjModel) -> int:
+    """What an MjData of ``model`` reserves [bytes]: its arena and its buffer."""
     return int(model.narena) + int(model.nbuffer)
 
 
@@ -63,12 +64,12 @@ def compile_world(
     ConfigError (before compiling it) if its data would not fit in the available memory
     (module docstring)."""
     if n > PROBE_ABOVE:
-        sizes = [_reserved(build(k).compile()) for k in _PROBES]
+        sizes = [reserved_bytes(build(k).compile()) for k in _PROBES]
         _check(float(np.polyval(np.polyfit(_PROBES, sizes, 2), n)), what)
     return spec.compile()
 
 
 def new_data(model: mujoco.MjModel, what: str) -> mujoco.MjData:
     """``mujoco.MjData(model)``; ConfigError if it needs more memory than is available."""
-    _check(_reserved(model), what)
+    _check(reserved_bytes(model), what)
     return mujoco.MjData(model)

@@ -117,9 +117,12 @@ class FaultMonitor:
                 tick,
             )
 
-    def _episodes(
+    def episodes(
         self, key: str, current: set, t: float, tick: int, what: str, detail: str = ""
     ) -> None:
+        """The episodes of fault ``key`` at this tick: ``current`` the set of its instances
+        now (pairs, warnings); each instance not in the previous tick's set starts an
+        episode, counted and handled by the scenario's policy for ``key``."""
         started = sorted(current - self._active[key])
         self._active[key] = current
         if not started:
@@ -145,7 +148,7 @@ class FaultMonitor:
         violation before is the common tick: nothing to search."""
         if min_gap >= 0.0 and not self._active["safety_violation"]:
             return
-        self._episodes(
+        self.episodes(
             "safety_violation",
             violating_pairs(distances, R_lo),
             t,
@@ -159,7 +162,7 @@ class FaultMonitor:
         if len(pairs) == 0 and not self._active["contact"]:
             return
         current = {(int(min(i, j)), int(max(i, j))) for i, j in np.asarray(pairs).reshape(-1, 2)}
-        self._episodes("contact", current, t, tick, "robot-robot contact")
+        self.episodes("contact", current, t, tick, "robot-robot contact")
 
     def obstacle_contacts(self, pairs: np.ndarray, t: float, tick: int) -> None:
         """Robots whose bodies start to touch an obstacle ((K, 2) [robot, obstacle id])."""
@@ -169,7 +172,7 @@ class FaultMonitor:
             f"{self.names[i]} - {self.obstacle_names[k]}"
             for i, k in np.asarray(pairs).reshape(-1, 2).tolist()
         }
-        self._episodes("obstacle_contact", current, t, tick, "robot-obstacle contact")
+        self.episodes("obstacle_contact", current, t, tick, "robot-obstacle contact")
 
     def filter_infeasible(
         self,
@@ -205,7 +208,7 @@ class FaultMonitor:
             self.counts["instability"] += 1
             raise StopRunError("stopped", text, t, tick)
         if warnings or self._active["instability"]:
-            self._episodes("instability", set(warnings), t, tick, "MuJoCo warning")
+            self.episodes("instability", set(warnings), t, tick, "MuJoCo warning")
 
     def summary(self) -> str:
         """One line: the episodes counted, e.g. ``safety_violation 2, contact 0, …``."""

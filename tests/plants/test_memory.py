@@ -18,7 +18,7 @@ POSE0 = np.array([[0.0, 0.0, 0.0], [10.0, 0.0, 0.0], [20.0, 0.0, 0.0]])
 def test_the_prediction_from_small_worlds_bounds_the_real_need() -> None:
     """The quadratic through 16, 32 and 64 robots predicts the arena of 128 from above,
     within 10 % (it is what large teams are refused on: conservatively)."""
-    sizes = [memory._reserved(build_world(k).compile()) for k in (16, 32, 64, 128)]
+    sizes = [memory.reserved_bytes(build_world(k).compile()) for k in (16, 32, 64, 128)]
     fit = np.polyfit([16, 32, 64], sizes[:3], 2)
     assert sizes[3] <= np.polyval(fit, 128) <= 1.1 * sizes[3]
     assert sizes[3] > 2.05 * sizes[2]  # faster than N: the N^2 term

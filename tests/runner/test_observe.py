@@ -34,7 +34,7 @@ def _full_search(monitor: FaultMonitor, q: np.ndarray, R_lo: np.ndarray, t: floa
     """FaultMonitor.gaps / contacts as they were before the quiet-tick shortcut: the pair
     search at every tick."""
     gaps = team_gaps(q, R_lo)
-    monitor._episodes(
+    monitor.episodes(
         "safety_violation",
         violating_pairs(gaps.distances, R_lo),
         t,
@@ -70,8 +70,8 @@ def test_monitor_counts_and_logs_what_the_full_search_does(seed, n, overlap_rate
         warnings = ["Nan, Inf or huge value in QACC"] if rng.random() < overlap_rate else []
         fast.contacts(contacts, t, 0)
         fast.warnings(warnings, t, 0, reset=False)
-        full._episodes("contact", {(0, 1)} if len(contacts) else set(), t, 0, "robot-robot contact")
-        full._episodes("instability", set(warnings), t, 0, "MuJoCo warning")
+        full.episodes("contact", {(0, 1)} if len(contacts) else set(), t, 0, "robot-robot contact")
+        full.episodes("instability", set(warnings), t, 0, "MuJoCo warning")
     assert fast_rec.events == full_rec.events
     assert fast.counts == full.counts
 
