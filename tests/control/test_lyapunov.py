@@ -197,8 +197,12 @@ def test_a_pair_exactly_at_b_ij_is_outside(n: int) -> None:
 )
 def test_compiled_beta_is_the_numpy_beta(p: int, a: float, width: float, ts) -> None:
     """compiled.scalar.beta_poly = potential.beta_derivs' beta with the polynomial bump, to
-    1e-13 relative inside (A, B) (pow vs repeated products), and exactly at the ends:
-    0 for s >= B, +inf for s <= A; beta_sum_poly is their sum over the given pairs."""
+    1e-13 relative inside (A, B) (pow vs repeated products) plus what the rounding of
+    ``s - A`` allows (1 - h ~ (s - A)^(p+1): a relative error of (p + 1) eps A / (s - A)),
+    and exactly at the ends: 0 for s >= B, +inf for s <= A. Within a thousand ulps of A
+    neither form has a digit left (one ulp above A, one may round 1 - h to 0, i.e. +inf):
+    there both are only asked to be beyond 1e12. beta_sum_poly is their sum over the given
+    pairs."""
     bump = PolynomialBump(p)
     A, B = 0.5 * a**2, 0.5 * (a + width) ** 2
     s = A + np.asarray(ts) * (B - A)
@@ -208,16 +212,22 @@ def test_compiled_beta_is_the_numpy_beta(p: int, a: float, width: float, ts) -> 
     np.testing.assert_array_equal(got[s <= A], np.inf)
     np.testing.assert_array_equal(got[s >= B], 0.0)
     inside = (s > A) & (s < B)
-    np.testing.assert_allclose(got[inside], expected[inside], rtol=1e-13, atol=0.0)
+    with np.errstate(divide="ignore"):
+        cond = (p + 1) * A * np.finfo(float).eps / (s - A)
+    digits = inside & (cond < 1e-3)
+    err = np.abs(got[digits] - expected[digits])
+    assert np.all(err <= (1e-13 + 2.0 * cond[digits]) * np.abs(expected[digits])), (s, got)
+    assert np.all(got[inside & ~digits] > 1e12) and np.all(expected[inside & ~digits] > 1e12)
     # their sum over pairs of robots |q_ij| = sqrt(2 s) apart on the x axis
-    d = np.sqrt(2.0 * s[inside])
+    d = np.sqrt(2.0 * s[digits])
     q = np.zeros((2 * d.size, 2))
     q[1::2, 0] = d
     i, j = np.arange(0, 2 * d.size, 2), np.arange(1, 2 * d.size, 2)
     ai, bi = np.full(d.size, a), np.full(d.size, a + width)
     total = beta_sum_poly(q, i, j, ai, bi, bump.p, bump.K, bump.binom)
     s_q = 0.5 * ((q[i, 0] - q[j, 0]) ** 2)
-    assert total == pytest.approx(float(np.sum(beta_derivs(s_q, A, B, bump)[0])), rel=1e-12)
+    rel = 1e-12 + 4.0 * float(np.max(cond[digits], initial=0.0))  # s_q rounds s again
+    assert total == pytest.approx(float(np.sum(beta_derivs(s_q, A, B, bump)[0])), rel=rel)
 
 
 @settings(max_examples=30, deadline=None)
