@@ -11,8 +11,16 @@ from pathlib import Path
 import pytest
 from conftest import ROOT
 
+
+def _ours(path: Path) -> bool:
+    """A file of the repository, not of a tool: no hidden folder (.git, .venv, the caches of
+    pytest, hypothesis and ruff) and no __pycache__ on its path."""
+    parts = path.relative_to(ROOT).parts
+    return not any(part.startswith(".") or part == "__pycache__" for part in parts)
+
+
 DOCS = sorted(
-    [*ROOT.glob("docs/*.md"), ROOT / "README.md", *ROOT.glob("*/README.md")],
+    filter(_ours, [*ROOT.glob("docs/*.md"), ROOT / "README.md", *ROOT.glob("*/README.md")]),
     key=lambda p: p.relative_to(ROOT).as_posix(),
 )
 # a path ending in .py / .md / .yaml / .xml, optionally ::name(::name) — the way the docs cite code
@@ -21,7 +29,7 @@ REFERENCE = re.compile(r"(?<![\w./-])((?:[\w.-]+/)*[\w.-]+\.(?:py|md|yaml|xml))(
 ROOTS = ("", "formation_ctrl/", "tests/", "models/", "scenarios/", "docs/", "benchmarks/")
 # names that stand for the reader's own files in examples, not for files of the repository
 PLACEHOLDERS = re.compile(r"(^|/)(file|mine|x|NAME|scenario|SCENARIO)\.\w+$|^path/to/|^scenes/")
-FILES = {p.name for p in ROOT.rglob("*") if p.is_file() and ".venv" not in p.parts}
+FILES = {p.name for p in ROOT.rglob("*") if p.is_file() and _ours(p)}
 
 
 def _resolve(name: str, doc: Path) -> Path | None:
