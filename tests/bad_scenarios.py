@@ -185,6 +185,16 @@ CASES = {
         "robots 0 and 1 start 3 m apart",
         r"eq\. \(7\)",
     ),
+    "explicit poses exactly at the bound of (7)": (
+        edited(
+            set_at(
+                "team.positions", [[0.0, 0.0], [3.6, 0.0]] + [[10.0 * i, 50.0] for i in range(8)]
+            )
+        ),
+        "team.positions",
+        "robots 0 and 1 start 3.6 m apart",
+        r"eq\. \(7\).*3\.6 m",
+    ),
     "pose inside the barrier": (
         edited(lambda d: d["gains"].update(a_ij=4.5, b_ij=5.0)),
         "team.positions",

@@ -1,24 +1,17 @@
 """The conditions of [Do2008] a scenario must meet before it runs, each a ScenarioError.
 
-Pairs are found with a KD-tree (only pairs closer than the largest threshold can fail), so
-the checks cost O(N log N) for large teams. Robot numbers in messages are 0-based indices,
-as in YAML lists.
+Pairs are found by the package's one pair search,
+:func:`formation_ctrl.sensing.pairs.close_pairs` (only pairs closer than the largest
+threshold can fail), so the checks cost O(N log N) for large teams. Robot numbers in
+messages are 0-based indices, as in YAML lists.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from formation_ctrl.scenario.errors import Loc, ScenarioError
-
-
-def _close_pairs(points: np.ndarray, radius: float) -> np.ndarray:
-    """Index pairs (i < j) with |p_i - p_j| <= radius, as an (M, 2) array."""
-    if points.shape[0] < 2 or not radius > 0.0:
-        return np.zeros((0, 2), dtype=int)
-    pairs = cKDTree(points).query_pairs(radius, output_type="ndarray")
-    return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))] if len(pairs) else pairs
+from formation_ctrl.sensing.pairs import close_pairs
 
 
 def _pair_max(pairs: np.ndarray) -> float:
@@ -52,10 +45,12 @@ def _pair_gaps(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
     """For every pair closer than the larger of 2 max R_lo and the largest ``pair`` value:
     ``(i, j, distance, R_lo_i + R_lo_j, pair_ij)``, or None if there is none."""
-    pairs = _close_pairs(points, max(2.0 * float(R_lo.max()), _pair_max(pair)))
-    if not len(pairs):
+    radius = max(2.0 * float(R_lo.max()), _pair_max(pair))
+    # close_pairs keeps hypot < r; a pair exactly at the threshold must be checked too
+    pairs = close_pairs(points, np.nextafter(radius, np.inf))
+    if not len(pairs.i):
         return None
-    i, j = pairs[:, 0], pairs[:, 1]
+    i, j = pairs.i, pairs.j
     return i, j, np.linalg.norm(points[i] - points[j], axis=1), R_lo[i] + R_lo[j], pair[i, j]
 
 
