@@ -18,7 +18,15 @@
    control, DOP853 at 1e-10): wall and CPU time, and the metrics issue 14 holds it to;
    then the whole command (``formation-ctrl run``, start-up included, what issue 14's
    ≤ 10 s is about) in a fresh process: its wall and CPU time;
-6. with ``--versus PATH=VALUE``: the paper's team over ``--processes-horizon`` as written
+6. a sweep (``formation-ctrl sweep``'s own code, :func:`formation_ctrl.sweep.plan` and
+   :func:`~formation_ctrl.sweep.run_sweep`) of the paper's team over ``--sweep-seeds``
+   seeds of ``--sweep-horizon`` s with one worker per core: its wall time against
+   (seeds x the bare physics of one run) / cores, the ratio issue 14 asks for (and the
+   same in CPU time), and the fixed costs of a run in a fresh process, as a pool worker
+   meets them: process start and imports, numba's cache loaded on the first run, the
+   world, the recorder opened, the loop, the recorder closed, the recording read back,
+   the row;
+7. with ``--versus PATH=VALUE``: the paper's team over ``--processes-horizon`` as written
    and with that one setting changed, alternated ``--rounds`` times in this process, and
    the ratio of their loop times (an A/B of one option measured in one run).
 
@@ -37,6 +45,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import resource
 import subprocess
 import sys
@@ -50,15 +59,27 @@ import yaml
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import reference
-from timings import STAGES, replay_physics, timed_run
+from timings import STAGES, numba_dispatch, replay_physics, timed_attributes, timed_call, timed_run
 
+import formation_ctrl.recording.reader as reader_module
+import formation_ctrl.runner.run as run_module
+import formation_ctrl.sweep as sweep_module
 from formation_ctrl.errors import ConfigError
 from formation_ctrl.recording.metrics import summarize
 from formation_ctrl.recording.reader import read_recording
 from formation_ctrl.runner.run import run_scenario
 from formation_ctrl.scenario import load_scenario_text
 from formation_ctrl.scenario.yaml_io import parse_yaml, read_text
-from formation_ctrl.sweep import apply_override, parse_setting
+from formation_ctrl.sweep import (
+    Setting,
+    apply_override,
+    columns,
+    csv_text,
+    parse_setting,
+    plan,
+    run_job,
+    run_sweep,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "scenarios" / "paper_fig4_physical.yaml"
@@ -227,6 +248,154 @@ def ideal_command(out: Path, horizon: float) -> dict:
     return {"exit_code": done.returncode, "wall_s": wall, "cpu_s": cpu}
 
 
+WORKER_IMPORTS = (
+    "import formation_ctrl.sweep, formation_ctrl.runner.run, formation_ctrl.recording.reader"
+)
+"""What a sweep's pool worker imports before its first run (``sweep.run_job``)."""
+
+
+def _children_cpu() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)  # of the children waited for
+    return usage.ru_utime + usage.ru_stime
+
+
+def worker_start() -> dict:
+    """A fresh interpreter importing what a sweep worker imports: wall and CPU [s]."""
+    cpu, wall0 = _children_cpu(), time.perf_counter()
+    subprocess.run([sys.executable, "-c", WORKER_IMPORTS], check=True)
+    return {"wall_s": time.perf_counter() - wall0, "cpu_s": _children_cpu() - cpu}
+
+
+def _sweep_settings(settings: list[tuple[str, object]]) -> list[Setting]:
+    return [Setting(path, (value,)) for path, value in settings]
+
+
+def run_costs(horizon: float, settings: list) -> list[dict]:
+    """The fixed costs of the first two runs of a sweep in this (fresh) process, each
+    through :func:`formation_ctrl.sweep.run_job` as a pool worker runs it: wall seconds of
+    numba's lazy dispatch (loading the compiled code from its cache: inside ``world`` and
+    ``loop``), the world (plant and team), the recorder opened, the loop, the recorder
+    closed, the recording read back, its summary, the scenario and row (the rest of
+    ``run_job``) and the CSV row."""
+    jobs = plan(PAPER, _sweep_settings(settings), range(2), horizon=horizon)
+    header = columns(_sweep_settings(settings))
+    out = []
+    for job in jobs:
+        seconds: dict[str, float] = {}
+        targets = [
+            (run_module, "run_scenario"),
+            (reader_module, "read_recording"),
+            (sweep_module, "summarize"),
+        ]
+        t0 = time.perf_counter()
+        with numba_dispatch(seconds), timed_attributes(seconds, targets):
+            row, tm = timed_call(run_job, job)
+        total = time.perf_counter() - t0
+        t1 = time.perf_counter()
+        csv_text([row], header)
+        run = seconds["run_scenario"]
+        opened, closed = tm.phases["recorder_open"], tm.phases["recorder_close"]
+        out.append(
+            {
+                "seed": job.seed,
+                "status": row["status"],
+                "total_s": total,
+                "numba_dispatch_s": seconds["numba"],
+                "world_s": tm.setup,
+                "recorder_open_s": opened,
+                "loop_s": run - tm.setup - opened - closed,
+                "recorder_close_s": closed,
+                "read_back_s": seconds["read_recording"],
+                "summary_s": seconds["summarize"],
+                "scenario_and_row_s": total
+                - run
+                - seconds["read_recording"]
+                - seconds["summarize"],
+                "csv_row_s": time.perf_counter() - t1,
+            }
+        )
+    return out
+
+
+def sweep(seeds: int, horizon: float, settings: list, set_args: list[str], tmp: Path) -> dict:
+    """The sweep of the paper's team over ``seeds`` seeds of ``horizon`` s with one worker
+    per core (:func:`formation_ctrl.sweep.run_sweep`), against the bare physics of seed 0's
+    run (measured first, in this process); the fixed costs of a run in a fresh process."""
+    cores = os.cpu_count() or 1
+    one = measure(
+        with_settings(read_text(PAPER), PAPER.name, settings).resolve(seed=0, horizon=horizon),
+        tmp / "sweep_seed0.rrd",
+    )
+    start = worker_start()
+    cmd = [
+        sys.executable,
+        __file__,
+        "--sweep-costs",
+        "--sweep-horizon",
+        str(horizon),
+        *(f"--set={a}" for a in set_args),
+    ]
+    done = subprocess.run(cmd, capture_output=True, text=True, check=True)
+    costs = json.loads(done.stdout.splitlines()[-1])
+    cpu0, children0, wall0 = time.process_time(), _children_cpu(), time.perf_counter()
+    jobs = plan(PAPER, _sweep_settings(settings), range(seeds), horizon=horizon)
+    planned = time.perf_counter() - wall0
+    rows = run_sweep(jobs, cores)
+    wall = time.perf_counter() - wall0
+    cpu = time.process_time() - cpu0 + _children_cpu() - children0
+    target = seeds * one["physics_wall_s"] / cores
+    statuses: dict[str, int] = {}
+    for row in rows:
+        statuses[row["status"]] = statuses.get(row["status"], 0) + 1
+    return {
+        "seeds": seeds,
+        "horizon_s": horizon,
+        "workers": cores,
+        "statuses": statuses,
+        "wall_s": wall,
+        "plan_s": planned,
+        "cpu_s": cpu,
+        "physics_wall_s": one["physics_wall_s"],
+        "physics_cpu_s": one["physics_cpu_s"],
+        "bare_wall_s": target,
+        "ratio": wall / target,
+        "cpu_ratio": cpu / (seeds * one["physics_cpu_s"]),
+        "run_wall_s_mean": float(np.mean([r["wall_s"] for r in rows])),
+        "one_run": one,
+        "worker_start": start,
+        "run_costs": costs,
+    }
+
+
+def _print_sweep(r: dict) -> None:
+    print(
+        f"sweep: {r['seeds']} seeds x {r['horizon_s']:g} s, {r['workers']} workers: "
+        + ", ".join(f"{k} {v}" for k, v in r["statuses"].items())
+    )
+    print(
+        f"  wall {r['wall_s']:.1f} s against (seeds x bare physics {r['physics_wall_s']:.2f} s) "
+        f"/ {r['workers']} cores = {r['bare_wall_s']:.1f} s -> ratio {r['ratio']:.2f} "
+        f"(issue 14: <= 1.3); CPU {r['cpu_s']:.1f} s against seeds x "
+        f"{r['physics_cpu_s']:.2f} s -> {r['cpu_ratio']:.2f}"
+    )
+    print(
+        f"  one run in the sweep: {r['run_wall_s_mean']:.2f} s (its run_scenario, mean); "
+        f"seed 0 alone: loop / physics {r['one_run']['ratio_to_physics']:.2f}"
+    )
+    s = r["worker_start"]
+    print(
+        f"  the sweep's plan (every combination checked): {r['plan_s']:.2f} s; a worker's "
+        f"process start and imports: {s['wall_s']:.2f} s ({s['cpu_s']:.2f} s CPU)"
+    )
+    for c in r["run_costs"]:
+        parts = ", ".join(
+            f"{k.removesuffix('_s')} {v:.3f}"
+            for k, v in c.items()
+            if k.endswith("_s") and k != "total_s"
+        )
+        print(f"  run of seed {c['seed']} in a fresh worker: {c['total_s']:.2f} s: {parts}")
+
+
 def check_regression(tmp: Path) -> dict[str, float]:
     worst = {}
     for name in reference.REFERENCE_RUNS:
@@ -330,7 +499,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--sizes", default="10,30,100,300,1000", help="team sizes, comma-separated")
     p.add_argument("--ideal-horizon", type=float, default=60.0, help="ideal run [s] (60)")
     p.add_argument(
-        "--skip", default="", help="parts to skip: regression,paper,processes,scaling,ideal"
+        "--skip",
+        default="",
+        help="parts to skip: regression,paper,processes,scaling,ideal,sweep",
     )
     p.add_argument(
         "--set",
@@ -343,6 +514,9 @@ def main(argv: list[str] | None = None) -> int:
         "--versus", metavar="PATH=VALUE", help="A/B the paper's team with this one setting changed"
     )
     p.add_argument("--rounds", type=int, default=3, help="rounds of the --versus A/B (3)")
+    p.add_argument("--sweep-seeds", type=int, default=100, help="seeds of the sweep (100)")
+    p.add_argument("--sweep-horizon", type=float, default=60.0, help="each sweep run [s] (60)")
+    p.add_argument("--sweep-costs", action="store_true", help=argparse.SUPPRESS)
     p.add_argument("--json", type=Path, help="also write the figures to this JSON file")
     p.add_argument("--one-size", type=int, help=argparse.SUPPRESS)
     args = p.parse_args(argv)
@@ -353,6 +527,9 @@ def main(argv: list[str] | None = None) -> int:
         p.error(str(err))
     if args.one_size is not None:
         print(json.dumps(_one_size(args.one_size, args.scaling_horizon, settings)))
+        return 0
+    if args.sweep_costs:
+        print(json.dumps(run_costs(args.sweep_horizon, settings)))
         return 0
     skip = set(filter(None, args.skip.split(",")))
     result: dict = {
@@ -415,6 +592,9 @@ def main(argv: list[str] | None = None) -> int:
                 f"  the command in a fresh process: exit {c['exit_code']}, wall "
                 f"{c['wall_s']:.1f} s, CPU {c['cpu_s']:.1f} s (issue 14: wall <= 10 s)"
             )
+        if "sweep" not in skip:
+            result["sweep"] = sweep(args.sweep_seeds, args.sweep_horizon, settings, args.set, tmp)
+            _print_sweep(result["sweep"])
         if other is not None:
             ab = versus(paper_text, settings, other, args.processes_horizon, args.rounds, tmp)
             result["versus"] = ab

@@ -28,9 +28,15 @@ their own sensing, law and ``mj_step`` calls; the others: the Python ticks); ``s
 
 @dataclass
 class Timings:
-    """Accumulated seconds per stage (``STAGES``), the applied torques and step counts."""
+    """Accumulated seconds per stage (``STAGES``), the applied torques and step counts;
+    ``phases``: the seconds of what a run does once outside its loop's stages, opening its
+    recording (``recorder_open``: Rerun's stream, the static entities) and closing it
+    (``recorder_close``: the last flush, the footer, the compaction, the rename)."""
 
     seconds: dict[str, float] = field(default_factory=lambda: dict.fromkeys(STAGES, 0.0))
+    phases: dict[str, float] = field(
+        default_factory=lambda: dict.fromkeys(("recorder_open", "recorder_close"), 0.0)
+    )
     torques: list[np.ndarray] = field(default_factory=list)
     nsteps: list[int] = field(default_factory=list)
     plant: Any = None
@@ -38,16 +44,21 @@ class Timings:
     setup_cpu: float = 0.0
 
     def timed(self, stage: str, fn: Callable) -> Callable:
-        seconds = self.seconds
+        return accumulated(self.seconds, stage, fn)
 
-        def wrapper(*args: Any, **kwargs: Any) -> Any:
-            t0 = time.perf_counter()
-            try:
-                return fn(*args, **kwargs)
-            finally:
-                seconds[stage] += time.perf_counter() - t0
 
-        return wrapper
+def accumulated(seconds: dict[str, float], key: str, fn: Callable) -> Callable:
+    """``fn`` adding the wall time of every call to ``seconds[key]`` (from 0)."""
+    seconds.setdefault(key, 0.0)
+
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        t0 = time.perf_counter()
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            seconds[key] += time.perf_counter() - t0
+
+    return wrapper
 
 
 def _timed_plant(plant: Any, timings: Timings) -> Any:
@@ -104,8 +115,8 @@ def _patched(timings: Timings):
     saved = {
         k: getattr(run_module, k)
         for k in (
-            "_make_plant",
-            "neighbours",
+            "checked_plant",
+            "who_hears",
             "Channel",
             "build_team",
             "ControlledTeam",
@@ -117,7 +128,7 @@ def _patched(timings: Timings):
 
     def make_plant(*args: Any, **kwargs: Any) -> Any:
         t0, c0 = time.perf_counter(), time.process_time()
-        plant = _timed_plant(saved["_make_plant"](*args, **kwargs), timings)
+        plant = _timed_plant(saved["checked_plant"](*args, **kwargs), timings)
         timings.setup += time.perf_counter() - t0
         timings.setup_cpu += time.process_time() - c0
         timings.plant = plant
@@ -130,14 +141,17 @@ def _patched(timings: Timings):
             if setup:  # building the team (starting its processes) is setup, not the loop
                 timings.setup += time.perf_counter() - t0
                 timings.setup_cpu += time.process_time() - c0
+            if factory is saved["_recorder"]:
+                timings.phases["recorder_open"] += time.perf_counter() - t0
+                obj.close = accumulated(timings.phases, "recorder_close", obj.close)
             for method, stage in methods.items():
                 setattr(obj, method, timings.timed(stage, getattr(obj, method)))
             return obj
 
         return build
 
-    run_module._make_plant = make_plant
-    run_module.neighbours = timings.timed("sensing", saved["neighbours"])
+    run_module.checked_plant = make_plant
+    run_module.who_hears = timings.timed("sensing", saved["who_hears"])
     run_module.Channel = wrap_methods(saved["Channel"], {"transmit": "exchange"})
     run_module.build_team = wrap_methods(saved["build_team"], {}, setup=True)
     run_module.ControlledTeam = wrap_methods(saved["ControlledTeam"], {"tick": "control"})
@@ -151,12 +165,59 @@ def _patched(timings: Timings):
             setattr(run_module, k, v)
 
 
-def timed_run(sc: Any, out: Path, **kwargs: Any) -> tuple[Any, Timings]:
-    """``run_scenario(sc, out, **kwargs)`` with per-stage timers; (outcome, timings)."""
+@contextmanager
+def timed_attributes(seconds: dict[str, float], targets: list[tuple[Any, str]]):
+    """Each ``(owner, name)`` of ``targets`` (a module's function, a class's method) adding
+    its wall time to ``seconds[name]`` while the context lasts."""
+    saved = [(owner, name, getattr(owner, name)) for owner, name in targets]
+    for owner, name, fn in saved:
+        setattr(owner, name, accumulated(seconds, name, fn))
+    try:
+        yield
+    finally:
+        for owner, name, fn in saved:
+            setattr(owner, name, fn)
+
+
+@contextmanager
+def numba_dispatch(seconds: dict[str, float], key: str = "numba"):
+    """numba's lazy dispatch — compiling a function on its first call, or loading it from
+    the on-disk cache — adds its wall time to ``seconds[key]`` while the context lasts
+    (the outermost call only: its callees' are inside it)."""
+    from numba.core.dispatcher import Dispatcher
+
+    original, depth = Dispatcher._compile_for_args, [0]
+    seconds.setdefault(key, 0.0)
+
+    def timed(self: Any, *args: Any, **kwargs: Any) -> Any:
+        depth[0] += 1
+        t0 = time.perf_counter()
+        try:
+            return original(self, *args, **kwargs)
+        finally:
+            depth[0] -= 1
+            if depth[0] == 0:
+                seconds[key] += time.perf_counter() - t0
+
+    Dispatcher._compile_for_args = timed
+    try:
+        yield
+    finally:
+        Dispatcher._compile_for_args = original
+
+
+def timed_call(fn: Callable, *args: Any, **kwargs: Any) -> tuple[Any, Timings]:
+    """``fn(*args, **kwargs)`` with the per-stage timers on every run it makes (e.g.
+    :func:`formation_ctrl.sweep.run_job`); (its result, the timings)."""
     timings = Timings()
     with _patched(timings):
-        outcome = run_module.run_scenario(sc, out, **kwargs)
-    return outcome, timings
+        out = fn(*args, **kwargs)
+    return out, timings
+
+
+def timed_run(sc: Any, out: Path, **kwargs: Any) -> tuple[Any, Timings]:
+    """``run_scenario(sc, out, **kwargs)`` with per-stage timers; (outcome, timings)."""
+    return timed_call(run_module.run_scenario, sc, out, **kwargs)
 
 
 def replay_physics(timings: Timings, repeats: int = 1) -> tuple[float, float]:
