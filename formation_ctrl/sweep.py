@@ -13,9 +13,12 @@ one run (the seed draws the initial headings); runs go to a local process pool
 a cluster address, ``auto`` for the running cluster, ``local`` to start one here with
 ``--workers`` CPUs; ``pip install formation-ctrl[ray]``). Each run's recording is read
 back and summarised by :func:`formation_ctrl.recording.metrics.summarize` (the ``inspect``
-metrics); recordings are kept in ``--record DIR`` or written to a temporary directory and
-deleted. The table has one row per run (CSV with ``-o``), and a summary is printed:
-completed and collision-free fractions, and the settle-time distribution.
+metrics); recordings are kept in ``--record DIR`` (written as ``formation-ctrl run`` writes
+them) or written to a temporary directory and deleted — flushed once
+(:func:`single_flush_s`), so that nothing is left to compact. Each pool worker imports the
+package and loads numba's compiled code once and serves runs until the sweep ends. The
+table has one row per run (CSV with ``-o``), and a summary is printed: completed and
+collision-free fractions, and the settle-time distribution.
 
 Outputs are checked before any run (``-o`` and every ``--record`` file: folder, name,
 an existing file needs ``--force``) and written by :mod:`formation_ctrl.safe_write`. A
@@ -216,6 +219,17 @@ def seeds_matter(
     return noisy or not np.array_equal(a.pose0, b.pose0)
 
 
+def single_flush_s(horizon: float, rate_hz: float) -> float:
+    """A recorder flush period [simulated s] that holds every sample of a run of
+    ``horizon`` s recorded at ``rate_hz`` (the first tick, one per period, the last tick:
+    at most ``horizon * rate_hz + 2``), so that it flushes once, at its close, up to the
+    recorder's memory cap (large teams): a recording flushed once has one chunk per entity
+    and is not compacted (``rerun rrd optimize``, a process per run) when it is closed.
+    Its values are those of a recording flushed every 10 s; only the viewer's trails are
+    logged at the end only, which is why kept recordings are not written this way."""
+    return horizon + 2.0 / rate_hz
+
+
 def run_job(job: Job) -> dict:
     """Run one job and return its row: run, seed, the overrides, wall_s, the summary."""
     from formation_ctrl.recording.reader import read_recording
@@ -226,8 +240,11 @@ def run_job(job: Job) -> dict:
     )
     row: dict[str, Any] = {"run": job.run, "seed": job.seed, **dict(job.overrides)}
     with tempfile.TemporaryDirectory(prefix="formation_ctrl_sweep_") as tmp:
-        path = Path(job.record) if job.record is not None else Path(tmp) / "run.rrd"
-        outcome = run_scenario(sc, path, force=job.force)
+        if job.record is not None:
+            path, flush = Path(job.record), None
+        else:
+            path, flush = Path(tmp) / "run.rrd", single_flush_s(sc.horizon, sc.record.rate)
+        outcome = run_scenario(sc, path, force=job.force, flush_every_s=flush)
         summary = summarize(read_recording(path))
     row["wall_s"] = round(outcome.wall_s, 3)
     pair = summary.get("min_gap_pair")

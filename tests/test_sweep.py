@@ -239,3 +239,50 @@ def test_sigint_during_a_sweep_writes_the_finished_rows(tmp_path: Path) -> None:
     for row in rows:  # each row is a run that finished: its recording is there
         assert (record / f"run_{int(row['run']):05d}_seed{row['seed']}.rrd").is_file()
     assert f"sweep interrupted: {len(rows)} of 40 runs finished" in err
+
+
+# --- a row is the run: the sweep's row of a seed against `formation-ctrl run` + `inspect` -----
+
+PHYSICAL = SMOKE.with_name("paper_fig4_physical.yaml")
+
+
+def _inspect_json(rrd: Path, capsys) -> dict:
+    import json
+
+    from conftest import run_cli
+
+    code, out, _ = run_cli(["inspect", rrd, "--json"], capsys)
+    assert code == 0
+    return json.loads(out)
+
+
+def _as_cell(value: object) -> str:
+    """An ``inspect --json`` value as the sweep's CSV writes it (a pair joined by ``-``)."""
+    if value is None:
+        return ""
+    return "-".join(value) if isinstance(value, list) else str(value)
+
+
+@pytest.mark.slow
+def test_a_row_is_the_single_run_of_its_seed(tmp_path: Path, capsys) -> None:
+    """Two seeds of the Fig. 4 team for 10.2 s (past the recorder's 10 s flush period: the
+    single run's recording is flushed twice and compacted, the sweep's kept nowhere and
+    flushed once), in a pool of two workers: every CSV cell of a row is what ``inspect
+    --json`` says of ``formation-ctrl run --seed S`` (floats to the last digit)."""
+    from conftest import run_cli
+
+    horizon = ["--horizon", "10.2"]
+    out = tmp_path / "rows.csv"
+    argv = ["sweep", PHYSICAL, "--seeds", "2", *horizon, "--workers", "2", "-o", out]
+    code, _, _ = run_cli(argv, capsys)
+    assert code == 0
+    rows = list(csv.DictReader(out.open()))
+    assert [r["seed"] for r in rows] == ["0", "1"]
+    for row in rows:
+        rrd = tmp_path / f"seed{row['seed']}.rrd"
+        code, _, _ = run_cli(["run", PHYSICAL, "--seed", row["seed"], *horizon, "-o", rrd], capsys)
+        assert code == 0
+        single = _inspect_json(rrd, capsys)
+        assert set(single) == set(SUMMARY_KEYS)
+        assert {k: row[k] for k in SUMMARY_KEYS} == {k: _as_cell(v) for k, v in single.items()}
+    assert rows[0]["min_gap_m"] != rows[1]["min_gap_m"]  # the seeds draw different runs

@@ -111,10 +111,17 @@ def _deviations(sc: ResolvedScenario) -> Deviations:
     return compose(sc.torque_limit, options)
 
 
-def _recorder(sc: ResolvedScenario, path: Path, force: bool, live_url: str | None) -> Recorder:
+def _recorder(
+    sc: ResolvedScenario,
+    path: Path,
+    force: bool,
+    live_url: str | None,
+    flush_every_s: float | None = None,
+) -> Recorder:
     return Recorder(
         path,
         force=force,
+        flush_every_s=flush_every_s,
         scenario_name=sc.name,
         scenario_text=sc.text,
         version=__version__,
@@ -153,6 +160,7 @@ def run_scenario(
     process_timeout: float = 5.0,
     live_url: str | None = None,
     force: bool = False,
+    flush_every_s: float | None = None,
 ) -> RunOutcome:
     """Run ``sc`` and record it to ``out`` (.rrd). Never raises for a run that went wrong
     once started: the outcome says how it ended and the recording holds it. Raises
@@ -166,14 +174,16 @@ def run_scenario(
     at most one recording period). ``live_url``:
     also stream the recording to the Rerun viewer there (formation_ctrl.recording.live).
     ``force``: replace an existing file at ``out`` (else the recording is refused when it is
-    published, :mod:`formation_ctrl.safe_write`).
+    published, :mod:`formation_ctrl.safe_write`). ``flush_every_s``: the recorder's flush
+    period [simulated s] (None: its default, :class:`~formation_ctrl.recording.Recorder`);
+    the values recorded are the same whatever it is.
     """
     start = time.perf_counter()
     sc, pose0 = with_initial_state(sc)
     plant = checked_plant(sc, pose0)  # it may refuse the scenario: before anything is written
     where = _Progress()
     with noted(interrupt=False) as flag:  # before the recording exists: no signal loses it
-        rec = _recorder(sc, out, force, live_url)
+        rec = _recorder(sc, out, force, live_url, flush_every_s)
         monitor = FaultMonitor(
             sc.faults, rec, sc.names, sc.world.names, filtered=sc.safety_filter is not None
         )
