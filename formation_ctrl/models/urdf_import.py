@@ -28,9 +28,9 @@ from __future__ import annotations
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import yourdfpy
 
 from formation_ctrl.models.geometry import MeshVisual, Shape, collision_shapes, mesh_visuals
 from formation_ctrl.models.inertia import (
@@ -42,6 +42,9 @@ from formation_ctrl.models.inertia import (
 )
 from formation_ctrl.models.urdf_tree import UrdfTree, load_urdf_tree
 from formation_ctrl.params import DiffDriveParams
+
+if TYPE_CHECKING:  # only annotations here; urdf_tree imports it to read a URDF
+    import yourdfpy
 
 AXLE_TOLERANCE_RAD = np.deg2rad(2.0)
 """How far a wheel joint's axis may lean from the lateral axis (the Burger's wheels lean

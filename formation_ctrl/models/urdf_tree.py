@@ -12,11 +12,14 @@ import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import yourdfpy
 
 from formation_ctrl.errors import ModelError
+
+if TYPE_CHECKING:  # imported where a URDF is read: ~1 s of yourdfpy and trimesh otherwise
+    import yourdfpy
 
 
 class UrdfImportError(ModelError):
@@ -120,6 +123,8 @@ def load_urdf_tree(path: str | Path) -> UrdfTree:
     if not path.is_file():
         raise UrdfImportError(f"{path}: no such file")
     _check_raw(path)
+    import yourdfpy
+
     try:
         urdf = yourdfpy.URDF.load(str(path), build_scene_graph=False, load_meshes=False)
     except Exception as error:  # yourdfpy raises bare KeyError/ValueError on bad files

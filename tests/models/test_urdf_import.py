@@ -741,3 +741,29 @@ def test_non_finite_or_negative_urdf_numbers_are_one_line(case, command, tmp_pat
         argv = ["run", scenario, "--check"]
     code, _, err = run_cli(argv, capsys)
     assert needle in one_line_error(code, err)
+
+
+def test_yourdfpy_is_imported_only_to_read_a_urdf():
+    """yourdfpy and trimesh (≈ 1 s of imports) are imported where a URDF is read, not by
+    a run of an MJCF robot: a sweep's worker (formation_ctrl.sweep.run_job) builds the
+    world of smoke.yaml without them, and reading a URDF imports yourdfpy. In a fresh
+    interpreter (this one has imported everything)."""
+    import json
+    import subprocess
+    import sys
+
+    code = (
+        "import json, sys\n"
+        "from formation_ctrl.runner.run import check_runnable\n"
+        "from formation_ctrl.scenario import load_scenario\n"
+        f"check_runnable(load_scenario({str(ROOT / 'scenarios' / 'smoke.yaml')!r}).resolve())\n"
+        "before = sorted(sys.modules)\n"
+        "from formation_ctrl.models.urdf_import import import_diffdrive_urdf\n"
+        f"import_diffdrive_urdf({str(PAPER_URDF)!r})\n"
+        "print(json.dumps([before, sorted(sys.modules)]))\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    before, after = (set(m) for m in json.loads(done.stdout.strip().splitlines()[-1]))
+    assert "mujoco" in before  # the world was built
+    assert {m.split(".")[0] for m in before} & {"yourdfpy", "trimesh"} == set()
+    assert "yourdfpy" in after
