@@ -26,7 +26,12 @@
    meets them: process start and imports, numba's cache loaded on the first run, the
    world, the recorder opened, the loop, the recorder closed, the recording read back,
    the row;
-7. with ``--versus PATH=VALUE``: the paper's team over ``--processes-horizon`` as written
+7. what batching would buy (``batch``): K copies of the paper's team in one world, 100 m
+   apart (out of each other's sensing and contact), one law call and one ``mj_step`` per
+   tick for all (``--batch-sizes``, ``--batch-horizon``): loop / bare physics and CPU per
+   team against K = 1 — a cost measurement of the route, not a sweep (the K·N headings
+   drawn from one seed, the team series over all K);
+8. with ``--versus PATH=VALUE``: the paper's team over ``--processes-horizon`` as written
    and with that one setting changed, alternated ``--rounds`` times in this process, and
    the ratio of their loop times (an A/B of one option measured in one run).
 
@@ -396,6 +401,46 @@ def _print_sweep(r: dict) -> None:
         print(f"  run of seed {c['seed']} in a fresh worker: {c['total_s']:.2f} s: {parts}")
 
 
+BATCH_SPACING = 100.0  # m between two copies of the team: > its span (~45 m) + R_hi
+
+
+def batched_scenario(k: int, horizon: float, settings: list):
+    """``k`` copies of the paper's team, ``BATCH_SPACING`` apart along y (each copy's
+    start and offsets shifted alike: the same reference, its own places), as one team of
+    ``10 k`` robots."""
+    data = parse_yaml(read_text(PAPER), PAPER.name)
+    n = data["team"]["count"]
+    start, place = data["team"]["positions"]["radius"], data["formation"]["offsets"]["radius"]
+    angle = 2.0 * np.pi * np.arange(n) / n
+    ring = np.column_stack([np.sin(angle), np.cos(angle)])
+    shift = np.repeat(np.column_stack([np.zeros(k), BATCH_SPACING * np.arange(k)]), n, axis=0)
+    data["team"]["count"] = n * k
+    data["team"]["positions"] = (start * np.tile(ring, (k, 1)) + shift).tolist()
+    data["formation"]["offsets"] = (place * np.tile(ring, (k, 1)) + shift).tolist()
+    text = yaml.safe_dump(data, sort_keys=False)
+    return with_settings(text, f"batch_{k}.yaml", settings).resolve(horizon=horizon)
+
+
+def batched(sizes: list[int], horizon: float, settings: list, tmp: Path) -> list[dict]:
+    """:func:`measure` of each :func:`batched_scenario`, with its CPU per team (after a
+    0.1 s run that loads numba's compiled code, so that the first K does not carry it)."""
+    run_scenario(batched_scenario(sizes[0], 0.1, settings), tmp / "batch_warm.rrd", force=True)
+    rows = []
+    for k in sizes:
+        r = measure(batched_scenario(k, horizon, settings), tmp / f"batch_{k}.rrd", repeats=1)
+        r["copies"] = k
+        r["run_cpu_per_team_s"] = r["run_cpu_s"] / k
+        r["physics_cpu_per_team_s"] = r["physics_cpu_s"] / k
+        rows.append(r)
+        print(
+            f"  K={k:3d} ({r['n']} robots, {r['status']}): loop / physics "
+            f"{r['ratio_to_physics']:.2f} (CPU {r['cpu_ratio_to_physics']:.2f}); CPU per team: run "
+            f"{r['run_cpu_per_team_s']:.2f} s, bare physics {r['physics_cpu_per_team_s']:.2f} s",
+            flush=True,
+        )
+    return rows
+
+
 def check_regression(tmp: Path) -> dict[str, float]:
     worst = {}
     for name in reference.REFERENCE_RUNS:
@@ -501,7 +546,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument(
         "--skip",
         default="",
-        help="parts to skip: regression,paper,processes,scaling,ideal,sweep",
+        help="parts to skip: regression,paper,processes,scaling,ideal,sweep,batch",
     )
     p.add_argument(
         "--set",
@@ -517,6 +562,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--sweep-seeds", type=int, default=100, help="seeds of the sweep (100)")
     p.add_argument("--sweep-horizon", type=float, default=60.0, help="each sweep run [s] (60)")
     p.add_argument("--sweep-costs", action="store_true", help=argparse.SUPPRESS)
+    p.add_argument("--batch-sizes", default="1,4,10", help="copies K per world (1,4,10)")
+    p.add_argument("--batch-horizon", type=float, default=10.0, help="batched runs [s] (10)")
     p.add_argument("--json", type=Path, help="also write the figures to this JSON file")
     p.add_argument("--one-size", type=int, help=argparse.SUPPRESS)
     args = p.parse_args(argv)
@@ -595,6 +642,10 @@ def main(argv: list[str] | None = None) -> int:
         if "sweep" not in skip:
             result["sweep"] = sweep(args.sweep_seeds, args.sweep_horizon, settings, args.set, tmp)
             _print_sweep(result["sweep"])
+        if "batch" not in skip:
+            print(f"batch (K paper teams in one world, {args.batch_horizon:g} s):")
+            sizes = [int(k) for k in args.batch_sizes.split(",")]
+            result["batch"] = batched(sizes, args.batch_horizon, settings, tmp)
         if other is not None:
             ab = versus(paper_text, settings, other, args.processes_horizon, args.rounds, tmp)
             result["versus"] = ab
