@@ -176,7 +176,8 @@ def run_scenario(
     ``force``: replace an existing file at ``out`` (else the recording is refused when it is
     published, :mod:`formation_ctrl.safe_write`). ``flush_every_s``: the recorder's flush
     period [simulated s] (None: its default, :class:`~formation_ctrl.recording.Recorder`);
-    the values recorded are the same whatever it is.
+    the recorded series are the same whatever it is (the viewer's trails are logged at
+    each flush; a recording flushed more than once is compacted when it is closed).
     """
     start = time.perf_counter()
     sc, pose0 = with_initial_state(sc)
