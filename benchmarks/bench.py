@@ -143,10 +143,13 @@ def versus(
     }
 
 
-def measure(sc, out: Path, processes: bool = False, repeats: int = 3) -> dict:
-    """One timed run of ``sc`` and its bare-physics replay."""
+def measure(
+    sc, out: Path, processes: bool = False, repeats: int = 3, compiled: bool = True
+) -> dict:
+    """One timed run of ``sc`` and its bare-physics replay (``compiled`` False: the Python
+    tick at every tick, :func:`timings.timed_run`)."""
     cpu0 = time.process_time()
-    outcome, tm = timed_run(sc, out, processes=processes)
+    outcome, tm = timed_run(sc, out, compiled=compiled, processes=processes)
     run_cpu = time.process_time() - cpu0  # CPU: the figure to compare on a shared machine
     cpu0 = time.process_time()
     physics, drift = replay_physics(tm, repeats=repeats)
@@ -381,13 +384,22 @@ def main(argv: list[str] | None = None) -> int:
             _print_run("paper (in-process)", result["paper"])
         if "processes" not in skip:
             short = paper.resolve(horizon=args.processes_horizon)
-            inproc = measure(short, tmp / "paper_short.rrd")
+            twins = {
+                "in-process": measure(short, tmp / "paper_short.rrd"),
+                "in-process, Python tick": measure(short, tmp / "paper_py.rrd", compiled=False),
+            }
             procs = measure(short, tmp / "paper_processes.rrd", processes=True)
+            for label, r in twins.items():
+                _print_run(f"paper ({label})", r)
             _print_run("paper (--processes)", procs)
-            ratio = procs["loop_s"] / inproc["loop_s"]
-            print(f"  --processes / in-process (loop, {args.processes_horizon:g} s): {ratio:.2f}")
-            result.setdefault("paper", {})["processes_ratio"] = ratio
+            ratios = {label: procs["loop_s"] / r["loop_s"] for label, r in twins.items()}
+            for label, ratio in ratios.items():
+                print(f"  --processes / {label} (loop, {args.processes_horizon:g} s): {ratio:.2f}")
+            paper_result = result.setdefault("paper", {})
+            paper_result["processes_ratio"] = ratios["in-process"]
+            paper_result["processes_ratio_to_python_tick"] = ratios["in-process, Python tick"]
             result["processes"] = procs
+            result["processes_twins"] = twins
         if "scaling" not in skip:
             print(f"scaling (grid teams, {args.scaling_horizon:g} s each, one process per N):")
             rows = scaling([int(s) for s in args.sizes.split(",")], args.scaling_horizon, args.set)

@@ -76,12 +76,13 @@ def _timed_plant(plant: Any, timings: Timings) -> Any:
     return plant
 
 
-def _timed_fast_loop(factory: Callable, timings: Timings) -> Callable:
+def _timed_fast_loop(factory: Callable, timings: Timings, compiled: bool) -> Callable:
     """``fast_loop`` whose segments count as ``compiled`` and hand their controls to the
-    replay (``FastLoop.applied``)."""
+    replay (``FastLoop.applied``); with ``compiled`` False, no run takes it (every tick is
+    the Python tick)."""
 
     def build(*args: Any, **kwargs: Any) -> Any:
-        fast = factory(*args, **kwargs)
+        fast = factory(*args, **kwargs) if compiled else None
         if fast is None:
             return None
         fast.applied = timings.torques
@@ -100,12 +101,12 @@ def _timed_fast_loop(factory: Callable, timings: Timings) -> Callable:
 
 
 @contextmanager
-def _patched(timings: Timings):
+def _patched(timings: Timings, compiled: bool):
     saved = {
         k: getattr(run_module, k)
         for k in (
-            "_make_plant",
-            "neighbours",
+            "checked_plant",
+            "who_hears",
             "Channel",
             "build_team",
             "ControlledTeam",
@@ -117,7 +118,7 @@ def _patched(timings: Timings):
 
     def make_plant(*args: Any, **kwargs: Any) -> Any:
         t0, c0 = time.perf_counter(), time.process_time()
-        plant = _timed_plant(saved["_make_plant"](*args, **kwargs), timings)
+        plant = _timed_plant(saved["checked_plant"](*args, **kwargs), timings)
         timings.setup += time.perf_counter() - t0
         timings.setup_cpu += time.process_time() - c0
         timings.plant = plant
@@ -136,14 +137,14 @@ def _patched(timings: Timings):
 
         return build
 
-    run_module._make_plant = make_plant
-    run_module.neighbours = timings.timed("sensing", saved["neighbours"])
+    run_module.checked_plant = make_plant
+    run_module.who_hears = timings.timed("sensing", saved["who_hears"])
     run_module.Channel = wrap_methods(saved["Channel"], {"transmit": "exchange"})
     run_module.build_team = wrap_methods(saved["build_team"], {}, setup=True)
     run_module.ControlledTeam = wrap_methods(saved["ControlledTeam"], {"tick": "control"})
     run_module.observer = wrap_methods(saved["observer"], {"series": "observe"})
     run_module._recorder = wrap_methods(saved["_recorder"], {"log_tick": "recording"})
-    run_module.fast_loop = _timed_fast_loop(saved["fast_loop"], timings)
+    run_module.fast_loop = _timed_fast_loop(saved["fast_loop"], timings, compiled)
     try:
         yield
     finally:
@@ -151,10 +152,12 @@ def _patched(timings: Timings):
             setattr(run_module, k, v)
 
 
-def timed_run(sc: Any, out: Path, **kwargs: Any) -> tuple[Any, Timings]:
-    """``run_scenario(sc, out, **kwargs)`` with per-stage timers; (outcome, timings)."""
+def timed_run(sc: Any, out: Path, compiled: bool = True, **kwargs: Any) -> tuple[Any, Timings]:
+    """``run_scenario(sc, out, **kwargs)`` with per-stage timers; (outcome, timings).
+    ``compiled`` False: the Python tick at every tick, even where the run could take the
+    compiled ticks of :mod:`formation_ctrl.runner.fast_loop`."""
     timings = Timings()
-    with _patched(timings):
+    with _patched(timings, compiled):
         outcome = run_module.run_scenario(sc, out, **kwargs)
     return outcome, timings
 
