@@ -81,12 +81,12 @@ from formation_ctrl.nodes.host import (
     default_names,
 )
 from formation_ctrl.nodes.shared import (
+    ARRIVED,
     GEN,
     METHOD_BYTES,
     METHOD_LENGTH,
     ON_SOCKET,
     SOCKET_REQUEST,
-    TOKEN,
     Layout,
     SharedBlock,
     futex_wait,
@@ -431,6 +431,7 @@ class ProcessHost(LockStepHost):
         block = self._blocks[0]
         self._gen = self._gen % (2**31 - 1) + 1
         block.control[METHOD_LENGTH] = method_length
+        block.control[ARRIVED] = 0
         block.control[GEN] = self._gen
         futex_wake(block.gen_address)
 
@@ -475,13 +476,19 @@ class ProcessHost(LockStepHost):
             raise
 
     def _await_shared(self, request: str) -> None:
-        """Sleep until every worker marked its slot done with this generation; a worker
-        whose sentinel fires first died, one that has not replied within the timeout hung."""
+        """Sleep until every worker marked its slot done with this generation (each then
+        counts itself in the arrivals word, and the count that reaches N wakes this
+        process: :func:`~formation_ctrl.nodes.shared.arrive`); a worker whose sentinel
+        fires first died, one that has not replied within the timeout hung.
+
+        The slots decide, the count only wakes: a worker's count may land after this
+        round is over (its slot was done) and the next round's reset, so the count is
+        never below the workers arrived, and the last of them always wakes this process."""
         block, gen = self._blocks[0], self._gen
         deadline = time.monotonic() + self.timeout
         look = time.monotonic() + _DEATH_CHECK
         while True:
-            token = int(block.control[TOKEN])
+            arrived = int(block.control[ARRIVED])
             waiting = np.flatnonzero(block.done != gen)
             if waiting.size == 0:
                 return
@@ -494,7 +501,7 @@ class ProcessHost(LockStepHost):
                 look = now + _DEATH_CHECK
             if now >= deadline:
                 self._fail(int(waiting[0]), request, f"no reply within {self.timeout:g} s (hung)")
-            futex_wait(block.token_address, token, min(deadline, look) - now)
+            futex_wait(block.arrived_address, arrived, min(deadline, look) - now)
 
     def _socket_vector(self, i: int, request: str) -> np.ndarray:
         """Robot i's reply from its socket, which must be a float64 vector (an error reply

@@ -2,12 +2,15 @@
 requests and replies of every worker, and futex wake-ups.
 
 Per request round the host writes the method, the flat float64 argument buffer and its
-bounds into the block, bumps the generation word and wakes every worker with one
-``FUTEX_WAKE`` (one system call for the whole team, where the socket transport makes one
-``sendmsg`` per worker); each worker writes its reply row into the block, marks its slot
-done with the generation and writes a token unique to (generation, robot) into the reply
-word before waking it, so that the host sleeps in ``FUTEX_WAIT`` on that word until the
-last reply and never misses one (a word changed since the host read it does not sleep).
+bounds into the block, zeroes the arrivals word, bumps the generation word and wakes every
+worker with one ``FUTEX_WAKE`` (one system call for the whole team, where the socket
+transport makes one ``sendmsg`` per worker); each worker writes its reply row into the
+block, marks its slot done with the generation and then adds one to the arrivals word
+with ``FUTEX_WAKE_OP`` (:func:`arrive`): the kernel adds atomically and wakes the host
+only for the last of the N, so that the host, asleep in ``FUTEX_WAIT`` on that word, wakes
+once per round (not once per reply: on two cores each wake-up of the host is a context
+switch away from the workers) and never misses the last reply (a word changed since the
+host read it does not sleep).
 
 The block is a ``memfd_create`` file: it has no name in any file system (nothing to
 unlink, nothing another user can open), exists only as long as a process holds its file
@@ -31,12 +34,15 @@ from dataclasses import dataclass
 import numpy as np
 
 _SYS_FUTEX = 202  # x86-64
-_FUTEX_WAIT, _FUTEX_WAKE = 0, 1  # shared (not FUTEX_PRIVATE_FLAG): across processes
+_FUTEX_WAIT, _FUTEX_WAKE, _FUTEX_WAKE_OP = 0, 1, 5  # shared (no FUTEX_PRIVATE_FLAG)
 _WAKE_ALL = 2**31 - 1
+_FUTEX_OP_ADD, _FUTEX_OP_CMP_GE = 1, 5  # FUTEX_WAKE_OP's operation and comparison
+_OP_ARG_MAX = 2047  # its operands are signed 12-bit numbers
 
-GEN, TOKEN, METHOD_LENGTH = 0, 1, 2
+GEN, ARRIVED, METHOD_LENGTH, SPARE = 0, 1, 2, 3
 """Indices of the control words (int32): the request generation (the workers' futex),
-the reply word (the host's futex), the length of the method name."""
+the replies arrived in this round (the host's futex), the length of the method name, a
+word nobody waits on (the first address :func:`arrive` names)."""
 _CONTROL_WORDS = 16
 METHOD_BYTES = 64
 """The longest method name a shared request carries (longer ones go by socket)."""
@@ -77,6 +83,25 @@ def _futex(address: int, op: int, value: int, timeout: object) -> None:
 def futex_wake(address: int) -> None:
     """Wake every process waiting on the int32 at ``address``."""
     _futex(address, _FUTEX_WAKE, _WAKE_ALL, None)
+
+
+def arrive(address: int, spare: int, n: int) -> None:
+    """Add one to the int32 at ``address`` atomically and wake whoever waits on it if that
+    made it ``n`` (its old value >= n - 1): ``FUTEX_WAKE_OP`` with ``FUTEX_OP_ADD 1`` and
+    ``FUTEX_OP_CMP_GE n - 1``, waking nobody at ``spare``. Past 2048 (the operands' 12
+    bits) the comparison is with 2047: the waiter is woken by every later arrival too,
+    never missed."""
+    op = (_FUTEX_OP_ADD << 28) | (_FUTEX_OP_CMP_GE << 24) | (1 << 12) | min(n - 1, _OP_ARG_MAX)
+    long = ctypes.c_long
+    _libc.syscall(  # (uaddr, op, val, val2 in the timeout's place, uaddr2, val3)
+        long(_SYS_FUTEX),
+        ctypes.c_void_p(spare),
+        long(_FUTEX_WAKE_OP),
+        long(0),
+        long(1),
+        ctypes.c_void_p(address),
+        long(op),
+    )
 
 
 def futex_wait(address: int, expected: int, timeout: float | None) -> None:
@@ -148,7 +173,8 @@ class SharedBlock:
         self.request = buffer[request:end].view(np.float64)
         self.reply = buffer[end:].view(np.float64).reshape(n, layout.reply)
         base = self.control.ctypes.data
-        self.gen_address, self.token_address = base + 4 * GEN, base + 4 * TOKEN
+        self.gen_address = base + 4 * GEN
+        self.arrived_address, self.spare_address = base + 4 * ARRIVED, base + 4 * SPARE
 
     @classmethod
     def create(cls, layout: Layout) -> SharedBlock:

@@ -54,11 +54,10 @@ from formation_ctrl.nodes.host import ControllerSpec
 from formation_ctrl.nodes.shared import (
     GEN,
     ON_SOCKET,
-    TOKEN,
     Layout,
     SharedBlock,
+    arrive,
     futex_wait,
-    futex_wake,
 )
 
 EXIT_PARENT_GONE = 75
@@ -275,8 +274,7 @@ def _serve_shared(
                 status = ON_SOCKET
         block.status[index] = status
         block.done[index] = gen
-        block.control[TOKEN] = (gen * n + index + 1) % 2**31
-        futex_wake(block.token_address)
+        arrive(block.arrived_address, block.spare_address, n)  # the last one wakes the host
 
 
 def serve(

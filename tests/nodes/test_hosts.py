@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import formation_ctrl.nodes.processes as processes_module
 from formation_ctrl.nodes import ControllerProcessError, ControllerSpec, InProcessHost
 from formation_ctrl.nodes import ProcessHost as _ProcessHost
 from formation_ctrl.nodes.processes import TRANSPORTS
@@ -583,3 +584,25 @@ def test_an_unknown_transport_is_refused():
     expected = re.escape(f"transport 'pigeon': expected one of {TRANSPORTS}")
     with pytest.raises(ValueError, match=expected):
         ProcessHost(specs(1), transport="pigeon")
+
+
+@shared_only
+def test_the_host_sleeps_once_per_shared_round_not_once_per_reply(monkeypatch):
+    """Only the last worker's arrival wakes the host (nodes/shared.py ``arrive``): over many
+    rounds of ten workers the host sleeps about once per round (a few more for its death
+    checks), where a wake-up per reply would be up to ten."""
+    waits = []
+    real_wait = processes_module.futex_wait
+
+    def counted(*args):
+        waits.append(args)
+        return real_wait(*args)
+
+    monkeypatch.setattr(processes_module, "futex_wait", counted)
+    rounds, n = 200, 10
+    with ProcessHost([ControllerSpec(RowController, (1.0,))] * n, transport="shared") as host:
+        flat, bounds = np.arange(4.0 * n), np.arange(0, 4 * n + 1, 4)
+        for _ in range(rounds):
+            out = host.call_vectors("scale", flat, bounds)
+    np.testing.assert_array_equal(out.ravel(), flat)
+    assert len(waits) <= 1.25 * rounds
