@@ -38,6 +38,7 @@ from formation_ctrl.controllers.base import (
 )
 from formation_ctrl.controllers.exchange import call, checked_torque
 from formation_ctrl.controllers.registry import ControllerRef
+from formation_ctrl.jit import jit
 from formation_ctrl.reference import ReferenceSample
 
 REF_WIDTH = 12
@@ -73,48 +74,93 @@ def unpack_reference(a: np.ndarray) -> ReferenceSample:
     )
 
 
-def _first(index: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Per robot the number of senders (entries >= 0) of a padded ``index`` (N, K), and
-    the (N, K) mask of its first that many slots (the senders come first)."""
-    counts = np.count_nonzero(index >= 0, axis=1)
-    return counts, np.arange(index.shape[1]) < counts[:, None]
-
-
-def _scatter(flat: np.ndarray, at: np.ndarray, widths: np.ndarray, values: np.ndarray) -> None:
-    """Write robot i's ``widths[i]`` consecutive ``values`` (all robots back to back) into
-    ``flat`` from ``at[i]`` on."""
-    total = int(widths.sum())
-    if total == 0:
-        return
-    begin = np.cumsum(widths) - widths
-    flat[np.repeat(at - begin, widths) + np.arange(total)] = values
-
-
 def pack_observations(obs: TeamObservation) -> tuple[np.ndarray, np.ndarray]:
     """Every robot's ``OBS`` back to back and the bounds of each in the flat buffer (one
-    vectorised gather for the team, not a loop over robots)."""
+    compiled pass over the team, :func:`_pack_observations`; the host does it every tick)."""
     nb, ob = obs.neighbours, obs.obstacles
     n = obs.pose.shape[0]
-    c, taken = _first(nb.index)
-    rows = np.concatenate([nb.index[..., None], nb.pose, nb.vel, nb.offset], axis=2)[taken]
-    if ob is None:
-        o, sensed = np.zeros(n, dtype=np.intp), np.zeros((0, OBSTACLE_WIDTH))
-    else:
-        o, kept = _first(ob.index)
-        sensed = np.concatenate([ob.index[..., None], ob.point, ob.distance[..., None]], axis=2)
-        sensed = sensed[kept]
-    lengths = _HEAD + 2 + STATE_WIDTH * c + OBSTACLE_WIDTH * o
-    bounds = _bounds(lengths)
-    flat = np.empty(int(bounds[-1]))
-    start = bounds[:-1]
     head = np.concatenate([[obs.t], pack_reference(obs.ref)])
-    fixed = np.column_stack([np.broadcast_to(head, (n, head.shape[0])), obs.pose, obs.vel])
-    flat[start[:, None] + np.arange(_HEAD)] = fixed
-    flat[start + _HEAD] = c
-    _scatter(flat, start + _HEAD + 1, STATE_WIDTH * c, rows.ravel())
-    after = start + _HEAD + 1 + STATE_WIDTH * c
-    flat[after] = o
-    _scatter(flat, after + 1, OBSTACLE_WIDTH * o, sensed.ravel())
+    if ob is None:  # a world without obstacles: every robot's o = 0
+        ob_index, ob_point, ob_distance = np.zeros((n, 0)), np.zeros((n, 0, 2)), np.zeros((n, 0))
+    else:
+        ob_index, ob_point, ob_distance = ob.index, ob.point, ob.distance
+    return _pack_observations(
+        head,
+        _floats(obs.pose),
+        _floats(obs.vel),
+        _indices(nb.index),
+        _floats(nb.pose),
+        _floats(nb.vel),
+        _floats(nb.offset),
+        _indices(ob_index),
+        _floats(ob_point),
+        _floats(ob_distance),
+    )
+
+
+def _floats(a: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(a, dtype=np.float64)
+
+
+def _indices(a: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(a, dtype=np.intp)
+
+
+@jit
+def _senders(index: np.ndarray) -> np.ndarray:
+    """Per robot the number of senders (entries >= 0) of a padded ``index`` (N, K): its
+    first that many slots are taken (the senders come first)."""
+    n, k = index.shape
+    counts = np.zeros(n, dtype=np.intp)
+    for i in range(n):
+        for j in range(k):
+            if index[i, j] >= 0:
+                counts[i] += 1
+    return counts
+
+
+@jit
+def _bounds_of(lengths: np.ndarray) -> np.ndarray:
+    """Where each robot's vector starts in one flat buffer, and where the last ends."""
+    bounds = np.zeros(lengths.shape[0] + 1, dtype=np.intp)
+    for i in range(lengths.shape[0]):
+        bounds[i + 1] = bounds[i] + lengths[i]
+    return bounds
+
+
+@jit
+def _pack_observations(
+    head, pose, vel, index, nb_pose, nb_vel, nb_offset, ob_index, ob_point, ob_distance
+):
+    """``OBS`` of every robot (module docstring) into one flat buffer: ``head`` the
+    ``[t, REF]`` all share, the neighbours' slots (N, K, ...) and the obstacles' (N, Ko,
+    ...) in the padded layout; (flat, bounds)."""
+    n = pose.shape[0]
+    c, o = _senders(index), _senders(ob_index)
+    bounds = _bounds_of(_HEAD + 2 + STATE_WIDTH * c + OBSTACLE_WIDTH * o)
+    flat = np.empty(bounds[n])
+    for i in range(n):
+        at = bounds[i]
+        flat[at : at + head.shape[0]] = head
+        at += head.shape[0]
+        flat[at : at + 3] = pose[i]
+        flat[at + 3 : at + 5] = vel[i]
+        at += 5
+        flat[at] = c[i]
+        at += 1
+        for k in range(c[i]):
+            flat[at] = index[i, k]
+            flat[at + 1 : at + 4] = nb_pose[i, k]
+            flat[at + 4 : at + 6] = nb_vel[i, k]
+            flat[at + 6 : at + 8] = nb_offset[i, k]
+            at += STATE_WIDTH
+        flat[at] = o[i]
+        at += 1
+        for k in range(o[i]):
+            flat[at] = ob_index[i, k]
+            flat[at + 1 : at + 3] = ob_point[i, k]
+            flat[at + 3] = ob_distance[i, k]
+            at += OBSTACLE_WIDTH
     return flat, bounds
 
 
@@ -141,19 +187,30 @@ def unpack_observation(a: np.ndarray) -> Observation:
 
 
 def pack_messages(messages: TeamMessages | None, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """Every robot's ``MSG`` back to back and their bounds (vectorised as
+    """Every robot's ``MSG`` back to back and their bounds (one compiled pass, as
     :func:`pack_observations`)."""
     if messages is None:
         return np.full(n, -1.0), _bounds([1] * n)
-    m = messages.data.shape[2]
-    c, taken = _first(messages.index)
-    rows = np.concatenate([messages.index[..., None], messages.data], axis=2)[taken]
-    bounds = _bounds(2 + (1 + m) * c)
-    flat = np.empty(int(bounds[-1]))
-    start = bounds[:-1]
-    flat[start] = c
-    flat[start + 1] = m
-    _scatter(flat, start + 2, (1 + m) * c, rows.ravel())
+    return _pack_messages(_indices(messages.index), _floats(messages.data))
+
+
+@jit
+def _pack_messages(index, data):
+    """``MSG`` of every robot from the padded exchange 2: ``index`` (N, K), ``data``
+    (N, K, m); (flat, bounds)."""
+    n, m = index.shape[0], data.shape[2]
+    c = _senders(index)
+    bounds = _bounds_of(2 + (1 + m) * c)
+    flat = np.empty(bounds[n])
+    for i in range(n):
+        at = bounds[i]
+        flat[at] = c[i]
+        flat[at + 1] = m
+        at += 2
+        for k in range(c[i]):
+            flat[at] = index[i, k]
+            flat[at + 1 : at + 1 + m] = data[i, k]
+            at += 1 + m
     return flat, bounds
 
 

@@ -152,3 +152,40 @@ def test_packed_observations_carry_each_robots_obstacles_and_lone_robots_too():
         got = unpack_messages(mflat[mbounds[i] : mbounds[i + 1]])
         np.testing.assert_array_equal(got.index, want.index)
         np.testing.assert_array_equal(got.data, want.data)
+
+
+def _obs_vector(o) -> np.ndarray:
+    """One robot's ``OBS`` written out from the layout of runner/robot_node.py."""
+    r = o.ref
+    ref = [*r.q_od, *r.q_od_dot, *r.q_od_ddot, r.phi_od, r.phi_od_dot, r.phi_od_ddot]
+    ref += [r.u_od, r.u_od_dot, r.u_od_ddot]
+    nb, ob = o.neighbours, o.obstacles
+    rows = np.column_stack([nb.index, nb.pose, nb.vel, nb.offset]).ravel()
+    sensed = np.column_stack([ob.index, ob.point, ob.distance]).ravel()
+    return np.concatenate(
+        [[o.t], ref, o.pose, o.vel, [len(nb.index)], rows, [len(ob.index)], sensed]
+    )
+
+
+@pytest.mark.parametrize(("seed", "n"), [(0, 2), (1, 10), (2, 30)])
+def test_the_compiled_packing_is_the_layout_robot_by_robot(seed, n):
+    """The host's one compiled pass over the team gives, robot by robot, the vectors the
+    layout spells out (a robot that hears nobody and senses nothing included), and the
+    messages likewise."""
+    _, obs = _team(seed, n)
+    rng = np.random.default_rng(seed)
+    k = 3
+    index = np.where(
+        np.arange(k) < rng.integers(0, k + 1, size=(n, 1)), rng.integers(0, 9, (n, k)), -1
+    )
+    ob = TeamObstacles(index=index, point=rng.normal(size=(n, k, 2)), distance=rng.random((n, k)))
+    obs = TeamObservation(obs.t, obs.pose, obs.vel, obs.ref, obs.neighbours, ob)
+    flat, bounds = pack_observations(obs)
+    for i, o in enumerate(robot_observations(obs)):
+        np.testing.assert_array_equal(flat[bounds[i] : bounds[i + 1]], _obs_vector(o))
+    sent = rng.normal(size=(n, 4))
+    msgs = route(obs.neighbours.index, sent)
+    mflat, mbounds = pack_messages(msgs, n)
+    for i, m in enumerate(robot_messages(msgs)):
+        want = np.concatenate([[len(m.index), 4], np.column_stack([m.index, m.data]).ravel()])
+        np.testing.assert_array_equal(mflat[mbounds[i] : mbounds[i + 1]], want)
