@@ -10,7 +10,9 @@
    formation_ctrl.runner.fast_loop, their physics included), and the ratio to bare
    physics — the torques of the run replayed with the same ``mj_step`` calls on the same
    compiled world, in the same process right after the run;
-3. the same team with one process per robot (``--processes``), as a ratio to in-process;
+3. the same team with one process per robot (``--processes``), as a ratio to two
+   in-process twins: the run as it is (compiled ticks where eligible) and the same run
+   with the Python tick at every tick (``fast_loop`` off);
 4. scaling: generated grid teams (each robot hears its 4 grid neighbours), a line
    reference, benign gains; each N in its own process (so peak memory is per N), with
    its per-stage breakdown; the exponent of loop wall time vs N by least squares on log-log;

@@ -604,5 +604,5 @@ def test_the_host_sleeps_once_per_shared_round_not_once_per_reply(monkeypatch):
         flat, bounds = np.arange(4.0 * n), np.arange(0, 4 * n + 1, 4)
         for _ in range(rounds):
             out = host.call_vectors("scale", flat, bounds)
-    np.testing.assert_array_equal(out.ravel(), flat)
+    np.testing.assert_array_equal(out.ravel(), flat + rounds)  # scale: v + its call count
     assert len(waits) <= 1.25 * rounds
