@@ -24,8 +24,9 @@ replies into one (N, m) array.
 
 The shared transport: the system calls, not the bytes, were the cost (≈ 22 per round on
 this side: a ``sendmsg`` and a ``recv`` per worker and the polls). Through the block a
-round is one ``FUTEX_WAKE`` for every worker and a few ``FUTEX_WAIT`` until the last
-reply; each worker waits and wakes once. Every other request (pickled calls, attributes,
+round is one ``FUTEX_WAKE`` for every worker and one ``FUTEX_WAIT`` until the last reply
+(the last worker's count wakes this process, :func:`~formation_ctrl.nodes.shared.arrive`);
+each worker waits once and counts itself once. Every other request (pickled calls, attributes,
 the deferred advance, ``close``) still goes by socket, the workers told so through the
 block; so does a round whose arguments exceed the block and a reply that is an error or
 does not fit its row. While waiting, the workers' exit sentinels are looked at every
