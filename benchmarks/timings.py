@@ -87,12 +87,13 @@ def _timed_plant(plant: Any, timings: Timings) -> Any:
     return plant
 
 
-def _timed_fast_loop(factory: Callable, timings: Timings) -> Callable:
+def _timed_fast_loop(factory: Callable, timings: Timings, compiled: bool) -> Callable:
     """``fast_loop`` whose segments count as ``compiled`` and hand their controls to the
-    replay (``FastLoop.applied``)."""
+    replay (``FastLoop.applied``); with ``compiled`` False, no run takes it (every tick is
+    the Python tick)."""
 
     def build(*args: Any, **kwargs: Any) -> Any:
-        fast = factory(*args, **kwargs)
+        fast = factory(*args, **kwargs) if compiled else None
         if fast is None:
             return None
         fast.applied = timings.torques
@@ -111,7 +112,7 @@ def _timed_fast_loop(factory: Callable, timings: Timings) -> Callable:
 
 
 @contextmanager
-def _patched(timings: Timings):
+def _patched(timings: Timings, compiled: bool):
     saved = {
         k: getattr(run_module, k)
         for k in (
@@ -157,7 +158,7 @@ def _patched(timings: Timings):
     run_module.ControlledTeam = wrap_methods(saved["ControlledTeam"], {"tick": "control"})
     run_module.observer = wrap_methods(saved["observer"], {"series": "observe"})
     run_module._recorder = wrap_methods(saved["_recorder"], {"log_tick": "recording"})
-    run_module.fast_loop = _timed_fast_loop(saved["fast_loop"], timings)
+    run_module.fast_loop = _timed_fast_loop(saved["fast_loop"], timings, compiled)
     try:
         yield
     finally:
@@ -206,18 +207,23 @@ def numba_dispatch(seconds: dict[str, float], key: str = "numba"):
         Dispatcher._compile_for_args = original
 
 
-def timed_call(fn: Callable, *args: Any, **kwargs: Any) -> tuple[Any, Timings]:
+def timed_call(
+    fn: Callable, *args: Any, compiled: bool = True, **kwargs: Any
+) -> tuple[Any, Timings]:
     """``fn(*args, **kwargs)`` with the per-stage timers on every run it makes (e.g.
-    :func:`formation_ctrl.sweep.run_job`); (its result, the timings)."""
+    :func:`formation_ctrl.sweep.run_job`); (its result, the timings). ``compiled`` False:
+    the Python tick at every tick, even where the run could take the compiled ticks of
+    :mod:`formation_ctrl.runner.fast_loop`."""
     timings = Timings()
-    with _patched(timings):
+    with _patched(timings, compiled):
         out = fn(*args, **kwargs)
     return out, timings
 
 
-def timed_run(sc: Any, out: Path, **kwargs: Any) -> tuple[Any, Timings]:
-    """``run_scenario(sc, out, **kwargs)`` with per-stage timers; (outcome, timings)."""
-    return timed_call(run_module.run_scenario, sc, out, **kwargs)
+def timed_run(sc: Any, out: Path, compiled: bool = True, **kwargs: Any) -> tuple[Any, Timings]:
+    """``run_scenario(sc, out, **kwargs)`` with per-stage timers; (outcome, timings);
+    ``compiled`` as in :func:`timed_call`."""
+    return timed_call(run_module.run_scenario, sc, out, compiled=compiled, **kwargs)
 
 
 def replay_physics(timings: Timings, repeats: int = 1) -> tuple[float, float]:
