@@ -353,6 +353,21 @@ def _descendants(pid: int) -> set[int]:
     return out
 
 
+def _hosts_workers(pid: int) -> set[int]:
+    """The fork server and the robots' workers among ``pid``'s descendants (they run the
+    fork server's command line; multiprocessing's resource tracker and any short-lived
+    helper do not)."""
+    found = set()
+    for child in _descendants(pid):
+        try:
+            cmdline = Path(f"/proc/{child}/cmdline").read_bytes()
+        except (FileNotFoundError, ProcessLookupError):
+            continue
+        if b"multiprocessing.forkserver" in cmdline:
+            found.add(child)
+    return found
+
+
 @pytest.mark.parametrize("processes", [False, True], ids=["in-process", "processes"])
 def test_sigterm_to_the_command(processes: bool, tmp_path: Path) -> None:
     """SIGTERM to ``formation-ctrl run`` mid-run: exit code 130, one line on stderr, the
@@ -365,12 +380,12 @@ def test_sigterm_to_the_command(processes: bool, tmp_path: Path) -> None:
     deadline = time.monotonic() + 60.0
     want = 3 if processes else 0  # the fork server and two workers
     while time.monotonic() < deadline and not (
-        list(tmp_path.glob(".*.partial")) and len(_descendants(proc.pid)) >= want
+        list(tmp_path.glob(".*.partial")) and len(_hosts_workers(proc.pid)) >= want
     ):
         time.sleep(0.05)
     time.sleep(1.0)
     family = _descendants(proc.pid)
-    assert len(family) >= want and proc.poll() is None
+    assert len(_hosts_workers(proc.pid)) >= want and proc.poll() is None
     proc.send_signal(signal.SIGTERM)
     stdout, stderr = proc.communicate(timeout=120)  # a hang, not a duration, fails here
     assert proc.returncode == 130, stderr
