@@ -5,10 +5,11 @@
 # 1 m in staggered rows 14 m apart from x = 30 m to x = 100 m, 12 m apart across, over
 # the whole band the team sweeps (|y| <= 24 m), inside an arena. The law does not sense
 # obstacles: which robots hit which cylinders is what the recording shows
-# (obstacle_contact events, min_obstacle_clearance_m); the filter of issue 12 is to be
-# measured on this start. Measured (formation-ctrl run scenarios/obstacle_field.yaml,
-# MuJoCo, seed 0): stopped at t = 13.9 s, exit code 1 — cylinders knocked robots off their
-# paths (48 contact episodes, 1532 (pair, tick) contacts, clearance -0.66 m, slip up to
+# (obstacle_contact events, min_obstacle_clearance_m). With the safety filter
+# (--set safety_filter.kind=barrier, 10 seeds, docs/paper_on_physics.md's seed table) no
+# robot touches a cylinder, but every run still stops (median 21.7 s). Measured
+# (formation-ctrl run scenarios/obstacle_field.yaml, MuJoCo, seed 0): stopped at
+# t = 13.9 s, exit code 1 — cylinders knocked robots off their paths (48 contact episodes, 1532 (pair, tick) contacts, clearance -0.66 m, slip up to
 # 6.2 m/s) into each other's barrier a_ij, where the law's torque became non-finite
 # (robot_00 - robot_02, one safety violation). Without the cylinders the same start
 # completes (paper_fig4_physical.yaml).
