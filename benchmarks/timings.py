@@ -104,8 +104,8 @@ def _patched(timings: Timings):
     saved = {
         k: getattr(run_module, k)
         for k in (
-            "_make_plant",
-            "neighbours",
+            "checked_plant",
+            "who_hears",
             "Channel",
             "build_team",
             "ControlledTeam",
@@ -117,7 +117,7 @@ def _patched(timings: Timings):
 
     def make_plant(*args: Any, **kwargs: Any) -> Any:
         t0, c0 = time.perf_counter(), time.process_time()
-        plant = _timed_plant(saved["_make_plant"](*args, **kwargs), timings)
+        plant = _timed_plant(saved["checked_plant"](*args, **kwargs), timings)
         timings.setup += time.perf_counter() - t0
         timings.setup_cpu += time.process_time() - c0
         timings.plant = plant
@@ -136,8 +136,8 @@ def _patched(timings: Timings):
 
         return build
 
-    run_module._make_plant = make_plant
-    run_module.neighbours = timings.timed("sensing", saved["neighbours"])
+    run_module.checked_plant = make_plant
+    run_module.who_hears = timings.timed("sensing", saved["who_hears"])
     run_module.Channel = wrap_methods(saved["Channel"], {"transmit": "exchange"})
     run_module.build_team = wrap_methods(saved["build_team"], {}, setup=True)
     run_module.ControlledTeam = wrap_methods(saved["ControlledTeam"], {"tick": "control"})
