@@ -351,6 +351,14 @@ class Recorder:
         """The time [s] from which a tick is kept as a sample (:meth:`due`)."""
         return -math.inf if self._buffer is None else self._next_t
 
+    def sample_after(self, t: float) -> float:
+        """The time [s] from which a tick is kept as a sample once the tick at ``t`` [s]
+        has been (what :attr:`next_sample_t` becomes then; after the first sample)."""
+        if self._t0 is None:
+            raise RuntimeError("Recorder.sample_after: no sample recorded yet")
+        k = math.floor((t - self._t0) / self._period + 1e-6) + 1
+        return self._t0 + k * self._period - 1e-9 * self._period
+
     def log_window(self, window: UnrecordedTicks, last: Callable[[], TickSeries]) -> None:
         """Take ``window.ticks`` control ticks that are not samples (all before
         :attr:`next_sample_t`) by what they add to the window series: what
@@ -403,8 +411,7 @@ class Recorder:
         self._w_obstacle_contacts += int(series.obstacle_contacts)
         if t >= self._next_t:
             self._record(t, series)
-            k = math.floor((t - self._t0) / self._period + 1e-6) + 1
-            self._next_t = self._t0 + k * self._period - 1e-9 * self._period
+            self._next_t = self.sample_after(t)
             self._last = None
         else:
             self._last = (t, series)

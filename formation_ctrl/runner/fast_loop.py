@@ -33,6 +33,7 @@ from formation_ctrl.plants.mujoco import MujocoPlant, WarningsRaised, whole_step
 from formation_ctrl.plants.planar import PlanarPlant
 from formation_ctrl.recording import Recorder
 from formation_ctrl.recording.series import TickSeries, UnrecordedTicks
+from formation_ctrl.reference import ReferenceSample
 from formation_ctrl.runner.controllers import ControlledTeam, TeamTick
 from formation_ctrl.runner.events import FaultMonitor
 from formation_ctrl.runner.fast_tick import (
@@ -51,6 +52,10 @@ _SEARCH_MARGIN = 1e-9
 :mod:`formation_ctrl.sensing` and :mod:`formation_ctrl.runner.observe`."""
 _REACH_MARGIN = 1.05
 """Factor on twice a robot's reach: two robots farther apart than this cannot touch."""
+SEGMENT_SAMPLES = 10
+"""The most recorded samples one compiled segment holds (the Python tick runs the next):
+the number of segments, and so their Python overhead, falls with it; signals are seen at
+the tick after a segment, at most ``SEGMENT_SAMPLES + 1`` recording periods later."""
 
 
 def fast_loop(
@@ -177,26 +182,49 @@ class FastLoop:
         dt = -1.0 if law.control_dt is None else float(law.control_dt)
         return (_limit(law.torque_limit), mode, bool(opts.freeze_while_saturated), lower, upper, dt)
 
-    def tick_times(self, t: float, ticks: int, before: float) -> list[float]:
-        """The times [s] of up to ``ticks`` ticks from ``t`` that are earlier than
-        ``before``, as MuJoCo reaches them (``time += timestep`` per step)."""
-        ts, out = self.plant.timestep, []
-        while len(out) < ticks and t < before:
+    def tick_times(self, t: float, ticks: int, rec: Recorder) -> tuple[list[float], list[int]]:
+        """The times [s] of up to ``ticks`` ticks from ``t``, as MuJoCo reaches them
+        (``time += timestep`` per step), that hold at most :data:`SEGMENT_SAMPLES` of the
+        recorder's samples (ending before the next one), and the indices of those samples
+        among them (the recorder's schedule, :meth:`Recorder.sample_after`)."""
+        ts, out, samples = self.plant.timestep, [], []
+        due = rec.next_sample_t
+        while len(out) < ticks:
+            if t >= due:
+                if len(samples) == SEGMENT_SAMPLES:
+                    break
+                samples.append(len(out))
+                due = rec.sample_after(t)
             out.append(t)
             for _ in range(self.nstep):
                 t += ts
-        return out
+        return out, samples
 
-    def last_series(self, t: float, last: tuple[np.ndarray, ...]) -> TickSeries:
+    def kept_series(
+        self,
+        t: float,
+        kept: tuple[np.ndarray, ...],
+        row: int,
+        ref: ReferenceSample | None = None,
+    ) -> TickSeries:
         """The series the Python tick would have recorded of the compiled tick at ``t``
-        (``last``: its arrays, :data:`formation_ctrl.runner.fast_tick.LAST_TICK`): a tick
-        that is not a sample, so without (44) and Gap_all."""
-        pose, vel, omega, body_vel, tau, tau_requested, saturated, used, alpha, phi_ie = last
+        (row ``row`` of ``kept``: its arrays, :data:`formation_ctrl.runner.fast_tick.KEPT`):
+        a sample with the reference ``ref`` it was run with (with (44) and Gap_all), else
+        (None) a tick that is not a sample, without them."""
+        pose, vel, omega, body_vel, tau, tau_requested, saturated, used, alpha, phi_ie = (
+            a[row] for a in kept
+        )
         state = TeamState(t=t, pose=pose, vel=vel, omega=omega, body_vel=body_vel)
         series = dict(zip(SERIES_COLUMNS, (used, alpha, phi_ie[:, None]), strict=True))
         tick = TeamTick(tau=tau, tau_requested=tau_requested, saturated=saturated, series=series)
+        sample = ref is not None
         return self.observer.series(
-            state, tick, self.sc.reference.sample(t), 0, with_lyapunov=False, gap_all=False
+            state,
+            tick,
+            ref if sample else self.sc.reference.sample(t),
+            0,
+            with_lyapunov=sample,
+            gap_all=sample,
         )
 
     def run(
@@ -209,33 +237,50 @@ class FastLoop:
         progress: Callable[[float], None] | None,
     ) -> tuple[int, float, StepReport] | None:
         """Ticks ``tick`` … at most ``last - 1`` compiled, when the Python tick before them
-        left nothing going on; ``(next tick, time of the last tick done, its period's
-        report)`` for the Python tick to go on from, or None if none was done."""
+        left nothing going on, up to :data:`SEGMENT_SAMPLES` samples among them, each
+        recorded as the Python tick records it (:meth:`record`); ``(next tick, time of
+        the last tick done, its period's report)`` for the Python tick to go on from, or
+        None if none was done."""
         if not monitor.quiet or report.warnings or len(report.contacts):
             return None
-        times = self.tick_times(self.plant.t, last - tick, rec.next_sample_t)
+        times, samples = self.tick_times(self.plant.t, last - tick, rec)
         if not times:
             return None
         refs = np.empty((len(times), REF_SIZE))
-        for row, t in zip(refs, times, strict=True):
-            ref_vector(self.sc.reference.sample(t), row)
+        sampled = dict.fromkeys(samples)  # the reference of each sample, for its series
+        for s, (row, t) in enumerate(zip(refs, times, strict=True)):
+            ref = self.sc.reference.sample(t)
+            ref_vector(ref, row)
+            if s in sampled:
+                sampled[s] = ref
+        # rows of kept: sample k at 2k, the tick before it (if not a sample) at 2k + 1,
+        # the last tick done at the end; window row k: the ticks before sample k
+        slot = np.full(len(times), -1, np.int64)
+        interval = np.zeros(len(times), np.int64)
+        for k, s in enumerate(samples):
+            slot[s] = 2 * k
+            interval[s] = -1
+            interval[s + 1 :] = k + 1
+            if s > 0 and slot[s - 1] < 0:
+                slot[s - 1] = 2 * k + 1
         plant, d = self.plant, self.plant.data
         law = self.law
         theta_hat = np.array(law.theta_hat, dtype=float)
         heading = plant.heading.copy() if not self.planar else np.zeros(plant.n)
-        window = np.array([math.inf, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
-        n, n_theta = plant.n, theta_hat.shape[1]
-        last = (
-            np.empty((n, 3)),
-            np.empty((n, 2)),
-            np.empty((n, 2)),
-            np.empty((n, 3)),
-            np.empty((n, 2)),
-            np.empty((n, 2)),
-            np.empty(n, np.bool_),
-            np.empty((n, n_theta)),
-            np.empty((n, 3)),
-            np.empty(n),
+        window = np.zeros((len(samples) + 1, 7))
+        window[:, 0] = math.inf
+        n, n_theta, rows = plant.n, theta_hat.shape[1], 2 * len(samples) + 1
+        kept = (
+            np.empty((rows, n, 3)),
+            np.empty((rows, n, 2)),
+            np.empty((rows, n, 2)),
+            np.empty((rows, n, 3)),
+            np.empty((rows, n, 2)),
+            np.empty((rows, n, 2)),
+            np.empty((rows, n), np.bool_),
+            np.empty((rows, n, n_theta)),
+            np.empty((rows, n, 3)),
+            np.empty((rows, n)),
         )
         counts = d.warning.number
         before = counts.copy()
@@ -271,9 +316,11 @@ class FastLoop:
                 theta_hat,
                 *self.adaptation,
                 self.torque_limit,
+                slot,
+                interval,
                 window,
                 applied,
-                last,
+                kept,
             )
         if done == 0:
             return None
@@ -283,25 +330,47 @@ class FastLoop:
         self.channel.carried(done)
         if not self.planar:
             plant.heading = heading
-        k = int(window[1])
-        rec.log_window(
-            UnrecordedTicks(
-                ticks=done,
-                t_last=times[done - 1],
-                min_gap=float(window[0]),
-                min_gap_t=times[k],
-                min_gap_pair=(int(window[2]), int(window[3])),
-                peak_tau=float(window[4]),
-                peak_tau_requested=float(window[5]),
-                max_slip=float(window[6]),
-            ),
-            lambda: self.last_series(times[done - 1], last),
-        )
+        self.record(rec, times[:done], [s for s in samples if s < done], sampled, window, kept)
         if progress is not None:
             progress(plant.t)
         # a segment stops at the first period with a warning: those of the segment are its
         report = StepReport(contacts=plant.robot_contacts(), warnings=tuple(raised))
         return tick + done, times[done - 1], report
+
+    def record(
+        self,
+        rec: Recorder,
+        times: list[float],
+        samples: list[int],
+        refs: dict[int, ReferenceSample],
+        window: np.ndarray,
+        kept: tuple[np.ndarray, ...],
+    ) -> None:
+        """Hand the recorder the compiled ticks done at ``times`` in their order: the
+        window of the ticks before each sample (:meth:`Recorder.log_window`), the sample
+        (:meth:`Recorder.log_tick`, its series by the observer as the Python tick's), and
+        the window of the ticks after the last sample (``samples``: their indices in
+        ``times``; ``refs`` their references; ``window``, ``kept``: of :func:`segment`)."""
+        start, last = 0, kept[0].shape[0] - 1
+        for k, s in enumerate([*samples, len(times)]):
+            if s > start:  # ticks start … s - 1, none a sample
+                row = 2 * k + 1 if s < len(times) else last
+                rec.log_window(
+                    UnrecordedTicks(
+                        ticks=s - start,
+                        t_last=times[s - 1],
+                        min_gap=float(window[k, 0]),
+                        min_gap_t=times[int(window[k, 1])],
+                        min_gap_pair=(int(window[k, 2]), int(window[k, 3])),
+                        peak_tau=float(window[k, 4]),
+                        peak_tau_requested=float(window[k, 5]),
+                        max_slip=float(window[k, 6]),
+                    ),
+                    lambda t=times[s - 1], row=row: self.kept_series(t, kept, row),
+                )
+            if s < len(times):
+                rec.log_tick(times[s], self.kept_series(times[s], kept, 2 * k, refs[s]))
+            start = s + 1
 
 
 def _limit(limit: float | None) -> float:

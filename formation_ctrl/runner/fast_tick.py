@@ -1,5 +1,6 @@
-"""The control ticks between two recorded samples, compiled around ``mj_step``
-(:mod:`formation_ctrl.runner.fast_loop` decides when they run; docs/performance.md).
+"""The control ticks of a sampled run, recorded samples among them, compiled around
+``mj_step`` (:mod:`formation_ctrl.runner.fast_loop` decides when they run and records
+what they keep; docs/performance.md).
 
 :func:`segment` runs whole control ticks of an eligible run — read the team state, the
 sensing relation (Assumption 1 of [Do2008]), the paper's law (eq. 15-46) by the compiled
@@ -38,7 +39,7 @@ from formation_ctrl.plants.compiled import (
 )
 from formation_ctrl.sensing.pairs import heard_rows, sweep_pairs
 
-LAST_TICK = (
+KEPT = (
     "pose",
     "vel",
     "omega",
@@ -50,9 +51,10 @@ LAST_TICK = (
     "alpha",
     "phi_ie",
 )
-"""What :func:`segment` keeps of its last tick (its ``last`` arrays, in this order): the
-state read, the torques applied and requested, the saturated robots, the estimate used,
-alpha and phi_ie — what the recorder needs if the run ends right after it."""
+"""What :func:`segment` keeps of a tick (its ``kept`` arrays, in this order, a row per
+kept tick): the state read, the torques applied and requested, the saturated robots, the
+estimate used, alpha and phi_ie — what the recorder takes of a sample, or of the last
+tick if the run ends right after it."""
 
 ADAPT_PAPER, ADAPT_OFF, ADAPT_FREEZE, ADAPT_PROJECT = 0, 1, 2, 3
 """The update law as applied (:func:`formation_ctrl.deviations.compose`)."""
@@ -241,18 +243,22 @@ def segment(
     upper,
     dt,
     limit,
+    slot,
+    interval,
     window,
     applied,
-    last,
+    kept,
 ):
     """Up to ``refs.shape[0]`` control ticks (``refs`` (S, 14): the reference vectors of
     their times, :func:`formation_ctrl.control.compiled.records.ref_vector`); returns the number of
     ticks done. Updates ``theta_hat`` and the contact plant's unwrapped ``heading`` in place;
-    ``before`` gets the warning counters from before the last period; ``window`` (7,) the
-    recorder's window series over the ticks done: min gap, its tick (index into ``refs``)
-    and pair i, j, the peaks of |tau| and |tau requested|, the largest slip; ``applied``
-    (S, nu) or (0, nu): the controls of each tick done, if it has rows; ``last``: the
-    arrays of the last tick done (:data:`LAST_TICK`)."""
+    ``before`` gets the warning counters from before the last period. ``kept``: the
+    arrays of :data:`KEPT`, (P, ...) each: tick s into row ``slot[s]`` when that is >= 0
+    (the recorded samples), and the last tick done into row P - 1. ``window`` (W, 7): the
+    recorder's window series of the ticks that are not samples, tick s into row
+    ``interval[s]`` (-1: a sample, none): min gap, its tick (index into ``refs``) and pair
+    i, j, the peaks of |tau| and |tau requested|, the largest slip; ``applied`` (S, nu) or
+    (0, nu): the controls of each tick done, if it has rows."""
     for s in range(refs.shape[0]):
         pose, vel, omega, body_vel = read_state(planar, qpos, qvel, rows, qvel_adr, heading, r, b)
         if not (np.all(np.isfinite(pose)) and np.all(np.isfinite(vel))):
@@ -267,16 +273,21 @@ def segment(
         if not np.all(np.isfinite(tau)):
             return s
         rate = applied_rate(rate, theta_hat, tau_req, law_limit, mode, freeze, lower, upper, dt)
-        last[0][:], last[1][:], last[2][:], last[3][:] = pose, vel, omega, body_vel
-        last[4][:], last[5][:], last[6][:] = tau, tau_req, saturated
-        last[7][:], last[8][:], last[9][:] = theta_hat, alpha, phi_ie
+        for p in (slot[s], kept[0].shape[0] - 1):
+            if p >= 0:
+                kept[0][p], kept[1][p], kept[2][p], kept[3][p] = pose, vel, omega, body_vel
+                kept[4][p], kept[5][p], kept[6][p] = tau, tau_req, saturated
+                kept[7][p], kept[8][p], kept[9][p] = theta_hat, alpha, phi_ie
         theta_hat += dt * rate
-        if gap < window[0]:
-            window[0], window[1], window[2], window[3] = gap, s, gi, gj
-        window[4] = max(window[4], np.abs(tau).max())
-        window[5] = max(window[5], np.abs(tau_req).max())
-        for i in range(vel.shape[0]):  # the slip, np.hypot as the observer's
-            window[6] = max(window[6], math.hypot(vel[i, 0] - body_vel[i, 0], body_vel[i, 1]))
+        w = interval[s]
+        if w >= 0:
+            if gap < window[w, 0]:
+                window[w, 0], window[w, 1], window[w, 2], window[w, 3] = gap, s, gi, gj
+            window[w, 4] = max(window[w, 4], np.abs(tau).max())
+            window[w, 5] = max(window[w, 5], np.abs(tau_req).max())
+            for i in range(vel.shape[0]):  # the slip, np.hypot as the observer's
+                slip = math.hypot(vel[i, 0] - body_vel[i, 0], body_vel[i, 1])
+                window[w, 6] = max(window[w, 6], slip)
         for i in range(ctrl_adr.shape[0]):
             ctrl[ctrl_adr[i, 0]], ctrl[ctrl_adr[i, 1]] = tau[i, 0], tau[i, 1]
         if applied.shape[0]:
