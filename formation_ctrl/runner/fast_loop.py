@@ -24,6 +24,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from formation_ctrl.control.compiled.curves import CompiledReference
 from formation_ctrl.control.compiled.records import REF_SIZE, ref_vector, stage_one_constants
 from formation_ctrl.controllers.do2008 import Do2008Team
 from formation_ctrl.controllers.do2008.law import SERIES_COLUMNS
@@ -33,7 +34,7 @@ from formation_ctrl.plants.mujoco import MujocoPlant, WarningsRaised, whole_step
 from formation_ctrl.plants.planar import PlanarPlant
 from formation_ctrl.recording import Recorder
 from formation_ctrl.recording.series import TickSeries, UnrecordedTicks
-from formation_ctrl.reference import ReferenceSample
+from formation_ctrl.reference import Reference, ReferenceSample
 from formation_ctrl.runner.controllers import ControlledTeam, TeamTick
 from formation_ctrl.runner.events import FaultMonitor
 from formation_ctrl.runner.fast_tick import (
@@ -66,6 +67,7 @@ def fast_loop(
     obs: Observer,
     processes: bool,
     per_robot: bool,
+    reference: Reference,
 ) -> FastLoop | None:
     """The run's fast path, or None when the run is not eligible (module docstring)."""
     law = getattr(team.team, "law", None)
@@ -80,7 +82,7 @@ def fast_loop(
         and sc.safety_filter is None
         and sc.n >= 2
     )
-    return FastLoop(sc, plant, team, channel, obs) if eligible else None
+    return FastLoop(sc, plant, team, channel, obs, reference) if eligible else None
 
 
 def robot_reach(plant: MujocoPlant | PlanarPlant) -> float:
@@ -109,8 +111,12 @@ class FastLoop:
         team: ControlledTeam,
         channel: Channel,
         obs: Observer,
+        reference: Reference,
     ) -> None:
         self.sc, self.plant, self.law, self.channel = sc, plant, team.team.law, channel
+        self.reference = reference
+        """The run's reference as its Python ticks sample it (a
+        :class:`~formation_ctrl.control.compiled.curves.CompiledReference` when it can)."""
         self.observer = obs
         self.planar = isinstance(plant, PlanarPlant)
         self.dt = float(sc.control_dt)
@@ -221,7 +227,7 @@ class FastLoop:
         return self.observer.series(
             state,
             tick,
-            ref if sample else self.sc.reference.sample(t),
+            ref if sample else self.reference.sample(t),
             0,
             with_lyapunov=sample,
             gap_all=sample,
@@ -247,12 +253,12 @@ class FastLoop:
         if not times:
             return None
         refs = np.empty((len(times), REF_SIZE))
-        sampled = dict.fromkeys(samples)  # the reference of each sample, for its series
-        for s, (row, t) in enumerate(zip(refs, times, strict=True)):
-            ref = self.sc.reference.sample(t)
-            ref_vector(ref, row)
-            if s in sampled:
-                sampled[s] = ref
+        if isinstance(self.reference, CompiledReference):  # every tick's in one call
+            self.reference.vectors(np.array(times), refs)
+        else:
+            for row, t in zip(refs, times, strict=True):
+                ref_vector(self.reference.sample(t), row)
+        sampled = {s: self.reference.sample(times[s]) for s in samples}  # for their series
         # rows of kept: sample k at 2k, the tick before it (if not a sample) at 2k + 1,
         # the last tick done at the end; window row k: the ticks before sample k
         slot = np.full(len(times), -1, np.int64)

@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from formation_ctrl import __version__
+from formation_ctrl.control.compiled.curves import compiled_reference
 from formation_ctrl.controllers.base import ControllerError
 from formation_ctrl.deviations import AdaptationOptions, Deviations, compose
 from formation_ctrl.errors import FormationCtrlError
@@ -234,8 +235,10 @@ def _run_sampled(
 ) -> None:
     """The control tick of architecture.md, ``horizon / control_dt`` times; every check of
     :class:`FaultMonitor` at the tick its event happens; ``where`` follows the run. The
-    ticks between two recorded samples of an eligible run are compiled
-    (:func:`~formation_ctrl.runner.fast_loop.fast_loop`), the same ticks bit for bit."""
+    ticks of an eligible run are compiled, up to ten recorded samples at a time
+    (:func:`~formation_ctrl.runner.fast_loop.fast_loop`), the same ticks bit for bit; the
+    reference is sampled by its compiled sampler when it has one
+    (:func:`~formation_ctrl.control.compiled.curves.compiled_reference`), on both paths."""
     dt = float(sc.control_dt)
     with _process_faults(0.0, 0):
         velocity = sc.safety_filter is not None and sc.safety_filter.level == "velocity"
@@ -264,7 +267,8 @@ def _run_sampled(
         safety = TeamSafetyFilter(sc.safety_filter, sc.controller.robots, sc.torque_limit)
     n_ticks = max(1, round(sc.horizon / dt))
     report = None  # of the period that ended at this tick
-    fast = fast_loop(sc, plant, team, channel, obs, processes, per_robot)  # None: Python ticks
+    reference = compiled_reference(sc.reference)  # the one sampler of every tick of the run
+    fast = fast_loop(sc, plant, team, channel, obs, processes, per_robot, reference)
     tick = 0
     try:
         while tick <= n_ticks:
@@ -275,7 +279,7 @@ def _run_sampled(
             where.t, where.ticks = state.t, tick
             monitor.signal(flag, state.t, tick)
             monitor.state(state.pose, state.vel, state.t, tick)
-            ref = sc.reference.sample(state.t)
+            ref = reference.sample(state.t)
             in_range = who_hears(state.pose[:, :2], sc.R_hi)
             heard = channel.transmit(tick, in_range, state.pose, state.vel, sc.offsets)
             sensed = sensing.sense(tick, state.pose[:, :2])

@@ -1,12 +1,20 @@
 """The compiled samplers of the reference curves (formation_ctrl/control/compiled/curves.py)
-against the curves' own ``sample`` (eq. 8-9 of [Do2008]): every field, along each curve."""
+against the curves' own ``sample`` (eq. 8-9 of [Do2008]): every field, along each curve;
+and a run's :class:`CompiledReference`: its samples and its vectors the same numbers."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from formation_ctrl.control.compiled.curves import SAMPLE_SIZE, compiled_form, sample_row
+from formation_ctrl.control.compiled.curves import (
+    SAMPLE_SIZE,
+    CompiledReference,
+    compiled_form,
+    compiled_reference,
+    sample_row,
+)
+from formation_ctrl.control.compiled.records import REF_SIZE, ref_vector
 from formation_ctrl.reference import Circle, Sinusoid, StraightLine, WaypointSpline
 
 CURVES = {
@@ -44,3 +52,22 @@ def test_the_spline_has_no_compiled_sampler() -> None:
     spline = WaypointSpline([[0.0, 0.0], [10.0, 4.0], [20.0, 0.0]], speed=2.0)
     assert compiled_form(spline) is None
     assert compiled_form(object()) is None
+    assert compiled_reference(spline) is spline
+
+
+@pytest.mark.parametrize("name", sorted(CURVES))
+def test_a_runs_reference_gives_the_same_numbers_as_samples_and_as_vectors(name: str) -> None:
+    """What the Python tick takes (a sample, written by ``ref_vector`` as the law does) and
+    what compiled ticks take (``vectors``) are equal bit for bit, and are the compiled row."""
+    ref = compiled_reference(CURVES[name])
+    assert isinstance(ref, CompiledReference)
+    times = np.random.default_rng(7).uniform(0.0, 120.0, 300)
+    vectors = ref.vectors(times, np.empty((times.size, REF_SIZE)))
+    row = np.empty(SAMPLE_SIZE)
+    for t, vector in zip(times, vectors, strict=True):
+        sample = ref.sample(t)
+        np.testing.assert_array_equal(ref_vector(sample, np.empty(REF_SIZE)), vector)
+        sample_row(ref.curve, ref.prm, t, row)
+        got = np.concatenate([np.atleast_1d(getattr(sample, f)) for f in FIELDS])
+        np.testing.assert_array_equal(got, row)
+    assert ref.u_od_bounds(0.0, 10.0) == CURVES[name].u_od_bounds(0.0, 10.0)

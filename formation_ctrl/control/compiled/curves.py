@@ -7,7 +7,9 @@ code: what a compiled right-hand side reads the common reference q_od(t) from (e
 order (eq. 9 as :func:`formation_ctrl.reference._from_derivatives` writes it) and the C
 library's elementary functions (numpy's may differ in the last bit; tested to 1e-12).
 The sinusoid of Section V, the straight line and the circle; the waypoint spline has no
-compiled sampler (its callers keep the Python path).
+compiled sampler (its callers keep the Python path). :class:`CompiledReference` is such a
+curve as a run samples it: the same numbers as :class:`ReferenceSample` objects for the
+Python tick and as the stages' reference vectors, many at once, for the compiled ticks.
 """
 
 from __future__ import annotations
@@ -16,8 +18,20 @@ import math
 
 import numpy as np
 
+from formation_ctrl.control.compiled.records import (
+    REF_COS_PHI_OD,
+    REF_PHI_OD,
+    REF_Q_OD,
+    REF_Q_OD_DDDOT,
+    REF_Q_OD_DDOT,
+    REF_Q_OD_DOT,
+    REF_SIN_PHI_OD,
+    REF_U_OD,
+    REF_U_OD_DDOT,
+    REF_U_OD_DOT,
+)
 from formation_ctrl.jit import jit
-from formation_ctrl.reference import Circle, Sinusoid, StraightLine
+from formation_ctrl.reference import Circle, Reference, ReferenceSample, Sinusoid, StraightLine
 
 CURVE_SINUSOID, CURVE_LINE, CURVE_CIRCLE = 0, 1, 2
 """The curve codes of :func:`compiled_form`."""
@@ -80,3 +94,66 @@ def sample_row(curve: int, prm: np.ndarray, t: float, out: np.ndarray) -> None:
     out[0:2], out[2:4], out[4:6] = q[0], q1, q2
     out[6], out[7], out[8] = phi, phi_dot, phi_ddot
     out[9], out[10], out[11] = u, u_dot, u_ddot
+
+
+@jit
+def write_ref(row: np.ndarray, out: np.ndarray) -> None:
+    """A :func:`sample_row` row as the stages' reference vector (the layout of
+    :func:`formation_ctrl.control.compiled.records.ref_vector`), ``q_od_dddot`` by
+    :func:`formation_ctrl.reference.q_od_dddot_of`."""
+    phi, phi_dot, phi_ddot, u, u_dot, u_ddot = row[6], row[7], row[8], row[9], row[10], row[11]
+    c, s = math.cos(phi), math.sin(phi)
+    along = u_ddot - u * phi_dot**2
+    across = 2.0 * u_dot * phi_dot + u * phi_ddot
+    out[REF_Q_OD : REF_Q_OD + 2] = row[0:2]
+    out[REF_Q_OD_DOT : REF_Q_OD_DOT + 2] = row[2:4]
+    out[REF_Q_OD_DDOT : REF_Q_OD_DDOT + 2] = row[4:6]
+    out[REF_Q_OD_DDDOT] = along * c + across * -s
+    out[REF_Q_OD_DDDOT + 1] = along * s + across * c
+    out[REF_COS_PHI_OD], out[REF_SIN_PHI_OD], out[REF_PHI_OD] = c, s, phi
+    out[REF_U_OD], out[REF_U_OD_DOT], out[REF_U_OD_DDOT] = u, u_dot, u_ddot
+
+
+@jit
+def ref_vectors(curve: int, prm: np.ndarray, times: np.ndarray, out: np.ndarray) -> None:
+    """Eq. (8)-(9) at each of ``times`` (S,) [s]: the stages' reference vectors into
+    ``out`` (S, REF_SIZE) (:func:`sample_row`, then :func:`write_ref`)."""
+    row = np.empty(SAMPLE_SIZE)
+    for s in range(times.shape[0]):
+        sample_row(curve, prm, times[s], row)
+        write_ref(row, out[s])
+
+
+class CompiledReference:
+    """A closed-form reference ``source`` (:func:`compiled_form`) sampled by
+    :func:`sample_row` on every path of a run: :meth:`sample` for the Python tick,
+    :meth:`vectors` for compiled ticks, the same numbers (the C library's elementary
+    functions; ``source.sample``'s numpy ones may differ in the last bit)."""
+
+    def __init__(self, source: Reference, curve: int, prm: np.ndarray) -> None:
+        self.source, self.curve, self.prm = source, curve, prm
+
+    def sample(self, t: float) -> ReferenceSample:
+        """Eq. (8)-(9) at time t [s], as :meth:`Reference.sample` gives it."""
+        row = np.empty(SAMPLE_SIZE)
+        sample_row(self.curve, self.prm, t, row)
+        phi, phi_dot, phi_ddot, u, u_dot, u_ddot = row[6:].tolist()
+        q, q1, q2 = row[0:2], row[2:4], row[4:6]
+        return ReferenceSample(q, q1, q2, phi, phi_dot, phi_ddot, u, u_dot, u_ddot)
+
+    def vectors(self, times: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """The stages' reference vectors at ``times`` (S,) [s] into ``out`` (S, REF_SIZE),
+        one compiled call; returns ``out``."""
+        ref_vectors(self.curve, self.prm, times, out)
+        return out
+
+    def u_od_bounds(self, t0: float, t1: float) -> tuple[float, float]:
+        """``(min, max)`` of u_od over ``[t0, t1]`` [m/s], the source curve's."""
+        return self.source.u_od_bounds(t0, t1)
+
+
+def compiled_reference(ref: Reference) -> Reference:
+    """``ref`` as a run samples it: a :class:`CompiledReference` when the curve has a
+    compiled sampler (:func:`compiled_form`), else ``ref`` itself."""
+    form = compiled_form(ref)
+    return ref if form is None else CompiledReference(ref, *form)

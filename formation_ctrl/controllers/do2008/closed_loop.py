@@ -4,7 +4,8 @@ the do2008 team's continuous-time face offers the continuous-time runner
 (:mod:`formation_ctrl.plants.dop853`) a whole segment per call.
 
 :func:`rhs` is ``y_dot`` of ``y = [state.ravel(), theta_hat.ravel()]`` (N robots, state
-``[x, y, phi, v, w]``): the reference at t (:func:`.curves.sample_row`), who hears whom
+``[x, y, phi, v, w]``): the reference at t (:func:`.curves.sample_row`,
+:func:`.curves.write_ref`), who hears whom
 (Assumption 1, ``hypot(q_i - q_j) < R_hi_i`` as :func:`formation_ctrl.sensing.who_hears`,
 senders ascending), Stage I (:func:`~formation_ctrl.control.compiled.stages.stage_one_rows`),
 exchange 2 (the senders' ``[alpha_v, alpha_v_dot, c]``, zeros on padding, as
@@ -29,19 +30,14 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from formation_ctrl.control.compiled.curves import SAMPLE_SIZE, compiled_form, sample_row
+from formation_ctrl.control.compiled.curves import (
+    SAMPLE_SIZE,
+    compiled_form,
+    sample_row,
+    write_ref,
+)
 from formation_ctrl.control.compiled.records import (
-    REF_COS_PHI_OD,
-    REF_PHI_OD,
-    REF_Q_OD,
-    REF_Q_OD_DDDOT,
-    REF_Q_OD_DDOT,
-    REF_Q_OD_DOT,
-    REF_SIN_PHI_OD,
     REF_SIZE,
-    REF_U_OD,
-    REF_U_OD_DDOT,
-    REF_U_OD_DOT,
     StageTwoConstants,
     TickInputs,
     stage_one_constants,
@@ -64,24 +60,6 @@ from formation_ctrl.plants.dop853 import (
 )
 from formation_ctrl.plants.ideal import STATE_DIM, TeamDynamics
 from formation_ctrl.sensing.pairs import dense_pairs, heard_rows
-
-
-@jit
-def write_ref(row: np.ndarray, out: np.ndarray) -> None:
-    """A :func:`.curves.sample_row` row as the stages' reference vector (the layout of
-    :func:`formation_ctrl.control.compiled.records.ref_vector`), ``q_od_dddot`` by
-    :func:`formation_ctrl.reference.q_od_dddot_of`."""
-    phi, phi_dot, phi_ddot, u, u_dot, u_ddot = row[6], row[7], row[8], row[9], row[10], row[11]
-    c, s = math.cos(phi), math.sin(phi)
-    along = u_ddot - u * phi_dot**2
-    across = 2.0 * u_dot * phi_dot + u * phi_ddot
-    out[REF_Q_OD : REF_Q_OD + 2] = row[0:2]
-    out[REF_Q_OD_DOT : REF_Q_OD_DOT + 2] = row[2:4]
-    out[REF_Q_OD_DDOT : REF_Q_OD_DDOT + 2] = row[4:6]
-    out[REF_Q_OD_DDDOT] = along * c + across * -s
-    out[REF_Q_OD_DDDOT + 1] = along * s + across * c
-    out[REF_COS_PHI_OD], out[REF_SIN_PHI_OD], out[REF_PHI_OD] = c, s, phi
-    out[REF_U_OD], out[REF_U_OD_DOT], out[REF_U_OD_DDOT] = u, u_dot, u_ddot
 
 
 @jit
