@@ -22,8 +22,9 @@ import formation_ctrl.runner.run as run_module
 
 STAGES = ("physics", "sensing", "exchange", "control", "observe", "recording", "compiled")
 """Stages of the control loop (``compiled``: the ticks of :mod:`formation_ctrl.runner.fast_loop`,
-their own sensing, law and ``mj_step`` calls; the others: the Python ticks); ``setup``
-(world compile, team and its processes) apart."""
+their own sensing, law and ``mj_step`` calls; ``observe`` and ``recording``: the
+observer's series and the recorder's ``log_tick`` of every sample, compiled or not; the
+others: the Python ticks); ``setup`` (world compile, team and its processes) apart."""
 
 
 @dataclass
@@ -78,7 +79,8 @@ def _timed_plant(plant: Any, timings: Timings) -> Any:
 
 def _timed_fast_loop(factory: Callable, timings: Timings) -> Callable:
     """``fast_loop`` whose segments count as ``compiled`` and hand their controls to the
-    replay (``FastLoop.applied``)."""
+    replay (``FastLoop.applied``); the observer's and the recorder's work on the samples
+    a segment holds counts as ``observe`` and ``recording``, not twice."""
 
     def build(*args: Any, **kwargs: Any) -> Any:
         fast = factory(*args, **kwargs)
@@ -86,10 +88,13 @@ def _timed_fast_loop(factory: Callable, timings: Timings) -> Callable:
             return None
         fast.applied = timings.torques
         run = timings.timed("compiled", fast.run)
+        seconds = timings.seconds
 
         def counted(*a: Any, **k: Any) -> Any:
             before = len(timings.torques)
+            nested = seconds["observe"] + seconds["recording"]
             out = run(*a, **k)
+            seconds["compiled"] -= seconds["observe"] + seconds["recording"] - nested
             timings.nsteps.extend([fast.nstep] * (len(timings.torques) - before))
             return out
 
