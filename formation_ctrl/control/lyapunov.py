@@ -13,7 +13,7 @@ O(N log N), not the O(N^2) of the sum over every pair. The same pairs, as
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
@@ -26,6 +26,17 @@ from formation_ctrl.sensing.pairs import close_pairs
 
 if TYPE_CHECKING:
     from formation_ctrl.controllers.do2008 import TeamOutput
+
+
+class TrackingErrors(NamedTuple):
+    """What (44) takes of the law's output at a state: ``phi_ie`` (N,) [rad] of eq. (15)
+    and ``v_ie``, ``w_ie`` (N,) [m/s, rad/s] of eq. (34) — the fields of that name of a
+    :class:`~formation_ctrl.controllers.do2008.TeamOutput`, for a caller that has them
+    without one (the compiled ticks, :mod:`formation_ctrl.runner.fast_tick`)."""
+
+    phi_ie: np.ndarray
+    v_ie: np.ndarray
+    w_ie: np.ndarray
 
 
 def _per_robot(x: np.ndarray, n: int, tail: tuple[int, ...]) -> np.ndarray:
@@ -65,7 +76,7 @@ def phi_II(
     theta_hat: np.ndarray,
     offsets: np.ndarray,
     ref: ReferenceSample,
-    out: TeamOutput,
+    out: TeamOutput | TrackingErrors,
     gains: Gains,
     Theta: np.ndarray,
     M_bar: np.ndarray,
@@ -77,7 +88,8 @@ def phi_II(
     ``phi_II = sum_i [ |q_i - q_id|^2/2 + beta_i/2 + phi_ie^2/2
     + varpi_ie^T Mbar_i varpi_ie / 2 + Theta_tilde_i^T Gamma_i^-1 Theta_tilde_i / 2 ]``,
     ``beta_i = sum_{j != i} beta_ij``, ``Theta_tilde_i = Theta_i - theta_hat_i``. ``out`` is
-    :func:`~formation_ctrl.control.team.team_control` at the same state; ``Theta`` (8,) or
+    :func:`~formation_ctrl.control.team.team_control` at the same state (or its
+    :class:`TrackingErrors`, all that is read of it); ``Theta`` (8,) or
     (N, 8) and ``M_bar`` (2, 2) or (N, 2, 2) are the true parameters; ``pairs``:
     the pairs ``(i, j)`` of :func:`~formation_ctrl.sensing.pairs.close_pairs` of
     ``pose[:, :2]`` at radius ``b_ij``, if the caller has them (the beta term sums over

@@ -26,6 +26,7 @@ import numpy as np
 
 from formation_ctrl.control.compiled.curves import CompiledReference
 from formation_ctrl.control.compiled.records import REF_SIZE, ref_vector, stage_one_constants
+from formation_ctrl.control.lyapunov import TrackingErrors
 from formation_ctrl.controllers.do2008 import Do2008Team
 from formation_ctrl.controllers.do2008.law import SERIES_COLUMNS
 from formation_ctrl.plants.base import Plant, StepReport, TeamState
@@ -127,6 +128,10 @@ class FastLoop:
         self.r_search = float(self.R_hi.max()) * (1.0 + _SEARCH_MARGIN)
         self.covered = float(self.R_hi.min()) * (1.0 - _SEARCH_MARGIN)
         self.contact_reach = 2.0 * _REACH_MARGIN * robot_reach(plant)
+        b_ij = np.asarray(self.law.gains.b_ij, float)
+        self.lyapunov = b_ij.ndim == 0  # one b_ij: (44)'s law at samples compiled too
+        self.R_b = np.full(n, float(b_ij) if self.lyapunov else 0.0)
+        self.b_search = float(self.R_b.max()) * (1.0 + _SEARCH_MARGIN)
         self.ctrl_adr = np.ascontiguousarray(ix.ctrl, dtype=np.int64)
         if self.planar:
             self.rows = np.ascontiguousarray(ix.qpos, dtype=np.int64)
@@ -217,13 +222,17 @@ class FastLoop:
         (row ``row`` of ``kept``: its arrays, :data:`formation_ctrl.runner.fast_tick.KEPT`):
         a sample with the reference ``ref`` it was run with (with (44) and Gap_all), else
         (None) a tick that is not a sample, without them."""
-        pose, vel, omega, body_vel, tau, tau_requested, saturated, used, alpha, phi_ie = (
-            a[row] for a in kept
+        (pose, vel, omega, body_vel, tau, tau_requested, saturated, used, alpha, phi_ie) = (
+            a[row] for a in kept[:10]
         )
         state = TeamState(t=t, pose=pose, vel=vel, omega=omega, body_vel=body_vel)
         series = dict(zip(SERIES_COLUMNS, (used, alpha, phi_ie[:, None]), strict=True))
         tick = TeamTick(tau=tau, tau_requested=tau_requested, saturated=saturated, series=series)
         sample = ref is not None
+        errors = None
+        if sample and self.lyapunov:
+            varpi = kept[11][row]
+            errors = TrackingErrors(phi_ie=kept[10][row], v_ie=varpi[:, 0], w_ie=varpi[:, 1])
         return self.observer.series(
             state,
             tick,
@@ -231,6 +240,7 @@ class FastLoop:
             0,
             with_lyapunov=sample,
             gap_all=sample,
+            tracking=errors,
         )
 
     def run(
@@ -287,6 +297,8 @@ class FastLoop:
             np.empty((rows, n, n_theta)),
             np.empty((rows, n, 3)),
             np.empty((rows, n)),
+            np.empty((rows, n)),
+            np.empty((rows, n, 2)),
         )
         counts = d.warning.number
         before = counts.copy()
@@ -316,6 +328,9 @@ class FastLoop:
                 self.r_search,
                 self.covered,
                 self.contact_reach,
+                self.lyapunov,
+                self.R_b,
+                self.b_search,
                 law.offsets,
                 refs,
                 self.constants,

@@ -50,11 +50,15 @@ KEPT = (
     "theta_hat",
     "alpha",
     "phi_ie",
+    "lyapunov_phi_ie",
+    "lyapunov_varpi_ie",
 )
 """What :func:`segment` keeps of a tick (its ``kept`` arrays, in this order, a row per
 kept tick): the state read, the torques applied and requested, the saturated robots, the
 estimate used, alpha and phi_ie — what the recorder takes of a sample, or of the last
-tick if the run ends right after it."""
+tick if the run ends right after it — and, at a sample, phi_ie and varpi_ie = [v_ie,
+w_ie] of the law on the relation ``|q_ij| < b_ij``: what the Lyapunov function (44)
+takes of the law (:meth:`formation_ctrl.runner.observe.Observer.phi_II`)."""
 
 ADAPT_PAPER, ADAPT_OFF, ADAPT_FREEZE, ADAPT_PROJECT = 0, 1, 2, 3
 """The update law as applied (:func:`formation_ctrl.deviations.compose`)."""
@@ -101,7 +105,8 @@ def min_gap(q, R_lo, cand_a, cand_b, covered):
 def team_law(pose, vel, offsets, index, refv, law, theta_hat):
     """The paper's law for the team on the relation ``index`` (N, K): the requested
     torques (N, 2), the update rate (N, 8) of eq. (46), ``alpha`` (N, 3) alpha_phi,
-    alpha_v (eq. 30), alpha_w (eq. 38) and phi_ie (N,) (eq. 15), by the compiled stage rows of
+    alpha_v (eq. 30), alpha_w (eq. 38), phi_ie (N,) (eq. 15) and varpi_ie (N, 2) [v_ie,
+    w_ie] (eq. 15, 34), by the compiled stage rows of
     :mod:`formation_ctrl.control.compiled.stages` — the one place this module calls them.
     ``law``: the tuple of :meth:`formation_ctrl.runner.fast_loop.FastLoop.law_constants`."""
     (k0, psi_kind, p, bump_K, binom, a_ij, b_ij, k, L, Gamma, r, b) = law
@@ -167,7 +172,7 @@ def team_law(pose, vel, offsets, index, refv, law, theta_hat):
     alpha_phi, alpha_w, tau, theta_hat_dot = s1.alpha_phi, s2.alpha_w, s2.tau, s2.theta_hat_dot
     alpha = np.empty((M, 3))
     alpha[:, 0], alpha[:, 1], alpha[:, 2] = alpha_phi, alpha_v, alpha_w
-    return tau, theta_hat_dot, alpha, phi_ie
+    return tau, theta_hat_dot, alpha, phi_ie, s2.varpi_ie
 
 
 @jit
@@ -232,6 +237,9 @@ def segment(
     r_search,
     covered,
     contact_reach,
+    lyapunov,
+    R_b,
+    b_search,
     offsets,
     refs,
     law,
@@ -258,7 +266,9 @@ def segment(
     recorder's window series of the ticks that are not samples, tick s into row
     ``interval[s]`` (-1: a sample, none): min gap, its tick (index into ``refs``) and pair
     i, j, the peaks of |tau| and |tau requested|, the largest slip; ``applied`` (S, nu) or
-    (0, nu): the controls of each tick done, if it has rows."""
+    (0, nu): the controls of each tick done, if it has rows. With ``lyapunov``, a sample
+    also keeps the law's errors on the relation ``hypot(q_ij) < R_b_i`` (``R_b`` (N,) the
+    one b_ij, candidates within ``b_search``) for (44)."""
     for s in range(refs.shape[0]):
         pose, vel, omega, body_vel = read_state(planar, qpos, qvel, rows, qvel_adr, heading, r, b)
         if not (np.all(np.isfinite(pose)) and np.all(np.isfinite(vel))):
@@ -268,7 +278,9 @@ def segment(
         gap, gi, gj = min_gap(q, R_lo, cand_a, cand_b, covered)
         if not gap >= 0.0 or gap + (R_lo[gi] + R_lo[gj]) < contact_reach:
             return s  # an overlap, or robots close enough to touch
-        tau_req, rate, alpha, phi_ie = team_law(pose, vel, offsets, index, refs[s], law, theta_hat)
+        tau_req, rate, alpha, phi_ie, _ = team_law(
+            pose, vel, offsets, index, refs[s], law, theta_hat
+        )
         tau, saturated = clip_torque(tau_req, limit)
         if not np.all(np.isfinite(tau)):
             return s
@@ -278,6 +290,10 @@ def segment(
                 kept[0][p], kept[1][p], kept[2][p], kept[3][p] = pose, vel, omega, body_vel
                 kept[4][p], kept[5][p], kept[6][p] = tau, tau_req, saturated
                 kept[7][p], kept[8][p], kept[9][p] = theta_hat, alpha, phi_ie
+        if lyapunov and interval[s] < 0:  # a sample: the law on |q_ij| < b_ij, for (44)
+            b_index = heard_rows(q, R_b, *sweep_pairs(q, b_search))[0]
+            b_law = team_law(pose, vel, offsets, b_index, refs[s], law, theta_hat)
+            kept[10][slot[s]], kept[11][slot[s]] = b_law[3], b_law[4]
         theta_hat += dt * rate
         w = interval[s]
         if w >= 0:

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from formation_ctrl.control import phi_II
-from formation_ctrl.control.lyapunov import Gamma_inverse
+from formation_ctrl.control.lyapunov import Gamma_inverse, TrackingErrors
 from formation_ctrl.controllers.do2008 import TeamLaw
 from formation_ctrl.params import DiffDriveParams
 from formation_ctrl.plants.base import TeamState
@@ -68,17 +68,27 @@ class Observer:
         # every pair closer than this is in the sensing relation (Assumption 1)
         self._covered = None if R_hi is None else float(np.min(R_hi)) * (1.0 - _COVER_MARGIN)
 
-    def phi_II(self, state: TeamState, theta_hat: np.ndarray, ref: ReferenceSample) -> float:
+    def phi_II(
+        self,
+        state: TeamState,
+        theta_hat: np.ndarray,
+        ref: ReferenceSample,
+        tracking: TrackingErrors | None = None,
+    ) -> float:
         """Eq. (44) at the true state, with the true Theta and Mbar (nan if not finite).
 
         The law's neighbours and the sum of beta_ij are the pairs closer than b_ij
         (:func:`~formation_ctrl.sensing.pairs.close_pairs`, O(N log N)): the law's
-        default relation, and every pair with a nonzero beta_ij (property 3 of eq. 21)."""
+        default relation, and every pair with a nonzero beta_ij (property 3 of eq. 21).
+        ``tracking``: the law's errors on that relation at this state, if the caller has
+        them (the compiled ticks), else the law is evaluated here."""
         law = self._law
         with np.errstate(all="ignore"):
             pairs = close_pairs(state.pose[:, :2], law.gains.b_ij, self._b_max)
-            idx, mask = pairs.rows()
-            out = law.evaluate(state.pose, state.vel, theta_hat, self.offsets, ref, idx, mask)
+            out = tracking
+            if out is None:
+                idx, mask = pairs.rows()
+                out = law.evaluate(state.pose, state.vel, theta_hat, self.offsets, ref, idx, mask)
             value = phi_II(
                 state.pose,
                 state.vel,
@@ -105,6 +115,7 @@ class Observer:
         in_range: Heard | None = None,
         obstacle_contacts: int = 0,
         safety: dict[str, np.ndarray] | None = None,
+        tracking: TrackingErrors | None = None,
     ) -> TickSeries:
         """The tick's series; ``with_lyapunov`` evaluates (44) and ``gap_all`` Gap_all
         (Fig. 4e), otherwise nan: both are recorded at samples only, so a caller that knows
@@ -120,7 +131,8 @@ class Observer:
         every tick carries the team's smallest obstacle clearance (the distance from a
         safety disc to the nearest obstacle, :meth:`StaticWorld.clearance`) and
         ``obstacle_contacts``, the plant's touching [robot, obstacle] pairs. ``safety``:
-        the safety filter's series of the tick (:mod:`formation_ctrl.runner.safety`)."""
+        the safety filter's series of the tick (:mod:`formation_ctrl.runner.safety`);
+        ``tracking``: for (44), see :meth:`phi_II`."""
         q = state.pose[:, :2]
         q_d = ref.q_od + self.offsets
         small = q.shape[0] <= _DENSE_GAPS_MAX
@@ -141,7 +153,7 @@ class Observer:
             else float(np.min(self.world.clearance(q, self.R_lo)))
         )
         lyap = (
-            self.phi_II(state, tick.series["theta_hat"], ref)
+            self.phi_II(state, tick.series["theta_hat"], ref, tracking)
             if (self._law is not None and with_lyapunov)
             else float("nan")
         )

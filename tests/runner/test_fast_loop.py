@@ -75,7 +75,9 @@ def _run(
     text: str, out: Path, fast: bool, monkeypatch: pytest.MonkeyPatch, **kwargs: object
 ) -> tuple:
     """The run of ``text`` on the fast path (``fast``) or the Python tick only: its
-    outcome, its recording, the ticks and the recorded samples that segments did."""
+    outcome, its recording, the ticks and the recorded samples that segments did (with
+    the law of (44) compiled, :attr:`FastLoop.lyapunov`, or not: the samples counted
+    negative)."""
     done, samples = [], []
     with monkeypatch.context() as m:
         if fast:
@@ -87,7 +89,7 @@ def _run(
                 return resumed
 
             def recorded(self, rec, times, kept_samples, *args):
-                samples.append(len(kept_samples))
+                samples.append(len(kept_samples) * (1 if self.lyapunov else -1))
                 return record(self, rec, times, kept_samples, *args)
 
             m.setattr(FastLoop, "run", counted)
