@@ -1,6 +1,7 @@
-"""The fast path of a sampled run: the ticks between two recorded samples as one compiled
-call (:func:`formation_ctrl.runner.fast_tick.segment`), with Python only at recorded
-ticks and at events (docs/performance.md, "The compiled tick").
+"""The fast path of a sampled run: the ticks of up to :data:`SEGMENT_SAMPLES` recorded
+samples and those between them as one compiled call
+(:func:`formation_ctrl.runner.fast_tick.segment`), with Python only to record what that
+call kept and at events (docs/performance.md, "The compiled tick").
 
 :func:`fast_loop` decides from the resolved scenario and the run's collaborators whether
 a run may take it — in process, the paper's law (``do2008``) with ``backend: compiled``
@@ -9,12 +10,17 @@ delay or loss), no obstacles, no safety filter, at least two robots — and give
 otherwise: the run takes the Python tick of :func:`formation_ctrl.runner.run._run_sampled`
 unchanged. A segment starts only after a Python tick with no episode going on
 (:attr:`FaultMonitor.quiet`) and no contact or warning in its period, and ends before the
-next recorded tick, the last tick, or any tick that may hold an event; the Python tick
-then runs that tick as always, so every sample and event is recorded at the same tick
-with the same numbers (bit for bit: the same compiled functions read the state and step
-MuJoCo on both paths, tests/runner/test_fast_loop.py); a run that ends right after
-compiled ticks records the last of them, as the Python loop does. Signals are seen at the
-tick after a segment, at most one recording period later.
+(``SEGMENT_SAMPLES`` + 1)-th recorded tick, the last tick, or any tick that may hold an
+event; the Python tick then runs that tick as always. The samples inside a segment are
+recorded from the arrays it kept (the state, torques, the law's series, and for the
+Lyapunov function (44) the law's errors on ``|q_ij| < b_ij``) by the observer and
+:meth:`Recorder.log_tick`, in tick order with the window series of the ticks between
+them (:meth:`Recorder.log_window`), so every sample and event is recorded at the same
+tick with the same numbers (bit for bit: the same compiled functions read the state,
+sample the reference and step MuJoCo on both paths, tests/runner/test_fast_loop.py); a
+run that ends right after compiled ticks records the last of them, as the Python loop
+does. Signals are seen at the tick after a segment, at most ``SEGMENT_SAMPLES + 1``
+recording periods later.
 """
 
 from __future__ import annotations
