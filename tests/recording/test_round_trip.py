@@ -643,3 +643,32 @@ def test_a_recording_flushed_several_times_is_compacted_on_close(tmp_path):
         check=True,
     )
     assert chunks(out) == chunks(again)
+
+
+def test_sample_after_is_the_schedule_log_tick_keeps(tmp_path: Path) -> None:
+    """``sample_after(t)`` of a sample at ``t`` is the ``next_sample_t`` that logging it
+    sets (what the compiled ticks plan their samples by); before any sample it refuses."""
+    rec = Recorder(
+        tmp_path / "schedule.rrd",
+        scenario_name="synthetic",
+        scenario_text=SCENARIO_TEXT,
+        version="0.1.0",
+        plant="analytic",
+        names=NAMES,
+        R_lo=R_LO,
+        R_hi=R_HI,
+        offsets=OFFSETS,
+        rate_hz=RATE_HZ,
+    )
+    with pytest.raises(RuntimeError, match="no sample recorded yet"):
+        rec.sample_after(0.0)
+    times = np.arange(0.0, 0.5, 0.002)
+    kept = 0
+    for t, series in zip(times, synthetic_ticks(times, B_SAFE), strict=True):
+        due = rec.due(float(t))
+        rec.log_tick(float(t), series)
+        if due:
+            kept += 1
+            assert rec.next_sample_t == rec.sample_after(float(t)) > t
+    rec.close(status="completed", reason=None)
+    assert kept == round(0.5 * RATE_HZ) and rec.samples == kept + 1  # + the last tick
