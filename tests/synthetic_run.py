@@ -122,11 +122,9 @@ class Run:
     ticks: int
 
 
-def write_run(
-    path: Path, *, b: np.ndarray, t_stop: float | None = None, duration: float = 10.0
-) -> Run:
-    """Write the synthetic run; stop it (status ``stopped``) at ``t_stop`` if given."""
-    rec = Recorder(
+def synthetic_recorder(path: Path) -> Recorder:
+    """The recorder of the synthetic run, writing to ``path``."""
+    return Recorder(
         path,
         scenario_name="synthetic",
         scenario_text=SCENARIO_TEXT,
@@ -139,6 +137,13 @@ def write_run(
         rate_hz=RATE_HZ,
         extra_static={"seed": "7"},
     )
+
+
+def write_run(
+    path: Path, *, b: np.ndarray, t_stop: float | None = None, duration: float = 10.0
+) -> Run:
+    """Write the synthetic run; stop it (status ``stopped``) at ``t_stop`` if given."""
+    rec = synthetic_recorder(path)
     k_end = round(duration * CONTROL_HZ) if t_stop is None else round(t_stop * CONTROL_HZ)
     t = np.arange(k_end + 1) / CONTROL_HZ
     for t_k, series in zip(t, synthetic_ticks(t, b), strict=True):

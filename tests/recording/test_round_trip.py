@@ -37,6 +37,7 @@ from synthetic_run import (
     expected_settle_time,
     f,
     lyapunov,
+    synthetic_recorder,
     synthetic_ticks,
     tick,
     write_run,
@@ -648,18 +649,7 @@ def test_a_recording_flushed_several_times_is_compacted_on_close(tmp_path):
 def test_sample_after_is_the_schedule_log_tick_keeps(tmp_path: Path) -> None:
     """``sample_after(t)`` of a sample at ``t`` is the ``next_sample_t`` that logging it
     sets (what the compiled ticks plan their samples by); before any sample it refuses."""
-    rec = Recorder(
-        tmp_path / "schedule.rrd",
-        scenario_name="synthetic",
-        scenario_text=SCENARIO_TEXT,
-        version="0.1.0",
-        plant="analytic",
-        names=NAMES,
-        R_lo=R_LO,
-        R_hi=R_HI,
-        offsets=OFFSETS,
-        rate_hz=RATE_HZ,
-    )
+    rec = synthetic_recorder(tmp_path / "schedule.rrd")
     with pytest.raises(RuntimeError, match="no sample recorded yet"):
         rec.sample_after(0.0)
     times = np.arange(0.0, 0.5, 0.002)
