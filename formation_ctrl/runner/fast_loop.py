@@ -357,7 +357,8 @@ class FastLoop:
         self.channel.carried(done)
         if not self.planar:
             plant.heading = heading
-        self.record(rec, times[:done], [s for s in samples if s < done], sampled, window, kept)
+        samples = [s for s in samples if s < done]
+        self.record(rec, times[:done], samples, sampled, window, kept, progress)
         if progress is not None:
             progress(plant.t)
         # a segment stops at the first period with a warning: those of the segment are its
@@ -372,12 +373,15 @@ class FastLoop:
         refs: dict[int, ReferenceSample],
         window: np.ndarray,
         kept: tuple[np.ndarray, ...],
+        progress: Callable[[float], None] | None,
     ) -> None:
         """Hand the recorder the compiled ticks done at ``times`` in their order: the
         window of the ticks before each sample (:meth:`Recorder.log_window`), the sample
         (:meth:`Recorder.log_tick`, its series by the observer as the Python tick's), and
         the window of the ticks after the last sample (``samples``: their indices in
-        ``times``; ``refs`` their references; ``window``, ``kept``: of :func:`segment`)."""
+        ``times``; ``refs`` their references; ``window``, ``kept``: of :func:`segment`).
+        ``progress(t)`` is called at each sample's time, so at least once per recording
+        period as with segments that held none."""
         start, last = 0, kept[0].shape[0] - 1
         for k, s in enumerate([*samples, len(times)]):
             if s > start:  # ticks start … s - 1, none a sample
@@ -397,6 +401,8 @@ class FastLoop:
                 )
             if s < len(times):
                 rec.log_tick(times[s], self.kept_series(times[s], kept, 2 * k, refs[s]))
+                if progress is not None:
+                    progress(times[s])
             start = s + 1
 
 

@@ -163,8 +163,8 @@ def run_scenario(
     ``processes``: one OS process per robot; ``per_robot``: per-robot controller objects
     in this process (the same path as ``processes`` without the transport; for tests).
     ``progress(t)`` is called with the simulated time after every control tick of the
-    Python loop and after every run of compiled ticks (:mod:`formation_ctrl.runner.fast_loop`,
-    at most one recording period). ``live_url``:
+    Python loop and, in a run of compiled ticks (:mod:`formation_ctrl.runner.fast_loop`),
+    at each recorded sample and after the run (at least once per recording period). ``live_url``:
     also stream the recording to the Rerun viewer there (formation_ctrl.recording.live).
     ``force``: replace an existing file at ``out`` (else the recording is refused when it is
     published, :mod:`formation_ctrl.safe_write`).
