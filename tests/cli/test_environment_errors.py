@@ -171,8 +171,7 @@ def test_a_signal_at_any_moment_is_exit_130(sig: int, moment: str, tmp_path: Pat
     proc = _start_long_run(tmp_path, out, lambda p: MOMENTS[moment](p, tmp_path))
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=300)
-    assert proc.returncode == 130, err
-    assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+    one_line_error(proc.returncode, err, expected_code=130)  # progress lines aside
     if out.exists():
         assert _ended(out).startswith("interrupted: received SIG")
 

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import ROOT, run_text
+from conftest import ROOT, one_line_error, run_text
 
 from formation_ctrl.recording.gaps import close_gaps
 from formation_ctrl.runner.events import FaultMonitor, StopRunError, violating_pairs
@@ -388,9 +388,9 @@ def test_sigterm_to_the_command(processes: bool, tmp_path: Path) -> None:
     assert len(_hosts_workers(proc.pid)) >= want and proc.poll() is None
     proc.send_signal(signal.SIGTERM)
     stdout, stderr = proc.communicate(timeout=120)  # a hang, not a duration, fails here
-    assert proc.returncode == 130, stderr
-    assert "Traceback" not in stderr
-    assert stderr.strip().splitlines() == ["formation-ctrl: run interrupted: received SIGTERM"]
+    # the run may have printed progress lines first (it is fast: 10 % of 600 s in 1 s)
+    line = one_line_error(proc.returncode, stderr, expected_code=130)
+    assert line == "formation-ctrl: run interrupted: received SIGTERM"
     deadline = time.monotonic() + 60.0  # the workers exit on their own once the host is gone
     while [pid for pid in family if _alive(pid)] and time.monotonic() < deadline:
         time.sleep(0.1)
