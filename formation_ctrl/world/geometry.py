@@ -16,7 +16,11 @@ is what a barrier on the distance needs (docs/worlds.md).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+
+from formation_ctrl.jit import jit
 
 
 def rotation(yaw: np.ndarray) -> np.ndarray:
@@ -31,26 +35,47 @@ def box_distance(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Signed distance (N, M) [m] and closest boundary point (N, M, 2) [m] from ``points``
     (N, 2) to M rectangles of ``center`` (M, 2), half side lengths ``half`` (M, 2) > 0
-    along their own axes, turned by ``yaw`` (M,) [rad] about their centre."""
-    R = rotation(yaw)  # (M, 2, 2)
-    rel = points[:, None, :] - center[None, :, :]  # (N, M, 2) world frame
-    local = np.einsum("mji,nmj->nmi", R, rel)  # R^T rel
-    excess = np.abs(local) - half  # per axis: > 0 outside that slab
-    outside = np.any(excess > 0.0, axis=-1)
-    clamped = np.clip(local, -half, half)
-    # inside: push the coordinate with the smallest depth out to its face
-    axis = np.argmax(excess, axis=-1)  # the least negative excess: the nearest face
-    face = np.take_along_axis(half[None].repeat(points.shape[0], 0), axis[..., None], -1)
-    sign = np.where(np.take_along_axis(local, axis[..., None], -1) >= 0.0, 1.0, -1.0)
-    pushed = local.copy()
-    np.put_along_axis(pushed, axis[..., None], sign * face, -1)
-    closest_local = np.where(outside[..., None], clamped, pushed)
-    dist = np.where(
-        outside,
-        np.linalg.norm(np.maximum(excess, 0.0), axis=-1),
-        np.max(excess, axis=-1),
-    )
-    closest = np.einsum("mij,nmj->nmi", R, closest_local) + center[None, :, :]
+    along their own axes, turned by ``yaw`` (M,) [rad] about their centre (one compiled
+    pass, :func:`box_rows`; the rotation's cos and sin are numpy's, as in :func:`rotation`)."""
+    points = np.ascontiguousarray(points, dtype=float).reshape(-1, 2)
+    center = np.ascontiguousarray(center, dtype=float).reshape(-1, 2)
+    half = np.ascontiguousarray(half, dtype=float).reshape(-1, 2)
+    yaw = np.asarray(yaw, dtype=float).reshape(-1)
+    return box_rows(points, center, half, np.cos(yaw), np.sin(yaw))
+
+
+@jit
+def box_rows(points, center, half, cos_yaw, sin_yaw):
+    """:func:`box_distance` for every point and rectangle: in the rectangle's frame
+    (local = R^T (p - centre)) a point outside a slab (|local_k| > half_k for some k) is
+    nearest the clamped point, at the norm of the positive excesses; a point inside is
+    nearest the face of the least negative excess (the first axis on a tie), at that
+    excess; the closest point is turned back, R c + centre."""
+    n, m = points.shape[0], center.shape[0]
+    dist = np.empty((n, m))
+    closest = np.empty((n, m, 2))
+    for i in range(n):
+        for k in range(m):
+            c, s = cos_yaw[k], sin_yaw[k]
+            rx, ry = points[i, 0] - center[k, 0], points[i, 1] - center[k, 1]
+            lx, ly = c * rx + s * ry, -s * rx + c * ry
+            hx, hy = half[k, 0], half[k, 1]
+            ex, ey = abs(lx) - hx, abs(ly) - hy
+            if ex > 0.0 or ey > 0.0:
+                px, py = min(max(lx, -hx), hx), min(max(ly, -hy), hy)
+                ox, oy = max(ex, 0.0), max(ey, 0.0)
+                dist[i, k] = math.sqrt(ox * ox + oy * oy)
+            elif ex != ex or ey != ey:  # a nan coordinate: nan, as numpy's max gives
+                px, py = lx, ly
+                dist[i, k] = math.nan
+            elif ex >= ey:
+                px, py = (hx if lx >= 0.0 else -hx), ly
+                dist[i, k] = ex
+            else:
+                px, py = lx, (hy if ly >= 0.0 else -hy)
+                dist[i, k] = ey
+            closest[i, k, 0] = c * px + -s * py + center[k, 0]
+            closest[i, k, 1] = s * px + c * py + center[k, 1]
     return dist, closest
 
 
@@ -61,7 +86,7 @@ def disc_distance(
     (N, 2) to M discs of ``center`` (M, 2) and ``radius`` (M,) > 0. At the centre itself
     (no direction) the closest point is taken along +x."""
     rel = points[:, None, :] - center[None, :, :]
-    norm = np.linalg.norm(rel, axis=-1)
+    norm = np.hypot(rel[..., 0], rel[..., 1])  # no underflow of x^2 + y^2 near the centre
     safe = np.where(norm > 0.0, norm, 1.0)
     unit = np.where((norm > 0.0)[..., None], rel / safe[..., None], np.array([1.0, 0.0]))
     return norm - radius[None, :], center[None, :, :] + radius[None, :, None] * unit

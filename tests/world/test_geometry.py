@@ -45,6 +45,30 @@ def test_box_closest_point_is_on_the_boundary_at_the_distance(p, center, half, y
     assert (d[0, 0] < 0) == bool(np.all(np.abs(local) < H[0]))
 
 
+def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    t = np.clip(np.dot(p - a, b - a) / np.dot(b - a, b - a), 0.0, 1.0)
+    return float(np.linalg.norm(p - (a + t * (b - a))))
+
+
+@settings(max_examples=300)
+@given(point, point, st.tuples(size, size), angle)
+def test_box_distance_is_the_distance_to_its_four_edges(p, center, half, yaw):
+    """Against a second formulation: the nearest of the rectangle's four edges (from its
+    corners), negative inside (the compiled rows work in the rectangle's own frame)."""
+    C, H, Y = _box(center, half, yaw)
+    d, _ = box_distance(np.array([p]), C, H, Y)
+    corners = box_corners(C, H, Y)[0]
+    q = np.array(p)
+    edge = min(_segment_distance(q, corners[k], corners[(k + 1) % 4]) for k in range(4))
+    assert abs(abs(d[0, 0]) - edge) < 1e-9
+
+
+def test_a_point_with_a_nan_coordinate_is_at_a_nan_distance():
+    C, H, Y = _box((1.0, 2.0), (1.0, 0.5), 0.3)
+    d, _ = box_distance(np.array([[np.nan, 0.0], [0.0, np.nan], [1.0, 2.0]]), C, H, Y)
+    assert np.isnan(d[0, 0]) and np.isnan(d[1, 0]) and d[2, 0] == -0.5
+
+
 @settings(max_examples=200)
 @given(point, st.tuples(size, size), angle, st.floats(0.0, 1.0), st.integers(0, 3))
 def test_box_distance_is_zero_on_its_boundary(center, half, yaw, u, side):
@@ -71,7 +95,10 @@ def test_box_distance_gradient_is_the_outward_normal(p, center, half, yaw):
     local = np.abs(np.array([[np.cos(yaw), np.sin(yaw)], [-np.sin(yaw), np.cos(yaw)]]) @ (p - C[0]))
     depth = H[0] - local
     inside_kink = d < 0 and (abs(depth[0] - depth[1]) < 1e-3 or local[np.argmin(depth)] < 1e-3)
-    if abs(d) < 1e-3 or inside_kink:
+    # outside, where the nearest feature turns from a face to a corner (|local_k| = half_k)
+    # the distance is C1, not C2: a central difference straddling it errs by ~ h / (4 d)
+    outside_seam = d > 0 and np.min(np.abs(depth)) < 1e-3
+    if abs(d) < 1e-3 or inside_kink or outside_seam:
         return
     normal = (p - c[0, 0]) / d  # (p - c)/d outside, (c - p)/|d| inside: the outward normal
     grad = _fd_gradient(lambda q: box_distance(q[None], C, H, Y)[0][0, 0], p)
