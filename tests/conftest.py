@@ -12,6 +12,9 @@ recording whose numbers are known in closed form), ``bad_scenarios.py`` and
 
 Marker ``slow``: the long closed-loop runs (minutes on two cores). The README's test
 command runs them; ``pytest -m "not slow"`` is the quick loop while editing.
+
+Hypothesis runs without its per-example deadline: a deadline is a wall-clock assertion,
+which fails on a shared machine and on an example that first compiles a numba function.
 """
 
 from __future__ import annotations
@@ -27,6 +30,10 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
+
+settings.register_profile("formation_ctrl", deadline=None)
+settings.load_profile("formation_ctrl")
 
 SMOKE = Path(__file__).resolve().parents[1] / "scenarios" / "smoke.yaml"
 
