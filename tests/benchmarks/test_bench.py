@@ -31,7 +31,7 @@ def test_the_bench_runs_every_part_and_reports_its_ratios(tmp_path):
     assert paper["replay_max_qpos_diff"] == 0.0  # the replayed physics is the run's
     for key in ("ratio_to_physics", "cpu_ratio_to_physics", "processes_ratio"):
         assert math.isfinite(paper[key]) and paper[key] > 0.0, key
-    assert set(paper["breakdown_s"]) >= {"physics", "control", "observe", "compiled"}
+    assert {"physics", "control", "observe", "compiled"}.issubset(paper["breakdown_s"])
     assert [row["n"] for row in found["scaling"]] == [10]
     assert found["scaling"][0]["status"] == "completed"
     sweep = found["sweep"]
