@@ -22,7 +22,6 @@ are flat float64 vectors, sent between processes as raw bytes (never unpickled:
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -120,8 +119,9 @@ def _senders(index: np.ndarray) -> np.ndarray:
 
 
 @jit
-def _bounds_of(lengths: np.ndarray) -> np.ndarray:
-    """Where each robot's vector starts in one flat buffer, and where the last ends."""
+def _bounds(lengths: np.ndarray) -> np.ndarray:
+    """Where each robot's vector starts in one flat buffer, and where the last ends
+    (``lengths`` (N,) int; also called from Python)."""
     bounds = np.zeros(lengths.shape[0] + 1, dtype=np.intp)
     for i in range(lengths.shape[0]):
         bounds[i + 1] = bounds[i] + lengths[i]
@@ -137,7 +137,7 @@ def _pack_observations(
     ...) in the padded layout; (flat, bounds)."""
     n = pose.shape[0]
     c, o = _senders(index), _senders(ob_index)
-    bounds = _bounds_of(_HEAD + 2 + STATE_WIDTH * c + OBSTACLE_WIDTH * o)
+    bounds = _bounds(_HEAD + 2 + STATE_WIDTH * c + OBSTACLE_WIDTH * o)
     flat = np.empty(bounds[n])
     for i in range(n):
         at = bounds[i]
@@ -190,7 +190,7 @@ def pack_messages(messages: TeamMessages | None, n: int) -> tuple[np.ndarray, np
     """Every robot's ``MSG`` back to back and their bounds (one compiled pass, as
     :func:`pack_observations`)."""
     if messages is None:
-        return np.full(n, -1.0), _bounds([1] * n)
+        return np.full(n, -1.0), _bounds(np.ones(n, dtype=np.intp))
     return _pack_messages(_indices(messages.index), _floats(messages.data))
 
 
@@ -200,7 +200,7 @@ def _pack_messages(index, data):
     (N, K, m); (flat, bounds)."""
     n, m = index.shape[0], data.shape[2]
     c = _senders(index)
-    bounds = _bounds_of(2 + (1 + m) * c)
+    bounds = _bounds(2 + (1 + m) * c)
     flat = np.empty(bounds[n])
     for i in range(n):
         at = bounds[i]
@@ -227,14 +227,7 @@ def pack_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Every robot's row of ``rows`` (N, m) back to back (e.g. the velocity commands
     ``track`` gets) and their bounds."""
     rows = np.ascontiguousarray(rows, dtype=float)
-    return rows.ravel().copy(), _bounds([rows.shape[1]] * rows.shape[0])
-
-
-def _bounds(lengths: Sequence[int]) -> np.ndarray:
-    """Where each robot's vector starts in one flat buffer, and where the last ends."""
-    bounds = np.zeros(len(lengths) + 1, dtype=np.intp)
-    np.cumsum(lengths, out=bounds[1:])
-    return bounds
+    return rows.ravel().copy(), _bounds(np.full(rows.shape[0], rows.shape[1], dtype=np.intp))
 
 
 class RobotNode:
