@@ -589,8 +589,11 @@ def test_an_unknown_transport_is_refused():
 @shared_only
 def test_the_host_sleeps_once_per_shared_round_not_once_per_reply(monkeypatch):
     """Only the last worker's arrival wakes the host (nodes/shared.py ``arrive``): over many
-    rounds of ten workers the host sleeps about once per round (a few more for its death
-    checks), where a wake-up per reply would be up to ten."""
+    rounds of ten workers the host sleeps about once per round, where a wake-up per reply
+    would be up to ten. The death checks and the timeout are put out of reach, so that
+    only a wake-up ends a sleep: how many there are does not depend on how fast the
+    workers answer (a fresh clone's cold workers made the 50 ms death checks count)."""
+    monkeypatch.setattr(processes_module, "_DEATH_CHECK", 600.0)
     waits = []
     real_wait = processes_module.futex_wait
 
@@ -600,7 +603,8 @@ def test_the_host_sleeps_once_per_shared_round_not_once_per_reply(monkeypatch):
 
     monkeypatch.setattr(processes_module, "futex_wait", counted)
     rounds, n = 200, 10
-    with ProcessHost([ControllerSpec(RowController, (1.0,))] * n, transport="shared") as host:
+    specs = [ControllerSpec(RowController, (1.0,))] * n
+    with ProcessHost(specs, transport="shared", timeout=600.0) as host:
         flat, bounds = np.arange(4.0 * n), np.arange(0, 4 * n + 1, 4)
         for _ in range(rounds):
             out = host.call_vectors("scale", flat, bounds)
